@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.25)
+project(furrow VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(FURROW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FURROW_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
+option(FURROW_BUILD_TESTS "Build the test suite" ON)
+option(FURROW_BUILD_BENCH "Build the benchmarks" ON)
+
+# Warnings for our own targets only.
+add_library(furrow_warnings INTERFACE)
+target_compile_options(furrow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
+
+if(FURROW_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(nlohmann_json 3.10 REQUIRED)
+
+if(FURROW_FUZZ)
+  # The fuzz build needs the decoder only; clang's libFuzzer provides main().
+  add_subdirectory(common)
+  add_subdirectory(decoder)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
+find_package(Boost 1.74 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+add_subdirectory(common)
+add_subdirectory(decoder)
+add_subdirectory(store)
+add_subdirectory(daq)
+add_subdirectory(simlink)
+add_subdirectory(web)
+add_subdirectory(app)
+
+if(FURROW_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(FURROW_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,13 @@
+#pragma once
+// Each subcommand of `furrow` lives in its own cmd_*.cpp and registers itself here.
+#include <CLI/CLI.hpp>
+
+namespace furrow::app {
+void register_collector_sim(CLI::App& app);
+void register_decode(CLI::App& app);
+void register_replay(CLI::App& app);
+void register_import_csv(CLI::App& app);
+void register_runs(CLI::App& app);
+void register_export(CLI::App& app);
+void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
+}  // namespace furrow::app

@@ -1,0 +1,6 @@
+# Benchmarks: small timed programs or Google Benchmark, never timed test assertions.
+foreach(sub decoder dem)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

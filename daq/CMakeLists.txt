@@ -1,0 +1,1 @@
+add_library(furrow_daq INTERFACE)

@@ -1,0 +1,6 @@
+# HDF5 wrapper on its own, so simlink can write results without pulling in SQLite.
+add_library(furrow_h5 STATIC src/h5.cpp)
+add_library(furrow::h5 ALIAS furrow_h5)
+target_include_directories(furrow_h5 PUBLIC include ${HDF5_INCLUDE_DIRS})
+target_link_libraries(furrow_h5 PUBLIC furrow_common ${HDF5_C_LIBRARIES} PRIVATE furrow_warnings)
+target_compile_definitions(furrow_h5 PUBLIC ${HDF5_DEFINITIONS})

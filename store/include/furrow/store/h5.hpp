@@ -1,0 +1,93 @@
+#pragma once
+// A thin RAII layer over the HDF5 C API: files, groups, whole-array datasets and scalar
+// attributes. Every failure is a furrow::Error naming the file and the object.
+#include <hdf5.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "furrow/common/error.hpp"
+
+namespace furrow::h5 {
+
+// Owns one hid_t and closes it with the matching H5*close.
+class Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Handle() = default;
+  Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
+  Handle(Handle&& o) noexcept : id_(o.id_), closer_(o.closer_) { o.id_ = H5I_INVALID_HID; }
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) { reset(); id_ = o.id_; closer_ = o.closer_; o.id_ = H5I_INVALID_HID; }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() { reset(); }
+  hid_t get() const { return id_; }
+  explicit operator bool() const { return id_ >= 0; }
+  void reset() {
+    if (id_ >= 0 && closer_) closer_(id_);
+    id_ = H5I_INVALID_HID;
+  }
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+  Closer closer_ = nullptr;
+};
+
+// A group (or the file's root group) that datasets and attributes are written into.
+class Group {
+ public:
+  Group(Handle h, std::string where) : h_(std::move(h)), where_(std::move(where)) {}
+  hid_t id() const { return h_.get(); }
+  const std::string& where() const { return where_; }
+
+  Group create_group(const std::string& name) const;
+  Group open_group(const std::string& name) const;
+  bool exists(const std::string& name) const;
+
+  // Datasets: data is row-major with the given dims (product of dims == data.size()).
+  void write(const std::string& name, const std::vector<double>& data,
+             std::vector<hsize_t> dims = {}) const;
+  void write(const std::string& name, const std::vector<std::int64_t>& data,
+             std::vector<hsize_t> dims = {}) const;
+  void write(const std::string& name, const std::vector<std::int32_t>& data,
+             std::vector<hsize_t> dims = {}) const;
+  void write(const std::string& name, const std::vector<std::uint8_t>& data,
+             std::vector<hsize_t> dims = {}) const;
+  std::vector<double> read_doubles(const std::string& name) const;
+  std::vector<std::int64_t> read_int64(const std::string& name) const;
+  std::vector<std::int32_t> read_int32(const std::string& name) const;
+  std::vector<std::uint8_t> read_uint8(const std::string& name) const;
+  std::vector<hsize_t> dims(const std::string& name) const;
+
+  void set_attr(const std::string& name, double v) const;
+  void set_attr(const std::string& name, std::int64_t v) const;
+  void set_attr(const std::string& name, const std::string& v) const;
+  double attr_double(const std::string& name) const;
+  std::int64_t attr_int(const std::string& name) const;
+  std::string attr_string(const std::string& name) const;
+  bool has_attr(const std::string& name) const;
+
+ private:
+  Handle h_;
+  std::string where_;
+};
+
+class File {
+ public:
+  enum class Mode { create_truncate, read_only, read_write };
+  File(const std::filesystem::path& path, Mode mode);
+  Group root() const;
+  const std::string& path() const { return path_; }
+  void flush() const;
+
+ private:
+  Handle h_;
+  std::string path_;
+};
+
+}  // namespace furrow::h5

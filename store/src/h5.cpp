@@ -1,0 +1,179 @@
+#include "furrow/store/h5.hpp"
+
+#include <numeric>
+
+namespace furrow::h5 {
+namespace {
+
+// HDF5 prints its own error stack by default; we report through exceptions instead.
+struct SilenceHdf5 {
+  SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+};
+const SilenceHdf5 silence_once;
+
+template <class T> hid_t native_type();
+template <> hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
+template <> hid_t native_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+template <> hid_t native_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+template <> hid_t native_type<std::uint8_t>() { return H5T_NATIVE_UINT8; }
+
+[[noreturn]] void fail(const std::string& where, const std::string& what) {
+  throw Error(where + ": HDF5: " + what);
+}
+
+template <class T>
+void write_dataset(const Group& g, const std::string& name, const std::vector<T>& data,
+                   std::vector<hsize_t> dims) {
+  if (dims.empty()) dims = {static_cast<hsize_t>(data.size())};
+  const hsize_t n = std::accumulate(dims.begin(), dims.end(), hsize_t{1}, std::multiplies<>());
+  if (n != data.size()) fail(g.where() + "/" + name, "dims do not match data size");
+  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  // Chunked + deflate keeps long sample series small; tiny datasets stay contiguous.
+  if (n >= 4096) {
+    std::vector<hsize_t> chunk = dims;
+    chunk[0] = std::min<hsize_t>(dims[0], 65536 / std::max<hsize_t>(1, n / dims[0]) + 1);
+    H5Pset_chunk(plist.get(), static_cast<int>(chunk.size()), chunk.data());
+    H5Pset_deflate(plist.get(), 4);
+  }
+  Handle ds(H5Dcreate2(g.id(), name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
+                       plist.get(), H5P_DEFAULT),
+            H5Dclose);
+  if (!ds) fail(g.where() + "/" + name, "cannot create dataset");
+  if (n > 0 &&
+      H5Dwrite(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
+    fail(g.where() + "/" + name, "write failed");
+}
+
+template <class T>
+std::vector<T> read_dataset(const Group& g, const std::string& name) {
+  Handle ds(H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds) fail(g.where() + "/" + name, "no such dataset");
+  Handle space(H5Dget_space(ds.get()), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  std::vector<T> out(static_cast<std::size_t>(n));
+  if (n > 0 &&
+      H5Dread(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+    fail(g.where() + "/" + name, "read failed");
+  return out;
+}
+
+template <class T>
+void write_attr(const Group& g, const std::string& name, const T& v) {
+  if (H5Aexists(g.id(), name.c_str()) > 0) H5Adelete(g.id(), name.c_str());
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate2(g.id(), name.c_str(), native_type<T>(), space.get(), H5P_DEFAULT,
+                      H5P_DEFAULT),
+           H5Aclose);
+  if (!a || H5Awrite(a.get(), native_type<T>(), &v) < 0)
+    fail(g.where() + "@" + name, "cannot write attribute");
+}
+
+template <class T>
+T read_attr(const Group& g, const std::string& name) {
+  Handle a(H5Aopen(g.id(), name.c_str(), H5P_DEFAULT), H5Aclose);
+  if (!a) fail(g.where() + "@" + name, "no such attribute");
+  T v{};
+  if (H5Aread(a.get(), native_type<T>(), &v) < 0) fail(g.where() + "@" + name, "read failed");
+  return v;
+}
+
+}  // namespace
+
+File::File(const std::filesystem::path& path, Mode mode) : path_(path.string()) {
+  hid_t id = H5I_INVALID_HID;
+  switch (mode) {
+    case Mode::create_truncate:
+      id = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+      break;
+    case Mode::read_only: id = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT); break;
+    case Mode::read_write: id = H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT); break;
+  }
+  if (id < 0) fail(path_, mode == Mode::create_truncate ? "cannot create file" : "cannot open file");
+  h_ = Handle(id, H5Fclose);
+}
+
+Group File::root() const {
+  hid_t id = H5Gopen2(h_.get(), "/", H5P_DEFAULT);
+  if (id < 0) fail(path_, "cannot open root group");
+  return Group(Handle(id, H5Gclose), path_ + ":/");
+}
+
+void File::flush() const { H5Fflush(h_.get(), H5F_SCOPE_GLOBAL); }
+
+Group Group::create_group(const std::string& name) const {
+  hid_t id = H5Gcreate2(h_.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (id < 0) fail(where_ + name, "cannot create group");
+  return Group(Handle(id, H5Gclose), where_ + name + "/");
+}
+
+Group Group::open_group(const std::string& name) const {
+  hid_t id = H5Gopen2(h_.get(), name.c_str(), H5P_DEFAULT);
+  if (id < 0) fail(where_ + name, "no such group");
+  return Group(Handle(id, H5Gclose), where_ + name + "/");
+}
+
+bool Group::exists(const std::string& name) const {
+  return H5Lexists(h_.get(), name.c_str(), H5P_DEFAULT) > 0;
+}
+
+void Group::write(const std::string& n, const std::vector<double>& d, std::vector<hsize_t> dims) const {
+  write_dataset(*this, n, d, std::move(dims));
+}
+void Group::write(const std::string& n, const std::vector<std::int64_t>& d, std::vector<hsize_t> dims) const {
+  write_dataset(*this, n, d, std::move(dims));
+}
+void Group::write(const std::string& n, const std::vector<std::int32_t>& d, std::vector<hsize_t> dims) const {
+  write_dataset(*this, n, d, std::move(dims));
+}
+void Group::write(const std::string& n, const std::vector<std::uint8_t>& d, std::vector<hsize_t> dims) const {
+  write_dataset(*this, n, d, std::move(dims));
+}
+std::vector<double> Group::read_doubles(const std::string& n) const { return read_dataset<double>(*this, n); }
+std::vector<std::int64_t> Group::read_int64(const std::string& n) const { return read_dataset<std::int64_t>(*this, n); }
+std::vector<std::int32_t> Group::read_int32(const std::string& n) const { return read_dataset<std::int32_t>(*this, n); }
+std::vector<std::uint8_t> Group::read_uint8(const std::string& n) const { return read_dataset<std::uint8_t>(*this, n); }
+
+std::vector<hsize_t> Group::dims(const std::string& name) const {
+  Handle ds(H5Dopen2(h_.get(), name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds) fail(where_ + name, "no such dataset");
+  Handle space(H5Dget_space(ds.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  std::vector<hsize_t> d(static_cast<std::size_t>(std::max(rank, 0)));
+  H5Sget_simple_extent_dims(space.get(), d.data(), nullptr);
+  return d;
+}
+
+void Group::set_attr(const std::string& n, double v) const { write_attr(*this, n, v); }
+void Group::set_attr(const std::string& n, std::int64_t v) const { write_attr(*this, n, v); }
+void Group::set_attr(const std::string& name, const std::string& v) const {
+  if (H5Aexists(h_.get(), name.c_str()) > 0) H5Adelete(h_.get(), name.c_str());
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), std::max<std::size_t>(1, v.size()));
+  H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate2(h_.get(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
+  std::string padded = v.empty() ? std::string(1, '\0') : v;
+  if (!a || H5Awrite(a.get(), type.get(), padded.data()) < 0)
+    fail(where_ + "@" + name, "cannot write attribute");
+}
+double Group::attr_double(const std::string& n) const { return read_attr<double>(*this, n); }
+std::int64_t Group::attr_int(const std::string& n) const { return read_attr<std::int64_t>(*this, n); }
+std::string Group::attr_string(const std::string& name) const {
+  Handle a(H5Aopen(h_.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
+  if (!a) fail(where_ + "@" + name, "no such attribute");
+  Handle type(H5Aget_type(a.get()), H5Tclose);
+  const std::size_t size = H5Tget_size(type.get());
+  std::string s(size, '\0');
+  Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(mem.get(), size);
+  H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
+  if (H5Aread(a.get(), mem.get(), s.data()) < 0) fail(where_ + "@" + name, "read failed");
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+bool Group::has_attr(const std::string& name) const { return H5Aexists(h_.get(), name.c_str()) > 0; }
+
+}  // namespace furrow::h5

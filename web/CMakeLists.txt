@@ -1,0 +1,1 @@
+add_library(furrow_web INTERFACE)
