@@ -1,0 +1,63 @@
+#include "furrow/decoder/steady_state.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace furrow::decoder {
+
+SteadyState window_stats(std::span<const double> v, std::size_t first, std::size_t last) {
+  SteadyState s;
+  last = std::min(last, v.size());
+  first = std::min(first, last);
+  s.start_index = first;
+  s.count = last - first;
+  if (s.count == 0) return s;
+  double sum = 0;
+  s.min = std::numeric_limits<double>::infinity();
+  s.max = -s.min;
+  for (std::size_t i = first; i < last; ++i) {
+    sum += v[i];
+    s.min = std::min(s.min, v[i]);
+    s.max = std::max(s.max, v[i]);
+  }
+  s.mean = sum / static_cast<double>(s.count);
+  double ss = 0;
+  for (std::size_t i = first; i < last; ++i) ss += (v[i] - s.mean) * (v[i] - s.mean);
+  s.stddev = s.count > 1 ? std::sqrt(ss / static_cast<double>(s.count - 1)) : 0.0;
+  return s;
+}
+
+SteadyState mser5(std::span<const double> v) {
+  constexpr std::size_t b = 5;
+  const std::size_t nb = v.size() / b;
+  if (nb < 4) return window_stats(v, 0, v.size());
+  std::vector<double> means(nb);
+  for (std::size_t k = 0; k < nb; ++k) {
+    double s = 0;
+    for (std::size_t i = 0; i < b; ++i) s += v[k * b + i];
+    means[k] = s / b;
+  }
+  // Suffix sums let every truncation point be scored in O(1).
+  std::vector<double> suf(nb + 1, 0.0), suf2(nb + 1, 0.0);
+  for (std::size_t k = nb; k-- > 0;) {
+    suf[k] = suf[k + 1] + means[k];
+    suf2[k] = suf2[k + 1] + means[k] * means[k];
+  }
+  std::size_t best = 0;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (std::size_t d = 0; d <= nb / 2; ++d) {
+    const double m = static_cast<double>(nb - d);
+    const double mean = suf[d] / m;
+    const double ss = std::max(0.0, suf2[d] - m * mean * mean);
+    const double score = ss / (m * m);
+    if (score < best_score) {
+      best_score = score;
+      best = d;
+    }
+  }
+  return window_stats(v, best * b, v.size());
+}
+
+}  // namespace furrow::decoder

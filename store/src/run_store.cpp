@@ -1,0 +1,239 @@
+#include "furrow/store/run_store.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+
+#include "furrow/decoder/steady_state.hpp"
+
+namespace furrow::store {
+
+const std::vector<std::string_view>& migrations() {
+  static const std::vector<std::string_view> m = {
+      // v1: runs and samples.
+      R"sql(
+CREATE TABLE runs (
+  id                   INTEGER PRIMARY KEY,
+  name                 TEXT NOT NULL,
+  state                TEXT NOT NULL CHECK (state IN ('open', 'complete', 'interrupted')),
+  started_at           TEXT NOT NULL,
+  ended_at             TEXT,
+  source               TEXT NOT NULL,
+  depth_setpoint_mm    REAL NOT NULL,
+  speed_setpoint_mps   REAL NOT NULL,
+  repeat_no            INTEGER NOT NULL DEFAULT 1,
+  soil_moisture_pct    REAL,
+  soil_porosity        REAL,
+  soil_texture         TEXT,
+  notes                TEXT,
+  layout_json          TEXT NOT NULL,
+  calibration_json     TEXT NOT NULL,
+  geometry_json        TEXT NOT NULL,
+  tare_zero_counts     TEXT,
+  counters_json        TEXT NOT NULL DEFAULT '{}',
+  sample_count         INTEGER NOT NULL DEFAULT 0,
+  duration_s           REAL,
+  mean_draft_n         REAL,
+  steady_start_s       REAL,
+  draft_stddev_n       REAL,
+  draft_peak_to_peak_n REAL
+);
+CREATE INDEX runs_by_depth ON runs (depth_setpoint_mm, speed_setpoint_mps);
+CREATE TABLE samples (
+  run_id        INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+  seq           INTEGER NOT NULL,
+  t_s           REAL NOT NULL,
+  segment       INTEGER NOT NULL,
+  count_top     REAL,           -- NULL where the source had newtons, not counts (CSV import)
+  count_left    REAL,
+  count_right   REAL,
+  force_top_n   REAL NOT NULL,
+  force_left_n  REAL NOT NULL,
+  force_right_n REAL NOT NULL,
+  draft_n       REAL NOT NULL,
+  vertical_n    REAL NOT NULL,
+  PRIMARY KEY (run_id, seq)
+) WITHOUT ROWID;
+)sql",
+  };
+  return m;
+}
+
+std::string utc_now_iso8601() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+RunStore::RunStore(const std::filesystem::path& path) : db_(path) {
+  db_.migrate(migrations());
+  insert_sample_ = db_.prepare(
+      "INSERT INTO samples (run_id, seq, t_s, segment, count_top, count_left, count_right, "
+      "force_top_n, force_left_n, force_right_n, draft_n, vertical_n) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+}
+
+std::int64_t RunStore::create_run(const RunInfo& info, const std::string& state) {
+  auto st = db_.prepare(
+      "INSERT INTO runs (name, state, started_at, source, depth_setpoint_mm, speed_setpoint_mps, "
+      "repeat_no, soil_moisture_pct, soil_porosity, soil_texture, notes, layout_json, "
+      "calibration_json, geometry_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+  st.bind(1, std::string_view(info.name)).bind(2, std::string_view(state))
+      .bind(3, std::string_view(utc_now_iso8601())).bind(4, std::string_view(info.source))
+      .bind(5, info.depth_setpoint_mm).bind(6, info.speed_setpoint_mps).bind(7, info.repeat)
+      .bind(8, info.soil.moisture_pct).bind(9, info.soil.porosity).bind(10, info.soil.texture)
+      .bind(11, info.soil.notes).bind(12, std::string_view(info.layout.dump()))
+      .bind(13, std::string_view(info.calibration.dump()))
+      .bind(14, std::string_view(info.geometry.dump()));
+  st.run();
+  return db_.last_insert_rowid();
+}
+
+void RunStore::append_samples(std::int64_t run_id, std::span<const decoder::Sample> samples) {
+  auto& st = insert_sample_;
+  for (const auto& s : samples) {
+    st.bind(1, run_id).bind(2, static_cast<std::int64_t>(s.seq)).bind(3, s.t_s)
+        .bind(4, static_cast<std::int64_t>(s.segment));
+    for (int i = 0; i < 3; ++i) {
+      const double c = s.counts[static_cast<std::size_t>(i)];
+      if (std::isnan(c)) st.bind(5 + i, std::nullopt); else st.bind(5 + i, c);
+    }
+    st.bind(8, s.force_n[0]).bind(9, s.force_n[1]).bind(10, s.force_n[2])
+        .bind(11, s.draft_n).bind(12, s.vertical_n);
+    st.run();
+  }
+}
+
+void RunStore::finish_run(std::int64_t run_id, const RunSummary& s, const std::string& state) {
+  auto st = db_.prepare(
+      "UPDATE runs SET state = ?2, ended_at = ?3, counters_json = ?4, tare_zero_counts = ?5, "
+      "sample_count = ?6, duration_s = ?7, mean_draft_n = ?8, steady_start_s = ?9, "
+      "draft_stddev_n = ?10, draft_peak_to_peak_n = ?11 WHERE id = ?1");
+  const nlohmann::json tare = s.tare_zero_counts;
+  st.bind(1, run_id).bind(2, std::string_view(state)).bind(3, std::string_view(utc_now_iso8601()))
+      .bind(4, std::string_view(s.counters.to_json().dump())).bind(5, std::string_view(tare.dump()))
+      .bind(6, s.sample_count).bind(7, s.duration_s).bind(8, s.mean_draft_n).bind(9, s.steady_start_s)
+      .bind(10, s.draft_stddev_n).bind(11, s.draft_peak_to_peak_n);
+  st.run();
+}
+
+void RunStore::delete_run(std::int64_t run_id) {
+  auto st = db_.prepare("DELETE FROM runs WHERE id = ?1");
+  st.bind(1, run_id).run();
+}
+
+namespace {
+constexpr const char* kRunColumns =
+    "id, name, state, started_at, ifnull(ended_at, ''), source, depth_setpoint_mm, "
+    "speed_setpoint_mps, repeat_no, soil_moisture_pct, soil_porosity, soil_texture, notes, "
+    "layout_json, calibration_json, geometry_json, ifnull(tare_zero_counts, '[0,0,0]'), "
+    "counters_json, sample_count, ifnull(duration_s, 0), mean_draft_n, steady_start_s, "
+    "draft_stddev_n, draft_peak_to_peak_n";
+
+RunRow read_run(sql::Statement& st) {
+  RunRow r;
+  r.id = st.column_int(0);
+  r.info.name = st.column_text(1);
+  r.state = st.column_text(2);
+  r.started_at = st.column_text(3);
+  r.ended_at = st.column_text(4);
+  r.info.source = st.column_text(5);
+  r.info.depth_setpoint_mm = st.column_double(6);
+  r.info.speed_setpoint_mps = st.column_double(7);
+  r.info.repeat = static_cast<int>(st.column_int(8));
+  r.info.soil.moisture_pct = st.column_opt_double(9);
+  r.info.soil.porosity = st.column_opt_double(10);
+  if (!st.is_null(11)) r.info.soil.texture = st.column_text(11);
+  if (!st.is_null(12)) r.info.soil.notes = st.column_text(12);
+  r.info.layout = nlohmann::json::parse(st.column_text(13));
+  r.info.calibration = nlohmann::json::parse(st.column_text(14));
+  r.info.geometry = nlohmann::json::parse(st.column_text(15));
+  r.summary.tare_zero_counts = nlohmann::json::parse(st.column_text(16)).get<std::array<double, 3>>();
+  r.summary.counters = decoder::DecodeCounters::from_json(nlohmann::json::parse(st.column_text(17)));
+  r.summary.sample_count = st.column_int(18);
+  r.summary.duration_s = st.column_double(19);
+  r.summary.mean_draft_n = st.column_opt_double(20);
+  r.summary.steady_start_s = st.column_opt_double(21);
+  r.summary.draft_stddev_n = st.column_opt_double(22);
+  r.summary.draft_peak_to_peak_n = st.column_opt_double(23);
+  return r;
+}
+}  // namespace
+
+std::vector<RunRow> RunStore::list_runs() {
+  auto st = db_.prepare(std::string("SELECT ") + kRunColumns + " FROM runs ORDER BY id");
+  std::vector<RunRow> out;
+  while (st.step()) out.push_back(read_run(st));
+  return out;
+}
+
+std::optional<RunRow> RunStore::get_run(std::int64_t id) {
+  auto st = db_.prepare(std::string("SELECT ") + kRunColumns + " FROM runs WHERE id = ?1");
+  st.bind(1, id);
+  if (!st.step()) return std::nullopt;
+  return read_run(st);
+}
+
+std::vector<decoder::Sample> RunStore::samples(std::int64_t run_id) {
+  auto st = db_.prepare(
+      "SELECT seq, t_s, segment, count_top, count_left, count_right, force_top_n, force_left_n, "
+      "force_right_n, draft_n, vertical_n FROM samples WHERE run_id = ?1 ORDER BY seq");
+  st.bind(1, run_id);
+  std::vector<decoder::Sample> out;
+  while (st.step()) {
+    decoder::Sample s;
+    s.seq = static_cast<std::uint64_t>(st.column_int(0));
+    s.t_s = st.column_double(1);
+    s.segment = static_cast<std::uint32_t>(st.column_int(2));
+    for (int i = 0; i < 3; ++i) {
+      s.counts[static_cast<std::size_t>(i)] = st.is_null(3 + i) ? NAN : st.column_double(3 + i);
+      s.force_n[static_cast<std::size_t>(i)] = st.column_double(6 + i);
+    }
+    s.draft_n = st.column_double(9);
+    s.vertical_n = st.column_double(10);
+    out.push_back(s);
+  }
+  return out;
+}
+
+RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::DecodeCounters& counters,
+                     const std::array<double, 3>& tare) {
+  RunSummary s;
+  s.counters = counters;
+  s.tare_zero_counts = tare;
+  s.sample_count = static_cast<std::int64_t>(samples.size());
+  if (samples.empty()) return s;
+  s.duration_s = samples.back().t_s - samples.front().t_s;
+  std::vector<double> draft(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) draft[i] = samples[i].draft_n;
+  const auto ss = decoder::mser5(draft);
+  if (ss.count > 0) {
+    s.mean_draft_n = ss.mean;
+    s.steady_start_s = samples[ss.start_index].t_s;
+    s.draft_stddev_n = ss.stddev;
+    s.draft_peak_to_peak_n = ss.peak_to_peak();
+  }
+  return s;
+}
+
+nlohmann::json RunRow::to_json() const {
+  auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  auto opts = [](const std::optional<std::string>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  return {{"id", id}, {"name", info.name}, {"state", state}, {"started_at", started_at},
+          {"ended_at", ended_at}, {"source", info.source},
+          {"depth_setpoint_mm", info.depth_setpoint_mm}, {"speed_setpoint_mps", info.speed_setpoint_mps},
+          {"repeat", info.repeat},
+          {"soil", {{"moisture_pct", opt(info.soil.moisture_pct)}, {"porosity", opt(info.soil.porosity)},
+                    {"texture", opts(info.soil.texture)}, {"notes", opts(info.soil.notes)}}},
+          {"counters", summary.counters.to_json()}, {"tare_zero_counts", summary.tare_zero_counts},
+          {"sample_count", summary.sample_count}, {"duration_s", summary.duration_s},
+          {"mean_draft_n", opt(summary.mean_draft_n)}, {"steady_start_s", opt(summary.steady_start_s)},
+          {"draft_stddev_n", opt(summary.draft_stddev_n)},
+          {"draft_peak_to_peak_n", opt(summary.draft_peak_to_peak_n)}};
+}
+
+}  // namespace furrow::store
