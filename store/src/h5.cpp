@@ -167,10 +167,9 @@ std::string Group::attr_string(const std::string& name) const {
   Handle type(H5Aget_type(a.get()), H5Tclose);
   const std::size_t size = H5Tget_size(type.get());
   std::string s(size, '\0');
-  Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(mem.get(), size);
-  H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
-  if (H5Aread(a.get(), mem.get(), s.data()) < 0) fail(where_ + "@" + name, "read failed");
+  if (H5Tis_variable_str(type.get()) > 0) fail(where_ + "@" + name, "variable-length strings are not supported");
+  // Read in the file's own string type: converting between character sets is refused.
+  if (H5Aread(a.get(), type.get(), s.data()) < 0) fail(where_ + "@" + name, "read failed");
   while (!s.empty() && s.back() == '\0') s.pop_back();
   return s;
 }

@@ -1,0 +1,186 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "furrow/daq/collector_sim.hpp"
+#include "furrow/store/export.hpp"
+#include "furrow/store/h5.hpp"
+#include "furrow/store/replay.hpp"
+#include "support/temp_dir.hpp"
+
+using namespace furrow;
+using namespace furrow::store;
+
+namespace {
+ReplayOptions defaults(double depth, int repeat = 1) {
+  ReplayOptions o{.info = {}, .layout = decoder::FrameLayout::builtin_default(),
+                  .calibration = decoder::Calibration::builtin_default(),
+                  .geometry = decoder::HitchGeometry::builtin_default()};
+  o.info.name = "test";
+  o.info.depth_setpoint_mm = depth;
+  o.info.speed_setpoint_mps = 1.0;
+  o.info.repeat = repeat;
+  return o;
+}
+
+std::string write_recording(const furrow::testing::TempDir& dir, daq::CollectorSimOptions so, nlohmann::json* truth) {
+  daq::CollectorSim sim(so, decoder::Calibration::builtin_default(), decoder::HitchGeometry::builtin_default());
+  std::vector<std::uint8_t> bytes;
+  while (sim.next(bytes)) {}
+  const std::string path = dir.file("rec.bin");
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (truth) *truth = sim.truth();
+  return path;
+}
+}  // namespace
+
+TEST(RunStore, ReplayWithInjectedFaultsStoresWhatWasSent) {
+  furrow::testing::TempDir dir;
+  daq::CollectorSimOptions so;
+  so.depth_setpoint_mm = 260;
+  so.noise_bursts = 25;
+  so.crc_errors = 12;
+  so.drops = 9;
+  so.duplicates = 6;
+  so.unknown_type = 4;
+  nlohmann::json truth;
+  const auto rec = write_recording(dir, so, &truth);
+  RunStore st(dir.file("r.db"));
+  const auto r = replay_recording(st, rec, defaults(260));
+  const auto run = st.get_run(r.run_id);
+  ASSERT_TRUE(run);
+  const auto& c = run->summary.counters;
+  const auto& want = truth["expected_counters"];
+  EXPECT_EQ(c.samples, want["samples"].get<std::uint64_t>());
+  EXPECT_EQ(c.crc_failures, want["crc_failures"].get<std::uint64_t>());
+  EXPECT_EQ(c.bytes_skipped, want["bytes_skipped"].get<std::uint64_t>());
+  EXPECT_EQ(c.frames_lost, want["frames_lost"].get<std::uint64_t>());
+  EXPECT_EQ(c.duplicates, want["duplicates"].get<std::uint64_t>());
+  EXPECT_EQ(c.unknown_type, want["unknown_type"].get<std::uint64_t>());
+  EXPECT_EQ(run->summary.sample_count, want["samples"].get<std::int64_t>());
+  EXPECT_EQ(st.samples(r.run_id).size(), want["samples"].get<std::size_t>());
+  // The acceptance bound is 1 %; the stored mean is over the MSER-5 window, the truth over
+  // the samples after the tool reached depth.
+  const double truth_mean = truth["mean_draft_steady_n"];
+  ASSERT_TRUE(run->summary.mean_draft_n);
+  EXPECT_NEAR(*run->summary.mean_draft_n, truth_mean, 0.01 * truth_mean);
+  EXPECT_NEAR(*run->summary.steady_start_s, truth["steady_start_s"].get<double>(), 1.0);
+  EXPECT_EQ(run->info.calibration["name"], "hitch-sensors-default");
+  // The tare found the collector's zero counts (ADC noise is +/-2 counts).
+  EXPECT_NEAR(run->summary.tare_zero_counts[0], 1200, 0.5);
+}
+
+TEST(RunStore, FailedReplayLeavesNoRun) {
+  furrow::testing::TempDir dir;
+  RunStore st(dir.file("r.db"));
+  EXPECT_THROW(replay_recording(st, dir.file("missing.bin"), defaults(220)), furrow::Error);
+  auto two = defaults(220);
+  two.calibration.channels.pop_back();
+  std::ofstream(dir.file("x.bin")) << "x";
+  EXPECT_THROW(replay_recording(st, dir.file("x.bin"), two), furrow::Error);
+  EXPECT_TRUE(st.list_runs().empty());
+}
+
+TEST(RunStore, DeleteCascadesToSamples) {
+  furrow::testing::TempDir dir;
+  daq::CollectorSimOptions so;
+  so.duration_s = 3;
+  const auto rec = write_recording(dir, so, nullptr);
+  RunStore st(dir.file("r.db"));
+  const auto id = replay_recording(st, rec, defaults(220)).run_id;
+  EXPECT_EQ(st.samples(id).size(), 300u);
+  st.delete_run(id);
+  auto q = st.db().prepare("SELECT count(*) FROM samples");
+  ASSERT_TRUE(q.step());
+  EXPECT_EQ(q.column_int(0), 0);
+}
+
+TEST(RunStore, ImportCsvAndItsErrors) {
+  furrow::testing::TempDir dir;
+  RunStore st(dir.file("r.db"));
+  {
+    std::ofstream f(dir.file("ok.csv"));
+    f << "# exported by another logger\n t_s, left_pin_n,right_pin_n,top_link_n\n";
+    for (int i = 0; i < 100; ++i) f << 0.01 * i << ",3100,2900,-1500\n";
+  }
+  const auto r = import_csv(st, dir.file("ok.csv"), defaults(220));
+  const auto s = st.samples(r.run_id);
+  ASSERT_EQ(s.size(), 100u);
+  EXPECT_NEAR(s[5].draft_n, 4294.32, 0.01);  // docs/hitch.md's worked example
+  EXPECT_TRUE(std::isnan(s[5].counts[0]));
+  {
+    std::ofstream f(dir.file("bad.csv"));
+    f << "t_s,top_link_n,left_pin_n,right_pin_n\n0,1,2,3\n0.01,1,x12,3\n";
+  }
+  try {
+    import_csv(st, dir.file("bad.csv"), defaults(220));
+    FAIL();
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:3: column 3 (left_pin_n): 'x12'"), std::string::npos) << e.what();
+  }
+  {
+    std::ofstream f(dir.file("nohdr.csv"));
+    f << "time,a,b,c\n";
+  }
+  EXPECT_THROW(import_csv(st, dir.file("nohdr.csv"), defaults(220)), furrow::Error);
+  EXPECT_EQ(st.list_runs().size(), 1u);
+}
+
+TEST(RunStore, ExportCsvAndH5RoundTrip) {
+  furrow::testing::TempDir dir;
+  daq::CollectorSimOptions so;
+  so.duration_s = 5;
+  const auto rec = write_recording(dir, so, nullptr);
+  RunStore st(dir.file("r.db"));
+  const auto id = replay_recording(st, rec, defaults(180, 2)).run_id;
+  const auto samples = st.samples(id);
+
+  std::ostringstream csv;
+  export_csv(st, id, csv);
+  std::istringstream in(csv.str());
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("seq,t_s,", 0), 0u);
+  std::size_t rows = 0;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, samples.size());
+
+  export_h5(st, id, dir.file("run.h5"));
+  h5::File f(dir.file("run.h5"), h5::File::Mode::read_only);
+  const auto run = f.root().open_group("run");
+  EXPECT_EQ(run.attr_double("depth_setpoint_mm"), 180);
+  EXPECT_EQ(run.attr_int("repeat"), 2);
+  const auto sg = run.open_group("samples");
+  const auto draft = sg.read_doubles("draft_n");
+  ASSERT_EQ(draft.size(), samples.size());
+  EXPECT_EQ(draft[123], samples[123].draft_n);
+  EXPECT_EQ(sg.dims("force_n"), (std::vector<hsize_t>{samples.size(), 3}));
+  EXPECT_EQ(nlohmann::json::parse(run.attr_string("calibration_json"))["name"], "hitch-sensors-default");
+}
+
+TEST(RunStore, ReopenKeepsRuns) {
+  furrow::testing::TempDir dir;
+  std::int64_t id;
+  {
+    RunStore st(dir.file("r.db"));
+    RunInfo info;
+    info.name = "manual";
+    info.source = "test";
+    info.depth_setpoint_mm = 220;
+    info.speed_setpoint_mps = 1;
+    info.layout = info.calibration = info.geometry = nlohmann::json::object();
+    info.soil.moisture_pct = 19;
+    info.soil.texture = "silty clay loam";
+    id = st.create_run(info);
+  }
+  RunStore st(dir.file("r.db"));
+  EXPECT_EQ(st.db().user_version(), static_cast<int>(migrations().size()));
+  const auto r = st.get_run(id);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->state, "open");
+  EXPECT_EQ(*r->info.soil.moisture_pct, 19);
+  EXPECT_EQ(*r->info.soil.texture, "silty clay loam");
+  EXPECT_FALSE(r->info.soil.porosity);
+}
