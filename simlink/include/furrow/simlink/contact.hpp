@@ -1,0 +1,128 @@
+#pragma once
+// The contact model as small evaluators (no virtual calls): a linear spring-dashpot normal
+// part, an incremental shear spring with a Coulomb slider and a shear dashpot, and the
+// Potyondy-Cundall parallel bond. The generic loops in world.cpp call these for sphere-sphere,
+// sphere-wall and sphere-triangle contacts alike. docs/dem-model.md writes out the equations.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "furrow/simlink/vec3.hpp"
+
+namespace furrow::simlink {
+
+// PFC-style linear contact between two materials.
+struct LinearContact {
+  double contact_normal_stiffness_n_per_m = 0;
+  double contact_shear_stiffness_n_per_m = 0;
+  double friction = 0;                    // Coulomb coefficient
+  double damping_ratio_normal = 0;        // fraction of critical, beta_n
+  double damping_ratio_shear = 0;         // beta_s
+};
+
+// Parallel bond (Potyondy & Cundall 2004) between two materials.
+struct ParallelBondModel {
+  double radius_multiplier = 1.0;           // lambda: bond radius = lambda * min(R1, R2)
+  double normal_stiffness_pa_per_m = 0;     // kn-bar, stiffness per unit area
+  double shear_stiffness_pa_per_m = 0;      // ks-bar
+  double normal_strength_pa = 0;            // sigma_c (tensile)
+  double shear_strength_pa = 0;             // tau_c
+};
+
+// Result of one linear contact evaluation: the force on body i (the other body gets -force).
+struct ContactForce {
+  Vec3 force;
+  double normal_force = 0;  // magnitude of the (repulsive) normal force, >= 0
+};
+
+// Evaluates the linear contact. n points from body i to body j; overlap > 0; v_rel is the
+// velocity of j's surface relative to i's at the contact point; shear is the shear spring force
+// on i carried from the previous step (updated in place). m_eff is the reduced mass.
+inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, double overlap, Vec3 v_rel,
+                                            double m_eff, double dt, Vec3& shear) {
+  const double vn = dot(v_rel, n);  // < 0 while approaching
+  const Vec3 vt = v_rel - vn * n;
+  const double kn = c.contact_normal_stiffness_n_per_m, ks = c.contact_shear_stiffness_n_per_m;
+  const double cn = 2.0 * c.damping_ratio_normal * std::sqrt(m_eff * kn);
+  const double cs = 2.0 * c.damping_ratio_shear * std::sqrt(m_eff * ks);
+  // Normal: spring plus dashpot, never tensile (the contact cannot pull).
+  const double fn = std::max(0.0, kn * overlap - cn * vn);
+  // Shear spring: keep the carried force in the current contact plane (project, keep its size),
+  // then add the increment from this step's tangential motion.
+  const double s_old2 = norm2(shear);
+  if (s_old2 > 0) {
+    shear -= dot(shear, n) * n;
+    const double s_new2 = norm2(shear);
+    if (s_new2 > 0) shear *= std::sqrt(s_old2 / s_new2);
+  }
+  shear += (ks * dt) * vt;
+  const double fs_max = c.friction * fn;
+  Vec3 fs;
+  const double s2 = norm2(shear);
+  if (s2 > fs_max * fs_max) {
+    // Sliding: the spring sits on the Coulomb limit and the shear dashpot is inactive.
+    shear *= (s2 > 0 ? fs_max / std::sqrt(s2) : 0.0);
+    fs = shear;
+  } else {
+    fs = shear + cs * vt;
+    const double f2 = norm2(fs);
+    if (f2 > fs_max * fs_max) fs *= fs_max / std::sqrt(f2);
+  }
+  return {fs - fn * n, fn};
+}
+
+// Geometry of one parallel bond, from the two radii.
+struct BondGeometry {
+  double radius = 0, area = 0, inertia = 0, polar = 0;
+};
+inline BondGeometry bond_geometry(const ParallelBondModel& b, double r1, double r2) {
+  constexpr double pi = 3.14159265358979323846;
+  BondGeometry g;
+  g.radius = b.radius_multiplier * std::min(r1, r2);
+  g.area = pi * g.radius * g.radius;
+  g.inertia = 0.25 * pi * g.radius * g.radius * g.radius * g.radius;
+  g.polar = 2.0 * g.inertia;
+  return g;
+}
+
+// Carried state of one parallel bond: the forces and moments act on particle i
+// (particle j gets the opposite), normal parts along n (from i to j), shear parts in the plane.
+enum class BondState : std::uint8_t { intact = 0, broken_tensile = 1, broken_shear = 2 };
+struct BondForces {
+  double normal_force = 0;  // > 0 in tension
+  Vec3 shear_force;
+  double twist_moment = 0;  // about n
+  Vec3 bending_moment;
+};
+
+inline void rotate_into_plane(Vec3& v, Vec3 n) {
+  const double a2 = norm2(v);
+  if (a2 == 0) return;
+  v -= dot(v, n) * n;
+  const double b2 = norm2(v);
+  if (b2 > 0) v *= std::sqrt(a2 / b2);
+}
+
+// Updates a bond by one step's relative motion: du is the displacement of j relative to i at
+// the bond centre, dtheta the rotation of j relative to i. Returns the new state (broken or not).
+inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeometry& g, Vec3 n, Vec3 du,
+                                      Vec3 dtheta, BondForces& s) {
+  rotate_into_plane(s.shear_force, n);
+  rotate_into_plane(s.bending_moment, n);
+  const double dun = dot(du, n);
+  const Vec3 dus = du - dun * n;
+  const double dtn = dot(dtheta, n);
+  const Vec3 dts = dtheta - dtn * n;
+  s.normal_force += b.normal_stiffness_pa_per_m * g.area * dun;
+  s.shear_force += (b.shear_stiffness_pa_per_m * g.area) * dus;
+  s.twist_moment += b.shear_stiffness_pa_per_m * g.polar * dtn;
+  s.bending_moment += (b.normal_stiffness_pa_per_m * g.inertia) * dts;
+  // Largest stresses on the bond's rim (beam theory).
+  const double sigma = s.normal_force / g.area + norm(s.bending_moment) * g.radius / g.inertia;
+  const double tau = norm(s.shear_force) / g.area + std::abs(s.twist_moment) * g.radius / g.polar;
+  if (sigma >= b.normal_strength_pa) return BondState::broken_tensile;
+  if (tau >= b.shear_strength_pa) return BondState::broken_shear;
+  return BondState::intact;
+}
+
+}  // namespace furrow::simlink

@@ -1,0 +1,223 @@
+#pragma once
+// The DEM world: spheres (structure of arrays), parallel bonds, walls and moving triangle
+// meshes, advanced by velocity Verlet. Build it in code or from a scene (scene.hpp).
+//
+// Determinism: every force is first written per pair / per bond into its own slot, then each
+// particle sums its slots in a fixed order. The result does not depend on the thread count at
+// all, and a checkpoint holds every array the next step reads, so a restart continues
+// bit-identically.
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "furrow/simlink/contact.hpp"
+#include "furrow/simlink/geometry.hpp"
+#include "furrow/simlink/vec3.hpp"
+
+namespace furrow::h5 {
+class Group;
+}
+
+namespace furrow::simlink {
+
+struct Material {
+  std::string name;
+  double density_kg_per_m3 = 0;
+};
+
+struct SphereSpec {
+  Vec3 position, velocity, angular_velocity;
+  double radius = 0;
+  int material = 0;
+  bool fixed = false;  // kinematic: moves with its given velocities, feels no force
+};
+
+// Particle state, one vector per component, in the world's current (spatially sorted) order.
+struct Particles {
+  std::vector<std::int64_t> id;
+  std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
+  std::vector<double> radius, mass, inertia;
+  std::vector<std::int32_t> material;
+  std::vector<std::uint8_t> fixed;
+  std::size_t size() const { return id.size(); }
+};
+
+// Total force and moment exerted by the particles on a wall or mesh (moment about the wall's
+// point or the mesh's reference point, in its current position).
+struct BoundaryLoad {
+  Vec3 force, moment;
+};
+
+struct BondCounts {
+  std::size_t intact = 0, broken_tensile = 0, broken_shear = 0;
+};
+
+class World {
+ public:
+  World();
+
+  // ---- set-up (before the first step)
+  int add_material(const Material& m);
+  int material_index(const std::string& name) const;  // -1 if unknown
+  const std::vector<Material>& materials() const { return materials_; }
+  void set_contact(int mat_a, int mat_b, const LinearContact& c);
+  void set_bond_model(int mat_a, int mat_b, const ParallelBondModel& b);
+  const LinearContact* contact(int mat_a, int mat_b) const;
+  const ParallelBondModel* bond_model(int mat_a, int mat_b) const;
+  // Returns the new sphere's id (ids are 0, 1, 2, ... in the order added).
+  std::int64_t add_sphere(const SphereSpec& s);
+  int add_wall(const Wall& w);
+  int add_mesh(const TriangleMesh& m);
+  void add_bond(std::int64_t id_a, std::int64_t id_b);
+  // Bonds every pair whose surfaces are closer than gap_m (and whose materials have a bond
+  // model); returns how many were made.
+  std::size_t bond_all_within(double gap_m);
+
+  void set_gravity(Vec3 g) { gravity_ = g; }
+  Vec3 gravity() const { return gravity_; }
+  void set_time_step(double dt) { dt_ = dt; }
+  double time_step() const { return dt_; }
+  // Non-viscous (local) damping coefficient alpha for quasi-static settling; 0 = off.
+  void set_local_damping(double alpha) { local_damping_ = alpha; }
+  // Verlet skin; 0 (default) = 0.2 x smallest radius.
+  void set_skin(double skin_m) { skin_user_ = skin_m; }
+  double skin() const { return skin_; }
+  // Particles are re-sorted by cell every this many neighbour-list rebuilds (0 = never).
+  void set_sort_interval(int rebuilds) { sort_interval_ = rebuilds; }
+
+  // Largest stable step: sqrt(m_min / k_max) reduced for damping (docs/dem-model.md).
+  double stable_time_step() const;
+
+  // ---- running
+  void step(std::int64_t n = 1);
+  double time() const { return time_; }
+  std::int64_t steps_done() const { return step_; }
+
+  // ---- state, by particle id
+  std::size_t num_particles() const { return p_.size(); }
+  const Particles& particles() const { return p_; }
+  std::size_t index_of(std::int64_t id) const;
+  Vec3 position(std::int64_t id) const;
+  Vec3 velocity(std::int64_t id) const;
+  Vec3 angular_velocity(std::int64_t id) const;
+  Vec3 force(std::int64_t id) const;
+  Vec3 torque(std::int64_t id) const;
+  double radius(std::int64_t id) const;
+  double mass(std::int64_t id) const;
+  void set_velocity(std::int64_t id, Vec3 v);
+  void set_angular_velocity(std::int64_t id, Vec3 w);
+
+  std::size_t num_walls() const { return walls_.size(); }
+  const Wall& wall(int w) const { return walls_[w]; }
+  Vec3 wall_offset(int w) const { return wall_offset_[w]; }
+  const BoundaryLoad& wall_load(int w) const { return wall_load_[w]; }
+  std::size_t num_meshes() const { return meshes_.size(); }
+  const TriangleMesh& mesh(int m) const { return meshes_[m]; }
+  Vec3 mesh_offset(int m) const { return mesh_offset_[m]; }
+  const BoundaryLoad& mesh_load(int m) const { return mesh_load_[m]; }
+
+  std::size_t num_bonds() const { return bonds_.i.size(); }
+  BondCounts bond_counts() const { return bond_counts_; }
+  BondState bond_state(std::size_t b) const { return BondState(bonds_.state[b]); }
+  const BondForces& bond_forces(std::size_t b) const { return bonds_.forces[b]; }
+
+  // Contacts with a positive normal force at the last force evaluation.
+  std::size_t num_sphere_contacts() const { return n_pair_contacts_; }
+  std::size_t num_boundary_contacts() const { return n_boundary_contacts_; }
+  std::size_t neighbour_rebuilds() const { return rebuilds_; }
+
+  double kinetic_energy() const;
+  // Elastic energy stored in contact normal and shear springs and in bonds.
+  double elastic_energy() const;
+  // Gravitational potential energy, -sum m g.x.
+  double potential_energy() const;
+  Vec3 momentum() const;
+
+  // ---- checkpoint: every array the next step reads, so that load + step == step
+  void save_checkpoint(const h5::Group& g) const;
+  // The world must have been set up with the same materials, walls and meshes.
+  void load_checkpoint(const h5::Group& g);
+
+ private:
+  void prepare();
+  void rebuild();
+  void build_neighbours(const std::vector<std::int64_t>& perm_old);
+  void apply_permutation(const std::vector<std::int32_t>& order);
+  void compute_forces();
+  void rebuild_bond_rows();
+  double max_displacement2() const;
+  double boundary_displacement() const;
+
+  std::vector<Material> materials_;
+  std::vector<LinearContact> contact_table_;
+  std::vector<std::uint8_t> has_contact_;
+  std::vector<ParallelBondModel> bond_table_;
+  std::vector<std::uint8_t> has_bond_;
+  int table_size_ = 0;
+  void grow_tables(int n);
+
+  Particles p_;
+  std::vector<double> inv_mass_, inv_inertia_;
+  std::vector<double> xr_, yr_, zr_;  // positions at the last neighbour build
+  std::vector<std::int64_t> index_of_id_;
+
+  // Half neighbour list (j > i), CSR; per-entry shear spring history and force output.
+  struct PairOut {
+    Vec3 f, ti, tj;  // force on i, torque on i, torque on j
+  };
+  std::vector<std::int32_t> nbr_start_, nbr_j_, rev_start_, rev_pair_;
+  std::vector<Vec3> pair_shear_;
+  std::vector<PairOut> pair_out_;
+
+  // Bonds.
+  struct Bonds {
+    std::vector<std::int32_t> i, j;  // current particle indices
+    std::vector<BondGeometry> geom;
+    std::vector<BondForces> forces;
+    std::vector<std::uint8_t> state;
+    std::vector<PairOut> out;
+  } bonds_;
+  std::vector<std::int32_t> bond_row_start_, bond_row_;
+  BondCounts bond_counts_;
+
+  // Walls: candidate entries per particle (CSR), shear history and load output per entry.
+  std::vector<Wall> walls_;
+  std::vector<Vec3> wall_offset_, wall_offset_ref_;
+  std::vector<BoundaryLoad> wall_load_;
+  std::vector<std::int32_t> wall_start_, wall_idx_;
+  std::vector<Vec3> wall_shear_;
+  std::vector<BoundaryLoad> wall_out_;
+
+  // Meshes: all triangles in one array; per particle, entries (particle, mesh) each with a range
+  // of candidate triangles and a few history slots (several contacts with one mesh can coexist
+  // in a concave corner).
+  static constexpr int kMeshSlots = 4;
+  struct MeshSlot {
+    Vec3 normal, shear;
+    std::uint8_t used = 0;
+  };
+  std::vector<TriangleMesh> meshes_;
+  std::vector<Vec3> mesh_offset_, mesh_offset_ref_;
+  std::vector<BoundaryLoad> mesh_load_;
+  std::vector<Triangle> tris_;
+  std::vector<std::int32_t> tri_mesh_;
+  std::vector<Vec3> tri_normal_;
+  std::vector<std::int32_t> mp_start_, mp_mesh_, mp_tri_begin_, mp_tri_end_, cand_tri_;
+  std::vector<MeshSlot> mp_slots_;  // kMeshSlots per mesh entry
+  std::vector<BoundaryLoad> mp_out_;
+
+  Vec3 gravity_;
+  double dt_ = 0;
+  double local_damping_ = 0;
+  double skin_user_ = 0, skin_ = 0;
+  int sort_interval_ = 20;
+  double time_ = 0;
+  std::int64_t step_ = 0;
+  std::size_t rebuilds_ = 0;
+  bool prepared_ = false;
+  std::size_t n_pair_contacts_ = 0, n_boundary_contacts_ = 0;
+};
+
+}  // namespace furrow::simlink
