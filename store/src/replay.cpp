@@ -42,6 +42,12 @@ ReplayResult replay_recording(RunStore& store, const std::string& input, ReplayO
   std::vector<std::uint8_t> buf(opts.chunk_bytes);
   std::vector<decoder::Frame> frames;
   std::vector<decoder::Sample> samples;
+  std::error_code ec;
+  if (input != "-") {
+    // A recording holds at most one sample per frame length of bytes.
+    const auto bytes = std::filesystem::file_size(input, ec);
+    if (!ec) samples.reserve(static_cast<std::size_t>(bytes / opts.layout.frame_length) + 16);
+  }
   for (;;) {
     const std::size_t n = std::fread(buf.data(), 1, buf.size(), f);
     if (n == 0) break;
