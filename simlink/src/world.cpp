@@ -558,9 +558,8 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
 
 // ---------------------------------------------------------------- forces
 
-void World::compute_forces() {
+void World::compute_forces(double dt, double kick_h) {
   const std::size_t n = p_.size();
-  const double dt = dt_;
   const int ts = table_size_;
   std::size_t pair_contacts = 0, boundary_contacts = 0;
   const double* X = p_.x.data(); const double* Y = p_.y.data(); const double* Z = p_.z.data();
@@ -761,6 +760,16 @@ void World::compute_forces() {
     }
     p_.fx[i] = f.x; p_.fy[i] = f.y; p_.fz[i] = f.z;
     p_.tx[i] = t.x; p_.ty[i] = t.y; p_.tz[i] = t.z;
+    // Second half kick of velocity Verlet, fused here to save a pass over the particles.
+    if (kick_h > 0 && !p_.fixed[i]) {
+      const double alpha = local_damping_, im = IM[i], ii = inv_inertia_[i];
+      p_.vx[i] += kick_h * im * damped(f.x, p_.vx[i], alpha);
+      p_.vy[i] += kick_h * im * damped(f.y, p_.vy[i], alpha);
+      p_.vz[i] += kick_h * im * damped(f.z, p_.vz[i], alpha);
+      p_.wx[i] += kick_h * ii * damped(t.x, p_.wx[i], alpha);
+      p_.wy[i] += kick_h * ii * damped(t.y, p_.wy[i], alpha);
+      p_.wz[i] += kick_h * ii * damped(t.z, p_.wz[i], alpha);
+    }
   }
   n_pair_contacts_ = pair_contacts;
   n_boundary_contacts_ = boundary_contacts;
@@ -790,19 +799,10 @@ void World::prepare() {
   mp_start_.clear();
   rebuild();
   rebuild_bond_rows();
-  compute_forces();
+  // The first evaluation sees the initial state: no motion has happened yet, so the shear
+  // springs and bonds get no increment (dt = 0).
+  compute_forces(0.0, 0.0);
   prepared_ = true;
-}
-
-double World::max_displacement2() const {
-  double m = 0;
-  const std::size_t n = p_.size();
-#pragma omp parallel for schedule(static) reduction(max : m) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = p_.x[i] - xr_[i], dy = p_.y[i] - yr_[i], dz = p_.z[i] - zr_[i];
-    m = std::max(m, dx * dx + dy * dy + dz * dz);
-  }
-  return m;
 }
 
 double World::boundary_displacement() const {
@@ -817,8 +817,9 @@ void World::step(std::int64_t count) {
   const std::size_t n = p_.size();
   const double dt = dt_, h = 0.5 * dt_, alpha = local_damping_;
   for (std::int64_t s = 0; s < count; ++s) {
-    // Half kick and drift (velocity Verlet).
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+    // Half kick and drift (velocity Verlet), and the largest move since the last list build.
+    double m2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : m2) if (n >= kParallelMin)
     for (std::size_t i = 0; i < n; ++i) {
       if (!p_.fixed[i]) {
         const double im = inv_mass_[i], ii = inv_inertia_[i];
@@ -832,25 +833,18 @@ void World::step(std::int64_t count) {
       p_.x[i] += dt * p_.vx[i];
       p_.y[i] += dt * p_.vy[i];
       p_.z[i] += dt * p_.vz[i];
+      const double dx = p_.x[i] - xr_[i], dy = p_.y[i] - yr_[i], dz = p_.z[i] - zr_[i];
+      m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
     }
     for (std::size_t w = 0; w < walls_.size(); ++w) wall_offset_[w] += dt * walls_[w].velocity;
     for (std::size_t k = 0; k < meshes_.size(); ++k) mesh_offset_[k] += dt * meshes_[k].velocity;
     ++step_;
     time_ = double(step_) * dt;  // no drift from summing dt
+    // Rebuild when a pair could have closed the skin: two spheres each moving half of it, or a
+    // sphere and a boundary moving together by that much.
     const double lim = 0.5 * skin_ - boundary_displacement();
-    if (lim <= 0 || max_displacement2() > lim * lim) rebuild();
-    compute_forces();
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (p_.fixed[i]) continue;
-      const double im = inv_mass_[i], ii = inv_inertia_[i];
-      p_.vx[i] += h * im * damped(p_.fx[i], p_.vx[i], alpha);
-      p_.vy[i] += h * im * damped(p_.fy[i], p_.vy[i], alpha);
-      p_.vz[i] += h * im * damped(p_.fz[i], p_.vz[i], alpha);
-      p_.wx[i] += h * ii * damped(p_.tx[i], p_.wx[i], alpha);
-      p_.wy[i] += h * ii * damped(p_.ty[i], p_.wy[i], alpha);
-      p_.wz[i] += h * ii * damped(p_.tz[i], p_.wz[i], alpha);
-    }
+    if (lim <= 0 || m2 > lim * lim) rebuild();
+    compute_forces(dt, h);
   }
 }
 

@@ -145,9 +145,10 @@ class World {
   void rebuild();
   void build_neighbours(const std::vector<std::int64_t>& perm_old);
   void apply_permutation(const std::vector<std::int32_t>& order);
-  void compute_forces();
+  // dt scales the incremental parts (shear springs, bonds) of this evaluation; kick_h > 0 also
+  // applies the closing half kick.
+  void compute_forces(double dt, double kick_h);
   void rebuild_bond_rows();
-  double max_displacement2() const;
   double boundary_displacement() const;
 
   std::vector<Material> materials_;

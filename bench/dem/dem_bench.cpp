@@ -1,0 +1,197 @@
+// DEM throughput benchmark: spheres (radii uniform 6-18 mm, 2760 kg/m^3, kn 4e5, ks 3.5e5 N/m,
+// friction 0.93) dropped into a 1 x 0.5 m bin (the footprint scales with N so the bed depth stays
+// the same), settled under gravity with dt = 1e-5 s; then particle-steps per second are measured
+// over a window, unbonded and (optionally) bonded, for each thread count asked.
+//
+//   furrow_dem_bench --n 40000 --settle-steps 30000 --steps 2000 --threads 1,2 [--bonded]
+//                    [--save-bed bed.h5] [--load-bed bed.h5] [--liggghts-data bed.data]
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "furrow/simlink/scene.hpp"
+#include "furrow/simlink/world.hpp"
+#include "furrow/store/h5.hpp"
+
+using namespace furrow::simlink;
+
+namespace {
+
+struct Args {
+  long n = 40000;
+  long settle_steps = 30000;
+  long steps = 2000;
+  std::vector<int> threads{1, 2};
+  bool bonded = false;
+  bool unbonded = true;
+  std::string save_bed, load_bed, liggghts_data;
+  double skin = 0;
+};
+
+struct Bin {
+  double lx, ly, lz;
+};
+Bin bin_for(long n) {
+  // 40 000 spheres -> 1 x 0.5 m; the footprint grows with N so the depth stays the same.
+  const double area = 0.5 * double(n) / 40000.0;
+  const double lx = std::sqrt(2 * area);
+  // The lattice (pitch 36 mm) needs this height; the bin walls are at least 1 m high.
+  const long per_layer = long(lx / 0.036) * long(0.5 * lx / 0.036);
+  const double h = 0.036 * double((n + per_layer - 1) / per_layer) + 0.04;
+  return {lx, 0.5 * lx, std::max(1.0, h)};
+}
+
+World make_world(const Args& a) {
+  World w;
+  const int soil = w.add_material({"soil", 2760});
+  const int steel = w.add_material({"steel", 7850});
+  LinearContact c;
+  c.contact_normal_stiffness_n_per_m = 4e5;
+  c.contact_shear_stiffness_n_per_m = 3.5e5;
+  c.friction = 0.93;
+  c.damping_ratio_normal = 0.8;
+  c.damping_ratio_shear = 0.6;
+  w.set_contact(soil, soil, c);
+  w.set_contact(soil, steel, c);
+  ParallelBondModel b;  // the paper's Table 1
+  b.radius_multiplier = 1.0;
+  b.normal_stiffness_pa_per_m = 1e6;
+  b.shear_stiffness_pa_per_m = 1e6;
+  b.normal_strength_pa = 1e6;
+  b.shear_strength_pa = 1e6;
+  w.set_bond_model(soil, soil, b);
+  w.set_gravity({0, 0, -9.81});
+  w.set_time_step(1e-5);
+  if (a.skin > 0) w.set_skin(a.skin);
+  const Bin bin = bin_for(a.n);
+  add_soil_bin(w, "bin", {0, 0, 0}, {bin.lx, bin.ly, bin.lz}, steel, true);
+  if (a.load_bed.empty()) {
+    BlockSpec blk;
+    blk.lo = {0, 0, 0};
+    blk.hi = {bin.lx, bin.ly, bin.lz};
+    blk.radius_min_m = 0.006;
+    blk.radius_max_m = 0.018;
+    blk.count = a.n;
+    blk.material = soil;
+    blk.seed = 2014;
+    add_block(w, blk);
+  } else {
+    // The particles come from the checkpoint; add the right number of placeholders first.
+    furrow::h5::File f(a.load_bed, furrow::h5::File::Mode::read_only);
+    const auto g = f.root().open_group("checkpoint");
+    const auto n = g.open_group("particles").read_int64("id").size();
+    for (std::size_t i = 0; i < n; ++i) w.add_sphere({{double(i), 0, 0}, {}, {}, 0.01, soil, false});
+    w.load_checkpoint(g);
+  }
+  return w;
+}
+
+double measure(World& w, long steps) {
+  const auto t0 = std::chrono::steady_clock::now();
+  w.step(steps);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return double(steps) * double(w.num_particles()) / s;
+}
+
+void write_liggghts_data(const World& w, const std::string& path) {
+  // LAMMPS/LIGGGHTS atom_style sphere: id type diameter density x y z
+  const auto& p = w.particles();
+  const Bin bin = bin_for(long(p.size()));
+  std::ofstream f(path);
+  f.precision(17);
+  f << "furrow settled bed\n\n" << p.size() << " atoms\n2 atom types\n\n";
+  f << "-0.05 " << bin.lx + 0.05 << " xlo xhi\n-0.05 " << bin.ly + 0.05 << " ylo yhi\n-0.05 " << bin.lz + 0.5
+    << " zlo zhi\n\nAtoms\n\n";
+  for (std::size_t i = 0; i < p.size(); ++i)
+    f << p.id[i] + 1 << " 1 " << 2 * p.radius[i] << " 2760 " << p.x[i] << ' ' << p.y[i] << ' ' << p.z[i] << '\n';
+  f << "\nVelocities\n\n";
+  for (std::size_t i = 0; i < p.size(); ++i)
+    f << p.id[i] + 1 << ' ' << p.vx[i] << ' ' << p.vy[i] << ' ' << p.vz[i] << ' ' << p.wx[i] << ' ' << p.wy[i] << ' '
+      << p.wz[i] << '\n';
+}
+
+std::vector<int> parse_list(const char* s) {
+  std::vector<int> out;
+  for (const char* p = s; *p;) {
+    out.push_back(std::atoi(p));
+    while (*p && *p != ',') ++p;
+    if (*p == ',') ++p;
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto next = [&]() -> const char* {
+      if (i + 1 >= argc) { std::fprintf(stderr, "%s needs a value\n", k.c_str()); std::exit(2); }
+      return argv[++i];
+    };
+    if (k == "--n") a.n = std::atol(next());
+    else if (k == "--settle-steps") a.settle_steps = std::atol(next());
+    else if (k == "--steps") a.steps = std::atol(next());
+    else if (k == "--threads") a.threads = parse_list(next());
+    else if (k == "--bonded") a.bonded = true;
+    else if (k == "--bonded-only") { a.bonded = true; a.unbonded = false; }
+    else if (k == "--save-bed") a.save_bed = next();
+    else if (k == "--load-bed") a.load_bed = next();
+    else if (k == "--liggghts-data") a.liggghts_data = next();
+    else if (k == "--skin") a.skin = std::atof(next());
+    else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
+  }
+  World w = make_world(a);
+  std::printf("particles %zu, bin %.3f x %.3f x %.3f m, dt %.3g s, stable limit %.3g s\n", w.num_particles(),
+              bin_for(a.n).lx, bin_for(a.n).ly, bin_for(a.n).lz, w.time_step(), w.stable_time_step());
+  if (a.settle_steps > 0) {
+    omp_set_num_threads(a.threads.empty() ? 2 : *std::max_element(a.threads.begin(), a.threads.end()));
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long done = 0; done < a.settle_steps;) {
+      const long chunk = std::min(a.settle_steps - done, 5000L);
+      w.step(chunk);
+      done += chunk;
+      std::printf("settle: %ld steps, t = %.3f s, KE = %.4g J, contacts %zu, rebuilds %zu, %.1f s wall\n", done,
+                  w.time(), w.kinetic_energy(), w.num_sphere_contacts(), w.neighbour_rebuilds(),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      std::fflush(stdout);
+    }
+  }
+  if (!a.save_bed.empty()) {
+    furrow::h5::File f(a.save_bed, furrow::h5::File::Mode::create_truncate);
+    w.save_checkpoint(f.root().create_group("checkpoint"));
+  }
+  if (!a.liggghts_data.empty()) write_liggghts_data(w, a.liggghts_data);
+  double zmax = 0;
+  for (double z : w.particles().z) zmax = std::max(zmax, z);
+  std::printf("bed: KE = %.4g J, contacts %zu (%.2f per sphere), top z = %.3f m\n", w.kinetic_energy(),
+              w.num_sphere_contacts(), 2.0 * double(w.num_sphere_contacts()) / double(w.num_particles()), zmax);
+  if (a.steps <= 0) return 0;
+  for (int t : a.threads) {
+    omp_set_num_threads(t);
+    if (a.unbonded) {
+      World u = w;  // same state for every thread count
+      const double rate = measure(u, a.steps);
+      std::printf("RESULT n=%zu bonded=0 threads=%d steps=%ld particle_steps_per_s=%.4g\n", u.num_particles(), t,
+                  a.steps, rate);
+    }
+    if (a.bonded) {
+      World b = w;
+      const auto made = b.bond_all_within(0.0005);
+      const double rate = measure(b, a.steps);
+      std::printf("RESULT n=%zu bonded=1 bonds=%zu threads=%d steps=%ld particle_steps_per_s=%.4g broken=%zu\n",
+                  b.num_particles(), made, t, a.steps, rate,
+                  b.bond_counts().broken_tensile + b.bond_counts().broken_shear);
+    }
+    std::fflush(stdout);
+  }
+  return 0;
+}

@@ -1,0 +1,144 @@
+// Parallel bond checks: axial stiffness (bond + contact in compression, bond alone in tension),
+// tensile and shear strength, twisting and bending stiffness from the bond's inertia.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "helpers.hpp"
+
+using namespace furrow::simlink;
+using namespace furrow::simlink::test;
+
+namespace {
+
+constexpr double R = 0.01, kn = 1e5, knb = 1e8, ksb = 5e7;
+
+ParallelBondModel bond_model(double sigma_c = 1e12, double tau_c = 1e12) {
+  ParallelBondModel b;
+  b.radius_multiplier = 0.8;
+  b.normal_stiffness_pa_per_m = knb;
+  b.shear_stiffness_pa_per_m = ksb;
+  b.normal_strength_pa = sigma_c;
+  b.shear_strength_pa = tau_c;
+  return b;
+}
+
+// Two touching spheres along x, both kinematic (fixed) so that the test drives the motion
+// exactly; sphere 1 moves with v1 and spins with w1, sphere 0 spins with w0.
+World bonded_pair(Vec3 v1, Vec3 w0, Vec3 w1, const ParallelBondModel& b) {
+  World w = one_material_world(contact(kn, 8e4, 0.5, 0, 0));
+  w.set_bond_model(0, 0, b);
+  w.add_sphere({{0, 0, 0}, {}, w0, R, 0, true});
+  w.add_sphere({{2 * R, 0, 0}, v1, w1, R, 0, true});
+  w.add_bond(0, 1);
+  w.set_time_step(1e-6);
+  return w;
+}
+
+double bond_area(const ParallelBondModel& b) { return kPi * std::pow(b.radius_multiplier * R, 2); }
+double bond_inertia(const ParallelBondModel& b) { return 0.25 * kPi * std::pow(b.radius_multiplier * R, 4); }
+
+}  // namespace
+
+TEST(ParallelBond, TensionIsBondAloneCompressionIsBondPlusContact) {
+  const auto b = bond_model();
+  const double kb = knb * bond_area(b), v = 0.01;
+  for (double sign : {+1.0, -1.0}) {
+    World w = bonded_pair({sign * v, 0, 0}, {}, {}, b);
+    w.step(1000);
+    const double u = w.position(1).x - 2 * R;  // stretch (> 0) or overlap (< 0)
+    const double fx = w.force(1).x;           // force on sphere 1
+    const double k_expect = sign > 0 ? kb : kb + kn;
+    // Tolerance 1e-3: the bond force is built from increments of the relative velocity at the
+    // step's start (a lag of at most one step in 1000) while the contact uses the overlap itself.
+    EXPECT_NEAR(-fx / u, k_expect, 1e-3 * k_expect) << (sign > 0 ? "tension" : "compression");
+    EXPECT_EQ(w.bond_counts().intact, 1u);
+  }
+}
+
+TEST(ParallelBond, BreaksInTensionAtStrengthTimesArea) {
+  const double sigma_c = 2e4;
+  const auto b = bond_model(sigma_c, 1e12);
+  const double area = bond_area(b), kb = knb * area, v = 0.01, dt = 1e-6;
+  World w = bonded_pair({v, 0, 0}, {}, {}, b);
+  double peak = 0;
+  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+    w.step();
+    if (w.bond_counts().intact == 1) peak = std::max(peak, -w.force(1).x);
+  }
+  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
+  EXPECT_EQ(w.bond_counts().broken_shear, 0u);
+  // The largest force carried is within one step's increment (kb v dt) of sigma_c x area.
+  EXPECT_LE(peak, sigma_c * area);
+  EXPECT_GE(peak, sigma_c * area - 1.01 * kb * v * dt);
+  // Once broken, nothing holds the pair (the spheres are apart: no contact either).
+  w.step();
+  EXPECT_EQ(w.force(1).x, 0.0);
+}
+
+TEST(ParallelBond, BreaksInShearAtStrengthTimesArea) {
+  const double tau_c = 1.5e4;
+  const auto b = bond_model(1e12, tau_c);
+  const double area = bond_area(b), v = 0.01;
+  World w = bonded_pair({0, v, 0}, {}, {}, b);
+  double peak = 0;
+  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+    w.step();
+    if (w.bond_counts().intact == 1) peak = std::max(peak, std::abs(w.force(1).y));
+  }
+  EXPECT_EQ(w.bond_counts().broken_shear, 1u);
+  EXPECT_EQ(w.bond_counts().broken_tensile, 0u);
+  // Within 0.5 % of tau_c x area: one step's increment plus the small tilt of the bond axis.
+  EXPECT_NEAR(peak, tau_c * area, 5e-3 * tau_c * area);
+}
+
+TEST(ParallelBond, TwistingStiffnessFromPolarInertia) {
+  // Spin the spheres in opposite senses about the bond axis: the contact point does not slide,
+  // so the only load is the twisting moment ks-bar J theta, theta = 2 w t.
+  const auto b = bond_model();
+  const double om = 0.5;
+  World w = bonded_pair({}, {-om, 0, 0}, {om, 0, 0}, b);
+  w.step(2000);
+  const double theta = 2 * om * w.time(), J = 2 * bond_inertia(b);
+  // Tolerance 1e-9: the moment is a sum of exact increments here (no geometry change).
+  EXPECT_NEAR(w.torque(1).x, -ksb * J * theta, 1e-9 * ksb * J * theta);
+  EXPECT_NEAR(w.torque(0).x, ksb * J * theta, 1e-9 * ksb * J * theta);
+  EXPECT_NEAR(norm(w.force(1)), 0.0, 1e-12);
+}
+
+TEST(ParallelBond, BendingStiffnessFromInertia) {
+  // Opposite spins about y: the contact points move together (no shear), the bond bends with
+  // relative rotation theta = 2 w t and carries kn-bar I theta.
+  const auto b = bond_model();
+  const double om = 0.5;
+  World w = bonded_pair({}, {0, -om, 0}, {0, om, 0}, b);
+  w.step(2000);
+  const double theta = 2 * om * w.time(), I = bond_inertia(b);
+  // Tolerance 1e-9: exact increments, as above.
+  EXPECT_NEAR(w.torque(1).y, -knb * I * theta, 1e-9 * knb * I * theta);
+  EXPECT_NEAR(w.torque(0).y, knb * I * theta, 1e-9 * knb * I * theta);
+  EXPECT_NEAR(norm(w.force(1)), 0.0, 1e-12);
+}
+
+TEST(ParallelBond, BendingBreaksAtRimStress) {
+  // Bending alone: the rim stress is M R / I, so the bond breaks (as tensile) when
+  // kn-bar I theta R / I = kn-bar R theta reaches sigma_c.
+  const double sigma_c = 3e4;
+  const auto b = bond_model(sigma_c, 1e12);
+  const double om = 0.5, rb = b.radius_multiplier * R;
+  World w = bonded_pair({}, {0, -om, 0}, {0, om, 0}, b);
+  while (w.bond_counts().intact == 1 && w.steps_done() < 1000000) w.step();
+  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
+  const double theta_break = sigma_c / (knb * rb);
+  // Within one step of rotation (2 w dt).
+  EXPECT_NEAR(2 * om * w.time(), theta_break, 2 * om * w.time_step() * 1.01);
+}
+
+TEST(ParallelBond, BondAllWithinGap) {
+  World w = one_material_world(contact(kn, 8e4, 0.5, 0, 0));
+  w.set_bond_model(0, 0, bond_model());
+  for (int i = 0; i < 5; ++i) w.add_sphere({{i * (2 * R + 1e-5), 0, 0}, {}, {}, R, 0, false});
+  w.add_sphere({{0, 0.5, 0}, {}, {}, R, 0, false});  // far away: no bond
+  EXPECT_EQ(w.bond_all_within(2e-5), 4u);
+  EXPECT_EQ(w.num_bonds(), 4u);
+}
