@@ -8,6 +8,7 @@
 #include "furrow/store/export.hpp"
 #include "furrow/store/h5.hpp"
 #include "furrow/store/replay.hpp"
+#include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace furrow;
@@ -158,6 +159,32 @@ TEST(RunStore, ExportCsvAndH5RoundTrip) {
   EXPECT_EQ(draft[123], samples[123].draft_n);
   EXPECT_EQ(sg.dims("force_n"), (std::vector<hsize_t>{samples.size(), 3}));
   EXPECT_EQ(nlohmann::json::parse(run.attr_string("calibration_json"))["name"], "hitch-sensors-default");
+
+  // Every dataset and attribute that docs/export-format.md lists is in the file.
+  std::istringstream doc(furrow::testing::doc_block("docs/export-format.md", "h5-layout"));
+  std::string group = "/";
+  int datasets = 0, attrs = 0;
+  while (std::getline(doc, line)) {
+    std::istringstream words(line);
+    std::string w;
+    words >> w;
+    if (w.rfind("/run/samples/", 0) == 0) {
+      EXPECT_TRUE(sg.exists(w.substr(13))) << w;
+      ++datasets;
+      continue;
+    }
+    if (w == "/" || w == "/run") group = w;  // lines that start with @ continue the group
+    const std::string& rest = line;
+    for (std::size_t at = rest.find('@'); at != std::string::npos; at = rest.find('@', at + 1)) {
+      std::size_t end = at + 1;
+      while (end < rest.size() && (std::isalnum(static_cast<unsigned char>(rest[end])) || rest[end] == '_')) ++end;
+      const std::string name = rest.substr(at + 1, end - at - 1);
+      EXPECT_TRUE(group == "/" ? f.root().has_attr(name) : run.has_attr(name)) << group << " @" << name;
+      ++attrs;
+    }
+  }
+  EXPECT_EQ(datasets, 6);
+  EXPECT_GE(attrs, 16);
 }
 
 TEST(RunStore, ReopenKeepsRuns) {
