@@ -8,3 +8,14 @@ target_link_libraries(furrow_simlink_tests PRIVATE furrow_simlink furrow_h5 GTes
 target_compile_definitions(furrow_simlink_tests PRIVATE
   FURROW_SIMLINK_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/../../simlink/scenes")
 gtest_discover_tests(furrow_simlink_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# End-to-end tests of `furrow dem run` (need the furrow binary).
+if(TARGET furrow)
+  add_executable(furrow_simlink_cli_tests test_cli.cpp)
+  target_link_libraries(furrow_simlink_cli_tests PRIVATE furrow_simlink GTest::gtest_main furrow_warnings)
+  target_compile_definitions(furrow_simlink_cli_tests PRIVATE
+    FURROW_EXE="$<TARGET_FILE:furrow>"
+    FURROW_SIMLINK_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/../../simlink/scenes")
+  add_dependencies(furrow_simlink_cli_tests furrow)
+  gtest_discover_tests(furrow_simlink_cli_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
+endif()
