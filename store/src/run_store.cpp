@@ -55,6 +55,24 @@ CREATE TABLE samples (
   PRIMARY KEY (run_id, seq)
 ) WITHOUT ROWID;
 )sql",
+      // v2: live logging. Where a run's bytes are in the raw journal, its tare window, and
+      // the link outages while it was open.
+      R"sql(
+ALTER TABLE runs ADD COLUMN journal_path TEXT;
+ALTER TABLE runs ADD COLUMN journal_start INTEGER;
+ALTER TABLE runs ADD COLUMN journal_end INTEGER;
+ALTER TABLE runs ADD COLUMN tare_window_s REAL;
+CREATE TABLE gaps (
+  id           INTEGER PRIMARY KEY,
+  run_id       INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+  started_at   TEXT NOT NULL,
+  ended_at     TEXT,
+  duration_s   REAL,
+  frames_lost  INTEGER NOT NULL DEFAULT 0,
+  reason       TEXT NOT NULL
+);
+CREATE INDEX gaps_by_run ON gaps (run_id);
+)sql",
   };
   return m;
 }
@@ -121,6 +139,73 @@ void RunStore::finish_run(std::int64_t run_id, const RunSummary& s, const std::s
   st.run();
 }
 
+void RunStore::delete_samples(std::int64_t run_id) {
+  auto st = db_.prepare("DELETE FROM samples WHERE run_id = ?1");
+  st.bind(1, run_id).run();
+}
+
+void RunStore::update_progress(std::int64_t run_id, const decoder::DecodeCounters& c, std::int64_t n) {
+  auto st = db_.prepare("UPDATE runs SET counters_json = ?2, sample_count = ?3 WHERE id = ?1");
+  st.bind(1, run_id).bind(2, std::string_view(c.to_json().dump())).bind(3, n).run();
+}
+
+void RunStore::set_journal(std::int64_t run_id, const JournalSpan& j) {
+  auto st = db_.prepare("UPDATE runs SET journal_path = ?2, journal_start = ?3, journal_end = ?4 WHERE id = ?1");
+  st.bind(1, run_id).bind(2, std::string_view(j.path)).bind(3, j.start);
+  if (j.end) st.bind(4, *j.end); else st.bind(4, std::nullopt);
+  st.run();
+}
+
+void RunStore::set_tare_window(std::int64_t run_id, double w) {
+  auto st = db_.prepare("UPDATE runs SET tare_window_s = ?2 WHERE id = ?1");
+  st.bind(1, run_id).bind(2, w).run();
+}
+
+void RunStore::set_config_json(std::int64_t run_id, const nlohmann::json& layout, const nlohmann::json& cal,
+                               const nlohmann::json& geom) {
+  auto st = db_.prepare("UPDATE runs SET layout_json = ?2, calibration_json = ?3, geometry_json = ?4 WHERE id = ?1");
+  st.bind(1, run_id).bind(2, std::string_view(layout.dump())).bind(3, std::string_view(cal.dump()))
+      .bind(4, std::string_view(geom.dump())).run();
+}
+
+void RunStore::set_state(std::int64_t run_id, const std::string& state) {
+  auto st = db_.prepare("UPDATE runs SET state = ?2 WHERE id = ?1");
+  st.bind(1, run_id).bind(2, std::string_view(state)).run();
+}
+
+std::int64_t RunStore::add_gap(std::int64_t run_id, const Gap& g) {
+  auto st = db_.prepare(
+      "INSERT INTO gaps (run_id, started_at, ended_at, duration_s, frames_lost, reason) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  st.bind(1, run_id).bind(2, std::string_view(g.started_at)).bind(3, std::string_view(g.ended_at))
+      .bind(4, g.duration_s).bind(5, g.frames_lost).bind(6, std::string_view(g.reason)).run();
+  return db_.last_insert_rowid();
+}
+
+std::vector<Gap> RunStore::gaps(std::int64_t run_id) {
+  auto st = db_.prepare(
+      "SELECT id, started_at, ifnull(ended_at, ''), ifnull(duration_s, 0), frames_lost, reason FROM gaps "
+      "WHERE run_id = ?1 ORDER BY id");
+  st.bind(1, run_id);
+  std::vector<Gap> out;
+  while (st.step())
+    out.push_back({st.column_int(0), st.column_text(1), st.column_text(2), st.column_double(3), st.column_int(4),
+                   st.column_text(5)});
+  return out;
+}
+
+std::vector<std::int64_t> RunStore::runs_in_state(const std::string& state) {
+  auto st = db_.prepare("SELECT id FROM runs WHERE state = ?1 ORDER BY id");
+  st.bind(1, std::string_view(state));
+  std::vector<std::int64_t> out;
+  while (st.step()) out.push_back(st.column_int(0));
+  return out;
+}
+
+nlohmann::json Gap::to_json() const {
+  return {{"id", id}, {"started_at", started_at}, {"ended_at", ended_at}, {"duration_s", duration_s},
+          {"frames_lost", frames_lost}, {"reason", reason}};
+}
+
 void RunStore::delete_run(std::int64_t run_id) {
   auto st = db_.prepare("DELETE FROM runs WHERE id = ?1");
   st.bind(1, run_id).run();
@@ -132,7 +217,7 @@ constexpr const char* kRunColumns =
     "speed_setpoint_mps, repeat_no, soil_moisture_pct, soil_porosity, soil_texture, notes, "
     "layout_json, calibration_json, geometry_json, ifnull(tare_zero_counts, '[0,0,0]'), "
     "counters_json, sample_count, ifnull(duration_s, 0), mean_draft_n, steady_start_s, "
-    "draft_stddev_n, draft_peak_to_peak_n";
+    "draft_stddev_n, draft_peak_to_peak_n, journal_path, journal_start, journal_end, tare_window_s";
 
 RunRow read_run(sql::Statement& st) {
   RunRow r;
@@ -160,6 +245,14 @@ RunRow read_run(sql::Statement& st) {
   r.summary.steady_start_s = st.column_opt_double(21);
   r.summary.draft_stddev_n = st.column_opt_double(22);
   r.summary.draft_peak_to_peak_n = st.column_opt_double(23);
+  if (!st.is_null(24)) {
+    JournalSpan j;
+    j.path = st.column_text(24);
+    j.start = st.column_int(25);
+    if (!st.is_null(26)) j.end = st.column_int(26);
+    r.journal = j;
+  }
+  r.tare_window_s = st.column_opt_double(27);
   return r;
 }
 }  // namespace
@@ -233,7 +326,11 @@ nlohmann::json RunRow::to_json() const {
           {"sample_count", summary.sample_count}, {"duration_s", summary.duration_s},
           {"mean_draft_n", opt(summary.mean_draft_n)}, {"steady_start_s", opt(summary.steady_start_s)},
           {"draft_stddev_n", opt(summary.draft_stddev_n)},
-          {"draft_peak_to_peak_n", opt(summary.draft_peak_to_peak_n)}};
+          {"draft_peak_to_peak_n", opt(summary.draft_peak_to_peak_n)},
+          {"tare_window_s", opt(tare_window_s)},
+          {"journal", journal ? nlohmann::json{{"path", journal->path}, {"start", journal->start},
+                                               {"end", journal->end ? nlohmann::json(*journal->end) : nlohmann::json(nullptr)}}
+                              : nlohmann::json(nullptr)}};
 }
 
 }  // namespace furrow::store

@@ -45,12 +45,31 @@ struct RunSummary {
   std::optional<double> draft_peak_to_peak_n;
 };
 
+// Where a live run's bytes are in the raw journal (offsets of whole records).
+struct JournalSpan {
+  std::string path;
+  std::int64_t start = 0;
+  std::optional<std::int64_t> end;  // absent while the run is open
+};
+
+// A link outage while a run was open.
+struct Gap {
+  std::int64_t id = 0;
+  std::string started_at, ended_at;
+  double duration_s = 0;
+  std::int64_t frames_lost = 0;
+  std::string reason;
+  nlohmann::json to_json() const;
+};
+
 struct RunRow {
   std::int64_t id = 0;
   std::string state;  // open, complete, interrupted
   std::string started_at, ended_at;
   RunInfo info;
   RunSummary summary;
+  std::optional<JournalSpan> journal;
+  std::optional<double> tare_window_s;
   nlohmann::json to_json() const;
 };
 
@@ -66,6 +85,19 @@ class RunStore {
   void append_samples(std::int64_t run_id, std::span<const decoder::Sample> samples);
   void finish_run(std::int64_t run_id, const RunSummary& summary, const std::string& state = "complete");
   void delete_run(std::int64_t run_id);
+  // Replaces a run's samples (redecode, crash recovery); call inside a transaction.
+  void delete_samples(std::int64_t run_id);
+  // While a run is being logged: its counters and sample count so far.
+  void update_progress(std::int64_t run_id, const decoder::DecodeCounters& counters, std::int64_t sample_count);
+  void set_journal(std::int64_t run_id, const JournalSpan& span);
+  void set_tare_window(std::int64_t run_id, double window_s);
+  // After a redecode with other files: what the samples were decoded with now.
+  void set_config_json(std::int64_t run_id, const nlohmann::json& layout, const nlohmann::json& calibration,
+                       const nlohmann::json& geometry);
+  void set_state(std::int64_t run_id, const std::string& state);
+  std::int64_t add_gap(std::int64_t run_id, const Gap& gap);
+  std::vector<Gap> gaps(std::int64_t run_id);
+  std::vector<std::int64_t> runs_in_state(const std::string& state);
 
   std::vector<RunRow> list_runs();
   std::optional<RunRow> get_run(std::int64_t run_id);

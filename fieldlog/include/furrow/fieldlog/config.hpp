@@ -1,0 +1,37 @@
+#pragma once
+// `furrow serve`'s configuration (docs/config.md). Unknown keys are errors naming the key.
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "furrow/daq/source.hpp"
+
+namespace furrow::fieldlog {
+
+struct ServeConfig {
+  std::string source;                  // a source URI; empty: no source (API and report only)
+  std::string database = "furrow.db";
+  std::string journal_dir = "journal";
+  std::string http_address = "127.0.0.1";
+  int http_port = 8080;
+  std::optional<std::string> token;    // required when http_address is not loopback
+  std::string layout, calibration, geometry;  // files; empty: built in
+  double default_depth_mm = 220;       // geometry used for the live view between runs
+  int commit_interval_ms = 500;        // samples reach SQLite at least this often
+  int journal_flush_interval_ms = 1000;
+  double live_max_rate_hz = 50;
+  double gap_threshold_s = 1.0;        // silence longer than this inside a run is a gap
+  daq::ReconnectPolicy reconnect;
+
+  static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
+  static ServeConfig load(const std::filesystem::path& path);
+  nlohmann::json to_json() const;
+  // Throws unless the settings are consistent (token for a non-loopback address, ranges).
+  void validate(const std::string& where) const;
+};
+
+bool is_loopback_address(const std::string& address);
+
+}  // namespace furrow::fieldlog

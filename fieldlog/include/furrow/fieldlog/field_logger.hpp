@@ -1,0 +1,129 @@
+#pragma once
+// The laptop beside the field: one source, the raw journal, the decoder pipeline, the run
+// store, and the live feed. Everything runs on one io_context thread; HTTP handlers call in
+// on that same thread.
+#include <chrono>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <nlohmann/json.hpp>
+
+#include "furrow/daq/journal.hpp"
+#include "furrow/daq/source.hpp"
+#include "furrow/decoder/frame_decoder.hpp"
+#include "furrow/decoder/sample.hpp"
+#include "furrow/fieldlog/config.hpp"
+#include "furrow/store/run_store.hpp"
+
+namespace furrow::fieldlog {
+
+// An error an API caller made: the HTTP layer turns it into a 4xx with this message.
+class RequestError : public Error {
+ public:
+  RequestError(int status, const std::string& what) : Error(what), status_(status) {}
+  int status() const { return status_; }
+
+ private:
+  int status_;
+};
+
+struct StartRunRequest {
+  double depth_setpoint_mm = 0;
+  double speed_setpoint_mps = 0;
+  int repeat = 1;
+  std::string name;
+  store::SoilNotes soil;
+  std::optional<double> tare_window_s;  // implement lifted for this long at the start
+  static StartRunRequest from_json(const nlohmann::json& j);  // throws RequestError(400)
+};
+
+struct LiveSample {
+  std::optional<std::int64_t> run_id;
+  decoder::Sample sample;
+  std::int64_t arrival_unix_us = 0;  // when the chunk that completed it arrived
+  std::string to_json() const;
+};
+
+class FieldLogger {
+ public:
+  FieldLogger(boost::asio::io_context& io, ServeConfig cfg);
+  ~FieldLogger();
+
+  // Recovers runs left open by a crash, opens a new journal, starts the source and timers.
+  void start();
+  void stop();
+
+  store::RunRow start_run(const StartRunRequest& req);
+  store::RunRow stop_run(std::int64_t run_id);
+  std::optional<std::int64_t> open_run() const { return run_ ? std::optional(run_->id) : std::nullopt; }
+  nlohmann::json status() const;
+  store::RunStore& store() { return store_; }
+  const ServeConfig& config() const { return cfg_; }
+
+  using LiveHandler = std::function<void(const LiveSample&)>;
+  int subscribe(LiveHandler h);
+  void unsubscribe(int id);
+
+  // Feeds bytes as if a source delivered them (used by the source callback; public for tests).
+  void on_chunk(std::span<const std::uint8_t> bytes, daq::Clock::time_point arrival);
+
+ private:
+  struct OpenRun {
+    std::int64_t id;
+    decoder::FrameDecoder decoder;
+    decoder::SampleBuilder builder;
+    std::vector<decoder::Sample> pending;   // decoded, not yet committed
+    std::int64_t committed = 0;
+    std::optional<daq::Clock::time_point> last_chunk_at;
+    bool link_dropped = false;              // the source went down since the last chunk
+  };
+
+  void on_status(const daq::SourceStatus& s);
+  void commit_pending();
+  void publish(const decoder::Sample& s, std::optional<std::int64_t> run_id, daq::Clock::time_point arrival);
+  void schedule_commit();
+  void schedule_flush();
+  void schedule_rates();
+  void recover_interrupted_runs();
+  void note_error(const std::string& where, const std::string& what);
+
+  boost::asio::io_context& io_;
+  ServeConfig cfg_;
+  decoder::FrameLayout layout_;
+  decoder::Calibration calibration_;
+  decoder::HitchGeometry geometry_;
+  store::RunStore store_;
+  std::unique_ptr<daq::JournalWriter> journal_;
+  std::unique_ptr<daq::Source> source_;
+  daq::SourceStatus source_status_;
+
+  decoder::FrameDecoder stream_decoder_;     // every byte, for the link counters
+  decoder::SampleBuilder stream_builder_;    // the live view between runs (no tare)
+  std::vector<decoder::Frame> frames_;
+  std::vector<decoder::Sample> samples_;
+  std::optional<OpenRun> run_;
+
+  boost::asio::steady_timer commit_timer_, flush_timer_, rate_timer_;
+  bool stopping_ = false;
+
+  // Rates over the last second.
+  std::uint64_t bytes_at_tick_ = 0, frames_at_tick_ = 0;
+  double bytes_per_s_ = 0, frames_per_s_ = 0;
+  std::optional<daq::Clock::time_point> last_byte_at_;
+
+  std::string journal_error_, store_error_;
+  std::vector<std::string> recovered_;
+
+  std::map<int, LiveHandler> subscribers_;
+  int next_subscriber_ = 1;
+  double last_live_t_ = -1e300;
+  std::optional<std::int64_t> last_live_run_;
+};
+
+}  // namespace furrow::fieldlog

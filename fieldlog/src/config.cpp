@@ -1,0 +1,73 @@
+#include "furrow/fieldlog/config.hpp"
+
+#include "furrow/common/json_file.hpp"
+
+namespace furrow::fieldlog {
+
+bool is_loopback_address(const std::string& a) {
+  return a == "localhost" || a == "::1" || a.rfind("127.", 0) == 0;
+}
+
+ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& where) {
+  const JsonObject o(j, where);
+  o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
+          "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect"});
+  ServeConfig c;
+  c.source = o.string_or("source", "");
+  c.database = o.string_or("database", c.database);
+  c.journal_dir = o.string_or("journal_dir", c.journal_dir);
+  if (auto h = o.optional_object("http")) {
+    h->only({"address", "port", "token"});
+    c.http_address = h->string_or("address", c.http_address);
+    c.http_port = static_cast<int>(h->integer_or("port", c.http_port));
+    if (h->has("token")) c.token = h->string("token");
+  }
+  c.layout = o.string_or("layout", "");
+  c.calibration = o.string_or("calibration", "");
+  c.geometry = o.string_or("geometry", "");
+  c.default_depth_mm = o.number_or("default_depth_mm", c.default_depth_mm);
+  c.commit_interval_ms = static_cast<int>(o.integer_or("commit_interval_ms", c.commit_interval_ms));
+  c.journal_flush_interval_ms = static_cast<int>(o.integer_or("journal_flush_interval_ms", c.journal_flush_interval_ms));
+  c.live_max_rate_hz = o.number_or("live_max_rate_hz", c.live_max_rate_hz);
+  c.gap_threshold_s = o.number_or("gap_threshold_s", c.gap_threshold_s);
+  if (auto r = o.optional_object("reconnect")) {
+    r->only({"initial_ms", "max_ms", "factor"});
+    c.reconnect.initial = std::chrono::milliseconds(r->integer_or("initial_ms", c.reconnect.initial.count()));
+    c.reconnect.max = std::chrono::milliseconds(r->integer_or("max_ms", c.reconnect.max.count()));
+    c.reconnect.factor = r->number_or("factor", c.reconnect.factor);
+  }
+  c.validate(where);
+  return c;
+}
+
+void ServeConfig::validate(const std::string& where) const {
+  auto bad = [&](const char* key, const std::string& what) { throw Error(where + ": field '" + key + "': " + what); };
+  if (http_port < 0 || http_port > 65535) bad("http.port", "must be 0..65535");
+  if (!is_loopback_address(http_address) && (!token || token->size() < 16))
+    bad("http.token", "binding to " + http_address +
+                          " (not loopback) needs a token of at least 16 characters, checked on every request");
+  if (commit_interval_ms < 10 || commit_interval_ms > 1000) bad("commit_interval_ms", "must be 10..1000");
+  if (journal_flush_interval_ms < 10 || journal_flush_interval_ms > 1000) bad("journal_flush_interval_ms", "must be 10..1000");
+  if (live_max_rate_hz <= 0 || live_max_rate_hz > 1000) bad("live_max_rate_hz", "must be in (0, 1000]");
+  if (gap_threshold_s <= 0) bad("gap_threshold_s", "must be positive");
+  if (reconnect.initial.count() <= 0 || reconnect.max < reconnect.initial || reconnect.factor < 1.0)
+    bad("reconnect", "needs 0 < initial_ms <= max_ms and factor >= 1");
+}
+
+ServeConfig ServeConfig::load(const std::filesystem::path& path) {
+  return from_json(read_json_file(path), path.string());
+}
+
+nlohmann::json ServeConfig::to_json() const {
+  nlohmann::json http = {{"address", http_address}, {"port", http_port}};
+  if (token) http["token"] = "(set)";
+  return {{"source", source}, {"database", database}, {"journal_dir", journal_dir}, {"http", http},
+          {"layout", layout}, {"calibration", calibration}, {"geometry", geometry},
+          {"default_depth_mm", default_depth_mm}, {"commit_interval_ms", commit_interval_ms},
+          {"journal_flush_interval_ms", journal_flush_interval_ms}, {"live_max_rate_hz", live_max_rate_hz},
+          {"gap_threshold_s", gap_threshold_s},
+          {"reconnect", {{"initial_ms", reconnect.initial.count()}, {"max_ms", reconnect.max.count()},
+                         {"factor", reconnect.factor}}}};
+}
+
+}  // namespace furrow::fieldlog

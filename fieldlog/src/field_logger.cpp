@@ -1,0 +1,386 @@
+#include "furrow/fieldlog/field_logger.hpp"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+
+#include "furrow/fieldlog/rebuild.hpp"
+
+namespace furrow::fieldlog {
+namespace {
+
+decoder::FrameLayout load_layout(const std::string& p) {
+  return p.empty() ? decoder::FrameLayout::builtin_default() : decoder::FrameLayout::load(p);
+}
+decoder::Calibration load_calibration(const std::string& p) {
+  return p.empty() ? decoder::Calibration::builtin_default() : decoder::Calibration::load(p);
+}
+decoder::HitchGeometry load_geometry(const std::string& p) {
+  return p.empty() ? decoder::HitchGeometry::builtin_default() : decoder::HitchGeometry::load(p);
+}
+decoder::Calibration without_tare(decoder::Calibration c) {
+  if (c.tare.mode == decoder::TareMode::window) c.tare.mode = decoder::TareMode::none;
+  return c;
+}
+std::int64_t unix_us(daq::Clock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::microseconds>(t.time_since_epoch()).count();
+}
+std::string iso(daq::Clock::time_point t) {
+  const std::time_t tt = daq::Clock::to_time_t(t);
+  std::tm tm{};
+  gmtime_r(&tt, &tm);
+  char buf[40];
+  const long ms = static_cast<long>(unix_us(t) / 1000 % 1000);
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03ldZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
+                tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+  return buf;
+}
+
+}  // namespace
+
+StartRunRequest StartRunRequest::from_json(const nlohmann::json& j) {
+  if (!j.is_object()) throw RequestError(400, "body: expected a JSON object");
+  static const char* allowed[] = {"depth_setpoint_mm", "speed_setpoint_mps", "repeat", "name", "notes",
+                                  "moisture_pct", "porosity", "texture", "tare_window_s"};
+  for (const auto& [k, v] : j.items()) {
+    bool ok = false;
+    for (const char* a : allowed) ok = ok || k == a;
+    if (!ok) throw RequestError(400, "body: unknown field '" + k + "'");
+  }
+  auto num = [&](const char* k, double lo, double hi) -> std::optional<double> {
+    if (!j.contains(k)) return std::nullopt;
+    if (!j[k].is_number()) throw RequestError(400, std::string("field '") + k + "': expected a number");
+    const double v = j[k].get<double>();
+    if (!(v >= lo && v <= hi))
+      throw RequestError(400, std::string("field '") + k + "': " + std::to_string(v) + " is outside [" +
+                                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  };
+  auto str = [&](const char* k) -> std::optional<std::string> {
+    if (!j.contains(k)) return std::nullopt;
+    if (!j[k].is_string()) throw RequestError(400, std::string("field '") + k + "': expected a string");
+    return j[k].get<std::string>();
+  };
+  StartRunRequest r;
+  const auto depth = num("depth_setpoint_mm", 1, 2000);
+  const auto speed = num("speed_setpoint_mps", 0.01, 20);
+  if (!depth) throw RequestError(400, "field 'depth_setpoint_mm': missing");
+  if (!speed) throw RequestError(400, "field 'speed_setpoint_mps': missing");
+  r.depth_setpoint_mm = *depth;
+  r.speed_setpoint_mps = *speed;
+  r.repeat = static_cast<int>(num("repeat", 1, 1000).value_or(1));
+  r.name = str("name").value_or("");
+  r.soil.notes = str("notes");
+  r.soil.moisture_pct = num("moisture_pct", 0, 100);
+  r.soil.porosity = num("porosity", 0, 1);
+  r.soil.texture = str("texture");
+  r.tare_window_s = num("tare_window_s", 0.01, 600);
+  return r;
+}
+
+std::string LiveSample::to_json() const {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "{\"run_id\":%s,\"seq\":%llu,\"t_s\":%.4f,\"force_n\":[%.2f,%.2f,%.2f],\"draft_n\":%.2f,"
+                "\"vertical_n\":%.2f,\"arrival_unix_us\":%lld}",
+                run_id ? std::to_string(*run_id).c_str() : "null", static_cast<unsigned long long>(sample.seq),
+                sample.t_s, sample.force_n[0], sample.force_n[1], sample.force_n[2], sample.draft_n, sample.vertical_n,
+                static_cast<long long>(arrival_unix_us));
+  return buf;
+}
+
+FieldLogger::FieldLogger(boost::asio::io_context& io, ServeConfig cfg)
+    : io_(io), cfg_(std::move(cfg)), layout_(load_layout(cfg_.layout)), calibration_(load_calibration(cfg_.calibration)),
+      geometry_(load_geometry(cfg_.geometry)), store_(cfg_.database), stream_decoder_(layout_),
+      stream_builder_(without_tare(calibration_), geometry_.links_at(cfg_.default_depth_mm)), commit_timer_(io),
+      flush_timer_(io), rate_timer_(io) {
+  calibration_.check_channel_count(layout_.channels.size(),
+                                   cfg_.calibration.empty() ? "built-in calibration" : cfg_.calibration);
+}
+
+FieldLogger::~FieldLogger() { stop(); }
+
+void FieldLogger::note_error(const std::string& where, const std::string& what) {
+  std::fprintf(stderr, "furrow serve: %s: %s\n", where.c_str(), what.c_str());
+}
+
+void FieldLogger::recover_interrupted_runs() {
+  for (const auto id : store_.runs_in_state("open")) {
+    try {
+      const auto r = rebuild_run_from_journal(store_, id, {}, std::string("interrupted"));
+      recovered_.push_back("run " + std::to_string(id) + ": interrupted, " + std::to_string(r.samples) +
+                           " samples rebuilt from the journal");
+    } catch (const Error& e) {
+      store_.set_state(id, "interrupted");
+      recovered_.push_back("run " + std::to_string(id) + ": interrupted, not rebuilt: " + e.what());
+    }
+    std::fprintf(stderr, "furrow serve: %s\n", recovered_.back().c_str());
+  }
+}
+
+void FieldLogger::start() {
+  recover_interrupted_runs();
+  std::filesystem::create_directories(cfg_.journal_dir);
+  char name[96];
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  std::snprintf(name, sizeof name, "journal-%04d%02d%02dT%02d%02d%02dZ-%d.frj", tm.tm_year + 1900, tm.tm_mon + 1,
+                tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(getpid()));
+  journal_ = std::make_unique<daq::JournalWriter>(std::filesystem::absolute(std::filesystem::path(cfg_.journal_dir) / name));
+  if (!cfg_.source.empty()) {
+    source_ = daq::make_source(io_, cfg_.source, cfg_.reconnect);
+    source_status_ = source_->status();
+    source_->start([this](std::span<const std::uint8_t> b, daq::Clock::time_point t) { on_chunk(b, t); },
+                   [this](const daq::SourceStatus& s) { on_status(s); });
+  }
+  schedule_commit();
+  schedule_flush();
+  schedule_rates();
+}
+
+void FieldLogger::stop() {
+  if (stopping_) return;
+  stopping_ = true;
+  if (source_) source_->stop();
+  commit_timer_.cancel();
+  flush_timer_.cancel();
+  rate_timer_.cancel();
+  if (run_) {
+    // A clean shutdown with a run open: keep what arrived, and leave the run open so the next
+    // start treats it like any interrupted run.
+    try { commit_pending(); } catch (...) {}
+  }
+  if (journal_) {
+    try { journal_->flush(); } catch (const Error& e) { note_error("journal", e.what()); }
+  }
+}
+
+void FieldLogger::on_status(const daq::SourceStatus& s) {
+  const bool was_up = source_status_.state == daq::LinkState::up;
+  source_status_ = s;
+  if (s.state != daq::LinkState::up && was_up) {
+    note_error(s.uri, std::string("link ") + daq::link_state_name(s.state) + (s.last_error.empty() ? "" : ": " + s.last_error));
+    if (run_) run_->link_dropped = true;
+  }
+}
+
+void FieldLogger::on_chunk(std::span<const std::uint8_t> bytes, daq::Clock::time_point arrival) {
+  last_byte_at_ = arrival;
+  if (journal_) {
+    try {
+      journal_->append(unix_us(arrival), bytes);
+      journal_error_.clear();
+    } catch (const Error& e) {
+      if (journal_error_.empty()) note_error("journal", e.what());
+      journal_error_ = e.what();
+    }
+  }
+  frames_.clear();
+  stream_decoder_.feed(bytes, frames_);
+  if (!run_) {
+    samples_.clear();
+    for (const auto& f : frames_) stream_builder_.push(f, samples_);
+    for (const auto& s : samples_) publish(s, std::nullopt, arrival);
+    return;
+  }
+  OpenRun& r = *run_;
+  const bool gap = r.last_chunk_at &&
+                   (r.link_dropped || std::chrono::duration<double>(arrival - *r.last_chunk_at).count() > cfg_.gap_threshold_s);
+  const auto lost_before = r.decoder.counters().frames_lost;
+  frames_.clear();
+  r.decoder.feed(bytes, frames_);
+  const std::size_t first_new = r.pending.size();
+  for (const auto& f : frames_) r.builder.push(f, r.pending);
+  if (gap) {
+    store::Gap g;
+    g.started_at = iso(*r.last_chunk_at);
+    g.ended_at = iso(arrival);
+    g.duration_s = std::chrono::duration<double>(arrival - *r.last_chunk_at).count();
+    g.frames_lost = static_cast<std::int64_t>(r.decoder.counters().frames_lost - lost_before);
+    g.reason = r.link_dropped ? "link down: " + source_status_.last_error : "no bytes received";
+    try {
+      store_.add_gap(r.id, g);
+    } catch (const Error& e) {
+      store_error_ = e.what();
+    }
+    r.link_dropped = false;
+  }
+  r.last_chunk_at = arrival;
+  for (std::size_t i = first_new; i < r.pending.size(); ++i) publish(r.pending[i], r.id, arrival);
+}
+
+void FieldLogger::publish(const decoder::Sample& s, std::optional<std::int64_t> run_id, daq::Clock::time_point arrival) {
+  if (run_id != last_live_run_) {
+    last_live_run_ = run_id;
+    last_live_t_ = -1e300;
+  }
+  // Decimate by sample time to at most live_max_rate_hz events per second.
+  if (s.t_s - last_live_t_ < 1.0 / cfg_.live_max_rate_hz - 1e-6) return;
+  last_live_t_ = s.t_s;
+  if (subscribers_.empty()) return;
+  const LiveSample ls{run_id, s, unix_us(arrival)};
+  for (auto it = subscribers_.begin(); it != subscribers_.end();) {
+    auto next = std::next(it);  // a handler may unsubscribe itself
+    it->second(ls);
+    it = next;
+  }
+}
+
+int FieldLogger::subscribe(LiveHandler h) {
+  const int id = next_subscriber_++;
+  subscribers_[id] = std::move(h);
+  return id;
+}
+void FieldLogger::unsubscribe(int id) { subscribers_.erase(id); }
+
+void FieldLogger::commit_pending() {
+  if (!run_ || run_->pending.empty()) return;
+  try {
+    sql::Transaction tx(store_.db());
+    store_.append_samples(run_->id, run_->pending);
+    store_.update_progress(run_->id, run_->decoder.counters(),
+                           run_->committed + static_cast<std::int64_t>(run_->pending.size()));
+    tx.commit();
+    run_->committed += static_cast<std::int64_t>(run_->pending.size());
+    run_->pending.clear();
+    store_error_.clear();
+  } catch (const Error& e) {
+    // The samples stay pending (and are in the journal); the next tick tries again.
+    if (store_error_.empty()) note_error("store", e.what());
+    store_error_ = e.what();
+  }
+}
+
+void FieldLogger::schedule_commit() {
+  commit_timer_.expires_after(std::chrono::milliseconds(cfg_.commit_interval_ms));
+  commit_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || stopping_) return;
+    commit_pending();
+    schedule_commit();
+  });
+}
+
+void FieldLogger::schedule_flush() {
+  flush_timer_.expires_after(std::chrono::milliseconds(cfg_.journal_flush_interval_ms));
+  flush_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || stopping_) return;
+    if (journal_) {
+      try {
+        journal_->flush();
+      } catch (const Error& e) {
+        if (journal_error_.empty()) note_error("journal", e.what());
+        journal_error_ = e.what();
+      }
+    }
+    schedule_flush();
+  });
+}
+
+void FieldLogger::schedule_rates() {
+  rate_timer_.expires_after(std::chrono::seconds(1));
+  rate_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec || stopping_) return;
+    const auto& c = stream_decoder_.counters();
+    bytes_per_s_ = static_cast<double>(c.bytes_in - bytes_at_tick_);
+    frames_per_s_ = static_cast<double>(c.good_frames - frames_at_tick_);
+    bytes_at_tick_ = c.bytes_in;
+    frames_at_tick_ = c.good_frames;
+    schedule_rates();
+  });
+}
+
+store::RunRow FieldLogger::start_run(const StartRunRequest& req) {
+  if (run_) throw RequestError(409, "run " + std::to_string(run_->id) + " is open; stop it first");
+  store::RunInfo info;
+  char name[64];
+  std::snprintf(name, sizeof name, "%.0f mm #%d", req.depth_setpoint_mm, req.repeat);
+  info.name = req.name.empty() ? name : req.name;
+  info.source = cfg_.source.empty() ? "none" : cfg_.source;
+  info.depth_setpoint_mm = req.depth_setpoint_mm;
+  info.speed_setpoint_mps = req.speed_setpoint_mps;
+  info.repeat = req.repeat;
+  info.soil = req.soil;
+  info.layout = layout_.to_json();
+  info.calibration = calibration_.to_json();
+  info.geometry = geometry_.to_json();
+  auto cal = calibration_;
+  if (req.tare_window_s) {
+    cal.tare.mode = decoder::TareMode::window;
+    cal.tare.window_s = *req.tare_window_s;
+  }
+  std::int64_t id = 0;
+  {
+    sql::Transaction tx(store_.db());
+    id = store_.create_run(info, "open");
+    if (journal_) store_.set_journal(id, {journal_->path().string(), static_cast<std::int64_t>(journal_->size()), std::nullopt});
+    if (req.tare_window_s) store_.set_tare_window(id, *req.tare_window_s);
+    tx.commit();
+  }
+  run_.emplace(OpenRun{id, decoder::FrameDecoder(layout_), decoder::SampleBuilder(cal, geometry_.links_at(req.depth_setpoint_mm)),
+                       {}, 0, std::nullopt, false});
+  return *store_.get_run(id);
+}
+
+store::RunRow FieldLogger::stop_run(std::int64_t id) {
+  if (!run_ || run_->id != id) {
+    if (!store_.get_run(id)) throw RequestError(404, "no run with id " + std::to_string(id));
+    throw RequestError(409, "run " + std::to_string(id) + " is not open");
+  }
+  OpenRun& r = *run_;
+  std::vector<decoder::Frame> tail;
+  r.decoder.finish(tail);
+  for (const auto& f : tail) r.builder.push(f, r.pending);
+  r.builder.finish(r.pending);
+  if (r.link_dropped && r.last_chunk_at) {
+    store::Gap g;
+    g.started_at = iso(*r.last_chunk_at);
+    g.ended_at = iso(daq::Clock::now());
+    g.duration_s = std::chrono::duration<double>(daq::Clock::now() - *r.last_chunk_at).count();
+    g.reason = "link down at stop: " + source_status_.last_error;
+    store_.add_gap(id, g);
+  }
+  commit_pending();
+  if (!r.pending.empty()) throw RequestError(503, "run " + std::to_string(id) + ": cannot store samples: " + store_error_);
+  if (journal_) {
+    try { journal_->flush(); } catch (const Error& e) { journal_error_ = e.what(); }
+  }
+  const auto samples = store_.samples(id);
+  const auto summary = store::summarise(samples, r.decoder.counters(), r.builder.zero_counts());
+  {
+    sql::Transaction tx(store_.db());
+    store_.finish_run(id, summary, "complete");
+    if (journal_) store_.set_journal(id, {journal_->path().string(), store_.get_run(id)->journal->start,
+                                          static_cast<std::int64_t>(journal_->size())});
+    tx.commit();
+  }
+  run_.reset();
+  return *store_.get_run(id);
+}
+
+nlohmann::json FieldLogger::status() const {
+  nlohmann::json run = nullptr;
+  if (run_) {
+    const auto& c = run_->decoder.counters();
+    run = {{"id", run_->id}, {"samples", run_->committed + static_cast<std::int64_t>(run_->pending.size())},
+           {"committed", run_->committed}, {"tare_done", run_->builder.tare_done()}, {"counters", c.to_json()}};
+  }
+  nlohmann::json link = source_ ? source_status_.to_json() : nlohmann::json{{"uri", nullptr}, {"state", "none"}};
+  double silent = -1;
+  if (last_byte_at_) silent = std::chrono::duration<double>(daq::Clock::now() - *last_byte_at_).count();
+  return {{"link", link},
+          {"bytes_per_s", bytes_per_s_},
+          {"frames_per_s", frames_per_s_},
+          {"silent_for_s", last_byte_at_ ? nlohmann::json(silent) : nlohmann::json(nullptr)},
+          {"counters", stream_decoder_.counters().to_json()},
+          {"open_run", run},
+          {"journal", {{"path", journal_ ? journal_->path().string() : ""}, {"bytes", journal_ ? journal_->size() : 0},
+                       {"error", journal_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(journal_error_)}}},
+          {"store", {{"path", cfg_.database}, {"error", store_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(store_error_)}}},
+          {"recovered", recovered_}};
+}
+
+}  // namespace furrow::fieldlog
