@@ -4,7 +4,8 @@
 // over a window, unbonded and (optionally) bonded, for each thread count asked.
 //
 //   furrow_dem_bench --n 40000 --settle-steps 30000 --steps 2000 --threads 1,2 [--bonded]
-//                    [--save-bed bed.h5] [--load-bed bed.h5] [--liggghts-data bed.data]
+//                    [--save-bed bed.h5] [--load-bed bed.h5 [--bed-tiles 2 | --bed-crop 2]]
+//                    [--liggghts-data bed.data]
 #include <omp.h>
 
 #include <chrono>
@@ -33,6 +34,7 @@ struct Args {
   bool unbonded = true;
   std::string save_bed, load_bed, liggghts_data;
   double skin = 0;
+  int tiles = 1, crop = 1;
 };
 
 struct Bin {
@@ -46,6 +48,37 @@ Bin bin_for(long n) {
   const long per_layer = long(lx / 0.036) * long(0.5 * lx / 0.036);
   const double h = 0.036 * double((n + per_layer - 1) / per_layer) + 0.04;
   return {lx, 0.5 * lx, std::max(1.0, h)};
+}
+
+// A settled bed saved by --save-bed (a checkpoint), imported as plain spheres (contact history
+// is not needed to time the stepping). --bed-tiles 2 lays 2 x 2 copies side by side (4 N spheres
+// on a 4x footprint); --bed-crop 2 keeps the quarter x < Lx/2, y < Ly/2 (N/4 spheres).
+std::vector<SphereSpec> bed;
+Bin bed_bin{0, 0, 0};
+
+void load_bed(const Args& a, int tiles, int crop) {
+  furrow::h5::File f(a.load_bed, furrow::h5::File::Mode::read_only);
+  const auto g = f.root().open_group("checkpoint").open_group("particles");
+  const auto id = g.read_int64("id");
+  const auto x = g.read_doubles("x"), y = g.read_doubles("y"), z = g.read_doubles("z");
+  const auto vx = g.read_doubles("vx"), vy = g.read_doubles("vy"), vz = g.read_doubles("vz");
+  const auto wx = g.read_doubles("wx"), wy = g.read_doubles("wy"), wz = g.read_doubles("wz");
+  const auto r = g.read_doubles("radius");
+  const Bin b0 = bin_for(long(id.size()));
+  std::vector<std::size_t> order(id.size());
+  for (std::size_t i = 0; i < id.size(); ++i) order[id[i]] = i;  // by id: independent of the sort
+  for (int tx = 0; tx < tiles; ++tx)
+    for (int ty = 0; ty < tiles; ++ty)
+      for (std::size_t k : order) {
+        if (crop > 1 && (x[k] > b0.lx / crop || y[k] > b0.ly / crop)) continue;
+        SphereSpec s;
+        s.position = {x[k] + tx * b0.lx, y[k] + ty * b0.ly, z[k]};
+        s.velocity = {vx[k], vy[k], vz[k]};
+        s.angular_velocity = {wx[k], wy[k], wz[k]};
+        s.radius = r[k];
+        bed.push_back(s);
+      }
+  bed_bin = {b0.lx * tiles / crop, b0.ly * tiles / crop, b0.lz};
 }
 
 World make_world(const Args& a) {
@@ -70,7 +103,7 @@ World make_world(const Args& a) {
   w.set_gravity({0, 0, -9.81});
   w.set_time_step(1e-5);
   if (a.skin > 0) w.set_skin(a.skin);
-  const Bin bin = bin_for(a.n);
+  const Bin bin = a.load_bed.empty() ? bin_for(a.n) : bed_bin;
   add_soil_bin(w, "bin", {0, 0, 0}, {bin.lx, bin.ly, bin.lz}, steel, true);
   if (a.load_bed.empty()) {
     BlockSpec blk;
@@ -83,12 +116,7 @@ World make_world(const Args& a) {
     blk.seed = 2014;
     add_block(w, blk);
   } else {
-    // The particles come from the checkpoint; add the right number of placeholders first.
-    furrow::h5::File f(a.load_bed, furrow::h5::File::Mode::read_only);
-    const auto g = f.root().open_group("checkpoint");
-    const auto n = g.open_group("particles").read_int64("id").size();
-    for (std::size_t i = 0; i < n; ++i) w.add_sphere({{double(i), 0, 0}, {}, {}, 0.01, soil, false});
-    w.load_checkpoint(g);
+    for (const auto& s : bed) w.add_sphere(s);
   }
   return w;
 }
@@ -100,10 +128,9 @@ double measure(World& w, long steps) {
   return double(steps) * double(w.num_particles()) / s;
 }
 
-void write_liggghts_data(const World& w, const std::string& path) {
+void write_liggghts_data(const World& w, const Bin& bin, const std::string& path) {
   // LAMMPS/LIGGGHTS atom_style sphere: id type diameter density x y z
   const auto& p = w.particles();
-  const Bin bin = bin_for(long(p.size()));
   std::ofstream f(path);
   f.precision(17);
   f << "furrow settled bed\n\n" << p.size() << " atoms\n2 atom types\n\n";
@@ -147,11 +174,16 @@ int main(int argc, char** argv) {
     else if (k == "--load-bed") a.load_bed = next();
     else if (k == "--liggghts-data") a.liggghts_data = next();
     else if (k == "--skin") a.skin = std::atof(next());
+    else if (k == "--bed-tiles") a.tiles = std::atoi(next());
+    else if (k == "--bed-crop") a.crop = std::atoi(next());
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
+  if (!a.load_bed.empty()) load_bed(a, std::max(1, a.tiles), std::max(1, a.crop));
   World w = make_world(a);
+  const Bin bin = a.load_bed.empty() ? bin_for(a.n) : bed_bin;
   std::printf("particles %zu, bin %.3f x %.3f x %.3f m, dt %.3g s, stable limit %.3g s\n", w.num_particles(),
-              bin_for(a.n).lx, bin_for(a.n).ly, bin_for(a.n).lz, w.time_step(), w.stable_time_step());
+              bin.lx, bin.ly, bin.lz, w.time_step(), w.stable_time_step());
+  std::printf("BIN lx=%.17g ly=%.17g lz=%.17g skin=%.17g\n", bin.lx, bin.ly, bin.lz, 0.2 * 0.006);
   if (a.settle_steps > 0) {
     omp_set_num_threads(a.threads.empty() ? 2 : *std::max_element(a.threads.begin(), a.threads.end()));
     const auto t0 = std::chrono::steady_clock::now();
@@ -169,7 +201,7 @@ int main(int argc, char** argv) {
     furrow::h5::File f(a.save_bed, furrow::h5::File::Mode::create_truncate);
     w.save_checkpoint(f.root().create_group("checkpoint"));
   }
-  if (!a.liggghts_data.empty()) write_liggghts_data(w, a.liggghts_data);
+  if (!a.liggghts_data.empty()) write_liggghts_data(w, bin, a.liggghts_data);
   double zmax = 0;
   for (double z : w.particles().z) zmax = std::max(zmax, z);
   std::printf("bed: KE = %.4g J, contacts %zu (%.2f per sphere), top z = %.3f m\n", w.kinetic_energy(),
