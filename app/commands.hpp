@@ -9,5 +9,9 @@ void register_replay(CLI::App& app);
 void register_import_csv(CLI::App& app);
 void register_runs(CLI::App& app);
 void register_export(CLI::App& app);
+void register_serve(CLI::App& app);
+void register_run(CLI::App& app);
+void register_tail(CLI::App& app);
+void register_redecode(CLI::App& app);
 void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
 }  // namespace furrow::app

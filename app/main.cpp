@@ -13,6 +13,10 @@ int main(int argc, char** argv) {
   furrow::app::register_import_csv(app);
   furrow::app::register_runs(app);
   furrow::app::register_export(app);
+  furrow::app::register_serve(app);
+  furrow::app::register_run(app);
+  furrow::app::register_tail(app);
+  furrow::app::register_redecode(app);
   furrow::app::register_dem(app);
   try {
     app.parse(argc, argv);

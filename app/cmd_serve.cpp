@@ -1,0 +1,64 @@
+// furrow serve: the field-logging daemon (source, journal, decoder, store, HTTP API).
+#include <cstdio>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+
+#include "commands.hpp"
+#include "furrow/fieldlog/field_logger.hpp"
+#include "furrow/web/http_server.hpp"
+#include "furrow/web/logger_api.hpp"
+
+namespace furrow::app {
+
+void register_serve(CLI::App& app) {
+  auto* cmd = app.add_subcommand("serve", "Run the field-logging daemon with its HTTP API");
+  struct Args {
+    std::string config, source, db, journal_dir, address, token, layout, calibration, geometry;
+    int port = -1;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--config", a->config, "JSON config file (docs/config.md); flags override it");
+  cmd->add_option("--source", a->source, "serial:///dev/ttyUSB0?baud=115200, tcp://h:p, tcp-listen://127.0.0.1:p, udp://127.0.0.1:p, file://PATH?rate=realtime|max");
+  cmd->add_option("--db", a->db, "SQLite database");
+  cmd->add_option("--journal-dir", a->journal_dir, "Where raw journals go");
+  cmd->add_option("--address", a->address, "HTTP address (default 127.0.0.1)");
+  cmd->add_option("--port", a->port, "HTTP port (default 8080; 0 picks a free one)");
+  cmd->add_option("--token", a->token, "Bearer token, required when not on loopback");
+  cmd->add_option("--layout", a->layout, "Frame layout JSON");
+  cmd->add_option("--calibration", a->calibration, "Calibration JSON");
+  cmd->add_option("--geometry", a->geometry, "Hitch geometry JSON");
+  cmd->callback([a] {
+    fieldlog::ServeConfig cfg = a->config.empty() ? fieldlog::ServeConfig{} : fieldlog::ServeConfig::load(a->config);
+    if (!a->source.empty()) cfg.source = a->source;
+    if (!a->db.empty()) cfg.database = a->db;
+    if (!a->journal_dir.empty()) cfg.journal_dir = a->journal_dir;
+    if (!a->address.empty()) cfg.http_address = a->address;
+    if (a->port >= 0) cfg.http_port = a->port;
+    if (!a->token.empty()) cfg.token = a->token;
+    if (!a->layout.empty()) cfg.layout = a->layout;
+    if (!a->calibration.empty()) cfg.calibration = a->calibration;
+    if (!a->geometry.empty()) cfg.geometry = a->geometry;
+    cfg.validate(a->config.empty() ? "command line" : a->config);
+
+    boost::asio::io_context io;
+    fieldlog::FieldLogger logger(io, cfg);
+    logger.start();
+    web::Router router;
+    web::add_logger_routes(router, logger);
+    web::HttpServer server(io, cfg.http_address, static_cast<unsigned short>(cfg.http_port), router, cfg.token);
+    std::printf("furrow serve: listening on %s (source %s, database %s)\n", server.url().c_str(),
+                cfg.source.empty() ? "none" : cfg.source.c_str(), cfg.database.c_str());
+    std::fflush(stdout);
+    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](const boost::system::error_code&, int) {
+      std::fprintf(stderr, "furrow serve: stopping\n");
+      server.stop();
+      logger.stop();
+      io.stop();
+    });
+    io.run();
+  });
+}
+
+}  // namespace furrow::app

@@ -1,0 +1,110 @@
+#pragma once
+// A small HTTP/1.1 server on Boost.Beast (1.74): a router of exact and {param} paths, JSON
+// errors, request size and time limits, an optional bearer token, and Server-Sent Events.
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/http/verb.hpp>
+#include <nlohmann/json.hpp>
+
+namespace furrow::web {
+
+namespace http = boost::beast::http;
+
+struct Request {
+  http::verb method = http::verb::get;
+  std::string target;                           // as received
+  std::string path;                             // decoded, without the query
+  std::map<std::string, std::string> query;
+  std::map<std::string, std::string> params;    // from {name} segments
+  std::string body;
+  std::string header(const std::string& name) const;
+  std::map<std::string, std::string> headers;   // lower-case names
+  nlohmann::json json_body() const;             // throws HttpError(400)
+};
+
+struct Response {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+  static Response json(const nlohmann::json& j, int status = 200);
+  static Response error(int status, const std::string& message);
+  static Response text(std::string body, std::string content_type, int status = 200);
+};
+
+// Thrown by handlers for a client error; becomes {"error": message} with the status.
+class HttpError : public std::runtime_error {
+ public:
+  HttpError(int status, const std::string& what) : std::runtime_error(what), status_(status) {}
+  int status() const { return status_; }
+
+ private:
+  int status_;
+};
+
+// A Server-Sent Events stream held open by the server; `send` queues one event.
+class EventStream {
+ public:
+  virtual ~EventStream() = default;
+  virtual void send(const std::string& data, const std::string& event = "") = 0;
+  virtual bool open() const = 0;
+  // Called once when the client goes away.
+  virtual void on_close(std::function<void()> fn) = 0;
+};
+
+using Handler = std::function<Response(const Request&)>;
+using StreamHandler = std::function<void(const Request&, std::shared_ptr<EventStream>)>;
+
+class Router {
+ public:
+  void add(http::verb method, const std::string& pattern, Handler h);
+  void add_stream(const std::string& pattern, StreamHandler h);  // GET only
+  struct Match {
+    const Handler* handler = nullptr;
+    const StreamHandler* stream = nullptr;
+    bool path_known = false;  // the path exists with another method: 405
+  };
+  Match match(Request& req) const;
+
+ private:
+  struct Route {
+    http::verb method;
+    std::vector<std::string> segments;
+    Handler handler;
+    StreamHandler stream;
+  };
+  static bool match_route(const Route& r, const std::vector<std::string>& segs, std::map<std::string, std::string>& params);
+  std::vector<Route> routes_;
+};
+
+struct ServerLimits {
+  std::size_t max_body_bytes = 1 << 20;
+  std::size_t max_header_bytes = 16 << 10;
+  std::chrono::seconds request_timeout{10};  // a request must arrive whole within this
+};
+
+class HttpServer {
+ public:
+  HttpServer(boost::asio::io_context& io, const std::string& address, unsigned short port, const Router& router,
+             std::optional<std::string> token = std::nullopt, ServerLimits limits = {});
+  ~HttpServer();
+  unsigned short port() const;
+  std::string url() const;
+  void stop();
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+// Percent-decoding for paths and query values; "+" is a space only in queries.
+std::string url_decode(const std::string& s, bool query);
+
+}  // namespace furrow::web

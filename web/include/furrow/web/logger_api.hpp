@@ -1,0 +1,13 @@
+#pragma once
+// The field-logging endpoints (docs/api.md): status, runs, and the live event stream.
+#include "furrow/fieldlog/field_logger.hpp"
+#include "furrow/web/http_server.hpp"
+
+namespace furrow::web {
+
+void add_logger_routes(Router& router, fieldlog::FieldLogger& logger);
+
+// Parses a path id; throws HttpError(400) naming the parameter.
+std::int64_t parse_id(const Request& req, const std::string& param);
+
+}  // namespace furrow::web

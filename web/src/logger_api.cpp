@@ -1,0 +1,82 @@
+#include "furrow/web/logger_api.hpp"
+
+#include <charconv>
+#include <cmath>
+
+namespace furrow::web {
+
+std::int64_t parse_id(const Request& req, const std::string& param) {
+  const auto it = req.params.find(param);
+  const std::string s = it == req.params.end() ? "" : it->second;
+  std::int64_t v = 0;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size() || v <= 0)
+    throw HttpError(400, "path parameter '" + param + "': '" + s + "' is not a positive integer");
+  return v;
+}
+
+namespace {
+template <class F>
+Response guarded(F&& f) {
+  try {
+    return f();
+  } catch (const fieldlog::RequestError& e) {
+    return Response::error(e.status(), e.what());
+  }
+}
+
+nlohmann::json run_json(store::RunStore& st, const store::RunRow& r) {
+  auto j = r.to_json();
+  nlohmann::json gaps = nlohmann::json::array();
+  for (const auto& g : st.gaps(r.id)) gaps.push_back(g.to_json());
+  j["gaps"] = gaps;
+  return j;
+}
+}  // namespace
+
+void add_logger_routes(Router& router, fieldlog::FieldLogger& logger) {
+  router.add(http::verb::get, "/api/status", [&logger](const Request&) { return Response::json(logger.status()); });
+
+  router.add(http::verb::get, "/api/runs", [&logger](const Request& req) {
+    std::optional<double> depth;
+    if (auto it = req.query.find("depth_mm"); it != req.query.end()) {
+      try {
+        std::size_t used = 0;
+        depth = std::stod(it->second, &used);
+        if (used != it->second.size()) throw std::invalid_argument("trailing");
+      } catch (const std::exception&) {
+        throw HttpError(400, "query parameter 'depth_mm': '" + it->second + "' is not a number");
+      }
+    }
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& r : logger.store().list_runs())
+      if (!depth || std::abs(r.info.depth_setpoint_mm - *depth) < 0.5) arr.push_back(r.to_json());
+    return Response::json(arr);
+  });
+
+  router.add(http::verb::get, "/api/runs/{id}", [&logger](const Request& req) {
+    const auto id = parse_id(req, "id");
+    const auto r = logger.store().get_run(id);
+    if (!r) throw HttpError(404, "no run with id " + std::to_string(id));
+    return Response::json(run_json(logger.store(), *r));
+  });
+
+  router.add(http::verb::post, "/api/runs", [&logger](const Request& req) {
+    return guarded([&] {
+      const auto start = fieldlog::StartRunRequest::from_json(req.json_body());
+      return Response::json(run_json(logger.store(), logger.start_run(start)), 201);
+    });
+  });
+
+  router.add(http::verb::post, "/api/runs/{id}/stop", [&logger](const Request& req) {
+    const auto id = parse_id(req, "id");
+    return guarded([&] { return Response::json(run_json(logger.store(), logger.stop_run(id))); });
+  });
+
+  router.add_stream("/api/live", [&logger](const Request&, std::shared_ptr<EventStream> s) {
+    const int sub = logger.subscribe([s](const fieldlog::LiveSample& ls) { s->send(ls.to_json(), "sample"); });
+    s->on_close([&logger, sub] { logger.unsubscribe(sub); });
+  });
+}
+
+}  // namespace furrow::web
