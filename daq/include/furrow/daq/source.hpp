@@ -1,0 +1,83 @@
+#pragma once
+// A byte source: the collector's stream arriving over serial, TCP, UDP, or replayed from a
+// file. Every source runs on the caller's io_context, delivers chunks of bytes with their
+// arrival time, reconnects by itself with backoff when the link drops, and says so in its
+// status. A new source is one file and one line in the registry (source_registry.cpp).
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+
+#include <boost/asio/io_context.hpp>
+#include <nlohmann/json.hpp>
+
+namespace furrow::daq {
+
+using Clock = std::chrono::system_clock;
+
+enum class LinkState { connecting, up, down, finished };
+const char* link_state_name(LinkState s);
+
+struct SourceStatus {
+  std::string uri;
+  LinkState state = LinkState::connecting;
+  std::string last_error;        // names the device or address, e.g. "/dev/ttyUSB0: No such file or directory"
+  std::uint64_t bytes = 0;
+  std::uint64_t chunks = 0;
+  std::uint64_t reconnects = 0;  // successful connections after the first
+  Clock::time_point state_since{};
+  // Added by daq: connection attempts made (opens, connects, binds; the first included) and
+  // the link's endpoints: `local` is the bound address of tcp-listen and udp (the real port
+  // when the URI asked for port 0) or the local end of a tcp connection; `peer` is the
+  // connected peer of tcp and tcp-listen. Both empty when there is none.
+  std::uint64_t attempts = 0;
+  std::string local, peer;
+  nlohmann::json to_json() const;
+};
+
+// A parsed source URI: scheme://rest?k=v&k=v
+struct SourceUri {
+  std::string text, scheme, target;  // target: path or host:port
+  std::map<std::string, std::string> query;
+  static SourceUri parse(const std::string& uri);  // throws furrow::Error naming the URI
+};
+
+struct ReconnectPolicy {
+  std::chrono::milliseconds initial{200};
+  std::chrono::milliseconds max{5000};
+  double factor = 2.0;
+  // Added by daq: a TCP connect (resolve included) that takes longer than this is abandoned
+  // and counted as a failed attempt.
+  std::chrono::milliseconds connect_timeout{10000};
+};
+
+class Source {
+ public:
+  using ChunkHandler = std::function<void(std::span<const std::uint8_t> bytes, Clock::time_point arrival)>;
+  using StatusHandler = std::function<void(const SourceStatus&)>;
+
+  virtual ~Source() = default;
+  // Begins reading; handlers are called on the io_context's thread (never from inside
+  // start()). on_status is called on every state change and after every failed attempt;
+  // bytes/chunks in status() are updated with each chunk without a status call. Handlers
+  // should not throw: an exception propagates out of io_context::run() (the source keeps
+  // its reads going). Call start() once.
+  virtual void start(ChunkHandler on_chunk, StatusHandler on_status) = 0;
+  // Stops reading and cancels reconnects; no handler is called after stop() returns. May be
+  // called from a handler or from another thread (it then waits for a running handler to
+  // return, and the sockets are closed on the io thread). The destructor calls stop().
+  virtual void stop() = 0;
+  // Read on the io thread (or when it is not running).
+  virtual const SourceStatus& status() const = 0;
+};
+
+// serial:///dev/ttyUSB0?baud=115200, tcp://host:port, tcp-listen://127.0.0.1:port,
+// udp://127.0.0.1:port, file://PATH?rate=realtime|max. Throws furrow::Error for an unknown
+// scheme or a bad parameter, naming it.
+std::unique_ptr<Source> make_source(boost::asio::io_context& io, const std::string& uri,
+                                    ReconnectPolicy policy = {});
+
+}  // namespace furrow::daq
