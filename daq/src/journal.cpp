@@ -185,7 +185,8 @@ JournalWriter::JournalWriter(const std::filesystem::path& path) : path_(path) {
     const ssize_t r = size ? ::pread(fd.fd, have, size, 0) : 0;
     if (r < 0 || static_cast<std::uint64_t>(r) != size || !std::equal(have, have + size, hdr.begin()))
       throw Error(name + ": not a furrow journal (bad magic)");
-    if (::ftruncate(fd.fd, 0) != 0 || !write_all(fd.fd, hdr.data(), hdr.size(), 0) || ::fdatasync(fd.fd) != 0)
+    if ((size > 0 && ::ftruncate(fd.fd, 0) != 0) || !write_all(fd.fd, hdr.data(), hdr.size(), 0) ||
+        ::fdatasync(fd.fd) != 0)
       throw Error(name + ": cannot write journal header: " + errtext(errno));
     // Make the new directory entry durable too.
     const auto dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");

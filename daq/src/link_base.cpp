@@ -125,6 +125,7 @@ HostPort parse_host_port(const SourceUri& uri, const std::string& default_host, 
     if (hp.host.find(':') != std::string::npos)
       throw Error(uri.text + ": write an IPv6 address in brackets, e.g. [::1]:5000");
   } else {
+    if (default_host.empty()) throw Error(uri.text + ": expected host:port");
     port = t;
   }
   if (hp.host.empty()) {

@@ -48,7 +48,7 @@ std::string percent_decode(const std::string& uri, const std::string& s) {
       continue;
     }
     const int hi = i + 2 < s.size() ? hex_value(s[i + 1]) : -1, lo = hi >= 0 ? hex_value(s[i + 2]) : -1;
-    if (hi < 0 || lo < 0) throw Error(uri + ": bad percent escape at '" + s.substr(i, 3) + "'");
+    if (hi < 0 || lo < 0) throw Error("source URI '" + uri + "': bad percent escape '" + s.substr(i, 3) + "'");
     out += static_cast<char>(hi * 16 + lo);
     i += 2;
   }
