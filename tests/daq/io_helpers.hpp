@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <ostream>
 #include <random>
 #include <thread>
 #include <vector>
@@ -11,6 +12,11 @@
 #include <boost/asio/io_context.hpp>
 
 #include "furrow/daq/source.hpp"
+
+namespace furrow::daq {
+// gtest prints states by name.
+inline void PrintTo(LinkState s, std::ostream* os) { *os << link_state_name(s); }
+}  // namespace furrow::daq
 
 namespace furrow::testing {
 
