@@ -74,8 +74,9 @@ std::string header_problem(const std::uint8_t* h, std::size_t n) {
   return {};
 }
 
-// Reads records from a descriptor with pread. Returns false at a torn or damaged record or
-// past `end`; throws on a read error.
+// Reads records from a descriptor through a read-ahead window (pread, so the descriptor's
+// position is left alone). read_at() returns 0 at a torn or damaged record; throws on a read
+// error.
 class RecordScanner {
  public:
   RecordScanner(int fd, const std::filesystem::path& path) : fd_(fd), path_(path) {}
@@ -83,19 +84,22 @@ class RecordScanner {
   // Reads the record at `off` into rec (if given); returns its end offset or 0 if there is
   // no whole, valid record there (file size `size`).
   std::uint64_t read_at(std::uint64_t off, std::uint64_t size, JournalRecord* rec) {
+    if (size < off + kJournalRecordOverhead) return 0;
+    const std::uint8_t* p = fetch(off, 12);
+    if (!p) return 0;
     std::uint8_t h[12];
-    if (size < off + kJournalRecordOverhead || !pread_all(h, 12, off)) return 0;
+    std::copy(p, p + 12, h);
     const std::uint32_t len = get_u32(h + 8);
     if (len > kJournalMaxRecord || size - off - kJournalRecordOverhead < len) return 0;
-    buf_.resize(len + 4);
-    if (!pread_all(buf_.data(), buf_.size(), off + 12)) return 0;
+    const std::uint8_t* body = fetch(off + 12, len + 4);
+    if (!body) return 0;
     std::uint32_t crc = journal_crc32(std::span<const std::uint8_t>(h, 12));
-    crc = journal_crc32(std::span<const std::uint8_t>(buf_.data(), len), crc);
-    if (crc != get_u32(buf_.data() + len)) return 0;
+    crc = journal_crc32(std::span<const std::uint8_t>(body, len), crc);
+    if (crc != get_u32(body + len)) return 0;
     if (rec) {
       rec->arrival_unix_us = get_i64(h);
       rec->offset = off;
-      rec->bytes.assign(buf_.begin(), buf_.begin() + len);
+      rec->bytes.assign(body, body + len);
     }
     return off + kJournalRecordOverhead + len;
   }
@@ -114,22 +118,29 @@ class RecordScanner {
   }
 
  private:
-  bool pread_all(std::uint8_t* p, std::size_t n, std::uint64_t off) {
-    while (n > 0) {
-      const ssize_t r = ::pread(fd_, p, n, static_cast<off_t>(off));
+  static constexpr std::size_t kWindow = 256 * 1024;
+
+  // The n bytes at `off`, or nullptr if the file ends first. Valid until the next fetch.
+  const std::uint8_t* fetch(std::uint64_t off, std::size_t n) {
+    if (off >= win_off_ && off + n <= win_off_ + win_len_) return win_.data() + (off - win_off_);
+    win_.resize(std::max(n, kWindow));
+    win_off_ = off;
+    win_len_ = 0;
+    while (win_len_ < win_.size()) {
+      const ssize_t r = ::pread(fd_, win_.data() + win_len_, win_.size() - win_len_, static_cast<off_t>(off + win_len_));
       if (r < 0 && errno == EINTR) continue;
       if (r < 0) throw Error(path_.string() + ": cannot read journal: " + errtext(errno));
-      if (r == 0) return false;
-      p += r;
-      n -= static_cast<std::size_t>(r);
-      off += static_cast<std::uint64_t>(r);
+      if (r == 0) break;
+      win_len_ += static_cast<std::size_t>(r);
     }
-    return true;
+    return win_len_ >= n ? win_.data() : nullptr;
   }
 
   int fd_;
   const std::filesystem::path& path_;
-  std::vector<std::uint8_t> buf_;
+  std::vector<std::uint8_t> win_;
+  std::uint64_t win_off_ = 0;
+  std::size_t win_len_ = 0;
 };
 
 bool write_all(int fd, const std::uint8_t* p, std::size_t n, std::uint64_t off) {

@@ -82,7 +82,8 @@ void Link::set_state(LinkState s, std::string error) {
 void Link::link_up() {
   if (ever_up_) ++status_.reconnects;
   ever_up_ = true;
-  next_delay_ = policy_.initial;
+  // The backoff is reset by the first chunk, not here: a device that opens and then fails
+  // at once (a pty whose master is gone) must not be reopened at full speed.
   set_state(LinkState::up);
 }
 
@@ -101,6 +102,7 @@ void Link::fail_and_retry(const std::string& error, std::function<void()> retry,
 void Link::deliver(const std::uint8_t* data, std::size_t n, Clock::time_point arrival) {
   status_.bytes += n;
   ++status_.chunks;
+  next_delay_ = policy_.initial;
   if (stopped_ || !on_chunk_) return;
   call_user([&] { on_chunk_(std::span<const std::uint8_t>(data, n), arrival); });
 }

@@ -59,7 +59,8 @@ class Link : public std::enable_shared_from_this<Link> {
 
   // Status changes; each calls on_status (also when only the error text changed).
   void set_state(LinkState s, std::string error = {});
-  // A link came up: state up, reconnects counted after the first, backoff reset.
+  // A link came up: state up, reconnects counted after the first. (The backoff delay goes
+  // back to policy.initial when data arrives.)
   void link_up();
   // A connection attempt failed or a link dropped: state `down` (or `s`), then `retry` runs
   // after the backoff delay.

@@ -46,7 +46,9 @@ class SerialLink final : public Link {
     if (!ec) port_.set_option(B::flow_control(B::flow_control::none), ec);
     if (ec) {
       close_port();
-      return fail(ec.message());
+      return fail(ec.value() == ENOTTY
+                      ? "not a serial device (" + ec.message() + ")"
+                      : ec.message());
     }
     link_up();
     if (!stopped()) read();

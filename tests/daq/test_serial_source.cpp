@@ -212,5 +212,5 @@ TEST(SerialSource, NotATerminalIsAnErrorNamingIt) {
   auto src = make_source(io, "serial://" + file.string(), fast_policy());
   got.start(*src);
   ASSERT_TRUE(run_until(io, [&] { return src->status().state == LinkState::down; }));
-  EXPECT_TRUE(contains(src->status().last_error, file.string() + ": ")) << src->status().last_error;
+  EXPECT_TRUE(contains(src->status().last_error, file.string() + ": not a serial device")) << src->status().last_error;
 }
