@@ -3,7 +3,11 @@
 // after stop().
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <thread>
+
 #include <boost/asio/connect.hpp>
+#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/ip/udp.hpp>
 #include <boost/asio/write.hpp>
@@ -271,4 +275,48 @@ TEST(Sources, DestroyedAtAnyMoment) {
   EXPECT_EQ(after, 0);
   acc.close();
   for (auto& s : servers) s->close();
+}
+
+// stop() from another thread while the io thread is delivering: it waits for a running
+// handler, and none starts after it returned.
+TEST(Sources, StopFromAnotherThread) {
+  boost::asio::io_context io;
+  std::atomic<bool> stopped{false};
+  std::atomic<int> after{0};
+  std::atomic<std::uint64_t> bytes{0};
+  auto src = make_source(io, "tcp-listen://0", fast_policy());
+  src->start(
+      [&](std::span<const std::uint8_t> b, Clock::time_point) {
+        if (stopped) ++after;
+        bytes += b.size();
+      },
+      [&](const SourceStatus&) {
+        if (stopped) ++after;
+      });
+  ASSERT_TRUE(run_until(io, [&] { return !src->status().local.empty(); }));
+  const tcp::endpoint ep(kLoopback, port_of(src->status().local));
+
+  auto guard = boost::asio::make_work_guard(io);
+  std::thread io_thread([&] { io.run(); });
+  std::atomic<bool> quit{false};
+  std::thread client([&] {
+    boost::asio::io_context cio;
+    tcp::socket s(cio);
+    boost::system::error_code ec;
+    s.connect(ep, ec);
+    const auto chunk = random_bytes(1000, 8);
+    while (!ec && !quit) boost::asio::write(s, boost::asio::buffer(chunk), ec);
+  });
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (bytes < 200'000 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(1ms);
+  EXPECT_GE(bytes, 200'000u);
+  src->stop();
+  stopped = true;
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(after, 0);
+  quit = true;
+  guard.reset();
+  io.stop();
+  io_thread.join();
+  client.join();  // its connection was closed by the stop, or it saw `quit`
 }

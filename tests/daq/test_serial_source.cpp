@@ -6,10 +6,14 @@
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <pty.h>
+#include <sys/wait.h>
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -213,4 +217,90 @@ TEST(SerialSource, NotATerminalIsAnErrorNamingIt) {
   got.start(*src);
   ASSERT_TRUE(run_until(io, [&] { return src->status().state == LinkState::down; }));
   EXPECT_TRUE(contains(src->status().last_error, file.string() + ": not a serial device")) << src->status().last_error;
+}
+
+namespace {
+
+// socat making a virtual null-modem cable with stable paths (as an operator would to test
+// without the radio): bytes written into one end come out of the other.
+struct Socat {
+  pid_t pid = -1;
+  Socat(const std::string& a, const std::string& b) {
+    pid = ::fork();
+    if (pid == 0) {
+      const std::string pa = "pty,raw,echo=0,link=" + a, pb = "pty,raw,echo=0,link=" + b;
+      ::execlp("socat", "socat", pa.c_str(), pb.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+  }
+  ~Socat() { kill(); }
+  void kill() {
+    if (pid <= 0) return;
+    ::kill(pid, SIGTERM);
+    int st = 0;
+    ::waitpid(pid, &st, 0);
+    pid = -1;
+  }
+};
+
+bool wait_for_paths(const std::vector<std::filesystem::path>& ps, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (std::all_of(ps.begin(), ps.end(), [](const auto& p) { return std::filesystem::exists(p); })) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return false;
+}
+
+int open_raw(const std::filesystem::path& p) {
+  const int fd = ::open(p.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  if (fd >= 0) {
+    termios t{};
+    ::tcgetattr(fd, &t);
+    cfmakeraw(&t);
+    ::tcsetattr(fd, TCSANOW, &t);
+  }
+  return fd;
+}
+
+}  // namespace
+
+TEST(SerialSource, ThroughSocatAndSocatRestarted) {
+  if (std::system("command -v socat >/dev/null 2>&1") != 0) GTEST_SKIP() << "socat not installed";
+  TempDir dir;
+  const auto v0 = dir.path() / "ttyV0", v1 = dir.path() / "ttyV1";
+  auto socat = std::make_unique<Socat>(v0.string(), v1.string());
+  ASSERT_TRUE(wait_for_paths({v0, v1}, 5s));
+  boost::asio::io_context io;
+  Collected got;
+  auto src = make_source(io, "serial://" + v1.string() + "?baud=115200", fast_policy());
+  got.start(*src);
+  ASSERT_TRUE(run_until(io, [&] { return src->status().state == LinkState::up; }, 5s)) << src->status().last_error;
+  int w = open_raw(v0);
+  ASSERT_GE(w, 0);
+  const auto a = collector_bytes(3, 5);
+  ASSERT_TRUE(write_all(w, a, 5s));
+  ASSERT_TRUE(run_until(io, [&] { return got.bytes.size() >= a.size(); }));
+  ::close(w);
+
+  socat->kill();  // the cable is pulled
+  std::error_code ec;
+  std::filesystem::remove(v0, ec);  // in case socat left its links behind
+  std::filesystem::remove(v1, ec);
+  ASSERT_TRUE(run_until(io, [&] { return src->status().state == LinkState::down; }));
+  EXPECT_TRUE(contains(src->status().last_error, v1.string())) << src->status().last_error;
+
+  socat = std::make_unique<Socat>(v0.string(), v1.string());
+  ASSERT_TRUE(wait_for_paths({v0, v1}, 5s));
+  ASSERT_TRUE(run_until(io, [&] { return src->status().state == LinkState::up; }, 5s)) << src->status().last_error;
+  EXPECT_EQ(src->status().reconnects, 1u);
+  w = open_raw(v0);
+  ASSERT_GE(w, 0);
+  const auto b = collector_bytes(3, 6);
+  ASSERT_TRUE(write_all(w, b, 5s));
+  ASSERT_TRUE(run_until(io, [&] { return got.bytes.size() >= a.size() + b.size(); }));
+  ::close(w);
+  auto want = a;
+  want.insert(want.end(), b.begin(), b.end());
+  EXPECT_EQ(got.bytes, want);
 }

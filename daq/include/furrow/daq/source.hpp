@@ -77,6 +77,18 @@ class Source {
 // serial:///dev/ttyUSB0?baud=115200, tcp://host:port, tcp-listen://127.0.0.1:port,
 // udp://127.0.0.1:port, file://PATH?rate=realtime|max. Throws furrow::Error for an unknown
 // scheme or a bad parameter, naming it.
+// (daq:) In detail —
+//   serial:///abs/path or serial:/abs/path, baud=9600|19200|38400|57600|115200 (default
+//     115200); 8N1, no flow control, raw; an exclusive flock keeps a second reader off.
+//   tcp://host:port (also [v6]:port): connect, keepalive, reconnect with backoff.
+//   tcp-listen://[addr:]port and udp://[addr:]port: addr defaults to 127.0.0.1; port 0 binds
+//     any free port (status().local says which). tcp-listen takes one peer at a time (the next
+//     waits in the backlog until the current one drops).
+//   file://PATH (file:///abs, file://rel/path, file:/abs): rate=realtime|max (default
+//     realtime), bytes_per_s=N (plain recordings at realtime, default 2300), max_gap_ms=N
+//     (journals at realtime: cap long silences), clock=now|original (journals: deliver the
+//     recorded arrival times). State `finished` at the end of the file.
+// Unknown parameters are errors. Percent-escapes (%20) are decoded in the path and values.
 std::unique_ptr<Source> make_source(boost::asio::io_context& io, const std::string& uri,
                                     ReconnectPolicy policy = {});
 
