@@ -66,8 +66,6 @@ void World::save_checkpoint(const h5::Group& g) const {
   const auto N = g.create_group("neighbours");
   N.write("start", nbr_start_);
   N.write("j", nbr_j_);
-  N.write("rev_start", rev_start_);
-  N.write("rev_pair", rev_pair_);
   N.write("shear", flat(pair_shear_));
 
   const auto B = g.create_group("bonds");
@@ -161,12 +159,11 @@ void World::load_checkpoint(const h5::Group& g) {
   const auto N = g.open_group("neighbours");
   nbr_start_ = N.read_int32("start");
   nbr_j_ = N.read_int32("j");
-  rev_start_ = N.read_int32("rev_start");
-  rev_pair_ = N.read_int32("rev_pair");
   pair_shear_ = unflat<Vec3>(N.read_doubles("shear"), "neighbours/shear");
-  if (nbr_start_.size() != n + 1 || pair_shear_.size() != nbr_j_.size() || rev_pair_.size() != nbr_j_.size())
+  if (nbr_start_.size() != n + 1 || pair_shear_.size() != nbr_j_.size())
     throw Error(where + "/neighbours: inconsistent sizes");
-  pair_out_.assign(nbr_j_.size(), PairOut{});
+  for (auto j : nbr_j_)
+    if (j < 0 || std::size_t(j) >= n) throw Error(where + "/neighbours: partner index out of range");
 
   const auto B = g.open_group("bonds");
   bonds_.i = B.read_int32("i");
@@ -205,6 +202,7 @@ void World::load_checkpoint(const h5::Group& g) {
                     {slots[6 * k + 3], slots[6 * k + 4], slots[6 * k + 5]},
                     used[k]};
   mp_out_.assign(mp_mesh_.size(), BoundaryLoad{});
+  build_slabs();  // derived from the reference positions, exactly as when the lists were built
   prepared_ = true;
 }
 

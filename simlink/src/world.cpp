@@ -195,6 +195,11 @@ int World::add_mesh(const TriangleMesh& m) {
 }
 
 void World::add_bond(std::int64_t id_a, std::int64_t id_b) {
+  add_bond_no_rows(id_a, id_b);
+  if (prepared_) rebuild_bond_rows();
+}
+
+void World::add_bond_no_rows(std::int64_t id_a, std::int64_t id_b) {
   if (id_a == id_b) throw Error("bond: a particle cannot bond to itself (id " + std::to_string(id_a) + ")");
   const std::size_t a = index_of(id_a), b = index_of(id_b);
   const ParallelBondModel* m = bond_model(p_.material[a], p_.material[b]);
@@ -208,7 +213,6 @@ void World::add_bond(std::int64_t id_a, std::int64_t id_b) {
   bonds_.state.push_back(0);
   bonds_.out.push_back({});
   ++bond_counts_.intact;
-  if (prepared_) rebuild_bond_rows();
 }
 
 std::size_t World::bond_all_within(double gap_m) {
@@ -238,10 +242,11 @@ std::size_t World::bond_all_within(double gap_m) {
         }
     std::sort(found.begin(), found.end());  // bond order independent of the cell layout
     for (auto j : found) {
-      add_bond(p_.id[i], p_.id[j]);
+      add_bond_no_rows(p_.id[i], p_.id[j]);
       ++made;
     }
   }
+  if (prepared_) rebuild_bond_rows();
   return made;
 }
 
@@ -411,7 +416,7 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
   for (int t = 0; t < used_threads; ++t)
     std::copy(local[t].begin(), local[t].end(), nbr_j_.begin() + nbr_start_[chunk_begin[t]]);
   pair_shear_.assign(nbr_j_.size(), Vec3{});
-  pair_out_.assign(nbr_j_.size(), PairOut{});
+  build_slabs();
 
   if (have_old) {
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
@@ -428,16 +433,6 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
       }
     }
   }
-  // Reverse rows: for each particle, the pairs in which it is the partner j, in pair order.
-  rev_start_.assign(n + 1, 0);
-  for (auto j : nbr_j_) ++rev_start_[j + 1];
-  for (std::size_t i = 0; i < n; ++i) rev_start_[i + 1] += rev_start_[i];
-  rev_pair_.resize(nbr_j_.size());
-  {
-    std::vector<std::int32_t> fill(rev_start_.begin(), rev_start_.end() - 1);
-    for (std::size_t k = 0; k < nbr_j_.size(); ++k) rev_pair_[fill[nbr_j_[k]]++] = std::int32_t(k);
-  }
-
   // --- walls: entries for particles within radius + skin
   {
     std::vector<std::int32_t> o_start, o_idx;
@@ -556,6 +551,34 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
   }
 }
 
+void World::build_slabs() {
+  const std::size_t n = p_.size();
+  double rmax = 0;
+  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (std::size_t i = 0; i < n; ++i) {
+    rmax = std::max(rmax, p_.radius[i]);
+    lo = {std::min(lo.x, xr_[i]), std::min(lo.y, yr_[i]), std::min(lo.z, zr_[i])};
+    hi = {std::max(hi.x, xr_[i]), std::max(hi.y, yr_[i]), std::max(hi.z, zr_[i])};
+  }
+  const double* axis = xr_.data();
+  double a0 = lo.x, len = hi.x - lo.x;
+  if (hi.y - lo.y > len) { axis = yr_.data(); a0 = lo.y; len = hi.y - lo.y; }
+  if (hi.z - lo.z > len) { axis = zr_.data(); a0 = lo.z; len = hi.z - lo.z; }
+  const double cutoff = 2 * rmax + skin_;
+  const int ns = n == 0 ? 1 : std::max(1, std::min(int(len / cutoff), 4096));
+  const double width = ns > 1 ? len / ns : 1.0;  // >= cutoff
+  std::vector<std::int32_t> slab(n);
+  slab_start_.assign(std::size_t(ns) + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    slab[i] = ns > 1 ? std::clamp(int((axis[i] - a0) / width), 0, ns - 1) : 0;
+    ++slab_start_[slab[i] + 1];
+  }
+  for (int q = 0; q < ns; ++q) slab_start_[q + 1] += slab_start_[q];
+  slab_rows_.resize(n);
+  std::vector<std::int32_t> fill(slab_start_.begin(), slab_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) slab_rows_[fill[slab[i]]++] = std::int32_t(i);
+}
+
 // ---------------------------------------------------------------- forces
 
 void World::compute_forces(double dt, double kick_h) {
@@ -570,32 +593,57 @@ void World::compute_forces(double dt, double kick_h) {
   const double* IM = inv_mass_.data();
   const std::int32_t* MAT = p_.material.data();
 
-  // 1. Sphere-sphere contacts, each into its own slot.
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : pair_contacts) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 xi{X[i], Y[i], Z[i]}, vi{VX[i], VY[i], VZ[i]}, wi{WX[i], WY[i], WZ[i]};
-    const double ri = R[i];
-    for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
-      const std::int32_t j = nbr_j_[k];
-      const Vec3 d{X[j] - xi.x, Y[j] - xi.y, Z[j] - xi.z};
-      const double d2 = norm2(d), rs = ri + R[j];
-      if (d2 >= rs * rs || d2 == 0 || !has_contact_[MAT[i] * ts + MAT[j]]) {
-        pair_out_[k] = PairOut{};
-        pair_shear_[k] = Vec3{};
-        continue;
+  // 1. Sphere-sphere contacts, added straight into the particles' accumulators, slab colour by
+  //    slab colour (see build_slabs).
+  double* FX = p_.fx.data(); double* FY = p_.fy.data(); double* FZ = p_.fz.data();
+  double* TX = p_.tx.data(); double* TY = p_.ty.data(); double* TZ = p_.tz.data();
+  const int ns = int(slab_start_.size()) - 1;
+#pragma omp parallel if (n >= kParallelMin)
+  {
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      FX[i] = FY[i] = FZ[i] = 0;
+      TX[i] = TY[i] = TZ[i] = 0;
+    }
+    for (int colour = 0; colour < 3; ++colour) {
+      const int count = ns > colour ? (ns - colour + 2) / 3 : 0;
+#pragma omp for schedule(dynamic, 1) reduction(+ : pair_contacts)
+      for (int q = 0; q < count; ++q) {
+        const int sl = colour + 3 * q;
+        for (std::int32_t r = slab_start_[sl]; r < slab_start_[sl + 1]; ++r) {
+          const std::int32_t i = slab_rows_[r];
+          const Vec3 xi{X[i], Y[i], Z[i]}, vi{VX[i], VY[i], VZ[i]}, wi{WX[i], WY[i], WZ[i]};
+          const double ri = R[i];
+          Vec3 fi{}, ti{};
+          for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
+            const std::int32_t j = nbr_j_[k];
+            const Vec3 d{X[j] - xi.x, Y[j] - xi.y, Z[j] - xi.z};
+            const double d2 = norm2(d), rs = ri + R[j];
+            if (d2 >= rs * rs || d2 == 0 || !has_contact_[MAT[i] * ts + MAT[j]]) {
+              pair_shear_[k] = Vec3{};
+              continue;
+            }
+            const double dist = std::sqrt(d2);
+            const Vec3 nn = (1.0 / dist) * d;
+            const double overlap = rs - dist;
+            const Vec3 ai = (ri - 0.5 * overlap) * nn, aj = -(R[j] - 0.5 * overlap) * nn;
+            const Vec3 vj{VX[j], VY[j], VZ[j]}, wj{WX[j], WY[j], WZ[j]};
+            const Vec3 vrel = (vj + cross(wj, aj)) - (vi + cross(wi, ai));
+            const double inv = IM[i] + IM[j];
+            const double m_eff = inv > 0 ? 1.0 / inv : M[i] * M[j] / (M[i] + M[j]);
+            const ContactForce cf = evaluate_linear_contact(contact_table_[MAT[i] * ts + MAT[j]], nn, overlap, vrel,
+                                                            m_eff, dt, pair_shear_[k]);
+            fi += cf.force;
+            ti += cross(ai, cf.force);
+            const Vec3 tj = cross(aj, -cf.force);
+            FX[j] -= cf.force.x; FY[j] -= cf.force.y; FZ[j] -= cf.force.z;
+            TX[j] += tj.x; TY[j] += tj.y; TZ[j] += tj.z;
+            if (cf.normal_force > 0) ++pair_contacts;
+          }
+          FX[i] += fi.x; FY[i] += fi.y; FZ[i] += fi.z;
+          TX[i] += ti.x; TY[i] += ti.y; TZ[i] += ti.z;
+        }
       }
-      const double dist = std::sqrt(d2);
-      const Vec3 nn = (1.0 / dist) * d;
-      const double overlap = rs - dist;
-      const Vec3 ai = (ri - 0.5 * overlap) * nn, aj = -(R[j] - 0.5 * overlap) * nn;
-      const Vec3 vj{VX[j], VY[j], VZ[j]}, wj{WX[j], WY[j], WZ[j]};
-      const Vec3 vrel = (vj + cross(wj, aj)) - (vi + cross(wi, ai));
-      const double inv = IM[i] + IM[j];
-      const double m_eff = inv > 0 ? 1.0 / inv : M[i] * M[j] / (M[i] + M[j]);
-      const ContactForce cf =
-          evaluate_linear_contact(contact_table_[MAT[i] * ts + MAT[j]], nn, overlap, vrel, m_eff, dt, pair_shear_[k]);
-      pair_out_[k] = {cf.force, cross(ai, cf.force), cross(aj, -cf.force)};
-      if (cf.normal_force > 0) ++pair_contacts;
     }
   }
 
@@ -639,17 +687,9 @@ void World::compute_forces(double dt, double kick_h) {
   const Vec3 g = gravity_;
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : boundary_contacts) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    Vec3 f = p_.fixed[i] ? Vec3{} : M[i] * g;
-    Vec3 t{};
-    for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
-      f += pair_out_[k].f;
-      t += pair_out_[k].ti;
-    }
-    for (std::int32_t k = rev_start_[i]; k < rev_start_[i + 1]; ++k) {
-      const PairOut& o = pair_out_[rev_pair_[k]];
-      f -= o.f;
-      t += o.tj;
-    }
+    Vec3 f{FX[i], FY[i], FZ[i]};
+    if (!p_.fixed[i]) f += M[i] * g;
+    Vec3 t{TX[i], TY[i], TZ[i]};
     for (std::int32_t k = bond_row_start_[i]; k < bond_row_start_[i + 1]; ++k) {
       const std::int32_t b = bond_row_[k];
       if (bonds_.i[b] == std::int32_t(i)) {

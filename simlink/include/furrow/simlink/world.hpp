@@ -149,6 +149,7 @@ class World {
   // applies the closing half kick.
   void compute_forces(double dt, double kick_h);
   void rebuild_bond_rows();
+  void add_bond_no_rows(std::int64_t id_a, std::int64_t id_b);
   double boundary_displacement() const;
 
   std::vector<Material> materials_;
@@ -164,13 +165,18 @@ class World {
   std::vector<double> xr_, yr_, zr_;  // positions at the last neighbour build
   std::vector<std::int64_t> index_of_id_;
 
-  // Half neighbour list (j > i), CSR; per-entry shear spring history and force output.
+  // Half neighbour list (j > i), CSR, with the shear spring history per entry.
   struct PairOut {
     Vec3 f, ti, tj;  // force on i, torque on i, torque on j
   };
-  std::vector<std::int32_t> nbr_start_, nbr_j_, rev_start_, rev_pair_;
+  std::vector<std::int32_t> nbr_start_, nbr_j_;
   std::vector<Vec3> pair_shear_;
-  std::vector<PairOut> pair_out_;
+  // Slabs along the longest axis, at least one cutoff wide, so a listed pair spans at most two
+  // neighbouring slabs: slabs three apart never share a particle and can add pair forces
+  // straight into the particles' accumulators in parallel (three colours), race-free and in an
+  // order that does not depend on the thread count.
+  std::vector<std::int32_t> slab_start_, slab_rows_;
+  void build_slabs();
 
   // Bonds.
   struct Bonds {
