@@ -285,9 +285,13 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void write_next() {
+    // The string being written stays at the front of the queue until its write completes.
     net::async_write(stream_.socket(), net::buffer(queue_.front()), [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      if (ec) return self->close_sse();
       self->queue_.pop_front();
+      if (ec || !self->sse_) {
+        self->queue_.clear();
+        return self->close_sse();
+      }
       if (!self->queue_.empty()) self->write_next();
     });
   }
@@ -298,7 +302,7 @@ class Session : public std::enable_shared_from_this<Session> {
     auto s = sse_;
     sse_.reset();  // breaks the Session <-> SseStream cycle
     ping_.cancel();
-    queue_.clear();
+    // A write in flight still owns the queue's front; its completion empties the queue.
     s->closed();
     close();
   }

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "furrow/common/error.hpp"
 #include "furrow/daq/source.hpp"
 
 namespace furrow::fieldlog {

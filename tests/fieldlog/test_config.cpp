@@ -1,0 +1,41 @@
+#include <gtest/gtest.h>
+
+#include "furrow/fieldlog/config.hpp"
+#include "support/doc_blocks.hpp"
+
+using namespace furrow::fieldlog;
+using nlohmann::json;
+
+TEST(ServeConfig, DocumentedExampleLoads) {
+  const auto c = ServeConfig::from_json(json::parse(furrow::testing::doc_block("docs/config.md", "config-example")), "doc");
+  EXPECT_EQ(c.source, "serial:///dev/ttyUSB0?baud=115200");
+  EXPECT_EQ(c.http_port, 8080);
+  EXPECT_EQ(c.commit_interval_ms, 500);
+  EXPECT_EQ(c.reconnect.max.count(), 5000);
+  EXPECT_EQ(c.calibration, "/etc/furrow/calibration-2026-04.json");
+}
+
+TEST(ServeConfig, UnknownKeyIsNamed) {
+  try {
+    ServeConfig::from_json(json::parse(R"({"sorce": "udp://127.0.0.1:5000"})"), "serve.json");
+    FAIL();
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("serve.json: unknown key 'sorce'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"http": {"adress": "127.0.0.1"}})"), "s"), furrow::Error);
+}
+
+TEST(ServeConfig, NonLoopbackNeedsAToken) {
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"http": {"address": "0.0.0.0"}})"), "s"), furrow::Error);
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"http": {"address": "0.0.0.0", "token": "short"}})"), "s"), furrow::Error);
+  const auto c = ServeConfig::from_json(json::parse(R"({"http": {"address": "0.0.0.0", "token": "0123456789abcdef0123"}})"), "s");
+  EXPECT_EQ(*c.token, "0123456789abcdef0123");
+  EXPECT_TRUE(is_loopback_address("127.0.0.1"));
+  EXPECT_TRUE(is_loopback_address("::1"));
+  EXPECT_FALSE(is_loopback_address("192.168.1.5"));
+}
+
+TEST(ServeConfig, RangesChecked) {
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"commit_interval_ms": 5000})"), "s"), furrow::Error);
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"http": {"port": 70000}})"), "s"), furrow::Error);
+}
