@@ -69,8 +69,10 @@ class Source {
   // Stops reading and cancels reconnects; no handler is called after stop() returns. May be
   // called from a handler or from another thread (it then waits for a running handler to
   // return, and the sockets are closed on the io thread). The destructor calls stop().
+  // Destroy sources before their io_context.
   virtual void stop() = 0;
-  // Read on the io thread (or when it is not running).
+  // Read it on the io thread (in a handler, or a function posted to the io_context), or
+  // while the io_context is not running: the io thread updates it.
   virtual const SourceStatus& status() const = 0;
 };
 
