@@ -1,0 +1,367 @@
+// `furrow serve` for real: a collector on a pseudo-terminal, TCP and UDP on loopback, runs
+// started and stopped through the HTTP API, link outages, kill -9 and recovery.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ip/udp.hpp>
+#include <boost/asio/write.hpp>
+#include <nlohmann/json.hpp>
+
+#include "furrow/daq/collector_sim.hpp"
+#include "furrow/store/run_store.hpp"
+#include "furrow/web/http_client.hpp"
+#include "support/daemon.hpp"
+#include "support/temp_dir.hpp"
+
+using namespace furrow;
+using namespace furrow::testing;
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+namespace {
+
+const std::string F = FURROW_EXE;
+
+json api(const Daemon& d, const std::string& method, const std::string& target, const json& body = nullptr,
+         int want_status = 0) {
+  const auto r = web::http_request(d.endpoint(), method, target, body.is_null() ? "" : body.dump());
+  if (want_status) EXPECT_EQ(r.status, want_status) << method << " " << target << ": " << r.body;
+  return json::parse(r.body);
+}
+
+// Collector frames with the truth kept per frame, written at the collector's pace.
+struct Collector {
+  daq::CollectorSimOptions opts;
+  std::unique_ptr<daq::CollectorSim> sim;
+  explicit Collector(double depth, double duration_s, unsigned seed = 1) {
+    opts.depth_setpoint_mm = depth;
+    opts.duration_s = duration_s;
+    opts.tare_s = 0.5;
+    opts.entry_s = 0.5;
+    opts.seed = seed;
+    sim = std::make_unique<daq::CollectorSim>(opts, decoder::Calibration::builtin_default(),
+                                              decoder::HitchGeometry::builtin_default());
+  }
+  // Sends frames [0, n) through `write`, paced at the sample rate, a few frames per write as a
+  // serial bridge would deliver them. `skip(i)` frames are generated but not sent.
+  template <class Write, class Skip>
+  std::size_t send(std::size_t n, Write&& write, Skip&& skip, std::size_t per_write = 4) {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<std::uint8_t> buf, one;
+    std::size_t sent = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      one.clear();
+      if (!sim->next(one)) break;
+      if (!skip(i)) {
+        buf.insert(buf.end(), one.begin(), one.end());
+        ++sent;
+      }
+      if ((i + 1) % per_write == 0 || i + 1 == n) {
+        if (!buf.empty()) write(buf);
+        buf.clear();
+        std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<long long>((i + 1) * 1e6 / opts.rate_hz)));
+      }
+    }
+    return sent;
+  }
+  std::size_t frames() const { return sim->frame_count(); }
+};
+
+// Waits until the open run has committed `n` samples (or the time is up).
+void wait_committed(const Daemon& d, std::int64_t n, std::chrono::seconds timeout = 10s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto st = api(d, "GET", "/api/status");
+    if (!st["open_run"].is_null() && st["open_run"]["committed"].get<std::int64_t>() >= n) return;
+    std::this_thread::sleep_for(50ms);
+  }
+}
+
+// The stored samples' mean draft after the tare window against the simulator's true draft
+// at the same sample times: the 1 % bound of the issue; ADC noise (+/-2 counts) is far below it.
+void expect_draft_matches(const std::string& db, std::int64_t run_id, const Collector& c) {
+  store::RunStore st(db);
+  const auto samples = st.samples(run_id);
+  ASSERT_FALSE(samples.empty());
+  double got = 0, want = 0;
+  std::size_t n = 0;
+  const std::uint64_t seq0 = samples.front().seq;
+  for (const auto& s : samples) {
+    const double t = static_cast<double>(s.seq - seq0) / c.opts.rate_hz;
+    if (t < c.opts.tare_s) continue;
+    got += s.draft_n;
+    want += c.sim->true_draft_n(t);
+    ++n;
+  }
+  ASSERT_GT(n, 10u);
+  EXPECT_NEAR(got / double(n), want / double(n), 0.01 * want / double(n));
+}
+
+std::vector<std::string> base_args(const TempDir& dir, const std::string& source) {
+  return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0"};
+}
+
+}  // namespace
+
+TEST(Daemon, TcpRunHasEverySampleAndTheRightDraft) {
+  TempDir dir;
+  const auto port = free_tcp_port();
+  Daemon d(F, base_args(dir, "tcp-listen://127.0.0.1:" + std::to_string(port)), dir.file("serve.log"));
+  const auto run = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}, {"tare_window_s", 0.5}}, 201);
+  const std::int64_t id = run["id"];
+  EXPECT_EQ(run["state"], "open");
+
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::socket sock(io);
+  for (int i = 0; i < 50; ++i) {  // the listener may still be binding
+    boost::system::error_code ec;
+    sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
+    if (!ec) break;
+    sock.close();
+    std::this_thread::sleep_for(100ms);
+  }
+  Collector c(220, 3.0);
+  const auto sent = c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { boost::asio::write(sock, boost::asio::buffer(b)); },
+                           [](std::size_t) { return false; });
+  wait_committed(d, static_cast<std::int64_t>(sent));
+  const auto stopped = api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  EXPECT_EQ(stopped["state"], "complete");
+  EXPECT_EQ(stopped["sample_count"].get<std::size_t>(), sent);
+  EXPECT_EQ(stopped["counters"]["frames_lost"], 0);
+  EXPECT_EQ(stopped["counters"]["crc_failures"], 0);
+  EXPECT_EQ(stopped["tare_window_s"], 0.5);
+  expect_draft_matches(dir.file("f.db"), id, c);
+
+  // A second stop, an unknown run, a bad body.
+  api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 409);
+  api(d, "POST", "/api/runs/999/stop", nullptr, 404);
+  api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}}, 400);
+  api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1}, {"colour", "red"}}, 400);
+  api(d, "GET", "/api/runs/abc", nullptr, 400);
+  api(d, "GET", "/api/nothing", nullptr, 404);
+}
+
+TEST(Daemon, UdpDatagramsWithInjectedFaultsCountedAsInjected) {
+  TempDir dir;
+  const auto port = free_udp_port();
+  Daemon d(F, base_args(dir, "udp://127.0.0.1:" + std::to_string(port)), dir.file("serve.log"));
+  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 180}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
+  Collector c(180, 3.0, 9);
+  // Rebuild the simulator with faults; the tare is the calibration file's (2 s window).
+  c.opts.noise_bursts = 6;
+  c.opts.crc_errors = 5;
+  c.opts.drops = 4;
+  c.opts.duplicates = 3;
+  c.opts.tare_s = 2.0;
+  c.sim = std::make_unique<daq::CollectorSim>(c.opts, decoder::Calibration::builtin_default(), decoder::HitchGeometry::builtin_default());
+  boost::asio::io_context io;
+  boost::asio::ip::udp::socket sock(io, boost::asio::ip::udp::v4());
+  const boost::asio::ip::udp::endpoint to(boost::asio::ip::make_address("127.0.0.1"), port);
+  std::this_thread::sleep_for(300ms);
+  c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { sock.send_to(boost::asio::buffer(b), to); },
+         [](std::size_t) { return false; });
+  const auto truth = c.sim->truth();
+  wait_committed(d, truth["samples_delivered"].get<std::int64_t>());
+  const auto r = api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  for (const char* k : {"samples", "crc_failures", "bytes_skipped", "frames_lost", "duplicates"})
+    EXPECT_EQ(r["counters"][k], truth["expected_counters"][k]) << k;
+}
+
+namespace {
+// A pseudo-terminal pair with stable names, made by socat: the daemon opens `a`, the
+// collector writes `b`. Killing socat is the USB bridge being pulled out.
+struct PtyPair {
+  std::string a, b;
+  pid_t pid = -1;
+  PtyPair(const TempDir& dir) : a(dir.file("ttyDAQ")), b(dir.file("ttyCOLLECTOR")) { start(); }
+  void start() {
+    pid = fork();
+    if (pid == 0) {
+      const std::string l1 = "pty,raw,echo=0,link=" + a, l2 = "pty,raw,echo=0,link=" + b;
+      execlp("socat", "socat", l1.c_str(), l2.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    for (int i = 0; i < 100 && !(std::filesystem::exists(a) && std::filesystem::exists(b)); ++i)
+      std::this_thread::sleep_for(20ms);
+  }
+  void kill_it() {
+    if (pid > 0) {
+      kill(pid, SIGTERM);
+      waitpid(pid, nullptr, 0);
+      pid = -1;
+    }
+    for (int i = 0; i < 50 && std::filesystem::exists(a); ++i) std::this_thread::sleep_for(20ms);
+  }
+  ~PtyPair() { kill_it(); }
+  int open_writer() const {
+    const int fd = open(b.c_str(), O_WRONLY | O_NOCTTY);
+    if (fd >= 0) {
+      termios t{};
+      tcgetattr(fd, &t);
+      cfmakeraw(&t);
+      tcsetattr(fd, TCSANOW, &t);
+    }
+    return fd;
+  }
+};
+}  // namespace
+
+TEST(Daemon, SerialPtyWithCollectorSimAt100Hz) {
+  TempDir dir;
+  PtyPair pty(dir);
+  ASSERT_TRUE(std::filesystem::exists(pty.a)) << "socat did not make the pty pair";
+  Daemon d(F, base_args(dir, "serial://" + pty.a + "?baud=115200"), dir.file("serve.log"));
+  // Wait for the source to open the device.
+  for (int i = 0; i < 50 && api(d, "GET", "/api/status")["link"]["state"] != "up"; ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_EQ(api(d, "GET", "/api/status")["link"]["state"], "up");
+  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 260}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
+  // The real simulator binary, paced at 100 Hz, writing into the other end.
+  const std::string cmd = F + " collector-sim --depth-mm 260 --duration-s 3 --tare-s 0.5 --entry-s 0.5 --realtime --out " + pty.b;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  wait_committed(d, 300);
+  const auto r = api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  EXPECT_EQ(r["sample_count"], 300);
+  EXPECT_EQ(r["counters"]["frames_lost"], 0);
+  EXPECT_EQ(r["counters"]["bytes_skipped"], 0);
+}
+
+TEST(Daemon, PtyClosedAndReopenedMidRunRecordsAGap) {
+  TempDir dir;
+  PtyPair pty(dir);
+  Daemon d(F, base_args(dir, "serial://" + pty.a) , dir.file("serve.log"));
+  for (int i = 0; i < 50 && api(d, "GET", "/api/status")["link"]["state"] != "up"; ++i) std::this_thread::sleep_for(100ms);
+  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
+  Collector c(220, 6.0);
+  int fd = pty.open_writer();
+  ASSERT_GE(fd, 0);
+  // Frames 150..249 fall in the outage: the collector keeps numbering them, nobody hears them.
+  std::size_t i_written = 0;
+  auto write = [&](const std::vector<std::uint8_t>& b) {
+    if (fd >= 0) (void)!::write(fd, b.data(), b.size());
+  };
+  const auto sent = c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) {
+    ++i_written;
+    if (i_written == 150 / 4) {  // unplug
+      close(fd);
+      fd = -1;
+      pty.kill_it();
+    }
+    if (i_written == 250 / 4) {  // plug back in
+      pty.start();
+      for (int k = 0; k < 100; ++k) {  // wait for the daemon to reopen it
+        if (api(d, "GET", "/api/status")["link"]["state"] == "up") break;
+        std::this_thread::sleep_for(20ms);
+      }
+      fd = pty.open_writer();
+    }
+    write(b);
+  }, [](std::size_t) { return false; });
+  (void)sent;
+  std::this_thread::sleep_for(800ms);
+  const auto r = api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  if (fd >= 0) close(fd);
+  EXPECT_EQ(r["state"], "complete");
+  ASSERT_GE(r["gaps"].size(), 1u) << r.dump(2);
+  const auto& g = r["gaps"][0];
+  EXPECT_GT(g["duration_s"].get<double>(), 0.5);
+  EXPECT_GT(g["frames_lost"].get<int>(), 50);
+  EXPECT_EQ(r["counters"]["frames_lost"], g["frames_lost"]);
+  EXPECT_NE(g["reason"].get<std::string>().find("link down"), std::string::npos) << g.dump();
+  // Before and after the outage, every frame that was written arrived.
+  EXPECT_EQ(r["sample_count"].get<int>() + r["counters"]["frames_lost"].get<int>(), 600);
+  EXPECT_GE(api(d, "GET", "/api/status")["link"]["reconnects"].get<int>(), 1);
+}
+
+TEST(Daemon, KillNineMidRunThenRestartRecoversFromJournal) {
+  TempDir dir;
+  const auto port = free_tcp_port();
+  const auto args = base_args(dir, "tcp-listen://127.0.0.1:" + std::to_string(port));
+  std::int64_t id = 0;
+  std::size_t sent = 0;
+  {
+    Daemon d(F, args, dir.file("serve.log"));
+    id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}, {"tare_window_s", 0.5}}, 201)["id"];
+    boost::asio::io_context io;
+    boost::asio::ip::tcp::socket sock(io);
+    for (int i = 0; i < 50; ++i) {
+      boost::system::error_code ec;
+      sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
+      if (!ec) break;
+      sock.close();
+      std::this_thread::sleep_for(100ms);
+    }
+    Collector c(220, 3.0);
+    sent = c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { boost::asio::write(sock, boost::asio::buffer(b)); },
+                  [](std::size_t) { return false; });
+    std::this_thread::sleep_for(200ms);
+    const int status = d.stop(SIGKILL);  // power cut: no chance to commit or flush
+    EXPECT_TRUE(WIFSIGNALED(status));
+  }
+  {
+    store::RunStore st(dir.file("f.db"));
+    EXPECT_EQ(st.get_run(id)->state, "open") << "the crash left the run open";
+  }
+  Daemon d(F, args, dir.file("serve2.log"));
+  const auto r = api(d, "GET", "/api/runs/" + std::to_string(id), nullptr, 200);
+  EXPECT_EQ(r["state"], "interrupted");
+  // At most one journal flush interval (1 s = 100 samples) may be lost; data older than that
+  // must be there.
+  EXPECT_GE(r["sample_count"].get<std::size_t>() + 100, sent);
+  EXPECT_LE(r["sample_count"].get<std::size_t>(), sent);
+  EXPECT_FALSE(api(d, "GET", "/api/status")["recovered"].empty());
+  // The daemon carries on: a new run can start.
+  api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 180}, {"speed_setpoint_mps", 1.0}}, 201);
+}
+
+TEST(Daemon, RedecodeWithAnotherCalibration) {
+  TempDir dir;
+  const auto port = free_tcp_port();
+  std::int64_t id = 0;
+  {
+    Daemon d(F, base_args(dir, "tcp-listen://127.0.0.1:" + std::to_string(port)), dir.file("serve.log"));
+    id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}, {"tare_window_s", 0.5}}, 201)["id"];
+    boost::asio::io_context io;
+    boost::asio::ip::tcp::socket sock(io);
+    for (int i = 0; i < 50; ++i) {
+      boost::system::error_code ec;
+      sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
+      if (!ec) break;
+      sock.close();
+      std::this_thread::sleep_for(100ms);
+    }
+    Collector c(220, 2.0);
+    const auto sent = c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { boost::asio::write(sock, boost::asio::buffer(b)); },
+                             [](std::size_t) { return false; });
+    wait_committed(d, static_cast<std::int64_t>(sent));
+    api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  }
+  double before;
+  {
+    store::RunStore st(dir.file("f.db"));
+    before = *st.get_run(id)->summary.mean_draft_n;
+  }
+  // Every sensor was calibrated at half its true sensitivity: doubling newtons per count
+  // doubles every force and the draft (the tare zero is unchanged).
+  auto cal = decoder::Calibration::builtin_default().to_json();
+  for (auto& ch : cal["channels"]) ch["newtons_per_count"] = ch["newtons_per_count"].get<double>() * 2;
+  { std::ofstream(dir.file("cal2.json")) << cal.dump(); }
+  TempDir scratch;
+  const std::string cmd = F + " redecode " + std::to_string(id) + " --db " + dir.file("f.db") + " --calibration " +
+                          dir.file("cal2.json") + " > " + scratch.file("out.json");
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  store::RunStore st(dir.file("f.db"));
+  const auto after = st.get_run(id);
+  EXPECT_NEAR(*after->summary.mean_draft_n, 2 * before, 1e-9 * std::abs(before));
+  EXPECT_EQ(after->state, "complete");
+}
