@@ -1,0 +1,5 @@
+add_executable(bench_latency bench_latency.cpp)
+target_include_directories(bench_latency PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(bench_latency PRIVATE FURROW_EXE="$<TARGET_FILE:furrow>")
+target_link_libraries(bench_latency PRIVATE furrow_web furrow_daq furrow_store Threads::Threads)
+add_dependencies(bench_latency furrow)
