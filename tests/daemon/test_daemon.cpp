@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include <boost/asio/connect.hpp>
@@ -364,4 +365,58 @@ TEST(Daemon, RedecodeWithAnotherCalibration) {
   const auto after = st.get_run(id);
   EXPECT_NEAR(*after->summary.mean_draft_n, 2 * before, 1e-9 * std::abs(before));
   EXPECT_EQ(after->state, "complete");
+}
+
+TEST(Daemon, MissingSerialDeviceIsReportedAndTheApiStillAnswers) {
+  TempDir dir;
+  Daemon d(F, base_args(dir, "serial:///dev/ttyFURROW-NOPE?baud=9600"), dir.file("serve.log"));
+  json st;
+  for (int i = 0; i < 50; ++i) {
+    st = api(d, "GET", "/api/status", nullptr, 200);
+    if (st["link"]["state"] == "down" && !st["link"]["last_error"].get<std::string>().empty()) break;
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_EQ(st["link"]["state"], "down");
+  EXPECT_NE(st["link"]["last_error"].get<std::string>().find("/dev/ttyFURROW-NOPE"), std::string::npos) << st.dump();
+  // A run can still be started and stopped; it simply holds no samples.
+  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
+  EXPECT_EQ(api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200)["sample_count"], 0);
+}
+
+TEST(Daemon, OperatorCommandsRunStartStopStatusAndTail) {
+  TempDir dir;
+  const auto port = free_tcp_port();
+  Daemon d(F, base_args(dir, "tcp-listen://127.0.0.1:" + std::to_string(port)), dir.file("serve.log"));
+  TempDir out;
+  auto sh = [&](const std::string& cmd) {
+    const std::string file = out.file("o.txt");
+    const int rc = std::system((cmd + " > " + file + " 2>&1").c_str());
+    std::ifstream in(file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return std::make_pair(WEXITSTATUS(rc), ss.str());
+  };
+  const std::string url = " --url " + d.url();
+  auto [rc, id] = sh(F + " run" + url + " start --depth-mm 180 --speed-mps 1 --repeat 2 --tare-s 0.5");
+  ASSERT_EQ(rc, 0) << id;
+  // The collector-sim binary feeds the TCP source while `furrow tail` reads the live stream.
+  std::thread feeder([&] {
+    sh("sleep 0.3; " + F + " collector-sim --duration-s 3 --tare-s 0.5 --entry-s 0.5 --realtime --depth-mm 180 | socat - TCP:127.0.0.1:" +
+       std::to_string(port));
+  });
+  auto [trc, tail] = sh(F + " tail" + url + " --count 20 --duration-s 10");
+  feeder.join();
+  EXPECT_EQ(trc, 0) << tail;
+  EXPECT_GE(std::count(tail.begin(), tail.end(), '\n'), 21) << tail;  // header + 20 samples
+  auto [src, status] = sh(F + " run" + url + " status");
+  EXPECT_EQ(src, 0);
+  EXPECT_EQ(json::parse(status)["open_run"]["id"].get<int>(), std::stoi(id));
+  auto [prc, stopped] = sh(F + " run" + url + " stop");
+  ASSERT_EQ(prc, 0) << stopped;
+  const auto r = json::parse(stopped);
+  EXPECT_EQ(r["repeat"], 2);
+  EXPECT_GT(r["sample_count"].get<int>(), 250);
+  auto [erc, err] = sh(F + " run" + url + " stop");
+  EXPECT_NE(erc, 0);
+  EXPECT_NE(err.find("no run is open"), std::string::npos) << err;
 }
