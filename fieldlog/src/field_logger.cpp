@@ -368,7 +368,8 @@ nlohmann::json FieldLogger::status() const {
     run = {{"id", run_->id}, {"samples", run_->committed + static_cast<std::int64_t>(run_->pending.size())},
            {"committed", run_->committed}, {"tare_done", run_->builder.tare_done()}, {"counters", c.to_json()}};
   }
-  nlohmann::json link = source_ ? source_status_.to_json() : nlohmann::json{{"uri", nullptr}, {"state", "none"}};
+  // The source's own status carries live byte counts; the copy kept here only tracks changes.
+  nlohmann::json link = source_ ? source_->status().to_json() : nlohmann::json{{"uri", nullptr}, {"state", "none"}};
   double silent = -1;
   if (last_byte_at_) silent = std::chrono::duration<double>(daq::Clock::now() - *last_byte_at_).count();
   return {{"link", link},

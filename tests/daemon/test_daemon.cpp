@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -23,10 +24,12 @@
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
 #include "support/daemon.hpp"
+#include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace furrow;
 using namespace furrow::testing;
+using furrow::testing::doc_block;
 using nlohmann::json;
 using namespace std::chrono_literals;
 
@@ -109,6 +112,20 @@ void expect_draft_matches(const std::string& db, std::int64_t run_id, const Coll
   EXPECT_NEAR(got / double(n), want / double(n), 0.01 * want / double(n));
 }
 
+// Same keys, recursively, as the documented example (values may differ). Keys in
+// `free_keys` may be present or not (they depend on the source).
+void expect_same_shape(const json& doc, const json& real, const std::string& where,
+                       const std::set<std::string>& free_keys = {}) {
+  if (!doc.is_object() || !real.is_object()) return;
+  for (const auto& [k, v] : doc.items()) {
+    if (free_keys.count(k)) continue;
+    EXPECT_TRUE(real.contains(k)) << where << "." << k << " documented but missing";
+    if (real.contains(k)) expect_same_shape(v, real[k], where + "." + k, free_keys);
+  }
+  for (const auto& [k, v] : real.items())
+    if (!free_keys.count(k)) EXPECT_TRUE(doc.contains(k)) << where << "." << k << " returned but not documented";
+}
+
 std::vector<std::string> base_args(const TempDir& dir, const std::string& source) {
   return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0"};
 }
@@ -143,6 +160,15 @@ TEST(Daemon, TcpRunHasEverySampleAndTheRightDraft) {
   EXPECT_EQ(stopped["counters"]["crc_failures"], 0);
   EXPECT_EQ(stopped["tare_window_s"], 0.5);
   expect_draft_matches(dir.file("f.db"), id, c);
+
+  // docs/api.md's examples have the shape of the real responses.
+  const auto doc_run = json::parse(doc_block("docs/api.md", "run-example"));
+  expect_same_shape(doc_run, stopped, "run", {"gaps"});
+  const auto doc_status = json::parse(doc_block("docs/api.md", "status-example"));
+  expect_same_shape(doc_status, api(d, "GET", "/api/status", nullptr, 200), "status", {"local", "peer", "open_run"});
+  EXPECT_EQ(api(d, "GET", "/api/runs?depth_mm=220", nullptr, 200).size(), 1u);
+  EXPECT_EQ(api(d, "GET", "/api/runs?depth_mm=180", nullptr, 200).size(), 0u);
+  api(d, "GET", "/api/runs?depth_mm=deep", nullptr, 400);
 
   // A second stop, an unknown run, a bad body.
   api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 409);
@@ -405,7 +431,11 @@ TEST(Daemon, OperatorCommandsRunStartStopStatusAndTail) {
        std::to_string(port));
   });
   auto [trc, tail] = sh(F + " tail" + url + " --count 20 --duration-s 10");
+  auto [jrc, tail_json] = sh(F + " tail" + url + " --json --count 1 --duration-s 10");
   feeder.join();
+  ASSERT_EQ(jrc, 0) << tail_json;
+  const std::string doc_live = doc_block("docs/api.md", "live-example");
+  expect_same_shape(json::parse(doc_live.substr(doc_live.find("data: ") + 6)), json::parse(tail_json), "live");
   EXPECT_EQ(trc, 0) << tail;
   EXPECT_GE(std::count(tail.begin(), tail.end(), '\n'), 21) << tail;  // header + 20 samples
   auto [src, status] = sh(F + " run" + url + " status");
