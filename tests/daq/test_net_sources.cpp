@@ -2,6 +2,7 @@
 // byte arrives, in order; peers going away and coming back are reconnects; no handler runs
 // after stop().
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 
 #include <atomic>
 #include <thread>
@@ -13,7 +14,9 @@
 #include <boost/asio/write.hpp>
 
 #include "daq/io_helpers.hpp"
+#include "furrow/daq/journal.hpp"
 #include "furrow/daq/source.hpp"
+#include "support/temp_dir.hpp"
 
 using namespace furrow;
 using namespace furrow::daq;
@@ -319,4 +322,76 @@ TEST(Sources, StopFromAnotherThread) {
   io.stop();
   io_thread.join();
   client.join();  // its connection was closed by the stop, or it saw `quit`
+}
+
+// A connect that hangs (the peer's accept queue is full, so its SYNs are dropped) is given up
+// after policy.connect_timeout and retried.
+TEST(TcpSource, ConnectTimeout) {
+  boost::asio::io_context io;
+  tcp::acceptor acc(io);
+  acc.open(tcp::v4());
+  acc.bind({kLoopback, 0});
+  acc.listen(0);  // never accepted: the queue fills at once
+  const tcp::endpoint ep = acc.local_endpoint();
+  std::vector<std::unique_ptr<tcp::socket>> fillers;
+  for (int i = 0; i < 4; ++i) {
+    auto s = std::make_unique<tcp::socket>(io);
+    s->open(tcp::v4());
+    s->non_blocking(true);
+    // A plain non-blocking connect (Asio's synchronous connect would wait for it): in
+    // progress or done, either way it takes a queue slot.
+    ::connect(s->native_handle(), ep.data(), static_cast<socklen_t>(ep.size()));
+    fillers.push_back(std::move(s));
+  }
+  auto policy = fast_policy();
+  policy.connect_timeout = 300ms;
+  Collected got;
+  auto src = make_source(io, "tcp://127.0.0.1:" + std::to_string(ep.port()), policy);
+  got.start(*src);
+  const bool timed_out = run_until(io, [&] { return contains(src->status().last_error, "timed out"); }, 10s);
+  if (!timed_out && src->status().state == LinkState::up)
+    GTEST_SKIP() << "this kernel completed the connect despite the full queue";
+  ASSERT_TRUE(timed_out) << src->status().last_error;
+  EXPECT_EQ(src->status().state, LinkState::down);
+  EXPECT_TRUE(contains(src->status().last_error, "127.0.0.1:" + std::to_string(ep.port()) + ": connect timed out"))
+      << src->status().last_error;
+}
+
+// What the daemon does: journal every chunk as it arrives, then replay the journal as a
+// source. The replay delivers the same bytes in the same chunks.
+TEST(Sources, JournalOfALiveSourceReplaysTheSameChunks) {
+  furrow::testing::TempDir dir;
+  const auto path = dir.path() / "live.journal";
+  boost::asio::io_context io;
+  Collected live;
+  auto journal = std::make_unique<JournalWriter>(path);
+  auto src = make_source(io, "udp://0", fast_policy());
+  src->start(
+      [&](std::span<const std::uint8_t> b, Clock::time_point t) {
+        journal->append(std::chrono::duration_cast<std::chrono::microseconds>(t.time_since_epoch()).count(), b);
+        live.chunk_handler()(b, t);
+      },
+      live.status_handler());
+  ASSERT_TRUE(run_until(io, [&] { return src->status().state == LinkState::up; }));
+  const udp::endpoint ep(kLoopback, port_of(src->status().local));
+  udp::socket tx(io, udp::endpoint(kLoopback, 0));
+  for (int i = 0; i < 40; ++i) {
+    const auto d = random_bytes(10 + static_cast<std::size_t>(i) * 13, static_cast<std::uint64_t>(i));
+    tx.send_to(boost::asio::buffer(d), ep);
+    ASSERT_TRUE(run_until(io, [&] { return live.chunk_sizes.size() > static_cast<std::size_t>(i); }));
+    furrow::testing::run_for(io, 2ms);
+  }
+  src.reset();
+  journal->flush();
+  journal.reset();
+
+  Collected replay;
+  auto file = make_source(io, "file://" + path.string() + "?rate=realtime&clock=original");
+  replay.start(*file);
+  ASSERT_TRUE(run_until(io, [&] { return file->status().state == LinkState::finished; }));
+  EXPECT_EQ(replay.bytes, live.bytes);
+  EXPECT_EQ(replay.chunk_sizes, live.chunk_sizes);
+  ASSERT_EQ(replay.arrivals.size(), live.arrivals.size());
+  for (std::size_t i = 0; i < live.arrivals.size(); ++i)
+    EXPECT_EQ(std::chrono::duration_cast<std::chrono::microseconds>(replay.arrivals[i] - live.arrivals[i]).count(), 0);
 }
