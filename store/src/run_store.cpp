@@ -73,6 +73,35 @@ CREATE TABLE gaps (
 );
 CREATE INDEX gaps_by_run ON gaps (run_id);
 )sql",
+      // v3: the simulation job queue.
+      R"sql(
+CREATE TABLE jobs (
+  id                 INTEGER PRIMARY KEY,
+  params_json        TEXT NOT NULL,
+  params_hash        TEXT NOT NULL,
+  depth_setpoint_mm  REAL NOT NULL,
+  speed_setpoint_mps REAL NOT NULL,
+  preset             TEXT NOT NULL,
+  state              TEXT NOT NULL CHECK (state IN ('queued', 'running', 'done', 'failed', 'cancelled')),
+  progress           REAL NOT NULL DEFAULT 0,
+  created_at         TEXT NOT NULL,
+  started_at         TEXT,
+  finished_at        TEXT,
+  attempts           INTEGER NOT NULL DEFAULT 0,
+  completions        INTEGER NOT NULL DEFAULT 0,
+  worker             TEXT,
+  heartbeat_unix_s   REAL,
+  cancel_requested   INTEGER NOT NULL DEFAULT 0,
+  checkpoint_path    TEXT,
+  result_path        TEXT,
+  summary_json       TEXT,
+  error              TEXT
+);
+-- At most one live (queued, running or done) job per parameter set: six field runs at three
+-- depths give three jobs, whoever inserts first.
+CREATE UNIQUE INDEX jobs_one_live_per_hash ON jobs (params_hash) WHERE state IN ('queued', 'running', 'done');
+CREATE INDEX jobs_by_state ON jobs (state, id);
+)sql",
   };
   return m;
 }

@@ -1,0 +1,80 @@
+#pragma once
+// The persistent simulation queue in the run store's SQLite file. A job is claimed inside a
+// write transaction, so two workers never take the same one; the worker that holds it
+// proves it on every heartbeat and on completion (the update names the worker), so a worker
+// whose job was taken back after its heartbeat went stale cannot also finish it.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "furrow/store/sqlite.hpp"
+
+namespace furrow::jobs {
+
+// What a simulation job is: everything that decides its result, and nothing else, so that
+// the hash identifies equal jobs.
+struct SimParams {
+  double depth_setpoint_mm = 0;
+  double speed_setpoint_mps = 0;
+  std::string preset = "quick";
+  std::string tool;                       // empty: the parametric subsoiler
+  nlohmann::json overrides = nlohmann::json::object();
+  nlohmann::json to_json() const;
+  static SimParams from_json(const nlohmann::json& j);
+  std::string hash() const;               // SHA-like stable hex of the canonical JSON
+};
+
+struct Job {
+  std::int64_t id = 0;
+  SimParams params;
+  std::string params_hash;
+  std::string state;                      // queued, running, done, failed, cancelled
+  double progress = 0;                    // 0..1
+  std::string created_at, started_at, finished_at;
+  int attempts = 0;
+  int completions = 0;                    // times a worker ran it to the end (must stay <= 1)
+  std::string worker;
+  std::optional<double> heartbeat_unix_s;
+  bool cancel_requested = false;
+  std::string checkpoint_path, result_path, error;
+  nlohmann::json summary;
+  nlohmann::json to_json() const;
+};
+
+// The jobs table is schema version 3 of the run store (store/src/run_store.cpp, docs/store.md).
+class JobQueue {
+ public:
+  explicit JobQueue(sql::Database& db, std::chrono::seconds stale_after = std::chrono::seconds(15));
+
+  // Queues a job unless a queued, running or done job with the same hash exists; returns
+  // the id of the new job, or of the existing one (and whether it was new).
+  std::pair<std::int64_t, bool> enqueue(const SimParams& p);
+  std::optional<Job> get(std::int64_t id);
+  std::vector<Job> list();
+  // The newest done (or else the newest) job for a depth and speed, any preset.
+  std::optional<Job> for_depth(double depth_setpoint_mm, std::optional<double> speed_mps = std::nullopt);
+
+  // Takes the oldest queued job, or a running one whose heartbeat is older than stale_after.
+  std::optional<Job> claim(const std::string& worker);
+  // Returns false if this worker no longer holds the job (taken back, or cancelled).
+  bool heartbeat(std::int64_t id, const std::string& worker, double progress, const std::string& checkpoint_path = "");
+  bool complete(std::int64_t id, const std::string& worker, const std::string& result_path, const nlohmann::json& summary);
+  bool fail(std::int64_t id, const std::string& worker, const std::string& error);
+
+  // Cancel: a queued job at once; a running job is flagged and its worker stops at its next
+  // heartbeat. Throws furrow::Error for an unknown id or a job already finished.
+  Job cancel(std::int64_t id);
+  // Retry: a failed or cancelled job goes back to queued (its error kept in history).
+  Job retry(std::int64_t id);
+
+ private:
+  sql::Database& db_;
+  std::chrono::seconds stale_after_;
+};
+
+}  // namespace furrow::jobs

@@ -1,0 +1,159 @@
+// The job queue on a real SQLite file, with real threads and connections.
+#include <gtest/gtest.h>
+
+#include <set>
+#include <thread>
+
+#include "furrow/jobs/job_queue.hpp"
+#include "furrow/jobs/worker.hpp"
+#include "furrow/store/run_store.hpp"
+#include "support/temp_dir.hpp"
+
+using namespace furrow;
+using namespace furrow::jobs;
+using namespace std::chrono_literals;
+
+namespace {
+SimParams at(double depth, std::string preset = "test") {
+  SimParams p;
+  p.depth_setpoint_mm = depth;
+  p.speed_setpoint_mps = 1.0;
+  p.preset = std::move(preset);
+  return p;
+}
+std::string fresh_db(const furrow::testing::TempDir& dir) {
+  store::RunStore st(dir.file("q.db"));  // applies the migrations, v3 included
+  return dir.file("q.db");
+}
+}  // namespace
+
+TEST(JobQueue, OneLiveJobPerParameterSet) {
+  furrow::testing::TempDir dir;
+  sql::Database db(fresh_db(dir));
+  JobQueue q(db);
+  // Six field runs at three depths give three jobs.
+  std::set<std::int64_t> ids;
+  int added = 0;
+  for (int rep = 0; rep < 2; ++rep)
+    for (double d : {180.0, 220.0, 260.0}) {
+      const auto [id, is_new] = q.enqueue(at(d));
+      ids.insert(id);
+      added += is_new;
+    }
+  EXPECT_EQ(ids.size(), 3u);
+  EXPECT_EQ(added, 3);
+  EXPECT_EQ(q.list().size(), 3u);
+  EXPECT_NE(at(180).hash(), at(180, "quick").hash());
+  EXPECT_EQ(at(180).hash(), SimParams::from_json(at(180).to_json()).hash());
+}
+
+TEST(JobQueue, TwoWorkersNeverClaimTheSameJob) {
+  furrow::testing::TempDir dir;
+  const auto path = fresh_db(dir);
+  {
+    sql::Database db(path);
+    JobQueue q(db);
+    for (int i = 0; i < 60; ++i) q.enqueue(at(100 + i));
+  }
+  std::vector<std::int64_t> a, b;
+  auto grab = [&](std::vector<std::int64_t>& mine, const std::string& name) {
+    sql::Database db(path);  // each worker its own connection, as two processes would have
+    JobQueue q(db);
+    while (auto j = q.claim(name)) mine.push_back(j->id);
+  };
+  std::thread ta(grab, std::ref(a), "A"), tb(grab, std::ref(b), "B");
+  ta.join();
+  tb.join();
+  std::set<std::int64_t> all(a.begin(), a.end());
+  for (auto id : b) EXPECT_TRUE(all.insert(id).second) << "job " << id << " claimed twice";
+  EXPECT_EQ(all.size(), 60u);
+}
+
+TEST(JobQueue, StaleJobIsTakenBackAndTheOldWorkerCannotFinishIt) {
+  furrow::testing::TempDir dir;
+  sql::Database db(fresh_db(dir));
+  JobQueue q(db, 1s);
+  const auto id = q.enqueue(at(220)).first;
+  ASSERT_EQ(q.claim("A")->id, id);
+  EXPECT_FALSE(q.claim("B")) << "A's heartbeat is fresh";
+  std::this_thread::sleep_for(1200ms);  // A died: no heartbeat for longer than stale_after
+  const auto j = q.claim("B");
+  ASSERT_TRUE(j);
+  EXPECT_EQ(j->id, id);
+  EXPECT_EQ(j->attempts, 2);
+  EXPECT_FALSE(q.heartbeat(id, "A", 0.5)) << "A no longer holds it";
+  EXPECT_FALSE(q.complete(id, "A", "a.h5", {}));
+  EXPECT_TRUE(q.complete(id, "B", "b.h5", {{"steady_mean_draft_n", 3630.0}}));
+  const auto done = q.get(id);
+  EXPECT_EQ(done->state, "done");
+  EXPECT_EQ(done->completions, 1);
+  EXPECT_EQ(done->result_path, "b.h5");
+  EXPECT_FALSE(q.enqueue(at(220)).second) << "a done job still counts";
+}
+
+TEST(JobQueue, CancelAndRetry) {
+  furrow::testing::TempDir dir;
+  sql::Database db(fresh_db(dir));
+  JobQueue q(db);
+  const auto id = q.enqueue(at(180)).first;
+  EXPECT_EQ(q.cancel(id).state, "cancelled");
+  EXPECT_THROW(q.cancel(id), Error);
+  EXPECT_TRUE(q.enqueue(at(180)).second) << "a cancelled job does not block a new one";
+  EXPECT_THROW(q.retry(id), Error) << "the new job with the same parameters is live";
+  const auto id2 = q.enqueue(at(260)).first;
+  ASSERT_TRUE(q.claim("W"));  // takes the oldest queued: the new 180 mm job
+  ASSERT_TRUE(q.claim("W"));
+  EXPECT_TRUE(q.fail(id2, "W", "bed generation diverged"));
+  EXPECT_EQ(q.get(id2)->state, "failed");
+  EXPECT_EQ(q.get(id2)->error, "bed generation diverged");
+  EXPECT_EQ(q.retry(id2).state, "queued");
+  EXPECT_THROW(q.retry(id2), Error);
+  EXPECT_THROW(q.cancel(999), Error);
+}
+
+TEST(Worker, RunsAJobWithProgressAndStopsWhenCancelled) {
+  furrow::testing::TempDir dir;
+  const auto path = fresh_db(dir);
+  WorkerOptions o;
+  o.heartbeat_interval = 50ms;
+  o.result_dir = dir.path() / "results";
+  std::atomic<int> steps{0};
+  // A runner that integrates something real for `n` steps, reporting as it goes.
+  Worker w(path, "W1", [&](const Job& j, JobContext& ctx) {
+    const int n = j.params.depth_setpoint_mm > 500 ? 1'000'000 : 20;
+    double x = 0;
+    for (int i = 0; i < n; ++i) {
+      x += 1.0 / (1.0 + i);
+      ++steps;
+      std::this_thread::sleep_for(5ms);
+      ctx.report(double(i + 1) / n);
+    }
+    return RunnerResult{(ctx.result_dir() / "r.h5").string(), {{"harmonic", x}}};
+  }, o);
+  {
+    sql::Database db(path);
+    JobQueue q(db);
+    q.enqueue(at(220));
+  }
+  EXPECT_TRUE(w.run_one());
+  EXPECT_FALSE(w.run_one()) << "nothing left";
+  sql::Database db(path);
+  JobQueue q(db);
+  auto j = q.list().at(0);
+  EXPECT_EQ(j.state, "done");
+  EXPECT_DOUBLE_EQ(j.progress, 1.0);
+  EXPECT_NEAR(j.summary["harmonic"].get<double>(), 3.5977, 1e-4);  // H_20
+  EXPECT_EQ(j.completions, 1);
+
+  // A long job, cancelled while it runs: the worker stops within a few heartbeats.
+  const auto long_id = q.enqueue(at(1000)).first;
+  std::thread t([&] { w.run_one(); });
+  for (int i = 0; i < 100 && q.get(long_id)->state != "running"; ++i) std::this_thread::sleep_for(10ms);
+  std::this_thread::sleep_for(200ms);
+  q.cancel(long_id);
+  const auto t0 = std::chrono::steady_clock::now();
+  t.join();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  EXPECT_EQ(q.get(long_id)->state, "cancelled");
+  EXPECT_GT(q.get(long_id)->progress, 0.0);
+}
