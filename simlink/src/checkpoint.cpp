@@ -171,7 +171,6 @@ void World::load_checkpoint(const h5::Group& g) {
   bonds_.geom = unflat<BondGeometry>(B.read_doubles("geometry"), "bonds/geometry");
   bonds_.forces = unflat<BondForces>(B.read_doubles("forces"), "bonds/forces");
   bonds_.state = B.read_uint8("state");
-  bonds_.out.assign(bonds_.i.size(), PairOut{});
   rebuild_bond_rows();
 
   const auto W = g.open_group("walls");

@@ -211,7 +211,6 @@ void World::add_bond_no_rows(std::int64_t id_a, std::int64_t id_b) {
   bonds_.geom.push_back(bond_geometry(*m, p_.radius[a], p_.radius[b]));
   bonds_.forces.push_back({});
   bonds_.state.push_back(0);
-  bonds_.out.push_back({});
   ++bond_counts_.intact;
 }
 
@@ -314,17 +313,18 @@ void World::apply_permutation(const std::vector<std::int32_t>& order) {
 
 void World::rebuild_bond_rows() {
   const std::size_t n = p_.size();
-  bond_row_start_.assign(n + 1, 0);
+  const bool slabs = slab_of_.size() == n;
+  bond_own_start_.assign(n + 1, 0);
+  bond_leftover_.clear();
+  auto crosses = [&](std::size_t b) { return !slabs || std::abs(slab_of_[bonds_.i[b]] - slab_of_[bonds_.j[b]]) > 1; };
+  for (std::size_t b = 0; b < bonds_.i.size(); ++b)
+    if (!crosses(b)) ++bond_own_start_[bonds_.i[b] + 1];
+  for (std::size_t i = 0; i < n; ++i) bond_own_start_[i + 1] += bond_own_start_[i];
+  bond_own_.resize(bond_own_start_[n]);
+  std::vector<std::int32_t> fill(bond_own_start_.begin(), bond_own_start_.end() - 1);
   for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
-    ++bond_row_start_[bonds_.i[b] + 1];
-    ++bond_row_start_[bonds_.j[b] + 1];
-  }
-  for (std::size_t i = 0; i < n; ++i) bond_row_start_[i + 1] += bond_row_start_[i];
-  bond_row_.resize(bond_row_start_[n]);
-  std::vector<std::int32_t> fill(bond_row_start_.begin(), bond_row_start_.end() - 1);
-  for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
-    bond_row_[fill[bonds_.i[b]]++] = std::int32_t(b);
-    bond_row_[fill[bonds_.j[b]]++] = std::int32_t(b);
+    if (crosses(b)) bond_leftover_.push_back(std::int32_t(b));
+    else bond_own_[fill[bonds_.i[b]]++] = std::int32_t(b);
   }
 }
 
@@ -342,7 +342,6 @@ void World::rebuild() {
     g.build(xr_.data(), yr_.data(), zr_.data(), n, 2 * rmax + skin_);
     apply_permutation(g.list);
     for (std::size_t k = 0; k < n; ++k) perm_old[k] = g.list[k];
-    rebuild_bond_rows();
   }
   build_neighbours(perm_old);
   wall_offset_ref_ = wall_offset_;
@@ -567,7 +566,8 @@ void World::build_slabs() {
   const double cutoff = 2 * rmax + skin_;
   const int ns = n == 0 ? 1 : std::max(1, std::min(int(len / cutoff), 4096));
   const double width = ns > 1 ? len / ns : 1.0;  // >= cutoff
-  std::vector<std::int32_t> slab(n);
+  std::vector<std::int32_t>& slab = slab_of_;
+  slab.resize(n);
   slab_start_.assign(std::size_t(ns) + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     slab[i] = ns > 1 ? std::clamp(int((axis[i] - a0) / width), 0, ns - 1) : 0;
@@ -577,6 +577,7 @@ void World::build_slabs() {
   slab_rows_.resize(n);
   std::vector<std::int32_t> fill(slab_start_.begin(), slab_start_.end() - 1);
   for (std::size_t i = 0; i < n; ++i) slab_rows_[fill[slab[i]]++] = std::int32_t(i);
+  rebuild_bond_rows();  // which bonds can go with their slab depends on the slabs
 }
 
 // ---------------------------------------------------------------- forces
@@ -598,6 +599,34 @@ void World::compute_forces(double dt, double kick_h) {
   double* FX = p_.fx.data(); double* FY = p_.fy.data(); double* FZ = p_.fz.data();
   double* TX = p_.tx.data(); double* TY = p_.ty.data(); double* TZ = p_.tz.data();
   const int ns = int(slab_start_.size()) - 1;
+  // One parallel bond: updates its state and returns 0 (intact, with force and torques), 1 or 2
+  // (broke now: tensile, shear) or 3 (already broken).
+  auto bond_step = [&](std::int32_t b, Vec3& f, Vec3& ti, Vec3& tj) -> int {
+    if (bonds_.state[b] != 0) return 3;
+    const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
+    const Vec3 d{X[j] - X[i], Y[j] - Y[i], Z[j] - Z[i]};
+    const double dist = norm(d);
+    if (dist == 0) return 3;
+    const Vec3 nn = (1.0 / dist) * d;
+    const double gap = dist - R[i] - R[j];
+    const Vec3 ai = (R[i] + 0.5 * gap) * nn, aj = -(R[j] + 0.5 * gap) * nn;
+    const Vec3 wi{WX[i], WY[i], WZ[i]}, wj{WX[j], WY[j], WZ[j]};
+    const Vec3 vrel = (Vec3{VX[j], VY[j], VZ[j]} + cross(wj, aj)) - (Vec3{VX[i], VY[i], VZ[i]} + cross(wi, ai));
+    BondForces& s = bonds_.forces[b];
+    const BondState st = update_parallel_bond(bond_table_[MAT[i] * ts + MAT[j]], bonds_.geom[b], nn, dt * vrel,
+                                              dt * (wj - wi), s);
+    if (st != BondState::intact) {
+      bonds_.state[b] = std::uint8_t(st);
+      s = BondForces{};
+      return int(st);
+    }
+    f = s.normal_force * nn + s.shear_force;
+    const Vec3 mom = s.twist_moment * nn + s.bending_moment;
+    ti = cross(ai, f) + mom;
+    tj = cross(aj, -f) - mom;
+    return 0;
+  };
+  std::size_t broke_t = 0, broke_s = 0;
 #pragma omp parallel if (n >= kParallelMin)
   {
 #pragma omp for schedule(static)
@@ -607,7 +636,7 @@ void World::compute_forces(double dt, double kick_h) {
     }
     for (int colour = 0; colour < 3; ++colour) {
       const int count = ns > colour ? (ns - colour + 2) / 3 : 0;
-#pragma omp for schedule(dynamic, 1) reduction(+ : pair_contacts)
+#pragma omp for schedule(dynamic, 1) reduction(+ : pair_contacts, broke_t, broke_s)
       for (int q = 0; q < count; ++q) {
         const int sl = colour + 3 * q;
         for (std::int32_t r = slab_start_[sl]; r < slab_start_[sl + 1]; ++r) {
@@ -640,6 +669,21 @@ void World::compute_forces(double dt, double kick_h) {
             TX[j] += tj.x; TY[j] += tj.y; TZ[j] += tj.z;
             if (cf.normal_force > 0) ++pair_contacts;
           }
+          for (std::int32_t k = bond_own_start_[i]; k < bond_own_start_[i + 1]; ++k) {
+            Vec3 f, tbi, tbj;
+            const int r = bond_step(bond_own_[k], f, tbi, tbj);
+            if (r == 0) {
+              const std::int32_t j = bonds_.j[bond_own_[k]];
+              fi += f;
+              ti += tbi;
+              FX[j] -= f.x; FY[j] -= f.y; FZ[j] -= f.z;
+              TX[j] += tbj.x; TY[j] += tbj.y; TZ[j] += tbj.z;
+            } else if (r == 1) {
+              ++broke_t;
+            } else if (r == 2) {
+              ++broke_s;
+            }
+          }
           FX[i] += fi.x; FY[i] += fi.y; FZ[i] += fi.z;
           TX[i] += ti.x; TY[i] += ti.y; TZ[i] += ti.z;
         }
@@ -647,37 +691,18 @@ void World::compute_forces(double dt, double kick_h) {
     }
   }
 
-  // 2. Parallel bonds, each into its own slot.
-  const std::size_t nb = bonds_.i.size();
-  std::size_t broke_t = 0, broke_s = 0;
-#pragma omp parallel for schedule(static) reduction(+ : broke_t, broke_s) if (nb >= kParallelMin)
-  for (std::size_t b = 0; b < nb; ++b) {
-    if (bonds_.state[b] != 0) {
-      bonds_.out[b] = PairOut{};
-      continue;
-    }
+  // 2. Bonds stretched across slabs, serially in bond order.
+  for (const std::int32_t b : bond_leftover_) {
+    Vec3 f, tbi, tbj;
+    const int r = bond_step(b, f, tbi, tbj);
+    if (r == 1) ++broke_t;
+    if (r == 2) ++broke_s;
+    if (r != 0) continue;
     const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
-    const Vec3 d{X[j] - X[i], Y[j] - Y[i], Z[j] - Z[i]};
-    const double dist = norm(d);
-    if (dist == 0) { bonds_.out[b] = PairOut{}; continue; }
-    const Vec3 nn = (1.0 / dist) * d;
-    const double gap = dist - R[i] - R[j];
-    const Vec3 ai = (R[i] + 0.5 * gap) * nn, aj = -(R[j] + 0.5 * gap) * nn;
-    const Vec3 wi{WX[i], WY[i], WZ[i]}, wj{WX[j], WY[j], WZ[j]};
-    const Vec3 vrel = (Vec3{VX[j], VY[j], VZ[j]} + cross(wj, aj)) - (Vec3{VX[i], VY[i], VZ[i]} + cross(wi, ai));
-    BondForces& s = bonds_.forces[b];
-    const BondState st = update_parallel_bond(bond_table_[MAT[i] * ts + MAT[j]], bonds_.geom[b], nn, dt * vrel,
-                                              dt * (wj - wi), s);
-    if (st != BondState::intact) {
-      bonds_.state[b] = std::uint8_t(st);
-      s = BondForces{};
-      bonds_.out[b] = PairOut{};
-      if (st == BondState::broken_tensile) ++broke_t; else ++broke_s;
-      continue;
-    }
-    const Vec3 f = s.normal_force * nn + s.shear_force;
-    const Vec3 mom = s.twist_moment * nn + s.bending_moment;
-    bonds_.out[b] = {f, cross(ai, f) + mom, cross(aj, -f) - mom};
+    FX[i] += f.x; FY[i] += f.y; FZ[i] += f.z;
+    TX[i] += tbi.x; TY[i] += tbi.y; TZ[i] += tbi.z;
+    FX[j] -= f.x; FY[j] -= f.y; FZ[j] -= f.z;
+    TX[j] += tbj.x; TY[j] += tbj.y; TZ[j] += tbj.z;
   }
   bond_counts_.broken_tensile += broke_t;
   bond_counts_.broken_shear += broke_s;
@@ -690,16 +715,6 @@ void World::compute_forces(double dt, double kick_h) {
     Vec3 f{FX[i], FY[i], FZ[i]};
     if (!p_.fixed[i]) f += M[i] * g;
     Vec3 t{TX[i], TY[i], TZ[i]};
-    for (std::int32_t k = bond_row_start_[i]; k < bond_row_start_[i + 1]; ++k) {
-      const std::int32_t b = bond_row_[k];
-      if (bonds_.i[b] == std::int32_t(i)) {
-        f += bonds_.out[b].f;
-        t += bonds_.out[b].ti;
-      } else {
-        f -= bonds_.out[b].f;
-        t += bonds_.out[b].tj;
-      }
-    }
     const Vec3 xi{X[i], Y[i], Z[i]}, vi{VX[i], VY[i], VZ[i]}, wi{WX[i], WY[i], WZ[i]};
     const double ri = R[i];
     const double m_eff = p_.fixed[i] ? M[i] : 1.0 / IM[i];

@@ -184,9 +184,11 @@ class World {
     std::vector<BondGeometry> geom;
     std::vector<BondForces> forces;
     std::vector<std::uint8_t> state;
-    std::vector<PairOut> out;
   } bonds_;
-  std::vector<std::int32_t> bond_row_start_, bond_row_;
+  // Bonds grouped by their particle i (in bond order), computed in the same slab colours as the
+  // pairs; bonds stretched across more than one slab boundary are done serially afterwards.
+  std::vector<std::int32_t> bond_own_start_, bond_own_, bond_leftover_;
+  std::vector<std::int32_t> slab_of_;
   BondCounts bond_counts_;
 
   // Walls: candidate entries per particle (CSR), shear history and load output per entry.
