@@ -35,6 +35,7 @@ std::vector<T> unflat(const std::vector<double>& d, const std::string& what) {
 void World::save_checkpoint(const h5::Group& g) const {
   if (!prepared_) throw Error("checkpoint: the world has not been stepped or prepared yet");
   static_assert(sizeof(BondForces) == 8 * sizeof(double));
+  static_assert(sizeof(BondGeometry) == 7 * sizeof(double));
   static_assert(sizeof(BoundaryLoad) == 6 * sizeof(double));
   g.set_attr("checkpoint_version", kCheckpointVersion);
   g.set_attr("time_s", time_);

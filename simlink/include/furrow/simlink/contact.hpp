@@ -74,6 +74,8 @@ inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, doub
 // Geometry of one parallel bond, from the two radii.
 struct BondGeometry {
   double radius = 0, area = 0, inertia = 0, polar = 0;
+  // Precomputed for the rim-stress check: 1/A, R/I, R/J.
+  double inv_area = 0, rim_over_inertia = 0, rim_over_polar = 0;
 };
 inline BondGeometry bond_geometry(const ParallelBondModel& b, double r1, double r2) {
   constexpr double pi = 3.14159265358979323846;
@@ -82,6 +84,9 @@ inline BondGeometry bond_geometry(const ParallelBondModel& b, double r1, double 
   g.area = pi * g.radius * g.radius;
   g.inertia = 0.25 * pi * g.radius * g.radius * g.radius * g.radius;
   g.polar = 2.0 * g.inertia;
+  g.inv_area = 1.0 / g.area;
+  g.rim_over_inertia = g.radius / g.inertia;
+  g.rim_over_polar = g.radius / g.polar;
   return g;
 }
 
@@ -103,12 +108,29 @@ inline void rotate_into_plane(Vec3& v, Vec3 n) {
   if (b2 > 0) v *= std::sqrt(a2 / b2);
 }
 
+// The same for a vector whose normal part is small (the bond axis turns little in one step):
+// drop the normal part c and restore the magnitude with the series of 1/sqrt(1 - q),
+// q = c^2/|v|^2 (used for q < 1e-5, where it is exact to rounding), with no square root.
+inline void rotate_into_plane_small(Vec3& v, Vec3 n) {
+  const double a2 = norm2(v);
+  if (a2 == 0) return;
+  const double c = dot(v, n);
+  v -= c * n;
+  const double q = c * c / a2;
+  if (q < 1e-5) {  // series error 5q^3/16 < 4e-16: below rounding
+    v *= 1.0 + q * (0.5 + 0.375 * q);
+  } else {
+    const double b2 = norm2(v);
+    if (b2 > 0) v *= std::sqrt(a2 / b2);
+  }
+}
+
 // Updates a bond by one step's relative motion: du is the displacement of j relative to i at
 // the bond centre, dtheta the rotation of j relative to i. Returns the new state (broken or not).
 inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeometry& g, Vec3 n, Vec3 du,
                                       Vec3 dtheta, BondForces& s) {
-  rotate_into_plane(s.shear_force, n);
-  rotate_into_plane(s.bending_moment, n);
+  rotate_into_plane_small(s.shear_force, n);
+  rotate_into_plane_small(s.bending_moment, n);
   const double dun = dot(du, n);
   const Vec3 dus = du - dun * n;
   const double dtn = dot(dtheta, n);
@@ -118,8 +140,8 @@ inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeom
   s.twist_moment += b.shear_stiffness_pa_per_m * g.polar * dtn;
   s.bending_moment += (b.normal_stiffness_pa_per_m * g.inertia) * dts;
   // Largest stresses on the bond's rim (beam theory).
-  const double sigma = s.normal_force / g.area + norm(s.bending_moment) * g.radius / g.inertia;
-  const double tau = norm(s.shear_force) / g.area + std::abs(s.twist_moment) * g.radius / g.polar;
+  const double sigma = s.normal_force * g.inv_area + norm(s.bending_moment) * g.rim_over_inertia;
+  const double tau = norm(s.shear_force) * g.inv_area + std::abs(s.twist_moment) * g.rim_over_polar;
   if (sigma >= b.normal_strength_pa) return BondState::broken_tensile;
   if (tau >= b.shear_strength_pa) return BondState::broken_shear;
   return BondState::intact;
