@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "config_files.hpp"
+#include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/replay.hpp"
 
 namespace furrow::app {
@@ -13,6 +14,8 @@ struct RunArgs {
   double depth = -1, speed = -1, moisture = -1, porosity = -1;
   int repeat = 1;
   bool json = false;
+  std::string preset = "quick";
+  bool no_queue = false;
 };
 
 void add_run_options(CLI::App* cmd, RunArgs& a, bool with_layout) {
@@ -30,6 +33,19 @@ void add_run_options(CLI::App* cmd, RunArgs& a, bool with_layout) {
   cmd->add_option("--texture", a.texture, "Soil texture (fine, medium, coarse, or words)");
   cmd->add_option("--notes", a.notes, "Free notes");
   cmd->add_flag("--json", a.json, "Print the stored run as JSON instead of its id");
+  cmd->add_option("--sim-preset", a.preset, "Preset of the simulation queued for this depth")->capture_default_str();
+  cmd->add_flag("--no-queue", a.no_queue, "Do not queue a simulation for this depth");
+}
+
+// A finished field run queues the simulation at its depth and speed (once per parameter set).
+void queue_simulation(store::RunStore& st, const RunArgs& a) {
+  if (a.no_queue) return;
+  jobs::JobQueue q(st.db());
+  jobs::SimParams p;
+  p.depth_setpoint_mm = a.depth;
+  p.speed_setpoint_mps = a.speed;
+  p.preset = a.preset;
+  q.enqueue(p);
 }
 
 store::ReplayOptions to_options(const RunArgs& a, bool with_layout) {
@@ -64,7 +80,9 @@ void register_replay(CLI::App& app) {
   cmd->callback([a] {
     auto opts = to_options(*a, true);  // configuration errors before the database is touched
     store::RunStore st(a->db);
-    print_result(st, store::replay_recording(st, a->input, std::move(opts)), a->json);
+    const auto r = store::replay_recording(st, a->input, std::move(opts));
+    queue_simulation(st, *a);
+    print_result(st, r, a->json);
   });
 }
 
@@ -75,7 +93,9 @@ void register_import_csv(CLI::App& app) {
   cmd->callback([a] {
     auto opts = to_options(*a, false);
     store::RunStore st(a->db);
-    print_result(st, store::import_csv(st, a->input, std::move(opts)), a->json);
+    const auto r = store::import_csv(st, a->input, std::move(opts));
+    queue_simulation(st, *a);
+    print_result(st, r, a->json);
   });
 }
 

@@ -13,5 +13,6 @@ void register_serve(CLI::App& app);
 void register_run(CLI::App& app);
 void register_tail(CLI::App& app);
 void register_redecode(CLI::App& app);
+void register_jobs(CLI::App& app);
 void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
 }  // namespace furrow::app

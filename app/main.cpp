@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   furrow::app::register_run(app);
   furrow::app::register_tail(app);
   furrow::app::register_redecode(app);
+  furrow::app::register_jobs(app);
   furrow::app::register_dem(app);
   try {
     app.parse(argc, argv);

@@ -11,7 +11,8 @@ bool is_loopback_address(const std::string& a) {
 ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& where) {
   const JsonObject o(j, where);
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
-          "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect"});
+          "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
+          "queue_simulations", "sim_preset"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -30,6 +31,8 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   c.journal_flush_interval_ms = static_cast<int>(o.integer_or("journal_flush_interval_ms", c.journal_flush_interval_ms));
   c.live_max_rate_hz = o.number_or("live_max_rate_hz", c.live_max_rate_hz);
   c.gap_threshold_s = o.number_or("gap_threshold_s", c.gap_threshold_s);
+  c.queue_simulations = o.boolean_or("queue_simulations", c.queue_simulations);
+  c.sim_preset = o.string_or("sim_preset", c.sim_preset);
   if (auto r = o.optional_object("reconnect")) {
     r->only({"initial_ms", "max_ms", "factor"});
     c.reconnect.initial = std::chrono::milliseconds(r->integer_or("initial_ms", c.reconnect.initial.count()));
@@ -65,7 +68,7 @@ nlohmann::json ServeConfig::to_json() const {
           {"layout", layout}, {"calibration", calibration}, {"geometry", geometry},
           {"default_depth_mm", default_depth_mm}, {"commit_interval_ms", commit_interval_ms},
           {"journal_flush_interval_ms", journal_flush_interval_ms}, {"live_max_rate_hz", live_max_rate_hz},
-          {"gap_threshold_s", gap_threshold_s},
+          {"gap_threshold_s", gap_threshold_s}, {"queue_simulations", queue_simulations}, {"sim_preset", sim_preset},
           {"reconnect", {{"initial_ms", reconnect.initial.count()}, {"max_ms", reconnect.max.count()},
                          {"factor", reconnect.factor}}}};
 }

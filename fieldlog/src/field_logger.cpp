@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "furrow/fieldlog/rebuild.hpp"
+#include "furrow/jobs/job_queue.hpp"
 
 namespace furrow::fieldlog {
 namespace {
@@ -358,7 +359,20 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
     tx.commit();
   }
   run_.reset();
-  return *store_.get_run(id);
+  auto row = *store_.get_run(id);
+  if (cfg_.queue_simulations) {
+    try {
+      jobs::JobQueue q(store_.db());
+      jobs::SimParams p;
+      p.depth_setpoint_mm = row.info.depth_setpoint_mm;
+      p.speed_setpoint_mps = row.info.speed_setpoint_mps;
+      p.preset = cfg_.sim_preset;
+      q.enqueue(p);
+    } catch (const Error& e) {
+      note_error("jobs", e.what());
+    }
+  }
+  return row;
 }
 
 nlohmann::json FieldLogger::status() const {

@@ -116,3 +116,30 @@ TEST(Cli, ExportH5AndCsv) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("no run with id 99"), std::string::npos);
 }
+
+TEST(Cli, ReplaysQueueOneSimulationPerDepth) {
+  TempDir dir;
+  const std::string db = dir.file("f.db");
+  for (const auto& [depth, rep] : std::vector<std::pair<int, int>>{{180, 1}, {260, 1}, {180, 2}}) {
+    auto r = run_command(F + " collector-sim --duration-s 3 --depth-mm " + std::to_string(depth) + " | " + F + " replay - --db " + db +
+                             " --depth-mm " + std::to_string(depth) + " --speed-mps 1 --repeat " + std::to_string(rep) +
+                             " --sim-preset test", dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  auto r = run_command(F + " jobs --db " + db + " --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto jobs = json::parse(r.out);
+  ASSERT_EQ(jobs.size(), 2u) << "two depths, two jobs; the second 180 mm run adds none";
+  EXPECT_EQ(jobs[0]["params"]["depth_setpoint_mm"], 180.0);
+  EXPECT_EQ(jobs[1]["params"]["depth_setpoint_mm"], 260.0);
+  EXPECT_EQ(jobs[0]["state"], "queued");
+  EXPECT_EQ(jobs[0]["params"]["preset"], "test");
+  r = run_command(F + " jobs --db " + db + " cancel 2", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("job 2: cancelled"), std::string::npos) << r.out;
+  r = run_command(F + " jobs --db " + db + " retry 2", dir);
+  EXPECT_NE(r.out.find("job 2: queued"), std::string::npos) << r.out;
+  r = run_command(F + " jobs --db " + db + " retry 2", dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("only failed or cancelled"), std::string::npos) << r.err;
+}

@@ -170,6 +170,22 @@ TEST(Daemon, TcpRunHasEverySampleAndTheRightDraft) {
   EXPECT_EQ(api(d, "GET", "/api/runs?depth_mm=180", nullptr, 200).size(), 0u);
   api(d, "GET", "/api/runs?depth_mm=deep", nullptr, 400);
 
+  // The finished run queued the simulation at its depth; the depth view links them.
+  const auto jobs = api(d, "GET", "/api/jobs", nullptr, 200);
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0]["params"]["depth_setpoint_mm"], 220.0);
+  EXPECT_EQ(jobs[0]["state"], "queued");
+  const auto depth = api(d, "GET", "/api/depths/220", nullptr, 200);
+  EXPECT_EQ(depth["runs"].size(), 1u);
+  EXPECT_NEAR(depth["field"]["mean_draft_n"].get<double>(), stopped["mean_draft_n"].get<double>(), 1e-9);
+  EXPECT_EQ(depth["simulation"]["id"], jobs[0]["id"]);
+  api(d, "GET", "/api/depths/300", nullptr, 404);
+  api(d, "GET", "/api/depths/deep", nullptr, 400);
+  api(d, "GET", "/api/jobs/77", nullptr, 404);
+  const std::string job_id = jobs[0]["id"].dump();
+  EXPECT_EQ(api(d, "POST", "/api/jobs/" + job_id + "/cancel", nullptr, 200)["state"], "cancelled");
+  api(d, "POST", "/api/jobs/" + job_id + "/cancel", nullptr, 409);
+
   // A second stop, an unknown run, a bad body.
   api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 409);
   api(d, "POST", "/api/runs/999/stop", nullptr, 404);

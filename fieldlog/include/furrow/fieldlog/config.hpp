@@ -25,6 +25,8 @@ struct ServeConfig {
   double live_max_rate_hz = 50;
   double gap_threshold_s = 1.0;        // silence longer than this inside a run is a gap
   daq::ReconnectPolicy reconnect;
+  bool queue_simulations = true;       // a finished run queues the simulation at its depth
+  std::string sim_preset = "quick";
 
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path);

@@ -1,0 +1,44 @@
+// furrow jobs [cancel N | retry N]: the simulation queue from a terminal.
+#include <cstdio>
+
+#include "commands.hpp"
+#include "furrow/jobs/job_queue.hpp"
+#include "furrow/store/run_store.hpp"
+
+namespace furrow::app {
+
+void register_jobs(CLI::App& app) {
+  auto* cmd = app.add_subcommand("jobs", "List, cancel or retry simulation jobs");
+  auto db = std::make_shared<std::string>("furrow.db");
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("--db", *db, "SQLite database")->capture_default_str();
+  cmd->add_flag("--json", *json, "JSON instead of a table");
+  auto id = std::make_shared<long long>(0);
+  auto* cancel = cmd->add_subcommand("cancel", "Cancel a queued or running job");
+  cancel->add_option("JOB", *id, "Job id")->required();
+  auto* retry = cmd->add_subcommand("retry", "Queue a failed or cancelled job again");
+  retry->add_option("JOB", *id, "Job id")->required();
+  cmd->callback([=] {
+    store::RunStore st(*db);
+    jobs::JobQueue q(st.db());
+    if (cancel->parsed() || retry->parsed()) {
+      const auto j = cancel->parsed() ? q.cancel(*id) : q.retry(*id);
+      std::printf("%s\n", *json ? j.to_json().dump(2).c_str() : ("job " + std::to_string(j.id) + ": " + j.state).c_str());
+      return;
+    }
+    const auto all = q.list();
+    if (*json) {
+      nlohmann::json arr = nlohmann::json::array();
+      for (const auto& j : all) arr.push_back(j.to_json());
+      std::printf("%s\n", arr.dump(2).c_str());
+      return;
+    }
+    std::printf("%4s  %-9s %8s %6s %-8s %7s %4s  %s\n", "id", "state", "depth_mm", "speed", "preset", "percent", "try", "worker / error");
+    for (const auto& j : all)
+      std::printf("%4lld  %-9s %8.0f %6.2f %-8s %6.1f%% %4d  %s\n", static_cast<long long>(j.id), j.state.c_str(),
+                  j.params.depth_setpoint_mm, j.params.speed_setpoint_mps, j.params.preset.c_str(), 100 * j.progress,
+                  j.attempts, !j.error.empty() ? j.error.c_str() : j.worker.c_str());
+  });
+}
+
+}  // namespace furrow::app
