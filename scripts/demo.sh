@@ -27,4 +27,7 @@ done
 echo
 "$F" runs --db "$db"
 echo
+echo "simulations queued by the runs (one per depth; the worker that runs them is the next issue):"
+"$F" jobs --db "$db"
+echo
 echo "database: $db   (furrow runs --db $db --json | furrow export ID --db $db --format h5 --out run.h5)"

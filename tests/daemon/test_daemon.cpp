@@ -126,6 +126,19 @@ void expect_same_shape(const json& doc, const json& real, const std::string& whe
     if (!free_keys.count(k)) EXPECT_TRUE(doc.contains(k)) << where << "." << k << " returned but not documented";
 }
 
+// The collector side of a tcp-listen source; the daemon may still be binding its listener.
+boost::asio::ip::tcp::socket connect_collector(boost::asio::io_context& io, unsigned short port) {
+  boost::asio::ip::tcp::socket sock(io);
+  for (int i = 0; i < 50; ++i) {
+    boost::system::error_code ec;
+    sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
+    if (!ec) break;
+    sock.close();
+    std::this_thread::sleep_for(100ms);
+  }
+  return sock;
+}
+
 std::vector<std::string> base_args(const TempDir& dir, const std::string& source) {
   return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0"};
 }
@@ -141,14 +154,7 @@ TEST(Daemon, TcpRunHasEverySampleAndTheRightDraft) {
   EXPECT_EQ(run["state"], "open");
 
   boost::asio::io_context io;
-  boost::asio::ip::tcp::socket sock(io);
-  for (int i = 0; i < 50; ++i) {  // the listener may still be binding
-    boost::system::error_code ec;
-    sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
-    if (!ec) break;
-    sock.close();
-    std::this_thread::sleep_for(100ms);
-  }
+  auto sock = connect_collector(io, port);
   Collector c(220, 3.0);
   const auto sent = c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { boost::asio::write(sock, boost::asio::buffer(b)); },
                            [](std::size_t) { return false; });
@@ -336,14 +342,7 @@ TEST(Daemon, KillNineMidRunThenRestartRecoversFromJournal) {
     Daemon d(F, args, dir.file("serve.log"));
     id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}, {"tare_window_s", 0.5}}, 201)["id"];
     boost::asio::io_context io;
-    boost::asio::ip::tcp::socket sock(io);
-    for (int i = 0; i < 50; ++i) {
-      boost::system::error_code ec;
-      sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
-      if (!ec) break;
-      sock.close();
-      std::this_thread::sleep_for(100ms);
-    }
+    auto sock = connect_collector(io, port);
     Collector c(220, 3.0);
     sent = c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { boost::asio::write(sock, boost::asio::buffer(b)); },
                   [](std::size_t) { return false; });
@@ -375,14 +374,7 @@ TEST(Daemon, RedecodeWithAnotherCalibration) {
     Daemon d(F, base_args(dir, "tcp-listen://127.0.0.1:" + std::to_string(port)), dir.file("serve.log"));
     id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}, {"tare_window_s", 0.5}}, 201)["id"];
     boost::asio::io_context io;
-    boost::asio::ip::tcp::socket sock(io);
-    for (int i = 0; i < 50; ++i) {
-      boost::system::error_code ec;
-      sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
-      if (!ec) break;
-      sock.close();
-      std::this_thread::sleep_for(100ms);
-    }
+    auto sock = connect_collector(io, port);
     Collector c(220, 2.0);
     const auto sent = c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { boost::asio::write(sock, boost::asio::buffer(b)); },
                              [](std::size_t) { return false; });
