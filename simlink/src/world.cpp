@@ -596,25 +596,32 @@ void World::compute_forces(double dt, double kick_h) {
 
   // 1. Sphere-sphere contacts, added straight into the particles' accumulators, slab colour by
   //    slab colour (see build_slabs).
-  double* FX = p_.fx.data(); double* FY = p_.fy.data(); double* FZ = p_.fz.data();
-  double* TX = p_.tx.data(); double* TY = p_.ty.data(); double* TZ = p_.tz.data();
+  hot_pos_.resize(n);
+  hot_vel_.resize(n);
+  hot_acc_.resize(n);
+  HotPos* P = hot_pos_.data();
+  HotVel* V = hot_vel_.data();
+  HotAcc* A = hot_acc_.data();
   const int ns = int(slab_start_.size()) - 1;
   // One parallel bond: updates its state and returns 0 (intact, with force and torques), 1 or 2
   // (broke now: tensile, shear) or 3 (already broken).
   auto bond_step = [&](std::int32_t b, Vec3& f, Vec3& ti, Vec3& tj) -> int {
     if (bonds_.state[b] != 0) return 3;
     const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
-    const Vec3 d{X[j] - X[i], Y[j] - Y[i], Z[j] - Z[i]};
+    const Vec3 d{P[j].x - P[i].x, P[j].y - P[i].y, P[j].z - P[i].z};
     const double dist = norm(d);
     if (dist == 0) return 3;
     const Vec3 nn = (1.0 / dist) * d;
-    const double gap = dist - R[i] - R[j];
-    const Vec3 ai = (R[i] + 0.5 * gap) * nn, aj = -(R[j] + 0.5 * gap) * nn;
-    const Vec3 wi{WX[i], WY[i], WZ[i]}, wj{WX[j], WY[j], WZ[j]};
-    const Vec3 vrel = (Vec3{VX[j], VY[j], VZ[j]} + cross(wj, aj)) - (Vec3{VX[i], VY[i], VZ[i]} + cross(wi, ai));
+    const double gap = dist - P[i].r - P[j].r;
+    const Vec3 ai = (P[i].r + 0.5 * gap) * nn, aj = -(P[j].r + 0.5 * gap) * nn;
+    const Vec3 wi = V[i].w, wj = V[j].w;
+    const Vec3 vrel = (V[j].v + cross(wj, aj)) - (V[i].v + cross(wi, ai));
     BondForces& s = bonds_.forces[b];
-    const BondState st = update_parallel_bond(bond_table_[MAT[i] * ts + MAT[j]], bonds_.geom[b], nn, dt * vrel,
-                                              dt * (wj - wi), s);
+    const ParallelBondModel& model = bond_table_[MAT[i] * ts + MAT[j]];
+    // The geometry is recomputed from the radii (already in cache) rather than read from
+    // bonds_.geom: the bond loop is memory-bound, and this is the same formula and values.
+    const BondState st =
+        update_parallel_bond(model, bond_geometry(model, P[i].r, P[j].r), nn, dt * vrel, dt * (wj - wi), s);
     if (st != BondState::intact) {
       bonds_.state[b] = std::uint8_t(st);
       s = BondForces{};
@@ -631,8 +638,9 @@ void World::compute_forces(double dt, double kick_h) {
   {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      FX[i] = FY[i] = FZ[i] = 0;
-      TX[i] = TY[i] = TZ[i] = 0;
+      P[i] = {X[i], Y[i], Z[i], R[i]};
+      V[i] = {{VX[i], VY[i], VZ[i]}, {WX[i], WY[i], WZ[i]}};
+      A[i] = {};
     }
     for (int colour = 0; colour < 3; ++colour) {
       const int count = ns > colour ? (ns - colour + 2) / 3 : 0;
@@ -641,13 +649,13 @@ void World::compute_forces(double dt, double kick_h) {
         const int sl = colour + 3 * q;
         for (std::int32_t r = slab_start_[sl]; r < slab_start_[sl + 1]; ++r) {
           const std::int32_t i = slab_rows_[r];
-          const Vec3 xi{X[i], Y[i], Z[i]}, vi{VX[i], VY[i], VZ[i]}, wi{WX[i], WY[i], WZ[i]};
-          const double ri = R[i];
+          const Vec3 xi{P[i].x, P[i].y, P[i].z}, vi = V[i].v, wi = V[i].w;
+          const double ri = P[i].r;
           Vec3 fi{}, ti{};
           for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
             const std::int32_t j = nbr_j_[k];
-            const Vec3 d{X[j] - xi.x, Y[j] - xi.y, Z[j] - xi.z};
-            const double d2 = norm2(d), rs = ri + R[j];
+            const Vec3 d{P[j].x - xi.x, P[j].y - xi.y, P[j].z - xi.z};
+            const double d2 = norm2(d), rs = ri + P[j].r;
             if (d2 >= rs * rs || d2 == 0 || !has_contact_[MAT[i] * ts + MAT[j]]) {
               pair_shear_[k] = Vec3{};
               continue;
@@ -655,8 +663,8 @@ void World::compute_forces(double dt, double kick_h) {
             const double dist = std::sqrt(d2);
             const Vec3 nn = (1.0 / dist) * d;
             const double overlap = rs - dist;
-            const Vec3 ai = (ri - 0.5 * overlap) * nn, aj = -(R[j] - 0.5 * overlap) * nn;
-            const Vec3 vj{VX[j], VY[j], VZ[j]}, wj{WX[j], WY[j], WZ[j]};
+            const Vec3 ai = (ri - 0.5 * overlap) * nn, aj = -(P[j].r - 0.5 * overlap) * nn;
+            const Vec3 vj = V[j].v, wj = V[j].w;
             const Vec3 vrel = (vj + cross(wj, aj)) - (vi + cross(wi, ai));
             const double inv = IM[i] + IM[j];
             const double m_eff = inv > 0 ? 1.0 / inv : M[i] * M[j] / (M[i] + M[j]);
@@ -665,8 +673,8 @@ void World::compute_forces(double dt, double kick_h) {
             fi += cf.force;
             ti += cross(ai, cf.force);
             const Vec3 tj = cross(aj, -cf.force);
-            FX[j] -= cf.force.x; FY[j] -= cf.force.y; FZ[j] -= cf.force.z;
-            TX[j] += tj.x; TY[j] += tj.y; TZ[j] += tj.z;
+            A[j].f -= cf.force;
+            A[j].t += tj;
             if (cf.normal_force > 0) ++pair_contacts;
           }
           for (std::int32_t k = bond_own_start_[i]; k < bond_own_start_[i + 1]; ++k) {
@@ -676,16 +684,16 @@ void World::compute_forces(double dt, double kick_h) {
               const std::int32_t j = bonds_.j[bond_own_[k]];
               fi += f;
               ti += tbi;
-              FX[j] -= f.x; FY[j] -= f.y; FZ[j] -= f.z;
-              TX[j] += tbj.x; TY[j] += tbj.y; TZ[j] += tbj.z;
+              A[j].f -= f;
+              A[j].t += tbj;
             } else if (r == 1) {
               ++broke_t;
             } else if (r == 2) {
               ++broke_s;
             }
           }
-          FX[i] += fi.x; FY[i] += fi.y; FZ[i] += fi.z;
-          TX[i] += ti.x; TY[i] += ti.y; TZ[i] += ti.z;
+          A[i].f += fi;
+          A[i].t += ti;
         }
       }
     }
@@ -699,10 +707,10 @@ void World::compute_forces(double dt, double kick_h) {
     if (r == 2) ++broke_s;
     if (r != 0) continue;
     const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
-    FX[i] += f.x; FY[i] += f.y; FZ[i] += f.z;
-    TX[i] += tbi.x; TY[i] += tbi.y; TZ[i] += tbi.z;
-    FX[j] -= f.x; FY[j] -= f.y; FZ[j] -= f.z;
-    TX[j] += tbj.x; TY[j] += tbj.y; TZ[j] += tbj.z;
+    A[i].f += f;
+    A[i].t += tbi;
+    A[j].f -= f;
+    A[j].t += tbj;
   }
   bond_counts_.broken_tensile += broke_t;
   bond_counts_.broken_shear += broke_s;
@@ -712,9 +720,9 @@ void World::compute_forces(double dt, double kick_h) {
   const Vec3 g = gravity_;
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : boundary_contacts) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    Vec3 f{FX[i], FY[i], FZ[i]};
+    Vec3 f = A[i].f;
     if (!p_.fixed[i]) f += M[i] * g;
-    Vec3 t{TX[i], TY[i], TZ[i]};
+    Vec3 t = A[i].t;
     const Vec3 xi{X[i], Y[i], Z[i]}, vi{VX[i], VY[i], VZ[i]}, wi{WX[i], WY[i], WZ[i]};
     const double ri = R[i];
     const double m_eff = p_.fixed[i] ? M[i] : 1.0 / IM[i];

@@ -177,6 +177,15 @@ class World {
   // order that does not depend on the thread count.
   std::vector<std::int32_t> slab_start_, slab_rows_;
   void build_slabs();
+  // Interleaved copies of the per-sphere data the pair loop reads at random (a partner's
+  // position and radius, velocities) and writes (force and torque): a few cache lines per
+  // partner instead of one per component. Filled and drained in the same step.
+  struct HotPos { double x, y, z, r; };
+  struct HotVel { Vec3 v, w; };
+  struct HotAcc { Vec3 f, t; };
+  std::vector<HotPos> hot_pos_;
+  std::vector<HotVel> hot_vel_;
+  std::vector<HotAcc> hot_acc_;
 
   // Bonds.
   struct Bonds {
