@@ -203,6 +203,7 @@ int main(int argc, char** argv) {
     w.save_checkpoint(f.root().create_group("checkpoint"));
   }
   if (!a.liggghts_data.empty()) write_liggghts_data(w, bin, a.liggghts_data);
+  w.step(0);  // lists and forces of the bed as it is, so the contact count below is real
   double zmax = 0;
   for (double z : w.particles().z) zmax = std::max(zmax, z);
   std::printf("bed: KE = %.4g J, contacts %zu (%.2f per sphere), top z = %.3f m\n", w.kinetic_energy(),
