@@ -100,17 +100,9 @@ struct BondForces {
   Vec3 bending_moment;
 };
 
-inline void rotate_into_plane(Vec3& v, Vec3 n) {
-  const double a2 = norm2(v);
-  if (a2 == 0) return;
-  v -= dot(v, n) * n;
-  const double b2 = norm2(v);
-  if (b2 > 0) v *= std::sqrt(a2 / b2);
-}
-
-// The same for a vector whose normal part is small (the bond axis turns little in one step):
-// drop the normal part c and restore the magnitude with the series of 1/sqrt(1 - q),
-// q = c^2/|v|^2 (used for q < 1e-5, where it is exact to rounding), with no square root.
+// Keeps a carried bond vector in the current bond plane: drops its normal part c and restores
+// the magnitude. The bond axis turns little in one step, so q = c^2/|v|^2 is tiny and the series
+// of 1/sqrt(1 - q) replaces the square root (used for q < 1e-5, where it is exact to rounding).
 inline void rotate_into_plane_small(Vec3& v, Vec3 n) {
   const double a2 = norm2(v);
   if (a2 == 0) return;

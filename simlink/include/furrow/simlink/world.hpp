@@ -166,9 +166,6 @@ class World {
   std::vector<std::int64_t> index_of_id_;
 
   // Half neighbour list (j > i), CSR, with the shear spring history per entry.
-  struct PairOut {
-    Vec3 f, ti, tj;  // force on i, torque on i, torque on j
-  };
   std::vector<std::int32_t> nbr_start_, nbr_j_;
   std::vector<Vec3> pair_shear_;
   // Slabs along the longest axis, at least one cutoff wide, so a listed pair spans at most two
