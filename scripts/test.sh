@@ -21,7 +21,7 @@ ctest --preset release -j "$JOBS"
 
 step "unit tests under ASan + UBSan"
 cmake --preset asan >/dev/null
-cmake --build --preset asan -j "$JOBS"
+cmake --build --preset asan -j "$JOBS" --target furrow_unit_tests
 # Slow physics tests are left to the release run; the sanitizers look at the same code paths.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --preset asan -j "$JOBS" -E 'Slow'

@@ -5,3 +5,12 @@ foreach(sub common decoder store daq fieldlog jobs app daemon simlink)
     add_subdirectory(${sub})
   endif()
 endforeach()
+
+# The unit-test executables as one target, so the sanitizer run builds only what it runs.
+add_custom_target(furrow_unit_tests)
+foreach(t furrow_decoder_tests furrow_store_tests furrow_daq_tests furrow_fieldlog_tests furrow_jobs_tests
+          furrow_simlink_tests)
+  if(TARGET ${t})
+    add_dependencies(furrow_unit_tests ${t})
+  endif()
+endforeach()
