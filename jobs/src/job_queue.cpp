@@ -185,6 +185,14 @@ bool JobQueue::fail(std::int64_t id, const std::string& worker, const std::strin
   return ok;
 }
 
+bool JobQueue::release(std::int64_t id, const std::string& worker) {
+  auto st = db_.prepare(
+      "UPDATE jobs SET state = 'queued', worker = NULL, heartbeat_unix_s = NULL "
+      "WHERE id = ?1 AND worker = ?2 AND state = 'running' AND cancel_requested = 0");
+  st.bind(1, id).bind(2, std::string_view(worker)).run();
+  return sqlite3_changes(db_.handle()) > 0;
+}
+
 Job JobQueue::cancel(std::int64_t id) {
   {
     sql::Transaction tx(db_);

@@ -65,6 +65,10 @@ class JobQueue {
   bool heartbeat(std::int64_t id, const std::string& worker, double progress, const std::string& checkpoint_path = "");
   bool complete(std::int64_t id, const std::string& worker, const std::string& result_path, const nlohmann::json& summary);
   bool fail(std::int64_t id, const std::string& worker, const std::string& error);
+  // A worker that is shutting down gives its running job back: queued again, progress and
+  // checkpoint kept so that the next claim resumes it. False if this worker no longer holds
+  // it or it has been cancelled meanwhile.
+  bool release(std::int64_t id, const std::string& worker);
 
   // Cancel: a queued job at once; a running job is flagged and its worker stops at its next
   // heartbeat. Throws furrow::Error for an unknown id or a job already finished.

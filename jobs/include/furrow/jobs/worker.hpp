@@ -2,7 +2,9 @@
 // A worker runs jobs one at a time (the DEM uses every core). A heartbeat thread with its own
 // database connection keeps the claim fresh and writes progress, so a long step inside the
 // solver cannot make a live job look dead; when the heartbeat finds the job cancelled or
-// taken back, it tells the runner to stop.
+// taken back, it tells the runner to stop. A worker told to shut down (SIGINT, SIGTERM) stops
+// its runner the same way and puts the job back in the queue, its checkpoint kept, so the
+// next worker resumes it at once instead of waiting for the heartbeat to go stale.
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -24,19 +26,21 @@ class JobContext {
   // Called by the runner as it goes: fraction done in [0, 1] and, when it has written one,
   // the path of its latest checkpoint. Throws JobStopped once the job is cancelled or lost.
   void report(double fraction, const std::string& checkpoint_path = "");
-  bool stop_requested() const { return stop_.load(); }
+  bool stop_requested() const { return stop_.load() || shutting_down(); }
   const std::filesystem::path& result_dir() const { return result_dir_; }
   // The checkpoint a previous attempt left, to resume from (empty: start afresh).
   const std::string& resume_from() const { return resume_from_; }
 
  private:
   friend class Worker;
+  bool shutting_down() const { return shutdown_ != nullptr && shutdown_->load(); }
   std::atomic<double> progress_{0};
   std::atomic<bool> stop_{false};
   std::string checkpoint_;
   std::atomic<bool> checkpoint_new_{false};
   std::filesystem::path result_dir_;
   std::string resume_from_;
+  const std::atomic<bool>* shutdown_ = nullptr;  // the worker's stop flag, if it has one
 };
 
 struct RunnerResult {
@@ -45,20 +49,31 @@ struct RunnerResult {
 };
 using JobRunner = std::function<RunnerResult(const Job&, JobContext&)>;
 
+// What happened to each job, for the worker's log. `finished` gets the outcome: done,
+// failed (detail: the error), cancelled, released (the worker was stopped; the job is queued
+// again) or lost (another worker took it back after this one's heartbeat went stale).
+struct WorkerEvents {
+  std::function<void(const Job&)> started;
+  std::function<void(const Job&, const std::string& outcome, const std::string& detail)> finished;
+};
+
 struct WorkerOptions {
   std::chrono::milliseconds heartbeat_interval{1000};
   std::chrono::milliseconds poll_interval{500};
   std::chrono::seconds stale_after{15};
-  std::filesystem::path result_dir = "results";
+  std::filesystem::path result_dir = "results";  // created if missing; JobContext::result_dir()
+  WorkerEvents events;
 };
 
 class Worker {
  public:
   Worker(std::filesystem::path db_path, std::string name, JobRunner runner, WorkerOptions opts = {});
-  // Claims and runs one job; false when the queue had none.
-  bool run_one();
-  // Runs jobs until `stop` becomes true.
-  void run(const std::atomic<bool>& stop);
+  // Claims and runs one job; false when the queue had none. When `shutdown` becomes true the
+  // runner is stopped at its next report and the job goes back to the queue.
+  bool run_one(const std::atomic<bool>* shutdown = nullptr);
+  // Runs jobs until `stop` becomes true (the running job is stopped and queued again).
+  // With `until_empty`, returns as soon as there is nothing to claim.
+  void run(const std::atomic<bool>& stop, bool until_empty = false);
   const std::string& name() const { return name_; }
 
  private:
