@@ -1,0 +1,132 @@
+// `furrow sim --depth-mm D --speed-mps V --preset NAME [--tool FILE] [--out FILE.h5] [--json]`:
+// one pass of the subsoiler through the preset's bonded bed; `--enqueue --db FILE` queues it
+// for a worker instead. `furrow tool export --out tool.stl [--svg FILE]` writes the tool.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "commands.hpp"
+#include "furrow/common/error.hpp"
+#include "furrow/common/json_file.hpp"
+#include "furrow/jobs/job_queue.hpp"
+#include "furrow/simlink/subsoiler.hpp"
+#include "furrow/store/run_store.hpp"
+
+namespace furrow::app {
+
+namespace {
+
+// --tool: an STL (the working point is its lowest vertex, units from --tool-scale) or a tool
+// JSON ({"stl": ...} or {"subsoiler": {...}}, docs/subsoiler.md).
+simlink::ToolSpec tool_from_file(const std::string& file, double scale, double yaw_deg) {
+  const std::filesystem::path p = file;
+  if (p.extension() == ".json")
+    return simlink::ToolSpec::from_json(read_json_file(p), p.string(), p.parent_path());
+  simlink::ToolSpec t;
+  t.stl = p;
+  t.stl_scale = scale;
+  t.stl_yaw_deg = yaw_deg;
+  t.placed_triangles();  // parse now: a bad STL fails before any bed is built
+  return t;
+}
+
+}  // namespace
+
+void register_sim(CLI::App& app) {
+  auto* cmd = app.add_subcommand("sim", "Simulate the subsoiler at one depth and speed (DEM)");
+  struct Args {
+    double depth_mm = 0, speed_mps = 1.0, tool_scale = 1.0, tool_yaw = 0;
+    std::string preset = "quick", tool, out, bed_cache, db = "furrow.db";
+    int threads = 0;
+    bool json = false, enqueue = false, no_progress = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--depth-mm", a->depth_mm, "working depth of the point below the surface, mm")->required();
+  cmd->add_option("--speed-mps", a->speed_mps, "travel speed, m/s")->capture_default_str();
+  cmd->add_option("--preset", a->preset, "paper, quick, test, or a preset JSON file")->capture_default_str();
+  cmd->add_option("--tool", a->tool, "an STL of the tool, or a tool JSON (default: the preset's subsoiler)");
+  cmd->add_option("--tool-scale", a->tool_scale, "STL units to metres (0.001 for mm)")->capture_default_str();
+  cmd->add_option("--tool-yaw-deg", a->tool_yaw, "rotate the STL about z so its travel is +x");
+  cmd->add_option("--out", a->out, "result HDF5 (default sim-<depth>mm-<preset>.h5)");
+  cmd->add_option("--bed-cache", a->bed_cache, "where settled beds are cached (default $FURROW_BED_CACHE or ~/.cache/furrow/beds)");
+  cmd->add_option("--threads", a->threads, "OpenMP threads (default: all cores)");
+  cmd->add_flag("--json", a->json, "print the summary as JSON");
+  cmd->add_flag("--no-progress", a->no_progress, "no progress bar");
+  cmd->add_flag("--enqueue", a->enqueue, "queue the simulation in --db for a worker instead of running it");
+  cmd->add_option("--db", a->db, "SQLite database for --enqueue")->capture_default_str();
+  cmd->callback([a] {
+    if (!(a->depth_mm > 0)) throw Error("--depth-mm: must be > 0");
+    if (!(a->speed_mps > 0)) throw Error("--speed-mps: must be > 0");
+    if (a->threads < 0) throw Error("--threads: must be >= 1");
+    simlink::SimRequest rq;
+    rq.preset = simlink::SimPreset::load(a->preset);
+    if (!a->tool.empty()) rq.preset.tool = tool_from_file(a->tool, a->tool_scale, a->tool_yaw);
+    if (a->enqueue) {
+      store::RunStore st(a->db);
+      jobs::JobQueue q(st.db());
+      jobs::SimParams p;
+      p.depth_setpoint_mm = a->depth_mm;
+      p.speed_setpoint_mps = a->speed_mps;
+      p.preset = a->preset;
+      p.tool = a->tool;
+      const auto [id, fresh] = q.enqueue(p);
+      if (a->json)
+        std::printf("%s\n", nlohmann::json{{"job", id}, {"new", fresh}}.dump().c_str());
+      else
+        std::printf("job %lld %s\n", static_cast<long long>(id), fresh ? "queued" : "already exists (same parameters)");
+      return;
+    }
+    rq.depth_mm = a->depth_mm;
+    rq.speed_mps = a->speed_mps;
+    rq.out = a->out.empty() ? "sim-" + std::to_string(int(a->depth_mm)) + "mm-" + rq.preset.name + ".h5" : a->out;
+    if (!a->bed_cache.empty()) rq.bed_cache_dir = a->bed_cache;
+    rq.threads = a->threads;
+    rq.progress_bar = !a->no_progress;
+    if (rq.progress_bar) {
+      auto last = std::make_shared<std::string>();
+      rq.progress = [last](double, const std::string& stage) {
+        if (stage.rfind("bed:", 0) == 0 && stage != *last) {
+          std::fprintf(stderr, "building the soil bed: %s\n", stage.c_str() + 4);
+          *last = stage;
+        }
+      };
+    }
+    const auto s = simlink::run_subsoiler(rq);
+    if (a->json) {
+      std::printf("%s\n", s.to_json().dump(2).c_str());
+    } else {
+      std::printf("depth %.0f mm, %.2f m/s, preset %s: steady draft %.0f N (sd %.0f N, range %.0f N) from %.3f s; %zu samples -> %s\n",
+                  s.depth_mm, s.speed_mps, s.preset.c_str(), s.steady_mean_n, s.steady_std_n, s.peak_to_peak_n,
+                  s.steady_start_s, s.samples, rq.out.c_str());
+    }
+  });
+}
+
+void register_tool(CLI::App& app) {
+  auto* cmd = app.add_subcommand("tool", "The simulated tool's geometry");
+  cmd->require_subcommand(1);
+  auto* ex = cmd->add_subcommand("export", "write the tool as binary STL (and a drawing as SVG)");
+  struct Args {
+    std::string out, svg, preset = "paper", spec;
+  };
+  auto a = std::make_shared<Args>();
+  ex->add_option("--out", a->out, "STL file")->required();
+  ex->add_option("--svg", a->svg, "also write a side and front drawing as SVG");
+  ex->add_option("--preset", a->preset, "take the tool from this preset")->capture_default_str();
+  ex->add_option("--spec", a->spec, "a tool JSON instead ({\"subsoiler\": {...}} or {\"stl\": ...})");
+  ex->callback([a] {
+    simlink::ToolSpec t = a->spec.empty() ? simlink::SimPreset::load(a->preset).tool
+                                          : simlink::ToolSpec::from_json(read_json_file(a->spec), a->spec,
+                                                                         std::filesystem::path(a->spec).parent_path());
+    const auto tris = t.placed_triangles();
+    simlink::write_stl_binary(a->out, tris);
+    if (!a->svg.empty()) {
+      std::ofstream f(a->svg);
+      f << simlink::tool_svg(tris);
+      if (!f) throw Error(a->svg + ": cannot write");
+    }
+    std::printf("%zu triangles -> %s%s%s\n", tris.size(), a->out.c_str(), a->svg.empty() ? "" : ", ", a->svg.c_str());
+  });
+}
+
+}  // namespace furrow::app

@@ -1,0 +1,178 @@
+#pragma once
+// The study's simulation: a bonded soil bed in the bin, the arc subsoiler driven through it at a
+// depth and speed, and the draft curve with its steady-state mean (docs/subsoiler.md).
+//
+//   SimPreset preset = SimPreset::load("quick");          // or a JSON file
+//   SimRequest req{.depth_mm = 220, .speed_mps = 1.0, .preset = preset, .out = "r.h5"};
+//   SimSummary s = run_subsoiler(req);                    // s.steady_mean_n ...
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "furrow/simlink/contact.hpp"
+#include "furrow/simlink/geometry.hpp"
+#include "furrow/simlink/vec3.hpp"
+
+namespace furrow::simlink {
+
+// ---- soil beds -------------------------------------------------------------------------------
+
+struct BedSpec {
+  Vec3 bin_size_m{1.0, 0.5, 1.0};  // x = travel, y = across, z = up; rigid walls, open top
+  double radius_min_m = 0.0053;
+  double radius_ratio = 3.0;        // largest / smallest, radii uniform in between
+  std::int64_t count = 47832;       // spheres generated (levelling removes those above the level)
+  double porosity = 0.40;           // target, measured in the bed's interior (docs/subsoiler.md)
+  double density_kg_per_m3 = 2760;
+  LinearContact soil;               // soil-soil contact
+  LinearContact wall;               // soil-wall contact
+  ParallelBondModel bond;
+  double level_height_m = 0;        // 0: the highest level the settled bed fills everywhere
+  std::uint64_t seed = 1;
+  double time_step_s = 0;           // 0: 0.2 x the stable limit
+  // Settled when the mean unbalanced force over the mean sphere weight falls below this.
+  double settle_force_ratio = 0.01;
+  std::int64_t settle_max_steps = 400000;
+
+  nlohmann::json to_json() const;
+  static BedSpec from_json(const nlohmann::json& j, const std::string& where);
+  std::string hash() const;  // of everything that builds the bed (hex)
+};
+
+struct BedInfo {
+  std::filesystem::path file;   // the cached HDF5 bed
+  bool from_cache = false;
+  double porosity = 0;          // achieved, interior measurement
+  double surface_height_m = 0;  // levelled surface
+  double radius_min_m = 0, radius_max_m = 0;  // achieved (after the porosity adjustment)
+  std::size_t spheres = 0, contacts = 0, bonds = 0;
+  std::int64_t settle_steps = 0;
+  double unbalanced_force_ratio = 0;  // at the end of settling, before bonding
+  double build_wall_time_s = 0;
+  nlohmann::json to_json() const;
+};
+
+// A settled, levelled, bonded bed as stored: sphere positions and radii and the bonded pairs.
+struct Bed {
+  BedInfo info;
+  std::vector<double> x, y, z, radius;
+  std::vector<std::int32_t> bond_i, bond_j;  // indices into the sphere arrays
+};
+
+using ProgressFn = std::function<void(double fraction, const std::string& stage)>;
+
+// Builds the bed, or loads it from cache_dir/<hash>.h5 when it is there.
+Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int threads = 0,
+              const ProgressFn& progress = {});
+Bed read_bed(const std::filesystem::path& file);
+// Porosity of the spheres' volume inside the box [lo, hi] (spheres cut exactly by the box).
+double porosity_in_box(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z,
+                       const std::vector<double>& radius, Vec3 lo, Vec3 hi);
+
+// ---- the tool --------------------------------------------------------------------------------
+
+// An arc subsoiler: a shank whose leading edge is a circular arc (vertical at the top, turning
+// forward to the point's rake at the bottom), with a straight vertical part above it, and a
+// chisel point continuing the arc at the rake angle. x = travel direction, z = up, y = across;
+// the point's lowest corner is at the origin. Two closed, outward-facing solids (shank, point).
+struct SubsoilerSpec {
+  double shank_thickness_m = 0.025;  // across travel (y)
+  double shank_chord_m = 0.07;       // leading to trailing edge, normal to the arc
+  double arc_radius_m = 0.55;
+  double point_width_m = 0.06;       // across travel (y)
+  double point_length_m = 0.18;
+  double point_thickness_m = 0.02;
+  double point_rake_deg = 23;        // point's angle to the horizontal
+  double height_m = 0.65;            // lowest point of the chisel to the top of the shank
+  int arc_segments = 24;
+
+  nlohmann::json to_json() const;
+  static SubsoilerSpec from_json(const nlohmann::json& j, const std::string& where);
+  std::vector<Triangle> triangles() const;
+};
+
+// The tool as driven: triangles placed so that the working point (the lowest point) is at the
+// origin, x forward.
+struct ToolSpec {
+  std::optional<std::filesystem::path> stl;  // empty: the parametric subsoiler
+  double stl_scale = 1.0;                    // e.g. 0.001 for millimetres
+  // Rotation of the STL about z, degrees, so that its travel direction becomes +x.
+  double stl_yaw_deg = 0;
+  std::optional<Vec3> stl_working_point;     // empty: the STL's lowest vertex
+  SubsoilerSpec subsoiler;
+  nlohmann::json to_json() const;
+  static ToolSpec from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
+  std::vector<Triangle> placed_triangles() const;
+};
+
+// A side (x-z) and front (y-z) drawing of the mesh as SVG, in millimetres.
+std::string tool_svg(const std::vector<Triangle>& tris);
+
+// ---- presets and the run ---------------------------------------------------------------------
+
+struct SimPreset {
+  std::string name;
+  std::string description;
+  BedSpec bed;
+  ToolSpec tool;
+  LinearContact tool_contact;     // soil-steel
+  double time_step_s = 0;         // 0: the bed's
+  double record_interval_s = 1e-3;
+  double start_clearance_m = 0.02;  // gap between the point and the bin's x_min wall at t = 0
+  double travel_m = 0.8;            // distance the tool moves
+  double snapshot_interval_s = 0;   // 0: none
+
+  nlohmann::json to_json() const;
+  static SimPreset from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
+  // A name (paper, quick, test: simlink/presets/NAME.json) or a path to a JSON file.
+  static SimPreset load(const std::string& name_or_file);
+};
+std::filesystem::path preset_dir();  // where the bundled presets live
+
+struct SimRequest {
+  double depth_mm = 220;
+  double speed_mps = 1.0;
+  SimPreset preset;
+  std::filesystem::path out;                        // result HDF5 (docs/subsoiler.md)
+  std::filesystem::path bed_cache_dir;              // empty: default_bed_cache_dir()
+  int threads = 0;
+  ProgressFn progress;                              // called from the stepping thread
+  bool progress_bar = false;                        // a bar with ETA on stderr
+  std::filesystem::path checkpoint;                 // empty: none
+  double checkpoint_every_s = 30;                   // wall time between checkpoints
+  std::filesystem::path resume_from;                // a checkpoint to continue from
+};
+
+struct SimSummary {
+  double depth_mm = 0, speed_mps = 0;
+  std::string preset;
+  double duration_s = 0;
+  std::size_t samples = 0;
+  double steady_start_s = 0, steady_mean_n = 0, steady_std_n = 0, peak_to_peak_n = 0;
+  double mean_vertical_n = 0, mean_lateral_n = 0;
+  std::size_t bonds_total = 0, bonds_broken = 0;
+  BedInfo bed;
+  double wall_time_s = 0;
+  bool resumed = false;
+  nlohmann::json to_json() const;
+};
+
+SimSummary run_subsoiler(const SimRequest& request);
+
+// The recorded curve of a result file.
+struct DraftCurve {
+  std::vector<double> time_s, tool_x_m, draft_n, vertical_n, lateral_n;
+  std::vector<std::int64_t> bonds_broken;
+  double depth_mm = 0, speed_mps = 0, steady_start_s = 0, steady_mean_n = 0;
+  std::string preset;
+};
+DraftCurve read_draft_curve(const std::filesystem::path& result_h5);
+
+std::filesystem::path default_bed_cache_dir();  // $FURROW_BED_CACHE, else ~/.cache/furrow/beds
+
+}  // namespace furrow::simlink

@@ -1,0 +1,548 @@
+// Soil beds: deposition under gravity, porosity brought to the target by scaling the radii,
+// settling to a stated criterion, levelling, bonding the touching pairs, and an HDF5 cache keyed
+// by the hash of the spec (docs/subsoiler.md, "Soil beds").
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <unistd.h>
+
+#include "furrow/common/error.hpp"
+#include "furrow/common/json_file.hpp"
+#include "furrow/simlink/scene.hpp"
+#include "furrow/simlink/subsoiler.hpp"
+#include "furrow/simlink/world.hpp"
+#include "furrow/store/h5.hpp"
+
+namespace furrow::simlink {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kBedFormat = 1;
+
+nlohmann::json contact_json(const LinearContact& c) {
+  return {{"normal_stiffness_n_per_m", c.contact_normal_stiffness_n_per_m},
+          {"shear_stiffness_n_per_m", c.contact_shear_stiffness_n_per_m},
+          {"friction", c.friction},
+          {"damping_ratio_normal", c.damping_ratio_normal},
+          {"damping_ratio_shear", c.damping_ratio_shear}};
+}
+
+LinearContact contact_from(const JsonObject& o) {
+  o.only({"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction", "damping_ratio_normal",
+          "damping_ratio_shear"});
+  LinearContact c;
+  c.contact_normal_stiffness_n_per_m = o.number("normal_stiffness_n_per_m");
+  c.contact_shear_stiffness_n_per_m = o.number("shear_stiffness_n_per_m");
+  c.friction = o.number("friction");
+  c.damping_ratio_normal = o.number("damping_ratio_normal");
+  c.damping_ratio_shear = o.number("damping_ratio_shear");
+  if (!(c.contact_normal_stiffness_n_per_m > 0)) o.fail("normal_stiffness_n_per_m", "must be > 0");
+  if (c.contact_shear_stiffness_n_per_m < 0) o.fail("shear_stiffness_n_per_m", "must be >= 0");
+  if (c.friction < 0) o.fail("friction", "must be >= 0");
+  if (c.damping_ratio_normal < 0 || c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be in [0, 1)");
+  if (c.damping_ratio_shear < 0 || c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be in [0, 1)");
+  return c;
+}
+
+nlohmann::json bond_json(const ParallelBondModel& b) {
+  return {{"radius_multiplier", b.radius_multiplier},
+          {"normal_stiffness_pa_per_m", b.normal_stiffness_pa_per_m},
+          {"shear_stiffness_pa_per_m", b.shear_stiffness_pa_per_m},
+          {"normal_strength_pa", b.normal_strength_pa},
+          {"shear_strength_pa", b.shear_strength_pa}};
+}
+
+ParallelBondModel bond_from(const JsonObject& o) {
+  o.only({"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
+          "shear_strength_pa"});
+  ParallelBondModel b;
+  b.radius_multiplier = o.number("radius_multiplier");
+  b.normal_stiffness_pa_per_m = o.number("normal_stiffness_pa_per_m");
+  b.shear_stiffness_pa_per_m = o.number("shear_stiffness_pa_per_m");
+  b.normal_strength_pa = o.number("normal_strength_pa");
+  b.shear_strength_pa = o.number("shear_strength_pa");
+  for (auto k : {"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
+                 "shear_strength_pa"})
+    if (!(o.number(k) > 0)) o.fail(k, "must be > 0");
+  return b;
+}
+
+std::string fnv1a_hex(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+double unit(std::mt19937_64& g) { return double(g() >> 11) * (1.0 / 9007199254740992.0); }
+
+// The bed as plain arrays between the stages (each stage builds a fresh World from them).
+struct Spheres {
+  std::vector<double> x, y, z, r;
+};
+
+struct Stage {
+  World world;
+  std::vector<int> walls;
+};
+
+// A world of the bed's spheres at rest in the bin (walls `wall_height` high).
+Stage make_world(const BedSpec& s, const Spheres& sp, double friction, double wall_height, double dt) {
+  Stage st;
+  World& w = st.world;
+  const int soil = w.add_material({"soil", s.density_kg_per_m3});
+  const int wall = w.add_material({"wall", 7850});
+  LinearContact soil_c = s.soil, wall_c = s.wall;
+  soil_c.friction = friction;
+  wall_c.friction = std::min(wall_c.friction, friction);
+  w.set_contact(soil, soil, soil_c);
+  w.set_contact(soil, wall, wall_c);
+  w.set_bond_model(soil, soil, s.bond);
+  st.walls = add_soil_bin(w, "bin", {0, 0, 0}, {s.bin_size_m.x, s.bin_size_m.y, wall_height}, wall, true);
+  for (std::size_t i = 0; i < sp.x.size(); ++i) {
+    SphereSpec q;
+    q.position = {sp.x[i], sp.y[i], sp.z[i]};
+    q.radius = sp.r[i];
+    q.material = soil;
+    w.add_sphere(q);
+  }
+  w.set_gravity({0, 0, -9.81});
+  w.set_time_step(dt);
+  return st;
+}
+
+Spheres take(const World& w) {
+  const auto& p = w.particles();
+  Spheres s;
+  const std::size_t n = p.size();
+  s.x.resize(n), s.y.resize(n), s.z.resize(n), s.r.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = w.index_of(std::int64_t(k));  // back to id order
+    s.x[k] = p.x[i], s.y[k] = p.y[i], s.z[k] = p.z[i], s.r[k] = p.radius[i];
+  }
+  return s;
+}
+
+// Mean unbalanced force over mean weight: the settling criterion (1 = free fall, 0 = at rest).
+double force_ratio(const World& w) {
+  const auto& p = w.particles();
+  double f = 0, mg = 0;
+  const double g = norm(w.gravity());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    f += std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]);
+    mg += p.mass[i] * g;
+  }
+  return mg > 0 ? f / mg : 0;
+}
+
+// Steps until the force ratio stays under the limit (checked every `chunk` steps).
+std::int64_t settle(World& w, const BedSpec& s, double ratio_limit, std::int64_t max_steps, double& ratio,
+                    const std::function<void(double)>& tick) {
+  const std::int64_t chunk = 500;
+  std::int64_t done = 0;
+  ratio = 1;
+  while (done < max_steps) {
+    w.step(chunk);
+    done += chunk;
+    ratio = force_ratio(w);
+    if (tick) tick(std::min(1.0, double(done) / double(max_steps)));
+    if (ratio < ratio_limit) return done;
+  }
+  throw Error("soil bed (seed " + std::to_string(s.seed) + "): not settled after " + std::to_string(max_steps) +
+              " steps (force ratio " + std::to_string(ratio) + ", limit " + std::to_string(ratio_limit) +
+              "); raise bed.settle_max_steps");
+}
+
+// Height below which the bed fills every column: the lowest, over columns about 4 r_max wide, of
+// the highest sphere top in the column, less one largest diameter.
+double filled_height(const Spheres& sp, const BedSpec& s, double rmax) {
+  const int nx = std::max(1, int(s.bin_size_m.x / (4 * rmax))), ny = std::max(1, int(s.bin_size_m.y / (4 * rmax)));
+  std::vector<double> top(std::size_t(nx) * ny, 0.0);
+  for (std::size_t i = 0; i < sp.x.size(); ++i) {
+    const int cx = std::clamp(int(sp.x[i] / s.bin_size_m.x * nx), 0, nx - 1);
+    const int cy = std::clamp(int(sp.y[i] / s.bin_size_m.y * ny), 0, ny - 1);
+    auto& t = top[std::size_t(cy) * nx + cx];
+    t = std::max(t, sp.z[i] + sp.r[i]);
+  }
+  return *std::min_element(top.begin(), top.end()) - 2 * rmax;
+}
+
+// Volume of the part of a sphere inside a box: exact when wholly inside or outside, else a
+// midpoint quadrature over the sphere's bounding cube (16^3 cells: about 1 % of one straddling
+// sphere, and straddling spheres are a thin shell of the measured ones).
+double sphere_in_box(Vec3 c, double r, Vec3 lo, Vec3 hi) {
+  if (c.x - r >= lo.x && c.x + r <= hi.x && c.y - r >= lo.y && c.y + r <= hi.y && c.z - r >= lo.z && c.z + r <= hi.z)
+    return 4.0 / 3.0 * kPi * r * r * r;
+  if (c.x + r <= lo.x || c.x - r >= hi.x || c.y + r <= lo.y || c.y - r >= hi.y || c.z + r <= lo.z || c.z - r >= hi.z)
+    return 0;
+  constexpr int n = 16;
+  const double h = 2 * r / n;
+  int inside = 0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double x = c.x - r + (i + 0.5) * h, y = c.y - r + (j + 0.5) * h, z = c.z - r + (k + 0.5) * h;
+        const double dx = x - c.x, dy = y - c.y, dz = z - c.z;
+        if (dx * dx + dy * dy + dz * dz <= r * r && x >= lo.x && x <= hi.x && y >= lo.y && y <= hi.y && z >= lo.z &&
+            z <= hi.z)
+          ++inside;
+      }
+  // Scale by the sphere's exact volume over the quadrature's own count for the whole sphere,
+  // so the discretisation error of the ball itself cancels.
+  static const int whole = [] {
+    int w = 0;
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const double x = -1 + (i + 0.5) * 2.0 / n, y = -1 + (j + 0.5) * 2.0 / n, z = -1 + (k + 0.5) * 2.0 / n;
+          if (x * x + y * y + z * z <= 1) ++w;
+        }
+    return w;
+  }();
+  return 4.0 / 3.0 * kPi * r * r * r * double(inside) / double(whole);
+}
+
+struct MeasureBox {
+  Vec3 lo, hi;
+};
+// The interior where porosity is measured: one largest diameter in from the walls and the floor
+// and below the level (the layers at a wall are looser, a known wall effect).
+MeasureBox interior(const BedSpec& s, double level, double rmax) {
+  const double m = 2 * rmax;
+  return {{m, m, m}, {s.bin_size_m.x - m, s.bin_size_m.y - m, level - m}};
+}
+
+std::vector<std::pair<std::int32_t, std::int32_t>> touching_pairs(const Spheres& sp) {
+  // Cell list of pitch 2 r_max; a pair touches when its overlap is positive.
+  const std::size_t n = sp.x.size();
+  std::vector<std::pair<std::int32_t, std::int32_t>> out;
+  if (n == 0) return out;
+  const double rmax = *std::max_element(sp.r.begin(), sp.r.end());
+  const double cell = 2 * rmax;
+  double lx = 1e300, ly = 1e300, lz = 1e300, hx = -1e300, hy = -1e300, hz = -1e300;
+  for (std::size_t i = 0; i < n; ++i) {
+    lx = std::min(lx, sp.x[i]), ly = std::min(ly, sp.y[i]), lz = std::min(lz, sp.z[i]);
+    hx = std::max(hx, sp.x[i]), hy = std::max(hy, sp.y[i]), hz = std::max(hz, sp.z[i]);
+  }
+  const int nx = int((hx - lx) / cell) + 1, ny = int((hy - ly) / cell) + 1, nz = int((hz - lz) / cell) + 1;
+  auto cid = [&](std::size_t i, int& cx, int& cy, int& cz) {
+    cx = int((sp.x[i] - lx) / cell), cy = int((sp.y[i] - ly) / cell), cz = int((sp.z[i] - lz) / cell);
+  };
+  std::vector<std::int32_t> start(std::size_t(nx) * ny * nz + 1, 0), list(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    int cx, cy, cz;
+    cid(i, cx, cy, cz);
+    ++start[(std::size_t(cz) * ny + cy) * nx + cx + 1];
+  }
+  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    int cx, cy, cz;
+    cid(i, cx, cy, cz);
+    list[fill[(std::size_t(cz) * ny + cy) * nx + cx]++] = std::int32_t(i);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    int cx, cy, cz;
+    cid(i, cx, cy, cz);
+    std::vector<std::int32_t> found;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx, y = cy + dy, z = cz + dz;
+          if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
+          const std::size_t c = (std::size_t(z) * ny + y) * nx + x;
+          for (std::int32_t k = start[c]; k < start[c + 1]; ++k) {
+            const std::int32_t j = list[k];
+            if (std::size_t(j) <= i) continue;
+            const double ddx = sp.x[j] - sp.x[i], ddy = sp.y[j] - sp.y[i], ddz = sp.z[j] - sp.z[i];
+            const double rr = sp.r[i] + sp.r[j];
+            if (ddx * ddx + ddy * ddy + ddz * ddz < rr * rr) found.push_back(j);
+          }
+        }
+    std::sort(found.begin(), found.end());
+    for (auto j : found) out.emplace_back(std::int32_t(i), j);
+  }
+  return out;
+}
+
+void write_bed(const std::filesystem::path& file, const Bed& b, const BedSpec& spec) {
+  std::filesystem::create_directories(file.parent_path());
+  // Written under a temporary name and renamed, so a reader never sees half a bed and two
+  // builders racing for the same hash both end with a whole file.
+  const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());
+  {
+    h5::File f(tmp, h5::File::Mode::create_truncate);
+    const auto root = f.root();
+    root.set_attr("format", std::int64_t(kBedFormat));
+    root.set_attr("hash", spec.hash());
+    root.set_attr("spec_json", spec.to_json().dump());
+    root.set_attr("info_json", b.info.to_json().dump());
+    const auto g = root.create_group("spheres");
+    g.write("x_m", b.x);
+    g.write("y_m", b.y);
+    g.write("z_m", b.z);
+    g.write("radius_m", b.radius);
+    const auto bg = root.create_group("bonds");
+    bg.write("i", b.bond_i);
+    bg.write("j", b.bond_j);
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+}  // namespace
+
+nlohmann::json BedSpec::to_json() const {
+  return {{"bin_size_m", {bin_size_m.x, bin_size_m.y, bin_size_m.z}},
+          {"radius_min_m", radius_min_m},
+          {"radius_ratio", radius_ratio},
+          {"count", count},
+          {"porosity", porosity},
+          {"density_kg_per_m3", density_kg_per_m3},
+          {"soil_contact", contact_json(soil)},
+          {"wall_contact", contact_json(wall)},
+          {"bond", bond_json(bond)},
+          {"level_height_m", level_height_m},
+          {"seed", seed},
+          {"time_step_s", time_step_s},
+          {"settle_force_ratio", settle_force_ratio},
+          {"settle_max_steps", settle_max_steps}};
+}
+
+BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
+  const JsonObject o(j, where);
+  o.only({"bin_size_m", "radius_min_m", "radius_ratio", "count", "porosity", "density_kg_per_m3", "soil_contact",
+          "wall_contact", "bond", "level_height_m", "seed", "time_step_s", "settle_force_ratio", "settle_max_steps"});
+  BedSpec s;
+  const auto& b = o.raw().at("bin_size_m");
+  if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
+    o.fail("bin_size_m", "must be [length, width, height] in m");
+  s.bin_size_m = {b[0].get<double>(), b[1].get<double>(), b[2].get<double>()};
+  if (!(s.bin_size_m.x > 0 && s.bin_size_m.y > 0 && s.bin_size_m.z > 0)) o.fail("bin_size_m", "every size must be > 0");
+  s.radius_min_m = o.number("radius_min_m");
+  if (!(s.radius_min_m > 0)) o.fail("radius_min_m", "must be > 0");
+  s.radius_ratio = o.number_or("radius_ratio", 3.0);
+  if (!(s.radius_ratio >= 1)) o.fail("radius_ratio", "must be >= 1 (largest / smallest)");
+  s.count = o.integer("count");
+  if (s.count < 10) o.fail("count", "must be at least 10");
+  s.porosity = o.number("porosity");
+  if (!(s.porosity > 0.2 && s.porosity < 0.7)) o.fail("porosity", "must be in (0.2, 0.7) for a sphere packing");
+  s.density_kg_per_m3 = o.number("density_kg_per_m3");
+  if (!(s.density_kg_per_m3 > 0)) o.fail("density_kg_per_m3", "must be > 0");
+  s.soil = contact_from(o.object("soil_contact"));
+  s.wall = contact_from(o.object("wall_contact"));
+  s.bond = bond_from(o.object("bond"));
+  s.level_height_m = o.number_or("level_height_m", 0);
+  s.seed = std::uint64_t(o.integer_or("seed", 1));
+  s.time_step_s = o.number_or("time_step_s", 0);
+  if (s.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = automatic)");
+  s.settle_force_ratio = o.number_or("settle_force_ratio", 0.01);
+  if (!(s.settle_force_ratio > 0 && s.settle_force_ratio < 1)) o.fail("settle_force_ratio", "must be in (0, 1)");
+  s.settle_max_steps = o.integer_or("settle_max_steps", 400000);
+  if (s.settle_max_steps < 1000) o.fail("settle_max_steps", "must be >= 1000");
+  return s;
+}
+
+std::string BedSpec::hash() const {
+  // The canonical dump (sorted keys, shortest round-trip numbers) of everything that builds the
+  // bed, plus the builder's format version.
+  return fnv1a_hex("bed-v" + std::to_string(kBedFormat) + ":" + to_json().dump());
+}
+
+nlohmann::json BedInfo::to_json() const {
+  return {{"file", file.string()},
+          {"from_cache", from_cache},
+          {"porosity", porosity},
+          {"surface_height_m", surface_height_m},
+          {"radius_min_m", radius_min_m},
+          {"radius_max_m", radius_max_m},
+          {"spheres", spheres},
+          {"contacts", contacts},
+          {"bonds", bonds},
+          {"settle_steps", settle_steps},
+          {"unbalanced_force_ratio", unbalanced_force_ratio},
+          {"build_wall_time_s", build_wall_time_s}};
+}
+
+double porosity_in_box(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z,
+                       const std::vector<double>& radius, Vec3 lo, Vec3 hi) {
+  const double vol = (hi.x - lo.x) * (hi.y - lo.y) * (hi.z - lo.z);
+  if (!(vol > 0)) throw Error("porosity: the measurement box is empty (bed too small for its largest spheres?)");
+  double solid = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) solid += sphere_in_box({x[i], y[i], z[i]}, radius[i], lo, hi);
+  return 1 - solid / vol;
+}
+
+Bed read_bed(const std::filesystem::path& file) {
+  h5::File f(file, h5::File::Mode::read_only);
+  const auto root = f.root();
+  if (root.attr_int("format") != kBedFormat)
+    throw Error(file.string() + ": bed format " + std::to_string(root.attr_int("format")) + " is not supported");
+  Bed b;
+  const auto info = nlohmann::json::parse(root.attr_string("info_json"));
+  b.info.file = file;
+  b.info.porosity = info.at("porosity");
+  b.info.surface_height_m = info.at("surface_height_m");
+  b.info.radius_min_m = info.at("radius_min_m");
+  b.info.radius_max_m = info.at("radius_max_m");
+  b.info.spheres = info.at("spheres");
+  b.info.contacts = info.at("contacts");
+  b.info.bonds = info.at("bonds");
+  b.info.settle_steps = info.at("settle_steps");
+  b.info.unbalanced_force_ratio = info.at("unbalanced_force_ratio");
+  b.info.build_wall_time_s = info.at("build_wall_time_s");
+  const auto g = root.open_group("spheres");
+  b.x = g.read_doubles("x_m");
+  b.y = g.read_doubles("y_m");
+  b.z = g.read_doubles("z_m");
+  b.radius = g.read_doubles("radius_m");
+  const auto bg = root.open_group("bonds");
+  b.bond_i = bg.read_int32("i");
+  b.bond_j = bg.read_int32("j");
+  if (b.x.size() != b.info.spheres || b.bond_i.size() != b.info.bonds || b.bond_j.size() != b.bond_i.size())
+    throw Error(file.string() + ": bed arrays do not match its info (damaged file?)");
+  return b;
+}
+
+Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int threads, const ProgressFn& progress) {
+  const auto file = cache_dir / (spec.hash() + ".h5");
+  if (std::filesystem::exists(file)) {
+    Bed b = read_bed(file);
+    b.info.from_cache = true;
+    return b;
+  }
+  (void)threads;  // the caller sets the OpenMP thread count
+  const auto t0 = std::chrono::steady_clock::now();
+  auto report = [&](double f, const std::string& stage) {
+    if (progress) progress(std::clamp(f, 0.0, 1.0), stage);
+  };
+
+  const double r_spec_min = spec.radius_min_m, r_spec_max = spec.radius_min_m * spec.radius_ratio;
+  // Deposition: spheres on a loose lattice above the bin, dropped under gravity with friction
+  // off, which packs them more densely than the target; the radii are then scaled down (with
+  // the real friction on) until the interior porosity meets the target. Why this way: a frictional
+  // pour cannot be made denser afterwards without vibration, but a dense frictionless packing
+  // can be loosened exactly by shrinking its spheres, and shrinking keeps the size
+  // distribution's shape.
+  double scale = std::cbrt((1 - 0.36) / (1 - spec.porosity));  // a frictionless pour is about 0.36
+  Spheres sp;
+  {
+    std::mt19937_64 gen(spec.seed);
+    const double rmax = r_spec_max * scale, pitch = 2.02 * rmax;
+    const int nx = std::max(1, int(spec.bin_size_m.x / pitch)), ny = std::max(1, int(spec.bin_size_m.y / pitch));
+    for (std::int64_t k = 0; k < spec.count; ++k) {
+      const std::int64_t layer = k / (nx * ny), in = k % (nx * ny);
+      const double r = scale * (r_spec_min + (r_spec_max - r_spec_min) * unit(gen));
+      const double room = 0.5 * pitch - r;
+      sp.x.push_back((double(in % nx) + 0.5) * pitch + (2 * unit(gen) - 1) * 0.4 * room);
+      sp.y.push_back((double(in / nx) + 0.5) * pitch + (2 * unit(gen) - 1) * 0.4 * room);
+      sp.z.push_back((double(layer) + 0.5) * pitch);
+      sp.r.push_back(r);
+    }
+  }
+  const double lattice_top = sp.z.back() + 2 * r_spec_max * scale;
+  const double wall_h = std::max(spec.bin_size_m.z, lattice_top);
+  double dt = spec.time_step_s;
+  auto pick_dt = [&](World& w) {
+    if (!(dt > 0)) dt = 0.35 * w.stable_time_step();
+    w.set_time_step(dt);
+  };
+  BedInfo info;
+  double ratio = 1;
+  std::int64_t steps = 0;
+  {
+    Stage st = make_world(spec, sp, 0.0, wall_h, 1e-6);
+    pick_dt(st.world);
+    // Free fall to the floor takes sqrt(2h/g); budget the steps from that.
+    const double fall_s = std::sqrt(2 * lattice_top / 9.81);
+    const auto budget = std::max<std::int64_t>(spec.settle_max_steps, std::int64_t(3 * fall_s / dt));
+    st.world.step(std::int64_t(fall_s / dt));  // no criterion while the lattice is falling
+    steps += std::int64_t(fall_s / dt);
+    report(0.2, "deposit");
+    st.world.set_local_damping(0.7);  // quasi-static settling (PFC's local damping), off in the run
+    steps += settle(st.world, spec, spec.settle_force_ratio, budget, ratio, [&](double f) { report(0.2 + 0.2 * f, "deposit"); });
+    sp = take(st.world);
+  }
+  // Porosity: measure in the interior, scale the radii, re-settle with the real friction.
+  double level = 0, phi = 0;
+  const double rmax_now = [&] { return *std::max_element(sp.r.begin(), sp.r.end()); }();
+  (void)rmax_now;
+  for (int iter = 0; iter < 6; ++iter) {
+    const double rmax = *std::max_element(sp.r.begin(), sp.r.end());
+    level = spec.level_height_m > 0 ? spec.level_height_m : filled_height(sp, spec, rmax);
+    if (spec.level_height_m > 0 && filled_height(sp, spec, rmax) < spec.level_height_m)
+      throw Error("soil bed: level_height_m " + std::to_string(spec.level_height_m) +
+                  " m is above what the spheres fill (" + std::to_string(filled_height(sp, spec, rmax)) +
+                  " m); give more spheres (count) or a lower level");
+    const auto box = interior(spec, level, rmax);
+    phi = porosity_in_box(sp.x, sp.y, sp.z, sp.r, box.lo, box.hi);
+    if (iter > 0 && std::abs(phi - spec.porosity) < 0.004) break;
+    // Scale towards the target; re-settling gives back part of the change, so aim a little past it.
+    const double want = iter == 0 ? spec.porosity : spec.porosity + 0.5 * (spec.porosity - phi);
+    const double s = std::cbrt((1 - want) / (1 - phi));
+    scale *= s;
+    for (auto& r : sp.r) r *= s;
+    Stage st = make_world(spec, sp, spec.soil.friction, wall_h, dt);
+    st.world.set_local_damping(0.7);
+    steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, ratio,
+                    [&](double f) { report(0.4 + 0.1 * iter + 0.1 * f, "porosity"); });
+    sp = take(st.world);
+  }
+  // Level: remove the spheres whose centre is above the level, settle what is left once more
+  // (the layer below loses its overburden) and check the criterion before bonding.
+  {
+    Spheres kept;
+    for (std::size_t i = 0; i < sp.x.size(); ++i)
+      if (sp.z[i] <= level) {
+        kept.x.push_back(sp.x[i]), kept.y.push_back(sp.y[i]), kept.z.push_back(sp.z[i]), kept.r.push_back(sp.r[i]);
+      }
+    sp = std::move(kept);
+    Stage st = make_world(spec, sp, spec.soil.friction, wall_h, dt);
+    st.world.set_local_damping(0.7);
+    steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, ratio,
+                    [&](double f) { report(0.95 + 0.04 * f, "level"); });
+    sp = take(st.world);
+  }
+  const double rmax = *std::max_element(sp.r.begin(), sp.r.end());
+  const auto box = interior(spec, level, rmax);
+  info.porosity = porosity_in_box(sp.x, sp.y, sp.z, sp.r, box.lo, box.hi);
+  info.surface_height_m = level;
+  info.radius_min_m = r_spec_min * scale;
+  info.radius_max_m = r_spec_max * scale;
+  info.unbalanced_force_ratio = ratio;
+  info.settle_steps = steps;
+  // Bonds between the touching pairs (positive overlap).
+  const auto pairs = touching_pairs(sp);
+  Bed b;
+  b.x = sp.x, b.y = sp.y, b.z = sp.z, b.radius = sp.r;
+  for (const auto& [i, j] : pairs) {
+    b.bond_i.push_back(i);
+    b.bond_j.push_back(j);
+  }
+  info.spheres = sp.x.size();
+  info.contacts = pairs.size();
+  info.bonds = pairs.size();
+  info.build_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  info.file = file;
+  b.info = info;
+  write_bed(file, b, spec);
+  report(1.0, "bed");
+  return b;
+}
+
+std::filesystem::path default_bed_cache_dir() {
+  if (const char* e = std::getenv("FURROW_BED_CACHE"); e && *e) return e;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::filesystem::path(x) / "furrow" / "beds";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::filesystem::path(h) / ".cache" / "furrow" / "beds";
+  return std::filesystem::temp_directory_path() / "furrow-beds";
+}
+
+}  // namespace furrow::simlink

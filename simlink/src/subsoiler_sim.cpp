@@ -1,0 +1,363 @@
+// One pass of the subsoiler through a bonded bed: presets, the run with its recorded draft
+// curve, checkpoints for resuming, the steady-state summary (docs/subsoiler.md).
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <omp.h>
+#include <optional>
+#include <unistd.h>
+
+#include "furrow/common/error.hpp"
+#include "furrow/common/json_file.hpp"
+#include "furrow/common/progress.hpp"
+#include "furrow/decoder/steady_state.hpp"
+#include "furrow/simlink/scene.hpp"
+#include "furrow/simlink/subsoiler.hpp"
+#include "furrow/simlink/world.hpp"
+#include "furrow/store/h5.hpp"
+
+#ifndef FURROW_PRESET_DIR
+#define FURROW_PRESET_DIR "simlink/presets"
+#endif
+
+namespace furrow::simlink {
+
+namespace {
+
+constexpr int kResultFormat = 1;
+
+LinearContact tool_contact_from(const JsonObject& o) {
+  o.only({"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction", "damping_ratio_normal",
+          "damping_ratio_shear"});
+  LinearContact c;
+  c.contact_normal_stiffness_n_per_m = o.number("normal_stiffness_n_per_m");
+  c.contact_shear_stiffness_n_per_m = o.number("shear_stiffness_n_per_m");
+  c.friction = o.number("friction");
+  c.damping_ratio_normal = o.number("damping_ratio_normal");
+  c.damping_ratio_shear = o.number("damping_ratio_shear");
+  if (!(c.contact_normal_stiffness_n_per_m > 0)) o.fail("normal_stiffness_n_per_m", "must be > 0");
+  if (c.friction < 0) o.fail("friction", "must be >= 0");
+  if (c.damping_ratio_normal < 0 || c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be in [0, 1)");
+  if (c.damping_ratio_shear < 0 || c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be in [0, 1)");
+  return c;
+}
+
+struct Series {
+  std::vector<double> t, x, draft, vert, lat;
+  std::vector<std::int64_t> broken;
+};
+
+// Everything the pass needs, built the same way for a fresh start and for a resume (a
+// checkpoint restores state into an identically set-up world).
+struct PassWorld {
+  World world;
+  int tool = -1;
+  Vec3 tool_start;  // working point at t = 0
+  std::int64_t steps = 0, record_every = 1;
+  double dt = 0;
+};
+
+void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
+  const SimPreset& p = rq.preset;
+  World& w = pw.world;
+  const int soil = w.add_material({"soil", p.bed.density_kg_per_m3});
+  const int wall = w.add_material({"wall", 7850});
+  const int steel = w.add_material({"tool", 7850});
+  w.set_contact(soil, soil, p.bed.soil);
+  w.set_contact(soil, wall, p.bed.wall);
+  w.set_contact(soil, steel, p.tool_contact);
+  w.set_bond_model(soil, soil, p.bed.bond);
+  const Vec3 bin = p.bed.bin_size_m;
+  add_soil_bin(w, "bin", {0, 0, 0}, {bin.x, bin.y, std::max(bin.z, bed.info.surface_height_m + 0.01)}, wall, true);
+  for (std::size_t i = 0; i < bed.x.size(); ++i) {
+    SphereSpec s;
+    s.position = {bed.x[i], bed.y[i], bed.z[i]};
+    s.radius = bed.radius[i];
+    s.material = soil;
+    w.add_sphere(s);
+  }
+  for (std::size_t b = 0; b < bed.bond_i.size(); ++b) w.add_bond(bed.bond_i[b], bed.bond_j[b]);
+  // The tool: working point at the depth below the levelled surface, centred across the bin,
+  // its front `start_clearance_m` behind the x_min wall.
+  TriangleMesh m;
+  m.name = "tool";
+  m.triangles = p.tool.placed_triangles();
+  double front = -1e300;
+  for (const auto& t : m.triangles) front = std::max({front, t.a.x, t.b.x, t.c.x});
+  const double depth_m = rq.depth_mm / 1000.0;
+  if (!(depth_m > 0) || depth_m >= bed.info.surface_height_m - 2 * bed.info.radius_max_m)
+    throw Error("sim: depth " + std::to_string(rq.depth_mm) + " mm does not fit the bed (surface at " +
+                std::to_string(bed.info.surface_height_m * 1000) + " mm above the floor)");
+  pw.tool_start = {-p.start_clearance_m - front, 0.5 * bin.y, bed.info.surface_height_m - depth_m};
+  for (auto& t : m.triangles) {
+    t.a += pw.tool_start;
+    t.b += pw.tool_start;
+    t.c += pw.tool_start;
+  }
+  m.reference_point = pw.tool_start;
+  m.velocity = {rq.speed_mps, 0, 0};
+  m.material = steel;
+  pw.tool = w.add_mesh(m);
+  w.set_gravity({0, 0, -9.81});
+  pw.dt = p.time_step_s > 0 ? p.time_step_s : (p.bed.time_step_s > 0 ? p.bed.time_step_s : 0.35 * w.stable_time_step());
+  w.set_time_step(pw.dt);
+  const double duration = p.travel_m / rq.speed_mps;
+  pw.steps = std::int64_t(std::ceil(duration / pw.dt));
+  pw.record_every = std::max<std::int64_t>(1, std::int64_t(std::llround(p.record_interval_s / pw.dt)));
+}
+
+void record(const PassWorld& pw, Series& s) {
+  const World& w = pw.world;
+  const auto& load = w.mesh_load(pw.tool);
+  s.t.push_back(w.time());
+  s.x.push_back(pw.tool_start.x + w.mesh_offset(pw.tool).x);
+  s.draft.push_back(-load.force.x);  // the soil pushes the tool back: draft opposes travel
+  s.vert.push_back(load.force.z);
+  s.lat.push_back(load.force.y);
+  const auto bc = w.bond_counts();
+  s.broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear));
+}
+
+void write_series(const h5::Group& g, const Series& s) {
+  g.write("time_s", s.t);
+  g.write("tool_x_m", s.x);
+  g.write("draft_n", s.draft);
+  g.write("vertical_n", s.vert);
+  g.write("lateral_n", s.lat);
+  g.write("bonds_broken", s.broken);
+}
+
+Series read_series(const h5::Group& g) {
+  Series s;
+  s.t = g.read_doubles("time_s");
+  s.x = g.read_doubles("tool_x_m");
+  s.draft = g.read_doubles("draft_n");
+  s.vert = g.read_doubles("vertical_n");
+  s.lat = g.read_doubles("lateral_n");
+  s.broken = g.read_int64("bonds_broken");
+  return s;
+}
+
+std::string request_key(const SimRequest& rq) {
+  return nlohmann::json{{"depth_mm", rq.depth_mm}, {"speed_mps", rq.speed_mps}, {"preset", rq.preset.to_json()}}.dump();
+}
+
+void write_checkpoint(const std::filesystem::path& file, const SimRequest& rq, const PassWorld& pw, const Series& s) {
+  const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());
+  {
+    h5::File f(tmp, h5::File::Mode::create_truncate);
+    const auto root = f.root();
+    root.set_attr("request", request_key(rq));
+    pw.world.save_checkpoint(root.create_group("world"));
+    write_series(root.create_group("draft"), s);
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+}  // namespace
+
+nlohmann::json SimPreset::to_json() const {
+  return {{"name", name},
+          {"description", description},
+          {"bed", bed.to_json()},
+          {"tool", tool.to_json()},
+          {"tool_contact",
+           {{"normal_stiffness_n_per_m", tool_contact.contact_normal_stiffness_n_per_m},
+            {"shear_stiffness_n_per_m", tool_contact.contact_shear_stiffness_n_per_m},
+            {"friction", tool_contact.friction},
+            {"damping_ratio_normal", tool_contact.damping_ratio_normal},
+            {"damping_ratio_shear", tool_contact.damping_ratio_shear}}},
+          {"time_step_s", time_step_s},
+          {"record_interval_s", record_interval_s},
+          {"start_clearance_m", start_clearance_m},
+          {"travel_m", travel_m},
+          {"snapshot_interval_s", snapshot_interval_s}};
+}
+
+SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base) {
+  const JsonObject o(j, where);
+  o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "record_interval_s",
+          "start_clearance_m", "travel_m", "snapshot_interval_s"});
+  SimPreset p;
+  p.name = o.string("name");
+  p.description = o.string_or("description", "");
+  p.bed = BedSpec::from_json(o.raw().at("bed"), where + ": bed");
+  p.tool = o.has("tool") ? ToolSpec::from_json(o.raw().at("tool"), where + ": tool", base) : ToolSpec{};
+  p.tool_contact = tool_contact_from(o.object("tool_contact"));
+  p.time_step_s = o.number_or("time_step_s", 0);
+  if (p.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = the bed's)");
+  p.record_interval_s = o.number_or("record_interval_s", 1e-3);
+  if (!(p.record_interval_s > 0 && p.record_interval_s <= 1e-3))
+    o.fail("record_interval_s", "must be in (0, 0.001]: the draft curve is recorded at 1 kHz or finer");
+  p.start_clearance_m = o.number_or("start_clearance_m", 0.02);
+  if (p.start_clearance_m < 0) o.fail("start_clearance_m", "must be >= 0");
+  p.travel_m = o.number("travel_m");
+  if (!(p.travel_m > 0)) o.fail("travel_m", "must be > 0");
+  p.snapshot_interval_s = o.number_or("snapshot_interval_s", 0);
+  return p;
+}
+
+std::filesystem::path preset_dir() {
+  if (const char* e = std::getenv("FURROW_PRESET_DIR"); e && *e) return e;
+  return FURROW_PRESET_DIR;
+}
+
+SimPreset SimPreset::load(const std::string& name_or_file) {
+  std::filesystem::path file = name_or_file;
+  const bool is_name = name_or_file.find('/') == std::string::npos && file.extension() != ".json";
+  if (is_name) {
+    file = preset_dir() / (name_or_file + ".json");
+    if (!std::filesystem::exists(file)) {
+      std::string known;
+      if (std::filesystem::is_directory(preset_dir()))
+        for (const auto& e : std::filesystem::directory_iterator(preset_dir()))
+          if (e.path().extension() == ".json") known += (known.empty() ? "" : ", ") + e.path().stem().string();
+      throw Error("preset '" + name_or_file + "' not found in " + preset_dir().string() + " (known: " + known + ")");
+    }
+  }
+  return from_json(read_json_file(file), file.string(), file.parent_path());
+}
+
+nlohmann::json SimSummary::to_json() const {
+  return {{"depth_mm", depth_mm},
+          {"speed_mps", speed_mps},
+          {"preset", preset},
+          {"duration_s", duration_s},
+          {"samples", samples},
+          {"steady_start_s", steady_start_s},
+          {"steady_mean_n", steady_mean_n},
+          {"steady_std_n", steady_std_n},
+          {"peak_to_peak_n", peak_to_peak_n},
+          {"mean_vertical_n", mean_vertical_n},
+          {"mean_lateral_n", mean_lateral_n},
+          {"bonds_total", bonds_total},
+          {"bonds_broken", bonds_broken},
+          {"bed", bed.to_json()},
+          {"wall_time_s", wall_time_s},
+          {"resumed", resumed}};
+}
+
+SimSummary run_subsoiler(const SimRequest& rq) {
+  if (!(rq.speed_mps > 0)) throw Error("sim: speed must be > 0 m/s");
+  if (rq.out.empty()) throw Error("sim: no output file given");
+  if (rq.threads > 0) omp_set_num_threads(rq.threads);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto cache = rq.bed_cache_dir.empty() ? default_bed_cache_dir() : rq.bed_cache_dir;
+  auto bed_progress = [&](double f, const std::string& stage) {
+    if (rq.progress) rq.progress(0.3 * f, "bed:" + stage);
+  };
+  Bed bed = build_bed(rq.preset.bed, cache, rq.threads, bed_progress);
+
+  PassWorld pw;
+  build_pass(pw, rq, bed);
+  Series s;
+  bool resumed = false;
+  if (!rq.resume_from.empty() && std::filesystem::exists(rq.resume_from)) {
+    h5::File f(rq.resume_from, h5::File::Mode::read_only);
+    const auto root = f.root();
+    if (root.attr_string("request") != request_key(rq))
+      throw Error(rq.resume_from.string() + ": the checkpoint belongs to another simulation (depth, speed or preset differ)");
+    pw.world.load_checkpoint(root.open_group("world"));
+    s = read_series(root.open_group("draft"));
+    resumed = true;
+  }
+  // The bed part of the progress is done either way once here.
+  const double bed_share = 0.3;
+  std::optional<ProgressBar> bar;
+  if (rq.progress_bar) bar.emplace("sim " + std::to_string(int(rq.depth_mm)) + " mm", double(pw.steps));
+  if (!resumed) record(pw, s);
+  auto last_report = std::chrono::steady_clock::now(), last_ckpt = last_report;
+  const std::int64_t chunk = pw.record_every;
+  while (pw.world.steps_done() < pw.steps) {
+    const std::int64_t n = std::min(chunk, pw.steps - pw.world.steps_done());
+    pw.world.step(n);
+    record(pw, s);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_report > std::chrono::milliseconds(250) || pw.world.steps_done() == pw.steps) {
+      last_report = now;
+      const double f = double(pw.world.steps_done()) / double(pw.steps);
+      if (bar) bar->update(double(pw.world.steps_done()));
+      if (rq.progress) rq.progress(bed_share + (1 - bed_share) * f, "pass");
+    }
+    if (!rq.checkpoint.empty() && now - last_ckpt > std::chrono::duration<double>(rq.checkpoint_every_s)) {
+      last_ckpt = now;
+      write_checkpoint(rq.checkpoint, rq, pw, s);
+      if (rq.progress) rq.progress(bed_share + (1 - bed_share) * double(pw.world.steps_done()) / double(pw.steps), "checkpoint");
+    }
+  }
+  if (bar) bar->finish();
+
+  SimSummary out;
+  out.depth_mm = rq.depth_mm;
+  out.speed_mps = rq.speed_mps;
+  out.preset = rq.preset.name;
+  out.duration_s = pw.world.time();
+  out.samples = s.t.size();
+  // Steady state: MSER-5 over the whole curve (the rise is the warm-up it truncates).
+  const auto st = decoder::mser5(s.draft);
+  out.steady_start_s = s.t[st.start_index];
+  out.steady_mean_n = st.mean;
+  out.steady_std_n = st.stddev;
+  out.peak_to_peak_n = st.peak_to_peak();
+  double sv = 0, sl = 0;
+  for (std::size_t i = st.start_index; i < s.t.size(); ++i) sv += s.vert[i], sl += s.lat[i];
+  const double cnt = double(s.t.size() - st.start_index);
+  out.mean_vertical_n = cnt > 0 ? sv / cnt : 0;
+  out.mean_lateral_n = cnt > 0 ? sl / cnt : 0;
+  out.bonds_total = pw.world.num_bonds();
+  const auto bc = pw.world.bond_counts();
+  out.bonds_broken = bc.broken_tensile + bc.broken_shear;
+  out.bed = bed.info;
+  out.resumed = resumed;
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Result file, written whole under a temporary name then renamed.
+  if (rq.out.has_parent_path()) std::filesystem::create_directories(rq.out.parent_path());
+  const auto tmp = rq.out.string() + ".tmp." + std::to_string(::getpid());
+  {
+    h5::File f(tmp, h5::File::Mode::create_truncate);
+    const auto root = f.root();
+    root.set_attr("format", std::int64_t(kResultFormat));
+    root.set_attr("depth_mm", rq.depth_mm);
+    root.set_attr("speed_mps", rq.speed_mps);
+    root.set_attr("preset", rq.preset.name);
+    root.set_attr("steady_start_s", out.steady_start_s);
+    root.set_attr("steady_mean_n", out.steady_mean_n);
+    root.set_attr("steady_std_n", out.steady_std_n);
+    root.set_attr("peak_to_peak_n", out.peak_to_peak_n);
+    root.set_attr("time_step_s", pw.dt);
+    root.set_attr("preset_json", rq.preset.to_json().dump());
+    root.set_attr("summary_json", out.to_json().dump());
+    write_series(root.create_group("draft"), s);
+    const auto tg = root.create_group("tool");
+    std::vector<double> tri;
+    for (const auto& t : pw.world.mesh(pw.tool).triangles)
+      for (const Vec3& v : {t.a, t.b, t.c}) tri.insert(tri.end(), {v.x, v.y, v.z});
+    tg.write("triangles_m", tri, {hsize_t(tri.size() / 9), 3, 3});
+  }
+  std::filesystem::rename(tmp, rq.out);
+  if (!rq.checkpoint.empty()) std::filesystem::remove(rq.checkpoint);
+  if (rq.progress) rq.progress(1.0, "done");
+  return out;
+}
+
+DraftCurve read_draft_curve(const std::filesystem::path& result_h5) {
+  h5::File f(result_h5, h5::File::Mode::read_only);
+  const auto root = f.root();
+  DraftCurve c;
+  const auto s = read_series(root.open_group("draft"));
+  c.time_s = s.t;
+  c.tool_x_m = s.x;
+  c.draft_n = s.draft;
+  c.vertical_n = s.vert;
+  c.lateral_n = s.lat;
+  c.bonds_broken = s.broken;
+  c.depth_mm = root.attr_double("depth_mm");
+  c.speed_mps = root.attr_double("speed_mps");
+  c.steady_start_s = root.attr_double("steady_start_s");
+  c.steady_mean_n = root.attr_double("steady_mean_n");
+  c.preset = root.attr_string("preset");
+  return c;
+}
+
+}  // namespace furrow::simlink
