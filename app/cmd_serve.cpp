@@ -9,6 +9,7 @@
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/logger_api.hpp"
+#include "furrow/web/report.hpp"
 
 namespace furrow::app {
 
@@ -48,6 +49,7 @@ void register_serve(CLI::App& app) {
     web::Router router;
     web::add_logger_routes(router, logger);
     web::add_jobs_routes(router, logger.store());
+    web::add_report_routes(router, logger.store());
     web::HttpServer server(io, cfg.http_address, static_cast<unsigned short>(cfg.http_port), router, cfg.token);
     std::printf("furrow serve: listening on %s (source %s, database %s)\n", server.url().c_str(),
                 cfg.source.empty() ? "none" : cfg.source.c_str(), cfg.database.c_str());

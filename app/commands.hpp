@@ -14,5 +14,6 @@ void register_run(CLI::App& app);
 void register_tail(CLI::App& app);
 void register_redecode(CLI::App& app);
 void register_jobs(CLI::App& app);
+void register_report(CLI::App& app);  // the HTML report (cmd_report.cpp)
 void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
 }  // namespace furrow::app

@@ -1,5 +1,6 @@
 #include "furrow/store/run_store.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -102,6 +103,13 @@ CREATE TABLE jobs (
 CREATE UNIQUE INDEX jobs_one_live_per_hash ON jobs (params_hash) WHERE state IN ('queued', 'running', 'done');
 CREATE INDEX jobs_by_state ON jobs (state, id);
 )sql",
+      // v4: the steady-state window's end, and whether it was set by hand on the report.
+      R"sql(
+ALTER TABLE runs ADD COLUMN steady_end_s REAL;
+ALTER TABLE runs ADD COLUMN steady_manual INTEGER NOT NULL DEFAULT 0;
+UPDATE runs SET steady_end_s = (SELECT max(t_s) FROM samples WHERE samples.run_id = runs.id)
+  WHERE steady_start_s IS NOT NULL;
+)sql",
   };
   return m;
 }
@@ -156,16 +164,75 @@ void RunStore::append_samples(std::int64_t run_id, std::span<const decoder::Samp
 }
 
 void RunStore::finish_run(std::int64_t run_id, const RunSummary& s, const std::string& state) {
+  // A window set by hand on the report outlives a redecode: it is applied again to the new samples.
+  std::optional<SteadyWindow> manual;
+  {
+    auto q = db_.prepare("SELECT steady_start_s, steady_end_s FROM runs WHERE id = ?1 AND steady_manual = 1");
+    q.bind(1, run_id);
+    if (q.step() && !q.is_null(0) && !q.is_null(1)) manual = SteadyWindow{q.column_double(0), q.column_double(1)};
+  }
   auto st = db_.prepare(
       "UPDATE runs SET state = ?2, ended_at = ?3, counters_json = ?4, tare_zero_counts = ?5, "
       "sample_count = ?6, duration_s = ?7, mean_draft_n = ?8, steady_start_s = ?9, "
-      "draft_stddev_n = ?10, draft_peak_to_peak_n = ?11 WHERE id = ?1");
+      "draft_stddev_n = ?10, draft_peak_to_peak_n = ?11, steady_end_s = ?12, steady_manual = 0 WHERE id = ?1");
   const nlohmann::json tare = s.tare_zero_counts;
   st.bind(1, run_id).bind(2, std::string_view(state)).bind(3, std::string_view(utc_now_iso8601()))
       .bind(4, std::string_view(s.counters.to_json().dump())).bind(5, std::string_view(tare.dump()))
       .bind(6, s.sample_count).bind(7, s.duration_s).bind(8, s.mean_draft_n).bind(9, s.steady_start_s)
-      .bind(10, s.draft_stddev_n).bind(11, s.draft_peak_to_peak_n);
+      .bind(10, s.draft_stddev_n).bind(11, s.draft_peak_to_peak_n).bind(12, s.steady_end_s);
   st.run();
+  if (manual) {
+    try {
+      set_steady_window(run_id, manual);
+    } catch (const Error&) {
+      // The new samples no longer fill the old window: the automatic one stands.
+    }
+  }
+}
+
+void RunStore::draft_series(std::int64_t run_id, std::vector<double>& t, std::vector<double>& draft) {
+  t.clear();
+  draft.clear();
+  auto c = db_.prepare("SELECT sample_count FROM runs WHERE id = ?1");
+  c.bind(1, run_id);
+  if (c.step()) {
+    t.reserve(static_cast<std::size_t>(c.column_int(0)));
+    draft.reserve(static_cast<std::size_t>(c.column_int(0)));
+  }
+  auto st = db_.prepare("SELECT t_s, draft_n FROM samples WHERE run_id = ?1 ORDER BY seq");
+  st.bind(1, run_id);
+  while (st.step()) {
+    t.push_back(st.column_double(0));
+    draft.push_back(st.column_double(1));
+  }
+}
+
+void RunStore::set_steady_window(std::int64_t run_id, const std::optional<SteadyWindow>& w) {
+  std::vector<double> t, draft;
+  draft_series(run_id, t, draft);
+  auto st = db_.prepare(
+      "UPDATE runs SET mean_draft_n = ?2, steady_start_s = ?3, steady_end_s = ?4, draft_stddev_n = ?5, "
+      "draft_peak_to_peak_n = ?6, steady_manual = ?7 WHERE id = ?1");
+  st.bind(1, run_id);
+  if (!w) {
+    const auto ss = decoder::mser5(draft);
+    if (ss.count == 0) {
+      st.bind(2, std::nullopt).bind(3, std::nullopt).bind(4, std::nullopt).bind(5, std::nullopt).bind(6, std::nullopt);
+    } else {
+      st.bind(2, ss.mean).bind(3, t[ss.start_index]).bind(4, t.back()).bind(5, ss.stddev).bind(6, ss.peak_to_peak());
+    }
+    st.bind(7, 0).run();
+    return;
+  }
+  if (!(w->start_s < w->end_s)) throw Error("steady window: start_s must be before end_s");
+  const auto first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), w->start_s) - t.begin());
+  const auto last = static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), w->end_s) - t.begin());
+  if (last <= first || last - first < kMinSteadySamples)
+    throw Error("steady window [" + std::to_string(w->start_s) + ", " + std::to_string(w->end_s) + "] s holds " +
+                std::to_string(last > first ? last - first : 0) + " samples; at least " +
+                std::to_string(kMinSteadySamples) + " are needed");
+  const auto ss = decoder::window_stats(draft, first, last);
+  st.bind(2, ss.mean).bind(3, w->start_s).bind(4, w->end_s).bind(5, ss.stddev).bind(6, ss.peak_to_peak()).bind(7, 1).run();
 }
 
 void RunStore::delete_samples(std::int64_t run_id) {
@@ -246,7 +313,8 @@ constexpr const char* kRunColumns =
     "speed_setpoint_mps, repeat_no, soil_moisture_pct, soil_porosity, soil_texture, notes, "
     "layout_json, calibration_json, geometry_json, ifnull(tare_zero_counts, '[0,0,0]'), "
     "counters_json, sample_count, ifnull(duration_s, 0), mean_draft_n, steady_start_s, "
-    "draft_stddev_n, draft_peak_to_peak_n, journal_path, journal_start, journal_end, tare_window_s";
+    "draft_stddev_n, draft_peak_to_peak_n, journal_path, journal_start, journal_end, tare_window_s, "
+    "steady_end_s, steady_manual";
 
 RunRow read_run(sql::Statement& st) {
   RunRow r;
@@ -282,6 +350,8 @@ RunRow read_run(sql::Statement& st) {
     r.journal = j;
   }
   r.tare_window_s = st.column_opt_double(27);
+  r.summary.steady_end_s = st.column_opt_double(28);
+  r.summary.steady_manual = st.column_int(29) != 0;
   return r;
 }
 }  // namespace
@@ -336,6 +406,7 @@ RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::De
   if (ss.count > 0) {
     s.mean_draft_n = ss.mean;
     s.steady_start_s = samples[ss.start_index].t_s;
+    s.steady_end_s = samples.back().t_s;
     s.draft_stddev_n = ss.stddev;
     s.draft_peak_to_peak_n = ss.peak_to_peak();
   }
@@ -354,6 +425,7 @@ nlohmann::json RunRow::to_json() const {
           {"counters", summary.counters.to_json()}, {"tare_zero_counts", summary.tare_zero_counts},
           {"sample_count", summary.sample_count}, {"duration_s", summary.duration_s},
           {"mean_draft_n", opt(summary.mean_draft_n)}, {"steady_start_s", opt(summary.steady_start_s)},
+          {"steady_end_s", opt(summary.steady_end_s)}, {"steady_manual", summary.steady_manual},
           {"draft_stddev_n", opt(summary.draft_stddev_n)},
           {"draft_peak_to_peak_n", opt(summary.draft_peak_to_peak_n)},
           {"tare_window_s", opt(tare_window_s)},

@@ -211,3 +211,87 @@ TEST(RunStore, ReopenKeepsRuns) {
   EXPECT_EQ(*r->info.soil.texture, "silty clay loam");
   EXPECT_FALSE(r->info.soil.porosity);
 }
+
+// Schema v4: a steady window set by hand recomputes the run's mean over exactly that window,
+// survives a redecode (finish_run with a new summary), and goes back to MSER-5 on reset.
+TEST(RunStore, SteadyWindowSetByHandAndReset) {
+  furrow::testing::TempDir dir;
+  RunStore st(dir.file("w.db"));
+  RunInfo info;
+  info.name = "w";
+  info.source = "test";
+  info.depth_setpoint_mm = 220;
+  info.speed_setpoint_mps = 1;
+  info.layout = info.calibration = info.geometry = nlohmann::json::object();
+  const auto id = st.create_run(info);
+  // 0..1 s: 0 N; 1..3 s: 1000 N; 3..5 s: 3000 N (100 Hz).
+  std::vector<decoder::Sample> s(500);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s[i].seq = i;
+    s[i].t_s = 0.01 * double(i);
+    s[i].draft_n = i < 100 ? 0.0 : i < 300 ? 1000.0 : 3000.0;
+  }
+  st.append_samples(id, s);
+  const auto auto_summary = summarise(s, {}, {});
+  st.finish_run(id, auto_summary);
+  auto r = st.get_run(id);
+  ASSERT_TRUE(r && r->summary.steady_end_s);
+  EXPECT_FALSE(r->summary.steady_manual);
+  EXPECT_DOUBLE_EQ(*r->summary.steady_end_s, 4.99);
+  const double auto_mean = *r->summary.mean_draft_n;
+
+  st.set_steady_window(id, SteadyWindow{1.2, 2.8});
+  r = st.get_run(id);
+  EXPECT_TRUE(r->summary.steady_manual);
+  EXPECT_DOUBLE_EQ(*r->summary.mean_draft_n, 1000.0);
+  EXPECT_DOUBLE_EQ(*r->summary.draft_peak_to_peak_n, 0.0);
+  EXPECT_DOUBLE_EQ(*r->summary.steady_start_s, 1.2);
+  EXPECT_DOUBLE_EQ(*r->summary.steady_end_s, 2.8);
+  EXPECT_EQ(r->to_json()["steady_manual"], true);
+
+  // Straddling the step: 1000 N from 2.5 to 2.99 s (50 samples), 3000 N from 3.0 to 3.49 (50).
+  st.set_steady_window(id, SteadyWindow{2.5, 3.49});
+  EXPECT_NEAR(*st.get_run(id)->summary.mean_draft_n, 2000.0, 1e-9);
+  EXPECT_NEAR(*st.get_run(id)->summary.draft_peak_to_peak_n, 2000.0, 1e-9);
+
+  // A redecode writes a new automatic summary; the hand-set window is applied again.
+  st.finish_run(id, auto_summary);
+  r = st.get_run(id);
+  EXPECT_TRUE(r->summary.steady_manual);
+  EXPECT_NEAR(*r->summary.mean_draft_n, 2000.0, 1e-9);
+
+  EXPECT_THROW(st.set_steady_window(id, SteadyWindow{3.0, 3.05}), Error);  // 6 samples
+  EXPECT_THROW(st.set_steady_window(id, SteadyWindow{3.0, 2.0}), Error);
+  st.set_steady_window(id, std::nullopt);
+  r = st.get_run(id);
+  EXPECT_FALSE(r->summary.steady_manual);
+  EXPECT_DOUBLE_EQ(*r->summary.mean_draft_n, auto_mean);
+  EXPECT_DOUBLE_EQ(*r->summary.steady_end_s, 4.99);
+
+  std::vector<double> t, d;
+  st.draft_series(id, t, d);
+  ASSERT_EQ(t.size(), 500u);
+  EXPECT_DOUBLE_EQ(t[250], 2.5);
+  EXPECT_DOUBLE_EQ(d[350], 3000.0);
+}
+
+// A version-3 database gains the window columns; its finished runs get the window's end.
+TEST(RunStore, MigrationToVersion4FillsTheWindowEnd) {
+  furrow::testing::TempDir dir;
+  {
+    sql::Database db(dir.file("old.db"));
+    std::vector<std::string_view> v3(migrations().begin(), migrations().begin() + 3);
+    db.migrate(v3);
+    db.exec("INSERT INTO runs (id, name, state, started_at, source, depth_setpoint_mm, speed_setpoint_mps, layout_json, "
+            "calibration_json, geometry_json, mean_draft_n, steady_start_s) VALUES (1, 'r', 'complete', 'x', 's', 220, 1, "
+            "'{}', '{}', '{}', 5, 0.5)");
+    db.exec("INSERT INTO samples VALUES (1, 0, 0.0, 0, NULL, NULL, NULL, 0, 0, 0, 5, 0), (1, 1, 0.75, 0, NULL, NULL, NULL, 0, 0, 0, 5, 0)");
+    EXPECT_EQ(db.user_version(), 3);
+  }
+  RunStore st(dir.file("old.db"));
+  EXPECT_EQ(st.db().user_version(), 4);
+  const auto r = st.get_run(1);
+  ASSERT_TRUE(r && r->summary.steady_end_s);
+  EXPECT_DOUBLE_EQ(*r->summary.steady_end_s, 0.75);
+  EXPECT_FALSE(r->summary.steady_manual);
+}

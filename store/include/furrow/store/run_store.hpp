@@ -39,8 +39,10 @@ struct RunSummary {
   std::array<double, 3> tare_zero_counts{};
   std::int64_t sample_count = 0;
   double duration_s = 0;
-  std::optional<double> mean_draft_n;      // steady-state mean (MSER-5 window)
-  std::optional<double> steady_start_s;
+  std::optional<double> mean_draft_n;      // steady-state mean over the steady window
+  std::optional<double> steady_start_s;    // the window: MSER-5's, or set by hand
+  std::optional<double> steady_end_s;      // (automatic: up to the last sample)
+  bool steady_manual = false;              // the window was set by hand (schema v4)
   std::optional<double> draft_stddev_n;
   std::optional<double> draft_peak_to_peak_n;
 };
@@ -73,6 +75,11 @@ struct RunRow {
   nlohmann::json to_json() const;
 };
 
+// A steady-state window set by hand, in the run's sample time t_s.
+struct SteadyWindow {
+  double start_s = 0, end_s = 0;
+};
+
 // The schema, one migration per version (docs/store.md).
 const std::vector<std::string_view>& migrations();
 
@@ -102,6 +109,15 @@ class RunStore {
   std::vector<RunRow> list_runs();
   std::optional<RunRow> get_run(std::int64_t run_id);
   std::vector<decoder::Sample> samples(std::int64_t run_id);
+  // Only the sample times and the draft, in sequence order (what charts and windows need).
+  void draft_series(std::int64_t run_id, std::vector<double>& t_s, std::vector<double>& draft_n);
+
+  // Sets a finished run's steady-state window by hand: its mean, spread and range are
+  // recomputed from the samples with start_s <= t_s <= end_s; std::nullopt goes back to the
+  // automatic MSER-5 window. A window set by hand survives a redecode. Throws furrow::Error
+  // when the window holds fewer than kMinSteadySamples samples.
+  static constexpr std::size_t kMinSteadySamples = 10;
+  void set_steady_window(std::int64_t run_id, const std::optional<SteadyWindow>& window);
 
  private:
   sql::Database db_;

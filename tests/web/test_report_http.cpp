@@ -1,0 +1,392 @@
+// The report's endpoints over loopback, in-process: a real HttpServer with the report and
+// jobs routes on a study made up in the run store (fixtures.hpp).
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/write.hpp>
+#include <nlohmann/json.hpp>
+
+#include "furrow/web/http_client.hpp"
+#include "furrow/web/jobs_api.hpp"
+#include "furrow/web/report.hpp"
+#include "furrow/web/svg_chart.hpp"
+#include "support/doc_blocks.hpp"
+#include "support/temp_dir.hpp"
+#include "web/fixtures.hpp"
+
+using namespace furrow;
+using namespace furrow::testing;
+using nlohmann::json;
+
+namespace {
+
+// The server on its own thread with its own connection to the database; the test writes
+// through another connection.
+struct ReportServer {
+  TempDir dir;
+  std::unique_ptr<store::RunStore> setup, served;
+  boost::asio::io_context io;
+  web::Router router;
+  std::unique_ptr<web::HttpServer> server;
+  std::thread thread;
+  Study study;
+  explicit ReportServer(bool with_study = true) {
+    setup = std::make_unique<store::RunStore>(dir.file("r.db"));
+    if (with_study) study = add_study(*setup, dir.path().string());
+    served = std::make_unique<store::RunStore>(dir.file("r.db"));
+    web::add_report_routes(router, *served);
+    web::add_jobs_routes(router, *served);
+    server = std::make_unique<web::HttpServer>(io, "127.0.0.1", 0, router);
+    thread = std::thread([this] { io.run(); });
+  }
+  ~ReportServer() {
+    io.stop();
+    thread.join();
+  }
+  web::ClientResponse get(const std::string& target, const std::string& method = "GET", const std::string& body = "") {
+    return web::http_request(web::Endpoint::parse(server->url()), method, target, body);
+  }
+  json api(const std::string& target, int want, const std::string& method = "GET", const std::string& body = "") {
+    const auto r = get(target, method, body);
+    EXPECT_EQ(r.status, want) << method << " " << target << ": " << r.body;
+    EXPECT_EQ(r.content_type, "application/json") << target;
+    return json::parse(r.body);
+  }
+};
+
+// Same keys, recursively, as the documented example; arrays are compared by their first
+// element.
+void expect_same_shape(const json& doc, const json& real, const std::string& where) {
+  if (doc.is_array() && real.is_array() && !doc.empty() && !real.empty()) return expect_same_shape(doc[0], real[0], where + "[0]");
+  if (!doc.is_object() || !real.is_object()) return;
+  for (const auto& [k, v] : doc.items()) {
+    EXPECT_TRUE(real.contains(k)) << where << "." << k << " documented but missing";
+    if (real.contains(k)) expect_same_shape(v, real[k], where + "." + k);
+  }
+  for (const auto& [k, v] : real.items()) EXPECT_TRUE(doc.contains(k)) << where << "." << k << " returned but not documented";
+}
+
+// A request with extra header lines, answered in full (status line, headers, body).
+std::string raw_get(unsigned short port, const std::string& target, const std::string& extra_headers) {
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::socket sock(io);
+  sock.connect({boost::asio::ip::make_address("127.0.0.1"), port});
+  const std::string req = "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + extra_headers + "Connection: close\r\n\r\n";
+  boost::asio::write(sock, boost::asio::buffer(req));
+  std::string out;
+  char buf[4096];
+  boost::system::error_code ec;
+  for (;;) {
+    const auto n = sock.read_some(boost::asio::buffer(buf), ec);
+    out.append(buf, n);
+    if (ec) break;
+  }
+  return out;
+}
+
+double run_mean(store::RunStore& st, std::int64_t id) { return *st.get_run(id)->summary.mean_draft_n; }
+
+}  // namespace
+
+TEST(ReportHttp, SummaryJsonIsTheStudyTable) {
+  ReportServer s;
+  const auto sum = s.api("/api/summary", 200);
+  expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
+  ASSERT_EQ(sum["depths"].size(), 3u);
+  const double depth[] = {180, 220, 260}, sim[] = {2750, 3630, 5040};
+  for (int k = 0; k < 3; ++k) {
+    const auto& e = sum["depths"][k];
+    EXPECT_EQ(e["depth_setpoint_mm"], depth[k]);
+    const double a = run_mean(*s.setup, s.study.runs[2 * k]), b = run_mean(*s.setup, s.study.runs[2 * k + 1]);
+    EXPECT_EQ(e["field"]["runs"], 2);
+    EXPECT_NEAR(e["field"]["mean_draft_n"].get<double>(), (a + b) / 2, 1e-6);
+    EXPECT_NEAR(e["field"]["stddev_n"].get<double>(), std::abs(a - b) / std::sqrt(2.0), 1e-6);
+    EXPECT_NEAR(e["field"]["min_n"].get<double>(), std::min(a, b), 1e-9);
+    EXPECT_NEAR(e["field"]["max_n"].get<double>(), std::max(a, b), 1e-9);
+    EXPECT_GT(e["field"]["peak_to_peak_n"].get<double>(), 0);
+    EXPECT_EQ(e["simulation"]["state"], "done");
+    EXPECT_EQ(e["simulation"]["job_id"], s.study.jobs[k]);
+    EXPECT_EQ(e["simulation"]["mean_draft_n"], sim[k]);
+    EXPECT_EQ(e["simulation"]["peak_to_peak_n"], 800.0);
+    EXPECT_TRUE(e["simulation"]["error"].is_null());
+    const double f = (a + b) / 2;
+    EXPECT_NEAR(e["relative_error_pct"].get<double>(), 100 * std::abs(f - sim[k]) / f, 1e-9);
+  }
+  // The study's own figures come out: field means within 1 % of Table 2, so the errors near
+  // 2.96, 14.95 and 7.15 %.
+  EXPECT_NEAR(sum["depths"][1]["field"]["mean_draft_n"].get<double>(), 4268, 43);
+  EXPECT_NEAR(sum["depths"][1]["relative_error_pct"].get<double>(), 14.95, 1.0);
+  // ASABE D497 with the defaults (medium, A 226, B 0, C 1.8, one tool) at 3.6 km/h: the
+  // reference sheet's 3142 / 3840 / 4538 N.
+  EXPECT_EQ(sum["asabe_d497"]["texture"], "medium");
+  EXPECT_NEAR(sum["asabe_d497"]["f_i"].get<double>(), 0.70, 1e-12);
+  EXPECT_NEAR(sum["depths"][0]["asabe_d497"]["draft_n"].get<double>(), 3142, 0.5);
+  EXPECT_NEAR(sum["depths"][1]["asabe_d497"]["draft_n"].get<double>(), 3840, 0.5);
+  EXPECT_NEAR(sum["depths"][2]["asabe_d497"]["draft_n"].get<double>(), 4538, 0.5);
+  const double d220 = 0.70 * (226 + 1.8 * 3.6 * 3.6) * 22.0;
+  EXPECT_NEAR(sum["depths"][1]["asabe_d497"]["draft_n"].get<double>(), d220, 1e-9);
+  EXPECT_NEAR(sum["depths"][1]["asabe_d497"]["low_n"].get<double>(), 0.5 * d220, 1e-9);
+  EXPECT_NEAR(sum["depths"][1]["asabe_d497"]["high_n"].get<double>(), 1.5 * d220, 1e-9);
+  // Parameters move the band: fine texture, and the second recollection of the row.
+  const auto fine = s.api("/api/summary?texture=fine", 200);
+  EXPECT_NEAR(fine["depths"][1]["asabe_d497"]["draft_n"].get<double>(), 5485, 0.5);
+  const auto other = s.api("/api/summary?texture=coarse&a=226&b=-1.8&c=1.2&range_pct=25&tools=2", 200);
+  const double S = 3.6, want = 0.45 * (226 - 1.8 * S + 1.2 * S * S) * 2 * 26.0;
+  EXPECT_NEAR(other["depths"][2]["asabe_d497"]["draft_n"].get<double>(), want, 1e-6);
+  EXPECT_NEAR(other["depths"][2]["asabe_d497"]["high_n"].get<double>(), 1.25 * want, 1e-6);
+  EXPECT_NEAR(s.api("/api/summary?f_i=0.5", 200)["asabe_d497"]["f_i"].get<double>(), 0.5, 1e-12);
+}
+
+TEST(ReportHttp, SummaryCsvByQueryOrAcceptHeader) {
+  ReportServer s;
+  const auto r = s.get("/api/summary?format=csv");
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(r.content_type, "text/csv; charset=utf-8");
+  EXPECT_EQ(count_of(r.body, "\n"), 4u);  // header and three depths
+  const std::string header = r.body.substr(0, r.body.find('\n'));
+  EXPECT_EQ(header + "\n", doc_block("docs/api.md", "summary-csv-example").substr(0, header.size() + 1));
+  EXPECT_NE(r.body.find("\n220.0,1.000,2,"), std::string::npos) << r.body;
+  EXPECT_NE(r.body.find(",done,quick,3630.0,800.0,"), std::string::npos) << r.body;
+  // Accept: text/csv gives the same table; without it, JSON.
+  const auto raw = raw_get(s.server->port(), "/api/summary", "Accept: text/csv\r\n");
+  EXPECT_NE(raw.find("Content-Type: text/csv; charset=utf-8"), std::string::npos) << raw;
+  EXPECT_NE(raw.find("\r\n\r\n" + r.body), std::string::npos);
+  EXPECT_NE(raw_get(s.server->port(), "/api/summary", "Accept: application/json\r\n").find("Content-Type: application/json"),
+            std::string::npos);
+}
+
+TEST(ReportHttp, PagesForbidEveryExternalResource) {
+  ReportServer s;
+  const auto raw = raw_get(s.server->port(), "/report/depth/220", "");
+  EXPECT_NE(raw.find("HTTP/1.1 200"), std::string::npos);
+  EXPECT_NE(raw.find("Content-Security-Policy: default-src 'none'; script-src 'unsafe-inline'"), std::string::npos) << raw.substr(0, 600);
+  EXPECT_NE(raw.find("Content-Type: text/html; charset=utf-8"), std::string::npos);
+}
+
+TEST(ReportHttp, BadParametersAre400WithAJsonError) {
+  ReportServer s;
+  for (const char* t : {"/api/summary?texture=sandy", "/api/summary?a=abc", "/api/summary?c=1e400",
+                        "/api/summary?range_pct=150", "/api/summary?tools=1.5", "/api/summary?tools=0",
+                        "/api/summary?format=xml", "/api/summary?colour=red", "/api/summary?f_i=-1"}) {
+    const auto j = s.api(t, 400);
+    EXPECT_TRUE(j["error"].is_string()) << t;
+    EXPECT_EQ(j["status"], 400) << t;
+  }
+  EXPECT_NE(s.api("/api/summary?texture=sandy", 400)["error"].get<std::string>().find("texture"), std::string::npos);
+  s.api("/api/summary", 405, "POST");
+}
+
+TEST(ReportHttp, RunsPageListsEveryRunAndFiltersByDepth) {
+  ReportServer s;
+  const auto all = s.get("/report/runs");
+  ASSERT_EQ(all.status, 200);
+  EXPECT_EQ(all.content_type, "text/html; charset=utf-8");
+  EXPECT_EQ(count_of(all.body, "<tr><td><a href=\"/report/depth/"), 6u);
+  for (auto id : s.study.runs) {
+    const auto r = s.setup->get_run(id);
+    EXPECT_NE(all.body.find(">" + r->info.name + "<"), std::string::npos) << r->info.name;
+    EXPECT_NE(all.body.find("<td>" + web::fmt(*r->summary.mean_draft_n, 0) + "</td>"), std::string::npos);
+  }
+  EXPECT_NE(all.body.find("job " + std::to_string(s.study.jobs[1]) + ": done"), std::string::npos);
+  EXPECT_NE(all.body.find("<td>2000</td>"), std::string::npos);  // 220 mm: duration 20 s * 100 Hz samples
+  const auto d220 = s.get("/report/runs?depth_mm=220");
+  ASSERT_EQ(d220.status, 200);
+  EXPECT_EQ(count_of(d220.body, "<tr><td><a href=\"/report/depth/"), 2u);
+  EXPECT_NE(d220.body.find(">220 mm #1<"), std::string::npos);
+  EXPECT_EQ(d220.body.find(">180 mm #1<"), std::string::npos);
+  const auto bad = s.get("/report/runs?depth_mm=deep");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_EQ(bad.content_type, "text/html; charset=utf-8");
+  EXPECT_NE(bad.body.find("depth_mm"), std::string::npos);
+  EXPECT_EQ(s.get("/report/runs?depth=220").status, 400);
+}
+
+TEST(ReportHttp, DepthReportDrawsRunsAverageAndSimulation) {
+  ReportServer s;
+  const auto r = s.get("/report/depth/220");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const auto& b = r.body;
+  EXPECT_NE(b.find("<svg class=\"chart\" id=\"depth-chart\""), std::string::npos);
+  EXPECT_EQ(count_of(b, "<path class=\"curve\""), 4u);   // two runs, their average, the simulation
+  EXPECT_EQ(count_of(b, "<rect class=\"window\""), 3u);  // the steady windows of the runs and the simulation
+  EXPECT_EQ(count_of(b, "<line class=\"mean\""), 4u);    // their means and the field mean
+  EXPECT_EQ(count_of(b, "<g class=\"handle\""), 4u);     // start and end of each run's window
+  EXPECT_EQ(count_of(b, "<form class=\"window\""), 2u);
+  EXPECT_NE(b.find("time since the tool entered the soil / s"), std::string::npos);
+  EXPECT_NE(b.find("draft / N"), std::string::npos);
+  EXPECT_NE(b.find("simulation (job " + std::to_string(s.study.jobs[1]) + ", quick preset)"), std::string::npos);
+  EXPECT_NE(b.find("average of the 2 field runs"), std::string::npos);
+  EXPECT_EQ(b.find("http://"), std::string::npos);
+  EXPECT_EQ(b.find("https://"), std::string::npos);
+  // Numbers from the full data: the table holds each run's mean over its window.
+  for (int k : {2, 3}) EXPECT_NE(b.find("<td>" + web::fmt(run_mean(*s.setup, s.study.runs[k]), 0) + "</td>"), std::string::npos);
+  EXPECT_NE(b.find("<td>3630</td>"), std::string::npos);
+  // Against distance; 260 mm with ?axis=time explicitly.
+  const auto dist = s.get("/report/depth/220?axis=distance");
+  ASSERT_EQ(dist.status, 200);
+  EXPECT_NE(dist.body.find("distance travelled since entry / m"), std::string::npos);
+  EXPECT_EQ(s.get("/report/depth/260?axis=time").status, 200);
+  EXPECT_EQ(s.get("/report/depth/220.0").status, 200);
+  // Errors: plain pages.
+  const auto none = s.get("/report/depth/300");
+  EXPECT_EQ(none.status, 404);
+  EXPECT_EQ(none.content_type, "text/html; charset=utf-8");
+  EXPECT_EQ(s.get("/report/depth/abc").status, 400);
+  EXPECT_EQ(s.get("/report/depth/-5").status, 400);
+  EXPECT_EQ(s.get("/report/depth/220?axis=depth").status, 400);
+  EXPECT_EQ(s.get("/report/depth/220?zoom=2").status, 400);
+  EXPECT_EQ(s.get("/report/depth").status, 404);
+  EXPECT_EQ(s.get("/report/depth/220/extra").status, 404);
+}
+
+TEST(ReportHttp, SummaryLiveAndIndexPages) {
+  ReportServer s;
+  for (const char* t : {"/", "/report", "/report/summary", "/report/summary?texture=coarse&range_pct=30"}) {
+    const auto r = s.get(t);
+    ASSERT_EQ(r.status, 200) << t;
+    EXPECT_EQ(count_of(r.body, "<table class=\"summary\">"), 1u) << t;
+    EXPECT_NE(r.body.find("<svg class=\"chart\" id=\"summary-chart\""), std::string::npos);
+    EXPECT_EQ(count_of(r.body, "class=\"errorbar\""), 3u);       // field spread at three depths
+    EXPECT_EQ(count_of(r.body, "<rect class=\"point\""), 3u);    // simulated means
+    EXPECT_EQ(count_of(r.body, "<path class=\"area\""), 1u);     // the ASABE band
+    EXPECT_EQ(r.body.find("http://"), std::string::npos);
+  }
+  EXPECT_NE(s.get("/report/summary?texture=coarse").body.find("ASABE D497 (coarse)"), std::string::npos);
+  EXPECT_EQ(s.get("/report/summary?texture=loam").status, 400);
+  const auto live = s.get("/report/live");
+  ASSERT_EQ(live.status, 200);
+  EXPECT_NE(live.body.find("new EventSource(api('/api/live'))"), std::string::npos);
+  EXPECT_NE(live.body.find("id=\"live-path\""), std::string::npos);
+  EXPECT_NE(live.body.find("id=\"frames-lost\""), std::string::npos);
+  EXPECT_EQ(live.body.find("http://"), std::string::npos);
+  EXPECT_EQ(s.get("/report/nothing").status, 404);
+  EXPECT_EQ(s.get("/report/summary", "POST").status, 405);
+}
+
+TEST(ReportHttp, PathTraversalServesNothing) {
+  ReportServer s;
+  for (const char* t : {"/report/../etc/passwd", "/report/%2e%2e/%2e%2e/etc/passwd", "/report/depth/..%2f..%2fetc",
+                        "/../../etc/passwd", "/report/depth/220/..", "/api/runs/1/../../steady"}) {
+    const auto r = s.get(t);
+    EXPECT_TRUE(r.status == 400 || r.status == 404) << t << ": " << r.status;
+    EXPECT_EQ(r.body.find("root:"), std::string::npos) << t;
+  }
+  EXPECT_EQ(s.get("/report/%2e%2e/%2e%2e/etc/passwd").status, 400);
+}
+
+TEST(ReportHttp, SteadyWindowSetByHandAndTheTableFollows) {
+  ReportServer s;
+  const auto id = s.study.runs[2];  // 220 mm #1
+  const std::string path = "/api/runs/" + std::to_string(id) + "/steady";
+  const double before = s.api("/api/summary", 200)["depths"][1]["field"]["mean_draft_n"];
+  // The mean over exactly the samples in [5, 9] s, from the stored samples.
+  std::vector<double> t, d;
+  s.setup->draft_series(id, t, d);
+  double sum = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= 5.0 && t[i] <= 9.0) sum += d[i], ++n;
+  ASSERT_EQ(n, 401);
+  const auto r = s.api(path, 200, "POST", R"({"start_s": 5.0, "end_s": 9.0})");
+  expect_same_shape(json::parse(doc_block("docs/api.md", "run-example")), r, "run");
+  EXPECT_EQ(r["steady_manual"], true);
+  EXPECT_EQ(r["steady_start_s"], 5.0);
+  EXPECT_EQ(r["steady_end_s"], 9.0);
+  EXPECT_NEAR(r["mean_draft_n"].get<double>(), sum / n, 1e-6);
+  // The table follows: the field mean is the mean of the new window mean and the other run's.
+  const auto after = s.api("/api/summary", 200)["depths"][1];
+  const double other = run_mean(*s.setup, s.study.runs[3]);
+  EXPECT_NEAR(after["field"]["mean_draft_n"].get<double>(), (sum / n + other) / 2, 1e-6);
+  EXPECT_NE(after["field"]["mean_draft_n"].get<double>(), before);
+  EXPECT_NEAR(s.api("/api/depths/220", 200)["field"]["mean_draft_n"].get<double>(), (sum / n + other) / 2, 1e-6);
+  const auto page = s.get("/report/depth/220");
+  EXPECT_NE(page.body.find("set by hand"), std::string::npos);
+  EXPECT_NE(page.body.find("<td>5.00 &ndash; 9.00</td><td>401</td>"), std::string::npos);
+  EXPECT_NE(s.get("/report/runs").body.find("(window by hand)"), std::string::npos);
+
+  // Reset: DELETE, or both null.
+  const auto reset = s.api(path, 200, "DELETE");
+  EXPECT_EQ(reset["steady_manual"], false);
+  EXPECT_NEAR(s.api("/api/summary", 200)["depths"][1]["field"]["mean_draft_n"].get<double>(), before, 1e-9);
+  s.api(path, 200, "POST", R"({"start_s": 4, "end_s": 6})");
+  EXPECT_EQ(s.api(path, 200, "POST", R"({"start_s": null, "end_s": null})")["steady_manual"], false);
+  EXPECT_NEAR(s.api("/api/summary", 200)["depths"][1]["field"]["mean_draft_n"].get<double>(), before, 1e-9);
+
+  // Errors.
+  for (const char* body : {R"({"start_s": 9, "end_s": 5})", R"({"start_s": 5, "end_s": 5.05})", R"({"start_s": 5})",
+                           R"({"start_s": 5, "end_s": null})", R"({"start_s": "5", "end_s": 9})",
+                           R"({"start_s": 5, "end_s": 9, "colour": 1})", R"([5, 9])", "not json", ""}) {
+    const auto e = s.api(path, 400, "POST", body);
+    EXPECT_TRUE(e["error"].is_string()) << body;
+  }
+  EXPECT_EQ(s.api(path, 400, "POST", R"({"start_s": 40, "end_s": 50})")["error"].get<std::string>().find("holds 0 samples") !=
+                std::string::npos,
+            true);
+  s.api("/api/runs/999/steady", 404, "POST", R"({"start_s": 5, "end_s": 9})");
+  s.api("/api/runs/999/steady", 404, "DELETE");
+  s.api("/api/runs/abc/steady", 400, "POST", R"({"start_s": 5, "end_s": 9})");
+  s.api("/api/runs/0/steady", 400, "DELETE");
+  s.api(path, 405, "GET");
+  // An open run has no window to move yet.
+  store::RunInfo info;
+  info.name = "open";
+  info.source = "test";
+  info.depth_setpoint_mm = 220;
+  info.speed_setpoint_mps = 1;
+  info.layout = info.calibration = info.geometry = json::object();
+  const auto open_id = s.setup->create_run(info, "open");
+  s.api("/api/runs/" + std::to_string(open_id) + "/steady", 409, "POST", R"({"start_s": 5, "end_s": 9})");
+  // The example in docs/api.md is what the endpoint takes.
+  const auto ex = json::parse(doc_block("docs/api.md", "steady-request-example"));
+  EXPECT_EQ(s.api(path, 200, "POST", ex.dump())["steady_manual"], true);
+}
+
+TEST(ReportHttp, SimulationResultMissingOrStillRunning) {
+  ReportServer s(false);
+  FieldCurveSpec f;
+  f.depth_mm = 180;
+  add_field_run(*s.setup, f);
+  SimCurveSpec sc;
+  sc.depth_mm = 180;
+  sc.mean_n = 2750;
+  add_done_job(*s.setup, sc, s.dir.file("gone.h5"), false);  // done, but the file is not there
+  FieldCurveSpec g;
+  g.depth_mm = 260;
+  add_field_run(*s.setup, g);
+  jobs::JobQueue q(s.setup->db());
+  jobs::SimParams p;
+  p.depth_setpoint_mm = 260;
+  p.speed_setpoint_mps = 1;
+  const auto [jid, added] = q.enqueue(p);
+  q.claim("w");
+  q.heartbeat(jid, "w", 0.42);
+
+  const auto sum = s.api("/api/summary", 200);
+  ASSERT_EQ(sum["depths"].size(), 2u);
+  const auto& d180 = sum["depths"][0]["simulation"];
+  EXPECT_EQ(d180["mean_draft_n"], 2750.0);  // from the job's summary
+  EXPECT_NE(d180["error"].get<std::string>().find("gone.h5"), std::string::npos);
+  const auto& d260 = sum["depths"][1];
+  EXPECT_EQ(d260["simulation"]["state"], "running");
+  EXPECT_NEAR(d260["simulation"]["percent"].get<double>(), 42, 1e-9);
+  EXPECT_TRUE(d260["simulation"]["mean_draft_n"].is_null());
+  EXPECT_TRUE(d260["relative_error_pct"].is_null());
+  const auto page = s.get("/report/depth/180");
+  ASSERT_EQ(page.status, 200);
+  EXPECT_NE(page.body.find("Simulated curve not shown"), std::string::npos);
+  EXPECT_EQ(count_of(page.body, "<path class=\"curve\""), 1u);  // the one run; no average of one, no simulation
+  EXPECT_NE(s.get("/report/summary").body.find("running (42 %)"), std::string::npos);
+  EXPECT_NE(s.get("/report/runs").body.find("running (42 %)"), std::string::npos);
+}
+
+TEST(ReportHttp, EmptyStoreStillAnswers) {
+  ReportServer s(false);
+  EXPECT_TRUE(s.api("/api/summary", 200)["depths"].empty());
+  EXPECT_EQ(s.get("/api/summary?format=csv").body.find('\n'), s.get("/api/summary?format=csv").body.size() - 1);
+  EXPECT_EQ(s.get("/report/summary").status, 200);
+  EXPECT_EQ(s.get("/report/runs").status, 200);
+  EXPECT_EQ(s.get("/report/depth/220").status, 404);
+}

@@ -1,0 +1,110 @@
+#pragma once
+// Charts drawn on the server as inline SVG (no xmlns, so the pages hold no URL at all): axes
+// with ticks, labels and units, a legend, lines decimated to the first/min/max/last point of
+// each pixel column (drawing only; the numbers are always computed from the full data),
+// shaded x-ranges, horizontal segments, points with error bars, filled bands, and optional
+// draggable handles for the depth report's steady windows.
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace furrow::web {
+
+// "&<>\"'" escaped, for text and attribute values.
+std::string html_escape(const std::string& s);
+// A number with `decimals` digits after the point (no exponent, "-0" avoided).
+std::string fmt(double v, int decimals);
+
+// Tick positions for [lo, hi]: 1, 2 or 5 times a power of ten, about `target` of them.
+std::vector<double> nice_ticks(double lo, double hi, int target = 6);
+
+// Appends to `out` the indices of the points of (x, y) kept for drawing: for each pixel
+// column of `columns` spanning [x_lo, x_hi], the first, lowest, highest and last point, in
+// their order. Points outside [x_lo, x_hi] are dropped, except one on either side so the line
+// reaches the edge.
+void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y, double x_lo, double x_hi,
+                      int columns, std::vector<std::size_t>& out);
+
+class SvgChart {
+ public:
+  SvgChart(int width_px, int height_px) : width_(width_px), height_(height_px) {}
+
+  void x_label(std::string s) { x_label_ = std::move(s); }
+  void y_label(std::string s) { y_label_ = std::move(s); }
+  void x_range(double lo, double hi) { x_lo_ = lo, x_hi_ = hi; }  // else from the data
+  void y_range(double lo, double hi) { y_lo_ = lo, y_hi_ = hi; }
+  void y_from_zero(bool b) { y_zero_ = b; }
+  void id(std::string s) { id_ = std::move(s); }
+  void caption(std::string s) { caption_ = std::move(s); }
+
+  // A curve; `legend` empty keeps it out of the legend.
+  void line(std::string legend, std::string colour, std::vector<double> x, std::vector<double> y, double width = 1.2,
+            bool dashed = false);
+  // A shaded x-range [x0, x1] over the whole plot height.
+  void x_band(double x0, double x1, std::string colour, double opacity = 0.12);
+  // A horizontal segment at y from x0 to x1 (e.g. a window's mean).
+  void h_segment(double x0, double x1, double y, std::string colour, double width = 2.5, bool dashed = false);
+  // Points with optional error bars [lo, hi].
+  void points(std::string legend, std::string colour, std::vector<double> x, std::vector<double> y,
+              std::vector<double> lo = {}, std::vector<double> hi = {}, bool square = false);
+  // A filled band between lo(x) and hi(x), drawn under everything else.
+  void area(std::string legend, std::string colour, std::vector<double> x, std::vector<double> lo,
+            std::vector<double> hi, double opacity = 0.18);
+  // A legend entry that draws nothing (e.g. to explain shading).
+  void legend_note(std::string legend, std::string colour, bool swatch);
+  // A draggable vertical handle at x (class "handle"); `attrs` are extra attributes, already
+  // escaped, e.g. data-run="3" data-edge="start".
+  void handle(double x, std::string colour, std::string attrs);
+
+  std::string render() const;
+
+ private:
+  struct Line {
+    std::string legend, colour;
+    std::vector<double> x, y;
+    double width;
+    bool dashed;
+  };
+  struct Band {
+    double x0, x1;
+    std::string colour;
+    double opacity;
+  };
+  struct Seg {
+    double x0, x1, y;
+    std::string colour;
+    double width;
+    bool dashed;
+  };
+  struct Points {
+    std::string legend, colour;
+    std::vector<double> x, y, lo, hi;
+    bool square;
+  };
+  struct Area {
+    std::string legend, colour;
+    std::vector<double> x, lo, hi;
+    double opacity;
+  };
+  struct Note {
+    std::string legend, colour;
+    bool swatch;
+  };
+  struct Handle {
+    double x;
+    std::string colour, attrs;
+  };
+  int width_, height_;
+  std::string x_label_, y_label_, id_, caption_;
+  std::optional<double> x_lo_, x_hi_, y_lo_, y_hi_;
+  bool y_zero_ = false;
+  std::vector<Line> lines_;
+  std::vector<Band> bands_;
+  std::vector<Seg> segs_;
+  std::vector<Points> points_;
+  std::vector<Area> areas_;
+  std::vector<Note> notes_;
+  std::vector<Handle> handles_;
+};
+
+}  // namespace furrow::web

@@ -1,0 +1,157 @@
+// The report's routes: HTML pages under /report (and / for the summary), /api/summary as JSON
+// or CSV, and the steady windows set by hand (docs/api.md).
+#include <set>
+
+#include "furrow/web/logger_api.hpp"
+#include "furrow/web/report.hpp"
+#include "furrow/web/svg_chart.hpp"
+
+namespace furrow::web {
+
+namespace {
+
+// Pages may hold inline script and style only; nothing is fetched from anywhere but here.
+const char* const kCsp =
+    "default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src data:; connect-src 'self'; "
+    "form-action 'self'; base-uri 'none'; frame-ancestors 'none'";
+
+Response html(std::string body, int status = 200) {
+  auto r = Response::text(std::move(body), "text/html; charset=utf-8", status);
+  r.headers.emplace_back("Content-Security-Policy", kCsp);
+  r.headers.emplace_back("Cache-Control", "no-store");
+  r.headers.emplace_back("X-Content-Type-Options", "nosniff");
+  return r;
+}
+
+Response error_page(int status, const std::string& message) {
+  const std::string title = status == 404 ? "Not found" : status == 400 ? "Bad request" : "Error";
+  return html("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" + std::to_string(status) + " " + title +
+                  " - furrow</title></head><body><h1>" + std::to_string(status) + " " + title + "</h1><p class=\"error\">" +
+                  html_escape(message) + "</p><p><a href=\"/report/summary\">Study summary</a></p></body></html>\n",
+              status);
+}
+
+// Unknown query parameters are a mistake worth telling (a misspelt "axis" would otherwise
+// silently give the default); `token` is the server's.
+void only_params(const Request& req, std::initializer_list<const char*> allowed) {
+  const std::set<std::string> ok(allowed.begin(), allowed.end());
+  for (const auto& [k, v] : req.query)
+    if (k != "token" && !ok.count(k)) throw HttpError(400, "unknown query parameter '" + k + "'");
+}
+
+PageOptions options_for(const Request& req) {
+  PageOptions o;
+  if (auto it = req.query.find("token"); it != req.query.end()) o.token = it->second;
+  return o;
+}
+
+// A page handler: client errors become a plain error page, not JSON.
+template <class F>
+Handler page_handler(F f) {
+  return [f](const Request& req) -> Response {
+    try {
+      return html(f(req));
+    } catch (const HttpError& e) {
+      return error_page(e.status(), e.what());
+    }
+  };
+}
+
+const std::initializer_list<const char*> kAsabeParams = {"texture", "a", "b", "c", "f_i", "range_pct", "tools"};
+
+nlohmann::json run_with_gaps(store::RunStore& st, std::int64_t id) {
+  const auto r = st.get_run(id);
+  auto j = r->to_json();
+  nlohmann::json gaps = nlohmann::json::array();
+  for (const auto& g : st.gaps(id)) gaps.push_back(g.to_json());
+  j["gaps"] = gaps;
+  return j;
+}
+
+std::optional<store::RunRow> finished_run(store::RunStore& st, const Request& req) {
+  const auto id = parse_id(req, "id");
+  auto r = st.get_run(id);
+  if (!r) throw HttpError(404, "no run with id " + std::to_string(id));
+  if (r->state == "open") throw HttpError(409, "run " + std::to_string(id) + " is still open");
+  return r;
+}
+
+}  // namespace
+
+void add_report_routes(Router& router, store::RunStore& st) {
+  auto summary = page_handler([&st](const Request& req) {
+    only_params(req, kAsabeParams);
+    return summary_page(st, AsabeParams::from_query(req.query), options_for(req));
+  });
+  router.add(http::verb::get, "/", summary);
+  router.add(http::verb::get, "/report", summary);
+  router.add(http::verb::get, "/report/summary", summary);
+
+  router.add(http::verb::get, "/report/runs", page_handler([&st](const Request& req) {
+               only_params(req, {"depth_mm"});
+               std::optional<double> depth;
+               if (auto it = req.query.find("depth_mm"); it != req.query.end())
+                 depth = parse_depth_mm(it->second, "query parameter 'depth_mm'");
+               return runs_page(st, depth, options_for(req));
+             }));
+
+  router.add(http::verb::get, "/report/depth/{mm}", page_handler([&st](const Request& req) {
+               only_params(req, {"axis"});
+               const double d = parse_depth_mm(req.params.at("mm"), "path parameter 'mm'");
+               const auto it = req.query.find("axis");
+               return depth_page(st, d, it == req.query.end() ? XAxis::time : parse_axis(it->second), options_for(req));
+             }));
+
+  router.add(http::verb::get, "/report/live", page_handler([](const Request& req) {
+               only_params(req, {});
+               return live_page(options_for(req));
+             }));
+
+  router.add(http::verb::get, "/api/summary", [&st](const Request& req) {
+    only_params(req, {"texture", "a", "b", "c", "f_i", "range_pct", "tools", "format"});
+    std::string format = "json";
+    if (auto it = req.query.find("format"); it != req.query.end()) {
+      format = it->second;
+      if (format != "json" && format != "csv") throw HttpError(400, "query parameter 'format': '" + format + "' is not json or csv");
+    } else if (req.header("accept").find("text/csv") != std::string::npos) {
+      format = "csv";
+    }
+    const auto sum = study_summary(st, AsabeParams::from_query(req.query));
+    if (format == "csv") {
+      auto r = Response::text(summary_csv(sum), "text/csv; charset=utf-8");
+      r.headers.emplace_back("Content-Disposition", "inline; filename=\"furrow-summary.csv\"");
+      return r;
+    }
+    return Response::json(sum);
+  });
+
+  router.add(http::verb::post, "/api/runs/{id}/steady", [&st](const Request& req) {
+    const auto run = finished_run(st, req);
+    const auto body = req.json_body();
+    if (!body.is_object()) throw HttpError(400, "body: expected an object with start_s and end_s");
+    for (const auto& [k, v] : body.items())
+      if (k != "start_s" && k != "end_s") throw HttpError(400, "body: unknown field '" + k + "'");
+    for (const char* k : {"start_s", "end_s"}) {
+      if (!body.contains(k)) throw HttpError(400, std::string("body: missing field '") + k + "' (null for automatic)");
+      if (!body[k].is_null() && !body[k].is_number()) throw HttpError(400, std::string("body: field '") + k + "' is not a number");
+    }
+    const bool reset = body["start_s"].is_null() && body["end_s"].is_null();
+    if (!reset && (body["start_s"].is_null() || body["end_s"].is_null()))
+      throw HttpError(400, "body: start_s and end_s are both numbers, or both null for the automatic window");
+    try {
+      if (reset) st.set_steady_window(run->id, std::nullopt);
+      else st.set_steady_window(run->id, store::SteadyWindow{body["start_s"].get<double>(), body["end_s"].get<double>()});
+    } catch (const Error& e) {
+      throw HttpError(400, e.what());
+    }
+    return Response::json(run_with_gaps(st, run->id));
+  });
+
+  router.add(http::verb::delete_, "/api/runs/{id}/steady", [&st](const Request& req) {
+    const auto run = finished_run(st, req);
+    st.set_steady_window(run->id, std::nullopt);
+    return Response::json(run_with_gaps(st, run->id));
+  });
+}
+
+}  // namespace furrow::web

@@ -1,0 +1,31 @@
+#include "furrow/web/sim_result.hpp"
+
+#include "furrow/store/h5.hpp"
+
+namespace furrow::web {
+
+SimCurve read_sim_curve(const std::filesystem::path& path, bool curve) {
+  if (!std::filesystem::exists(path)) throw Error(path.string() + ": simulation result not found");
+  h5::File f(path, h5::File::Mode::read_only);
+  const auto root = f.root();
+  SimCurve c;
+  c.depth_mm = root.attr_double("depth_mm");
+  c.speed_mps = root.attr_double("speed_mps");
+  c.preset = root.has_attr("preset") ? root.attr_string("preset") : "";
+  c.steady_start_s = root.attr_double("steady_start_s");
+  c.steady_mean_n = root.attr_double("steady_mean_n");
+  c.steady_std_n = root.has_attr("steady_std_n") ? root.attr_double("steady_std_n") : 0.0;
+  c.peak_to_peak_n = root.has_attr("peak_to_peak_n") ? root.attr_double("peak_to_peak_n") : 0.0;
+  if (curve) {
+    const auto g = root.open_group("draft");
+    c.time_s = g.read_doubles("time_s");
+    c.draft_n = g.read_doubles("draft_n");
+    if (g.exists("tool_x_m")) c.tool_x_m = g.read_doubles("tool_x_m");
+    if (c.time_s.size() != c.draft_n.size())
+      throw Error(path.string() + ": /draft/time_s and /draft/draft_n differ in length (" +
+                  std::to_string(c.time_s.size()) + " and " + std::to_string(c.draft_n.size()) + ")");
+  }
+  return c;
+}
+
+}  // namespace furrow::web

@@ -1,0 +1,384 @@
+#include "furrow/web/svg_chart.hpp"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <limits>
+
+namespace furrow::web {
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+namespace {
+void append_num(std::string& out, double v, int decimals) {
+  if (!std::isfinite(v)) {
+    out += '0';
+    return;
+  }
+  std::array<char, 64> buf;
+  auto [p, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
+  if (ec != std::errc()) {
+    out += '0';
+    return;
+  }
+  std::string_view sv(buf.data(), static_cast<std::size_t>(p - buf.data()));
+  // "-0", "-0.0": no sign.
+  if (sv.size() > 1 && sv[0] == '-' && sv.find_first_not_of("-0.") == std::string_view::npos) sv.remove_prefix(1);
+  out += sv;
+}
+}  // namespace
+
+std::string fmt(double v, int decimals) {
+  std::string s;
+  append_num(s, v, decimals);
+  return s;
+}
+
+std::vector<double> nice_ticks(double lo, double hi, int target) {
+  std::vector<double> out;
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi)) return out;
+  const double raw = (hi - lo) / std::max(1, target);
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = mag;
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    step = m * mag;
+    if (step >= raw) break;
+  }
+  const double first = std::ceil(lo / step - 1e-9) * step;
+  for (double v = first; v <= hi + step * 1e-9 && out.size() < 100; v += step) out.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
+  return out;
+}
+
+void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y, double x_lo, double x_hi, int columns,
+                      std::vector<std::size_t>& out) {
+  const std::size_t n = std::min(x.size(), y.size());
+  if (n == 0 || !(x_hi > x_lo) || columns <= 0) return;
+  const double scale = columns / (x_hi - x_lo);
+  long col = std::numeric_limits<long>::min();
+  std::size_t first = 0, lo = 0, hi = 0, last = 0;
+  bool have = false;
+  constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+  std::size_t before = none;
+  bool after_done = false;
+  auto flush = [&] {
+    if (!have) return;
+    std::array<std::size_t, 4> k{first, lo, hi, last};
+    std::sort(k.begin(), k.end());
+    for (std::size_t i = 0; i < 4; ++i)
+      if (i == 0 || k[i] != k[i - 1]) out.push_back(k[i]);
+    have = false;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
+    if (x[i] < x_lo) {
+      before = i;
+      continue;
+    }
+    if (x[i] > x_hi) {
+      if (!after_done) {
+        flush();
+        out.push_back(i);
+        after_done = true;
+      }
+      continue;
+    }
+    if (before != none) {
+      out.push_back(before);
+      before = none;
+    }
+    const long c = std::min(static_cast<long>((x[i] - x_lo) * scale), static_cast<long>(columns - 1));
+    if (c != col || !have) {
+      flush();
+      col = c;
+      first = lo = hi = last = i;
+      have = true;
+      continue;
+    }
+    if (y[i] < y[lo]) lo = i;
+    if (y[i] > y[hi]) hi = i;
+    last = i;
+  }
+  flush();
+}
+
+void SvgChart::line(std::string legend, std::string colour, std::vector<double> x, std::vector<double> y, double width,
+                    bool dashed) {
+  lines_.push_back({std::move(legend), std::move(colour), std::move(x), std::move(y), width, dashed});
+}
+void SvgChart::x_band(double x0, double x1, std::string colour, double opacity) {
+  bands_.push_back({x0, x1, std::move(colour), opacity});
+}
+void SvgChart::h_segment(double x0, double x1, double y, std::string colour, double width, bool dashed) {
+  segs_.push_back({x0, x1, y, std::move(colour), width, dashed});
+}
+void SvgChart::points(std::string legend, std::string colour, std::vector<double> x, std::vector<double> y,
+                      std::vector<double> lo, std::vector<double> hi, bool square) {
+  points_.push_back({std::move(legend), std::move(colour), std::move(x), std::move(y), std::move(lo), std::move(hi), square});
+}
+void SvgChart::area(std::string legend, std::string colour, std::vector<double> x, std::vector<double> lo,
+                    std::vector<double> hi, double opacity) {
+  areas_.push_back({std::move(legend), std::move(colour), std::move(x), std::move(lo), std::move(hi), opacity});
+}
+void SvgChart::legend_note(std::string legend, std::string colour, bool swatch) {
+  notes_.push_back({std::move(legend), std::move(colour), swatch});
+}
+void SvgChart::handle(double x, std::string colour, std::string attrs) {
+  handles_.push_back({x, std::move(colour), std::move(attrs)});
+}
+
+namespace {
+struct Range {
+  double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  bool empty() const { return !(hi >= lo); }
+};
+
+// Legend entries: what they look like and their text.
+struct LegendItem {
+  enum Kind { line, dashed, point, square, swatch } kind;
+  std::string colour, text;
+};
+double text_width(const std::string& s) { return 6.6 * static_cast<double>(s.size()); }
+}  // namespace
+
+std::string SvgChart::render() const {
+  // The legend, laid out in rows under the x-axis label.
+  std::vector<LegendItem> items;
+  for (const auto& a : areas_)
+    if (!a.legend.empty()) items.push_back({LegendItem::swatch, a.colour, a.legend});
+  for (const auto& l : lines_)
+    if (!l.legend.empty()) items.push_back({l.dashed ? LegendItem::dashed : LegendItem::line, l.colour, l.legend});
+  for (const auto& p : points_)
+    if (!p.legend.empty()) items.push_back({p.square ? LegendItem::square : LegendItem::point, p.colour, p.legend});
+  for (const auto& n : notes_) items.push_back({n.swatch ? LegendItem::swatch : LegendItem::line, n.colour, n.legend});
+  const double left = 74, right = width_ - 16.0, top = 14;
+  std::vector<std::pair<double, int>> pos;  // x, row
+  {
+    double x = left;
+    int row = 0;
+    for (const auto& it : items) {
+      const double w = 30 + text_width(it.text) + 18;
+      if (x + w > right && x > left) {
+        x = left;
+        ++row;
+      }
+      pos.emplace_back(x, row);
+      x += w;
+    }
+  }
+  const int rows = items.empty() ? 0 : pos.back().second + 1;
+  const double bottom = height_ - 44.0 - 18.0 * rows;
+  const double pw = std::max(10.0, right - left), ph = std::max(10.0, bottom - top);
+
+  Range xr, yr;
+  for (const auto& l : lines_) {
+    for (double v : l.x) xr.add(v);
+    for (double v : l.y) yr.add(v);
+  }
+  for (const auto& b : bands_) xr.add(b.x0), xr.add(b.x1);
+  for (const auto& s : segs_) xr.add(s.x0), xr.add(s.x1), yr.add(s.y);
+  for (const auto& p : points_) {
+    for (double v : p.x) xr.add(v);
+    for (double v : p.y) yr.add(v);
+    for (double v : p.lo) yr.add(v);
+    for (double v : p.hi) yr.add(v);
+  }
+  for (const auto& a : areas_) {
+    for (double v : a.x) xr.add(v);
+    for (double v : a.lo) yr.add(v);
+    for (double v : a.hi) yr.add(v);
+  }
+  for (const auto& h : handles_) xr.add(h.x);
+  if (xr.empty()) xr.lo = 0, xr.hi = 1;
+  if (yr.empty()) yr.lo = 0, yr.hi = 1;
+  double xlo = x_lo_.value_or(xr.lo), xhi = x_hi_.value_or(xr.hi);
+  if (!(xhi > xlo)) xlo -= 0.5, xhi += 0.5;
+  double ylo = y_lo_.value_or(yr.lo), yhi = y_hi_.value_or(yr.hi);
+  if (y_zero_ && !y_lo_) ylo = std::min(0.0, ylo);
+  if (!(yhi > ylo)) ylo -= 1, yhi += 1;
+  if (!y_lo_ || !y_hi_) {
+    const double pad = 0.05 * (yhi - ylo);
+    if (!y_hi_) yhi += pad;
+    if (!y_lo_ && !(y_zero_ && ylo == 0)) ylo -= pad;
+    const auto t = nice_ticks(ylo, yhi, 6);
+    if (t.size() >= 2) {
+      const double step = t[1] - t[0];
+      if (!y_lo_) ylo = std::floor(ylo / step + 1e-9) * step;
+      if (!y_hi_) yhi = std::ceil(yhi / step - 1e-9) * step;
+    }
+  }
+  auto px = [&](double x) { return left + (x - xlo) / (xhi - xlo) * pw; };
+  auto py = [&](double y) { return bottom - (y - ylo) / (yhi - ylo) * ph; };
+  const std::string cid = "clip-" + (id_.empty() ? std::string("chart") : id_);
+
+  std::string o;
+  o.reserve(64 * 1024);
+  o += "<svg class=\"chart\"";
+  if (!id_.empty()) o += " id=\"" + html_escape(id_) + "\"";
+  o += " viewBox=\"0 0 " + std::to_string(width_) + " " + std::to_string(height_) + "\" width=\"" +
+       std::to_string(width_) + "\" height=\"" + std::to_string(height_) + "\" role=\"img\"";
+  if (!caption_.empty()) o += " aria-label=\"" + html_escape(caption_) + "\"";
+  o += " data-x-lo=\"" + fmt(xlo, 6) + "\" data-x-hi=\"" + fmt(xhi, 6) + "\" data-plot-left=\"" + fmt(left, 1) +
+       "\" data-plot-width=\"" + fmt(pw, 1) + "\" data-plot-top=\"" + fmt(top, 1) + "\" data-plot-height=\"" +
+       fmt(ph, 1) + "\">\n";
+  if (!caption_.empty()) o += "<title>" + html_escape(caption_) + "</title>\n";
+  o += "<defs><clipPath id=\"" + cid + "\"><rect x=\"" + fmt(left, 1) + "\" y=\"" + fmt(top, 1) + "\" width=\"" +
+       fmt(pw, 1) + "\" height=\"" + fmt(ph, 1) + "\"/></clipPath></defs>\n";
+  o += "<rect x=\"" + fmt(left, 1) + "\" y=\"" + fmt(top, 1) + "\" width=\"" + fmt(pw, 1) + "\" height=\"" + fmt(ph, 1) +
+       "\" fill=\"#fff\" stroke=\"#444\"/>\n";
+
+  // Grid and ticks.
+  o += "<g class=\"axes\" font-size=\"12\" fill=\"#222\">\n";
+  for (double t : nice_ticks(xlo, xhi, 8)) {
+    const double x = px(t);
+    o += "<line x1=\"" + fmt(x, 1) + "\" y1=\"" + fmt(top, 1) + "\" x2=\"" + fmt(x, 1) + "\" y2=\"" + fmt(bottom, 1) +
+         "\" stroke=\"#e4e4e4\"/>";
+    o += "<line x1=\"" + fmt(x, 1) + "\" y1=\"" + fmt(bottom, 1) + "\" x2=\"" + fmt(x, 1) + "\" y2=\"" +
+         fmt(bottom + 5, 1) + "\" stroke=\"#444\"/>";
+    const double span = xhi - xlo;
+    o += "<text x=\"" + fmt(x, 1) + "\" y=\"" + fmt(bottom + 18, 1) + "\" text-anchor=\"middle\">" +
+         fmt(t, span < 2 ? 2 : span < 20 ? 1 : 0) + "</text>\n";
+  }
+  for (double t : nice_ticks(ylo, yhi, 6)) {
+    const double y = py(t);
+    o += "<line x1=\"" + fmt(left, 1) + "\" y1=\"" + fmt(y, 1) + "\" x2=\"" + fmt(right, 1) + "\" y2=\"" + fmt(y, 1) +
+         "\" stroke=\"#e4e4e4\"/>";
+    o += "<line x1=\"" + fmt(left - 5, 1) + "\" y1=\"" + fmt(y, 1) + "\" x2=\"" + fmt(left, 1) + "\" y2=\"" + fmt(y, 1) +
+         "\" stroke=\"#444\"/>";
+    const double span = yhi - ylo;
+    o += "<text x=\"" + fmt(left - 8, 1) + "\" y=\"" + fmt(y + 4, 1) + "\" text-anchor=\"end\">" +
+         fmt(t, span < 2 ? 2 : span < 20 ? 1 : 0) + "</text>\n";
+  }
+  o += "<text x=\"" + fmt(left + pw / 2, 1) + "\" y=\"" + fmt(bottom + 36, 1) + "\" text-anchor=\"middle\">" +
+       html_escape(x_label_) + "</text>\n";
+  o += "<text transform=\"translate(16 " + fmt(top + ph / 2, 1) + ") rotate(-90)\" text-anchor=\"middle\">" +
+       html_escape(y_label_) + "</text>\n";
+  o += "</g>\n";
+
+  o += "<g clip-path=\"url(#" + cid + ")\">\n";
+  for (const auto& a : areas_) {
+    const std::size_t n = std::min({a.x.size(), a.lo.size(), a.hi.size()});
+    if (n < 2) continue;
+    o += "<path class=\"area\" fill=\"" + html_escape(a.colour) + "\" fill-opacity=\"" + fmt(a.opacity, 2) +
+         "\" stroke=\"none\" d=\"";
+    for (std::size_t i = 0; i < n; ++i) {
+      o += i == 0 ? 'M' : 'L';
+      append_num(o, px(a.x[i]), 1), o += ',', append_num(o, py(a.hi[i]), 1);
+    }
+    for (std::size_t i = n; i-- > 0;) {
+      o += 'L';
+      append_num(o, px(a.x[i]), 1), o += ',', append_num(o, py(a.lo[i]), 1);
+    }
+    o += "Z\"/>\n";
+  }
+  for (const auto& b : bands_) {
+    const double x0 = px(std::min(b.x0, b.x1)), x1 = px(std::max(b.x0, b.x1));
+    o += "<rect class=\"window\" x=\"" + fmt(x0, 1) + "\" y=\"" + fmt(top, 1) + "\" width=\"" + fmt(x1 - x0, 1) +
+         "\" height=\"" + fmt(ph, 1) + "\" fill=\"" + html_escape(b.colour) + "\" fill-opacity=\"" + fmt(b.opacity, 2) +
+         "\"/>\n";
+  }
+  std::vector<std::size_t> keep;
+  for (const auto& l : lines_) {
+    keep.clear();
+    decimate_min_max(l.x, l.y, xlo, xhi, static_cast<int>(pw), keep);
+    if (keep.empty()) continue;
+    o += "<path class=\"curve\" fill=\"none\" stroke=\"" + html_escape(l.colour) + "\" stroke-width=\"" +
+         fmt(l.width, 1) + "\" stroke-linejoin=\"round\"";
+    if (l.dashed) o += " stroke-dasharray=\"6 4\"";
+    o += " d=\"";
+    bool firstpt = true;
+    for (std::size_t i : keep) {
+      o += firstpt ? 'M' : 'L';
+      firstpt = false;
+      append_num(o, px(l.x[i]), 1);
+      o += ',';
+      append_num(o, py(l.y[i]), 1);
+    }
+    o += "\"/>\n";
+  }
+  for (const auto& s : segs_) {
+    o += "<line class=\"mean\" x1=\"" + fmt(px(s.x0), 1) + "\" y1=\"" + fmt(py(s.y), 1) + "\" x2=\"" + fmt(px(s.x1), 1) +
+         "\" y2=\"" + fmt(py(s.y), 1) + "\" stroke=\"" + html_escape(s.colour) + "\" stroke-width=\"" + fmt(s.width, 1) +
+         "\"" + (s.dashed ? " stroke-dasharray=\"8 4\"" : "") + "/>\n";
+  }
+  o += "</g>\n";
+  for (const auto& p : points_) {
+    const std::size_t n = std::min(p.x.size(), p.y.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = px(p.x[i]), y = py(p.y[i]);
+      if (i < p.lo.size() && i < p.hi.size()) {
+        const double y0 = py(p.lo[i]), y1 = py(p.hi[i]);
+        o += "<path class=\"errorbar\" stroke=\"" + html_escape(p.colour) + "\" stroke-width=\"1.5\" fill=\"none\" d=\"M" +
+             fmt(x, 1) + "," + fmt(y0, 1) + "L" + fmt(x, 1) + "," + fmt(y1, 1) + "M" + fmt(x - 6, 1) + "," + fmt(y0, 1) +
+             "L" + fmt(x + 6, 1) + "," + fmt(y0, 1) + "M" + fmt(x - 6, 1) + "," + fmt(y1, 1) + "L" + fmt(x + 6, 1) + "," +
+             fmt(y1, 1) + "\"/>";
+      }
+      if (p.square)
+        o += "<rect class=\"point\" x=\"" + fmt(x - 5, 1) + "\" y=\"" + fmt(y - 5, 1) + "\" width=\"10\" height=\"10\" fill=\"" +
+             html_escape(p.colour) + "\"/>\n";
+      else
+        o += "<circle class=\"point\" cx=\"" + fmt(x, 1) + "\" cy=\"" + fmt(y, 1) + "\" r=\"5\" fill=\"" +
+             html_escape(p.colour) + "\"/>\n";
+    }
+  }
+  for (const auto& h : handles_) {
+    const double x = px(h.x);
+    o += "<g class=\"handle\" " + h.attrs + " transform=\"translate(" + fmt(x, 1) + " 0)\" style=\"cursor:ew-resize\">";
+    o += "<line x1=\"0\" y1=\"" + fmt(top, 1) + "\" x2=\"0\" y2=\"" + fmt(bottom, 1) + "\" stroke=\"" +
+         html_escape(h.colour) + "\" stroke-width=\"1.5\" stroke-dasharray=\"3 3\"/>";
+    o += "<rect x=\"-5\" y=\"" + fmt(top, 1) + "\" width=\"10\" height=\"18\" rx=\"2\" fill=\"" + html_escape(h.colour) +
+         "\"/>";
+    o += "<rect x=\"-8\" y=\"" + fmt(top, 1) + "\" width=\"16\" height=\"" + fmt(ph, 1) + "\" fill=\"transparent\"/>";
+    o += "</g>\n";
+  }
+
+  // Legend.
+  o += "<g class=\"legend\" font-size=\"12\" fill=\"#222\">\n";
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const auto& it = items[i];
+    const double x = pos[i].first, y = bottom + 50 + 18.0 * pos[i].second;
+    const std::string c = html_escape(it.colour);
+    switch (it.kind) {
+      case LegendItem::line:
+      case LegendItem::dashed:
+        o += "<line x1=\"" + fmt(x, 1) + "\" y1=\"" + fmt(y - 4, 1) + "\" x2=\"" + fmt(x + 24, 1) + "\" y2=\"" +
+             fmt(y - 4, 1) + "\" stroke=\"" + c + "\" stroke-width=\"2.5\"" +
+             (it.kind == LegendItem::dashed ? " stroke-dasharray=\"6 4\"" : "") + "/>";
+        break;
+      case LegendItem::point:
+        o += "<circle cx=\"" + fmt(x + 12, 1) + "\" cy=\"" + fmt(y - 4, 1) + "\" r=\"5\" fill=\"" + c + "\"/>";
+        break;
+      case LegendItem::square:
+        o += "<rect x=\"" + fmt(x + 7, 1) + "\" y=\"" + fmt(y - 9, 1) + "\" width=\"10\" height=\"10\" fill=\"" + c + "\"/>";
+        break;
+      case LegendItem::swatch:
+        o += "<rect x=\"" + fmt(x, 1) + "\" y=\"" + fmt(y - 10, 1) + "\" width=\"24\" height=\"12\" fill=\"" + c +
+             "\" fill-opacity=\"0.3\" stroke=\"" + c + "\"/>";
+        break;
+    }
+    o += "<text x=\"" + fmt(x + 30, 1) + "\" y=\"" + fmt(y, 1) + "\">" + html_escape(it.text) + "</text>\n";
+  }
+  o += "</g>\n</svg>\n";
+  return o;
+}
+
+}  // namespace furrow::web
