@@ -10,6 +10,7 @@
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/logger_api.hpp"
 #include "furrow/web/report.hpp"
+#include "sim_worker.hpp"
 
 namespace furrow::app {
 
@@ -18,6 +19,7 @@ void register_serve(CLI::App& app) {
   struct Args {
     std::string config, source, db, journal_dir, address, token, layout, calibration, geometry;
     int port = -1;
+    bool no_worker = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--config", a->config, "JSON config file (docs/config.md); flags override it");
@@ -30,6 +32,7 @@ void register_serve(CLI::App& app) {
   cmd->add_option("--layout", a->layout, "Frame layout JSON");
   cmd->add_option("--calibration", a->calibration, "Calibration JSON");
   cmd->add_option("--geometry", a->geometry, "Hitch geometry JSON");
+  cmd->add_flag("--no-worker", a->no_worker, "Do not run queued simulations here (run `furrow worker` instead)");
   cmd->callback([a] {
     fieldlog::ServeConfig cfg = a->config.empty() ? fieldlog::ServeConfig{} : fieldlog::ServeConfig::load(a->config);
     if (!a->source.empty()) cfg.source = a->source;
@@ -41,6 +44,7 @@ void register_serve(CLI::App& app) {
     if (!a->layout.empty()) cfg.layout = a->layout;
     if (!a->calibration.empty()) cfg.calibration = a->calibration;
     if (!a->geometry.empty()) cfg.geometry = a->geometry;
+    if (a->no_worker) cfg.run_worker = false;
     cfg.validate(a->config.empty() ? "command line" : a->config);
 
     boost::asio::io_context io;
@@ -54,6 +58,9 @@ void register_serve(CLI::App& app) {
     std::printf("furrow serve: listening on %s (source %s, database %s)\n", server.url().c_str(),
                 cfg.source.empty() ? "none" : cfg.source.c_str(), cfg.database.c_str());
     std::fflush(stdout);
+    // The simulation worker on its own thread; the io thread above keeps serving meanwhile.
+    std::unique_ptr<BackgroundWorker> worker;
+    if (cfg.run_worker) worker = std::make_unique<BackgroundWorker>(serve_worker_setup(cfg));
     boost::asio::signal_set signals(io, SIGINT, SIGTERM);
     signals.async_wait([&](const boost::system::error_code&, int) {
       std::fprintf(stderr, "furrow serve: stopping\n");
@@ -62,6 +69,7 @@ void register_serve(CLI::App& app) {
       io.stop();
     });
     io.run();
+    if (worker) worker->stop();  // the running job goes back to the queue
   });
 }
 

@@ -15,5 +15,6 @@ void register_tail(CLI::App& app);
 void register_redecode(CLI::App& app);
 void register_jobs(CLI::App& app);
 void register_report(CLI::App& app);  // the HTML report (cmd_report.cpp)
+void register_worker(CLI::App& app);  // runs queued simulation jobs (cmd_worker.cpp)
 void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
 }  // namespace furrow::app

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   furrow::app::register_redecode(app);
   furrow::app::register_jobs(app);
   furrow::app::register_report(app);
+  furrow::app::register_worker(app);
   furrow::app::register_dem(app);
   try {
     app.parse(argc, argv);

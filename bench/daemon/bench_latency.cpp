@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
   { std::ofstream(dir.file("cal.json")) << cal.dump(); }
   testing::Daemon d(FURROW_EXE,
                     {"--source", "tcp-listen://127.0.0.1:" + std::to_string(port), "--db", dir.file("f.db"),
-                     "--journal-dir", dir.file("j"), "--port", "0", "--calibration", dir.file("cal.json")},
+                     "--journal-dir", dir.file("j"), "--port", "0", "--calibration", dir.file("cal.json"), "--no-worker"},
                     dir.file("serve.log"));
   const auto run = nlohmann::json::parse(
       web::http_request(d.endpoint(), "POST", "/api/runs", R"({"depth_setpoint_mm":220,"speed_setpoint_mps":1})").body);

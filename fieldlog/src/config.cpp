@@ -12,7 +12,8 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   const JsonObject o(j, where);
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
           "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
-          "queue_simulations", "sim_preset"});
+          "queue_simulations", "sim_preset", "run_worker", "result_dir", "bed_cache_dir", "worker_threads",
+          "worker_stale_after_s", "checkpoint_every_s"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -33,6 +34,12 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   c.gap_threshold_s = o.number_or("gap_threshold_s", c.gap_threshold_s);
   c.queue_simulations = o.boolean_or("queue_simulations", c.queue_simulations);
   c.sim_preset = o.string_or("sim_preset", c.sim_preset);
+  c.run_worker = o.boolean_or("run_worker", c.run_worker);
+  c.result_dir = o.string_or("result_dir", c.result_dir);
+  c.bed_cache_dir = o.string_or("bed_cache_dir", c.bed_cache_dir);
+  c.worker_threads = static_cast<int>(o.integer_or("worker_threads", c.worker_threads));
+  c.worker_stale_after_s = static_cast<int>(o.integer_or("worker_stale_after_s", c.worker_stale_after_s));
+  c.checkpoint_every_s = o.number_or("checkpoint_every_s", c.checkpoint_every_s);
   if (auto r = o.optional_object("reconnect")) {
     r->only({"initial_ms", "max_ms", "factor"});
     c.reconnect.initial = std::chrono::milliseconds(r->integer_or("initial_ms", c.reconnect.initial.count()));
@@ -53,6 +60,10 @@ void ServeConfig::validate(const std::string& where) const {
   if (journal_flush_interval_ms < 10 || journal_flush_interval_ms > 1000) bad("journal_flush_interval_ms", "must be 10..1000");
   if (live_max_rate_hz <= 0 || live_max_rate_hz > 1000) bad("live_max_rate_hz", "must be in (0, 1000]");
   if (gap_threshold_s <= 0) bad("gap_threshold_s", "must be positive");
+  if (result_dir.empty()) bad("result_dir", "must not be empty");
+  if (worker_threads < 0 || worker_threads > 1024) bad("worker_threads", "must be 0 (every core) ..1024");
+  if (worker_stale_after_s < 1 || worker_stale_after_s > 86400) bad("worker_stale_after_s", "must be 1..86400");
+  if (!(checkpoint_every_s > 0)) bad("checkpoint_every_s", "must be positive");
   if (reconnect.initial.count() <= 0 || reconnect.max < reconnect.initial || reconnect.factor < 1.0)
     bad("reconnect", "needs 0 < initial_ms <= max_ms and factor >= 1");
 }
@@ -69,6 +80,9 @@ nlohmann::json ServeConfig::to_json() const {
           {"default_depth_mm", default_depth_mm}, {"commit_interval_ms", commit_interval_ms},
           {"journal_flush_interval_ms", journal_flush_interval_ms}, {"live_max_rate_hz", live_max_rate_hz},
           {"gap_threshold_s", gap_threshold_s}, {"queue_simulations", queue_simulations}, {"sim_preset", sim_preset},
+          {"run_worker", run_worker}, {"result_dir", result_dir}, {"bed_cache_dir", bed_cache_dir},
+          {"worker_threads", worker_threads}, {"worker_stale_after_s", worker_stale_after_s},
+          {"checkpoint_every_s", checkpoint_every_s},
           {"reconnect", {{"initial_ms", reconnect.initial.count()}, {"max_ms", reconnect.max.count()},
                          {"factor", reconnect.factor}}}};
 }

@@ -140,7 +140,8 @@ boost::asio::ip::tcp::socket connect_collector(boost::asio::io_context& io, unsi
 }
 
 std::vector<std::string> base_args(const TempDir& dir, const std::string& source) {
-  return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0"};
+  // The simulation worker is tested in tests/jobs; here it would only compete for the cores.
+  return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0", "--no-worker"};
 }
 
 }  // namespace

@@ -39,3 +39,24 @@ TEST(ServeConfig, RangesChecked) {
   EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"commit_interval_ms": 5000})"), "s"), furrow::Error);
   EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"http": {"port": 70000}})"), "s"), furrow::Error);
 }
+
+TEST(ServeConfig, WorkerSettings) {
+  const ServeConfig d;
+  EXPECT_TRUE(d.run_worker);
+  EXPECT_EQ(d.result_dir, "results");
+  EXPECT_EQ(d.bed_cache_dir, "");
+  const auto c = ServeConfig::from_json(json::parse(furrow::testing::doc_block("docs/config.md", "config-example")), "doc");
+  EXPECT_EQ(c.result_dir, "/var/lib/furrow/results");
+  EXPECT_TRUE(c.run_worker);
+  const auto off = ServeConfig::from_json(
+      json::parse(R"({"run_worker": false, "worker_threads": 2, "worker_stale_after_s": 4, "bed_cache_dir": "/tmp/b"})"), "s");
+  EXPECT_FALSE(off.run_worker);
+  EXPECT_EQ(off.worker_threads, 2);
+  EXPECT_EQ(off.worker_stale_after_s, 4);
+  EXPECT_EQ(off.bed_cache_dir, "/tmp/b");
+  EXPECT_EQ(off.to_json()["worker_stale_after_s"], 4);
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"worker_stale_after_s": 0})"), "s"), furrow::Error);
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"worker_threads": -1})"), "s"), furrow::Error);
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"checkpoint_every_s": 0})"), "s"), furrow::Error);
+  EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"result_dir": ""})"), "s"), furrow::Error);
+}

@@ -27,6 +27,13 @@ struct ServeConfig {
   daq::ReconnectPolicy reconnect;
   bool queue_simulations = true;       // a finished run queues the simulation at its depth
   std::string sim_preset = "quick";
+  // The simulation worker inside the daemon (the same loop as `furrow worker`).
+  bool run_worker = true;
+  std::string result_dir = "results";  // <result_dir>/job-<id>.h5
+  std::string bed_cache_dir;           // empty: simlink's default ($FURROW_BED_CACHE, ~/.cache/furrow/beds)
+  int worker_threads = 0;              // 0: every core
+  int worker_stale_after_s = 15;       // a running job without a heartbeat this long is taken back
+  double checkpoint_every_s = 30;      // wall time between a running job's checkpoints
 
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path);

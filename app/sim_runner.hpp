@@ -1,0 +1,46 @@
+#pragma once
+// The job runner that runs the subsoiler simulation (simlink/subsoiler.hpp) for a queued job,
+// used by `furrow worker` and by the worker inside `furrow serve`.
+//
+// A job's parameters become a SimRequest: its preset (a bundled name or a JSON file), its
+// tool (empty: the preset's; a .json file: a ToolSpec; anything else: an STL mesh put in the
+// preset's tool), and its overrides, a JSON merge-patch (RFC 7396) onto the preset's JSON, so
+// {"bed": {"seed": 7}} changes one setting. Every key of the overrides must be a setting of
+// the preset: a misspelt key is an error, never silently ignored.
+//
+// Files: <result_dir>/job-<id>.h5 (the result) and <result_dir>/job-<id>.ckpt.h5 (the
+// checkpoint, removed once the job is done). A job whose previous attempt left a checkpoint
+// resumes from it; if that checkpoint is missing or cannot be read, it starts afresh.
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "furrow/jobs/worker.hpp"
+#include "furrow/simlink/subsoiler.hpp"
+
+namespace furrow::app {
+
+struct SimRunnerOptions {
+  std::filesystem::path result_dir = "results";  // made absolute when the runner is made
+  std::filesystem::path bed_cache_dir;           // empty: simlink's default ($FURROW_BED_CACHE, ~/.cache/furrow/beds)
+  int threads = 0;                               // 0: every core
+  double checkpoint_every_s = 30;                // wall time between checkpoints
+  // Each progress report of the simulation (called from its stepping thread), for a log line.
+  std::function<void(const jobs::Job&, double fraction, const std::string& stage)> on_progress;
+  // Notes worth a line in the log (a checkpoint that could not be resumed from).
+  std::function<void(const jobs::Job&, const std::string& note)> on_note;
+};
+
+// The preset a job runs: its preset with its tool and overrides applied. Throws furrow::Error
+// naming the job and the key for an unknown override or a bad value.
+simlink::SimPreset job_preset(const jobs::Job& job);
+
+// The request for a job, without its progress callback.
+simlink::SimRequest make_sim_request(const jobs::Job& job, const SimRunnerOptions& opts);
+
+std::filesystem::path result_file(const std::filesystem::path& result_dir, std::int64_t job_id);
+std::filesystem::path checkpoint_file(const std::filesystem::path& result_dir, std::int64_t job_id);
+
+jobs::JobRunner make_sim_runner(SimRunnerOptions opts);
+
+}  // namespace furrow::app
