@@ -155,7 +155,10 @@ std::int64_t settle(World& w, const BedSpec& s, double ratio_limit, std::int64_t
     done += chunk;
     ratio = force_ratio(w);
     if (tick) tick(std::min(1.0, double(done) / double(max_steps)));
-    if (ratio < ratio_limit) return done;
+    if (ratio < ratio_limit) {
+      if (std::getenv("FURROW_BED_VERBOSE")) std::fprintf(stderr, "bed: settled in %lld steps (ratio %.4f)\n", (long long)done, ratio);
+      return done;
+    }
   }
   throw Error("soil bed (seed " + std::to_string(s.seed) + "): not settled after " + std::to_string(max_steps) +
               " steps (force ratio " + std::to_string(ratio) + ", limit " + std::to_string(ratio_limit) +
@@ -468,14 +471,16 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     steps += std::int64_t(fall_s / dt);
     report(0.2, "deposit");
     st.world.set_local_damping(0.7);  // quasi-static settling (PFC's local damping), off in the run
-    steps += settle(st.world, spec, spec.settle_force_ratio, budget, ratio, [&](double f) { report(0.2 + 0.2 * f, "deposit"); });
+    steps += settle(st.world, spec, 5 * spec.settle_force_ratio, budget, ratio, [&](double f) { report(0.2 + 0.2 * f, "deposit"); });
     sp = take(st.world);
   }
   // Porosity: measure in the interior, scale the radii, re-settle with the real friction.
   double level = 0, phi = 0;
-  const double rmax_now = [&] { return *std::max_element(sp.r.begin(), sp.r.end()); }();
-  (void)rmax_now;
-  for (int iter = 0; iter < 6; ++iter) {
+  // The radius scale is moved by a secant on (scale, porosity): shrinking the spheres loosens the
+  // bed, but re-settling gives back about two thirds of it, so the first step assumes a slope
+  // of -0.67 (measured on these beds) and later steps use the last two measurements.
+  double prev_scale = 0, prev_phi = 0;
+  for (int iter = 0; iter < 8; ++iter) {
     const double rmax = *std::max_element(sp.r.begin(), sp.r.end());
     level = spec.level_height_m > 0 ? spec.level_height_m : filled_height(sp, spec, rmax);
     if (spec.level_height_m > 0 && filled_height(sp, spec, rmax) < spec.level_height_m)
@@ -484,11 +489,15 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
                   " m); give more spheres (count) or a lower level");
     const auto box = interior(spec, level, rmax);
     phi = porosity_in_box(sp.x, sp.y, sp.z, sp.r, box.lo, box.hi);
-    if (iter > 0 && std::abs(phi - spec.porosity) < 0.004) break;
-    // Scale towards the target; re-settling gives back part of the change, so aim a little past it.
-    const double want = iter == 0 ? spec.porosity : spec.porosity + 0.5 * (spec.porosity - phi);
-    const double s = std::cbrt((1 - want) / (1 - phi));
-    scale *= s;
+    if (std::getenv("FURROW_BED_VERBOSE"))
+      std::fprintf(stderr, "bed: iteration %d: porosity %.4f at level %.4f m, radius scale %.4f\n", iter, phi, level, scale);
+    if (iter > 0 && std::abs(phi - spec.porosity) < 0.003) break;
+    double slope = -0.67;
+    if (iter > 0 && std::abs(scale - prev_scale) > 1e-6) slope = std::min(-0.1, (phi - prev_phi) / (scale - prev_scale));
+    const double next = std::clamp(scale + (spec.porosity - phi) / slope, 0.8 * scale, 1.2 * scale);
+    prev_scale = scale, prev_phi = phi;
+    const double s = next / scale;
+    scale = next;
     for (auto& r : sp.r) r *= s;
     Stage st = make_world(spec, sp, spec.soil.friction, wall_h, dt);
     st.world.set_local_damping(0.7);
@@ -496,6 +505,9 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
                     [&](double f) { report(0.4 + 0.1 * iter + 0.1 * f, "porosity"); });
     sp = take(st.world);
   }
+  if (std::abs(phi - spec.porosity) >= 0.003)
+    throw Error("soil bed: porosity " + std::to_string(phi) + " did not reach the target " +
+                std::to_string(spec.porosity) + " within 8 adjustments");
   // Level: remove the spheres whose centre is above the level, settle what is left once more
   // (the layer below loses its overburden) and check the criterion before bonding.
   {

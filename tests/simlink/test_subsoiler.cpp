@@ -1,0 +1,373 @@
+// The study's simulation: the parametric tool's mesh, the soil bed (porosity, rest, bonds,
+// cache), and the draft curve of the `test` preset (rise, steady part, depth order, resume).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+#include <unistd.h>
+#include <tuple>
+
+#include "../support/doc_blocks.hpp"
+#include "furrow/common/error.hpp"
+#include "furrow/simlink/scene.hpp"
+#include "furrow/simlink/subsoiler.hpp"
+#include "furrow/simlink/world.hpp"
+
+namespace furrow::simlink {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Beds are shared by every test of this run (CMake sets FURROW_BED_CACHE to one folder in the
+// build tree), so the `test` bed is built once.
+std::filesystem::path cache_dir() { return default_bed_cache_dir(); }
+
+double signed_volume(const std::vector<Triangle>& tris) {
+  double v = 0;
+  for (const auto& t : tris) v += dot(t.a, cross(t.b, t.c)) / 6.0;
+  return v;
+}
+
+using Key = std::tuple<double, double, double>;
+Key key(Vec3 v) { return {v.x, v.y, v.z}; }
+
+// ---------------------------------------------------------------- the tool
+
+TEST(SubsoilerTool, MeshIsClosedAndEveryEdgeMeetsItsTwinReversed) {
+  const SubsoilerSpec s;
+  const auto tris = s.triangles();
+  ASSERT_GT(tris.size(), 100u);
+  // Each directed edge must appear exactly once and its reverse exactly once: closed (no
+  // holes), manifold and consistently wound.
+  std::map<std::pair<Key, Key>, int> directed;
+  for (const auto& t : tris) {
+    const Vec3 v[3] = {t.a, t.b, t.c};
+    for (int k = 0; k < 3; ++k) ++directed[{key(v[k]), key(v[(k + 1) % 3])}];
+  }
+  for (const auto& [e, n] : directed) {
+    EXPECT_EQ(n, 1) << "a directed edge is used twice (inconsistent winding)";
+    const auto it = directed.find({e.second, e.first});
+    ASSERT_NE(it, directed.end()) << "an edge without its reverse: the mesh has a hole";
+    EXPECT_EQ(it->second, 1);
+  }
+}
+
+TEST(SubsoilerTool, OutwardFacingVolumeMatchesTheDimensions) {
+  const SubsoilerSpec s;
+  const auto tris = s.triangles();
+  // Closed-form volume: shank profile (straight part + annular sector of the arc) times its
+  // thickness, plus the point's plate. The mesh replaces the arcs by 24 chords each, which
+  // loses (dpsi^2 / 12) of the sector's area per unit: under 0.1 %; tolerance 0.5 %.
+  const double a = s.point_rake_deg * kPi / 180, psi1 = kPi / 2 - a;
+  const double R = s.arc_radius_m, c = s.shank_chord_m;
+  const double straight = s.height_m - (R + s.point_thickness_m) * std::cos(a) - s.point_length_m * std::sin(a);
+  const double shank_area = c * straight + 0.5 * psi1 * ((R + c) * (R + c) - R * R);
+  const double expected = shank_area * s.shank_thickness_m + s.point_length_m * s.point_thickness_m * s.point_width_m;
+  const double v = signed_volume(tris);
+  // An inward-facing solid would give a negative volume (or, for one of the two, the
+  // difference of the two instead of their sum).
+  EXPECT_GT(v, 0);
+  EXPECT_NEAR(v, expected, 0.005 * expected);
+}
+
+TEST(SubsoilerTool, WorkingPointIsTheLowestPointAndHeightIsAsGiven) {
+  SubsoilerSpec s;
+  s.height_m = 0.7;
+  const auto tris = s.triangles();
+  double zmin = 1e9, zmax = -1e9, xmax = -1e9, ymax = -1e9;
+  for (const auto& t : tris)
+    for (const Vec3& v : {t.a, t.b, t.c}) {
+      zmin = std::min(zmin, v.z), zmax = std::max(zmax, v.z);
+      xmax = std::max(xmax, v.x), ymax = std::max(ymax, v.y);
+    }
+  EXPECT_NEAR(zmin, 0, 1e-12);
+  EXPECT_NEAR(zmax, 0.7, 1e-9);
+  EXPECT_NEAR(ymax, 0.5 * s.point_width_m, 1e-12);  // the point is wider than the shank
+  EXPECT_GT(xmax, 0);  // the point's upper front corner is ahead of its lowest corner
+  EXPECT_LT(xmax, 0.02);
+}
+
+TEST(SubsoilerTool, TooShortForItsArcIsAnErrorNamingTheField) {
+  SubsoilerSpec s;
+  s.height_m = 0.2;
+  try {
+    s.triangles();
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("height_m"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(SubsoilerSpec::from_json({{"shank_thickness_m", 0.02}, {"shank_width_m", 0.1}}, "tool.json"), Error);
+}
+
+TEST(SubsoilerTool, StlRoundTripPlacesTheLowestVertexAtTheOrigin) {
+  const auto file = std::filesystem::temp_directory_path() / "furrow_subsoiler_tool.stl";
+  auto tris = SubsoilerSpec{}.triangles();
+  for (auto& t : tris) {  // in millimetres, lifted by 100 mm
+    for (Vec3* v : {&t.a, &t.b, &t.c}) *v = 1000.0 * (*v + Vec3{0, 0, 0.1});
+  }
+  write_stl_binary(file, tris);
+  ToolSpec ts;
+  ts.stl = file;
+  ts.stl_scale = 0.001;
+  const auto placed = ts.placed_triangles();
+  ASSERT_EQ(placed.size(), tris.size());
+  double zmin = 1e9;
+  for (const auto& t : placed) zmin = std::min({zmin, t.a.z, t.b.z, t.c.z});
+  EXPECT_NEAR(zmin, 0, 1e-6);
+  EXPECT_NEAR(signed_volume(placed), signed_volume(SubsoilerSpec{}.triangles()), 1e-6);
+}
+
+TEST(SubsoilerTool, DocumentedToolJsonParses) {
+  const auto j = nlohmann::json::parse(testing::doc_block("docs/subsoiler.md", "tool-example"));
+  const auto t = ToolSpec::from_json(j, "docs/subsoiler.md", ".");
+  EXPECT_FALSE(t.stl.has_value());
+  EXPECT_GT(t.placed_triangles().size(), 100u);
+  const auto svg = tool_svg(t.placed_triangles());
+  EXPECT_NE(svg.find("<path"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- the bed
+
+const Bed& test_bed() {
+  static const Bed bed = build_bed(SimPreset::load("test").bed, cache_dir());
+  return bed;
+}
+
+TEST(SoilBed, PorosityIsWithinOneHundredthOfTheTarget) {
+  const auto spec = SimPreset::load("test").bed;
+  const Bed& b = test_bed();
+  EXPECT_NEAR(b.info.porosity, spec.porosity, 0.01);
+  // An independent measurement: the fraction of 200 000 random points of the interior that
+  // lie in no sphere (standard error sqrt(0.24 / 2e5) = 0.001).
+  const double m = 2 * b.info.radius_max_m;
+  const Vec3 lo{m, m, m}, hi{spec.bin_size_m.x - m, spec.bin_size_m.y - m, b.info.surface_height_m - m};
+  std::mt19937_64 g(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  int empty = 0;
+  const int n = 200000;
+  for (int k = 0; k < n; ++k) {
+    const Vec3 p{lo.x + (hi.x - lo.x) * u(g), lo.y + (hi.y - lo.y) * u(g), lo.z + (hi.z - lo.z) * u(g)};
+    bool in = false;
+    for (std::size_t i = 0; i < b.x.size() && !in; ++i) {
+      const double dx = p.x - b.x[i], dy = p.y - b.y[i], dz = p.z - b.z[i];
+      in = dx * dx + dy * dy + dz * dz < b.radius[i] * b.radius[i];
+    }
+    empty += in ? 0 : 1;
+  }
+  EXPECT_NEAR(double(empty) / n, spec.porosity, 0.01);
+}
+
+TEST(SoilBed, AtRestByTheCriterionBeforeBondingAndLevelled) {
+  const auto spec = SimPreset::load("test").bed;
+  const Bed& b = test_bed();
+  EXPECT_LT(b.info.unbalanced_force_ratio, spec.settle_force_ratio);
+  EXPECT_GT(b.info.settle_steps, 0);
+  for (std::size_t i = 0; i < b.z.size(); ++i) ASSERT_LE(b.z[i], b.info.surface_height_m) << "sphere " << i;
+  // And at rest in fact: put it back in a bin (bonded, as the run does) and let it go for
+  // 2000 steps; no sphere may move more than a tenth of the smallest radius.
+  World w;
+  const int soil = w.add_material({"soil", spec.density_kg_per_m3});
+  const int wall = w.add_material({"wall", 7850});
+  w.set_contact(soil, soil, spec.soil);
+  w.set_contact(soil, wall, spec.wall);
+  w.set_bond_model(soil, soil, spec.bond);
+  add_soil_bin(w, "bin", {0, 0, 0}, spec.bin_size_m, wall, true);
+  for (std::size_t i = 0; i < b.x.size(); ++i) {
+    SphereSpec s;
+    s.position = {b.x[i], b.y[i], b.z[i]};
+    s.radius = b.radius[i];
+    s.material = soil;
+    w.add_sphere(s);
+  }
+  for (std::size_t k = 0; k < b.bond_i.size(); ++k) w.add_bond(b.bond_i[k], b.bond_j[k]);
+  w.set_gravity({0, 0, -9.81});
+  w.set_time_step(0.35 * w.stable_time_step());
+  w.step(2000);
+  double worst = 0;
+  for (std::size_t i = 0; i < b.x.size(); ++i)
+    worst = std::max(worst, norm(w.position(std::int64_t(i)) - Vec3{b.x[i], b.y[i], b.z[i]}));
+  EXPECT_LT(worst, 0.1 * b.info.radius_min_m);
+}
+
+TEST(SoilBed, BondsAreExactlyTheTouchingPairs) {
+  const Bed& b = test_bed();
+  std::set<std::pair<int, int>> touching;
+  for (std::size_t i = 0; i < b.x.size(); ++i)
+    for (std::size_t j = i + 1; j < b.x.size(); ++j) {
+      const double dx = b.x[j] - b.x[i], dy = b.y[j] - b.y[i], dz = b.z[j] - b.z[i];
+      const double rr = b.radius[i] + b.radius[j];
+      if (dx * dx + dy * dy + dz * dz < rr * rr) touching.insert({int(i), int(j)});
+    }
+  ASSERT_GT(touching.size(), b.x.size());  // a settled bed has well over one contact per sphere
+  std::set<std::pair<int, int>> bonded;
+  for (std::size_t k = 0; k < b.bond_i.size(); ++k) bonded.insert({b.bond_i[k], b.bond_j[k]});
+  EXPECT_EQ(bonded.size(), b.bond_i.size()) << "a pair bonded twice";
+  EXPECT_EQ(bonded, touching);
+  EXPECT_EQ(b.info.bonds, touching.size());
+}
+
+TEST(SoilBed, SecondBuildIsACacheHitWithTheSameSpheres) {
+  const auto spec = SimPreset::load("test").bed;
+  const Bed& first = test_bed();
+  const Bed again = build_bed(spec, cache_dir());
+  EXPECT_TRUE(again.info.from_cache);
+  EXPECT_EQ(again.x, first.x);
+  EXPECT_EQ(again.radius, first.radius);
+  EXPECT_EQ(again.bond_i, first.bond_i);
+  // Anything that builds the bed changes the hash.
+  auto other = spec;
+  other.seed += 1;
+  EXPECT_NE(other.hash(), spec.hash());
+  other = spec;
+  other.bond.normal_strength_pa *= 2;
+  EXPECT_NE(other.hash(), spec.hash());
+}
+
+TEST(SoilBed, BadSpecNamesTheField) {
+  auto j = SimPreset::load("test").bed.to_json();
+  j["porosity"] = 0.9;
+  try {
+    BedSpec::from_json(j, "preset.json: bed");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("porosity"), std::string::npos) << e.what();
+  }
+  j = SimPreset::load("test").bed.to_json();
+  j["radius_max_m"] = 0.02;
+  EXPECT_THROW(BedSpec::from_json(j, "preset.json: bed"), Error);
+}
+
+// ---------------------------------------------------------------- the pass
+
+struct Pass {
+  SimSummary summary;
+  DraftCurve curve;
+};
+
+const Pass& test_pass(double depth_mm) {
+  static std::map<double, Pass> done;
+  auto it = done.find(depth_mm);
+  if (it != done.end()) return it->second;
+  SimRequest rq;
+  rq.depth_mm = depth_mm;
+  rq.speed_mps = 1.0;
+  rq.preset = SimPreset::load("test");
+  rq.bed_cache_dir = cache_dir();
+  rq.out = std::filesystem::temp_directory_path() /
+           ("furrow_subsoiler_" + std::to_string(int(depth_mm)) + "_" + std::to_string(::getpid()) + ".h5");
+  Pass p;
+  p.summary = run_subsoiler(rq);
+  p.curve = read_draft_curve(rq.out);
+  std::filesystem::remove(rq.out);
+  return done.emplace(depth_mm, std::move(p)).first->second;
+}
+
+TEST(SubsoilerPass, DraftRisesFromZeroAndHasASteadyPart) {
+  const Pass& p = test_pass(220);
+  const auto& c = p.curve;
+  ASSERT_GE(c.time_s.size(), 250u);
+  // Recorded at 1 kHz.
+  EXPECT_NEAR(c.time_s[1] - c.time_s[0], 1e-3, 1e-4);
+  // The point starts 20 mm outside the bin: no force until it gets there.
+  EXPECT_EQ(c.draft_n[0], 0.0);
+  EXPECT_LT(std::abs(c.draft_n[10]), 0.02 * p.summary.steady_mean_n);
+  // Steady part: starts after the rise, holds at least a third of the pass, mean positive.
+  EXPECT_GT(p.summary.steady_start_s, 0.02);
+  EXPECT_LT(p.summary.steady_start_s, 0.67 * p.summary.duration_s);
+  EXPECT_GT(p.summary.steady_mean_n, 0);
+  // The first 5 % of the curve is well below the steady mean (it rises), and the steady part's
+  // mean matches the curve's values after its start.
+  double early = 0;
+  const std::size_t n5 = c.draft_n.size() / 20;
+  for (std::size_t i = 0; i < n5; ++i) early += c.draft_n[i];
+  EXPECT_LT(early / double(n5), 0.25 * p.summary.steady_mean_n);
+  double sum = 0;
+  std::size_t cnt = 0;
+  for (std::size_t i = 0; i < c.time_s.size(); ++i)
+    if (c.time_s[i] >= p.summary.steady_start_s) sum += c.draft_n[i], ++cnt;
+  EXPECT_NEAR(sum / double(cnt), p.summary.steady_mean_n, 1e-6 * std::abs(p.summary.steady_mean_n));
+  EXPECT_NEAR(c.steady_mean_n, p.summary.steady_mean_n, 1e-9);
+  // The tool moved at the speed set-point.
+  EXPECT_NEAR(c.tool_x_m.back() - c.tool_x_m.front(), 1.0 * c.time_s.back(), 1e-9);
+}
+
+TEST(SubsoilerPass, DeeperIsMoreDraft) {
+  const double d180 = test_pass(180).summary.steady_mean_n;
+  const double d220 = test_pass(220).summary.steady_mean_n;
+  const double d260 = test_pass(260).summary.steady_mean_n;
+  EXPECT_LT(d180, d220);
+  EXPECT_LT(d220, d260);
+}
+
+TEST(SubsoilerPass, ResumedFromACheckpointGivesTheSameCurve) {
+  const Pass& straight = test_pass(180);
+  const auto dir = std::filesystem::temp_directory_path() / ("furrow_resume_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  SimRequest rq;
+  rq.depth_mm = 180;
+  rq.preset = SimPreset::load("test");
+  rq.bed_cache_dir = cache_dir();
+  rq.out = dir / "r.h5";
+  rq.checkpoint = dir / "r.ckpt.h5";
+  rq.checkpoint_every_s = 0;  // every record
+  struct Stop {};
+  rq.progress = [](double f, const std::string& stage) {
+    if (stage == "checkpoint" && f > 0.6) throw Stop{};  // as if the worker died here
+  };
+  EXPECT_THROW(run_subsoiler(rq), Stop);
+  ASSERT_TRUE(std::filesystem::exists(rq.checkpoint));
+  EXPECT_FALSE(std::filesystem::exists(rq.out));
+  rq.progress = {};
+  rq.resume_from = rq.checkpoint;
+  const auto s = run_subsoiler(rq);
+  EXPECT_TRUE(s.resumed);
+  const auto c = read_draft_curve(rq.out);
+  ASSERT_EQ(c.draft_n.size(), straight.curve.draft_n.size());
+  for (std::size_t i = 0; i < c.draft_n.size(); ++i) ASSERT_EQ(c.draft_n[i], straight.curve.draft_n[i]) << "sample " << i;
+  EXPECT_EQ(s.steady_mean_n, straight.summary.steady_mean_n);
+  EXPECT_FALSE(std::filesystem::exists(rq.checkpoint)) << "a finished run leaves no checkpoint behind";
+  // A checkpoint of another simulation is refused, naming the file.
+  rq.resume_from.clear();
+  rq.progress = [](double f, const std::string& stage) {
+    if (stage == "checkpoint" && f > 0.4) throw Stop{};
+  };
+  EXPECT_THROW(run_subsoiler(rq), Stop);
+  rq.progress = {};
+  rq.resume_from = rq.checkpoint;
+  rq.depth_mm = 220;
+  try {
+    run_subsoiler(rq);
+    FAIL() << "resumed another simulation's checkpoint";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("r.ckpt.h5"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SubsoilerPreset, BundledPresetsLoadAndUnknownKeysAreNamed) {
+  for (const char* name : {"paper", "quick", "test"}) {
+    const auto p = SimPreset::load(name);
+    EXPECT_EQ(p.name, name);
+    EXPECT_NEAR(p.bed.soil.friction, 0.93, 1e-12);  // Table 1 in every preset
+    EXPECT_NEAR(p.bed.bond.normal_strength_pa, 1e6, 1e-6);
+  }
+  EXPECT_EQ(SimPreset::load("paper").bed.count, 47832);
+  auto j = SimPreset::load("test").to_json();
+  j["travel_mm"] = 300;
+  try {
+    SimPreset::from_json(j, "my-preset.json", ".");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("travel_mm"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("my-preset.json"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(SimPreset::load("no-such-preset"), Error);
+}
+
+}  // namespace
+}  // namespace furrow::simlink
