@@ -10,7 +10,8 @@ JOBS="${JOBS:-$(nproc)}"
 step() { printf '\n==== %s\n' "$*"; }
 
 step "setup"
-bash scripts/setup.sh
+# The browser group: chromium for the web report's headless browser test.
+bash scripts/setup.sh browser
 
 step "release build"
 cmake --preset release >/dev/null

@@ -209,6 +209,16 @@ nlohmann::json study_summary(store::RunStore& st, const AsabeParams& asabe) {
   return {{"asabe_d497", asabe.to_json()}, {"depths", depths}};
 }
 
+namespace {
+// RFC 4180: a field holding a comma, quote or line break is quoted, its quotes doubled.
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string o = "\"";
+  for (char c : v) o += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return o + "\"";
+}
+}  // namespace
+
 std::string summary_csv(const nlohmann::json& summary) {
   std::string o =
       "depth_mm,speed_mps,field_runs,field_mean_n,field_stddev_n,field_min_n,field_max_n,field_peak_to_peak_n,"
@@ -225,7 +235,7 @@ std::string summary_csv(const nlohmann::json& summary) {
       o += num(f.is_null() ? null : f[k], 1) + ",";
     o += (s.is_null() ? "" : std::to_string(s["job_id"].get<std::int64_t>())) + ",";
     o += (s.is_null() ? "" : s["state"].get<std::string>()) + ",";
-    o += (s.is_null() ? "" : s["preset"].get<std::string>()) + ",";  // names are [a-z0-9_-] or paths without commas
+    o += (s.is_null() ? "" : csv_field(s["preset"].get<std::string>())) + ",";
     o += num(s.is_null() ? null : s["mean_draft_n"], 1) + "," + num(s.is_null() ? null : s["peak_to_peak_n"], 1) + ",";
     o += num(e["relative_error_pct"], 2) + ",";
     o += num(a["draft_n"], 1) + "," + num(a["low_n"], 1) + "," + num(a["high_n"], 1) + "\n";
@@ -446,7 +456,7 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
     if (c.t.empty()) continue;
     c.mean = *r.summary.mean_draft_n;
     c.entry = entry_time(c.t, c.y, c.mean);
-    c.scale = axis == XAxis::distance ? r.info.speed_setpoint_mps : 1.0;
+    c.scale = axis == XAxis::distance && r.info.speed_setpoint_mps > 0 ? r.info.speed_setpoint_mps : 1.0;
     c.win_start = *r.summary.steady_start_s;
     c.win_end = r.summary.steady_end_s.value_or(c.t.back());
     c.win_samples = count_in(c.t, c.win_start, c.win_end);
@@ -464,7 +474,7 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
     c.y = res.draft_n;
     c.mean = res.steady_mean_n;
     c.entry = entry_time(c.t, c.y, c.mean);
-    c.scale = axis == XAxis::distance ? res.speed_mps : 1.0;
+    c.scale = axis == XAxis::distance && res.speed_mps > 0 ? res.speed_mps : 1.0;
     c.win_start = res.steady_start_s;
     c.win_end = c.t.back();
     c.win_samples = count_in(c.t, c.win_start, c.win_end);
