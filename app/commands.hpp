@@ -17,4 +17,6 @@ void register_jobs(CLI::App& app);
 void register_report(CLI::App& app);  // the HTML report (cmd_report.cpp)
 void register_worker(CLI::App& app);  // runs queued simulation jobs (cmd_worker.cpp)
 void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
+void register_sim(CLI::App& app);   // the subsoiler simulation (cmd_sim.cpp)
+void register_tool(CLI::App& app);  // tool export (cmd_sim.cpp)
 }  // namespace furrow::app

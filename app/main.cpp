@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   furrow::app::register_report(app);
   furrow::app::register_worker(app);
   furrow::app::register_dem(app);
+  furrow::app::register_sim(app);
+  furrow::app::register_tool(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
