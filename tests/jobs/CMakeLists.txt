@@ -2,3 +2,19 @@ add_executable(furrow_jobs_tests test_job_queue.cpp test_worker.cpp)
 target_include_directories(furrow_jobs_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(furrow_jobs_tests PRIVATE furrow_jobs GTest::gtest_main Threads::Threads)
 gtest_discover_tests(furrow_jobs_tests PROPERTIES LABELS unit)
+
+# The job runner's mapping of a job to a simulation request (no simulation is run).
+add_executable(furrow_sim_runner_tests test_sim_runner.cpp ${PROJECT_SOURCE_DIR}/app/sim_runner.cpp)
+target_include_directories(furrow_sim_runner_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/app)
+target_link_libraries(furrow_sim_runner_tests PRIVATE furrow_jobs furrow_simlink GTest::gtest_main)
+gtest_discover_tests(furrow_sim_runner_tests PROPERTIES LABELS unit)
+
+# The worker with the real binary and the real DEM (test preset). Beds are cached in
+# $FURROW_BED_CACHE, else in the build tree, so the bed is settled once.
+add_executable(furrow_worker_integration_tests test_worker_integration.cpp)
+target_include_directories(furrow_worker_integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(furrow_worker_integration_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
+target_link_libraries(furrow_worker_integration_tests PRIVATE furrow_web furrow_jobs furrow_store GTest::gtest_main)
+add_dependencies(furrow_worker_integration_tests furrow)
+gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integration TIMEOUT 900)
