@@ -19,4 +19,5 @@ void register_worker(CLI::App& app);  // runs queued simulation jobs (cmd_worker
 void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
 void register_sim(CLI::App& app);   // the subsoiler simulation (cmd_sim.cpp)
 void register_tool(CLI::App& app);  // tool export (cmd_sim.cpp)
+void register_sim_plot(CLI::App& app);  // draft curves as SVG (cmd_sim_plot.cpp)
 }  // namespace furrow::app

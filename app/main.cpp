@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   furrow::app::register_dem(app);
   furrow::app::register_sim(app);
   furrow::app::register_tool(app);
+  furrow::app::register_sim_plot(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,4 +1,5 @@
 #include "furrow/simlink/run.hpp"
+#include "snapshots.hpp"
 
 #include <omp.h>
 
@@ -164,6 +165,22 @@ void write_csv(const std::filesystem::path& dir, const World& w, const RecordSpe
   }
 }
 
+void write_checkpoint_file(const std::filesystem::path& file, const World& w, const std::string& scene_name) {
+  // Write to a temporary name and rename, so a crash never leaves a half checkpoint.
+  const auto tmp = std::filesystem::path(file.string() + ".tmp");
+  {
+    h5::File f(tmp, h5::File::Mode::create_truncate);
+    const auto g = f.root().create_group("checkpoint");
+    g.set_attr("scene", scene_name);
+    w.save_checkpoint(g);
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) throw Error(file.string() + ": cannot write the checkpoint: " + ec.message());
+}
+
+}  // namespace
+
 void write_snapshot(const h5::Group& snaps, std::size_t index, const World& w) {
   char name[32];
   std::snprintf(name, sizeof name, "%06zu", index);
@@ -210,21 +227,6 @@ void write_xdmf(const std::filesystem::path& xdmf, const std::string& h5name, co
   f << "  </Grid>\n </Domain>\n</Xdmf>\n";
 }
 
-void write_checkpoint_file(const std::filesystem::path& file, const World& w, const std::string& scene_name) {
-  // Write to a temporary name and rename, so a crash never leaves a half checkpoint.
-  const auto tmp = std::filesystem::path(file.string() + ".tmp");
-  {
-    h5::File f(tmp, h5::File::Mode::create_truncate);
-    const auto g = f.root().create_group("checkpoint");
-    g.set_attr("scene", scene_name);
-    w.save_checkpoint(g);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) throw Error(file.string() + ": cannot write the checkpoint: " + ec.message());
-}
-
-}  // namespace
 
 RunSummary run_scene(Scene& sc, const RunOptions& opt) {
   World& w = sc.world;

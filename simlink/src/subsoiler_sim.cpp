@@ -15,6 +15,7 @@
 #include "furrow/simlink/subsoiler.hpp"
 #include "furrow/simlink/world.hpp"
 #include "furrow/store/h5.hpp"
+#include "snapshots.hpp"
 
 #ifndef FURROW_PRESET_DIR
 #define FURROW_PRESET_DIR "simlink/presets"
@@ -266,12 +267,34 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   std::optional<ProgressBar> bar;
   if (rq.progress_bar) bar.emplace("sim " + std::to_string(int(rq.depth_mm)) + " mm", double(pw.steps));
   if (!resumed) record(pw, s);
+  // Snapshots (optional) go to OUT.snapshots.h5 with OUT.xdmf for ParaView; a resumed run
+  // starts a new series from where it resumes.
+  std::optional<h5::File> snap_file;
+  std::optional<h5::Group> snaps;
+  std::vector<double> snap_times;
+  const std::int64_t snap_every =
+      rq.preset.snapshot_interval_s > 0 ? std::max<std::int64_t>(1, std::llround(rq.preset.snapshot_interval_s / pw.dt)) : 0;
+  std::int64_t next_snap = snap_every > 0 ? (pw.world.steps_done() / snap_every + 1) * snap_every : 0;
+  auto snap_path = rq.out;
+  snap_path.replace_extension(".snapshots.h5");
+  if (snap_every > 0) {
+    if (rq.out.has_parent_path()) std::filesystem::create_directories(rq.out.parent_path());
+    snap_file.emplace(snap_path, h5::File::Mode::create_truncate);
+    snaps.emplace(snap_file->root().create_group("snapshots"));
+    write_snapshot(*snaps, 0, pw.world);
+    snap_times.push_back(pw.world.time());
+  }
   auto last_report = std::chrono::steady_clock::now(), last_ckpt = last_report;
   const std::int64_t chunk = pw.record_every;
   while (pw.world.steps_done() < pw.steps) {
     const std::int64_t n = std::min(chunk, pw.steps - pw.world.steps_done());
     pw.world.step(n);
     record(pw, s);
+    if (snap_every > 0 && pw.world.steps_done() >= next_snap) {
+      write_snapshot(*snaps, snap_times.size(), pw.world);
+      snap_times.push_back(pw.world.time());
+      next_snap = (pw.world.steps_done() / snap_every + 1) * snap_every;
+    }
     const auto now = std::chrono::steady_clock::now();
     if (now - last_report > std::chrono::milliseconds(250) || pw.world.steps_done() == pw.steps) {
       last_report = now;
@@ -286,6 +309,13 @@ SimSummary run_subsoiler(const SimRequest& rq) {
     }
   }
   if (bar) bar->finish();
+  if (snap_every > 0) {
+    snaps.reset();
+    snap_file.reset();
+    auto xdmf = rq.out;
+    xdmf.replace_extension(".xdmf");
+    write_xdmf(xdmf, snap_path.filename().string(), snap_times, pw.world.num_particles());
+  }
 
   SimSummary out;
   out.depth_mm = rq.depth_mm;

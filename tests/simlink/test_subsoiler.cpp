@@ -349,6 +349,28 @@ TEST(SubsoilerPass, ResumedFromACheckpointGivesTheSameCurve) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(SubsoilerPass, SnapshotsComeWithAnXdmfIndex) {
+  const auto dir = std::filesystem::temp_directory_path() / ("furrow_snap_" + std::to_string(::getpid()));
+  SimRequest rq;
+  rq.depth_mm = 180;
+  rq.preset = SimPreset::load("test");
+  rq.preset.travel_m = 0.05;  // 50 ms of travel, a snapshot every 10 ms
+  rq.preset.snapshot_interval_s = 0.01;
+  rq.bed_cache_dir = cache_dir();
+  rq.out = dir / "s.h5";
+  run_subsoiler(rq);
+  std::ifstream x(dir / "s.xdmf");
+  ASSERT_TRUE(x) << "no XDMF next to the result";
+  const std::string xdmf((std::istreambuf_iterator<char>(x)), std::istreambuf_iterator<char>());
+  std::size_t grids = 0;
+  for (auto p = xdmf.find("<Time Value"); p != std::string::npos; p = xdmf.find("<Time Value", p + 1)) ++grids;
+  EXPECT_GE(grids, 5u);  // t = 0, 10, 20, 30, 40 ms, and 50 ms unless rounding of the step count ends the run just short
+  EXPECT_LE(grids, 6u);
+  EXPECT_NE(xdmf.find("s.snapshots.h5:/snapshots/000004/position"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "s.snapshots.h5"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(SubsoilerPreset, BundledPresetsLoadAndUnknownKeysAreNamed) {
   for (const char* name : {"paper", "quick", "test"}) {
     const auto p = SimPreset::load(name);
