@@ -7,16 +7,22 @@
 #include <cstdio>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include "furrow/common/error.hpp"
 
 namespace furrow::jobs {
 
+std::string JobContext::take_checkpoint() {
+  std::lock_guard lk(checkpoint_m_);
+  return std::exchange(checkpoint_, std::string());
+}
+
 void JobContext::report(double fraction, const std::string& checkpoint_path) {
   progress_ = std::min(1.0, std::max(0.0, fraction));
   if (!checkpoint_path.empty()) {
+    std::lock_guard lk(checkpoint_m_);
     checkpoint_ = checkpoint_path;
-    checkpoint_new_ = true;
   }
   if (stop_ || shutting_down()) throw JobStopped();
 }
@@ -55,13 +61,15 @@ bool Worker::run_one(const std::atomic<bool>* shutdown) {
       JobQueue hq(hdb, opts_.stale_after);
       std::unique_lock lk(m);
       while (!cv.wait_for(lk, opts_.heartbeat_interval, [&] { return finished; })) {
-        std::string cp;
-        if (ctx.checkpoint_new_.exchange(false)) cp = ctx.checkpoint_;
+        const std::string cp = ctx.take_checkpoint();
         try {
           if (!hq.heartbeat(job->id, name_, ctx.progress_.load(), cp)) ctx.stop_ = true;
         } catch (const Error&) {
           // A busy database is not a lost job; the next beat tries again.
-          if (!cp.empty()) ctx.checkpoint_new_ = true;
+          if (!cp.empty()) {
+            std::lock_guard cl(ctx.checkpoint_m_);
+            if (ctx.checkpoint_.empty()) ctx.checkpoint_ = cp;  // unless a newer one came meanwhile
+          }
         }
       }
     } catch (const std::exception& e) {

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <mutex>
 #include <string>
 
 #include "furrow/jobs/job_queue.hpp"
@@ -36,8 +37,10 @@ class JobContext {
   bool shutting_down() const { return shutdown_ != nullptr && shutdown_->load(); }
   std::atomic<double> progress_{0};
   std::atomic<bool> stop_{false};
-  std::string checkpoint_;
-  std::atomic<bool> checkpoint_new_{false};
+  // The runner writes the latest checkpoint path, the heartbeat thread takes it.
+  std::string take_checkpoint();
+  std::mutex checkpoint_m_;
+  std::string checkpoint_;  // guarded by checkpoint_m_; empty once taken
   std::filesystem::path result_dir_;
   std::string resume_from_;
   const std::atomic<bool>* shutdown_ = nullptr;  // the worker's stop flag, if it has one
