@@ -130,6 +130,13 @@ TEST(Browser, DepthReportAndLivePageInHeadlessChromium) {
   EXPECT_EQ(b.eval("document.body.innerHTML.includes('set by hand')"), true);
   b.screenshot(artifacts() / "depth-220-window-moved.png");
 
+  // ---- the study summary
+  b.navigate(d.url() + "/report/summary?texture=medium");
+  EXPECT_EQ(b.eval("document.querySelectorAll('#summary-chart circle.point').length"), 3);
+  EXPECT_EQ(b.eval("document.querySelectorAll('#summary-chart path.area').length"), 1);
+  EXPECT_EQ(b.eval("document.querySelectorAll('table.summary tr').length"), 4);
+  b.screenshot(artifacts() / "summary.png");
+
   // ---- the live page
   b.navigate(d.url() + "/report/live");
   const auto events = wait_for(b, "+document.getElementById('events').textContent", [](const json& v) { return v.get<int>() >= 20; }, 20s);

@@ -138,6 +138,7 @@ TEST(ReportHttp, SummaryJsonIsTheStudyTable) {
   EXPECT_NEAR(other["depths"][2]["asabe_d497"]["draft_n"].get<double>(), want, 1e-6);
   EXPECT_NEAR(other["depths"][2]["asabe_d497"]["high_n"].get<double>(), 1.25 * want, 1e-6);
   EXPECT_NEAR(s.api("/api/summary?f_i=0.5", 200)["asabe_d497"]["f_i"].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(s.api("/api/summary?texture=fine&f_i=", 200)["asabe_d497"]["f_i"].get<double>(), 1.0, 1e-12);
 }
 
 TEST(ReportHttp, SummaryCsvByQueryOrAcceptHeader) {

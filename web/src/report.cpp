@@ -58,7 +58,8 @@ AsabeParams AsabeParams::from_query(const std::map<std::string, std::string>& q)
   p.a = query_number(q, "a", p.a, -1e6, 1e6);
   p.b = query_number(q, "b", p.b, -1e6, 1e6);
   p.c = query_number(q, "c", p.c, -1e6, 1e6);
-  if (q.count("f_i")) p.f_i = query_number(q, "f_i", 1.0, 0.01, 10);
+  // An empty f_i (the summary page's form left blank) means the texture's factor.
+  if (auto it = q.find("f_i"); it != q.end() && !it->second.empty()) p.f_i = query_number(q, "f_i", 1.0, 0.01, 10);
   p.range_pct = query_number(q, "range_pct", p.range_pct, 0, 100);
   const double w = query_number(q, "tools", p.tools, 1, 100);
   if (w != std::floor(w)) throw HttpError(400, "query parameter 'tools': '" + q.at("tools") + "' is not a whole number");
@@ -705,7 +706,8 @@ std::string asabe_form(const AsabeParams& a, const PageOptions& o) {
     s += std::string("<option") + (a.texture == t ? " selected" : "") + ">" + t + "</option>";
   s += "</select> A <input name=\"a\" size=\"5\" value=\"" + fmt(a.a, 3) + "\"> B <input name=\"b\" size=\"5\" value=\"" +
        fmt(a.b, 3) + "\"> C <input name=\"c\" size=\"5\" value=\"" + fmt(a.c, 3) + "\"> range &plusmn;<input name=\"range_pct\" "
-       "size=\"3\" value=\"" + fmt(a.range_pct, 0) + "\"> % tools <input name=\"tools\" size=\"2\" value=\"" +
+       "size=\"3\" value=\"" + fmt(a.range_pct, 0) + "\"> % F<sub>i</sub> <input name=\"f_i\" size=\"4\" placeholder=\"texture\" value=\"" +
+       (a.f_i ? fmt(*a.f_i, 3) : std::string()) + "\"> tools <input name=\"tools\" size=\"2\" value=\"" +
        std::to_string(a.tools) + "\">";
   if (!o.token.empty()) s += "<input type=\"hidden\" name=\"token\" value=\"" + html_escape(o.token) + "\">";
   s += " <button type=\"submit\">draw</button></form>\n";
