@@ -276,7 +276,7 @@ TEST(WorkerIntegration, CancelStopsARunningJobWithinSecondsTheWorkerGoesOnAndSig
 TEST(WorkerIntegration, KillNineMidJobThenANewWorkerTakesItBackFromItsCheckpointAndFinishesItOnce) {
   furrow::testing::TempDir dir;
   const std::string db = dir.file("q.db"), results = dir.file("results");
-  const auto id = enqueue(dir, db, 220, 0.25);
+  const auto id = enqueue(dir, db, 220, 0.5);
   furrow::jobs::Job at_kill;
   {
     ChildProcess a(F, worker_args(db, results, {"--threads", "2", "--name", "A", "--checkpoint-every-s", "1"}),
@@ -310,7 +310,7 @@ TEST(WorkerIntegration, KillNineMidJobThenANewWorkerTakesItBackFromItsCheckpoint
   EXPECT_EQ(done.summary["resumed"], true) << "B went on from A's checkpoint";
   EXPECT_TRUE(std::filesystem::is_regular_file(done.result_path));
   const std::string blog = slurp(dir.file("b.log"));
-  EXPECT_NE(blog.find("job " + std::to_string(id) + " started: 220 mm, 0.25 m/s, preset test (attempt 2), checkpoint "),
+  EXPECT_NE(blog.find("job " + std::to_string(id) + " started: 220 mm, 0.50 m/s, preset test (attempt 2), checkpoint "),
             std::string::npos) << blog;
   EXPECT_EQ(started_in(slurp(dir.file("a.log"))), std::set<std::int64_t>{id});
 }
