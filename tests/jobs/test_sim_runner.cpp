@@ -2,6 +2,8 @@
 // every key must be a setting of the preset), result and checkpoint files. Nothing is run.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "furrow/common/error.hpp"
 #include "sim_runner.hpp"
 #include "support/temp_dir.hpp"
@@ -80,4 +82,28 @@ TEST(SimRunner, AnOverrideThatIsNotASettingIsAnErrorNamingIt) {
 TEST(SimRunner, AToolThatIsNotThereIsAnError) {
   furrow::testing::TempDir dir;
   EXPECT_NE(error_of(job(3, json::object(), dir.file("nope.stl"))).find("no such file"), std::string::npos);
+}
+
+TEST(SimRunner, AnStlToolReplacesThePresetsAndItsSettingsCanBeOverridden) {
+  furrow::testing::TempDir dir;
+  const std::string stl = dir.file("shank.stl");
+  std::ofstream(stl) << "solid t\n"
+                        "facet normal 0 0 -1\nouter loop\nvertex 0 0 0\nvertex 0 10 0\nvertex 10 0 0\nendloop\nendfacet\n"
+                        "facet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 10 0 0\nvertex 0 0 10\nendloop\nendfacet\n"
+                        "facet normal -1 0 0\nouter loop\nvertex 0 0 0\nvertex 0 0 10\nvertex 0 10 0\nendloop\nendfacet\n"
+                        "facet normal 1 1 1\nouter loop\nvertex 10 0 0\nvertex 0 10 0\nvertex 0 0 10\nendloop\nendfacet\n"
+                        "endsolid t\n";
+  const auto p = app::job_preset(job(8, {{"tool", {{"stl_scale", 0.001}, {"stl_yaw_deg", 90}}}}, stl));
+  ASSERT_TRUE(p.tool.stl);
+  EXPECT_EQ(*p.tool.stl, std::filesystem::path(stl));
+  EXPECT_DOUBLE_EQ(p.tool.stl_scale, 0.001);
+  EXPECT_DOUBLE_EQ(p.tool.stl_yaw_deg, 90);
+  EXPECT_EQ(p.tool.placed_triangles().size(), 4u);
+  // The parametric shank's settings are not settings of an STL tool.
+  EXPECT_NE(error_of(job(8, {{"tool", {{"subsoiler", {{"arc_radius_m", 0.3}}}}}}, stl)).find("overrides.tool.subsoiler"),
+            std::string::npos);
+  // A tool JSON is read as the tool.
+  const std::string spec = dir.file("tool.json");
+  std::ofstream(spec) << json{{"subsoiler", {{"arc_radius_m", 0.31}}}}.dump();
+  EXPECT_DOUBLE_EQ(app::job_preset(job(9, json::object(), spec)).tool.subsoiler.arc_radius_m, 0.31);
 }
