@@ -73,7 +73,8 @@ class Chromium {
       const std::string profile = "--user-data-dir=" + profile_dir;
       std::vector<const char*> argv = {exe.c_str(), "--headless=new", "--no-sandbox", "--disable-gpu",
                                        "--remote-debugging-pipe", "--no-first-run", "--no-default-browser-check",
-                                       "--disable-extensions", "--disable-background-networking", "--disable-sync",
+                                       "--disable-extensions", "--disable-background-networking", "--disable-sync", "--disable-crash-reporter",
+                                       "--disable-breakpad",
                                        "--enable-logging=stderr", "--v=0", "--hide-scrollbars",
                                        profile.c_str(), size.c_str(), "about:blank", nullptr};
       execv(exe.c_str(), const_cast<char* const*>(argv.data()));
