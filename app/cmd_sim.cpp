@@ -67,8 +67,15 @@ void register_sim(CLI::App& app) {
       jobs::SimParams p;
       p.depth_setpoint_mm = a->depth_mm;
       p.speed_setpoint_mps = a->speed_mps;
-      p.preset = a->preset;
-      p.tool = a->tool;
+      // Paths are stored absolute: the worker runs elsewhere.
+      const bool preset_is_file = a->preset.find('/') != std::string::npos ||
+                                  std::filesystem::path(a->preset).extension() == ".json";
+      p.preset = preset_is_file ? std::filesystem::absolute(a->preset).string() : a->preset;
+      if (!a->tool.empty()) {
+        p.tool = std::filesystem::absolute(a->tool).string();
+        if (std::filesystem::path(a->tool).extension() != ".json" && (a->tool_scale != 1.0 || a->tool_yaw != 0))
+          p.overrides = {{"tool", {{"stl_scale", a->tool_scale}, {"stl_yaw_deg", a->tool_yaw}}}};
+      }
       const auto [id, fresh] = q.enqueue(p);
       if (a->json)
         std::printf("%s\n", nlohmann::json{{"job", id}, {"new", fresh}}.dump().c_str());

@@ -1,33 +1,78 @@
 #!/usr/bin/env bash
-# The main job (README): installs what is missing, builds, simulates the study's field runs
-# (180, 220 and 260 mm, two repeats each, with radio faults), replays them into a fresh
-# database and prints the runs.
+# The main job (README): installs what is missing, builds, starts the furrow daemon on a fresh
+# database, logs the study's six field runs through it (180, 220 and 260 mm, two repeats each,
+# streamed by the collector simulator over TCP with radio faults), lets the daemon's worker
+# simulate the three depths with the `quick` preset (progress shown), and ends with the
+# report's address. The daemon keeps serving; the script says how to stop it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS="${JOBS:-$(nproc)}"
+PORT="${PORT:-8080}"          # the report
+SRC_PORT="${SRC_PORT:-47001}" # where the daemon listens for the collector link
+RUN_S="${RUN_S:-16}"          # seconds per field run (streamed in real time)
 bash scripts/setup.sh
 cmake --preset release >/dev/null
 cmake --build --preset release -j "$JOBS" --target furrow
-F=build/release/app/furrow
+F="$PWD/build/release/app/furrow"
+URL="http://127.0.0.1:$PORT"
 out=demo
+if [ -f "$out/serve.pid" ] && kill -0 "$(cat "$out/serve.pid")" 2>/dev/null; then
+  echo "stopping the previous demo daemon (pid $(cat "$out/serve.pid"))"
+  kill "$(cat "$out/serve.pid")" && sleep 1
+fi
 rm -rf "$out" && mkdir -p "$out"
 db="$out/furrow.db"
+
+"$F" serve --db "$db" --journal-dir "$out/journal" --port "$PORT" \
+  --source "tcp-listen://127.0.0.1:$SRC_PORT" > "$out/serve.log" 2>&1 &
+echo $! > "$out/serve.pid"
+for _ in $(seq 100); do
+  grep -q "listening on" "$out/serve.log" 2>/dev/null && break
+  kill -0 "$(cat "$out/serve.pid")" 2>/dev/null || { cat "$out/serve.log"; echo "demo: the daemon did not start" >&2; exit 1; }
+  sleep 0.1
+done
+grep -q "listening on" "$out/serve.log" || { cat "$out/serve.log"; echo "demo: the daemon did not start" >&2; exit 1; }
+echo "daemon up at $URL (pid $(cat "$out/serve.pid"), log $out/serve.log); live view: $URL/live"
+
 seed=1
 for depth in 180 220 260; do
   for repeat in 1 2; do
-    rec="$out/run-${depth}mm-r${repeat}.bin"
-    "$F" collector-sim --depth-mm "$depth" --duration-s 28 --seed "$seed" \
-      --noise-bursts 20 --crc-errors 8 --drop 5 --duplicate 3 --out "$rec"
-    id=$("$F" replay "$rec" --db "$db" --depth-mm "$depth" --speed-mps 1 --repeat "$repeat" \
+    id=$("$F" run --url "$URL" start --depth-mm "$depth" --speed-mps 1 --repeat "$repeat" --tare-s 2 \
       --moisture-pct 19 --porosity 0.40 --texture "wheat stubble")
-    echo "stored run $id from $rec"
+    echo "run $id: ${depth} mm, repeat $repeat: streaming ${RUN_S} s from the collector simulator..."
+    "$F" collector-sim --depth-mm "$depth" --duration-s "$RUN_S" --seed "$seed" --realtime \
+      --noise-bursts 10 --crc-errors 4 --drop 3 --duplicate 2 | socat -u - "TCP:127.0.0.1:$SRC_PORT"
+    sleep 0.7  # the last samples reach the store (commit interval 500 ms)
+    "$F" run --url "$URL" stop > "$out/run-$id.json"
     seed=$((seed + 1))
   done
 done
 echo
 "$F" runs --db "$db"
 echo
-echo "simulations queued by the runs (one per depth; the worker that runs them is the next issue):"
+echo "the daemon's worker now simulates each depth with the quick preset (the first builds the soil bed):"
+while :; do
+  line=$("$F" jobs --db "$db" --json | python3 -c '
+import json, sys
+jobs = json.load(sys.stdin)
+left = [j for j in jobs if j["state"] in ("queued", "running")]
+print(len(left), " ".join("%s:%.0fmm:%s:%.0f%%" % (j["id"], j["params"]["depth_setpoint_mm"], j["state"], 100 * j["progress"]) for j in jobs))')
+  echo "  $(date +%H:%M:%S) ${line#* }"
+  [ "${line%% *}" = 0 ] && break
+  kill -0 "$(cat "$out/serve.pid")" 2>/dev/null || { tail "$out/serve.log"; echo "demo: the daemon stopped" >&2; exit 1; }
+  sleep 10
+done
+echo
 "$F" jobs --db "$db"
 echo
-echo "database: $db   (furrow runs --db $db --json | furrow export ID --db $db --format h5 --out run.h5)"
+python3 - "$URL/api/summary?format=csv" <<'PY' || true
+import csv, io, sys, urllib.request
+rows = list(csv.reader(io.StringIO(urllib.request.urlopen(sys.argv[1], timeout=10).read().decode())))
+w = [max(len(r[i]) for r in rows if i < len(r)) for i in range(len(rows[0]))]
+for r in rows:
+    print("  ".join(c.ljust(w[i]) for i, c in enumerate(r)))
+PY
+"$F" report --db "$db" --out "$out/report.html" >/dev/null && echo "self-contained report: $out/report.html"
+echo
+echo "report: $URL/"
+echo "(the daemon keeps serving; stop it with: kill $(cat "$out/serve.pid"))"

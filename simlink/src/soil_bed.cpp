@@ -21,7 +21,7 @@ namespace furrow::simlink {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kBedFormat = 1;
+constexpr int kBedFormat = 2;  // bumped whenever the builder changes, so old cached beds are not reused
 
 nlohmann::json contact_json(const LinearContact& c) {
   return {{"normal_stiffness_n_per_m", c.contact_normal_stiffness_n_per_m},
@@ -471,7 +471,18 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     steps += std::int64_t(fall_s / dt);
     report(0.2, "deposit");
     st.world.set_local_damping(0.7);  // quasi-static settling (PFC's local damping), off in the run
-    steps += settle(st.world, spec, 5 * spec.settle_force_ratio, budget, ratio, [&](double f) { report(0.2 + 0.2 * f, "deposit"); });
+    // The frictionless pour only has to be dense, not at rest (it is re-settled with friction
+    // next): stop at a loose criterion or after as many steps again as the fall took.
+    const std::int64_t cap = std::max<std::int64_t>(20000, std::int64_t(fall_s / dt));
+    for (std::int64_t done = 0; done < cap; done += 500) {
+      st.world.step(500);
+      steps += 500;
+      ratio = force_ratio(st.world);
+      report(0.2 + 0.2 * double(done) / double(cap), "deposit");
+      if (ratio < 5 * spec.settle_force_ratio) break;
+    }
+    (void)budget;
+    if (std::getenv("FURROW_BED_VERBOSE")) std::fprintf(stderr, "bed: poured, force ratio %.4f after %lld steps\n", ratio, (long long)steps);
     sp = take(st.world);
   }
   // Porosity: measure in the interior, scale the radii, re-settle with the real friction.
