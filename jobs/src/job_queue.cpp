@@ -1,4 +1,5 @@
 #include "furrow/jobs/job_queue.hpp"
+#include "furrow/common/hash.hpp"
 
 #include <cstdio>
 
@@ -59,15 +60,7 @@ SimParams SimParams::from_json(const nlohmann::json& j) {
 std::string SimParams::hash() const {
   // FNV-1a over the canonical dump (nlohmann sorts object keys), so equal parameters hash
   // alike whatever order they were written in.
-  const std::string s = to_json().dump();
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return fnv1a_hex(to_json().dump());
 }
 
 nlohmann::json Job::to_json() const {

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/hash.hpp"
 #include "furrow/common/json_file.hpp"
 #include "furrow/simlink/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
@@ -22,6 +23,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kBedFormat = 2;  // bumped whenever the builder changes, so old cached beds are not reused
+
+}  // namespace
 
 nlohmann::json contact_json(const LinearContact& c) {
   return {{"normal_stiffness_n_per_m", c.contact_normal_stiffness_n_per_m},
@@ -48,6 +51,8 @@ LinearContact contact_from(const JsonObject& o) {
   return c;
 }
 
+namespace {
+
 nlohmann::json bond_json(const ParallelBondModel& b) {
   return {{"radius_multiplier", b.radius_multiplier},
           {"normal_stiffness_pa_per_m", b.normal_stiffness_pa_per_m},
@@ -69,17 +74,6 @@ ParallelBondModel bond_from(const JsonObject& o) {
                  "shear_strength_pa"})
     if (!(o.number(k) > 0)) o.fail(k, "must be > 0");
   return b;
-}
-
-std::string fnv1a_hex(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
 }
 
 double unit(std::mt19937_64& g) { return double(g() >> 11) * (1.0 / 9007199254740992.0); }

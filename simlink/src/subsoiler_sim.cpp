@@ -27,22 +27,6 @@ namespace {
 
 constexpr int kResultFormat = 1;
 
-LinearContact tool_contact_from(const JsonObject& o) {
-  o.only({"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction", "damping_ratio_normal",
-          "damping_ratio_shear"});
-  LinearContact c;
-  c.contact_normal_stiffness_n_per_m = o.number("normal_stiffness_n_per_m");
-  c.contact_shear_stiffness_n_per_m = o.number("shear_stiffness_n_per_m");
-  c.friction = o.number("friction");
-  c.damping_ratio_normal = o.number("damping_ratio_normal");
-  c.damping_ratio_shear = o.number("damping_ratio_shear");
-  if (!(c.contact_normal_stiffness_n_per_m > 0)) o.fail("normal_stiffness_n_per_m", "must be > 0");
-  if (c.friction < 0) o.fail("friction", "must be >= 0");
-  if (c.damping_ratio_normal < 0 || c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be in [0, 1)");
-  if (c.damping_ratio_shear < 0 || c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be in [0, 1)");
-  return c;
-}
-
 struct Series {
   std::vector<double> t, x, draft, vert, lat;
   std::vector<std::int64_t> broken;
@@ -162,12 +146,7 @@ nlohmann::json SimPreset::to_json() const {
           {"description", description},
           {"bed", bed.to_json()},
           {"tool", tool.to_json()},
-          {"tool_contact",
-           {{"normal_stiffness_n_per_m", tool_contact.contact_normal_stiffness_n_per_m},
-            {"shear_stiffness_n_per_m", tool_contact.contact_shear_stiffness_n_per_m},
-            {"friction", tool_contact.friction},
-            {"damping_ratio_normal", tool_contact.damping_ratio_normal},
-            {"damping_ratio_shear", tool_contact.damping_ratio_shear}}},
+          {"tool_contact", contact_json(tool_contact)},
           {"time_step_s", time_step_s},
           {"record_interval_s", record_interval_s},
           {"start_clearance_m", start_clearance_m},
@@ -184,7 +163,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.description = o.string_or("description", "");
   p.bed = BedSpec::from_json(o.raw().at("bed"), where + ": bed");
   p.tool = o.has("tool") ? ToolSpec::from_json(o.raw().at("tool"), where + ": tool", base) : ToolSpec{};
-  p.tool_contact = tool_contact_from(o.object("tool_contact"));
+  p.tool_contact = contact_from(o.object("tool_contact"));
   p.time_step_s = o.number_or("time_step_s", 0);
   if (p.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = the bed's)");
   p.record_interval_s = o.number_or("record_interval_s", 1e-3);

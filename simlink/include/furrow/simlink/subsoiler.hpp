@@ -18,7 +18,16 @@
 #include "furrow/simlink/geometry.hpp"
 #include "furrow/simlink/vec3.hpp"
 
+namespace furrow {
+class JsonObject;  // furrow/common/json_file.hpp
+}
+
 namespace furrow::simlink {
+
+// A linear contact as JSON (normal_stiffness_n_per_m, shear_stiffness_n_per_m, friction,
+// damping_ratio_normal, damping_ratio_shear), both ways; reading checks every key and range.
+nlohmann::json contact_json(const LinearContact& c);
+LinearContact contact_from(const furrow::JsonObject& o);
 
 // ---- soil beds -------------------------------------------------------------------------------
 
