@@ -22,7 +22,7 @@ namespace furrow::simlink {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kBedFormat = 2;  // bumped whenever the builder changes, so old cached beds are not reused
+constexpr int kBedFormat = 3;  // bumped whenever the builder changes, so old cached beds are not reused
 
 }  // namespace
 
@@ -458,6 +458,9 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
   {
     Stage st = make_world(spec, sp, 0.0, wall_h, 1e-6);
     pick_dt(st.world);
+    // Falling spheres cross the default skin (0.2 r_min) every few steps; a skin of r_min
+    // rebuilds the neighbour lists five times less often while the lattice is loose.
+    st.world.set_skin(r_spec_min * scale);
     // Free fall to the floor takes sqrt(2h/g); budget the steps from that.
     const double fall_s = std::sqrt(2 * lattice_top / 9.81);
     const auto budget = std::max<std::int64_t>(spec.settle_max_steps, std::int64_t(3 * fall_s / dt));
