@@ -17,4 +17,4 @@ target_compile_definitions(furrow_worker_integration_tests PRIVATE FURROW_SOURCE
   FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
 target_link_libraries(furrow_worker_integration_tests PRIVATE furrow_web furrow_jobs furrow_store GTest::gtest_main)
 add_dependencies(furrow_worker_integration_tests furrow)
-gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integration TIMEOUT 900)
+gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed)

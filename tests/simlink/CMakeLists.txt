@@ -14,8 +14,15 @@ gtest_discover_tests(furrow_simlink_tests PROPERTIES LABELS unit DISCOVERY_TIMEO
 add_executable(furrow_subsoiler_tests test_subsoiler.cpp)
 target_link_libraries(furrow_subsoiler_tests PRIVATE furrow_simlink furrow_h5 GTest::gtest_main furrow_warnings)
 target_compile_definitions(furrow_subsoiler_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# One test builds the bed first (a ctest fixture, so that parallel tests do not all settle it at
+# once); the worker integration tests (tests/jobs) use the same cache.
+set(FURROW_TEST_BED_CACHE "${CMAKE_BINARY_DIR}/test-bed-cache")
+add_test(NAME SoilBed.BuildTheTestPresetBed
+  COMMAND furrow_subsoiler_tests --gtest_filter=SoilBed.SecondBuildIsACacheHitWithTheSameSpheres)
+set_tests_properties(SoilBed.BuildTheTestPresetBed PROPERTIES LABELS integration FIXTURES_SETUP test_bed
+  ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900)
 gtest_discover_tests(furrow_subsoiler_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
-  ENVIRONMENT "FURROW_BED_CACHE=${CMAKE_BINARY_DIR}/bed-cache")
+  FIXTURES_REQUIRED test_bed ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900)
 
 # End-to-end tests of `furrow dem run` (need the furrow binary).
 if(TARGET furrow)
