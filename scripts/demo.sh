@@ -32,7 +32,7 @@ for _ in $(seq 100); do
   sleep 0.1
 done
 grep -q "listening on" "$out/serve.log" || { cat "$out/serve.log"; echo "demo: the daemon did not start" >&2; exit 1; }
-echo "daemon up at $URL (pid $(cat "$out/serve.pid"), log $out/serve.log); live view: $URL/live"
+echo "daemon up at $URL (pid $(cat "$out/serve.pid"), log $out/serve.log); live view: $URL/report/live"
 
 seed=1
 for depth in 180 220 260; do
