@@ -464,8 +464,13 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     // Free fall to the floor takes sqrt(2h/g); budget the steps from that.
     const double fall_s = std::sqrt(2 * lattice_top / 9.81);
     const auto budget = std::max<std::int64_t>(spec.settle_max_steps, std::int64_t(3 * fall_s / dt));
-    st.world.step(std::int64_t(fall_s / dt));  // no criterion while the lattice is falling
-    steps += std::int64_t(fall_s / dt);
+    // No criterion while the lattice is falling; progress (and so a cancel) every 500 steps.
+    const std::int64_t fall_steps = std::int64_t(fall_s / dt);
+    for (std::int64_t done = 0; done < fall_steps; done += 500) {
+      st.world.step(std::min<std::int64_t>(500, fall_steps - done));
+      report(0.2 * double(done) / double(fall_steps), "deposit");
+    }
+    steps += fall_steps;
     report(0.2, "deposit");
     st.world.set_local_damping(0.7);  // quasi-static settling (PFC's local damping), off in the run
     // The frictionless pour only has to be dense, not at rest (it is re-settled with friction
