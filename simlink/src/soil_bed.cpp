@@ -461,9 +461,8 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     // Falling spheres cross the default skin (0.2 r_min) every few steps; a skin of r_min
     // rebuilds the neighbour lists five times less often while the lattice is loose.
     st.world.set_skin(r_spec_min * scale);
-    // Free fall to the floor takes sqrt(2h/g); budget the steps from that.
+    // Free fall to the floor takes sqrt(2h/g).
     const double fall_s = std::sqrt(2 * lattice_top / 9.81);
-    const auto budget = std::max<std::int64_t>(spec.settle_max_steps, std::int64_t(3 * fall_s / dt));
     // No criterion while the lattice is falling; progress (and so a cancel) every 500 steps.
     const std::int64_t fall_steps = std::int64_t(fall_s / dt);
     for (std::int64_t done = 0; done < fall_steps; done += 500) {
@@ -483,7 +482,6 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
       report(0.2 + 0.2 * double(done) / double(cap), "deposit");
       if (ratio < 5 * spec.settle_force_ratio) break;
     }
-    (void)budget;
     if (std::getenv("FURROW_BED_VERBOSE")) std::fprintf(stderr, "bed: poured, force ratio %.4f after %lld steps\n", ratio, (long long)steps);
     sp = take(st.world);
   }
