@@ -17,12 +17,13 @@ void register_sim_plot(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim-plot", "Draw simulated draft curves (result files) as one SVG chart");
   struct Args {
     std::vector<std::string> files;
-    std::string out, title;
+    std::string out, title, csv;
     bool no_study = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("RESULT", a->files, "result HDF5 files of furrow sim")->required();
   cmd->add_option("--out", a->out, "SVG file")->required();
+  cmd->add_option("--csv", a->csv, "also write the curves as CSV (file, t_s, tool_x_m, draft_n, vertical_n, lateral_n, bonds_broken, far_wall_n, bin_drag_n)");
   cmd->add_option("--title", a->title, "caption");
   cmd->add_flag("--no-study", a->no_study, "leave out the study's simulated values");
   cmd->callback([a] {
@@ -35,8 +36,20 @@ void register_sim_plot(CLI::App& app) {
     chart.y_from_zero(true);
     if (!a->title.empty()) chart.caption(a->title);
     int k = 0;
+    std::ofstream csv;
+    if (!a->csv.empty()) {
+      csv.open(a->csv);
+      if (!csv) throw Error(a->csv + ": cannot write");
+      csv << "file,t_s,tool_x_m,draft_n,vertical_n,lateral_n,bonds_broken,far_wall_n,bin_drag_n\n";
+    }
     for (const auto& f : a->files) {
       const auto c = simlink::read_draft_curve(f);
+      if (csv.is_open())
+        for (std::size_t i = 0; i < c.time_s.size(); ++i)
+          csv << f << ',' << c.time_s[i] << ',' << c.tool_x_m[i] << ',' << c.draft_n[i] << ',' << c.vertical_n[i] << ','
+              << c.lateral_n[i] << ',' << c.bonds_broken[i] << ','
+              << (i < c.far_wall_n.size() ? c.far_wall_n[i] : 0.0) << ',' << (i < c.bin_drag_n.size() ? c.bin_drag_n[i] : 0.0)
+              << '\n';
       const std::string col = colours[k++ % 6];
       const int d = int(std::lround(c.depth_mm));
       chart.line(std::to_string(d) + " mm (" + c.preset + "), steady mean " + web::fmt(c.steady_mean_n, 0) + " N", col,

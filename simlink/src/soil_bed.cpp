@@ -349,9 +349,13 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
 }
 
 std::string BedSpec::hash() const {
-  // The canonical dump (sorted keys, shortest round-trip numbers) of everything that builds the
-  // bed, plus the builder's format version.
-  return fnv1a_hex("bed-v" + std::to_string(kBedFormat) + ":" + to_json().dump());
+  // The canonical dump (sorted keys, shortest round-trip numbers) of everything that places the
+  // spheres, plus the builder's format version.
+  // The bond model is left out: bonds are installed after the last settle (between the touching
+  // pairs, whatever their model), so beds that differ only in it are the same spheres and pairs.
+  auto j = to_json();
+  j.erase("bond");
+  return fnv1a_hex("bed-v" + std::to_string(kBedFormat) + ":" + j.dump());
 }
 
 nlohmann::json BedInfo::to_json() const {

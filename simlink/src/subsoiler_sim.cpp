@@ -30,6 +30,9 @@ constexpr int kResultFormat = 1;
 struct Series {
   std::vector<double> t, x, draft, vert, lat;
   std::vector<std::int64_t> broken;
+  // What the bin's walls take along the travel: the far wall's push, and the drag (friction)
+  // on the floor and the two side walls. They say how much of the draft the bin itself holds.
+  std::vector<double> far_wall, bin_drag;
 };
 
 // Everything the pass needs, built the same way for a fresh start and for a resume (a
@@ -37,6 +40,7 @@ struct Series {
 struct PassWorld {
   World world;
   int tool = -1;
+  std::vector<int> bin;  // floor, x_min, x_max, y_min, y_max
   Vec3 tool_start;  // working point at t = 0
   std::int64_t steps = 0, record_every = 1;
   double dt = 0;
@@ -53,7 +57,7 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   w.set_contact(soil, steel, p.tool_contact);
   w.set_bond_model(soil, soil, p.bed.bond);
   const Vec3 bin = p.bed.bin_size_m;
-  add_soil_bin(w, "bin", {0, 0, 0}, {bin.x, bin.y, std::max(bin.z, bed.info.surface_height_m + 0.01)}, wall, true);
+  pw.bin = add_soil_bin(w, "bin", {0, 0, 0}, {bin.x, bin.y, std::max(bin.z, bed.info.surface_height_m + 0.01)}, wall, true);
   for (std::size_t i = 0; i < bed.x.size(); ++i) {
     SphereSpec s;
     s.position = {bed.x[i], bed.y[i], bed.z[i]};
@@ -101,6 +105,8 @@ void record(const PassWorld& pw, Series& s) {
   s.lat.push_back(load.force.y);
   const auto bc = w.bond_counts();
   s.broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear));
+  s.far_wall.push_back(w.wall_load(pw.bin[2]).force.x);
+  s.bin_drag.push_back(w.wall_load(pw.bin[0]).force.x + w.wall_load(pw.bin[3]).force.x + w.wall_load(pw.bin[4]).force.x);
 }
 
 void write_series(const h5::Group& g, const Series& s) {
@@ -110,6 +116,8 @@ void write_series(const h5::Group& g, const Series& s) {
   g.write("vertical_n", s.vert);
   g.write("lateral_n", s.lat);
   g.write("bonds_broken", s.broken);
+  g.write("far_wall_n", s.far_wall);
+  g.write("bin_drag_n", s.bin_drag);
 }
 
 Series read_series(const h5::Group& g) {
@@ -120,6 +128,9 @@ Series read_series(const h5::Group& g) {
   s.vert = g.read_doubles("vertical_n");
   s.lat = g.read_doubles("lateral_n");
   s.broken = g.read_int64("bonds_broken");
+  // Results written before the bin's loads were recorded have none.
+  if (g.exists("far_wall_n")) s.far_wall = g.read_doubles("far_wall_n");
+  if (g.exists("bin_drag_n")) s.bin_drag = g.read_doubles("bin_drag_n");
   return s;
 }
 
@@ -361,6 +372,8 @@ DraftCurve read_draft_curve(const std::filesystem::path& result_h5) {
   c.vertical_n = s.vert;
   c.lateral_n = s.lat;
   c.bonds_broken = s.broken;
+  c.far_wall_n = s.far_wall;
+  c.bin_drag_n = s.bin_drag;
   c.depth_mm = root.attr_double("depth_mm");
   c.speed_mps = root.attr_double("speed_mps");
   c.steady_start_s = root.attr_double("steady_start_s");

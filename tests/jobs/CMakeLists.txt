@@ -17,4 +17,15 @@ target_compile_definitions(furrow_worker_integration_tests PRIVATE FURROW_SOURCE
   FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
 target_link_libraries(furrow_worker_integration_tests PRIVATE furrow_web furrow_jobs furrow_store GTest::gtest_main)
 add_dependencies(furrow_worker_integration_tests furrow)
-gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed)
+# These tests check the queue's plumbing, not the physics: they run the `test` preset's bed (the
+# fixture's cache, same hash) with a 0.15 m pass instead of 0.5 m, from a preset directory made
+# here, so each job takes seconds.
+file(READ "${PROJECT_SOURCE_DIR}/simlink/presets/test.json" furrow_test_preset)
+string(JSON furrow_test_preset SET "${furrow_test_preset}" travel_m 0.15)
+string(JSON furrow_test_preset SET "${furrow_test_preset}" description
+  "\"The test preset with a 0.15 m pass, for the worker integration tests (made by tests/jobs/CMakeLists.txt)\"")
+file(WRITE "${CMAKE_BINARY_DIR}/test-presets/test.json" "${furrow_test_preset}")
+# RESOURCE_LOCK dem: two DEM runs on two cores at once make each OpenMP team wait on the other's
+# threads at every step, which costs far more than running them one after the other.
+gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
+  RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")

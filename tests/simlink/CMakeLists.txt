@@ -19,10 +19,12 @@ target_compile_definitions(furrow_subsoiler_tests PRIVATE FURROW_SOURCE_DIR="${P
 set(FURROW_TEST_BED_CACHE "${CMAKE_BINARY_DIR}/test-bed-cache")
 add_test(NAME SoilBed.BuildTheTestPresetBed
   COMMAND furrow_subsoiler_tests --gtest_filter=SoilBed.SecondBuildIsACacheHitWithTheSameSpheres)
+# RESOURCE_LOCK dem: DEM runs go one at a time (two OpenMP teams on two cores slow each other
+# down far more than queueing them does); light tests still run beside them.
 set_tests_properties(SoilBed.BuildTheTestPresetBed PROPERTIES LABELS integration FIXTURES_SETUP test_bed
-  ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900)
+  ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900 RESOURCE_LOCK dem)
 gtest_discover_tests(furrow_subsoiler_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
-  FIXTURES_REQUIRED test_bed ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900)
+  FIXTURES_REQUIRED test_bed ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900 RESOURCE_LOCK dem)
 
 # End-to-end tests of `furrow dem run` (need the furrow binary).
 if(TARGET furrow)

@@ -226,13 +226,18 @@ TEST(SoilBed, SecondBuildIsACacheHitWithTheSameSpheres) {
   EXPECT_EQ(again.x, first.x);
   EXPECT_EQ(again.radius, first.radius);
   EXPECT_EQ(again.bond_i, first.bond_i);
-  // Anything that builds the bed changes the hash.
+  // Anything that places the spheres changes the hash.
   auto other = spec;
   other.seed += 1;
   EXPECT_NE(other.hash(), spec.hash());
   other = spec;
-  other.bond.normal_strength_pa *= 2;
+  other.soil.friction *= 0.5;
   EXPECT_NE(other.hash(), spec.hash());
+  // The bond model does not: bonds go in after the last settle, between the same touching pairs.
+  other = spec;
+  other.bond.normal_strength_pa *= 2;
+  other.bond.normal_stiffness_pa_per_m = 1e-6;
+  EXPECT_EQ(other.hash(), spec.hash());
 }
 
 TEST(SoilBed, BadSpecNamesTheField) {
@@ -305,11 +310,13 @@ TEST(SubsoilerPass, DraftRisesFromZero) {
   EXPECT_NEAR(c.tool_x_m.back() - c.tool_x_m.front(), 1.0 * c.time_s.back(), 1e-9);
 }
 
-// Disabled because it fails today, and the closing note of the subsoiler issue says so: in the
-// `test` preset's short, narrow bin (0.7 x 0.24 m, every wall rigid with the soil's friction
-// 0.93) the draft keeps rising until the end of the pass, as the soil ahead of the tool is
-// pushed against the far wall, so MSER-5 finds no warm-up to cut (steady start 0). Run it with
-// --gtest_also_run_disabled_tests.
+// Disabled because it fails today, and the closing note of the subsoiler issue says so: with the
+// study's Table 1 the parallel bonds cannot break (strength / stiffness = 1e6 Pa / 1e6 Pa/m: a
+// bond breaks only once stretched by 1 m), so the bed is an elastic net the tool cannot cut; it
+// gathers the net ahead of it and the draft keeps rising to the end of the pass (MSER-5 finds no
+// warm-up to cut, steady start 0). The same bed with the bonds' stiffness set to nothing holds a
+// level draft of a few hundred newtons until the far wall comes near (docs/subsoiler.md,
+// "Why the draft keeps rising"). Run it with --gtest_also_run_disabled_tests.
 TEST(SubsoilerPass, DISABLED_DraftHasASteadyPart) {
   const Pass& p = test_pass(220);
   EXPECT_GT(p.summary.steady_start_s, 0.02);

@@ -177,6 +177,7 @@ SimSummary run_subsoiler(const SimRequest& request);
 struct DraftCurve {
   std::vector<double> time_s, tool_x_m, draft_n, vertical_n, lateral_n;
   std::vector<std::int64_t> bonds_broken;
+  std::vector<double> far_wall_n, bin_drag_n;  // the bin's share (empty in older results)
   double depth_mm = 0, speed_mps = 0, steady_start_s = 0, steady_mean_n = 0;
   std::string preset;
 };
