@@ -30,8 +30,9 @@ constexpr int kResultFormat = 1;
 struct Series {
   std::vector<double> t, x, draft, vert, lat;
   std::vector<std::int64_t> broken;
-  // What the bin's walls take along the travel: the far wall's push, and the drag (friction)
-  // on the floor and the two side walls. They say how much of the draft the bin itself holds.
+  // What the bin's walls take along the travel: the far wall's push, and the rest (the friction
+  // on the floor and the two side walls, and the entry wall). The tool can only push the soil
+  // against the bin, so over a pass their sum balances the draft (less the soil's momentum).
   std::vector<double> far_wall, bin_drag;
 };
 
@@ -106,7 +107,8 @@ void record(const PassWorld& pw, Series& s) {
   const auto bc = w.bond_counts();
   s.broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear));
   s.far_wall.push_back(w.wall_load(pw.bin[2]).force.x);
-  s.bin_drag.push_back(w.wall_load(pw.bin[0]).force.x + w.wall_load(pw.bin[3]).force.x + w.wall_load(pw.bin[4]).force.x);
+  s.bin_drag.push_back(w.wall_load(pw.bin[0]).force.x + w.wall_load(pw.bin[1]).force.x + w.wall_load(pw.bin[3]).force.x +
+                       w.wall_load(pw.bin[4]).force.x);
 }
 
 void write_series(const h5::Group& g, const Series& s) {

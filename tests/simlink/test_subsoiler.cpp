@@ -324,6 +324,23 @@ TEST(SubsoilerPass, DISABLED_DraftHasASteadyPart) {
   EXPECT_LT(p.summary.steady_std_n, 0.5 * p.summary.steady_mean_n);
 }
 
+TEST(SubsoilerPass, TheBinTakesTheToolsForce) {
+  // Momentum along x: the tool pushes the soil, the soil pushes the bin's walls, so the mean
+  // draft over the pass equals the mean x-force on the walls plus the soil's final momentum
+  // over the pass time. That momentum is a few kg of soil at under 1 m/s over 0.5 s, a few
+  // newtons against a mean draft of thousands; 2 % leaves room for sampling the two sides at
+  // the same 1 ms instants only.
+  const auto& c = test_pass(220).curve;
+  ASSERT_EQ(c.far_wall_n.size(), c.draft_n.size());
+  ASSERT_EQ(c.bin_drag_n.size(), c.draft_n.size());
+  double walls = 0;
+  for (std::size_t i = 0; i < c.draft_n.size(); ++i) walls += c.far_wall_n[i] + c.bin_drag_n[i];
+  walls /= double(c.draft_n.size());
+  const double draft = pass_mean(c);
+  EXPECT_GT(draft, 100.0);
+  EXPECT_NEAR(walls, draft, 0.02 * draft);
+}
+
 TEST(SubsoilerPass, DeeperIsMoreDraft) {
   // Compared on the mean draft over the whole pass (the work per metre of travel), which is
   // what the depth changes most robustly while the test bed's curve has no steady part (see
