@@ -74,5 +74,7 @@ for r in rows:
 PY
 "$F" report --db "$db" --out "$out/report.html" >/dev/null && echo "self-contained report: $out/report.html"
 echo
+echo "note: with the study's Table 1 as printed the simulated draft rises through the whole pass (its bonds"
+echo "cannot break), so the simulated column is the mean of a rising curve: docs/subsoiler.md says why."
 echo "report: $URL/"
 echo "(the daemon keeps serving; stop it with: kill $(cat "$out/serve.pid"))"
