@@ -298,7 +298,7 @@ void write_bed(const std::filesystem::path& file, const Bed& b, const BedSpec& s
 }  // namespace
 
 nlohmann::json BedSpec::to_json() const {
-  return {{"bin_size_m", {bin_size_m.x, bin_size_m.y, bin_size_m.z}},
+  nlohmann::json j = {{"bin_size_m", {bin_size_m.x, bin_size_m.y, bin_size_m.z}},
           {"radius_min_m", radius_min_m},
           {"radius_ratio", radius_ratio},
           {"count", count},
@@ -312,12 +312,16 @@ nlohmann::json BedSpec::to_json() const {
           {"time_step_s", time_step_s},
           {"settle_force_ratio", settle_force_ratio},
           {"settle_max_steps", settle_max_steps}};
+  // The default is left out, so beds built before the key existed keep their hash.
+  if (deposit != "lattice") j["deposit"] = deposit;
+  return j;
 }
 
 BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   const JsonObject o(j, where);
   o.only({"bin_size_m", "radius_min_m", "radius_ratio", "count", "porosity", "density_kg_per_m3", "soil_contact",
-          "wall_contact", "bond", "level_height_m", "seed", "time_step_s", "settle_force_ratio", "settle_max_steps"});
+          "wall_contact", "bond", "level_height_m", "seed", "time_step_s", "settle_force_ratio", "settle_max_steps",
+          "deposit"});
   BedSpec s;
   const auto& b = o.raw().at("bin_size_m");
   if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
@@ -345,6 +349,8 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   if (!(s.settle_force_ratio > 0 && s.settle_force_ratio < 1)) o.fail("settle_force_ratio", "must be in (0, 1)");
   s.settle_max_steps = o.integer_or("settle_max_steps", 400000);
   if (s.settle_max_steps < 1000) o.fail("settle_max_steps", "must be >= 1000");
+  s.deposit = o.string_or("deposit", "lattice");
+  if (s.deposit != "lattice" && s.deposit != "random") o.fail("deposit", "must be \"lattice\" or \"random\"");
   return s;
 }
 
@@ -435,7 +441,7 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
   // distribution's shape.
   double scale = std::cbrt((1 - 0.36) / (1 - spec.porosity));  // a frictionless pour is about 0.36
   Spheres sp;
-  {
+  if (spec.deposit == "lattice") {
     std::mt19937_64 gen(spec.seed);
     const double rmax = r_spec_max * scale, pitch = 2.02 * rmax;
     const int nx = std::max(1, int(spec.bin_size_m.x / pitch)), ny = std::max(1, int(spec.bin_size_m.y / pitch));
@@ -448,8 +454,56 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
       sp.z.push_back((double(layer) + 0.5) * pitch);
       sp.r.push_back(r);
     }
+  } else {
+    // Random sequential placement, largest first (the small ones then fill the gaps), in a
+    // column of the bin's footprint at solid fraction 0.27 (below where random placement jams,
+    // about 0.38, less for the layer a sphere's radius keeps off each wall), checked on a hash
+    // grid of pitch 2 r_max.
+    std::mt19937_64 gen(spec.seed);
+    std::vector<double> radii;
+    double vol = 0;
+    for (std::int64_t k = 0; k < spec.count; ++k) {
+      radii.push_back(scale * (r_spec_min + (r_spec_max - r_spec_min) * unit(gen)));
+      vol += 4.0 / 3.0 * kPi * radii.back() * radii.back() * radii.back();
+    }
+    const double rmax = r_spec_max * scale, lx = spec.bin_size_m.x, ly = spec.bin_size_m.y;
+    std::sort(radii.begin(), radii.end(), std::greater<>());
+    const double lz = std::max(4 * rmax, vol / (0.27 * lx * ly));
+    const double h = 2 * rmax;
+    const int gx = std::max(1, int(lx / h)), gy = std::max(1, int(ly / h)), gz = std::max(1, int(lz / h));
+    std::vector<std::vector<std::int32_t>> cell(std::size_t(gx) * gy * gz);
+    auto at = [](double v, double len, int n) { return std::clamp(int(v / len * n), 0, n - 1); };
+    for (std::size_t k = 0; k < radii.size(); ++k) {
+      const double r = radii[k];
+      bool placed = false;
+      for (int attempt = 0; attempt < 1000000 && !placed; ++attempt) {
+        const double x = r + (lx - 2 * r) * unit(gen), y = r + (ly - 2 * r) * unit(gen), z = r + (lz - 2 * r) * unit(gen);
+        const int cx = at(x, lx, gx), cy = at(y, ly, gy), cz = at(z, lz, gz);
+        bool free = true;
+        for (int dz = -1; dz <= 1 && free; ++dz)
+          for (int dy = -1; dy <= 1 && free; ++dy)
+            for (int dx = -1; dx <= 1 && free; ++dx) {
+              const int ax = cx + dx, ay = cy + dy, az = cz + dz;
+              if (ax < 0 || ay < 0 || az < 0 || ax >= gx || ay >= gy || az >= gz) continue;
+              for (const std::int32_t j : cell[(std::size_t(az) * gy + ay) * gx + ax]) {
+                const double ddx = sp.x[j] - x, ddy = sp.y[j] - y, ddz = sp.z[j] - z, rr = sp.r[j] + r;
+                if (ddx * ddx + ddy * ddy + ddz * ddz < rr * rr) {
+                  free = false;
+                  break;
+                }
+              }
+            }
+        if (!free) continue;
+        cell[(std::size_t(cz) * gy + cy) * gx + cx].push_back(std::int32_t(sp.x.size()));
+        sp.x.push_back(x), sp.y.push_back(y), sp.z.push_back(z), sp.r.push_back(r);
+        placed = true;
+      }
+      if (!placed)
+        throw Error("soil bed: no room to place sphere " + std::to_string(k) + " of " + std::to_string(spec.count) +
+                    " at random (deposit \"random\"); use deposit \"lattice\"");
+    }
   }
-  const double lattice_top = sp.z.back() + 2 * r_spec_max * scale;
+  const double lattice_top = *std::max_element(sp.z.begin(), sp.z.end()) + 2 * r_spec_max * scale;
   const double wall_h = std::max(spec.bin_size_m.z, lattice_top);
   double dt = spec.time_step_s;
   auto pick_dt = [&](World& w) {
@@ -466,7 +520,15 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     // rebuilds the neighbour lists five times less often while the lattice is loose.
     st.world.set_skin(r_spec_min * scale);
     // Free fall to the floor takes sqrt(2h/g).
-    const double fall_s = std::sqrt(2 * lattice_top / 9.81);
+    // (From a random column the highest sphere falls only to the packed bed's top, about
+    // 0.27 / 0.64 of the column.)
+    double fall_h = lattice_top;
+    if (spec.deposit == "random") {
+      double v = 0;
+      for (double r : sp.r) v += 4.0 / 3.0 * kPi * r * r * r;
+      fall_h = std::max(0.1 * lattice_top, lattice_top - v / (0.64 * spec.bin_size_m.x * spec.bin_size_m.y));
+    }
+    const double fall_s = std::sqrt(2 * fall_h / 9.81);
     // No criterion while the lattice is falling; progress (and so a cancel) every 500 steps.
     const std::int64_t fall_steps = std::int64_t(fall_s / dt);
     for (std::int64_t done = 0; done < fall_steps; done += 500) {

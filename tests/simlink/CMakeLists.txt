@@ -7,7 +7,7 @@ add_executable(furrow_simlink_tests
 target_link_libraries(furrow_simlink_tests PRIVATE furrow_simlink furrow_h5 GTest::gtest_main furrow_warnings)
 target_compile_definitions(furrow_simlink_tests PRIVATE
   FURROW_SIMLINK_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/../../simlink/scenes")
-gtest_discover_tests(furrow_simlink_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(furrow_simlink_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # The study's simulation with the `test` preset: every test of one run shares one bed cache, so
 # the bed is built once (about 20 s) and each pass takes seconds.
@@ -23,7 +23,9 @@ add_test(NAME SoilBed.BuildTheTestPresetBed
 # down far more than queueing them does); light tests still run beside them.
 set_tests_properties(SoilBed.BuildTheTestPresetBed PROPERTIES LABELS integration FIXTURES_SETUP test_bed
   ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900 RESOURCE_LOCK dem)
-gtest_discover_tests(furrow_subsoiler_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
+# (DISCOVERY_TIMEOUT is gtest_discover_tests' own keyword: it goes before PROPERTIES, or it
+# ends the property list and drops what follows.)
+gtest_discover_tests(furrow_subsoiler_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
   FIXTURES_REQUIRED test_bed ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900 RESOURCE_LOCK dem)
 
 # End-to-end tests of `furrow dem run` (need the furrow binary).
@@ -34,5 +36,5 @@ if(TARGET furrow)
     FURROW_EXE="$<TARGET_FILE:furrow>"
     FURROW_SIMLINK_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/../../simlink/scenes")
   add_dependencies(furrow_simlink_cli_tests furrow)
-  gtest_discover_tests(furrow_simlink_cli_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(furrow_simlink_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration)
 endif()

@@ -162,6 +162,32 @@ TEST(SoilBed, PorosityIsWithinOneHundredthOfTheTarget) {
   EXPECT_NEAR(double(empty) / n, spec.porosity, 0.01);
 }
 
+TEST(SoilBed, RandomDepositReachesThePorosityAtRestToo) {
+  // The `paper` preset starts its pour from spheres placed at random in a column (a shorter
+  // fall than the lattice's); the same criteria hold for it on the test bed.
+  auto spec = SimPreset::load("test").bed;
+  spec.deposit = "random";
+  EXPECT_NE(spec.hash(), SimPreset::load("test").bed.hash());
+  const Bed b = build_bed(spec, cache_dir());
+  EXPECT_NEAR(b.info.porosity, spec.porosity, 0.01);
+  EXPECT_LT(b.info.unbalanced_force_ratio, spec.settle_force_ratio);
+  EXPECT_GT(b.info.spheres, std::size_t(0.8 * double(spec.count)));
+  EXPECT_EQ(b.bond_i.size(), b.info.contacts);
+  for (std::size_t i = 0; i < b.x.size(); ++i) {
+    ASSERT_GE(b.x[i], b.radius[i] * 0.9) << i;
+    ASSERT_LE(b.x[i], spec.bin_size_m.x - b.radius[i] * 0.9) << i;
+    ASSERT_LE(b.z[i], b.info.surface_height_m + 1e-12) << i;
+  }
+  auto bad = SimPreset::load("test").to_json();
+  bad["bed"]["deposit"] = "rain";
+  try {
+    SimPreset::from_json(bad, "p.json", ".");
+    ADD_FAILURE() << "an unknown deposit was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("deposit"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SoilBed, AtRestByTheCriterionBeforeBondingAndLevelled) {
   const auto spec = SimPreset::load("test").bed;
   const Bed& b = test_bed();

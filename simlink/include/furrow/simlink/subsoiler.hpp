@@ -47,6 +47,10 @@ struct BedSpec {
   // Settled when the mean unbalanced force over the mean sphere weight falls below this.
   double settle_force_ratio = 0.01;
   std::int64_t settle_max_steps = 400000;
+  // Where the spheres start their frictionless pour: "lattice" (a loose cubic lattice, pitch
+  // just over the largest diameter) or "random" (placed at random without overlap in a column
+  // at solid fraction 0.27, under half the lattice's height: a shorter fall for big beds).
+  std::string deposit = "lattice";
 
   nlohmann::json to_json() const;
   static BedSpec from_json(const nlohmann::json& j, const std::string& where);
