@@ -172,6 +172,7 @@ void World::load_checkpoint(const h5::Group& g) {
   bonds_.geom = unflat<BondGeometry>(B.read_doubles("geometry"), "bonds/geometry");
   bonds_.forces = unflat<BondForces>(B.read_doubles("forces"), "bonds/forces");
   bonds_.state = B.read_uint8("state");
+  bonds_.rupture_gap.clear();  // derived: recomputed from what was just read
   rebuild_bond_rows();
 
   const auto W = g.open_group("walls");

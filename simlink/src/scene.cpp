@@ -173,7 +173,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
     for (std::size_t k = 0; k < bs.size(); ++k) {
       const auto c = top.element("bond_models", k);
       c.only({"materials", "radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m",
-              "normal_strength_pa", "shear_strength_pa"});
+              "normal_strength_pa", "shear_strength_pa", "rupture_moisture_by_mass"});
       const auto [a, b] = material_pair(c);
       ParallelBondModel m;
       m.radius_multiplier = c.number_or("radius_multiplier", 1.0);
@@ -182,6 +182,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       m.shear_stiffness_pa_per_m = positive(c, "shear_stiffness_pa_per_m");
       m.normal_strength_pa = positive(c, "normal_strength_pa");
       m.shear_strength_pa = positive(c, "shear_strength_pa");
+      m.rupture_moisture_by_mass = c.number_or("rupture_moisture_by_mass", 0);
+      if (!(m.rupture_moisture_by_mass >= 0 && m.rupture_moisture_by_mass < 1))
+        c.fail("rupture_moisture_by_mass", "must be in [0, 1) (mass of water over mass of solid; 0: no rupture)");
       w.set_bond_model(a, b, m);
     }
   }

@@ -54,16 +54,18 @@ LinearContact contact_from(const JsonObject& o) {
 namespace {
 
 nlohmann::json bond_json(const ParallelBondModel& b) {
-  return {{"radius_multiplier", b.radius_multiplier},
+  nlohmann::json j = {{"radius_multiplier", b.radius_multiplier},
           {"normal_stiffness_pa_per_m", b.normal_stiffness_pa_per_m},
           {"shear_stiffness_pa_per_m", b.shear_stiffness_pa_per_m},
           {"normal_strength_pa", b.normal_strength_pa},
           {"shear_strength_pa", b.shear_strength_pa}};
+  if (b.rupture_moisture_by_mass > 0) j["rupture_moisture_by_mass"] = b.rupture_moisture_by_mass;
+  return j;
 }
 
 ParallelBondModel bond_from(const JsonObject& o) {
   o.only({"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
-          "shear_strength_pa"});
+          "shear_strength_pa", "rupture_moisture_by_mass"});
   ParallelBondModel b;
   b.radius_multiplier = o.number("radius_multiplier");
   b.normal_stiffness_pa_per_m = o.number("normal_stiffness_pa_per_m");
@@ -73,6 +75,9 @@ ParallelBondModel bond_from(const JsonObject& o) {
   for (auto k : {"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
                  "shear_strength_pa"})
     if (!(o.number(k) > 0)) o.fail(k, "must be > 0");
+  b.rupture_moisture_by_mass = o.number_or("rupture_moisture_by_mass", 0);
+  if (!(b.rupture_moisture_by_mass >= 0 && b.rupture_moisture_by_mass < 1))
+    o.fail("rupture_moisture_by_mass", "must be in [0, 1) (mass of water over mass of solid; 0: no rupture)");
   return b;
 }
 
@@ -314,6 +319,7 @@ nlohmann::json BedSpec::to_json() const {
           {"settle_max_steps", settle_max_steps}};
   // The default is left out, so beds built before the key existed keep their hash.
   if (deposit != "lattice") j["deposit"] = deposit;
+  if (porosity_tolerance != 0.003) j["porosity_tolerance"] = porosity_tolerance;
   return j;
 }
 
@@ -321,7 +327,7 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   const JsonObject o(j, where);
   o.only({"bin_size_m", "radius_min_m", "radius_ratio", "count", "porosity", "density_kg_per_m3", "soil_contact",
           "wall_contact", "bond", "level_height_m", "seed", "time_step_s", "settle_force_ratio", "settle_max_steps",
-          "deposit"});
+          "deposit", "porosity_tolerance"});
   BedSpec s;
   const auto& b = o.raw().at("bin_size_m");
   if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
@@ -351,6 +357,9 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   if (s.settle_max_steps < 1000) o.fail("settle_max_steps", "must be >= 1000");
   s.deposit = o.string_or("deposit", "lattice");
   if (s.deposit != "lattice" && s.deposit != "random") o.fail("deposit", "must be \"lattice\" or \"random\"");
+  s.porosity_tolerance = o.number_or("porosity_tolerance", 0.003);
+  if (!(s.porosity_tolerance > 0 && s.porosity_tolerance <= 0.01))
+    o.fail("porosity_tolerance", "must be in (0, 0.01] (the bed's porosity is promised within 0.01 of the target)");
   return s;
 }
 
@@ -568,7 +577,7 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     phi = porosity_in_box(sp.x, sp.y, sp.z, sp.r, box.lo, box.hi);
     if (std::getenv("FURROW_BED_VERBOSE"))
       std::fprintf(stderr, "bed: iteration %d: porosity %.4f at level %.4f m, radius scale %.4f\n", iter, phi, level, scale);
-    if (iter > 0 && std::abs(phi - spec.porosity) < 0.003) break;
+    if (iter > 0 && std::abs(phi - spec.porosity) < spec.porosity_tolerance) break;
     double slope = -0.67;
     if (iter > 0 && std::abs(scale - prev_scale) > 1e-6) slope = std::min(-0.1, (phi - prev_phi) / (scale - prev_scale));
     const double next = std::clamp(scale + (spec.porosity - phi) / slope, 0.8 * scale, 1.2 * scale);
@@ -582,7 +591,7 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
                     [&](double f) { report(0.4 + 0.1 * iter + 0.1 * f, "porosity"); });
     sp = take(st.world);
   }
-  if (std::abs(phi - spec.porosity) >= 0.003)
+  if (std::abs(phi - spec.porosity) >= spec.porosity_tolerance)
     throw Error("soil bed: porosity " + std::to_string(phi) + " did not reach the target " +
                 std::to_string(spec.porosity) + " within 8 adjustments");
   // Level: remove the spheres whose centre is above the level, settle what is left once more

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <numeric>
 
@@ -313,6 +314,21 @@ void World::apply_permutation(const std::vector<std::int32_t>& order) {
 
 void World::rebuild_bond_rows() {
   const std::size_t n = p_.size();
+  // Bonds are only ever added, so a size change means the list (and each sphere's share of its
+  // water) changed; broken bonds keep their share, so a restart sees the same gaps.
+  if (bonds_.rupture_gap.size() != bonds_.i.size()) {
+    std::vector<std::int32_t> z(n, 0);
+    for (std::size_t b = 0; b < bonds_.i.size(); ++b) ++z[bonds_.i[b]], ++z[bonds_.j[b]];
+    bonds_.rupture_gap.assign(bonds_.i.size(), std::numeric_limits<double>::infinity());
+    for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
+      const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
+      const ParallelBondModel& m = bond_table_[p_.material[i] * table_size_ + p_.material[j]];
+      if (!(m.rupture_moisture_by_mass > 0)) continue;
+      const double water_i = m.rupture_moisture_by_mass * p_.mass[i] / kWaterDensityKgPerM3;
+      const double water_j = m.rupture_moisture_by_mass * p_.mass[j] / kWaterDensityKgPerM3;
+      bonds_.rupture_gap[b] = liquid_bridge_rupture_gap(water_i / z[i] + water_j / z[j]);
+    }
+  }
   const bool slabs = slab_of_.size() == n;
   bond_own_start_.assign(n + 1, 0);
   bond_leftover_.clear();
@@ -613,10 +629,15 @@ void World::compute_forces(double dt, double kick_h) {
     if (dist == 0) return 3;
     const Vec3 nn = (1.0 / dist) * d;
     const double gap = dist - P[i].r - P[j].r;
+    BondForces& s = bonds_.forces[b];
+    if (gap > bonds_.rupture_gap[b]) {  // the liquid bridge has drawn out until it snapped
+      bonds_.state[b] = std::uint8_t(BondState::broken_tensile);
+      s = BondForces{};
+      return int(BondState::broken_tensile);
+    }
     const Vec3 ai = (P[i].r + 0.5 * gap) * nn, aj = -(P[j].r + 0.5 * gap) * nn;
     const Vec3 wi = V[i].w, wj = V[j].w;
     const Vec3 vrel = (V[j].v + cross(wj, aj)) - (V[i].v + cross(wi, ai));
-    BondForces& s = bonds_.forces[b];
     const ParallelBondModel& model = bond_table_[MAT[i] * ts + MAT[j]];
     // The geometry is recomputed from the radii (already in cache) rather than read from
     // bonds_.geom: the bond loop is memory-bound, and this is the same formula and values.

@@ -76,6 +76,35 @@ TEST(ParallelBond, BreaksInTensionAtStrengthTimesArea) {
   EXPECT_EQ(w.force(1).x, 0.0);
 }
 
+TEST(ParallelBond, LiquidBridgeRupturesAtItsDistance) {
+  // Strengths out of reach, so only the bridge can end the bond. Each sphere has this one bond,
+  // so the bridge holds both spheres' water: V = 2 w m / rho_w, and S_c = V^(1/3).
+  auto b = bond_model();
+  b.rupture_moisture_by_mass = 0.19;
+  const double v = 0.5, dt = 1e-6;
+  World w = bonded_pair({v, 0, 0}, {}, {}, b);
+  const double s_c = std::cbrt(2 * 0.19 * w.mass(0) / 1000.0);
+  double last_gap = 0;
+  while (w.bond_counts().intact == 1 && w.steps_done() < 2000000) {
+    last_gap = w.position(1).x - 2 * R;
+    w.step();
+  }
+  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
+  EXPECT_EQ(w.bond_counts().broken_shear, 0u);
+  // The gap is checked each step: the bond broke on the first step that found it beyond S_c,
+  // so the gap before that step is within one step's travel (v dt) below S_c.
+  EXPECT_LE(last_gap, s_c);
+  EXPECT_GE(last_gap, s_c - 1.01 * v * dt);
+}
+
+TEST(ParallelBond, NoRuptureWithoutMoisture) {
+  // The same pull with w = 0 carries the bond to 2 R of gap without breaking it.
+  const auto b = bond_model();
+  World w = bonded_pair({0.5, 0, 0}, {}, {}, b);
+  w.step(40000);  // 0.02 m
+  EXPECT_EQ(w.bond_counts().intact, 1u);
+}
+
 TEST(ParallelBond, BreaksInShearAtStrengthTimesArea) {
   const double tau_c = 1.5e4;
   const auto b = bond_model(1e12, tau_c);

@@ -67,6 +67,18 @@ TEST(SceneErrors, UnknownKeyIsNamed) {
   EXPECT_NE(e.find("raduis_m"), std::string::npos) << e;
 }
 
+TEST(SceneErrors, RuptureMoistureOutOfRangeIsNamed) {
+  auto j = minimal();
+  j["bond_models"] = json::parse(R"([{"materials": ["soil", "soil"], "normal_stiffness_pa_per_m": 1e6,
+      "shear_stiffness_pa_per_m": 1e6, "normal_strength_pa": 1e6, "shear_strength_pa": 1e6,
+      "rupture_moisture_by_mass": 1.5}])");
+  const auto e = error_of(j);
+  EXPECT_NE(e.find("bond_models[0]"), std::string::npos) << e;
+  EXPECT_NE(e.find("rupture_moisture_by_mass"), std::string::npos) << e;
+  j["bond_models"][0]["rupture_moisture_by_mass"] = 0.19;
+  EXPECT_EQ(error_of(j), "");
+}
+
 TEST(SceneErrors, NegativeRadius) {
   auto j = minimal();
   j["particles"][0]["radius_m"] = -0.01;
@@ -188,6 +200,8 @@ json busy_scene(double duration) {
   j["blocks"][0]["radius_max_m"] = 0.006;
   j["duration_s"] = duration;
   j["record"] = json::parse(R"({"interval_s": 1e-4})");
+  // Liquid-bridge rupture on, so its derived gaps take part in the thread and restart checks.
+  j["bond_models"][0]["rupture_moisture_by_mass"] = 0.19;
   return j;
 }
 void expect_same_state(const World& a, const World& b) {

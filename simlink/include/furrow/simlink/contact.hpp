@@ -27,7 +27,18 @@ struct ParallelBondModel {
   double shear_stiffness_pa_per_m = 0;      // ks-bar
   double normal_strength_pa = 0;            // sigma_c (tensile)
   double shear_strength_pa = 0;             // tau_c
+  // Optional liquid-bridge rupture (the bond stands for the moisture's bridges): with a moisture
+  // content w > 0 (mass of water over mass of solid), each sphere's water is shared equally by
+  // its bonds, and a bond also breaks (counted as tensile) when the surface gap exceeds the
+  // rupture distance of a bridge of that volume, S_c = V^(1/3) (Lian et al. 1993, zero contact
+  // angle). 0: bonds break only at their strength (Potyondy-Cundall as is).
+  double rupture_moisture_by_mass = 0;
 };
+
+// Rupture distance of a liquid bridge of volume v_m3 at zero contact angle (Lian, Thornton and
+// Adams 1993: S_c = (1 + theta/2) V^(1/3)).
+inline double liquid_bridge_rupture_gap(double v_m3) { return std::cbrt(v_m3); }
+constexpr double kWaterDensityKgPerM3 = 1000.0;
 
 // Result of one linear contact evaluation: the force on body i (the other body gets -force).
 struct ContactForce {

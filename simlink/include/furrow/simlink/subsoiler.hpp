@@ -51,6 +51,9 @@ struct BedSpec {
   // just over the largest diameter) or "random" (placed at random without overlap in a column
   // at solid fraction 0.27, under half the lattice's height: a shorter fall for big beds).
   std::string deposit = "lattice";
+  // The radii are re-scaled until the interior porosity is this close to the target (each try
+  // is a settle with friction: on the paper bed about a quarter of an hour).
+  double porosity_tolerance = 0.003;
 
   nlohmann::json to_json() const;
   static BedSpec from_json(const nlohmann::json& j, const std::string& where);

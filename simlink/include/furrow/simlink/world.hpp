@@ -190,6 +190,9 @@ class World {
     std::vector<BondGeometry> geom;
     std::vector<BondForces> forces;
     std::vector<std::uint8_t> state;
+    // Surface gap at which each bond's liquid bridge ruptures (infinite without rupture);
+    // derived from the radii, masses, bond list and models, so never checkpointed.
+    std::vector<double> rupture_gap;
   } bonds_;
   // Bonds grouped by their particle i (in bond order), computed in the same slab colours as the
   // pairs; bonds stretched across more than one slab boundary are done serially afterwards.
