@@ -158,7 +158,7 @@ bool JobQueue::heartbeat(std::int64_t id, const std::string& worker, double prog
 bool JobQueue::complete(std::int64_t id, const std::string& worker, const std::string& result_path, const nlohmann::json& summary) {
   auto st = db_.prepare(
       "UPDATE jobs SET state = 'done', progress = 1, finished_at = ?3, result_path = ?4, summary_json = ?5, "
-      "completions = completions + 1, error = NULL WHERE id = ?1 AND worker = ?2 AND state = 'running' AND cancel_requested = 0");
+      "completions = completions + 1, error = NULL, checkpoint_path = NULL WHERE id = ?1 AND worker = ?2 AND state = 'running' AND cancel_requested = 0");
   st.bind(1, id).bind(2, std::string_view(worker)).bind(3, std::string_view(store::utc_now_iso8601()))
       .bind(4, std::string_view(result_path)).bind(5, std::string_view(summary.dump()));
   st.run();

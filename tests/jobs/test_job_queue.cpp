@@ -82,12 +82,15 @@ TEST(JobQueue, StaleJobIsTakenBackAndTheOldWorkerCannotFinishIt) {
   EXPECT_EQ(j->id, id);
   EXPECT_EQ(j->attempts, 2);
   EXPECT_FALSE(q.heartbeat(id, "A", 0.5)) << "A no longer holds it";
+  EXPECT_TRUE(q.heartbeat(id, "B", 0.5, "job-1.ckpt.h5"));
+  EXPECT_EQ(q.get(id)->checkpoint_path, "job-1.ckpt.h5");
   EXPECT_FALSE(q.complete(id, "A", "a.h5", {}));
   EXPECT_TRUE(q.complete(id, "B", "b.h5", {{"steady_mean_draft_n", 3630.0}}));
   const auto done = q.get(id);
   EXPECT_EQ(done->state, "done");
   EXPECT_EQ(done->completions, 1);
   EXPECT_EQ(done->result_path, "b.h5");
+  EXPECT_EQ(done->checkpoint_path, "") << "the runner deletes the checkpoint once the result is written";
   EXPECT_FALSE(q.enqueue(at(220)).second) << "a done job still counts";
 }
 
