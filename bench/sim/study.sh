@@ -5,8 +5,10 @@
 #
 #   bench/sim/study.sh BUILD_DIR PRESET [OUT_DIR] [THREADS]
 #   bench/sim/study.sh build/release quick /tmp/furrow-study
+#   bench/sim/study.sh build/release bench/sim/presets/quick-wet.json   (a preset file)
 set -euo pipefail
-build=${1:?build dir}; preset=${2:?preset}; out=${3:-/tmp/furrow-study-$preset}; threads=${4:-0}
+build=${1:?build dir}; preset=${2:?preset}; name=$(basename "$preset" .json)
+out=${3:-/tmp/furrow-study-$name}; threads=${4:-0}
 furrow="$build/app/furrow"
 mkdir -p "$out"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -16,9 +18,9 @@ printf '|---|---|---|---|---|---|---|---|\n'
 files=()
 for d in 180 220 260; do
   "$furrow" sim --depth-mm "$d" --speed-mps 1 --preset "$preset" --threads "$threads" --no-progress \
-    --out "$out/$preset-$d.h5" --json > "$out/$preset-$d.json"
-  files+=("$out/$preset-$d.h5")
-  python3 - "$out/$preset-$d.json" "${study[$d]}" <<'PY'
+    --out "$out/$name-$d.h5" --json > "$out/$name-$d.json"
+  files+=("$out/$name-$d.h5")
+  python3 - "$out/$name-$d.json" "${study[$d]}" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1])); ref = float(sys.argv[2])
 pass_s = s["wall_time_s"] - (0 if s["bed"]["from_cache"] else s["bed"]["build_wall_time_s"])
@@ -27,11 +29,11 @@ print("| %d | %.0f | %.0f | %.0f | %.3f | %.0f | %+.1f %% | %.1f |" % (
     100 * (s["steady_mean_n"] - ref) / ref, pass_s))
 PY
 done
-python3 - "$out/$preset-180.json" <<'PY'
+python3 - "$out/$name-180.json" <<'PY'
 import json, sys
 b = json.load(open(sys.argv[1]))["bed"]
 print("\nbed: %d spheres, porosity %.4f, %d bonds, radii %.2f-%.2f mm, surface %.3f m, built in %.0f s%s" % (
     b["spheres"], b["porosity"], b["bonds"], 1e3 * b["radius_min_m"], 1e3 * b["radius_max_m"],
     b["surface_height_m"], b["build_wall_time_s"], " (this run read it from the cache)" if b["from_cache"] else ""))
 PY
-"$furrow" sim-plot --out "$out/$preset-draft.svg" --title "preset $preset: simulated draft at 180, 220, 260 mm, 1 m/s" "${files[@]}"
+"$furrow" sim-plot --out "$out/$name-draft.svg" --title "preset $name: simulated draft at 180, 220, 260 mm, 1 m/s" "${files[@]}"

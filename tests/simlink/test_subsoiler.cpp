@@ -466,5 +466,21 @@ TEST(SubsoilerPreset, BundledPresetsLoadAndUnknownKeysAreNamed) {
   EXPECT_THROW(SimPreset::load("no-such-preset"), Error);
 }
 
+TEST(SubsoilerPreset, WetVariantsDifferOnlyInTheRuptureAndShareTheBed) {
+  // bench/sim/presets/NAME-wet.json: Table 1 plus the liquid-bridge rupture at the study's 19 %
+  // moisture. Anything else that differed would make their comparison with NAME meaningless.
+  for (const std::string name : {"paper", "quick", "test"}) {
+    const auto base = SimPreset::load(name);
+    const auto wet = SimPreset::load(std::string(FURROW_SOURCE_DIR) + "/bench/sim/presets/" + name + "-wet.json");
+    EXPECT_EQ(wet.bed.hash(), base.bed.hash()) << name;
+    EXPECT_DOUBLE_EQ(wet.bed.bond.rupture_moisture_by_mass, 0.19) << name;
+    EXPECT_EQ(base.bed.bond.rupture_moisture_by_mass, 0.0) << name;
+    auto a = base.to_json(), b = wet.to_json();
+    b["bed"]["bond"].erase("rupture_moisture_by_mass");
+    for (auto* k : {"name", "description"}) a.erase(k), b.erase(k);
+    EXPECT_EQ(a, b) << name;
+  }
+}
+
 }  // namespace
 }  // namespace furrow::simlink
