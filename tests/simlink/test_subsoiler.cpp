@@ -367,6 +367,36 @@ TEST(SubsoilerPass, TheBinTakesTheToolsForce) {
   EXPECT_NEAR(walls, draft, 0.02 * draft);
 }
 
+TEST(SubsoilerPass, LiquidBridgesSnapAndTheNetStopsGathering) {
+  // The same bed and pass with the bonds' liquid-bridge rupture on (bench/sim/presets/test-wet.json:
+  // Table 1 plus the study's 19 % moisture). Measured once: 11 % of the bonds snapped; the
+  // floor and side walls' share of the draft was 1.12 x in the second half of the pass what it
+  // was in the first (Table 1 alone: 2.8 x, growing with the net); the last tenth's draft was a
+  // third of Table 1's. The bounds leave room for the ~30 % scatter between equivalent passes.
+  SimRequest rq;
+  rq.depth_mm = 220;
+  rq.preset = SimPreset::load(std::string(FURROW_SOURCE_DIR) + "/bench/sim/presets/test-wet.json");
+  rq.bed_cache_dir = cache_dir();
+  rq.out = std::filesystem::temp_directory_path() / ("furrow_subsoiler_wet_" + std::to_string(::getpid()) + ".h5");
+  const auto s = run_subsoiler(rq);
+  const auto wet = read_draft_curve(rq.out);
+  std::filesystem::remove(rq.out);
+  EXPECT_TRUE(s.bed.from_cache) << "the wet preset shares the test bed";
+  EXPECT_GT(double(s.bonds_broken), 0.05 * double(s.bonds_total));
+  const auto& dry = test_pass(220).curve;
+  ASSERT_EQ(wet.draft_n.size(), dry.draft_n.size());
+  const std::size_t n = wet.draft_n.size(), entry = n / 10;
+  auto mean = [](const std::vector<double>& v, std::size_t a, std::size_t b) {
+    double t = 0;
+    for (std::size_t i = a; i < b; ++i) t += v[i];
+    return t / double(b - a);
+  };
+  const double drag_first = mean(wet.bin_drag_n, entry, (entry + n) / 2), drag_second = mean(wet.bin_drag_n, (entry + n) / 2, n);
+  EXPECT_GT(drag_first, 100.0);
+  EXPECT_LT(drag_second, 1.6 * drag_first);
+  EXPECT_LT(mean(wet.draft_n, n - n / 10, n), 0.6 * mean(dry.draft_n, n - n / 10, n));
+}
+
 TEST(SubsoilerPass, DeeperIsMoreDraft) {
   // Compared on the mean draft over the whole pass (the work per metre of travel), which is
   // what the depth changes most robustly while the test bed's curve has no steady part (see
