@@ -342,7 +342,10 @@ TEST(SubsoilerPass, DraftRisesFromZero) {
 // gathers the net ahead of it and the draft keeps rising to the end of the pass (MSER-5 finds no
 // warm-up to cut, steady start 0). The same bed with the bonds' stiffness set to nothing holds a
 // level draft of a few hundred newtons until the far wall comes near (docs/subsoiler.md,
-// "Why the draft keeps rising"). Run it with --gtest_also_run_disabled_tests.
+// "Why the draft keeps rising"). With the liquid-bridge rupture (the -wet presets) the bonds do
+// snap and the floor and side walls' share levels off (the test below), but on this 0.7 m bin
+// the far wall's share still grows with the soil pushed against it, so the draft as a whole
+// has no steady part here either. Run it with --gtest_also_run_disabled_tests.
 TEST(SubsoilerPass, DISABLED_DraftHasASteadyPart) {
   const Pass& p = test_pass(220);
   EXPECT_GT(p.summary.steady_start_s, 0.02);
