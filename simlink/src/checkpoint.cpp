@@ -1,6 +1,8 @@
 // World checkpoint: every array the next step reads, written verbatim, so that
 // load_checkpoint + step(n) gives bit-for-bit the same state as the run that wrote it.
 #include <cstring>
+#include <numeric>
+#include <type_traits>
 
 #include "furrow/common/error.hpp"
 #include "furrow/simlink/world.hpp"
@@ -70,11 +72,18 @@ void World::save_checkpoint(const h5::Group& g) const {
   N.write("shear", flat(pair_shear_));
 
   const auto B = g.create_group("bonds");
-  B.write("i", bonds_.i);
-  B.write("j", bonds_.j);
-  B.write("geometry", flat(bonds_.geom));
-  B.write("forces", flat(bonds_.forces));
-  B.write("state", bonds_.state);
+  // In the order the bonds were added (the storage order is a cache layout, re-derived on load).
+  const auto added = [&](const auto& v) {
+    std::remove_const_t<std::remove_reference_t<decltype(v)>> out;
+    out.reserve(v.size());
+    for (const std::int32_t b : bond_slot_) out.push_back(v[b]);
+    return out;
+  };
+  B.write("i", added(bonds_.i));
+  B.write("j", added(bonds_.j));
+  B.write("geometry", flat(added(bonds_.geom)));
+  B.write("forces", flat(added(bonds_.forces)));
+  B.write("state", added(bonds_.state));
 
   const auto W = g.create_group("walls");
   W.write("offset", flat(wall_offset_));
@@ -173,6 +182,10 @@ void World::load_checkpoint(const h5::Group& g) {
   bonds_.forces = unflat<BondForces>(B.read_doubles("forces"), "bonds/forces");
   bonds_.state = B.read_uint8("state");
   bonds_.rupture_gap.clear();  // derived: recomputed from what was just read
+  bonds_.serial.resize(bonds_.i.size());
+  std::iota(bonds_.serial.begin(), bonds_.serial.end(), 0);
+  bond_slot_ = bonds_.serial;
+  bonds_unsorted_ = true;
   rebuild_bond_rows();
 
   const auto W = g.open_group("walls");

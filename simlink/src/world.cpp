@@ -3,8 +3,8 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "furrow/common/error.hpp"
@@ -122,6 +122,9 @@ void World::set_bond_model(int a, int b, const ParallelBondModel& m) {
   if (a < 0 || b < 0 || a >= table_size_ || b >= table_size_) throw Error("set_bond_model: bad material index");
   bond_table_[a * table_size_ + b] = bond_table_[b * table_size_ + a] = m;
   has_bond_[a * table_size_ + b] = has_bond_[b * table_size_ + a] = 1;
+  // Bonds already made get their rupture gaps from the new model.
+  bonds_.rupture_gap.clear();
+  if (prepared_) rebuild_bond_rows();
 }
 
 const LinearContact* World::contact(int a, int b) const {
@@ -212,6 +215,9 @@ void World::add_bond_no_rows(std::int64_t id_a, std::int64_t id_b) {
   bonds_.geom.push_back(bond_geometry(*m, p_.radius[a], p_.radius[b]));
   bonds_.forces.push_back({});
   bonds_.state.push_back(0);
+  bond_slot_.push_back(std::int32_t(bonds_.serial.size()));
+  bonds_.serial.push_back(std::int32_t(bonds_.serial.size()));
+  bonds_unsorted_ = true;
   ++bond_counts_.intact;
 }
 
@@ -310,6 +316,29 @@ void World::apply_permutation(const std::vector<std::int32_t>& order) {
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::int64_t(k);
   for (auto& b : bonds_.i) b = inverse[b];
   for (auto& b : bonds_.j) b = inverse[b];
+  bonds_unsorted_ = true;
+}
+
+void World::sort_bonds_by_owner() {
+  const std::size_t nb = bonds_.i.size();
+  std::vector<std::int32_t> order(nb);
+  std::iota(order.begin(), order.end(), 0);
+  // Ties broken by serial: a particle's bonds keep the order they were added in, so every sum
+  // over them is the same as with the bonds unsorted.
+  std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+    return bonds_.i[a] != bonds_.i[b] ? bonds_.i[a] < bonds_.i[b] : bonds_.serial[a] < bonds_.serial[b];
+  });
+  permute(bonds_.i, order);
+  permute(bonds_.j, order);
+  permute(bonds_.geom, order);
+  permute(bonds_.forces, order);
+  permute(bonds_.state, order);
+  permute(bonds_.serial, order);
+  if (bonds_.rupture_gap.size() == nb) permute(bonds_.rupture_gap, order);
+  if (bonds_.stiffness.size() == nb) permute(bonds_.stiffness, order);
+  bond_slot_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) bond_slot_[bonds_.serial[b]] = std::int32_t(b);
+  bonds_unsorted_ = false;
 }
 
 void World::rebuild_bond_rows() {
@@ -320,15 +349,19 @@ void World::rebuild_bond_rows() {
     std::vector<std::int32_t> z(n, 0);
     for (std::size_t b = 0; b < bonds_.i.size(); ++b) ++z[bonds_.i[b]], ++z[bonds_.j[b]];
     bonds_.rupture_gap.assign(bonds_.i.size(), std::numeric_limits<double>::infinity());
+    bonds_.stiffness.resize(bonds_.i.size());
     for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
       const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
       const ParallelBondModel& m = bond_table_[p_.material[i] * table_size_ + p_.material[j]];
+      // The same values the loop would get from the radii each step (bond_geometry).
+      bonds_.stiffness[b] = bond_stiffness(m, bond_geometry(m, p_.radius[i], p_.radius[j]));
       if (!(m.rupture_moisture_by_mass > 0)) continue;
       const double water_i = m.rupture_moisture_by_mass * p_.mass[i] / kWaterDensityKgPerM3;
       const double water_j = m.rupture_moisture_by_mass * p_.mass[j] / kWaterDensityKgPerM3;
       bonds_.rupture_gap[b] = liquid_bridge_rupture_gap(water_i / z[i] + water_j / z[j]);
     }
   }
+  if (bonds_unsorted_) sort_bonds_by_owner();
   const bool slabs = slab_of_.size() == n;
   bond_own_start_.assign(n + 1, 0);
   bond_leftover_.clear();
@@ -342,6 +375,9 @@ void World::rebuild_bond_rows() {
     if (crosses(b)) bond_leftover_.push_back(std::int32_t(b));
     else bond_own_[fill[bonds_.i[b]]++] = std::int32_t(b);
   }
+  // The leftovers are summed serially in the order the bonds were added.
+  std::sort(bond_leftover_.begin(), bond_leftover_.end(),
+            [&](std::int32_t a, std::int32_t b) { return bonds_.serial[a] < bonds_.serial[b]; });
 }
 
 void World::rebuild() {
@@ -639,10 +675,7 @@ void World::compute_forces(double dt, double kick_h) {
     const Vec3 wi = V[i].w, wj = V[j].w;
     const Vec3 vrel = (V[j].v + cross(wj, aj)) - (V[i].v + cross(wi, ai));
     const ParallelBondModel& model = bond_table_[MAT[i] * ts + MAT[j]];
-    // The geometry is recomputed from the radii (already in cache) rather than read from
-    // bonds_.geom: the bond loop is memory-bound, and this is the same formula and values.
-    const BondState st =
-        update_parallel_bond(model, bond_geometry(model, P[i].r, P[j].r), nn, dt * vrel, dt * (wj - wi), s);
+    const BondState st = update_parallel_bond(model, bonds_.stiffness[b], nn, dt * vrel, dt * (wj - wi), s);
     if (st != BondState::intact) {
       bonds_.state[b] = std::uint8_t(st);
       s = BondForces{};
@@ -976,7 +1009,7 @@ double World::elastic_energy() const {
       if (c.contact_shear_stiffness_n_per_m > 0) e += 0.5 * norm2(wall_shear_[q]) / c.contact_shear_stiffness_n_per_m;
     }
   }
-  for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
+  for (const std::int32_t b : bond_slot_) {  // in the order added, so the sum does not depend on the sort
     if (bonds_.state[b]) continue;
     const auto& m = bond_table_[p_.material[bonds_.i[b]] * ts + p_.material[bonds_.j[b]]];
     const auto& g = bonds_.geom[b];

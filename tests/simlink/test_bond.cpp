@@ -97,6 +97,41 @@ TEST(ParallelBond, LiquidBridgeRupturesAtItsDistance) {
   EXPECT_GE(last_gap, s_c - 1.01 * v * dt);
 }
 
+TEST(ParallelBond, ModelSetAfterTheBondsExistGivesThemItsRupture) {
+  // The bond starts without moisture and runs some steps (lists built, gaps derived); a model
+  // with moisture set then must reach the bond already made.
+  auto b = bond_model();
+  const double v = 0.5, dt = 1e-6;
+  World w = bonded_pair({v, 0, 0}, {}, {}, b);
+  w.step(10);
+  b.rupture_moisture_by_mass = 0.19;
+  w.set_bond_model(0, 0, b);
+  const double s_c = std::cbrt(2 * 0.19 * w.mass(0) / 1000.0);
+  while (w.bond_counts().intact == 1 && w.steps_done() < 2000000) w.step();
+  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
+  EXPECT_NEAR(w.position(1).x - 2 * R, s_c, 1.01 * v * dt);
+}
+
+TEST(ParallelBond, BondNumbersSurviveTheParticleSort) {
+  // Bonds are stored in particle memory order, which the cell sort changes; a bond's number is
+  // still the order it was added in. Pair A (added first, bond 0) sits at x = 1 m and is pulled;
+  // pair B (bond 1) sits at x = 0, so the sort puts its particles, and its bond, first.
+  World w = one_material_world(contact(kn, 8e4, 0.5, 0, 0));
+  w.set_bond_model(0, 0, bond_model());
+  w.add_sphere({{1.0, 0, 0}, {}, {}, R, 0, true});
+  w.add_sphere({{1.0 + 2 * R, 0, 0}, {0.01, 0, 0}, {}, R, 0, true});
+  w.add_sphere({{0, 0, 0}, {}, {}, R, 0, true});
+  w.add_sphere({{2 * R, 0, 0}, {}, {}, R, 0, true});
+  w.add_bond(0, 1);
+  w.add_bond(2, 3);
+  w.set_sort_interval(1);
+  w.set_time_step(1e-6);
+  w.step(100);
+  ASSERT_LT(w.index_of(2), w.index_of(0));  // the sort did move pair B ahead
+  EXPECT_GT(w.bond_forces(0).normal_force, 0.0);  // stretched: in tension
+  EXPECT_EQ(w.bond_forces(1).normal_force, 0.0);
+}
+
 TEST(ParallelBond, NoRuptureWithoutMoisture) {
   // The same pull with w = 0 carries the bond to 2 R of gap without breaking it.
   const auto b = bond_model();

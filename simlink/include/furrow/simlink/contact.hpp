@@ -128,9 +128,20 @@ inline void rotate_into_plane_small(Vec3& v, Vec3 n) {
   }
 }
 
+// A bond's stiffnesses (model x geometry) and rim-stress factors, constant for its life.
+struct BondStiffness {
+  double normal_n_per_m = 0, shear_n_per_m = 0;        // kn-bar A, ks-bar A
+  double twist_nm_per_rad = 0, bend_nm_per_rad = 0;    // ks-bar J, kn-bar I
+  double inv_area = 0, rim_over_inertia = 0, rim_over_polar = 0;
+};
+inline BondStiffness bond_stiffness(const ParallelBondModel& b, const BondGeometry& g) {
+  return {b.normal_stiffness_pa_per_m * g.area, b.shear_stiffness_pa_per_m * g.area, b.shear_stiffness_pa_per_m * g.polar,
+          b.normal_stiffness_pa_per_m * g.inertia, g.inv_area, g.rim_over_inertia, g.rim_over_polar};
+}
+
 // Updates a bond by one step's relative motion: du is the displacement of j relative to i at
 // the bond centre, dtheta the rotation of j relative to i. Returns the new state (broken or not).
-inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeometry& g, Vec3 n, Vec3 du,
+inline BondState update_parallel_bond(const ParallelBondModel& b, const BondStiffness& k, Vec3 n, Vec3 du,
                                       Vec3 dtheta, BondForces& s) {
   rotate_into_plane_small(s.shear_force, n);
   rotate_into_plane_small(s.bending_moment, n);
@@ -138,16 +149,20 @@ inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeom
   const Vec3 dus = du - dun * n;
   const double dtn = dot(dtheta, n);
   const Vec3 dts = dtheta - dtn * n;
-  s.normal_force += b.normal_stiffness_pa_per_m * g.area * dun;
-  s.shear_force += (b.shear_stiffness_pa_per_m * g.area) * dus;
-  s.twist_moment += b.shear_stiffness_pa_per_m * g.polar * dtn;
-  s.bending_moment += (b.normal_stiffness_pa_per_m * g.inertia) * dts;
+  s.normal_force += k.normal_n_per_m * dun;
+  s.shear_force += k.shear_n_per_m * dus;
+  s.twist_moment += k.twist_nm_per_rad * dtn;
+  s.bending_moment += k.bend_nm_per_rad * dts;
   // Largest stresses on the bond's rim (beam theory).
-  const double sigma = s.normal_force * g.inv_area + norm(s.bending_moment) * g.rim_over_inertia;
-  const double tau = norm(s.shear_force) * g.inv_area + std::abs(s.twist_moment) * g.rim_over_polar;
+  const double sigma = s.normal_force * k.inv_area + norm(s.bending_moment) * k.rim_over_inertia;
+  const double tau = norm(s.shear_force) * k.inv_area + std::abs(s.twist_moment) * k.rim_over_polar;
   if (sigma >= b.normal_strength_pa) return BondState::broken_tensile;
   if (tau >= b.shear_strength_pa) return BondState::broken_shear;
   return BondState::intact;
+}
+inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeometry& g, Vec3 n, Vec3 du,
+                                      Vec3 dtheta, BondForces& s) {
+  return update_parallel_bond(b, bond_stiffness(b, g), n, du, dtheta, s);
 }
 
 }  // namespace furrow::simlink

@@ -120,8 +120,9 @@ class World {
 
   std::size_t num_bonds() const { return bonds_.i.size(); }
   BondCounts bond_counts() const { return bond_counts_; }
-  BondState bond_state(std::size_t b) const { return BondState(bonds_.state[b]); }
-  const BondForces& bond_forces(std::size_t b) const { return bonds_.forces[b]; }
+  // b is the bond's number in the order bonds were added (storage order follows the particles).
+  BondState bond_state(std::size_t b) const { return BondState(bonds_.state[bond_slot_[b]]); }
+  const BondForces& bond_forces(std::size_t b) const { return bonds_.forces[bond_slot_[b]]; }
 
   // Contacts with a positive normal force at the last force evaluation.
   std::size_t num_sphere_contacts() const { return n_pair_contacts_; }
@@ -149,6 +150,7 @@ class World {
   // applies the closing half kick.
   void compute_forces(double dt, double kick_h);
   void rebuild_bond_rows();
+  void sort_bonds_by_owner();
   void add_bond_no_rows(std::int64_t id_a, std::int64_t id_b);
   double boundary_displacement() const;
 
@@ -193,7 +195,14 @@ class World {
     // Surface gap at which each bond's liquid bridge ruptures (infinite without rupture);
     // derived from the radii, masses, bond list and models, so never checkpointed.
     std::vector<double> rupture_gap;
+    std::vector<BondStiffness> stiffness;  // derived like rupture_gap (the bond loop's constants)
+    std::vector<std::int32_t> serial;  // order in which each stored bond was added
   } bonds_;
+  // Storage index of the bond added serial-th. Bonds are stored sorted by their particle i (then
+  // serial) so that the bond loop, which walks the particles in memory order, reads them in
+  // sequence; they are re-sorted whenever the particles are (a flag says when).
+  std::vector<std::int32_t> bond_slot_;
+  bool bonds_unsorted_ = false;
   // Bonds grouped by their particle i (in bond order), computed in the same slab colours as the
   // pairs; bonds stretched across more than one slab boundary are done serially afterwards.
   std::vector<std::int32_t> bond_own_start_, bond_own_, bond_leftover_;
