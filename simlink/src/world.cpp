@@ -353,8 +353,7 @@ void World::rebuild_bond_rows() {
     for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
       const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
       const ParallelBondModel& m = bond_table_[p_.material[i] * table_size_ + p_.material[j]];
-      // The same values the loop would get from the radii each step (bond_geometry).
-      bonds_.stiffness[b] = bond_stiffness(m, bond_geometry(m, p_.radius[i], p_.radius[j]));
+      bonds_.stiffness[b] = bond_stiffness(m, bonds_.geom[b]);
       if (!(m.rupture_moisture_by_mass > 0)) continue;
       const double water_i = m.rupture_moisture_by_mass * p_.mass[i] / kWaterDensityKgPerM3;
       const double water_j = m.rupture_moisture_by_mass * p_.mass[j] / kWaterDensityKgPerM3;
