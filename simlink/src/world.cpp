@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "furrow/common/error.hpp"
+#include "bond_lanes.hpp"
 
 namespace furrow::simlink {
 
@@ -654,38 +655,27 @@ void World::compute_forces(double dt, double kick_h) {
   HotVel* V = hot_vel_.data();
   HotAcc* A = hot_acc_.data();
   const int ns = int(slab_start_.size()) - 1;
-  // One parallel bond: updates its state and returns 0 (intact, with force and torques), 1 or 2
-  // (broke now: tensile, shear) or 3 (already broken).
-  auto bond_step = [&](std::int32_t b, Vec3& f, Vec3& ti, Vec3& tj) -> int {
-    if (bonds_.state[b] != 0) return 3;
-    const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
-    const Vec3 d{P[j].x - P[i].x, P[j].y - P[i].y, P[j].z - P[i].z};
-    const double dist = norm(d);
-    if (dist == 0) return 3;
-    const Vec3 nn = (1.0 / dist) * d;
-    const double gap = dist - P[i].r - P[j].r;
-    BondForces& s = bonds_.forces[b];
-    if (gap > bonds_.rupture_gap[b]) {  // the liquid bridge has drawn out until it snapped
-      bonds_.state[b] = std::uint8_t(BondState::broken_tensile);
-      s = BondForces{};
-      return int(BondState::broken_tensile);
-    }
-    const Vec3 ai = (P[i].r + 0.5 * gap) * nn, aj = -(P[j].r + 0.5 * gap) * nn;
-    const Vec3 wi = V[i].w, wj = V[j].w;
-    const Vec3 vrel = (V[j].v + cross(wj, aj)) - (V[i].v + cross(wi, ai));
-    const ParallelBondModel& model = bond_table_[MAT[i] * ts + MAT[j]];
-    const BondState st = update_parallel_bond(model, bonds_.stiffness[b], nn, dt * vrel, dt * (wj - wi), s);
-    if (st != BondState::intact) {
-      bonds_.state[b] = std::uint8_t(st);
-      s = BondForces{};
-      return int(st);
-    }
-    f = s.normal_force * nn + s.shear_force;
-    const Vec3 mom = s.twist_moment * nn + s.bending_moment;
-    ti = cross(ai, f) + mom;
-    tj = cross(aj, -f) - mom;
-    return 0;
-  };
+  // The bonds' step, lanes over bonds, before the pairs (bond_lanes.hpp); the pair loop adds
+  // the results in its own order.
+  const std::size_t nb = bonds_.i.size();
+  bond_push_.resize(nb);
+  bond_outcome_.resize(nb);
+  bond_lanes::Batch batch;
+  static_assert(sizeof(HotPos) == 4 * sizeof(double) && sizeof(HotVel) == 6 * sizeof(double));
+  batch.pos = reinterpret_cast<const double*>(P);
+  batch.vel = reinterpret_cast<const double*>(V);
+  batch.i = bonds_.i.data();
+  batch.j = bonds_.j.data();
+  batch.state = bonds_.state.data();
+  batch.forces = bonds_.forces.data();
+  batch.constants = bonds_.stiffness.data();
+  batch.rupture_gap = bonds_.rupture_gap.data();
+  batch.dt = dt;
+  batch.push = bond_push_.data();
+  batch.outcome = bond_outcome_.data();
+  const bond_lanes::StepFn bond_step = bond_lanes::chosen_step();
+  constexpr std::size_t kBondBlock = 512;
+  const std::size_t bond_blocks = (nb + kBondBlock - 1) / kBondBlock;
   std::size_t broke_t = 0, broke_s = 0;
 #pragma omp parallel if (n >= kParallelMin)
   {
@@ -695,6 +685,9 @@ void World::compute_forces(double dt, double kick_h) {
       V[i] = {{VX[i], VY[i], VZ[i]}, {WX[i], WY[i], WZ[i]}};
       A[i] = {};
     }
+#pragma omp for schedule(static)
+    for (std::size_t q = 0; q < bond_blocks; ++q)
+      bond_step(batch, q * kBondBlock, std::min(nb, (q + 1) * kBondBlock));
     for (int colour = 0; colour < 3; ++colour) {
       const int count = ns > colour ? (ns - colour + 2) / 3 : 0;
 #pragma omp for schedule(dynamic, 1) reduction(+ : pair_contacts, broke_t, broke_s)
@@ -731,14 +724,15 @@ void World::compute_forces(double dt, double kick_h) {
             if (cf.normal_force > 0) ++pair_contacts;
           }
           for (std::int32_t k = bond_own_start_[i]; k < bond_own_start_[i + 1]; ++k) {
-            Vec3 f, tbi, tbj;
-            const int r = bond_step(bond_own_[k], f, tbi, tbj);
+            const std::int32_t b = bond_own_[k];
+            const int r = bond_outcome_[b];
             if (r == 0) {
-              const std::int32_t j = bonds_.j[bond_own_[k]];
-              fi += f;
-              ti += tbi;
-              A[j].f -= f;
-              A[j].t += tbj;
+              const BondPush& push = bond_push_[b];
+              const std::int32_t j = bonds_.j[b];
+              fi += push.f;
+              ti += push.ti;
+              A[j].f -= push.f;
+              A[j].t += push.tj;
             } else if (r == 1) {
               ++broke_t;
             } else if (r == 2) {
@@ -754,16 +748,16 @@ void World::compute_forces(double dt, double kick_h) {
 
   // 2. Bonds stretched across slabs, serially in bond order.
   for (const std::int32_t b : bond_leftover_) {
-    Vec3 f, tbi, tbj;
-    const int r = bond_step(b, f, tbi, tbj);
+    const int r = bond_outcome_[b];
     if (r == 1) ++broke_t;
     if (r == 2) ++broke_s;
     if (r != 0) continue;
+    const BondPush& push = bond_push_[b];
     const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
-    A[i].f += f;
-    A[i].t += tbi;
-    A[j].f -= f;
-    A[j].t += tbj;
+    A[i].f += push.f;
+    A[i].t += push.ti;
+    A[j].f -= push.f;
+    A[j].t += push.tj;
   }
   bond_counts_.broken_tensile += broke_t;
   bond_counts_.broken_shear += broke_s;

@@ -111,6 +111,12 @@ struct BondForces {
   Vec3 bending_moment;
 };
 
+// What one intact bond pushes on its spheres in a step: the force on i (j gets -f) and the
+// torques on i and on j.
+struct BondPush {
+  Vec3 f, ti, tj;
+};
+
 // Keeps a carried bond vector in the current bond plane: drops its normal part c and restores
 // the magnitude. The bond axis turns little in one step, so q = c^2/|v|^2 is tiny and the series
 // of 1/sqrt(1 - q) replaces the square root (used for q < 1e-5, where it is exact to rounding).
@@ -128,21 +134,29 @@ inline void rotate_into_plane_small(Vec3& v, Vec3 n) {
   }
 }
 
-// A bond's stiffnesses (model x geometry) and rim-stress factors, constant for its life.
+// A bond's stiffnesses (model x geometry), rim-stress factors and strengths, constant for its
+// life: all the bond loop needs besides the bond's state, so it never looks up the model.
 struct BondStiffness {
   double normal_n_per_m = 0, shear_n_per_m = 0;        // kn-bar A, ks-bar A
   double twist_nm_per_rad = 0, bend_nm_per_rad = 0;    // ks-bar J, kn-bar I
   double inv_area = 0, rim_over_inertia = 0, rim_over_polar = 0;
+  double normal_strength_pa = 0, shear_strength_pa = 0;  // sigma_c, tau_c of the model
 };
 inline BondStiffness bond_stiffness(const ParallelBondModel& b, const BondGeometry& g) {
-  return {b.normal_stiffness_pa_per_m * g.area, b.shear_stiffness_pa_per_m * g.area, b.shear_stiffness_pa_per_m * g.polar,
-          b.normal_stiffness_pa_per_m * g.inertia, g.inv_area, g.rim_over_inertia, g.rim_over_polar};
+  return {b.normal_stiffness_pa_per_m * g.area,
+          b.shear_stiffness_pa_per_m * g.area,
+          b.shear_stiffness_pa_per_m * g.polar,
+          b.normal_stiffness_pa_per_m * g.inertia,
+          g.inv_area,
+          g.rim_over_inertia,
+          g.rim_over_polar,
+          b.normal_strength_pa,
+          b.shear_strength_pa};
 }
 
 // Updates a bond by one step's relative motion: du is the displacement of j relative to i at
 // the bond centre, dtheta the rotation of j relative to i. Returns the new state (broken or not).
-inline BondState update_parallel_bond(const ParallelBondModel& b, const BondStiffness& k, Vec3 n, Vec3 du,
-                                      Vec3 dtheta, BondForces& s) {
+inline BondState update_parallel_bond(const BondStiffness& k, Vec3 n, Vec3 du, Vec3 dtheta, BondForces& s) {
   rotate_into_plane_small(s.shear_force, n);
   rotate_into_plane_small(s.bending_moment, n);
   const double dun = dot(du, n);
@@ -156,13 +170,13 @@ inline BondState update_parallel_bond(const ParallelBondModel& b, const BondStif
   // Largest stresses on the bond's rim (beam theory).
   const double sigma = s.normal_force * k.inv_area + norm(s.bending_moment) * k.rim_over_inertia;
   const double tau = norm(s.shear_force) * k.inv_area + std::abs(s.twist_moment) * k.rim_over_polar;
-  if (sigma >= b.normal_strength_pa) return BondState::broken_tensile;
-  if (tau >= b.shear_strength_pa) return BondState::broken_shear;
+  if (sigma >= k.normal_strength_pa) return BondState::broken_tensile;
+  if (tau >= k.shear_strength_pa) return BondState::broken_shear;
   return BondState::intact;
 }
 inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeometry& g, Vec3 n, Vec3 du,
                                       Vec3 dtheta, BondForces& s) {
-  return update_parallel_bond(b, bond_stiffness(b, g), n, du, dtheta, s);
+  return update_parallel_bond(bond_stiffness(b, g), n, du, dtheta, s);
 }
 
 }  // namespace furrow::simlink

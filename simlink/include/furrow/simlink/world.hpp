@@ -206,6 +206,10 @@ class World {
   // Bonds grouped by their particle i (in bond order), computed in the same slab colours as the
   // pairs; bonds stretched across more than one slab boundary are done serially afterwards.
   std::vector<std::int32_t> bond_own_start_, bond_own_, bond_leftover_;
+  // Each step's bond results (what each intact bond pushes, and its outcome), computed for all
+  // bonds at once before the pair loop (simlink/src/bond_lanes.hpp) and added there.
+  std::vector<BondPush> bond_push_;
+  std::vector<std::uint8_t> bond_outcome_;
   std::vector<std::int32_t> slab_of_;
   BondCounts bond_counts_;
 

@@ -1,0 +1,214 @@
+#pragma once
+// The lane kernel of bond_lanes.hpp, written once for W lanes with the compiler's vector
+// extension. Included by bond_lanes.cpp (W = 2, baseline SSE2) and bond_lanes_avx.cpp (W = 4,
+// built with -mavx). Everything here has internal linkage and calls no shared inline function,
+// so no AVX code can be picked by the linker for a caller on a CPU without AVX.
+//
+// Bit-identity with step_scalar is the point: each line below is the scalar code's expression,
+// in the same association order, applied lane-wise. Branches become selects, so both sides of
+// the rotation's series/square-root choice are computed and the right one kept per lane.
+#include <immintrin.h>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "bond_lanes.hpp"
+
+#if defined(__FMA__) || defined(__FP_FAST_FMA)
+#error "bond lane kernels must be built without FMA (a fused multiply-add rounds differently)"
+#endif
+
+namespace furrow::simlink::bond_lanes {
+namespace {
+
+template <int W>
+struct Lanes;
+
+template <>
+struct Lanes<2> {
+  typedef double d __attribute__((vector_size(16)));
+  typedef long long m __attribute__((vector_size(16)));
+  static d sqrt(d x) { return _mm_sqrt_pd(x); }
+  static bool all(m x) { return _mm_movemask_pd(__m128d(x)) == 0x3; }
+  template <class F>
+  static d make(F f) { return d{f(0), f(1)}; }
+};
+
+#ifdef __AVX__
+template <>
+struct Lanes<4> {
+  typedef double d __attribute__((vector_size(32)));
+  typedef long long m __attribute__((vector_size(32)));
+  static d sqrt(d x) { return _mm256_sqrt_pd(x); }
+  static bool all(m x) { return _mm256_movemask_pd(__m256d(x)) == 0xf; }
+  template <class F>
+  static d make(F f) { return d{f(0), f(1), f(2), f(3)}; }
+};
+#endif
+
+template <int W>
+struct Kernel {
+  using L = Lanes<W>;
+  using d = typename L::d;
+  using m = typename L::m;
+
+  static d splat(double x) { return L::make([x](int) { return x; }); }
+  static d select(m mask, d a, d b) { return d((m(a) & mask) | (m(b) & ~mask)); }
+  static d absolute(d x) { return d(m(x) & ~m(splat(-0.0))); }
+
+  // rotate_into_plane_small of contact.hpp, lane-wise.
+  static void rotate_into_plane(d& vx, d& vy, d& vz, d nx, d ny, d nz) {
+    const d a2 = vx * vx + vy * vy + vz * vz;
+    const d c = vx * nx + vy * ny + vz * nz;
+    const d ux = vx - c * nx, uy = vy - c * ny, uz = vz - c * nz;
+    const d q = c * c / a2;
+    const m small = q < splat(1e-5);
+    const d fs = splat(1.0) + q * (splat(0.5) + splat(0.375) * q);
+    d rx = ux * fs, ry = uy * fs, rz = uz * fs;
+    if (!L::all(small)) {
+      const d b2 = ux * ux + uy * uy + uz * uz;
+      const d fl = L::sqrt(a2 / b2);
+      const m pos = b2 > splat(0.0);
+      rx = select(small, rx, select(pos, ux * fl, ux));
+      ry = select(small, ry, select(pos, uy * fl, uy));
+      rz = select(small, rz, select(pos, uz * fl, uz));
+    }
+    const m zero = a2 == splat(0.0);  // the scalar code leaves a zero vector untouched
+    vx = select(zero, vx, rx);
+    vy = select(zero, vy, ry);
+    vz = select(zero, vz, rz);
+  }
+
+  static void run(const Batch& a, std::size_t begin, std::size_t end) {
+    std::size_t b = begin;
+    for (; b + W <= end; b += W) {
+      bool any = false;
+      for (int l = 0; l < W; ++l) any |= a.state[b + l] == 0;
+      if (!any) {
+        for (int l = 0; l < W; ++l) a.outcome[b + l] = kInactive;
+        continue;
+      }
+      const std::int32_t* I = a.i + b;
+      const std::int32_t* J = a.j + b;
+      const double* pos = a.pos;
+      const double* vel = a.vel;
+      auto p_at = [&](const std::int32_t* idx, int field) {
+        return L::make([&](int l) { return pos[std::size_t(idx[l]) * 4 + field]; });
+      };
+      auto v_at = [&](const std::int32_t* idx, int field) {
+        return L::make([&](int l) { return vel[std::size_t(idx[l]) * 6 + field]; });
+      };
+      const BondForces* s = a.forces + b;
+      const BondStiffness* k = a.constants + b;
+
+      const d xi = p_at(I, 0), yi = p_at(I, 1), zi = p_at(I, 2), ri = p_at(I, 3);
+      const d xj = p_at(J, 0), yj = p_at(J, 1), zj = p_at(J, 2), rj = p_at(J, 3);
+      const d dx = xj - xi, dy = yj - yi, dz = zj - zi;
+      const d dist = L::sqrt(dx * dx + dy * dy + dz * dz);
+      const d inv = splat(1.0) / dist;
+      const d nx = inv * dx, ny = inv * dy, nz = inv * dz;
+      const d gap = dist - ri - rj;
+      const d rupture = L::make([&](int l) { return a.rupture_gap[b + l]; });
+      const m ruptured = gap > rupture;
+      const d half = splat(0.5);
+      const d ga = ri + half * gap, gb = -(rj + half * gap);
+      const d aix = ga * nx, aiy = ga * ny, aiz = ga * nz;
+      const d ajx = gb * nx, ajy = gb * ny, ajz = gb * nz;
+      const d vix = v_at(I, 0), viy = v_at(I, 1), viz = v_at(I, 2);
+      const d wix = v_at(I, 3), wiy = v_at(I, 4), wiz = v_at(I, 5);
+      const d vjx = v_at(J, 0), vjy = v_at(J, 1), vjz = v_at(J, 2);
+      const d wjx = v_at(J, 3), wjy = v_at(J, 4), wjz = v_at(J, 5);
+      // vrel = (vj + wj x aj) - (vi + wi x ai)
+      const d vrx = (vjx + (wjy * ajz - wjz * ajy)) - (vix + (wiy * aiz - wiz * aiy));
+      const d vry = (vjy + (wjz * ajx - wjx * ajz)) - (viy + (wiz * aix - wix * aiz));
+      const d vrz = (vjz + (wjx * ajy - wjy * ajx)) - (viz + (wix * aiy - wiy * aix));
+      const d dt = splat(a.dt);
+      const d dux = dt * vrx, duy = dt * vry, duz = dt * vrz;
+      const d dthx = dt * (wjx - wix), dthy = dt * (wjy - wiy), dthz = dt * (wjz - wiz);
+
+      d sn = L::make([&](int l) { return s[l].normal_force; });
+      d sx = L::make([&](int l) { return s[l].shear_force.x; });
+      d sy = L::make([&](int l) { return s[l].shear_force.y; });
+      d sz = L::make([&](int l) { return s[l].shear_force.z; });
+      d tw = L::make([&](int l) { return s[l].twist_moment; });
+      d bx = L::make([&](int l) { return s[l].bending_moment.x; });
+      d by = L::make([&](int l) { return s[l].bending_moment.y; });
+      d bz = L::make([&](int l) { return s[l].bending_moment.z; });
+      rotate_into_plane(sx, sy, sz, nx, ny, nz);
+      rotate_into_plane(bx, by, bz, nx, ny, nz);
+      const d dun = dux * nx + duy * ny + duz * nz;
+      const d dusx = dux - dun * nx, dusy = duy - dun * ny, dusz = duz - dun * nz;
+      const d dtn = dthx * nx + dthy * ny + dthz * nz;
+      const d dtsx = dthx - dtn * nx, dtsy = dthy - dtn * ny, dtsz = dthz - dtn * nz;
+      const d kn = L::make([&](int l) { return k[l].normal_n_per_m; });
+      const d ks = L::make([&](int l) { return k[l].shear_n_per_m; });
+      const d kt = L::make([&](int l) { return k[l].twist_nm_per_rad; });
+      const d kb = L::make([&](int l) { return k[l].bend_nm_per_rad; });
+      sn = sn + kn * dun;
+      sx = sx + ks * dusx;
+      sy = sy + ks * dusy;
+      sz = sz + ks * dusz;
+      tw = tw + kt * dtn;
+      bx = bx + kb * dtsx;
+      by = by + kb * dtsy;
+      bz = bz + kb * dtsz;
+      const d inv_area = L::make([&](int l) { return k[l].inv_area; });
+      const d rim_i = L::make([&](int l) { return k[l].rim_over_inertia; });
+      const d rim_j = L::make([&](int l) { return k[l].rim_over_polar; });
+      const d sigma = sn * inv_area + L::sqrt(bx * bx + by * by + bz * bz) * rim_i;
+      const d tau = L::sqrt(sx * sx + sy * sy + sz * sz) * inv_area + absolute(tw) * rim_j;
+      const m tensile = sigma >= L::make([&](int l) { return k[l].normal_strength_pa; });
+      const m sheared = tau >= L::make([&](int l) { return k[l].shear_strength_pa; });
+      // What the bond pushes: f = N n + S, moment M = T n + B; on i: ai x f + M, on j: aj x (-f) - M.
+      const d fx = sn * nx + sx, fy = sn * ny + sy, fz = sn * nz + sz;
+      const d mx = tw * nx + bx, my = tw * ny + by, mz = tw * nz + bz;
+      const d tix = (aiy * fz - aiz * fy) + mx, tiy = (aiz * fx - aix * fz) + my, tiz = (aix * fy - aiy * fx) + mz;
+      const d gx = -fx, gy = -fy, gz = -fz;
+      const d tjx = (ajy * gz - ajz * gy) - mx, tjy = (ajz * gx - ajx * gz) - my, tjz = (ajx * gy - ajy * gx) - mz;
+
+      for (int l = 0; l < W; ++l) {
+        const std::size_t q = b + l;
+        if (a.state[q] != 0 || dist[l] == 0) {
+          a.outcome[q] = kInactive;
+          continue;
+        }
+        std::uint8_t out = kIntact;
+        if (ruptured[l]) out = kBrokeTensile;
+        else if (tensile[l]) out = kBrokeTensile;
+        else if (sheared[l]) out = kBrokeShear;
+        a.outcome[q] = out;
+        BondForces& st = a.forces[q];
+        if (out != kIntact) {
+          a.state[q] = out;  // the BondState codes equal the outcome codes
+          st.normal_force = 0;
+          st.shear_force.x = st.shear_force.y = st.shear_force.z = 0;
+          st.twist_moment = 0;
+          st.bending_moment.x = st.bending_moment.y = st.bending_moment.z = 0;
+          continue;
+        }
+        st.normal_force = sn[l];
+        st.shear_force.x = sx[l];
+        st.shear_force.y = sy[l];
+        st.shear_force.z = sz[l];
+        st.twist_moment = tw[l];
+        st.bending_moment.x = bx[l];
+        st.bending_moment.y = by[l];
+        st.bending_moment.z = bz[l];
+        BondPush& p = a.push[q];
+        p.f.x = fx[l];
+        p.f.y = fy[l];
+        p.f.z = fz[l];
+        p.ti.x = tix[l];
+        p.ti.y = tiy[l];
+        p.ti.z = tiz[l];
+        p.tj.x = tjx[l];
+        p.tj.y = tjy[l];
+        p.tj.z = tjz[l];
+      }
+    }
+    if (b < end) step_scalar(a, b, end);  // the last few (fewer than W)
+  }
+};
+
+}  // namespace
+}  // namespace furrow::simlink::bond_lanes
