@@ -184,6 +184,7 @@ int main(int argc, char** argv) {
   const Bin bin = a.load_bed.empty() ? bin_for(a.n) : bed_bin;
   std::printf("particles %zu, bin %.3f x %.3f x %.3f m, dt %.3g s, stable limit %.3g s\n", w.num_particles(),
               bin.lx, bin.ly, bin.lz, w.time_step(), w.stable_time_step());
+  std::printf("bond kernel %s\n", World::bond_kernel());
   std::printf("BIN lx=%.17g ly=%.17g lz=%.17g skin=%.17g\n", bin.lx, bin.ly, bin.lz, 0.2 * 0.006);
   if (a.settle_steps > 0) {
     omp_set_num_threads(a.threads.empty() ? 2 : *std::max_element(a.threads.begin(), a.threads.end()));

@@ -12,7 +12,8 @@ extern const StepFn step_avx_kernel;  // bond_lanes_avx.cpp
 #endif
 
 void step_scalar(const Batch& a, std::size_t begin, std::size_t end) {
-  for (std::size_t b = begin; b < end; ++b) {
+  for (std::size_t k = begin; k < end; ++k) {
+    const std::size_t b = a.order ? std::size_t(a.order[k]) : k;
     a.outcome[b] = kInactive;
     if (a.state[b] != 0) continue;
     const double* pi = a.pos + std::size_t(a.i[b]) * 4;

@@ -25,10 +25,14 @@ struct Batch {
   const BondStiffness* constants = nullptr;
   const double* rupture_gap = nullptr;
   double dt = 0;
+  // Optional: the bonds to step, by storage index; position k of a range means bond order[k].
+  // Null: position k is bond k.
+  const std::int32_t* order = nullptr;
   BondPush* push = nullptr;        // out: written for intact bonds
   std::uint8_t* outcome = nullptr;  // out: one of the codes above, for every bond
 };
 
+// Steps the bonds at positions [begin, end) of the batch.
 using StepFn = void (*)(const Batch&, std::size_t begin, std::size_t end);
 
 void step_scalar(const Batch& a, std::size_t begin, std::size_t end);

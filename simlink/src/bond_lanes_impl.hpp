@@ -80,26 +80,33 @@ struct Kernel {
   }
 
   static void run(const Batch& a, std::size_t begin, std::size_t end) {
-    std::size_t b = begin;
-    for (; b + W <= end; b += W) {
+    std::size_t pos_k = begin;
+    for (; pos_k + W <= end; pos_k += W) {
+      std::size_t bi[W];  // the lanes' bonds
       bool any = false;
-      for (int l = 0; l < W; ++l) any |= a.state[b + l] == 0;
+      for (int l = 0; l < W; ++l) {
+        bi[l] = a.order ? std::size_t(a.order[pos_k + l]) : pos_k + l;
+        any |= a.state[bi[l]] == 0;
+      }
       if (!any) {
-        for (int l = 0; l < W; ++l) a.outcome[b + l] = kInactive;
+        for (int l = 0; l < W; ++l) a.outcome[bi[l]] = kInactive;
         continue;
       }
-      const std::int32_t* I = a.i + b;
-      const std::int32_t* J = a.j + b;
       const double* pos = a.pos;
       const double* vel = a.vel;
-      auto p_at = [&](const std::int32_t* idx, int field) {
-        return L::make([&](int l) { return pos[std::size_t(idx[l]) * 4 + field]; });
+      std::size_t I[W], J[W];
+      for (int l = 0; l < W; ++l) {
+        I[l] = std::size_t(a.i[bi[l]]);
+        J[l] = std::size_t(a.j[bi[l]]);
+      }
+      auto p_at = [&](const std::size_t* idx, int field) {
+        return L::make([&](int l) { return pos[idx[l] * 4 + field]; });
       };
-      auto v_at = [&](const std::int32_t* idx, int field) {
-        return L::make([&](int l) { return vel[std::size_t(idx[l]) * 6 + field]; });
+      auto v_at = [&](const std::size_t* idx, int field) {
+        return L::make([&](int l) { return vel[idx[l] * 6 + field]; });
       };
-      const BondForces* s = a.forces + b;
-      const BondStiffness* k = a.constants + b;
+      auto s_at = [&](int l) -> const BondForces& { return a.forces[bi[l]]; };
+      auto k_at = [&](int l) -> const BondStiffness& { return a.constants[bi[l]]; };
 
       const d xi = p_at(I, 0), yi = p_at(I, 1), zi = p_at(I, 2), ri = p_at(I, 3);
       const d xj = p_at(J, 0), yj = p_at(J, 1), zj = p_at(J, 2), rj = p_at(J, 3);
@@ -108,7 +115,7 @@ struct Kernel {
       const d inv = splat(1.0) / dist;
       const d nx = inv * dx, ny = inv * dy, nz = inv * dz;
       const d gap = dist - ri - rj;
-      const d rupture = L::make([&](int l) { return a.rupture_gap[b + l]; });
+      const d rupture = L::make([&](int l) { return a.rupture_gap[bi[l]]; });
       const m ruptured = gap > rupture;
       const d half = splat(0.5);
       const d ga = ri + half * gap, gb = -(rj + half * gap);
@@ -126,24 +133,24 @@ struct Kernel {
       const d dux = dt * vrx, duy = dt * vry, duz = dt * vrz;
       const d dthx = dt * (wjx - wix), dthy = dt * (wjy - wiy), dthz = dt * (wjz - wiz);
 
-      d sn = L::make([&](int l) { return s[l].normal_force; });
-      d sx = L::make([&](int l) { return s[l].shear_force.x; });
-      d sy = L::make([&](int l) { return s[l].shear_force.y; });
-      d sz = L::make([&](int l) { return s[l].shear_force.z; });
-      d tw = L::make([&](int l) { return s[l].twist_moment; });
-      d bx = L::make([&](int l) { return s[l].bending_moment.x; });
-      d by = L::make([&](int l) { return s[l].bending_moment.y; });
-      d bz = L::make([&](int l) { return s[l].bending_moment.z; });
+      d sn = L::make([&](int l) { return s_at(l).normal_force; });
+      d sx = L::make([&](int l) { return s_at(l).shear_force.x; });
+      d sy = L::make([&](int l) { return s_at(l).shear_force.y; });
+      d sz = L::make([&](int l) { return s_at(l).shear_force.z; });
+      d tw = L::make([&](int l) { return s_at(l).twist_moment; });
+      d bx = L::make([&](int l) { return s_at(l).bending_moment.x; });
+      d by = L::make([&](int l) { return s_at(l).bending_moment.y; });
+      d bz = L::make([&](int l) { return s_at(l).bending_moment.z; });
       rotate_into_plane(sx, sy, sz, nx, ny, nz);
       rotate_into_plane(bx, by, bz, nx, ny, nz);
       const d dun = dux * nx + duy * ny + duz * nz;
       const d dusx = dux - dun * nx, dusy = duy - dun * ny, dusz = duz - dun * nz;
       const d dtn = dthx * nx + dthy * ny + dthz * nz;
       const d dtsx = dthx - dtn * nx, dtsy = dthy - dtn * ny, dtsz = dthz - dtn * nz;
-      const d kn = L::make([&](int l) { return k[l].normal_n_per_m; });
-      const d ks = L::make([&](int l) { return k[l].shear_n_per_m; });
-      const d kt = L::make([&](int l) { return k[l].twist_nm_per_rad; });
-      const d kb = L::make([&](int l) { return k[l].bend_nm_per_rad; });
+      const d kn = L::make([&](int l) { return k_at(l).normal_n_per_m; });
+      const d ks = L::make([&](int l) { return k_at(l).shear_n_per_m; });
+      const d kt = L::make([&](int l) { return k_at(l).twist_nm_per_rad; });
+      const d kb = L::make([&](int l) { return k_at(l).bend_nm_per_rad; });
       sn = sn + kn * dun;
       sx = sx + ks * dusx;
       sy = sy + ks * dusy;
@@ -152,13 +159,13 @@ struct Kernel {
       bx = bx + kb * dtsx;
       by = by + kb * dtsy;
       bz = bz + kb * dtsz;
-      const d inv_area = L::make([&](int l) { return k[l].inv_area; });
-      const d rim_i = L::make([&](int l) { return k[l].rim_over_inertia; });
-      const d rim_j = L::make([&](int l) { return k[l].rim_over_polar; });
+      const d inv_area = L::make([&](int l) { return k_at(l).inv_area; });
+      const d rim_i = L::make([&](int l) { return k_at(l).rim_over_inertia; });
+      const d rim_j = L::make([&](int l) { return k_at(l).rim_over_polar; });
       const d sigma = sn * inv_area + L::sqrt(bx * bx + by * by + bz * bz) * rim_i;
       const d tau = L::sqrt(sx * sx + sy * sy + sz * sz) * inv_area + absolute(tw) * rim_j;
-      const m tensile = sigma >= L::make([&](int l) { return k[l].normal_strength_pa; });
-      const m sheared = tau >= L::make([&](int l) { return k[l].shear_strength_pa; });
+      const m tensile = sigma >= L::make([&](int l) { return k_at(l).normal_strength_pa; });
+      const m sheared = tau >= L::make([&](int l) { return k_at(l).shear_strength_pa; });
       // What the bond pushes: f = N n + S, moment M = T n + B; on i: ai x f + M, on j: aj x (-f) - M.
       const d fx = sn * nx + sx, fy = sn * ny + sy, fz = sn * nz + sz;
       const d mx = tw * nx + bx, my = tw * ny + by, mz = tw * nz + bz;
@@ -167,7 +174,7 @@ struct Kernel {
       const d tjx = (ajy * gz - ajz * gy) - mx, tjy = (ajz * gx - ajx * gz) - my, tjz = (ajx * gy - ajy * gx) - mz;
 
       for (int l = 0; l < W; ++l) {
-        const std::size_t q = b + l;
+        const std::size_t q = bi[l];
         if (a.state[q] != 0 || dist[l] == 0) {
           a.outcome[q] = kInactive;
           continue;
@@ -206,7 +213,7 @@ struct Kernel {
         p.tj.z = tjz[l];
       }
     }
-    if (b < end) step_scalar(a, b, end);  // the last few (fewer than W)
+    if (pos_k < end) step_scalar(a, pos_k, end);  // the last few (fewer than W)
   }
 };
 

@@ -30,7 +30,8 @@ nlohmann::json RunSummary::to_json() const {
             {"broken_shear", bonds.broken_shear}}},
           {"wall_time_s", wall_time_s},
           {"particle_steps_per_s", particle_steps_per_s},
-          {"threads", threads}};
+          {"threads", threads},
+          {"bond_kernel", World::bond_kernel()}};
 }
 
 namespace {

@@ -304,6 +304,8 @@ void World::set_angular_velocity(std::int64_t id, Vec3 w) {
 
 // ---------------------------------------------------------------- neighbour lists
 
+const char* World::bond_kernel() { return bond_lanes::chosen_step_name(); }
+
 void World::apply_permutation(const std::vector<std::int32_t>& order) {
   for (auto* v : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.fx, &p_.fy, &p_.fz,
                   &p_.tx, &p_.ty, &p_.tz, &p_.radius, &p_.mass, &p_.inertia, &inv_mass_, &inv_inertia_, &xr_,
@@ -374,6 +376,19 @@ void World::rebuild_bond_rows() {
   for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
     if (crosses(b)) bond_leftover_.push_back(std::int32_t(b));
     else bond_own_[fill[bonds_.i[b]]++] = std::int32_t(b);
+  }
+  slab_bond_start_.assign(slab_start_.size(), 0);
+  slab_bonds_.clear();
+  if (slabs) {
+    slab_bonds_.reserve(bond_own_.size());
+    for (std::size_t q = 0; q + 1 < slab_start_.size(); ++q) {
+      for (std::int32_t r = slab_start_[q]; r < slab_start_[q + 1]; ++r) {
+        const std::int32_t i = slab_rows_[r];
+        slab_bonds_.insert(slab_bonds_.end(), bond_own_.begin() + bond_own_start_[i],
+                           bond_own_.begin() + bond_own_start_[i + 1]);
+      }
+      slab_bond_start_[q + 1] = std::int32_t(slab_bonds_.size());
+    }
   }
   // The leftovers are summed serially in the order the bonds were added.
   std::sort(bond_leftover_.begin(), bond_leftover_.end(),
@@ -655,8 +670,8 @@ void World::compute_forces(double dt, double kick_h) {
   HotVel* V = hot_vel_.data();
   HotAcc* A = hot_acc_.data();
   const int ns = int(slab_start_.size()) - 1;
-  // The bonds' step, lanes over bonds, before the pairs (bond_lanes.hpp); the pair loop adds
-  // the results in its own order.
+  // The bonds' step, in lanes over bonds (bond_lanes.hpp): each slab steps its own bonds before
+  // its pairs, and the pair loop adds their results in its own order.
   const std::size_t nb = bonds_.i.size();
   bond_push_.resize(nb);
   bond_outcome_.resize(nb);
@@ -674,8 +689,9 @@ void World::compute_forces(double dt, double kick_h) {
   batch.push = bond_push_.data();
   batch.outcome = bond_outcome_.data();
   const bond_lanes::StepFn bond_step = bond_lanes::chosen_step();
-  constexpr std::size_t kBondBlock = 512;
-  const std::size_t bond_blocks = (nb + kBondBlock - 1) / kBondBlock;
+  bond_lanes::Batch slab_batch = batch, leftover_batch = batch;
+  slab_batch.order = slab_bonds_.data();
+  leftover_batch.order = bond_leftover_.data();
   std::size_t broke_t = 0, broke_s = 0;
 #pragma omp parallel if (n >= kParallelMin)
   {
@@ -685,14 +701,13 @@ void World::compute_forces(double dt, double kick_h) {
       V[i] = {{VX[i], VY[i], VZ[i]}, {WX[i], WY[i], WZ[i]}};
       A[i] = {};
     }
-#pragma omp for schedule(static)
-    for (std::size_t q = 0; q < bond_blocks; ++q)
-      bond_step(batch, q * kBondBlock, std::min(nb, (q + 1) * kBondBlock));
     for (int colour = 0; colour < 3; ++colour) {
       const int count = ns > colour ? (ns - colour + 2) / 3 : 0;
 #pragma omp for schedule(dynamic, 1) reduction(+ : pair_contacts, broke_t, broke_s)
       for (int q = 0; q < count; ++q) {
         const int sl = colour + 3 * q;
+        if (slab_bond_start_[sl] < slab_bond_start_[sl + 1])
+          bond_step(slab_batch, std::size_t(slab_bond_start_[sl]), std::size_t(slab_bond_start_[sl + 1]));
         for (std::int32_t r = slab_start_[sl]; r < slab_start_[sl + 1]; ++r) {
           const std::int32_t i = slab_rows_[r];
           const Vec3 xi{P[i].x, P[i].y, P[i].z}, vi = V[i].v, wi = V[i].w;
@@ -747,6 +762,7 @@ void World::compute_forces(double dt, double kick_h) {
   }
 
   // 2. Bonds stretched across slabs, serially in bond order.
+  bond_step(leftover_batch, 0, bond_leftover_.size());
   for (const std::int32_t b : bond_leftover_) {
     const int r = bond_outcome_[b];
     if (r == 1) ++broke_t;

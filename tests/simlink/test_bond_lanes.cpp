@@ -5,6 +5,7 @@
 // square-root path of the rotation, zero carried vectors), and the test checks that it did.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -144,6 +145,18 @@ TEST(BondLanes, EveryKernelGivesTheScalarResultBitForBit) {
     fn(part.batch(), 3, nb - 5);
     bl::step_scalar(part_ref.batch(), 3, nb - 5);
     expect_same(part_ref, part, name);
+    // Bonds picked through an order list (as a slab steps its own bonds): every other bond,
+    // shuffled.
+    std::vector<std::int32_t> order;
+    for (std::size_t q = 0; q < nb; q += 2) order.push_back(std::int32_t(q));
+    std::shuffle(order.begin(), order.end(), std::mt19937_64(11));
+    BatchData picked = input, picked_ref = input;
+    bl::Batch pb = picked.batch(), pr = picked_ref.batch();
+    pb.order = pr.order = order.data();
+    fn(pb, 0, order.size());
+    bl::step_scalar(pr, 0, order.size());
+    expect_same(picked_ref, picked, name);
+    EXPECT_EQ(picked.outcome[1], 0xff) << "a bond not in the order list was stepped";
   }
 }
 

@@ -49,6 +49,8 @@ TEST(DemCli, RunsASceneAndPrintsTheSummary) {
   EXPECT_GT(j["steps"].get<long>(), 0);
   for (const char* k : {"time_step_s", "contacts", "bonds", "wall_time_s", "particle_steps_per_s"})
     EXPECT_TRUE(j.contains(k)) << k;
+  const std::string kernel = j.value("bond_kernel", "");
+  EXPECT_TRUE(kernel == "avx" || kernel == "sse2" || kernel == "scalar") << kernel;
   EXPECT_TRUE(std::filesystem::exists(out));
   EXPECT_TRUE(std::filesystem::exists(csv / "particles.csv"));
 }

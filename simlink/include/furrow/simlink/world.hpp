@@ -128,6 +128,8 @@ class World {
   std::size_t num_sphere_contacts() const { return n_pair_contacts_; }
   std::size_t num_boundary_contacts() const { return n_boundary_contacts_; }
   std::size_t neighbour_rebuilds() const { return rebuilds_; }
+  // Which bond kernel this process steps bonds with: "avx", "sse2" or "scalar" (same results).
+  static const char* bond_kernel();
 
   double kinetic_energy() const;
   // Elastic energy stored in contact normal and shear springs and in bonds.
@@ -206,10 +208,13 @@ class World {
   // Bonds grouped by their particle i (in bond order), computed in the same slab colours as the
   // pairs; bonds stretched across more than one slab boundary are done serially afterwards.
   std::vector<std::int32_t> bond_own_start_, bond_own_, bond_leftover_;
-  // Each step's bond results (what each intact bond pushes, and its outcome), computed for all
-  // bonds at once before the pair loop (simlink/src/bond_lanes.hpp) and added there.
+  // Each step's bond results (what each intact bond pushes, and its outcome), computed in lanes
+  // (simlink/src/bond_lanes.hpp) before the pairs of the bond's slab, and added in the pair loop.
   std::vector<BondPush> bond_push_;
   std::vector<std::uint8_t> bond_outcome_;
+  // The bonds owned by each slab's particles (storage indices, in the slab's row order): a slab
+  // steps its bonds just before its pairs, so their results are still in cache when added.
+  std::vector<std::int32_t> slab_bond_start_, slab_bonds_;
   std::vector<std::int32_t> slab_of_;
   BondCounts bond_counts_;
 
