@@ -174,6 +174,7 @@ void World::load_checkpoint(const h5::Group& g) {
     throw Error(where + "/neighbours: inconsistent sizes");
   for (auto j : nbr_j_)
     if (j < 0 || std::size_t(j) >= n) throw Error(where + "/neighbours: partner index out of range");
+  refresh_pair_damping();  // derived from the masses and models, so not stored
 
   const auto B = g.open_group("bonds");
   bonds_.i = B.read_int32("i");

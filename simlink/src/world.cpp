@@ -117,6 +117,7 @@ void World::set_contact(int a, int b, const LinearContact& c) {
   if (a < 0 || b < 0 || a >= table_size_ || b >= table_size_) throw Error("set_contact: bad material index");
   contact_table_[a * table_size_ + b] = contact_table_[b * table_size_ + a] = c;
   has_contact_[a * table_size_ + b] = has_contact_[b * table_size_ + a] = 1;
+  refresh_pair_damping();  // listed pairs of these materials get the new dashpots
 }
 
 void World::set_bond_model(int a, int b, const ParallelBondModel& m) {
@@ -482,6 +483,7 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
   for (int t = 0; t < used_threads; ++t)
     std::copy(local[t].begin(), local[t].end(), nbr_j_.begin() + nbr_start_[chunk_begin[t]]);
   pair_shear_.assign(nbr_j_.size(), Vec3{});
+  refresh_pair_damping();
   build_slabs();
 
   if (have_old) {
@@ -617,6 +619,23 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
   }
 }
 
+void World::refresh_pair_damping() {
+  const std::size_t n = p_.size();
+  pair_damp_.assign(nbr_j_.size(), ContactDamping{});
+  if (nbr_start_.size() != n + 1) return;
+  const int ts = table_size_;
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
+      const std::size_t j = std::size_t(nbr_j_[k]);
+      const int pair = p_.material[i] * ts + p_.material[j];
+      if (!has_contact_[pair]) continue;
+      const double inv = inv_mass_[i] + inv_mass_[j];
+      const double m_eff = inv > 0 ? 1.0 / inv : p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
+      pair_damp_[k] = contact_damping(contact_table_[pair], m_eff);
+    }
+}
+
 void World::build_slabs() {
   const std::size_t n = p_.size();
   double rmax = 0;
@@ -727,10 +746,8 @@ void World::compute_forces(double dt, double kick_h) {
             const Vec3 ai = (ri - 0.5 * overlap) * nn, aj = -(P[j].r - 0.5 * overlap) * nn;
             const Vec3 vj = V[j].v, wj = V[j].w;
             const Vec3 vrel = (vj + cross(wj, aj)) - (vi + cross(wi, ai));
-            const double inv = IM[i] + IM[j];
-            const double m_eff = inv > 0 ? 1.0 / inv : M[i] * M[j] / (M[i] + M[j]);
             const ContactForce cf = evaluate_linear_contact(contact_table_[MAT[i] * ts + MAT[j]], nn, overlap, vrel,
-                                                            m_eff, dt, pair_shear_[k]);
+                                                            pair_damp_[k], dt, pair_shear_[k]);
             fi += cf.force;
             ti += cross(ai, cf.force);
             const Vec3 tj = cross(aj, -cf.force);

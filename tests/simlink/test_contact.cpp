@@ -52,6 +52,27 @@ TEST(LinearContact, HeadOnImpactDurationAndRestitution) {
   EXPECT_NEAR(w.momentum().x, 0.0, 1e-15 * m * v0);
 }
 
+// The dashpots are kept per neighbour entry (computed when the list is built): a contact model
+// set after the lists exist must reach them. An impact with the damping set from the start and
+// one whose damping is set after the first (contact-free) evaluation end the same, bit for bit;
+// had the entries kept the undamped coefficients, the rebound would be elastic.
+TEST(LinearContact, ContactModelSetAfterTheListsReachesTheirDashpots) {
+  const double R = 0.01, kn = 1e5, v0 = 1.0, dt = 1e-6;
+  auto run = [&](bool late) {
+    World w = one_material_world(contact(kn, 0, 0, late ? 0.0 : 0.3, 0));
+    w.add_sphere({{-R, 0, 0}, {0.5 * v0, 0, 0}, {}, R, 0, false});
+    w.add_sphere({{R, 0, 0}, {-0.5 * v0, 0, 0}, {}, R, 0, false});
+    w.set_time_step(dt);
+    w.step(0);  // builds the lists
+    if (late) w.set_contact(0, 0, contact(kn, 0, 0, 0.3, 0));
+    w.step(3000);
+    return w.velocity(1).x - w.velocity(0).x;
+  };
+  const double early = run(false), late = run(true);
+  EXPECT_EQ(early, late);
+  EXPECT_LT(early, 0.9 * v0);  // damped: well below the elastic rebound
+}
+
 namespace {
 
 // A sphere dropped on the floor z = 0, given either as a plane wall or as a triangle mesh of the

@@ -46,16 +46,25 @@ struct ContactForce {
   double normal_force = 0;  // magnitude of the (repulsive) normal force, >= 0
 };
 
+// Dashpot coefficients of a contact, c = 2 beta sqrt(m_eff k), normal and shear. They depend
+// only on the model and the two masses, so the pair loop keeps them per neighbour entry.
+struct ContactDamping {
+  double normal = 0, shear = 0;
+};
+inline ContactDamping contact_damping(const LinearContact& c, double m_eff) {
+  return {2.0 * c.damping_ratio_normal * std::sqrt(m_eff * c.contact_normal_stiffness_n_per_m),
+          2.0 * c.damping_ratio_shear * std::sqrt(m_eff * c.contact_shear_stiffness_n_per_m)};
+}
+
 // Evaluates the linear contact. n points from body i to body j; overlap > 0; v_rel is the
 // velocity of j's surface relative to i's at the contact point; shear is the shear spring force
-// on i carried from the previous step (updated in place). m_eff is the reduced mass.
+// on i carried from the previous step (updated in place); cd the dashpot coefficients.
 inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, double overlap, Vec3 v_rel,
-                                            double m_eff, double dt, Vec3& shear) {
+                                            ContactDamping cd, double dt, Vec3& shear) {
   const double vn = dot(v_rel, n);  // < 0 while approaching
   const Vec3 vt = v_rel - vn * n;
   const double kn = c.contact_normal_stiffness_n_per_m, ks = c.contact_shear_stiffness_n_per_m;
-  const double cn = 2.0 * c.damping_ratio_normal * std::sqrt(m_eff * kn);
-  const double cs = 2.0 * c.damping_ratio_shear * std::sqrt(m_eff * ks);
+  const double cn = cd.normal, cs = cd.shear;
   // Normal: spring plus dashpot, never tensile (the contact cannot pull).
   const double fn = std::max(0.0, kn * overlap - cn * vn);
   // Shear spring: keep the carried force in the current contact plane (project, keep its size),
@@ -80,6 +89,12 @@ inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, doub
     if (f2 > fs_max * fs_max) fs *= fs_max / std::sqrt(f2);
   }
   return {fs - fn * n, fn};
+}
+
+// The same with the reduced mass m_eff (walls, meshes: the dashpots are computed here).
+inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, double overlap, Vec3 v_rel,
+                                            double m_eff, double dt, Vec3& shear) {
+  return evaluate_linear_contact(c, n, overlap, v_rel, contact_damping(c, m_eff), dt, shear);
 }
 
 // Geometry of one parallel bond, from the two radii.

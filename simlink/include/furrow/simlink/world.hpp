@@ -172,6 +172,10 @@ class World {
   // Half neighbour list (j > i), CSR, with the shear spring history per entry.
   std::vector<std::int32_t> nbr_start_, nbr_j_;
   std::vector<Vec3> pair_shear_;
+  // Dashpot coefficients per entry (they depend only on the pair's masses and model), so the
+  // pair loop does not take a division and two square roots per contact each step.
+  std::vector<ContactDamping> pair_damp_;
+  void refresh_pair_damping();
   // Slabs along the longest axis, at least one cutoff wide, so a listed pair spans at most two
   // neighbouring slabs: slabs three apart never share a particle and can add pair forces
   // straight into the particles' accumulators in parallel (three colours), race-free and in an
