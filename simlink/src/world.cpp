@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -636,6 +637,19 @@ void World::refresh_pair_damping() {
     }
 }
 
+World::SlabRun World::thread_slabs(int t, int nt) const {
+  // Slab boundaries nearest to equal shares of the particles; contiguous runs, covering all.
+  const int ns = int(slab_start_.size()) - 1;
+  if (ns <= 0) return {0, 0};
+  auto cut = [&](int k) {
+    if (k <= 0) return 0;
+    if (k >= nt) return ns;
+    const auto target = std::int32_t(std::int64_t(slab_start_[ns]) * k / nt);
+    return int(std::lower_bound(slab_start_.begin(), slab_start_.begin() + ns, target) - slab_start_.begin());
+  };
+  return {cut(t), cut(t + 1)};
+}
+
 void World::build_slabs() {
   const std::size_t n = p_.size();
   double rmax = 0;
@@ -688,7 +702,6 @@ void World::compute_forces(double dt, double kick_h) {
   HotPos* P = hot_pos_.data();
   HotVel* V = hot_vel_.data();
   HotAcc* A = hot_acc_.data();
-  const int ns = int(slab_start_.size()) - 1;
   // The bonds' step, in lanes over bonds (bond_lanes.hpp): each slab steps its own bonds before
   // its pairs, and the pair loop adds their results in its own order.
   const std::size_t nb = bonds_.i.size();
@@ -712,19 +725,37 @@ void World::compute_forces(double dt, double kick_h) {
   slab_batch.order = slab_bonds_.data();
   leftover_batch.order = bond_leftover_.data();
   std::size_t broke_t = 0, broke_s = 0;
-#pragma omp parallel if (n >= kParallelMin)
+  // Each thread keeps the same run of slabs in every loop of the step (thread_slabs), so the
+  // particle data it fills, accumulates into and integrates stays in its own core's cache.
+  const int team = n >= kParallelMin ? omp_get_max_threads() : 1;
+  if (slab_claims_.size() < std::size_t(3 * team)) slab_claims_ = std::vector<SlabClaim>(std::size_t(3 * team));
+#pragma omp parallel if (n >= kParallelMin) reduction(+ : pair_contacts, broke_t, broke_s)
   {
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const SlabRun own = thread_slabs(t, nt);
+    for (int colour = 0; colour < 3; ++colour) slab_claims_[std::size_t(colour * nt + t)].next.store(0);
+    for (std::int32_t r = slab_start_[own.first]; r < slab_start_[own.last]; ++r) {
+      const std::int32_t i = slab_rows_[r];
       P[i] = {X[i], Y[i], Z[i], R[i]};
       V[i] = {{VX[i], VY[i], VZ[i]}, {WX[i], WY[i], WZ[i]}};
       A[i] = {};
     }
+#pragma omp barrier
     for (int colour = 0; colour < 3; ++colour) {
-      const int count = ns > colour ? (ns - colour + 2) / 3 : 0;
-#pragma omp for schedule(dynamic, 1) reduction(+ : pair_contacts, broke_t, broke_s)
-      for (int q = 0; q < count; ++q) {
-        const int sl = colour + 3 * q;
+      if (colour > 0) {
+#pragma omp barrier
+      }
+      // A thread first takes the slabs of this colour in its own run, then helps with the
+      // others' (claimed one at a time), so the load balances without scattering the data.
+      for (int step = 0; step < nt; ++step) {
+        const int u = (t + step) % nt;
+        const SlabRun run = thread_slabs(u, nt);
+        const int first = run.first + (colour - run.first % 3 + 3) % 3;
+        const int m = first < run.last ? (run.last - first + 2) / 3 : 0;
+        std::atomic<int>& claim = slab_claims_[std::size_t(colour * nt + u)].next;
+        for (int k = claim.fetch_add(1, std::memory_order_relaxed); k < m;
+             k = claim.fetch_add(1, std::memory_order_relaxed)) {
+        const int sl = first + 3 * k;
         if (slab_bond_start_[sl] < slab_bond_start_[sl + 1])
           bond_step(slab_batch, std::size_t(slab_bond_start_[sl]), std::size_t(slab_bond_start_[sl + 1]));
         for (std::int32_t r = slab_start_[sl]; r < slab_start_[sl + 1]; ++r) {
@@ -774,6 +805,7 @@ void World::compute_forces(double dt, double kick_h) {
           A[i].f += fi;
           A[i].t += ti;
         }
+        }
       }
     }
   }
@@ -798,120 +830,124 @@ void World::compute_forces(double dt, double kick_h) {
 
   // 3. Per particle: sum the slots in a fixed order, add walls and meshes.
   const Vec3 g = gravity_;
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : boundary_contacts) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3 f = A[i].f;
-    if (!p_.fixed[i]) f += M[i] * g;
-    Vec3 t = A[i].t;
-    const Vec3 xi{X[i], Y[i], Z[i]}, vi{VX[i], VY[i], VZ[i]}, wi{WX[i], WY[i], WZ[i]};
-    const double ri = R[i];
-    const double m_eff = p_.fixed[i] ? M[i] : 1.0 / IM[i];
-    for (std::int32_t e = wall_start_[i]; e < wall_start_[i + 1]; ++e) {
-      const int w = wall_idx_[e];
-      const Wall& wl = walls_[w];
-      WallTouch tc;
-      if (!has_contact_[MAT[i] * ts + wl.material] || !touch_wall(wl, wall_offset_[w], xi, ri, tc)) {
-        wall_shear_[e] = Vec3{};
-        wall_out_[e] = BoundaryLoad{};
-        continue;
-      }
-      const Vec3 nn = -tc.normal;  // from the particle to the wall
-      const Vec3 a = tc.point - xi;
-      const Vec3 vrel = wl.velocity - (vi + cross(wi, a));
-      const ContactForce cf = evaluate_linear_contact(contact_table_[MAT[i] * ts + wl.material], nn,
-                                                      ri - tc.distance, vrel, m_eff, dt, wall_shear_[e]);
-      f += cf.force;
-      t += cross(a, cf.force);
-      wall_out_[e] = {-cf.force, cross(tc.point - (wl.point + wall_offset_[w]), -cf.force)};
-      if (cf.normal_force > 0) ++boundary_contacts;
-    }
-    for (std::int32_t e = mp_start_[i]; e < mp_start_[i + 1]; ++e) {
-      const int m = mp_mesh_[e];
-      const TriangleMesh& mesh = meshes_[m];
-      const Vec3 off = mesh_offset_[m];
-      const Vec3 pl = xi - off;  // particle centre in the mesh's frame at time 0
-      // Touching triangles; faces first, then edges, then vertices, nearest first.
-      struct Touch {
-        Vec3 q;
-        double dist;
-        int feature;
-        std::int32_t tri;
-      };
-      constexpr int kMaxTouch = 16;
-      Touch touch[kMaxTouch];
-      int nt = 0;
-      for (std::int32_t k = mp_tri_begin_[e]; k < mp_tri_end_[e] && nt < kMaxTouch; ++k) {
-        Feature ft;
-        const Vec3 q = closest_point_on_triangle(tris_[cand_tri_[k]], pl, ft);
-        const double d2 = norm2(pl - q);
-        if (d2 < ri * ri) touch[nt++] = {q, std::sqrt(d2), int(ft), cand_tri_[k]};
-      }
-      std::sort(touch, touch + nt, [](const Touch& a, const Touch& b) {
-        return a.feature != b.feature ? a.feature < b.feature : (a.dist != b.dist ? a.dist < b.dist : a.tri < b.tri);
-      });
-      // An edge or vertex touch whose point lies on a triangle already touched is the same
-      // contact seen from a neighbouring triangle: drop it, so shared edges count once.
-      Touch keep[kMeshSlots];
-      int nk = 0;
-      const double tol = 1e-9 * ri;
-      for (int c = 0; c < nt && nk < kMeshSlots; ++c) {
-        bool dup = false;
-        for (int a = 0; a < nk && !dup; ++a) {
-          if (touch[c].feature == int(Feature::face)) break;
-          Feature ft;
-          const Vec3 q = closest_point_on_triangle(tris_[keep[a].tri], touch[c].q, ft);
-          dup = norm2(q - touch[c].q) <= tol * tol;
+#pragma omp parallel if (n >= kParallelMin) reduction(+ : boundary_contacts)
+  {
+    const SlabRun own = thread_slabs(omp_get_thread_num(), omp_get_num_threads());
+    for (std::int32_t row = slab_start_[own.first]; row < slab_start_[own.last]; ++row) {
+      const std::size_t i = std::size_t(slab_rows_[row]);
+      Vec3 f = A[i].f;
+      if (!p_.fixed[i]) f += M[i] * g;
+      Vec3 t = A[i].t;
+      const Vec3 xi{X[i], Y[i], Z[i]}, vi{VX[i], VY[i], VZ[i]}, wi{WX[i], WY[i], WZ[i]};
+      const double ri = R[i];
+      const double m_eff = p_.fixed[i] ? M[i] : 1.0 / IM[i];
+      for (std::int32_t e = wall_start_[i]; e < wall_start_[i + 1]; ++e) {
+        const int w = wall_idx_[e];
+        const Wall& wl = walls_[w];
+        WallTouch tc;
+        if (!has_contact_[MAT[i] * ts + wl.material] || !touch_wall(wl, wall_offset_[w], xi, ri, tc)) {
+          wall_shear_[e] = Vec3{};
+          wall_out_[e] = BoundaryLoad{};
+          continue;
         }
-        if (!dup) keep[nk++] = touch[c];
-      }
-      MeshSlot* slots = &mp_slots_[std::size_t(e) * kMeshSlots];
-      MeshSlot fresh[kMeshSlots];
-      bool taken[kMeshSlots] = {false, false, false, false};
-      BoundaryLoad load{};
-      const bool has = has_contact_[MAT[i] * ts + mesh.material];
-      for (int c = 0; c < nk && has; ++c) {
-        const Touch& tc = keep[c];
-        const Vec3 nout = tc.dist > 0 ? (1.0 / tc.dist) * (pl - tc.q) : tri_normal_[tc.tri];
-        // Carry the shear spring of the previous step's contact with the most similar normal
-        // (so it survives the move from one triangle to the next).
-        int best = -1;
-        double best_dot = 0.7;
-        for (int s = 0; s < kMeshSlots; ++s)
-          if (slots[s].used && !taken[s] && dot(slots[s].normal, nout) > best_dot) {
-            best = s;
-            best_dot = dot(slots[s].normal, nout);
-          }
-        Vec3 shear{};
-        if (best >= 0) {
-          taken[best] = true;
-          shear = slots[best].shear;
-        }
-        const Vec3 qw = tc.q + off;
-        const Vec3 a = qw - xi;
-        const Vec3 vrel = mesh.velocity - (vi + cross(wi, a));
-        const ContactForce cf = evaluate_linear_contact(contact_table_[MAT[i] * ts + mesh.material], -nout,
-                                                        ri - tc.dist, vrel, m_eff, dt, shear);
-        fresh[c] = {nout, shear, 1};
+        const Vec3 nn = -tc.normal;  // from the particle to the wall
+        const Vec3 a = tc.point - xi;
+        const Vec3 vrel = wl.velocity - (vi + cross(wi, a));
+        const ContactForce cf = evaluate_linear_contact(contact_table_[MAT[i] * ts + wl.material], nn,
+                                                        ri - tc.distance, vrel, m_eff, dt, wall_shear_[e]);
         f += cf.force;
         t += cross(a, cf.force);
-        load.force -= cf.force;
-        load.moment += cross(qw - (mesh.reference_point + off), -cf.force);
+        wall_out_[e] = {-cf.force, cross(tc.point - (wl.point + wall_offset_[w]), -cf.force)};
         if (cf.normal_force > 0) ++boundary_contacts;
       }
-      for (int s = 0; s < kMeshSlots; ++s) slots[s] = fresh[s];
-      mp_out_[e] = load;
-    }
-    p_.fx[i] = f.x; p_.fy[i] = f.y; p_.fz[i] = f.z;
-    p_.tx[i] = t.x; p_.ty[i] = t.y; p_.tz[i] = t.z;
-    // Second half kick of velocity Verlet, fused here to save a pass over the particles.
-    if (kick_h > 0 && !p_.fixed[i]) {
-      const double alpha = local_damping_, im = IM[i], ii = inv_inertia_[i];
-      p_.vx[i] += kick_h * im * damped(f.x, p_.vx[i], alpha);
-      p_.vy[i] += kick_h * im * damped(f.y, p_.vy[i], alpha);
-      p_.vz[i] += kick_h * im * damped(f.z, p_.vz[i], alpha);
-      p_.wx[i] += kick_h * ii * damped(t.x, p_.wx[i], alpha);
-      p_.wy[i] += kick_h * ii * damped(t.y, p_.wy[i], alpha);
-      p_.wz[i] += kick_h * ii * damped(t.z, p_.wz[i], alpha);
+      for (std::int32_t e = mp_start_[i]; e < mp_start_[i + 1]; ++e) {
+        const int m = mp_mesh_[e];
+        const TriangleMesh& mesh = meshes_[m];
+        const Vec3 off = mesh_offset_[m];
+        const Vec3 pl = xi - off;  // particle centre in the mesh's frame at time 0
+        // Touching triangles; faces first, then edges, then vertices, nearest first.
+        struct Touch {
+          Vec3 q;
+          double dist;
+          int feature;
+          std::int32_t tri;
+        };
+        constexpr int kMaxTouch = 16;
+        Touch touch[kMaxTouch];
+        int nt = 0;
+        for (std::int32_t k = mp_tri_begin_[e]; k < mp_tri_end_[e] && nt < kMaxTouch; ++k) {
+          Feature ft;
+          const Vec3 q = closest_point_on_triangle(tris_[cand_tri_[k]], pl, ft);
+          const double d2 = norm2(pl - q);
+          if (d2 < ri * ri) touch[nt++] = {q, std::sqrt(d2), int(ft), cand_tri_[k]};
+        }
+        std::sort(touch, touch + nt, [](const Touch& a, const Touch& b) {
+          return a.feature != b.feature ? a.feature < b.feature : (a.dist != b.dist ? a.dist < b.dist : a.tri < b.tri);
+        });
+        // An edge or vertex touch whose point lies on a triangle already touched is the same
+        // contact seen from a neighbouring triangle: drop it, so shared edges count once.
+        Touch keep[kMeshSlots];
+        int nk = 0;
+        const double tol = 1e-9 * ri;
+        for (int c = 0; c < nt && nk < kMeshSlots; ++c) {
+          bool dup = false;
+          for (int a = 0; a < nk && !dup; ++a) {
+            if (touch[c].feature == int(Feature::face)) break;
+            Feature ft;
+            const Vec3 q = closest_point_on_triangle(tris_[keep[a].tri], touch[c].q, ft);
+            dup = norm2(q - touch[c].q) <= tol * tol;
+          }
+          if (!dup) keep[nk++] = touch[c];
+        }
+        MeshSlot* slots = &mp_slots_[std::size_t(e) * kMeshSlots];
+        MeshSlot fresh[kMeshSlots];
+        bool taken[kMeshSlots] = {false, false, false, false};
+        BoundaryLoad load{};
+        const bool has = has_contact_[MAT[i] * ts + mesh.material];
+        for (int c = 0; c < nk && has; ++c) {
+          const Touch& tc = keep[c];
+          const Vec3 nout = tc.dist > 0 ? (1.0 / tc.dist) * (pl - tc.q) : tri_normal_[tc.tri];
+          // Carry the shear spring of the previous step's contact with the most similar normal
+          // (so it survives the move from one triangle to the next).
+          int best = -1;
+          double best_dot = 0.7;
+          for (int s = 0; s < kMeshSlots; ++s)
+            if (slots[s].used && !taken[s] && dot(slots[s].normal, nout) > best_dot) {
+              best = s;
+              best_dot = dot(slots[s].normal, nout);
+            }
+          Vec3 shear{};
+          if (best >= 0) {
+            taken[best] = true;
+            shear = slots[best].shear;
+          }
+          const Vec3 qw = tc.q + off;
+          const Vec3 a = qw - xi;
+          const Vec3 vrel = mesh.velocity - (vi + cross(wi, a));
+          const ContactForce cf = evaluate_linear_contact(contact_table_[MAT[i] * ts + mesh.material], -nout,
+                                                          ri - tc.dist, vrel, m_eff, dt, shear);
+          fresh[c] = {nout, shear, 1};
+          f += cf.force;
+          t += cross(a, cf.force);
+          load.force -= cf.force;
+          load.moment += cross(qw - (mesh.reference_point + off), -cf.force);
+          if (cf.normal_force > 0) ++boundary_contacts;
+        }
+        for (int s = 0; s < kMeshSlots; ++s) slots[s] = fresh[s];
+        mp_out_[e] = load;
+      }
+      p_.fx[i] = f.x; p_.fy[i] = f.y; p_.fz[i] = f.z;
+      p_.tx[i] = t.x; p_.ty[i] = t.y; p_.tz[i] = t.z;
+      // Second half kick of velocity Verlet, fused here to save a pass over the particles.
+      if (kick_h > 0 && !p_.fixed[i]) {
+        const double alpha = local_damping_, im = IM[i], ii = inv_inertia_[i];
+        p_.vx[i] += kick_h * im * damped(f.x, p_.vx[i], alpha);
+        p_.vy[i] += kick_h * im * damped(f.y, p_.vy[i], alpha);
+        p_.vz[i] += kick_h * im * damped(f.z, p_.vz[i], alpha);
+        p_.wx[i] += kick_h * ii * damped(t.x, p_.wx[i], alpha);
+        p_.wy[i] += kick_h * ii * damped(t.y, p_.wy[i], alpha);
+        p_.wz[i] += kick_h * ii * damped(t.z, p_.wz[i], alpha);
+      }
     }
   }
   n_pair_contacts_ = pair_contacts;
@@ -962,22 +998,26 @@ void World::step(std::int64_t count) {
   for (std::int64_t s = 0; s < count; ++s) {
     // Half kick and drift (velocity Verlet), and the largest move since the last list build.
     double m2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : m2) if (n >= kParallelMin)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!p_.fixed[i]) {
-        const double im = inv_mass_[i], ii = inv_inertia_[i];
-        p_.vx[i] += h * im * damped(p_.fx[i], p_.vx[i], alpha);
-        p_.vy[i] += h * im * damped(p_.fy[i], p_.vy[i], alpha);
-        p_.vz[i] += h * im * damped(p_.fz[i], p_.vz[i], alpha);
-        p_.wx[i] += h * ii * damped(p_.tx[i], p_.wx[i], alpha);
-        p_.wy[i] += h * ii * damped(p_.ty[i], p_.wy[i], alpha);
-        p_.wz[i] += h * ii * damped(p_.tz[i], p_.wz[i], alpha);
+#pragma omp parallel if (n >= kParallelMin) reduction(max : m2)
+    {
+      const SlabRun own = thread_slabs(omp_get_thread_num(), omp_get_num_threads());
+      for (std::int32_t row = slab_start_[own.first]; row < slab_start_[own.last]; ++row) {
+        const std::size_t i = std::size_t(slab_rows_[row]);
+        if (!p_.fixed[i]) {
+          const double im = inv_mass_[i], ii = inv_inertia_[i];
+          p_.vx[i] += h * im * damped(p_.fx[i], p_.vx[i], alpha);
+          p_.vy[i] += h * im * damped(p_.fy[i], p_.vy[i], alpha);
+          p_.vz[i] += h * im * damped(p_.fz[i], p_.vz[i], alpha);
+          p_.wx[i] += h * ii * damped(p_.tx[i], p_.wx[i], alpha);
+          p_.wy[i] += h * ii * damped(p_.ty[i], p_.wy[i], alpha);
+          p_.wz[i] += h * ii * damped(p_.tz[i], p_.wz[i], alpha);
+        }
+        p_.x[i] += dt * p_.vx[i];
+        p_.y[i] += dt * p_.vy[i];
+        p_.z[i] += dt * p_.vz[i];
+        const double dx = p_.x[i] - xr_[i], dy = p_.y[i] - yr_[i], dz = p_.z[i] - zr_[i];
+        m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
       }
-      p_.x[i] += dt * p_.vx[i];
-      p_.y[i] += dt * p_.vy[i];
-      p_.z[i] += dt * p_.vz[i];
-      const double dx = p_.x[i] - xr_[i], dy = p_.y[i] - yr_[i], dz = p_.z[i] - zr_[i];
-      m2 = std::max(m2, dx * dx + dy * dy + dz * dz);
     }
     for (std::size_t w = 0; w < walls_.size(); ++w) wall_offset_[w] += dt * walls_[w].velocity;
     for (std::size_t k = 0; k < meshes_.size(); ++k) mesh_offset_[k] += dt * meshes_[k].velocity;

@@ -6,6 +6,7 @@
 // particle sums its slots in a fixed order. The result does not depend on the thread count at
 // all, and a checkpoint holds every array the next step reads, so a restart continues
 // bit-identically.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -180,8 +181,30 @@ class World {
   // neighbouring slabs: slabs three apart never share a particle and can add pair forces
   // straight into the particles' accumulators in parallel (three colours), race-free and in an
   // order that does not depend on the thread count.
-  std::vector<std::int32_t> slab_start_, slab_rows_;
+  std::vector<std::int32_t> slab_start_{0}, slab_rows_;
   void build_slabs();
+  // The run of slabs [first, last) that thread t of nt works on in every per-particle loop of a
+  // step and in the pair loop (each colour's slabs within it), about n/nt particles: one thread
+  // keeps touching the same particles, so their data stays in its core's cache (with dynamic
+  // scheduling half of it crossed between cores every step, which cost 30 % on two threads on
+  // one VM). In the pair loop a thread that is done with its own slabs of a colour helps with
+  // the others' (SlabClaim), so the load still balances.
+  struct SlabRun {
+    int first = 0, last = 0;
+  };
+  SlabRun thread_slabs(int t, int nt) const;
+  // Per colour and thread: the next of that thread's slabs of the colour to be claimed.
+  struct alignas(64) SlabClaim {
+    std::atomic<int> next{0};
+    SlabClaim() = default;
+    // Scratch of one step: a copied world starts its own.
+    SlabClaim(const SlabClaim&) {}
+    SlabClaim& operator=(const SlabClaim&) {
+      next.store(0);
+      return *this;
+    }
+  };
+  std::vector<SlabClaim> slab_claims_;
   // Interleaved copies of the per-sphere data the pair loop reads at random (a partner's
   // position and radius, velocities) and writes (force and torque): a few cache lines per
   // partner instead of one per component. Filled and drained in the same step.
