@@ -235,11 +235,13 @@ TEST(Determinism, SameResultOnOneAndTwoThreads) {
   auto one = run(1);
   auto two = run(2);
   auto again = run(2);
+  auto three = run(3);  // uneven slab runs: the claiming hands slabs across three threads
   omp_set_num_threads(saved);
   // Enough interaction for the comparison to mean something.
   EXPECT_GT(one.world.num_sphere_contacts() + one.world.num_boundary_contacts() + one.world.num_bonds(), 1000u);
   expect_same_state(one.world, two.world);
   expect_same_state(two.world, again.world);
+  expect_same_state(one.world, three.world);
 }
 
 TEST(Checkpoint, RestartContinuesBitIdentically) {
