@@ -22,7 +22,9 @@ namespace furrow::simlink {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kBedFormat = 3;  // bumped whenever the builder changes, so old cached beds are not reused
+// Bumped whenever the builder changes, so old cached beds are not reused (4: the engine sorts
+// its particles slab axis first, which changes the rounding of a settle and so the bed).
+constexpr int kBedFormat = 4;
 
 }  // namespace
 

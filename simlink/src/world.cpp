@@ -406,9 +406,14 @@ void World::rebuild() {
   std::vector<std::int64_t> perm_old(n);
   std::iota(perm_old.begin(), perm_old.end(), 0);
   if (sort_interval_ > 0 && (rebuilds_ - 1) % std::size_t(sort_interval_) == 0 && n > 0) {
-    // Sort particles by cell so that neighbours sit close in memory.
+    // Sort particles by cell so that neighbours sit close in memory, with the slabs' axis (the
+    // packing's longest, see build_slabs) as the slowest-varying key: each slab, and so each
+    // thread's run of slabs, is then one stretch of memory.
+    const double* c[3] = {xr_.data(), yr_.data(), zr_.data()};
+    const int axis = longest_axis();
+    if (axis != 2) std::swap(c[axis], c[2]);
     CellGrid g;
-    g.build(xr_.data(), yr_.data(), zr_.data(), n, 2 * rmax + skin_);
+    g.build(c[0], c[1], c[2], n, 2 * rmax + skin_);
     apply_permutation(g.list);
     for (std::size_t k = 0; k < n; ++k) perm_old[k] = g.list[k];
   }
@@ -648,6 +653,19 @@ World::SlabRun World::thread_slabs(int t, int nt) const {
     return int(std::lower_bound(slab_start_.begin(), slab_start_.begin() + ns, target) - slab_start_.begin());
   };
   return {cut(t), cut(t + 1)};
+}
+
+int World::longest_axis() const {
+  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (std::size_t i = 0; i < xr_.size(); ++i) {
+    lo = {std::min(lo.x, xr_[i]), std::min(lo.y, yr_[i]), std::min(lo.z, zr_[i])};
+    hi = {std::max(hi.x, xr_[i]), std::max(hi.y, yr_[i]), std::max(hi.z, zr_[i])};
+  }
+  int axis = 0;
+  double len = hi.x - lo.x;
+  if (hi.y - lo.y > len) { axis = 1; len = hi.y - lo.y; }
+  if (hi.z - lo.z > len) axis = 2;
+  return axis;
 }
 
 void World::build_slabs() {

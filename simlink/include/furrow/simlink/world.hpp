@@ -193,6 +193,8 @@ class World {
     int first = 0, last = 0;
   };
   SlabRun thread_slabs(int t, int nt) const;
+  // 0, 1, 2 for x, y, z: the axis along which the packing (list positions) is longest.
+  int longest_axis() const;
   // Per colour and thread: the next of that thread's slabs of the colour to be claimed.
   struct alignas(64) SlabClaim {
     std::atomic<int> next{0};
