@@ -410,7 +410,7 @@ void World::rebuild() {
     // packing's longest, see build_slabs) as the slowest-varying key: each slab, and so each
     // thread's run of slabs, is then one stretch of memory.
     const double* c[3] = {xr_.data(), yr_.data(), zr_.data()};
-    const int axis = longest_axis();
+    const int axis = longest_axis().axis;
     if (axis != 2) std::swap(c[axis], c[2]);
     CellGrid g;
     g.build(c[0], c[1], c[2], n, 2 * rmax + skin_);
@@ -655,32 +655,25 @@ World::SlabRun World::thread_slabs(int t, int nt) const {
   return {cut(t), cut(t + 1)};
 }
 
-int World::longest_axis() const {
+World::AxisExtent World::longest_axis() const {
   Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (std::size_t i = 0; i < xr_.size(); ++i) {
     lo = {std::min(lo.x, xr_[i]), std::min(lo.y, yr_[i]), std::min(lo.z, zr_[i])};
     hi = {std::max(hi.x, xr_[i]), std::max(hi.y, yr_[i]), std::max(hi.z, zr_[i])};
   }
-  int axis = 0;
-  double len = hi.x - lo.x;
-  if (hi.y - lo.y > len) { axis = 1; len = hi.y - lo.y; }
-  if (hi.z - lo.z > len) axis = 2;
-  return axis;
+  AxisExtent a{0, lo.x, hi.x - lo.x};
+  if (hi.y - lo.y > a.length) a = {1, lo.y, hi.y - lo.y};
+  if (hi.z - lo.z > a.length) a = {2, lo.z, hi.z - lo.z};
+  return a;
 }
 
 void World::build_slabs() {
   const std::size_t n = p_.size();
   double rmax = 0;
-  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-  for (std::size_t i = 0; i < n; ++i) {
-    rmax = std::max(rmax, p_.radius[i]);
-    lo = {std::min(lo.x, xr_[i]), std::min(lo.y, yr_[i]), std::min(lo.z, zr_[i])};
-    hi = {std::max(hi.x, xr_[i]), std::max(hi.y, yr_[i]), std::max(hi.z, zr_[i])};
-  }
-  const double* axis = xr_.data();
-  double a0 = lo.x, len = hi.x - lo.x;
-  if (hi.y - lo.y > len) { axis = yr_.data(); a0 = lo.y; len = hi.y - lo.y; }
-  if (hi.z - lo.z > len) { axis = zr_.data(); a0 = lo.z; len = hi.z - lo.z; }
+  for (std::size_t i = 0; i < n; ++i) rmax = std::max(rmax, p_.radius[i]);
+  const AxisExtent along = longest_axis();
+  const double* axis = along.axis == 0 ? xr_.data() : along.axis == 1 ? yr_.data() : zr_.data();
+  const double a0 = along.low, len = along.length;
   const double cutoff = 2 * rmax + skin_;
   const int ns = n == 0 ? 1 : std::max(1, std::min(int(len / cutoff), 4096));
   const double width = ns > 1 ? len / ns : 1.0;  // >= cutoff

@@ -193,8 +193,13 @@ class World {
     int first = 0, last = 0;
   };
   SlabRun thread_slabs(int t, int nt) const;
-  // 0, 1, 2 for x, y, z: the axis along which the packing (list positions) is longest.
-  int longest_axis() const;
+  // The axis (0, 1, 2 for x, y, z) along which the packing (list positions) is longest, with
+  // its lowest coordinate and its length: the slabs cut it, and the sort keys it slowest.
+  struct AxisExtent {
+    int axis = 0;
+    double low = 0, length = 0;
+  };
+  AxisExtent longest_axis() const;
   // Per colour and thread: the next of that thread's slabs of the colour to be claimed.
   struct alignas(64) SlabClaim {
     std::atomic<int> next{0};
