@@ -3,6 +3,7 @@ add_executable(furrow_simlink_tests
   test_contact.cpp
   test_bond.cpp
   test_bond_lanes.cpp
+  test_particle_order.cpp
   test_geometry.cpp
   test_scene.cpp)
 target_link_libraries(furrow_simlink_tests PRIVATE furrow_simlink furrow_h5 GTest::gtest_main furrow_warnings)
