@@ -5,7 +5,7 @@
 //
 //   furrow_dem_bench --n 40000 --settle-steps 30000 --steps 2000 --threads 1,2 [--bonded]
 //                    [--save-bed bed.h5] [--load-bed bed.h5 [--bed-tiles 2 | --bed-crop 2]]
-//                    [--liggghts-data bed.data]
+//                    [--liggghts-data bed.data] [--rebuild-every K]
 #include <omp.h>
 
 #include <chrono>
@@ -35,6 +35,7 @@ struct Args {
   std::string save_bed, load_bed, liggghts_data;
   double skin = 0;
   int tiles = 1, crop = 1;
+  long rebuild_every = 0;  // > 0: force a neighbour-list rebuild every this many steps
 };
 
 struct Bin {
@@ -177,11 +178,27 @@ int main(int argc, char** argv) {
     else if (k == "--skin") a.skin = std::atof(next());
     else if (k == "--bed-tiles") a.tiles = std::atoi(next());
     else if (k == "--bed-crop") a.crop = std::atoi(next());
+    else if (k == "--rebuild-every") a.rebuild_every = std::atol(next());
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
   }
   if (!a.load_bed.empty()) load_bed(a, std::max(1, a.tiles), std::max(1, a.crop));
   World w = make_world(a);
   const Bin bin = a.load_bed.empty() ? bin_for(a.n) : bed_bin;
+  if (a.rebuild_every > 0) {
+    // A wall far above the bed, moving away from it: it touches nothing, but a moving boundary
+    // may close the skin, so the lists are rebuilt whenever it has moved half the skin, as a
+    // tool driven through a bed makes them (every 13 steps in the quick preset's pass).
+    double r_min = 1e300;
+    for (double r : w.particles().radius) r_min = std::min(r_min, r);
+    const double skin = a.skin > 0 ? a.skin : 0.2 * r_min;
+    Wall far;
+    far.name = "far";
+    far.point = {0, 0, bin.lz + 1.0};
+    far.normal = {0, 0, -1};
+    far.velocity = {0, 0, 0.5 * skin / ((double(a.rebuild_every) - 0.5) * w.time_step())};
+    far.material = w.material_index("steel");
+    w.add_wall(far);
+  }
   std::printf("particles %zu, bin %.3f x %.3f x %.3f m, dt %.3g s, stable limit %.3g s\n", w.num_particles(),
               bin.lx, bin.ly, bin.lz, w.time_step(), w.stable_time_step());
   std::printf("bond kernel %s\n", World::bond_kernel());
@@ -215,16 +232,16 @@ int main(int argc, char** argv) {
     if (a.unbonded) {
       World u = w;  // same state for every thread count
       const double rate = measure(u, a.steps);
-      std::printf("RESULT n=%zu bonded=0 threads=%d steps=%ld particle_steps_per_s=%.4g\n", u.num_particles(), t,
-                  a.steps, rate);
+      std::printf("RESULT n=%zu bonded=0 threads=%d steps=%ld particle_steps_per_s=%.4g rebuilds=%zu\n",
+                  u.num_particles(), t, a.steps, rate, u.neighbour_rebuilds());
     }
     if (a.bonded) {
       World b = w;
       const auto made = b.bond_all_within(0.0005);
       const double rate = measure(b, a.steps);
-      std::printf("RESULT n=%zu bonded=1 bonds=%zu threads=%d steps=%ld particle_steps_per_s=%.4g broken=%zu\n",
+      std::printf("RESULT n=%zu bonded=1 bonds=%zu threads=%d steps=%ld particle_steps_per_s=%.4g broken=%zu rebuilds=%zu\n",
                   b.num_particles(), made, t, a.steps, rate,
-                  b.bond_counts().broken_tensile + b.bond_counts().broken_shear);
+                  b.bond_counts().broken_tensile + b.bond_counts().broken_shear, b.neighbour_rebuilds());
     }
     std::fflush(stdout);
   }
