@@ -439,6 +439,11 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
   const bool have_old = old_start.size() == n + 1;
 
   // --- sphere pairs, one contiguous chunk of particles per thread
+  // What the search reads of each candidate, interleaved: one cache line a candidate, not four.
+  search_pos_.resize(n);
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) search_pos_[i] = {xr_[i], yr_[i], zr_[i], p_.radius[i]};
+  const HotPos* S = search_pos_.data();
   std::vector<std::int32_t> count(n, 0);
   const int max_threads = omp_get_max_threads();
   std::vector<std::vector<std::int32_t>> local(max_threads);
@@ -451,12 +456,16 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
     used_threads = nt;
     const std::size_t b = n * t / nt, e = n * (t + 1) / nt;
     chunk_begin[t] = b;
-    auto& out = local[t];
-    out.clear();
+    // Filled in a vector of this thread's own: the threads' vectors side by side in `local`
+    // share a cache line, and every push_back would move it between the cores.
+    std::vector<std::int32_t> out;
+    out.reserve(std::size_t(8) * (e - b));
     for (std::size_t i = b; i < e; ++i) {
       const double xi = xr_[i], yi = yr_[i], zi = zr_[i], ri = p_.radius[i];
       const int cx = g.coord(xi, g.lo.x, g.nx), cy = g.coord(yi, g.lo.y, g.ny), cz = g.coord(zi, g.lo.z, g.nz);
       std::int32_t c0 = 0;
+      const std::int32_t* L = g.list.data();
+      const auto self = std::int32_t(i);
       for (int dz = -1; dz <= 1; ++dz) {
         const int z = cz + dz;
         if (z < 0 || z >= g.nz) continue;
@@ -467,11 +476,18 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
             const int x = cx + dx;
             if (x < 0 || x >= g.nx) continue;
             const std::size_t c = (std::size_t(z) * g.ny + y) * g.nx + x;
-            for (std::int32_t k = g.start[c]; k < g.start[c + 1]; ++k) {
-              const std::int32_t j = g.list[k];
-              if (std::size_t(j) <= i) continue;
-              const double ddx = xr_[j] - xi, ddy = yr_[j] - yi, ddz = zr_[j] - zi;
-              const double cut = ri + p_.radius[j] + skin;
+            // A cell lists its particles in ascending index and the list is half (j > i): skip
+            // to the first j > i. Just after a sort the cells ordered before i's hold only
+            // lower indices, so they cost one load each instead of a pass over their spheres.
+            std::int32_t k = g.start[c];
+            const std::int32_t k_end = g.start[c + 1];
+            if (k == k_end || L[k_end - 1] <= self) continue;
+            if (L[k] <= self) k = std::int32_t(std::upper_bound(L + k, L + k_end, self) - L);
+            for (; k < k_end; ++k) {
+              const std::int32_t j = L[k];
+              const HotPos q = S[j];
+              const double ddx = q.x - xi, ddy = q.y - yi, ddz = q.z - zi;
+              const double cut = ri + q.r + skin;
               if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) {
                 out.push_back(j);
                 ++c0;
@@ -482,6 +498,7 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
       }
       count[i] = c0;
     }
+    local[t] = std::move(out);
   }
   nbr_start_.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) nbr_start_[i + 1] = nbr_start_[i] + count[i];

@@ -221,6 +221,7 @@ class World {
   std::vector<HotPos> hot_pos_;
   std::vector<HotVel> hot_vel_;
   std::vector<HotAcc> hot_acc_;
+  std::vector<HotPos> search_pos_;  // list positions and radii, for the neighbour search
 
   // Bonds.
   struct Bonds {
