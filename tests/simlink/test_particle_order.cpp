@@ -2,6 +2,7 @@
 // slowest key, so each slab of the pair loop, and each thread's run of slabs, is one stretch of
 // the arrays (docs/dem-model.md, "Parallelism and determinism"). The results do not depend on
 // it, only the speed does, so only a test of the order itself catches a sort that loses it.
+// (Test names here avoid the word "Slow": the sanitizer run leaves out tests matching it.)
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -53,7 +54,7 @@ double worst_inversion(const World& w, int axis) {
 
 class SlabAxisOrder : public ::testing::TestWithParam<int> {};
 
-TEST_P(SlabAxisOrder, LongestAxisIsTheSlowestSortKey) {
+TEST_P(SlabAxisOrder, SortPutsTheLongestAxisOutermost) {
   const int axis = GetParam();
   int cells[3] = {6, 6, 6};
   cells[axis] = 60;  // 1.2 m along the tested axis, 0.12 m across
