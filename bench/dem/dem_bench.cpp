@@ -186,8 +186,9 @@ int main(int argc, char** argv) {
   const Bin bin = a.load_bed.empty() ? bin_for(a.n) : bed_bin;
   if (a.rebuild_every > 0) {
     // A wall far above the bed, moving away from it: it touches nothing, but a moving boundary
-    // may close the skin, so the lists are rebuilt whenever it has moved half the skin, as a
-    // tool driven through a bed makes them (every 13 steps in the quick preset's pass).
+    // may close the skin, so the lists are rebuilt whenever it has moved the skin, as a tool
+    // driven through a bed and the soil it throws make them (every 13 steps in the quick
+    // preset's pass with the default skin).
     double r_min = 1e300;
     for (double r : w.particles().radius) r_min = std::min(r_min, r);
     const double skin = a.skin > 0 ? a.skin : 0.2 * r_min;
@@ -195,7 +196,7 @@ int main(int argc, char** argv) {
     far.name = "far";
     far.point = {0, 0, bin.lz + 1.0};
     far.normal = {0, 0, -1};
-    far.velocity = {0, 0, 0.5 * skin / ((double(a.rebuild_every) - 0.5) * w.time_step())};
+    far.velocity = {0, 0, skin / ((double(a.rebuild_every) - 0.5) * w.time_step())};
     far.material = w.material_index("steel");
     w.add_wall(far);
   }

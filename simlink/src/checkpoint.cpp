@@ -44,6 +44,7 @@ void World::save_checkpoint(const h5::Group& g) const {
   g.set_attr("step", std::int64_t(step_));
   g.set_attr("time_step_s", dt_);
   g.set_attr("skin_m", skin_);
+  g.set_attr("boundary_skin_m", boundary_skin_);
   g.set_attr("rebuilds", std::int64_t(rebuilds_));
   g.set_attr("walls", std::int64_t(walls_.size()));
   g.set_attr("meshes", std::int64_t(meshes_.size()));
@@ -132,6 +133,7 @@ void World::load_checkpoint(const h5::Group& g) {
   step_ = g.attr_int("step");
   dt_ = g.attr_double("time_step_s");
   skin_ = g.attr_double("skin_m");
+  boundary_skin_ = g.has_attr("boundary_skin_m") ? g.attr_double("boundary_skin_m") : skin_;
   rebuilds_ = std::size_t(g.attr_int("rebuilds"));
   n_pair_contacts_ = std::size_t(g.attr_int("sphere_contacts"));
   n_boundary_contacts_ = std::size_t(g.attr_int("boundary_contacts"));

@@ -108,7 +108,7 @@ Scene load_scene(const std::filesystem::path& file) {
 Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base_dir) {
   const JsonObject top(j, where);
   top.only({"name", "description", "seed", "gravity_m_per_s2", "time_step_s", "time_step_safety",
-            "allow_unstable_time_step", "duration_s", "skin_m", "local_damping", "sort_interval",
+            "allow_unstable_time_step", "duration_s", "skin_m", "boundary_skin_m", "local_damping", "sort_interval",
             "overlap_tolerance", "materials", "contacts", "bond_models", "particles", "blocks", "bonds", "walls",
             "meshes", "record", "checkpoint"});
   Scene sc;
@@ -118,6 +118,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
   w.set_gravity(vec3_or(top, "gravity_m_per_s2", {0, 0, -9.81}));
   sc.duration_s = positive(top, "duration_s");
   w.set_skin(non_negative(top, "skin_m", 0));
+  w.set_boundary_skin(non_negative(top, "boundary_skin_m", 0));
   const double alpha = non_negative(top, "local_damping", 0);
   if (alpha >= 1) top.fail("local_damping", "must be < 1");
   w.set_local_damping(alpha);

@@ -89,6 +89,8 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   m.material = steel;
   pw.tool = w.add_mesh(m);
   w.set_gravity({0, 0, -9.81});
+  w.set_skin(p.skin_m);
+  w.set_boundary_skin(p.boundary_skin_m);
   pw.dt = p.time_step_s > 0 ? p.time_step_s : (p.bed.time_step_s > 0 ? p.bed.time_step_s : 0.35 * w.stable_time_step());
   w.set_time_step(pw.dt);
   const double duration = p.travel_m / rq.speed_mps;
@@ -164,13 +166,15 @@ nlohmann::json SimPreset::to_json() const {
           {"record_interval_s", record_interval_s},
           {"start_clearance_m", start_clearance_m},
           {"travel_m", travel_m},
-          {"snapshot_interval_s", snapshot_interval_s}};
+          {"snapshot_interval_s", snapshot_interval_s},
+          {"skin_m", skin_m},
+          {"boundary_skin_m", boundary_skin_m}};
 }
 
 SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base) {
   const JsonObject o(j, where);
   o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "record_interval_s",
-          "start_clearance_m", "travel_m", "snapshot_interval_s"});
+          "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m"});
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
@@ -187,6 +191,10 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.travel_m = o.number("travel_m");
   if (!(p.travel_m > 0)) o.fail("travel_m", "must be > 0");
   p.snapshot_interval_s = o.number_or("snapshot_interval_s", 0);
+  p.skin_m = o.number_or("skin_m", 0);
+  if (p.skin_m < 0) o.fail("skin_m", "must be >= 0 (0 = 0.2 x the smallest radius)");
+  p.boundary_skin_m = o.number_or("boundary_skin_m", 0);
+  if (p.boundary_skin_m < 0) o.fail("boundary_skin_m", "must be >= 0 (0 = skin_m)");
   return p;
 }
 
@@ -227,6 +235,7 @@ nlohmann::json SimSummary::to_json() const {
           {"bonds_broken", bonds_broken},
           {"bed", bed.to_json()},
           {"wall_time_s", wall_time_s},
+          {"neighbour_rebuilds", neighbour_rebuilds},
           {"resumed", resumed}};
 }
 
@@ -331,6 +340,7 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   out.bonds_broken = bc.broken_tensile + bc.broken_shear;
   out.bed = bed.info;
   out.resumed = resumed;
+  out.neighbour_rebuilds = std::int64_t(pw.world.neighbour_rebuilds());
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   // Result file, written whole under a temporary name then renamed.

@@ -524,8 +524,9 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
       }
     }
   }
-  // --- walls: entries for particles within radius + skin
+  // --- walls: entries for particles within radius + boundary skin
   {
+    const double skin = boundary_skin_;
     std::vector<std::int32_t> o_start, o_idx;
     std::vector<Vec3> o_shear;
     o_start.swap(wall_start_);
@@ -576,6 +577,7 @@ void World::build_neighbours(const std::vector<std::int64_t>& perm_old) {
       for (std::size_t t = 0; t < tris_.size(); ++t) {
         const Vec3 off = mesh_offset_[tri_mesh_[t]];
         const Triangle tr{tris_[t].a + off, tris_[t].b + off, tris_[t].c + off};
+        const double skin = boundary_skin_;
         const double reach = rmax + skin;
         const Vec3 lo{std::min({tr.a.x, tr.b.x, tr.c.x}) - reach, std::min({tr.a.y, tr.b.y, tr.c.y}) - reach,
                       std::min({tr.a.z, tr.b.z, tr.c.z}) - reach};
@@ -1001,6 +1003,7 @@ void World::prepare() {
   double rmin = std::numeric_limits<double>::infinity();
   for (double r : p_.radius) rmin = std::min(rmin, r);
   skin_ = skin_user_ > 0 ? skin_user_ : (std::isfinite(rmin) ? 0.2 * rmin : 1e-3);
+  boundary_skin_ = boundary_skin_user_ > 0 ? boundary_skin_user_ : skin_;
   nbr_start_.clear();  // no history to carry into a fresh set-up
   wall_start_.clear();
   mp_start_.clear();
@@ -1051,10 +1054,10 @@ void World::step(std::int64_t count) {
     for (std::size_t k = 0; k < meshes_.size(); ++k) mesh_offset_[k] += dt * meshes_[k].velocity;
     ++step_;
     time_ = double(step_) * dt;  // no drift from summing dt
-    // Rebuild when a pair could have closed the skin: two spheres each moving half of it, or a
-    // sphere and a boundary moving together by that much.
-    const double lim = 0.5 * skin_ - boundary_displacement();
-    if (lim <= 0 || m2 > lim * lim) rebuild();
+    // Rebuild when an entry could be missing: two spheres that each moved half the pairs'
+    // skin, or a sphere and a wall or mesh that together moved the boundary skin.
+    const double moved = std::sqrt(m2);
+    if (2 * moved >= skin_ || moved + boundary_displacement() >= boundary_skin_) rebuild();
     compute_forces(dt, h);
   }
 }

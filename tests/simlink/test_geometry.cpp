@@ -106,3 +106,54 @@ TEST(NeighbourSearch, FindsEveryContactWithRadiiThreeToOne) {
   EXPECT_GT(w.num_sphere_contacts(), 50u);
   EXPECT_GT(w.neighbour_rebuilds(), 3u);
 }
+
+namespace {
+
+// Time of the first force on a boundary moving at 1 m/s toward a sphere at rest, 21.3 mm
+// away; the lists start without the boundary (the gap is more than any skin used here).
+double first_touch_time(bool mesh, double boundary_skin_m) {
+  World w = one_material_world(contact(4e5, 3.5e5, 0.5, 0.0, 0.0), 2760);
+  const double r = 0.005, gap = 0.0213, v = 1.0, dt = 1e-5;
+  SphereSpec s;
+  s.radius = r;
+  w.add_sphere(s);
+  int id = -1;
+  if (mesh) {
+    // A square in the plane x = r + gap, its normal facing the sphere.
+    const double x = r + gap, h = 0.05;
+    TriangleMesh m;
+    m.name = "plate";
+    m.triangles = {Triangle{{x, -h, -h}, {x, h, h}, {x, h, -h}}, Triangle{{x, -h, -h}, {x, -h, h}, {x, h, h}}};
+    m.velocity = {-v, 0, 0};
+    id = w.add_mesh(m);
+  } else {
+    Wall p = plane("plate", {r + gap, 0, 0}, {-1, 0, 0});
+    p.velocity = {-v, 0, 0};
+    id = w.add_wall(p);
+  }
+  w.set_boundary_skin(boundary_skin_m);
+  w.set_time_step(dt);
+  for (int step = 1; step <= 4000; ++step) {
+    w.step(1);
+    const Vec3 f = mesh ? w.mesh_load(id).force : w.wall_load(id).force;
+    if (norm(f) > 0) return w.time();
+  }
+  return -1;
+}
+
+}  // namespace
+
+TEST(NeighbourSearch, AMovingWallOrMeshTouchesASphereAtRestOnTimeWhateverItsSkin) {
+  // The boundary closes the 21.3 mm gap at t = gap / v = 0.0213 s while the sphere stays put, so
+  // only the boundary's own motion can trigger the rebuild that lists it: a criterion that
+  // counted sphere motion alone would never list it, and one with too loose an allowance would
+  // list it late. Tolerance: the first step after the boundary arrives, plus one step for the
+  // overlap to turn positive in floating point.
+  const double dt = 1e-5, arrive = 0.0213;
+  for (bool mesh : {false, true})
+    for (double skin : {0.0, 0.004, 0.010}) {
+      const double t = first_touch_time(mesh, skin);
+      EXPECT_GE(t, arrive - 1e-12) << (mesh ? "mesh" : "wall") << ", boundary skin " << skin;
+      EXPECT_LE(t, arrive + 2 * dt) << (mesh ? "mesh" : "wall") << ", boundary skin " << skin;
+    }
+}

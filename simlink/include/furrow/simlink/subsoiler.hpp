@@ -142,6 +142,8 @@ struct SimPreset {
   double start_clearance_m = 0.02;  // gap between the point and the bin's x_min wall at t = 0
   double travel_m = 0.8;            // distance the tool moves
   double snapshot_interval_s = 0;   // 0: none
+  double skin_m = 0;                // Verlet skin of the sphere pairs in the pass; 0: the engine's
+  double boundary_skin_m = 0;       // ... of the tool and bin entries; 0: skin_m
 
   nlohmann::json to_json() const;
   static SimPreset from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
@@ -174,6 +176,7 @@ struct SimSummary {
   std::size_t bonds_total = 0, bonds_broken = 0;
   BedInfo bed;
   double wall_time_s = 0;
+  std::int64_t neighbour_rebuilds = 0;
   bool resumed = false;
   nlohmann::json to_json() const;
 };

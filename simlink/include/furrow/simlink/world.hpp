@@ -82,9 +82,14 @@ class World {
   double time_step() const { return dt_; }
   // Non-viscous (local) damping coefficient alpha for quasi-static settling; 0 = off.
   void set_local_damping(double alpha) { local_damping_ = alpha; }
-  // Verlet skin; 0 (default) = 0.2 x smallest radius.
+  // Verlet skin of the sphere pairs; 0 (default) = 0.2 x smallest radius.
   void set_skin(double skin_m) { skin_user_ = skin_m; }
   double skin() const { return skin_; }
+  // Skin of the sphere-wall and sphere-mesh entries; 0 (default) = the pairs' skin. A tool
+  // moving at speed closes a small skin in a few steps; a wider one for the boundaries alone
+  // keeps the pair lists short and rebuilds them less often.
+  void set_boundary_skin(double skin_m) { boundary_skin_user_ = skin_m; }
+  double boundary_skin() const { return boundary_skin_; }
   // Particles are re-sorted by cell every this many neighbour-list rebuilds (0 = never).
   void set_sort_interval(int rebuilds) { sort_interval_ = rebuilds; }
 
@@ -283,6 +288,7 @@ class World {
   double dt_ = 0;
   double local_damping_ = 0;
   double skin_user_ = 0, skin_ = 0;
+  double boundary_skin_user_ = 0, boundary_skin_ = 0;
   int sort_interval_ = 20;
   double time_ = 0;
   std::int64_t step_ = 0;
