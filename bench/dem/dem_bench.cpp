@@ -187,8 +187,8 @@ int main(int argc, char** argv) {
   if (a.rebuild_every > 0) {
     // A wall far above the bed, moving away from it: it touches nothing, but a moving boundary
     // may close the skin, so the lists are rebuilt whenever it has moved the skin, as a tool
-    // driven through a bed and the soil it throws make them (every 13 steps in the quick
-    // preset's pass with the default skin).
+    // driven through a bed and the soil it throws make them (in the quick preset's pass at
+    // 220 mm, every 16 steps with the default skin and every 41 with the preset's 3 mm).
     double r_min = 1e300;
     for (double r : w.particles().radius) r_min = std::min(r_min, r);
     const double skin = a.skin > 0 ? a.skin : 0.2 * r_min;
