@@ -94,6 +94,18 @@ struct Kernel {
       }
       const double* pos = a.pos;
       const double* vel = a.vel;
+      // The spheres of the bonds two groups ahead, fetched now: they are scattered in memory where
+      // the hardware cannot guess them.
+      if (pos_k + 3 * W <= end) {
+        for (int l = 0; l < W; ++l) {
+          const std::size_t b = a.order ? std::size_t(a.order[pos_k + 2 * W + l]) : pos_k + 2 * W + l;
+          const std::size_t pi = std::size_t(a.i[b]), pj = std::size_t(a.j[b]);
+          __builtin_prefetch(pos + pi * 4);
+          __builtin_prefetch(pos + pj * 4);
+          __builtin_prefetch(vel + pi * 6);
+          __builtin_prefetch(vel + pj * 6);
+        }
+      }
       std::size_t I[W], J[W];
       for (int l = 0; l < W; ++l) {
         I[l] = std::size_t(a.i[bi[l]]);

@@ -759,6 +759,8 @@ void World::compute_forces(double dt, double kick_h) {
   // particle data it fills, accumulates into and integrates stays in its own core's cache.
   const int team = n >= kParallelMin ? omp_get_max_threads() : 1;
   if (slab_claims_.size() < std::size_t(3 * team)) slab_claims_ = std::vector<SlabClaim>(std::size_t(3 * team));
+  const std::size_t last_entry = nbr_j_.empty() ? 0 : nbr_j_.size() - 1;
+  constexpr std::size_t kPrefetchAhead = 8;
 #pragma omp parallel if (n >= kParallelMin) reduction(+ : pair_contacts, broke_t, broke_s)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -794,6 +796,15 @@ void World::compute_forces(double dt, double kick_h) {
           const double ri = P[i].r;
           Vec3 fi{}, ti{};
           for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
+            // The partners are scattered in memory where the hardware cannot guess them; ask for
+            // the one eight entries ahead now (position, velocity, accumulator), so it is in cache
+            // when it is needed. A hint only: nothing computed changes.
+            {
+              const std::int32_t ahead = nbr_j_[std::min(std::size_t(k) + kPrefetchAhead, last_entry)];
+              __builtin_prefetch(&P[ahead]);
+              __builtin_prefetch(&V[ahead]);
+              __builtin_prefetch(&A[ahead], 1);
+            }
             const std::int32_t j = nbr_j_[k];
             const Vec3 d{P[j].x - xi.x, P[j].y - xi.y, P[j].z - xi.z};
             const double d2 = norm2(d), rs = ri + P[j].r;
