@@ -91,7 +91,8 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   w.set_gravity({0, 0, -9.81});
   w.set_skin(p.skin_m);
   w.set_boundary_skin(p.boundary_skin_m);
-  pw.dt = p.time_step_s > 0 ? p.time_step_s : (p.bed.time_step_s > 0 ? p.bed.time_step_s : 0.35 * w.stable_time_step());
+  pw.dt = p.time_step_s > 0 ? p.time_step_s
+                            : (p.bed.time_step_s > 0 ? p.bed.time_step_s : p.time_step_safety * w.stable_time_step());
   w.set_time_step(pw.dt);
   const double duration = p.travel_m / rq.speed_mps;
   pw.steps = std::int64_t(std::ceil(duration / pw.dt));
@@ -163,6 +164,7 @@ nlohmann::json SimPreset::to_json() const {
           {"tool", tool.to_json()},
           {"tool_contact", contact_json(tool_contact)},
           {"time_step_s", time_step_s},
+          {"time_step_safety", time_step_safety},
           {"record_interval_s", record_interval_s},
           {"start_clearance_m", start_clearance_m},
           {"travel_m", travel_m},
@@ -173,7 +175,7 @@ nlohmann::json SimPreset::to_json() const {
 
 SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base) {
   const JsonObject o(j, where);
-  o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "record_interval_s",
+  o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "time_step_safety", "record_interval_s",
           "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m"});
   SimPreset p;
   p.name = o.string("name");
@@ -183,6 +185,9 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.tool_contact = contact_from(o.object("tool_contact"));
   p.time_step_s = o.number_or("time_step_s", 0);
   if (p.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = the bed's)");
+  p.time_step_safety = o.number_or("time_step_safety", 0.5);
+  if (!(p.time_step_safety > 0 && p.time_step_safety <= 1))
+    o.fail("time_step_safety", "must be in (0, 1]: the fraction of the stable limit used when no step is given");
   p.record_interval_s = o.number_or("record_interval_s", 1e-3);
   if (!(p.record_interval_s > 0 && p.record_interval_s <= 1e-3))
     o.fail("record_interval_s", "must be in (0, 0.001]: the draft curve is recorded at 1 kHz or finer");

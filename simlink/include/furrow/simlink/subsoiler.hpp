@@ -43,7 +43,7 @@ struct BedSpec {
   ParallelBondModel bond;
   double level_height_m = 0;        // 0: the highest level the settled bed fills everywhere
   std::uint64_t seed = 1;
-  double time_step_s = 0;           // 0: 0.2 x the stable limit
+  double time_step_s = 0;           // 0: 0.35 x the stable limit (the settle)
   // Settled when the mean unbalanced force over the mean sphere weight falls below this.
   double settle_force_ratio = 0.01;
   std::int64_t settle_max_steps = 400000;
@@ -137,7 +137,10 @@ struct SimPreset {
   BedSpec bed;
   ToolSpec tool;
   LinearContact tool_contact;     // soil-steel
-  double time_step_s = 0;         // 0: the bed's
+  double time_step_s = 0;         // 0: the bed's, else time_step_safety x the stable limit
+  // 0.5, as in a scene: a study of dt in the quick pass (docs/subsoiler.md, "The time step")
+  // found the draft the same from 0.25 to 0.7 within the flow's own scatter.
+  double time_step_safety = 0.5;
   double record_interval_s = 1e-3;
   double start_clearance_m = 0.02;  // gap between the point and the bin's x_min wall at t = 0
   double travel_m = 0.8;            // distance the tool moves
