@@ -14,6 +14,7 @@
 
 #include "../support/doc_blocks.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/store/h5.hpp"
 #include "furrow/simlink/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 #include "furrow/simlink/world.hpp"
@@ -497,6 +498,49 @@ TEST(SubsoilerPreset, BundledPresetsLoadAndUnknownKeysAreNamed) {
     EXPECT_NE(std::string(e.what()).find("my-preset.json"), std::string::npos) << e.what();
   }
   EXPECT_THROW(SimPreset::load("no-such-preset"), Error);
+}
+
+TEST(SubsoilerPreset, TheAutomaticStepIsTheSafetyTimesTheStableLimit) {
+  // Every bundled preset leaves the step to the engine at 0.5 of the stable limit (the time step
+  // study in docs/subsoiler.md), and a value outside (0, 1] is refused with the key named.
+  for (const char* name : {"paper", "quick", "test"}) {
+    const auto p = SimPreset::load(name);
+    EXPECT_EQ(p.time_step_s, 0.0) << name;
+    EXPECT_EQ(p.time_step_safety, 0.5) << name;
+  }
+  for (const double bad : {0.0, -0.5, 1.5}) {
+    auto j = SimPreset::load("test").to_json();
+    j["time_step_safety"] = bad;
+    try {
+      SimPreset::from_json(j, "my-preset.json", ".");
+      FAIL() << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("time_step_safety"), std::string::npos) << e.what();
+    }
+  }
+  // The pass uses it: two short passes whose safeties differ by 2 step with dt differing by 2
+  // (the same bed, so the same stable limit), recorded in the result file.
+  auto dt_of = [](double safety) {
+    SimRequest rq;
+    rq.depth_mm = 220;
+    rq.preset = SimPreset::load("test");
+    rq.preset.travel_m = 0.03;
+    rq.preset.time_step_safety = safety;
+    rq.bed_cache_dir = cache_dir();
+    rq.out = std::filesystem::temp_directory_path() /
+             ("furrow_dt_" + std::to_string(int(safety * 100)) + "_" + std::to_string(::getpid()) + ".h5");
+    run_subsoiler(rq);
+    double dt = 0;
+    {
+      h5::File f(rq.out, h5::File::Mode::read_only);
+      dt = f.root().attr_double("time_step_s");
+    }
+    std::filesystem::remove(rq.out);
+    return dt;
+  };
+  const double dt_half = dt_of(0.5), dt_quarter = dt_of(0.25);
+  EXPECT_GT(dt_half, 0.0);
+  EXPECT_NEAR(dt_half / dt_quarter, 2.0, 1e-12);  // one product each: exact to rounding
 }
 
 TEST(SubsoilerPreset, WetVariantsDifferOnlyInTheRuptureAndShareTheBed) {
