@@ -185,7 +185,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.tool_contact = contact_from(o.object("tool_contact"));
   p.time_step_s = o.number_or("time_step_s", 0);
   if (p.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = the bed's)");
-  p.time_step_safety = o.number_or("time_step_safety", 0.5);
+  p.time_step_safety = o.number_or("time_step_safety", p.time_step_safety);  // the struct's default
   if (!(p.time_step_safety > 0 && p.time_step_safety <= 1))
     o.fail("time_step_safety", "must be in (0, 1]: the fraction of the stable limit used when no step is given");
   p.record_interval_s = o.number_or("record_interval_s", 1e-3);

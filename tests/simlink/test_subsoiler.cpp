@@ -518,8 +518,8 @@ TEST(SubsoilerPreset, TheAutomaticStepIsTheSafetyTimesTheStableLimit) {
       EXPECT_NE(std::string(e.what()).find("time_step_safety"), std::string::npos) << e.what();
     }
   }
-  // The pass uses it: two short passes whose safeties differ by 2 step with dt differing by 2
-  // (the same bed, so the same stable limit), recorded in the result file.
+  // The pass uses it: short passes at 0.5 and 0.25 on the same bed (so the same stable limit)
+  // record steps in the ratio 2 in their result files.
   auto dt_of = [](double safety) {
     SimRequest rq;
     rq.depth_mm = 220;
