@@ -102,9 +102,15 @@ void register_sim(CLI::App& app) {
     if (a->json) {
       std::printf("%s\n", s.to_json().dump(2).c_str());
     } else {
-      std::printf("depth %.0f mm, %.2f m/s, preset %s: steady draft %.0f N (sd %.0f N, range %.0f N) from %.3f s; %zu samples -> %s\n",
-                  s.depth_mm, s.speed_mps, s.preset.c_str(), s.steady_mean_n, s.steady_std_n, s.peak_to_peak_n,
-                  s.steady_start_s, s.samples, rq.out.c_str());
+      if (s.levels_off)
+        std::printf("depth %.0f mm, %.2f m/s, preset %s: steady draft %.0f N (sd %.0f N, range %.0f N) from %.3f s; %zu samples -> %s\n",
+                    s.depth_mm, s.speed_mps, s.preset.c_str(), s.steady_mean_n, s.steady_std_n, s.peak_to_peak_n,
+                    s.steady_start_s, s.samples, rq.out.c_str());
+      else
+        std::printf("depth %.0f mm, %.2f m/s, preset %s: the draft does not level off (it rises %.0f N over the window from "
+                    "%.3f s, %.0f %% of the window's variance); mean of that window %.0f N; %zu samples -> %s\n",
+                    s.depth_mm, s.speed_mps, s.preset.c_str(), s.steady_trend_n, s.steady_start_s, 100 * s.steady_trend_share,
+                    s.steady_mean_n, s.samples, rq.out.c_str());
     }
   });
 }

@@ -50,9 +50,15 @@ void register_sim_plot(CLI::App& app) {
               << c.lateral_n[i] << ',' << c.bonds_broken[i] << ','
               << (i < c.far_wall_n.size() ? c.far_wall_n[i] : 0.0) << ',' << (i < c.bin_drag_n.size() ? c.bin_drag_n[i] : 0.0)
               << '\n';
+      // One line per curve: its window and whether it levels off (docs/subsoiler.md).
+      std::printf("%s: %.0f mm, window from %.3f s, mean %.0f N, straight-line rise %.0f N (%.3f of its variance): %s\n",
+                  f.c_str(), c.depth_mm, c.steady_start_s, c.steady_mean_n, c.steady_trend_n, c.steady_trend_share,
+                  c.levels_off ? "levels off" : "does not level off");
       const std::string col = colours[k++ % 6];
       const int d = int(std::lround(c.depth_mm));
-      chart.line(std::to_string(d) + " mm (" + c.preset + "), steady mean " + web::fmt(c.steady_mean_n, 0) + " N", col,
+      chart.line(std::to_string(d) + " mm (" + c.preset + "), " +
+                     (c.levels_off ? "steady mean " : "does not level off; window mean ") + web::fmt(c.steady_mean_n, 0) + " N",
+                 col,
                  c.time_s, c.draft_n, 1.0);
       const double t1 = c.time_s.empty() ? 0 : c.time_s.back();
       chart.x_band(c.steady_start_s, t1, col, 0.06);

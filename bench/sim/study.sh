@@ -13,8 +13,8 @@ furrow="$build/app/furrow"
 mkdir -p "$out"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
 declare -A study=([180]=2750 [220]=3630 [260]=5040)
-printf '| depth / mm | steady draft / N | sd / N | range / N | steady from / s | study simulated / N | difference | pass wall time / s |\n'
-printf '|---|---|---|---|---|---|---|---|\n'
+printf '| depth / mm | steady draft / N | sd / N | range / N | steady from / s | levels off (trend share) | study simulated / N | difference | pass wall time / s |\n'
+printf '|---|---|---|---|---|---|---|---|---|\n'
 files=()
 for d in 180 220 260; do
   "$furrow" sim --depth-mm "$d" --speed-mps 1 --preset "$preset" --threads "$threads" --no-progress \
@@ -24,8 +24,9 @@ for d in 180 220 260; do
 import json, sys
 s = json.load(open(sys.argv[1])); ref = float(sys.argv[2])
 pass_s = s["wall_time_s"] - (0 if s["bed"]["from_cache"] else s["bed"]["build_wall_time_s"])
-print("| %d | %.0f | %.0f | %.0f | %.3f | %.0f | %+.1f %% | %.1f |" % (
-    s["depth_mm"], s["steady_mean_n"], s["steady_std_n"], s["peak_to_peak_n"], s["steady_start_s"], ref,
+print("| %d | %.0f | %.0f | %.0f | %.3f | %s (%.3f) | %.0f | %+.1f %% | %.1f |" % (
+    s["depth_mm"], s["steady_mean_n"], s["steady_std_n"], s["peak_to_peak_n"], s["steady_start_s"],
+    "yes" if s["levels_off"] else "no", s["steady_trend_share"], ref,
     100 * (s["steady_mean_n"] - ref) / ref, pass_s))
 PY
 done

@@ -23,9 +23,20 @@ SteadyState window_stats(std::span<const double> v, std::size_t first, std::size
     s.max = std::max(s.max, v[i]);
   }
   s.mean = sum / static_cast<double>(s.count);
-  double ss = 0;
-  for (std::size_t i = first; i < last; ++i) ss += (v[i] - s.mean) * (v[i] - s.mean);
-  s.stddev = s.count > 1 ? std::sqrt(ss / static_cast<double>(s.count - 1)) : 0.0;
+  // Deviations from the mean, and their covariance with the index about its own mean (n-1)/2.
+  const double n = static_cast<double>(s.count), xm = 0.5 * (n - 1);
+  double ss = 0, sxy = 0;
+  for (std::size_t i = first; i < last; ++i) {
+    const double dv = v[i] - s.mean;
+    ss += dv * dv;
+    sxy += (static_cast<double>(i - first) - xm) * dv;
+  }
+  s.stddev = s.count > 1 ? std::sqrt(ss / (n - 1)) : 0.0;
+  if (s.count > 1) {
+    const double sxx = n * (n * n - 1) / 12;  // sum of (x - xm)^2 over x = 0 .. n-1
+    s.trend = sxy / sxx * (n - 1);
+    s.trend_share = ss > 0 ? std::min(1.0, sxy * sxy / (sxx * ss)) : 0.0;
+  }
   return s;
 }
 

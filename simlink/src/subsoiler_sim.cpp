@@ -1,5 +1,6 @@
 // One pass of the subsoiler through a bonded bed: presets, the run with its recorded draft
 // curve, checkpoints for resuming, the steady-state summary (docs/subsoiler.md).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -234,6 +235,9 @@ nlohmann::json SimSummary::to_json() const {
           {"steady_mean_n", steady_mean_n},
           {"steady_std_n", steady_std_n},
           {"peak_to_peak_n", peak_to_peak_n},
+          {"steady_trend_n", steady_trend_n},
+          {"steady_trend_share", steady_trend_share},
+          {"levels_off", levels_off},
           {"mean_vertical_n", mean_vertical_n},
           {"mean_lateral_n", mean_lateral_n},
           {"bonds_total", bonds_total},
@@ -335,6 +339,9 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   out.steady_mean_n = st.mean;
   out.steady_std_n = st.stddev;
   out.peak_to_peak_n = st.peak_to_peak();
+  out.steady_trend_n = st.trend;
+  out.steady_trend_share = st.trend_share;
+  out.levels_off = st.levels_off();
   double sv = 0, sl = 0;
   for (std::size_t i = st.start_index; i < s.t.size(); ++i) sv += s.vert[i], sl += s.lat[i];
   const double cnt = double(s.t.size() - st.start_index);
@@ -362,6 +369,9 @@ SimSummary run_subsoiler(const SimRequest& rq) {
     root.set_attr("steady_mean_n", out.steady_mean_n);
     root.set_attr("steady_std_n", out.steady_std_n);
     root.set_attr("peak_to_peak_n", out.peak_to_peak_n);
+    root.set_attr("steady_trend_n", out.steady_trend_n);
+    root.set_attr("steady_trend_share", out.steady_trend_share);
+    root.set_attr("levels_off", std::int64_t(out.levels_off));
     root.set_attr("time_step_s", pw.dt);
     root.set_attr("preset_json", rq.preset.to_json().dump());
     root.set_attr("summary_json", out.to_json().dump());
@@ -396,6 +406,11 @@ DraftCurve read_draft_curve(const std::filesystem::path& result_h5) {
   c.steady_start_s = root.attr_double("steady_start_s");
   c.steady_mean_n = root.attr_double("steady_mean_n");
   c.preset = root.attr_string("preset");
+  const auto first = std::size_t(std::lower_bound(c.time_s.begin(), c.time_s.end(), c.steady_start_s) - c.time_s.begin());
+  const auto w = decoder::window_stats(c.draft_n, first, c.draft_n.size());
+  c.steady_trend_n = w.trend;
+  c.steady_trend_share = w.trend_share;
+  c.levels_off = w.levels_off();
   return c;
 }
 

@@ -38,3 +38,54 @@ TEST(SteadyState, WindowStats) {
   EXPECT_DOUBLE_EQ(s.peak_to_peak(), 2);
   EXPECT_DOUBLE_EQ(s.stddev, 1);
 }
+
+// The window's straight-line trend, against closed forms (the sums are exact in doubles for
+// these small integers, so 1e-9 leaves only rounding).
+TEST(SteadyState, AStraightLineIsAllTrend) {
+  std::vector<double> v;
+  for (int i = 0; i < 101; ++i) v.push_back(250.0 + 7.5 * i);
+  const auto s = window_stats(v, 0, v.size());
+  EXPECT_NEAR(s.trend, 7.5 * 100, 1e-9);  // the rise from the first sample to the last
+  EXPECT_NEAR(s.trend_share, 1.0, 1e-12);
+  EXPECT_FALSE(s.levels_off());
+  // MSER-5 on a line cuts to its last half, which is still a line.
+  EXPECT_FALSE(mser5(v).levels_off());
+}
+
+TEST(SteadyState, AnAlternationAboutALevelHasAlmostNoTrend) {
+  // v = c (-1)^i over n even: mean 0, sum of squares n c^2, covariance with the index -c n / 2,
+  // so the fitted rise is -6 c / (n + 1) and its share of the variance 3 / (n^2 - 1).
+  const double c = 40;
+  const std::size_t n = 100;
+  std::vector<double> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = 1000 + (i % 2 ? -c : c);
+  const auto s = window_stats(v, 0, n);
+  EXPECT_NEAR(s.trend, -6 * c / double(n + 1), 1e-9);
+  EXPECT_NEAR(s.trend_share, 3.0 / double(n * n - 1), 1e-12);
+  EXPECT_TRUE(s.levels_off());
+  const std::vector<double> flat(10, 3.0);
+  EXPECT_EQ(window_stats(flat, 0, flat.size()).trend, 0.0);
+  EXPECT_EQ(window_stats(flat, 0, flat.size()).trend_share, 0.0);
+  EXPECT_TRUE(window_stats(flat, 0, flat.size()).levels_off());
+}
+
+TEST(SteadyState, ARiseUnderNoiseIsToldFromALevel) {
+  // The same noise (sd 50) on a level and on a rise of 400 across the window: a straight rise
+  // of R has variance R^2 / 12 (uniform), so its share here is about 13 333 / (13 333 + 2 500)
+  // = 0.84; on the level the fitted line explains only chance, about 1 / n.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0, 50);
+  const std::size_t n = 2000;
+  std::vector<double> level(n), rise(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = noise(rng);
+    level[i] = 1000 + e;
+    rise[i] = 1000 + 400.0 * double(i) / double(n - 1) + e;
+  }
+  const auto a = window_stats(level, 0, n), b = window_stats(rise, 0, n);
+  EXPECT_TRUE(a.levels_off());
+  EXPECT_LT(a.trend_share, 0.01);
+  EXPECT_FALSE(b.levels_off());
+  EXPECT_NEAR(b.trend_share, 0.84, 0.03);  // the sample's noise variance moves it by ~0.005
+  EXPECT_NEAR(b.trend, 400, 15);           // four standard errors (50 / sqrt(n^3 / 12) x span = 3.9)
+}

@@ -349,9 +349,28 @@ TEST(SubsoilerPass, DraftRisesFromZero) {
 // has no steady part here either. Run it with --gtest_also_run_disabled_tests.
 TEST(SubsoilerPass, DISABLED_DraftHasASteadyPart) {
   const Pass& p = test_pass(220);
+  EXPECT_TRUE(p.summary.levels_off) << "a straight-line rise makes " << p.summary.steady_trend_share
+                                    << " of the steady window's variance";
   EXPECT_GT(p.summary.steady_start_s, 0.02);
   EXPECT_LT(p.summary.steady_start_s, 0.67 * p.summary.duration_s);
   EXPECT_LT(p.summary.steady_std_n, 0.5 * p.summary.steady_mean_n);
+}
+
+TEST(SubsoilerPass, TheSummarySaysWhenTheDraftDoesNotLevelOff) {
+  // With Table 1 the test bed's draft rises to the end of the pass (above), and MSER-5 still
+  // returns a window: the summary must say that this window is a rise, not a steady value. On
+  // the passes measured so far a straight line makes 0.94 or more of the window's variance.
+  const Pass& p = test_pass(220);
+  EXPECT_FALSE(p.summary.levels_off);
+  EXPECT_GT(p.summary.steady_trend_share, 0.5);
+  EXPECT_GT(p.summary.steady_trend_n, p.summary.steady_std_n);
+  // The reader computes the same from the curve in the file.
+  EXPECT_EQ(p.curve.levels_off, p.summary.levels_off);
+  EXPECT_NEAR(p.curve.steady_trend_share, p.summary.steady_trend_share, 1e-12);
+  EXPECT_NEAR(p.curve.steady_trend_n, p.summary.steady_trend_n, 1e-9 * std::abs(p.summary.steady_trend_n));
+  const auto j = p.summary.to_json();
+  EXPECT_EQ(j.at("levels_off"), false);
+  EXPECT_EQ(j.at("steady_trend_share"), p.summary.steady_trend_share);
 }
 
 TEST(SubsoilerPass, TheBinTakesTheToolsForce) {

@@ -69,6 +69,7 @@ inline std::int64_t add_field_run(store::RunStore& st, const FieldCurveSpec& s) 
 struct SimCurveSpec {
   double depth_mm = 220, speed_mps = 1.0;
   double mean_n = 3630, peak_to_peak_n = 800, steady_start_s = 0.64, duration_s = 0.8, dt_s = 1e-3;
+  double rise_n = 0;  // a straight rise added across the window: a curve that does not level off
   std::string preset = "quick";
 };
 
@@ -84,7 +85,9 @@ inline void write_sim_result(const std::string& path, const SimCurveSpec& s) {
     t.push_back(ti);
     x.push_back(-0.02 + s.speed_mps * ti);
     const double rise = std::min(1.0, ti / s.steady_start_s);
-    d.push_back(s.mean_n * rise + (ti >= s.steady_start_s ? 0.5 * s.peak_to_peak_n * std::sin(90.0 * ti) : 0.0));
+    const double tail = ti >= s.steady_start_s ? (ti - s.steady_start_s) / (s.duration_s - s.steady_start_s) - 0.5 : 0.0;
+    d.push_back(s.mean_n * rise + (ti >= s.steady_start_s ? 0.5 * s.peak_to_peak_n * std::sin(90.0 * ti) : 0.0) +
+                s.rise_n * tail);
     v.push_back(0.2 * d.back());
     l.push_back(0.0);
     broken.push_back(static_cast<std::int64_t>(i / 10));

@@ -383,6 +383,44 @@ TEST(ReportHttp, SimulationResultMissingOrStillRunning) {
   EXPECT_NE(s.get("/report/runs").body.find("running (42 %)"), std::string::npos);
 }
 
+TEST(ReportHttp, ASimulatedCurveThatDoesNotLevelOffIsMarked) {
+  // Two depths; at 220 mm the simulated curve rises by 2 kN across its window (the `quick`
+  // preset's curves with Table 1 do that). The fixture's files carry no levels_off attributes,
+  // so the report computes them from the curve, as for result files written before them.
+  ReportServer s(false);
+  for (double d : {180.0, 220.0}) {
+    FieldCurveSpec f;
+    f.depth_mm = d;
+    add_field_run(*s.setup, f);
+    SimCurveSpec sc;
+    sc.depth_mm = d;
+    sc.rise_n = d == 220 ? 2000 : 0;
+    add_done_job(*s.setup, sc, s.dir.file("sim-" + std::to_string(int(d)) + ".h5"));
+  }
+  const auto sum = s.api("/api/summary", 200);
+  ASSERT_EQ(sum["depths"].size(), 2u);
+  const auto& level = sum["depths"][0]["simulation"];
+  const auto& rising = sum["depths"][1]["simulation"];
+  EXPECT_EQ(level["levels_off"], true);
+  EXPECT_LT(level["steady_trend_share"].get<double>(), 0.25);
+  EXPECT_EQ(rising["levels_off"], false);
+  // A 2 kN straight rise (variance 2000^2 / 12) under a sine of amplitude 400 (variance 400^2 / 2):
+  // the line's share is about 0.81; the sine's own slope across 2.3 periods moves the fit a little.
+  EXPECT_NEAR(rising["steady_trend_share"].get<double>(), 0.81, 0.06);
+  EXPECT_NEAR(rising["steady_trend_n"].get<double>(), 2000, 200);
+  // The relative error is still given (it is a number of the file), and the page marks both.
+  EXPECT_TRUE(sum["depths"][1]["relative_error_pct"].is_number());
+  const auto page = s.get("/report/summary").body;
+  EXPECT_EQ(count_of(page, "does not level off: rises"), 1u);
+  EXPECT_NE(page.find("The simulated curve does not level off"), std::string::npos);
+  const auto csv = s.get("/api/summary?format=csv").body;
+  EXPECT_NE(csv.find(",1\n220.0,"), std::string::npos) << csv;  // 180 mm levels off, and 220 mm's row follows
+  EXPECT_EQ(csv.substr(csv.size() - 3), ",0\n") << csv;
+  // With every curve level, no dagger and no note.
+  ReportServer plain;
+  EXPECT_EQ(plain.get("/report/summary").body.find("does not level off"), std::string::npos);
+}
+
 TEST(ReportHttp, EmptyStoreStillAnswers) {
   ReportServer s(false);
   EXPECT_TRUE(s.api("/api/summary", 200)["depths"].empty());

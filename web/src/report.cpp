@@ -142,6 +142,9 @@ struct SimInfo {
   std::optional<SimCurve> result;  // read from the job's result file
   std::string error;               // why the result could not be read
   std::optional<double> mean, p2p, steady_start;
+  // Whether the window levels off, and its straight-line rise and share of its variance.
+  std::optional<bool> levels_off;
+  std::optional<double> trend_n, trend_share;
 };
 
 std::optional<double> json_number(const nlohmann::json& j, const char* key) {
@@ -159,6 +162,9 @@ SimInfo sim_at(jobs::JobQueue& q, double depth, bool curve) {
       s.mean = s.result->steady_mean_n;
       s.p2p = s.result->peak_to_peak_n;
       s.steady_start = s.result->steady_start_s;
+      s.levels_off = s.result->levels_off;
+      s.trend_n = s.result->steady_trend_n;
+      s.trend_share = s.result->steady_trend_share;
       return s;
     } catch (const std::exception& e) {
       s.error = e.what();
@@ -170,6 +176,10 @@ SimInfo sim_at(jobs::JobQueue& q, double depth, bool curve) {
   s.mean = json_number(s.job->summary, "steady_mean_n");
   s.p2p = json_number(s.job->summary, "peak_to_peak_n");
   s.steady_start = json_number(s.job->summary, "steady_start_s");
+  s.trend_n = json_number(s.job->summary, "steady_trend_n");
+  s.trend_share = json_number(s.job->summary, "steady_trend_share");
+  if (s.job->summary.is_object() && s.job->summary.contains("levels_off") && s.job->summary["levels_off"].is_boolean())
+    s.levels_off = s.job->summary["levels_off"].get<bool>();
   return s;
 }
 
@@ -196,6 +206,8 @@ nlohmann::json study_summary(store::RunStore& st, const AsabeParams& asabe) {
       e["simulation"] = {{"job_id", s.job->id}, {"state", s.job->state}, {"preset", s.job->params.preset},
                          {"percent", 100.0 * s.job->progress}, {"mean_draft_n", opt_json(s.mean)},
                          {"steady_start_s", opt_json(s.steady_start)}, {"peak_to_peak_n", opt_json(s.p2p)},
+                         {"levels_off", s.levels_off ? nlohmann::json(*s.levels_off) : nlohmann::json(nullptr)},
+                         {"steady_trend_n", opt_json(s.trend_n)}, {"steady_trend_share", opt_json(s.trend_share)},
                          {"error", s.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.error)}};
     } else {
       e["simulation"] = nullptr;
@@ -223,7 +235,7 @@ std::string csv_field(const std::string& v) {
 std::string summary_csv(const nlohmann::json& summary) {
   std::string o =
       "depth_mm,speed_mps,field_runs,field_mean_n,field_stddev_n,field_min_n,field_max_n,field_peak_to_peak_n,"
-      "sim_job,sim_state,sim_preset,sim_mean_n,sim_peak_to_peak_n,relative_error_pct,asabe_n,asabe_low_n,asabe_high_n\n";
+      "sim_job,sim_state,sim_preset,sim_mean_n,sim_peak_to_peak_n,relative_error_pct,asabe_n,asabe_low_n,asabe_high_n,sim_levels_off\n";
   auto num = [](const nlohmann::json& v, int dec) { return v.is_number() ? fmt(v.get<double>(), dec) : std::string(); };
   for (const auto& e : summary["depths"]) {
     const auto& f = e["field"];
@@ -239,7 +251,8 @@ std::string summary_csv(const nlohmann::json& summary) {
     o += (s.is_null() ? "" : csv_field(s["preset"].get<std::string>())) + ",";
     o += num(s.is_null() ? null : s["mean_draft_n"], 1) + "," + num(s.is_null() ? null : s["peak_to_peak_n"], 1) + ",";
     o += num(e["relative_error_pct"], 2) + ",";
-    o += num(a["draft_n"], 1) + "," + num(a["low_n"], 1) + "," + num(a["high_n"], 1) + "\n";
+    o += num(a["draft_n"], 1) + "," + num(a["low_n"], 1) + "," + num(a["high_n"], 1) + ",";
+    o += std::string(s.is_null() || !s["levels_off"].is_boolean() ? "" : s["levels_off"].get<bool>() ? "1" : "0") + "\n";
   }
   return o;
 }
@@ -470,7 +483,8 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
     const auto& res = *v.sim_info.result;
     Curve c;
     c.colour = kSimColour;
-    c.label = "simulation (job " + std::to_string(v.sim_info.job->id) + ", " + res.preset + " preset)";
+    c.label = "simulation (job " + std::to_string(v.sim_info.job->id) + ", " + res.preset + " preset" +
+              (res.levels_off ? ")" : "; it does not level off)");
     c.t = res.time_s;
     c.y = res.draft_n;
     c.mean = res.steady_mean_n;
@@ -616,6 +630,7 @@ std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool 
                   "<th>simulated fluctuation, peak-to-peak / N</th><th>ASABE D497 (" +
                   html_escape(ap["texture"].get<std::string>()) + ") / N</th></tr>\n";
   auto n = [](const nlohmann::json& v, int dec) { return v.is_number() ? fmt(v.get<double>(), dec) : std::string("&ndash;"); };
+  bool any_rising = false;
   for (const auto& e : sum["depths"]) {
     const double d = e["depth_setpoint_mm"].get<double>();
     const auto& f = e["field"];
@@ -630,11 +645,16 @@ std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool 
     s += "<td>" + (f.is_null() ? std::string("&ndash;") : n(f["min_n"], 0) + " &ndash; " + n(f["max_n"], 0)) + "</td>";
     std::string simtxt;
     if (sim.is_null()) simtxt = "no job";
-    else if (sim["mean_draft_n"].is_number()) simtxt = n(sim["mean_draft_n"], 0);
+    else if (sim["mean_draft_n"].is_number()) {
+      simtxt = n(sim["mean_draft_n"], 0);
+      if (sim["levels_off"] == false)
+        any_rising = true, simtxt += " <span class=\"rising\">&dagger; does not level off: rises " + n(sim["steady_trend_n"], 0) +
+                  " N across its window</span>";
+    }
     else simtxt = html_escape(sim["state"].get<std::string>()) +
                   (sim["state"] == "running" ? " (" + n(sim["percent"], 0) + " %)" : std::string());
     s += "<td>" + simtxt + "</td>";
-    s += "<td>" + n(e["relative_error_pct"], 2) + "</td>";
+    s += "<td>" + n(e["relative_error_pct"], 2) + (!sim.is_null() && sim["levels_off"] == false ? " &dagger;" : "") + "</td>";
     s += "<td>" + n(f.is_null() ? null : f["peak_to_peak_n"], 0) + "</td>";
     s += "<td>" + n(sim.is_null() ? null : sim["peak_to_peak_n"], 0) + "</td>";
     const auto& a = e["asabe_d497"];
@@ -643,7 +663,13 @@ std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool 
   s += "</table>\n";
   s += "<p class=\"note\">Field mean: the mean of the complete runs' steady-state means (each over its steady window, "
        "MSER-5 or set by hand); std. dev. and range are over those run means. Relative error = |field &minus; simulated| "
-       "/ field. Fluctuation: the peak-to-peak draft within the steady window (field: mean over the runs). ASABE D497: "
+       "/ field. " +
+       std::string(any_rising ? "&dagger; The simulated curve does not level off: a straight-line rise makes a quarter "
+                                "or more of the variance of its MSER-5 window, so its mean is that of a curve still "
+                                "rising, not a steady value, and the relative error compares the field with a point on "
+                                "that rise. "
+                              : "") +
+       "Fluctuation: the peak-to-peak draft within the steady window (field: mean over the runs). ASABE D497: "
        "D = F<sub>i</sub> (A + B S + C S<sup>2</sup>) W T with A = " +
        fmt(ap["a"].get<double>(), 3) + ", B = " + fmt(ap["b"].get<double>(), 3) + ", C = " + fmt(ap["c"].get<double>(), 3) +
        ", F<sub>i</sub> = " + fmt(ap["f_i"].get<double>(), 2) + ", W = " + std::to_string(ap["tools"].get<int>()) +

@@ -1,5 +1,8 @@
 #include "furrow/web/sim_result.hpp"
 
+#include <algorithm>
+
+#include "furrow/decoder/steady_state.hpp"
 #include "furrow/store/h5.hpp"
 
 namespace furrow::web {
@@ -16,7 +19,13 @@ SimCurve read_sim_curve(const std::filesystem::path& path, bool curve) {
   c.steady_mean_n = root.attr_double("steady_mean_n");
   c.steady_std_n = root.has_attr("steady_std_n") ? root.attr_double("steady_std_n") : 0.0;
   c.peak_to_peak_n = root.has_attr("peak_to_peak_n") ? root.attr_double("peak_to_peak_n") : 0.0;
-  if (curve) {
+  const bool has_trend = root.has_attr("levels_off") && root.has_attr("steady_trend_share") && root.has_attr("steady_trend_n");
+  if (has_trend) {
+    c.levels_off = root.attr_int("levels_off") != 0;
+    c.steady_trend_n = root.attr_double("steady_trend_n");
+    c.steady_trend_share = root.attr_double("steady_trend_share");
+  }
+  if (curve || !has_trend) {
     const auto g = root.open_group("draft");
     c.time_s = g.read_doubles("time_s");
     c.draft_n = g.read_doubles("draft_n");
@@ -24,6 +33,15 @@ SimCurve read_sim_curve(const std::filesystem::path& path, bool curve) {
     if (c.time_s.size() != c.draft_n.size())
       throw Error(path.string() + ": /draft/time_s and /draft/draft_n differ in length (" +
                   std::to_string(c.time_s.size()) + " and " + std::to_string(c.draft_n.size()) + ")");
+    if (!has_trend) {
+      const auto first =
+          std::size_t(std::lower_bound(c.time_s.begin(), c.time_s.end(), c.steady_start_s) - c.time_s.begin());
+      const auto w = decoder::window_stats(c.draft_n, first, c.draft_n.size());
+      c.levels_off = w.levels_off();
+      c.steady_trend_n = w.trend;
+      c.steady_trend_share = w.trend_share;
+    }
+    if (!curve) c.time_s.clear(), c.draft_n.clear(), c.tool_x_m.clear();
   }
   return c;
 }

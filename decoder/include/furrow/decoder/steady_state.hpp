@@ -12,7 +12,17 @@ struct SteadyState {
   std::size_t start_index = 0;  // first sample of the steady part
   std::size_t count = 0;        // samples in the steady part
   double mean = 0, stddev = 0, min = 0, max = 0;
+  // The window's least-squares straight line against the sample index (the samples are evenly
+  // spaced in time): `trend` is its rise from the window's first sample to its last, in the
+  // series' units; `trend_share` is the fraction of the window's variance that the line
+  // explains (its R^2): 0 for a series level on average, 1 for a straight line.
+  double trend = 0, trend_share = 0;
   double peak_to_peak() const { return max - min; }
+  // MSER-5 always returns a window, even on a curve that never stops rising (then it cuts to
+  // the rising tail). A window levels off when fluctuation, not a straight-line trend, makes
+  // at least three quarters of its variance (docs/subsoiler.md, "Does the curve level off?").
+  static constexpr double kLevelTrendShare = 0.25;
+  bool levels_off() const { return count >= 3 && trend_share < kLevelTrendShare; }
 };
 
 SteadyState mser5(std::span<const double> values);

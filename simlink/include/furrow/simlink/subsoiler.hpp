@@ -175,6 +175,11 @@ struct SimSummary {
   double duration_s = 0;
   std::size_t samples = 0;
   double steady_start_s = 0, steady_mean_n = 0, steady_std_n = 0, peak_to_peak_n = 0;
+  // The steady window's straight-line rise and its share of the window's variance; the
+  // window levels off when that share is under a quarter (decoder::SteadyState). When it does
+  // not, steady_mean_n is the mean of a curve still rising, not a steady value.
+  double steady_trend_n = 0, steady_trend_share = 0;
+  bool levels_off = false;
   double mean_vertical_n = 0, mean_lateral_n = 0;
   std::size_t bonds_total = 0, bonds_broken = 0;
   BedInfo bed;
@@ -192,6 +197,10 @@ struct DraftCurve {
   std::vector<std::int64_t> bonds_broken;
   std::vector<double> far_wall_n, bin_drag_n;  // the bin's share (empty in older results)
   double depth_mm = 0, speed_mps = 0, steady_start_s = 0, steady_mean_n = 0;
+  // Of the window from steady_start_s to the end, computed from the curve itself (so older
+  // result files, written before these were recorded, get them too).
+  double steady_trend_n = 0, steady_trend_share = 0;
+  bool levels_off = false;
   std::string preset;
 };
 DraftCurve read_draft_curve(const std::filesystem::path& result_h5);
