@@ -412,6 +412,9 @@ TEST(ReportHttp, ASimulatedCurveThatDoesNotLevelOffIsMarked) {
   EXPECT_TRUE(sum["depths"][1]["relative_error_pct"].is_number());
   const auto page = s.get("/report/summary").body;
   EXPECT_EQ(count_of(page, "does not level off: rises"), 1u);
+  // On the chart the rising curve's mean is a point of its own series, beside the level one's.
+  EXPECT_EQ(count_of(page, "<rect class=\"point\""), 2u);
+  EXPECT_NE(page.find("simulated, does not level off"), std::string::npos);
   EXPECT_NE(page.find("The simulated curve does not level off"), std::string::npos);
   const auto csv = s.get("/api/summary?format=csv").body;
   EXPECT_NE(csv.find(",1\n220.0,"), std::string::npos) << csv;  // 180 mm levels off, and 220 mm's row follows

@@ -88,6 +88,7 @@ namespace {
 constexpr double kSameDepthMm = 0.5;
 const char* const kRunColours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"};
 const char* const kSimColour = "#d62728";
+const char* const kRisingSimColour = "#ff9896";  // the simulation's colour, pale: not a steady value
 const char* const kAverageColour = "#111111";
 
 bool same_depth(double a, double b) { return std::abs(a - b) < kSameDepthMm; }
@@ -684,7 +685,7 @@ std::string summary_chart(const nlohmann::json& sum, const AsabeParams& asabe, c
   ch.x_label("depth set-point / mm");
   ch.y_label("draft / N");
   ch.y_from_zero(true);
-  std::vector<double> fx, fy, flo, fhi, sx, sy, depths;
+  std::vector<double> fx, fy, flo, fhi, sx, sy, rx, ry, depths;
   double speed_sum = 0;
   for (const auto& e : sum["depths"]) {
     const double d = e["depth_setpoint_mm"].get<double>();
@@ -699,8 +700,10 @@ std::string summary_chart(const nlohmann::json& sum, const AsabeParams& asabe, c
     }
     const auto& s = e["simulation"];
     if (!s.is_null() && s["mean_draft_n"].is_number()) {
-      sx.push_back(d);
-      sy.push_back(s["mean_draft_n"].get<double>());
+      // A curve that does not level off has no steady value: its window mean is drawn apart.
+      const bool rising = s["levels_off"] == false;
+      (rising ? rx : sx).push_back(d);
+      (rising ? ry : sy).push_back(s["mean_draft_n"].get<double>());
     }
   }
   const double lo = depths.empty() ? 150 : std::max(1.0, depths.front() - 30);
@@ -721,7 +724,9 @@ std::string summary_chart(const nlohmann::json& sum, const AsabeParams& asabe, c
           "#2ca02c", ax, alo, ahi, 0.16);
   ch.line("ASABE D497 nominal", "#2ca02c", ax, anom, 1.5, true);
   ch.points("field mean, bars: range of the run means", "#1f77b4", fx, fy, flo, fhi, false);
-  ch.points("simulated mean", kSimColour, sx, sy, {}, {}, true);
+  if (!sx.empty() || rx.empty()) ch.points("simulated mean", kSimColour, sx, sy, {}, {}, true);
+  if (!rx.empty())
+    ch.points("simulated, does not level off: the mean of its MSER-5 window", kRisingSimColour, rx, ry, {}, {}, true);
   return ch.render();
 }
 
