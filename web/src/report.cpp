@@ -648,9 +648,11 @@ std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool 
     if (sim.is_null()) simtxt = "no job";
     else if (sim["mean_draft_n"].is_number()) {
       simtxt = n(sim["mean_draft_n"], 0);
-      if (sim["levels_off"] == false)
-        any_rising = true, simtxt += " <span class=\"rising\">&dagger; does not level off: rises " + n(sim["steady_trend_n"], 0) +
+      if (sim["levels_off"] == false) {
+        any_rising = true;
+        simtxt += " <span class=\"rising\">&dagger; does not level off: rises " + n(sim["steady_trend_n"], 0) +
                   " N across its window</span>";
+      }
     }
     else simtxt = html_escape(sim["state"].get<std::string>()) +
                   (sim["state"] == "running" ? " (" + n(sim["percent"], 0) + " %)" : std::string());
