@@ -32,6 +32,12 @@ set_tests_properties(SoilBed.BuildTheTestPresetBed PROPERTIES LABELS integration
 gtest_discover_tests(furrow_subsoiler_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
   FIXTURES_REQUIRED test_bed ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900 RESOURCE_LOCK dem)
 
+# The issue's depth check on the `quick` preset: minutes, not seconds, so it is labelled `study`
+# and left out of the release test preset (and so of CI); `ctest --preset study` runs it.
+add_executable(furrow_study_tests test_study_quick.cpp)
+target_link_libraries(furrow_study_tests PRIVATE furrow_simlink furrow_h5 GTest::gtest_main furrow_warnings)
+gtest_discover_tests(furrow_study_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS study TIMEOUT 1800 RESOURCE_LOCK dem)
+
 # End-to-end tests of `furrow dem run` (need the furrow binary).
 if(TARGET furrow)
   add_executable(furrow_simlink_cli_tests test_cli.cpp)
