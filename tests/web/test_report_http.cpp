@@ -419,6 +419,13 @@ TEST(ReportHttp, ASimulatedCurveThatDoesNotLevelOffIsMarked) {
   const auto csv = s.get("/api/summary?format=csv").body;
   EXPECT_NE(csv.find(",1\n220.0,"), std::string::npos) << csv;  // 180 mm levels off, and 220 mm's row follows
   EXPECT_EQ(csv.substr(csv.size() - 3), ",0\n") << csv;
+  // The depth page's window table says it per curve: the field run's window (two sines and
+  // noise about a level) levels off, the rising simulation does not.
+  const auto depth = s.get("/report/depth/220").body;
+  EXPECT_NE(depth.find("quick preset; it does not level off)"), std::string::npos);
+  EXPECT_EQ(count_of(depth, "<td><b>no</b> ("), 1u) << depth;
+  EXPECT_EQ(count_of(depth, "<td>yes (0."), 1u);
+  EXPECT_EQ(count_of(s.get("/report/depth/180").body, "<td>yes (0."), 2u);  // the run and the level simulation
   // With every curve level, no dagger and no note.
   ReportServer plain;
   EXPECT_EQ(plain.get("/report/summary").body.find("does not level off"), std::string::npos);

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 
+#include "furrow/decoder/steady_state.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/web/sim_result.hpp"
 #include "furrow/web/svg_chart.hpp"
@@ -337,6 +338,7 @@ struct Curve {
   double win_start = 0, win_end = 0, mean = 0;  // window in the curve's own time
   std::size_t win_samples = 0;
   std::optional<double> sd, p2p;
+  std::optional<double> trend_share;  // of the window: does it level off (decoder::SteadyState)?
   const store::RunRow* run = nullptr;
   std::vector<double> x() const {
     std::vector<double> v(t.size());
@@ -345,6 +347,16 @@ struct Curve {
   }
   double ax(double tt) const { return (tt - entry) * scale; }
 };
+
+// The straight-line trend's share of a window's variance, over the samples with t in
+// [t0, t1]; empty with fewer than 3 of them.
+std::optional<double> window_trend_share(const std::vector<double>& t, const std::vector<double>& y, double t0,
+                                         double t1) {
+  const auto a = std::size_t(std::lower_bound(t.begin(), t.end(), t0) - t.begin());
+  const auto b = std::size_t(std::upper_bound(t.begin(), t.end(), t1) - t.begin());
+  if (b < a + 3) return std::nullopt;
+  return decoder::window_stats(y, a, b).trend_share;
+}
 
 // The tool's entry: the first sample reaching 10 % of the steady mean.
 double entry_time(const std::vector<double>& t, const std::vector<double>& y, double mean) {
@@ -477,6 +489,7 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
     c.win_samples = count_in(c.t, c.win_start, c.win_end);
     c.sd = r.summary.draft_stddev_n;
     c.p2p = r.summary.draft_peak_to_peak_n;
+    c.trend_share = window_trend_share(c.t, c.y, c.win_start, c.win_end);
     if (r.summary.steady_manual) c.label += ", window set by hand";
     v.field.push_back(std::move(c));
   }
@@ -496,6 +509,7 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
     c.win_samples = count_in(c.t, c.win_start, c.win_end);
     c.sd = res.steady_std_n;
     c.p2p = res.peak_to_peak_n;
+    c.trend_share = res.steady_trend_share;
     v.sim = std::move(c);
   }
   return v;
@@ -545,13 +559,18 @@ std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool i
 
 std::string depth_tables(const DepthView& v, bool interactive) {
   std::string s = "<table class=\"windows\"><tr><th class=\"l\">curve</th><th>steady window / s</th><th>samples in it</th>"
-                  "<th>mean / N</th><th>std. dev. / N</th><th>peak-to-peak / N</th><th class=\"l\">window</th>";
+                  "<th>mean / N</th><th>std. dev. / N</th><th>peak-to-peak / N</th>"
+                  "<th>levels off? (trend's share of the variance)</th><th class=\"l\">window</th>";
   if (interactive) s += "<th class=\"l noprint\">move the window (run time, s)</th>";
   s += "</tr>\n";
   auto row = [&](const Curve& c, const std::string& how, const std::string& form) {
     s += "<tr><td class=\"l\"><span class=\"swatch\" style=\"background:" + c.colour + "\"></span>" + html_escape(c.label) +
          "</td><td>" + fmt(c.win_start, 2) + " &ndash; " + fmt(c.win_end, 2) + "</td><td>" + std::to_string(c.win_samples) +
          "</td><td>" + fmt(c.mean, 0) + "</td><td>" + num_or_dash(c.sd, 0) + "</td><td>" + num_or_dash(c.p2p, 0) +
+         "</td><td>" +
+         (c.trend_share ? std::string(*c.trend_share < decoder::SteadyState::kLevelTrendShare ? "yes" : "<b>no</b>") +
+                              " (" + fmt(*c.trend_share, 2) + ")"
+                        : std::string("&ndash;")) +
          "</td><td class=\"l\">" + how + "</td>";
     if (interactive) s += "<td class=\"l noprint\">" + form + "</td>";
     s += "</tr>\n";
