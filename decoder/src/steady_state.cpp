@@ -40,6 +40,13 @@ SteadyState window_stats(std::span<const double> v, std::size_t first, std::size
   return s;
 }
 
+SteadyState window_stats_in_time(std::span<const double> t, std::span<const double> v, double t0, double t1) {
+  const auto n = std::min(t.size(), v.size());
+  const auto first = std::size_t(std::lower_bound(t.begin(), t.begin() + n, t0) - t.begin());
+  const auto last = std::size_t(std::upper_bound(t.begin(), t.begin() + n, t1) - t.begin());
+  return window_stats(v, first, std::max(first, last));
+}
+
 SteadyState mser5(std::span<const double> v) {
   constexpr std::size_t b = 5;
   const std::size_t nb = v.size() / b;

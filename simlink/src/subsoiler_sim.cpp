@@ -1,6 +1,5 @@
 // One pass of the subsoiler through a bonded bed: presets, the run with its recorded draft
 // curve, checkpoints for resuming, the steady-state summary (docs/subsoiler.md).
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -406,8 +405,7 @@ DraftCurve read_draft_curve(const std::filesystem::path& result_h5) {
   c.steady_start_s = root.attr_double("steady_start_s");
   c.steady_mean_n = root.attr_double("steady_mean_n");
   c.preset = root.attr_string("preset");
-  const auto first = std::size_t(std::lower_bound(c.time_s.begin(), c.time_s.end(), c.steady_start_s) - c.time_s.begin());
-  const auto w = decoder::window_stats(c.draft_n, first, c.draft_n.size());
+  const auto w = decoder::window_stats_in_time(c.time_s, c.draft_n, c.steady_start_s);
   c.steady_trend_n = w.trend;
   c.steady_trend_share = w.trend_share;
   c.levels_off = w.levels_off();

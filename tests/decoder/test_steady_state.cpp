@@ -89,3 +89,15 @@ TEST(SteadyState, ARiseUnderNoiseIsToldFromALevel) {
   EXPECT_NEAR(b.trend_share, 0.84, 0.03);  // the sample's noise variance moves it by ~0.005
   EXPECT_NEAR(b.trend, 400, 15);           // four standard errors (50 / sqrt(n^3 / 12) x span = 3.9)
 }
+
+TEST(SteadyState, WindowInTimeTakesTheSamplesBetweenItsEnds) {
+  const std::vector<double> t = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, v = {9, 9, 9, 1, 2, 3, 4, 9, 9, 9};
+  const auto s = window_stats_in_time(t, v, 2.5, 6.0);  // t = 3, 4, 5, 6 (both ends inclusive)
+  EXPECT_EQ(s.start_index, 3u);
+  EXPECT_EQ(s.count, 4u);
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_NEAR(s.trend, 3.0, 1e-12);
+  EXPECT_EQ(window_stats_in_time(t, v, 7).count, 3u);  // to the end by default
+  EXPECT_EQ(window_stats_in_time(t, v, 6.5, 6.7).count, 0u);
+  EXPECT_EQ(window_stats_in_time(t, v, 8, 2).count, 0u);  // an inverted window is empty
+}

@@ -352,10 +352,9 @@ struct Curve {
 // [t0, t1]; empty with fewer than 3 of them.
 std::optional<double> window_trend_share(const std::vector<double>& t, const std::vector<double>& y, double t0,
                                          double t1) {
-  const auto a = std::size_t(std::lower_bound(t.begin(), t.end(), t0) - t.begin());
-  const auto b = std::size_t(std::upper_bound(t.begin(), t.end(), t1) - t.begin());
-  if (b < a + 3) return std::nullopt;
-  return decoder::window_stats(y, a, b).trend_share;
+  const auto w = decoder::window_stats_in_time(t, y, t0, t1);
+  if (w.count < 3) return std::nullopt;
+  return w.trend_share;
 }
 
 // The tool's entry: the first sample reaching 10 % of the steady mean.

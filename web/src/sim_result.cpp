@@ -1,7 +1,5 @@
 #include "furrow/web/sim_result.hpp"
 
-#include <algorithm>
-
 #include "furrow/decoder/steady_state.hpp"
 #include "furrow/store/h5.hpp"
 
@@ -34,9 +32,7 @@ SimCurve read_sim_curve(const std::filesystem::path& path, bool curve) {
       throw Error(path.string() + ": /draft/time_s and /draft/draft_n differ in length (" +
                   std::to_string(c.time_s.size()) + " and " + std::to_string(c.draft_n.size()) + ")");
     if (!has_trend) {
-      const auto first =
-          std::size_t(std::lower_bound(c.time_s.begin(), c.time_s.end(), c.steady_start_s) - c.time_s.begin());
-      const auto w = decoder::window_stats(c.draft_n, first, c.draft_n.size());
+      const auto w = decoder::window_stats_in_time(c.time_s, c.draft_n, c.steady_start_s);
       c.levels_off = w.levels_off();
       c.steady_trend_n = w.trend;
       c.steady_trend_share = w.trend_share;

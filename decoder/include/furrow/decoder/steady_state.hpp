@@ -4,6 +4,7 @@
 // d that minimises the standard error of the mean of what remains, searched over the first
 // half of the series.
 #include <cstddef>
+#include <limits>
 #include <span>
 
 namespace furrow::decoder {
@@ -28,5 +29,8 @@ struct SteadyState {
 SteadyState mser5(std::span<const double> values);
 // Statistics of values[first, last).
 SteadyState window_stats(std::span<const double> values, std::size_t first, std::size_t last);
+// Statistics of the values whose time (ascending, one per value) is in [t0, t1].
+SteadyState window_stats_in_time(std::span<const double> time, std::span<const double> values, double t0,
+                                 double t1 = std::numeric_limits<double>::infinity());
 
 }  // namespace furrow::decoder
