@@ -662,12 +662,14 @@ std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool 
     s += "<td>" + n(f.is_null() ? null : f["mean_draft_n"], 0) + "</td>";
     s += "<td>" + n(f.is_null() ? null : f["stddev_n"], 0) + "</td>";
     s += "<td>" + (f.is_null() ? std::string("&ndash;") : n(f["min_n"], 0) + " &ndash; " + n(f["max_n"], 0)) + "</td>";
+    // levels_off is null until the job is done, so only a done curve that rises is marked.
+    const bool rising = !sim.is_null() && sim["levels_off"] == false;
+    any_rising = any_rising || rising;
     std::string simtxt;
     if (sim.is_null()) simtxt = "no job";
     else if (sim["mean_draft_n"].is_number()) {
       simtxt = n(sim["mean_draft_n"], 0);
-      if (sim["levels_off"] == false) {
-        any_rising = true;
+      if (rising) {
         simtxt += " <span class=\"rising\">&dagger; does not level off: rises " + n(sim["steady_trend_n"], 0) +
                   " N across its window</span>";
       }
@@ -675,7 +677,7 @@ std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool 
     else simtxt = html_escape(sim["state"].get<std::string>()) +
                   (sim["state"] == "running" ? " (" + n(sim["percent"], 0) + " %)" : std::string());
     s += "<td>" + simtxt + "</td>";
-    s += "<td>" + n(e["relative_error_pct"], 2) + (!sim.is_null() && sim["levels_off"] == false ? " &dagger;" : "") + "</td>";
+    s += "<td>" + n(e["relative_error_pct"], 2) + (rising ? " &dagger;" : "") + "</td>";
     s += "<td>" + n(f.is_null() ? null : f["peak_to_peak_n"], 0) + "</td>";
     s += "<td>" + n(sim.is_null() ? null : sim["peak_to_peak_n"], 0) + "</td>";
     const auto& a = e["asabe_d497"];
