@@ -36,6 +36,8 @@ void register_collector_sim(CLI::App& app) {
   cmd->add_option("--drop", a->o.drops, "Frames not sent");
   cmd->add_option("--duplicate", a->o.duplicates, "Frames sent twice");
   cmd->add_option("--unknown-type", a->o.unknown_type, "Status frames of another type");
+  cmd->add_flag("--status-numbered-apart", a->o.status_numbered_apart,
+                "Status frames carry their own counter instead of the samples' next number");
   cmd->add_option("--calibration", a->calibration, "Calibration JSON (default: built in)");
   cmd->add_option("--geometry", a->geometry, "Hitch geometry JSON (default: built in)");
   cmd->add_option("--out,-o", a->out, "Output file, - for stdout")->capture_default_str();

@@ -4,7 +4,7 @@
 #include "commands.hpp"
 #include "config_files.hpp"
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/store/replay.hpp"
+#include "furrow/fieldlog/replay.hpp"
 
 namespace furrow::app {
 namespace {
@@ -48,8 +48,8 @@ void queue_simulation(store::RunStore& st, const RunArgs& a) {
   q.enqueue(p);
 }
 
-store::ReplayOptions to_options(const RunArgs& a, bool with_layout) {
-  store::ReplayOptions o{.info = {}, .layout = with_layout ? layout_or_default(a.layout)
+fieldlog::ReplayOptions to_options(const RunArgs& a, bool with_layout) {
+  fieldlog::ReplayOptions o{.info = {}, .layout = with_layout ? layout_or_default(a.layout)
                                                           : decoder::FrameLayout::builtin_default(),
                          .calibration = calibration_or_default(a.calibration),
                          .geometry = geometry_or_default(a.geometry)};
@@ -66,7 +66,8 @@ store::ReplayOptions to_options(const RunArgs& a, bool with_layout) {
   return o;
 }
 
-void print_result(store::RunStore& st, const store::ReplayResult& r, bool json) {
+void print_result(store::RunStore& st, const fieldlog::ReplayResult& r, bool json) {
+  if (!r.warning.empty()) std::fprintf(stderr, "furrow: warning: %s\n", r.warning.c_str());
   if (json) std::printf("%s\n", st.get_run(r.run_id)->to_json().dump(2).c_str());
   else std::printf("%lld\n", static_cast<long long>(r.run_id));
 }
@@ -80,7 +81,7 @@ void register_replay(CLI::App& app) {
   cmd->callback([a] {
     auto opts = to_options(*a, true);  // configuration errors before the database is touched
     store::RunStore st(a->db);
-    const auto r = store::replay_recording(st, a->input, std::move(opts));
+    const auto r = fieldlog::replay_recording(st, a->input, std::move(opts));
     queue_simulation(st, *a);
     print_result(st, r, a->json);
   });
@@ -93,7 +94,7 @@ void register_import_csv(CLI::App& app) {
   cmd->callback([a] {
     auto opts = to_options(*a, false);
     store::RunStore st(a->db);
-    const auto r = store::import_csv(st, a->input, std::move(opts));
+    const auto r = fieldlog::import_csv(st, a->input, std::move(opts));
     queue_simulation(st, *a);
     print_result(st, r, a->json);
   });

@@ -5,6 +5,7 @@
 #include <boost/asio/signal_set.hpp>
 
 #include "commands.hpp"
+#include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
@@ -68,7 +69,19 @@ void register_serve(CLI::App& app) {
       logger.stop();
       io.stop();
     });
-    io.run();
+    // A handler that throws (a source callback, a timer, a request the HTTP layer did not
+    // catch) must not end the logging: the loop reports it and runs on. Only a stop ends it.
+    for (;;) {
+      try {
+        io.run();
+        break;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "furrow serve: error: an event handler failed and was skipped: %s\n",
+                     to_valid_utf8(e.what()).c_str());
+      } catch (...) {
+        std::fprintf(stderr, "furrow serve: error: an event handler failed and was skipped\n");
+      }
+    }
     if (worker) worker->stop();  // the running job goes back to the queue
   });
 }

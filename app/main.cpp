@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/common/text.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"furrow: field draft of tillage tools, logged and checked against DEM simulation"};
@@ -24,15 +25,25 @@ int main(int argc, char** argv) {
   furrow::app::register_sim(app);
   furrow::app::register_tool(app);
   furrow::app::register_sim_plot(app);
+  // Arguments end up in the database and in JSON answers (names, notes, paths): refuse text
+  // that is not UTF-8 here, naming the argument, rather than store it.
+  for (int i = 1; i < argc; ++i) {
+    try {
+      furrow::require_utf8(argv[i], "argument " + std::to_string(i));
+    } catch (const furrow::Error& e) {
+      std::fprintf(stderr, "furrow: error: %s: '%s'\n", e.what(), furrow::to_valid_utf8(argv[i]).c_str());
+      return 1;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const furrow::Error& e) {
-    std::fprintf(stderr, "furrow: error: %s\n", e.what());
+    std::fprintf(stderr, "furrow: error: %s\n", furrow::to_valid_utf8(e.what()).c_str());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "furrow: internal error: %s\n", e.what());
+    std::fprintf(stderr, "furrow: internal error: %s\n", furrow::to_valid_utf8(e.what()).c_str());
     return 70;
   }
   return 0;

@@ -4,7 +4,7 @@ add_library(furrow_daq STATIC
   src/collector_sim.cpp
   src/link_base.cpp src/source_registry.cpp
   src/serial_source.cpp src/tcp_source.cpp src/tcp_listen_source.cpp src/udp_source.cpp src/file_source.cpp
-  src/journal.cpp)
+  src/journal.cpp src/recording.cpp)
 add_library(furrow::daq ALIAS furrow_daq)
 target_include_directories(furrow_daq PUBLIC include PRIVATE src)
 # Asio is header-only in Boost 1.74; BoostConfig defines Boost::headers (Boost::boost is an alias).

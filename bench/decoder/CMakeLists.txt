@@ -1,2 +1,2 @@
 add_executable(bench_decoder bench_decoder.cpp)
-target_link_libraries(bench_decoder PRIVATE furrow_decoder furrow_store furrow_daq benchmark::benchmark furrow_warnings)
+target_link_libraries(bench_decoder PRIVATE furrow_decoder furrow_fieldlog furrow_store furrow_daq benchmark::benchmark furrow_warnings)

@@ -9,7 +9,7 @@
 #include "furrow/decoder/frame_decoder.hpp"
 #include "furrow/decoder/frame_encoder.hpp"
 #include "furrow/decoder/sample.hpp"
-#include "furrow/store/replay.hpp"
+#include "furrow/fieldlog/replay.hpp"
 #include "furrow/store/run_store.hpp"
 
 #include <fstream>
@@ -127,14 +127,14 @@ void BM_ReplayRecordingEndToEnd(benchmark::State& state) {
     state.PauseTiming();
     for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(db.string() + ext);
     store::RunStore st(db);
-    store::ReplayOptions o{.info = {}, .layout = decoder::FrameLayout::builtin_default(),
+    fieldlog::ReplayOptions o{.info = {}, .layout = decoder::FrameLayout::builtin_default(),
                            .calibration = decoder::Calibration::builtin_default(),
                            .geometry = decoder::HitchGeometry::builtin_default()};
     o.info.name = "bench";
     o.info.depth_setpoint_mm = 220;
     o.info.speed_setpoint_mps = 1;
     state.ResumeTiming();
-    total += static_cast<std::uint64_t>(store::replay_recording(st, rec.string(), o).summary.sample_count);
+    total += static_cast<std::uint64_t>(fieldlog::replay_recording(st, rec.string(), o).summary.sample_count);
   }
   state.counters["samples_per_s"] = benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
   for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(db.string() + ext);

@@ -21,7 +21,15 @@ CollectorSim::CollectorSim(CollectorSimOptions o, decoder::Calibration cal, deco
     : opts_(o), cal_(std::move(cal)), links_(geom.links_at(o.depth_setpoint_mm)), layout_(std::move(layout)),
       rng_(o.seed) {
   if (opts_.rate_hz <= 0 || opts_.rate_hz > 100000) throw Error("collector-sim: --rate-hz must be in (0, 100000]");
-  if (opts_.duration_s <= 0) throw Error("collector-sim: --duration-s must be positive");
+  if (!(opts_.duration_s > 0)) throw Error("collector-sim: --duration-s must be positive");
+  // Frames are counted in size_t and numbered in 64 bits: a ratio out of range is refused
+  // before it is rounded, not wrapped into a negative or a tiny run.
+  constexpr double kMaxFrames = 1e9;  // 115 days at 100 Hz
+  if (!(opts_.duration_s * opts_.rate_hz <= kMaxFrames))
+    throw Error("collector-sim: --duration-s " + std::to_string(opts_.duration_s) + " at " +
+                std::to_string(opts_.rate_hz) + " Hz would be more than 1e9 frames");
+  if (opts_.restart_at_s && !(*opts_.restart_at_s >= 0 && *opts_.restart_at_s < opts_.duration_s))
+    throw Error("collector-sim: --restart-at-s must be inside the recording [0, duration)");
   if (cal_.channels.size() != 3 || layout_.channels.size() != 3)
     throw Error("collector-sim: needs a 3-channel calibration and layout");
   n_frames_ = static_cast<std::size_t>(std::llround(opts_.duration_s * opts_.rate_hz));
@@ -117,12 +125,19 @@ bool CollectorSim::next(std::vector<std::uint8_t>& out) {
     count_false_syncs(out, b, out.size());
   }
   if (unknown_at_.count(i)) {
-    // A status frame between samples; it takes its own sequence number.
+    // A status frame between samples: it takes the next number of the samples' counter, or
+    // one of its own.
     decoder::FrameValues st = v;
     st.frame_type = 0x02;
-    decoder::encode_frame(layout_, st, out);
-    ++extra_seq_;
-    v.seq = seq + 1;
+    if (opts_.status_numbered_apart) {
+      st.seq = status_sent_;
+      decoder::encode_frame(layout_, st, out);
+    } else {
+      decoder::encode_frame(layout_, st, out);
+      ++extra_seq_;
+      v.seq = seq + 1;
+    }
+    ++status_sent_;
   }
   if (drop_at_.count(i)) return true;  // the radio lost it
   const std::size_t b = out.size();
@@ -169,6 +184,7 @@ nlohmann::json CollectorSim::truth() const {
             {"frames_lost", drop_at_.size() + crc_at_.size()},
             {"duplicates", dup_at_.size()},
             {"unknown_type", unknown_at_.size()},
+            {"numbered_apart", opts_.status_numbered_apart ? unknown_at_.size() : 0},
             {"restarts", restarts_}}}};
 }
 

@@ -23,7 +23,7 @@
 #include <boost/asio/post.hpp>
 
 #include "furrow/common/error.hpp"
-#include "furrow/daq/journal.hpp"
+#include "furrow/daq/recording.hpp"
 #include "link_base.hpp"
 
 namespace furrow::daq::detail {
@@ -36,12 +36,7 @@ struct FileOptions {
   bool original_clock = false;
 };
 
-constexpr std::uint64_t kBatchBytes = 256 * 1024;  // journal read-ahead
-constexpr std::size_t kMaxChunk = 4096;            // plain recording at rate=max
-
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
+constexpr std::size_t kMaxChunk = 4096;  // plain recording at rate=max
 
 class FileLink final : public Link {
  public:
@@ -59,16 +54,11 @@ class FileLink final : public Link {
     std::error_code fec;
     if (!std::filesystem::is_regular_file(path_, fec))
       return fail(fec ? fec.message() : std::filesystem::exists(path_) ? "not a regular file" : "No such file or directory");
-    journal_ = is_journal_file(path_);
     try {
-      if (journal_) {
-        reader_.emplace(path_);
-      } else {
-        plain_.reset(std::fopen(path_.c_str(), "rb"));
-        if (!plain_) return fail(std::strerror(errno));
-        if (pos_ && std::fseek(plain_.get(), static_cast<long>(pos_), SEEK_SET) != 0) return fail(std::strerror(errno));
-      }
+      // The same reader as `furrow replay`; a reopen carries on at the chunk it stopped before.
+      reader_.emplace(path_.string(), pos_);
     } catch (const Error& e) {
+      reader_.reset();
       return fail_and_retry(e.what(), [this] { open(); });
     }
     start_ = Steady::now() - replay_t_;  // a reopen carries on the pacing where it stopped
@@ -80,47 +70,32 @@ class FileLink final : public Link {
 
   void finish() {
     reader_.reset();
-    plain_.reset();
     set_state(LinkState::finished);
   }
 
   // Prepares the next chunk and waits until it is due.
   void next() {
-    if (journal_) {
-      if (batch_.empty()) {
-        try {
-          next_off_ = reader_->for_each([this](const JournalRecord& r) { batch_.push_back(r); }, next_off_,
-                                        next_off_ + kBatchBytes);
-        } catch (const Error& e) {
-          reader_.reset();
-          return fail_and_retry(e.what(), [this] { open(); });
-        }
-        if (batch_.empty()) return finish();
-      }
-      const auto& r = batch_.front();
+    const bool journal = reader_->is_journal();
+    const std::size_t want =
+        o_.realtime ? static_cast<std::size_t>(std::clamp<std::uint64_t>(o_.bytes_per_s / 100, 1, kMaxChunk)) : kMaxChunk;
+    try {
+      if (!reader_->next(chunk_, want)) return finish();
+    } catch (const Error& e) {
+      reader_.reset();
+      return fail_and_retry(e.what(), [this] { open(); });
+    }
+    if (journal) {
+      const std::int64_t at = *chunk_.arrival_unix_us;
       if (last_arrival_) {
-        std::chrono::microseconds gap(std::max<std::int64_t>(0, r.arrival_unix_us - *last_arrival_));
+        std::chrono::microseconds gap(std::max<std::int64_t>(0, at - *last_arrival_));
         if (o_.max_gap) gap = std::min<std::chrono::microseconds>(gap, *o_.max_gap);
         replay_t_ += gap;
       }
-      last_arrival_ = r.arrival_unix_us;
+      last_arrival_ = at;
     } else {
-      const std::size_t want =
-          o_.realtime ? static_cast<std::size_t>(std::clamp<std::uint64_t>(o_.bytes_per_s / 100, 1, kMaxChunk)) : kMaxChunk;
-      chunk_.resize(want);
-      const std::size_t n = std::fread(chunk_.data(), 1, want, plain_.get());
-      chunk_.resize(n);
-      if (n == 0) {
-        if (std::ferror(plain_.get())) {
-          plain_.reset();
-          return fail(std::strerror(errno));
-        }
-        return finish();
-      }
       // Due when its first byte is, at bytes_per_s.
       replay_t_ = std::chrono::duration_cast<Steady::duration>(std::chrono::duration<double>(
-          static_cast<double>(pos_) / static_cast<double>(o_.bytes_per_s)));
-      pos_ += n;
+          static_cast<double>(chunk_.offset) / static_cast<double>(o_.bytes_per_s)));
     }
     if (!o_.realtime) {
       boost::asio::post(io_, guarded([this, g = gen_] {
@@ -136,14 +111,11 @@ class FileLink final : public Link {
 
   void emit() {
     const auto now = Clock::now();
-    if (journal_) {
-      const JournalRecord r = std::move(batch_.front());
-      batch_.pop_front();
-      const auto at = o_.original_clock ? Clock::time_point(std::chrono::microseconds(r.arrival_unix_us)) : now;
-      deliver(r.bytes.data(), r.bytes.size(), at);
-    } else {
-      deliver(chunk_.data(), chunk_.size(), now);
-    }
+    const auto at = o_.original_clock && chunk_.arrival_unix_us
+                        ? Clock::time_point(std::chrono::microseconds(*chunk_.arrival_unix_us))
+                        : now;
+    pos_ = reader_->position();  // this chunk is delivered: a reopen starts after it
+    deliver(chunk_.bytes.data(), chunk_.bytes.size(), at);
     if (!stopped()) next();
   }
 
@@ -151,20 +123,16 @@ class FileLink final : public Link {
     ++gen_;
     boost::system::error_code ec;
     timer_.cancel(ec);
-    plain_.reset();
+    reader_.reset();
   }
 
   std::filesystem::path path_;
   FileOptions o_;
   boost::asio::steady_timer timer_;
-  bool journal_ = false;
-  std::optional<JournalReader> reader_;
-  std::unique_ptr<std::FILE, FileCloser> plain_;
-  std::uint64_t next_off_ = 0;  // journal: where the next batch starts
-  std::deque<JournalRecord> batch_;
+  std::optional<RecordingReader> reader_;
+  RecordingChunk chunk_;
   std::optional<std::int64_t> last_arrival_;
-  std::vector<std::uint8_t> chunk_;
-  std::uint64_t pos_ = 0;  // plain: bytes read so far
+  std::uint64_t pos_ = 0;  // where the next undelivered chunk starts
   Steady::time_point start_{};
   Steady::duration replay_t_{};  // when the current chunk is due, from the start of the replay
 };

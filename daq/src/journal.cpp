@@ -260,30 +260,43 @@ void JournalWriter::write_failed(int err, const char* what) {
   }
   if (::ftruncate(fd, static_cast<off_t>(good)) != 0) { /* the next append will fail and retry */ }
   std::fseek(f_, static_cast<long>(good), SEEK_SET);
-  const std::uint64_t lost_from = good;
+  // What was appended but is not whole in the file any more.
+  std::uint64_t records = 0, bytes = 0;
+  std::vector<Unsynced> kept;
+  for (const auto& u : unsynced_) {
+    if (u.offset >= good) {
+      ++records;
+      bytes += u.payload;
+    } else {
+      kept.push_back(u);
+    }
+  }
+  unsynced_ = std::move(kept);
   const bool lost = good < size_;
   size_ = good;
-  throw Error(path_.string() + ": cannot " + what + " journal: " + errtext(err) +
-              (lost ? "; records from offset " + std::to_string(lost_from) + " on were not written" : ""));
+  throw JournalWriteError(path_.string() + ": cannot " + what + " journal: " + errtext(err) +
+                              (lost ? "; " + std::to_string(records) + " records from offset " + std::to_string(good) +
+                                          " on were not written"
+                                    : ""),
+                          good, records, bytes);
 }
 
 std::uint64_t JournalWriter::append(std::int64_t arrival_unix_us, std::span<const std::uint8_t> bytes) {
   if (bytes.size() > kJournalMaxRecord)
-    throw Error(path_.string() + ": chunk of " + std::to_string(bytes.size()) + " bytes is longer than a journal record holds (" +
-                std::to_string(kJournalMaxRecord) + ")");
+    throw JournalWriteError(path_.string() + ": chunk of " + std::to_string(bytes.size()) +
+                                " bytes is longer than a journal record holds (" + std::to_string(kJournalMaxRecord) + ")",
+                            size_, 1, bytes.size());
   std::uint8_t h[12], c[4];
   put_i64(h, arrival_unix_us);
   put_u32(h + 8, static_cast<std::uint32_t>(bytes.size()));
   put_u32(c, journal_crc32(bytes, journal_crc32(std::span<const std::uint8_t>(h, 12))));
   const std::uint64_t off = size_;
+  unsynced_.push_back({off, bytes.size()});
+  size_ = off + kJournalRecordOverhead + bytes.size();  // a failure below counts this record as lost too
   errno = 0;
   if (std::fwrite(h, 1, 12, f_) != 12 || (!bytes.empty() && std::fwrite(bytes.data(), 1, bytes.size(), f_) != bytes.size()) ||
-      std::fwrite(c, 1, 4, f_) != 4) {
-    const int e = errno ? errno : EIO;
-    size_ = off + kJournalRecordOverhead + bytes.size();  // count this record as lost too
-    write_failed(e, "append to");
-  }
-  size_ = off + kJournalRecordOverhead + bytes.size();
+      std::fwrite(c, 1, 4, f_) != 4)
+    write_failed(errno ? errno : EIO, "append to");
   return off;
 }
 
@@ -292,6 +305,7 @@ void JournalWriter::flush() {
   if (std::fflush(f_) != 0) write_failed(errno ? errno : EIO, "write");
   if (::fdatasync(fileno(f_)) != 0) write_failed(errno, "sync");
   synced_ = size_;
+  unsynced_.clear();
 }
 
 JournalReader::JournalReader(const std::filesystem::path& path) : path_(path) {

@@ -1,5 +1,6 @@
 #include "furrow/decoder/frame_decoder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -10,7 +11,7 @@ nlohmann::json DecodeCounters::to_json() const {
           {"samples", samples},           {"crc_failures", crc_failures},
           {"bytes_skipped", bytes_skipped}, {"frames_lost", frames_lost},
           {"duplicates", duplicates},     {"out_of_order", out_of_order},
-          {"unknown_type", unknown_type}, {"restarts", restarts}};
+          {"unknown_type", unknown_type}, {"numbered_apart", numbered_apart}, {"restarts", restarts}};
 }
 
 DecodeCounters DecodeCounters::from_json(const nlohmann::json& j) {
@@ -25,6 +26,7 @@ DecodeCounters DecodeCounters::from_json(const nlohmann::json& j) {
   get("duplicates", c.duplicates);
   get("out_of_order", c.out_of_order);
   get("unknown_type", c.unknown_type);
+  get("numbered_apart", c.numbered_apart);
   get("restarts", c.restarts);
   return c;
 }
@@ -39,6 +41,7 @@ DecodeCounters& DecodeCounters::operator+=(const DecodeCounters& o) {
   duplicates += o.duplicates;
   out_of_order += o.out_of_order;
   unknown_type += o.unknown_type;
+  numbered_apart += o.numbered_apart;
   restarts += o.restarts;
   return *this;
 }
@@ -63,12 +66,43 @@ bool FrameDecoder::crc_ok(const std::uint8_t* f) const {
   return want == got;
 }
 
+bool FrameDecoder::shares_sample_counter(std::uint32_t type, std::uint64_t dseq, std::uint64_t dclk) {
+  if (layout_.sequence_shared_by) {
+    const auto& v = *layout_.sequence_shared_by;
+    return std::find(v.begin(), v.end(), type) != v.end();
+  }
+  // Without the layout's word, a frame of another type moves the tracking on only forward,
+  // and only once its type has more often than not continued the samples' counter exactly:
+  // a collector that numbers its status frames apart (seq 0 in each, say) never gets a say,
+  // even when one of them happens to land on the next sample number.
+  if (!have_prev_) return false;
+  auto it = std::find_if(evidence_.begin(), evidence_.end(), [&](const TypeEvidence& e) { return e.type == type; });
+  if (it == evidence_.end()) it = evidence_.insert(evidence_.end(), TypeEvidence{type});
+  const bool clock_forward = dclk < clock_half_;
+  const bool continues = dseq == 1 && clock_forward;
+  if (continues) ++it->continued;
+  else ++it->did_not;
+  const bool forward = dseq >= 1 && dseq <= opts_.reorder_window && clock_forward;
+  return forward && it->continued > it->did_not;
+}
+
 void FrameDecoder::accept(const std::uint8_t* f, std::vector<Frame>& out) {
   ++counters_.good_frames;
-  // The collector numbers every frame it sends, whatever its type, so every CRC-good frame
-  // advances the sequence and clock tracking.
   const std::uint64_t raw_seq = read_field_unsigned(layout_.sequence, f) & seq_mask_;
   const std::uint64_t raw_clock = read_field_unsigned(layout_.clock, f) & clock_mask_;
+  const bool sample = !layout_.frame_type || read_field_unsigned(*layout_.frame_type, f) == layout_.sample_type_value;
+  if (!sample) {
+    ++counters_.unknown_type;
+    const auto type = static_cast<std::uint32_t>(read_field_unsigned(*layout_.frame_type, f));
+    const std::uint64_t dseq = (raw_seq - prev_raw_seq_) & seq_mask_;
+    const std::uint64_t dclk = (raw_clock - prev_raw_clock_) & clock_mask_;
+    if (!shares_sample_counter(type, dseq, dclk)) {
+      ++counters_.numbered_apart;
+      return;
+    }
+  }
+  // Frames numbered by the samples' counter, whatever their type, advance the sequence and
+  // clock tracking.
   if (!have_prev_) {
     have_prev_ = true;
     seq64_ = raw_seq;
@@ -108,12 +142,8 @@ void FrameDecoder::accept(const std::uint8_t* f, std::vector<Frame>& out) {
   }
   prev_raw_seq_ = raw_seq;
   prev_raw_clock_ = raw_clock;
+  if (!sample) return;
 
-  if (layout_.frame_type &&
-      read_field_unsigned(*layout_.frame_type, f) != layout_.sample_type_value) {
-    ++counters_.unknown_type;
-    return;
-  }
   Frame& fr = out.emplace_back();
   fr.seq = seq64_;
   fr.clock_us = static_cast<std::int64_t>(std::llround(static_cast<double>(ticks64_) * layout_.clock_tick_us));

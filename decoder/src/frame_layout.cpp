@@ -111,12 +111,13 @@ FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& w
 
   bool have_seq = false, have_clock = false;
   std::set<long long> channel_ids;
+  std::vector<FieldSpec> all_fields;  // in file order, for the overlap check
   std::vector<std::pair<long long, FieldSpec>> channels;
   const auto& fields = root.array("fields");
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const JsonObject f = root.element("fields", i);
     f.only({"name", "offset", "type", "byte_order", "role", "width_bits", "tick_us", "channel",
-            "sample_value"});
+            "sample_value", "sequence_shared_by"});
     FieldSpec spec;
     spec.name = f.string_or("name", "field" + std::to_string(i));
     spec.type = parse_type(f);
@@ -129,6 +130,15 @@ FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& w
     if (static_cast<std::size_t>(off) < L.sync.size())
       f.fail("offset", "field '" + spec.name + "' overlaps the sync bytes");
     spec.offset = static_cast<std::uint16_t>(off);
+    for (std::size_t k = 0; k < all_fields.size(); ++k) {
+      const auto& o = all_fields[k];
+      if (spec.offset < o.offset + field_size(o.type) && o.offset < spec.offset + field_size(spec.type))
+        f.fail("offset", "field '" + spec.name + "' (bytes " + std::to_string(spec.offset) + ".." +
+                             std::to_string(spec.offset + field_size(spec.type) - 1) + ") overlaps fields[" +
+                             std::to_string(k) + "] '" + o.name + "' (bytes " + std::to_string(o.offset) + ".." +
+                             std::to_string(o.offset + field_size(o.type) - 1) + ")");
+    }
+    all_fields.push_back(spec);
     const std::string role = f.string("role");
     auto need_integer = [&] {
       if (spec.type == FieldType::f32) f.fail("type", "a " + role + " field must be an integer type");
@@ -137,7 +147,24 @@ FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& w
       if (L.frame_type) f.fail("role", "a second frame_type field");
       need_integer();
       L.frame_type = spec;
-      L.sample_type_value = static_cast<std::uint32_t>(f.integer("sample_value"));
+      const long long type_max = (1ll << (8 * field_size(spec.type))) - 1;
+      L.sample_type_value = static_cast<std::uint32_t>(f.integer_in("sample_value", 0, 0, type_max));
+      if (!f.has("sample_value")) f.fail("sample_value", "missing");
+      if (f.has("sequence_shared_by")) {
+        const auto& a = f.array("sequence_shared_by");
+        std::vector<std::uint32_t> types;
+        for (std::size_t k = 0; k < a.size(); ++k) {
+          if (!a[k].is_number_integer() || a[k].get<long long>() < 0 || a[k].get<long long>() > type_max)
+            f.fail("sequence_shared_by", "element " + std::to_string(k) + ": expected a frame type value 0.." +
+                                             std::to_string(type_max));
+          const auto v = static_cast<std::uint32_t>(a[k].get<long long>());
+          if (v == L.sample_type_value) f.fail("sequence_shared_by", "lists the sample type itself");
+          types.push_back(v);
+        }
+        L.sequence_shared_by = std::move(types);
+      }
+    } else if (f.has("sequence_shared_by")) {
+      f.fail("sequence_shared_by", "belongs on the field with role 'frame_type'");
     } else if (role == "sequence") {
       if (have_seq) f.fail("role", "a second sequence field");
       need_integer();
@@ -150,7 +177,9 @@ FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& w
       L.clock = spec;
       L.clock_bits = parse_width(f, spec.type);
       L.clock_tick_us = f.number_or("tick_us", 1.0);
-      if (L.clock_tick_us <= 0) f.fail("tick_us", "must be positive");
+      // A tick longer than a second is no sample clock; an absurd one would overflow the
+      // microsecond time axis (int64) within a few ticks.
+      if (!(L.clock_tick_us > 0 && L.clock_tick_us <= 1e6)) f.fail("tick_us", "must be in (0, 1000000] microseconds");
       have_clock = true;
     } else if (role == "load") {
       const long long ch = f.integer("channel");
@@ -191,6 +220,13 @@ FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& w
     if (off < 0 || off + 2 > static_cast<long long>(L.frame_length))
       crc.fail("offset", "the 2-byte CRC runs past the frame end");
     if (off <= last && off + 1 >= first) crc.fail("offset", "the CRC cannot cover its own bytes");
+    for (std::size_t k = 0; k < all_fields.size(); ++k) {
+      const auto& o = all_fields[k];
+      if (off < o.offset + static_cast<long long>(field_size(o.type)) && o.offset < off + 2)
+        crc.fail("offset", "the CRC (bytes " + std::to_string(off) + ".." + std::to_string(off + 1) + ") lies on fields[" +
+                               std::to_string(k) + "] '" + o.name + "'");
+    }
+    if (off < static_cast<long long>(L.sync.size())) crc.fail("offset", "the CRC lies on the sync bytes");
     L.crc_first = static_cast<std::uint16_t>(first);
     L.crc_last = static_cast<std::uint16_t>(last);
     L.crc_offset = static_cast<std::uint16_t>(off);
@@ -213,6 +249,7 @@ nlohmann::json FrameLayout::to_json() const {
   if (frame_type) {
     auto f = field(*frame_type, "frame_type");
     f["sample_value"] = sample_type_value;
+    if (sequence_shared_by) f["sequence_shared_by"] = *sequence_shared_by;
     fields.push_back(f);
   }
   auto s = field(sequence, "sequence");

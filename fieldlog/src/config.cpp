@@ -13,7 +13,7 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
           "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
           "queue_simulations", "sim_preset", "run_worker", "result_dir", "bed_cache_dir", "worker_threads",
-          "worker_stale_after_s", "checkpoint_every_s"});
+          "worker_stale_after_s", "checkpoint_every_s", "integrity_check"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -21,15 +21,15 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   if (auto h = o.optional_object("http")) {
     h->only({"address", "port", "token"});
     c.http_address = h->string_or("address", c.http_address);
-    c.http_port = static_cast<int>(h->integer_or("port", c.http_port));
+    c.http_port = static_cast<int>(h->integer_in("port", c.http_port, 0, 65535));
     if (h->has("token")) c.token = h->string("token");
   }
   c.layout = o.string_or("layout", "");
   c.calibration = o.string_or("calibration", "");
   c.geometry = o.string_or("geometry", "");
   c.default_depth_mm = o.number_or("default_depth_mm", c.default_depth_mm);
-  c.commit_interval_ms = static_cast<int>(o.integer_or("commit_interval_ms", c.commit_interval_ms));
-  c.journal_flush_interval_ms = static_cast<int>(o.integer_or("journal_flush_interval_ms", c.journal_flush_interval_ms));
+  c.commit_interval_ms = static_cast<int>(o.integer_in("commit_interval_ms", c.commit_interval_ms, 10, 1000));
+  c.journal_flush_interval_ms = static_cast<int>(o.integer_in("journal_flush_interval_ms", c.journal_flush_interval_ms, 10, 1000));
   c.live_max_rate_hz = o.number_or("live_max_rate_hz", c.live_max_rate_hz);
   c.gap_threshold_s = o.number_or("gap_threshold_s", c.gap_threshold_s);
   c.queue_simulations = o.boolean_or("queue_simulations", c.queue_simulations);
@@ -37,13 +37,14 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   c.run_worker = o.boolean_or("run_worker", c.run_worker);
   c.result_dir = o.string_or("result_dir", c.result_dir);
   c.bed_cache_dir = o.string_or("bed_cache_dir", c.bed_cache_dir);
-  c.worker_threads = static_cast<int>(o.integer_or("worker_threads", c.worker_threads));
-  c.worker_stale_after_s = static_cast<int>(o.integer_or("worker_stale_after_s", c.worker_stale_after_s));
+  c.worker_threads = static_cast<int>(o.integer_in("worker_threads", c.worker_threads, 0, 1024));
+  c.worker_stale_after_s = static_cast<int>(o.integer_in("worker_stale_after_s", c.worker_stale_after_s, 1, 86400));
   c.checkpoint_every_s = o.number_or("checkpoint_every_s", c.checkpoint_every_s);
+  c.integrity_check = o.boolean_or("integrity_check", c.integrity_check);
   if (auto r = o.optional_object("reconnect")) {
     r->only({"initial_ms", "max_ms", "factor"});
-    c.reconnect.initial = std::chrono::milliseconds(r->integer_or("initial_ms", c.reconnect.initial.count()));
-    c.reconnect.max = std::chrono::milliseconds(r->integer_or("max_ms", c.reconnect.max.count()));
+    c.reconnect.initial = std::chrono::milliseconds(r->integer_in("initial_ms", c.reconnect.initial.count(), 1, 3'600'000));
+    c.reconnect.max = std::chrono::milliseconds(r->integer_in("max_ms", c.reconnect.max.count(), 1, 3'600'000));
     c.reconnect.factor = r->number_or("factor", c.reconnect.factor);
   }
   c.validate(where);
@@ -59,12 +60,15 @@ void ServeConfig::validate(const std::string& where) const {
   if (commit_interval_ms < 10 || commit_interval_ms > 1000) bad("commit_interval_ms", "must be 10..1000");
   if (journal_flush_interval_ms < 10 || journal_flush_interval_ms > 1000) bad("journal_flush_interval_ms", "must be 10..1000");
   if (live_max_rate_hz <= 0 || live_max_rate_hz > 1000) bad("live_max_rate_hz", "must be in (0, 1000]");
-  if (gap_threshold_s <= 0) bad("gap_threshold_s", "must be positive");
+  if (!(gap_threshold_s > 0 && gap_threshold_s <= 86400)) bad("gap_threshold_s", "must be in (0, 86400]");
+  if (!(default_depth_mm >= 1 && default_depth_mm <= 2000)) bad("default_depth_mm", "must be 1..2000");
+  if (database.empty()) bad("database", "must not be empty");
+  if (journal_dir.empty()) bad("journal_dir", "must not be empty");
   if (result_dir.empty()) bad("result_dir", "must not be empty");
   if (worker_threads < 0 || worker_threads > 1024) bad("worker_threads", "must be 0 (every core) ..1024");
   if (worker_stale_after_s < 1 || worker_stale_after_s > 86400) bad("worker_stale_after_s", "must be 1..86400");
-  if (!(checkpoint_every_s > 0)) bad("checkpoint_every_s", "must be positive");
-  if (reconnect.initial.count() <= 0 || reconnect.max < reconnect.initial || reconnect.factor < 1.0)
+  if (!(checkpoint_every_s > 0 && checkpoint_every_s <= 86400)) bad("checkpoint_every_s", "must be in (0, 86400]");
+  if (reconnect.initial.count() <= 0 || reconnect.max < reconnect.initial || !(reconnect.factor >= 1.0 && reconnect.factor <= 100))
     bad("reconnect", "needs 0 < initial_ms <= max_ms and factor >= 1");
 }
 
@@ -82,7 +86,7 @@ nlohmann::json ServeConfig::to_json() const {
           {"gap_threshold_s", gap_threshold_s}, {"queue_simulations", queue_simulations}, {"sim_preset", sim_preset},
           {"run_worker", run_worker}, {"result_dir", result_dir}, {"bed_cache_dir", bed_cache_dir},
           {"worker_threads", worker_threads}, {"worker_stale_after_s", worker_stale_after_s},
-          {"checkpoint_every_s", checkpoint_every_s},
+          {"checkpoint_every_s", checkpoint_every_s}, {"integrity_check", integrity_check},
           {"reconnect", {{"initial_ms", reconnect.initial.count()}, {"max_ms", reconnect.max.count()},
                          {"factor", reconnect.factor}}}};
 }

@@ -22,6 +22,11 @@ decoder::Calibration load_calibration(const std::string& p) {
 decoder::HitchGeometry load_geometry(const std::string& p) {
   return p.empty() ? decoder::HitchGeometry::builtin_default() : decoder::HitchGeometry::load(p);
 }
+// The journal folder exists before its lock file can.
+std::filesystem::path journal_lock_path(const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  return journal_dir_lock_file(dir);
+}
 decoder::Calibration without_tare(decoder::Calibration c) {
   if (c.tare.mode == decoder::TareMode::window) c.tare.mode = decoder::TareMode::none;
   return c;
@@ -33,7 +38,7 @@ std::string iso(daq::Clock::time_point t) {
   const std::time_t tt = daq::Clock::to_time_t(t);
   std::tm tm{};
   gmtime_r(&tt, &tm);
-  char buf[40];
+  char buf[96];  // room for any int the compiler can imagine in tm
   const long ms = static_cast<long>(unix_us(t) / 1000 % 1000);
   std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03ldZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
                 tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
@@ -94,8 +99,13 @@ std::string LiveSample::to_json() const {
 }
 
 FieldLogger::FieldLogger(boost::asio::io_context& io, ServeConfig cfg)
-    : io_(io), cfg_(std::move(cfg)), layout_(load_layout(cfg_.layout)), calibration_(load_calibration(cfg_.calibration)),
-      geometry_(load_geometry(cfg_.geometry)), store_(cfg_.database), stream_decoder_(layout_),
+    : io_(io), cfg_(std::move(cfg)),
+      db_lock_(database_lock_file(cfg_.database), "database " + cfg_.database),
+      journal_lock_(journal_lock_path(cfg_.journal_dir), "journal folder " + cfg_.journal_dir),
+      layout_(load_layout(cfg_.layout)), calibration_(load_calibration(cfg_.calibration)),
+      geometry_(load_geometry(cfg_.geometry)),
+      store_(cfg_.database, cfg_.integrity_check ? store::StoreCheck::full : store::StoreCheck::quick),
+      stream_decoder_(layout_),
       stream_builder_(without_tare(calibration_), geometry_.links_at(cfg_.default_depth_mm)), commit_timer_(io),
       flush_timer_(io), rate_timer_(io) {
   calibration_.check_channel_count(layout_.channels.size(),
@@ -111,6 +121,8 @@ void FieldLogger::note_error(const std::string& where, const std::string& what) 
 void FieldLogger::recover_interrupted_runs() {
   for (const auto id : store_.runs_in_state("open")) {
     try {
+      // Never with fewer samples than were committed (a journal that missed bytes): then the
+      // committed samples stand and the run is only marked.
       const auto r = rebuild_run_from_journal(store_, id, {}, std::string("interrupted"));
       recovered_.push_back("run " + std::to_string(id) + ": interrupted, " + std::to_string(r.samples) +
                            " samples rebuilt from the journal");
@@ -124,7 +136,6 @@ void FieldLogger::recover_interrupted_runs() {
 
 void FieldLogger::start() {
   recover_interrupted_runs();
-  std::filesystem::create_directories(cfg_.journal_dir);
   char name[96];
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -156,7 +167,11 @@ void FieldLogger::stop() {
     try { commit_pending(); } catch (...) {}
   }
   if (journal_) {
-    try { journal_->flush(); } catch (const Error& e) { note_error("journal", e.what()); }
+    try {
+      journal_->flush();
+    } catch (const daq::JournalWriteError& e) {
+      journal_failed(e, daq::Clock::now());
+    }
   }
 }
 
@@ -174,10 +189,8 @@ void FieldLogger::on_chunk(std::span<const std::uint8_t> bytes, daq::Clock::time
   if (journal_) {
     try {
       journal_->append(unix_us(arrival), bytes);
-      journal_error_.clear();
-    } catch (const Error& e) {
-      if (journal_error_.empty()) note_error("journal", e.what());
-      journal_error_ = e.what();
+    } catch (const daq::JournalWriteError& e) {
+      journal_failed(e, arrival);
     }
   }
   frames_.clear();
@@ -270,15 +283,76 @@ void FieldLogger::schedule_flush() {
   flush_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || stopping_) return;
     if (journal_) {
+      const auto now = daq::Clock::now();
       try {
         journal_->flush();
-      } catch (const Error& e) {
-        if (journal_error_.empty()) note_error("journal", e.what());
-        journal_error_ = e.what();
+        journal_synced(now);
+      } catch (const daq::JournalWriteError& e) {
+        journal_failed(e, now);
       }
     }
     schedule_flush();
   });
+}
+
+void FieldLogger::journal_failed(const daq::JournalWriteError& e, daq::Clock::time_point at) {
+  JournalHealth& h = journal_health_;
+  if (!h.failing_since) {
+    h.failing_since = at;
+    note_error("journal", std::string(e.what()) + " (decoding and storing go on; the journal misses these bytes)");
+  }
+  h.error = e.what();
+  h.chunks_lost += e.records_lost;
+  h.bytes_lost += e.bytes_lost;
+  if (!run_ || e.records_lost == 0) return;
+  // The run's coverage by the journal has a hole: say where, and how big, in the store.
+  auto& loss = run_->journal_loss;
+  try {
+    if (!loss) {
+      loss.emplace();
+      loss->started_at = iso(at);
+      loss->journal_offset = static_cast<std::int64_t>(e.lost_from);
+      loss->chunks = static_cast<std::int64_t>(e.records_lost);
+      loss->bytes = static_cast<std::int64_t>(e.bytes_lost);
+      loss->error = e.what();
+      loss->id = store_.add_journal_loss(run_->id, *loss);
+    } else {
+      loss->chunks += static_cast<std::int64_t>(e.records_lost);
+      loss->bytes += static_cast<std::int64_t>(e.bytes_lost);
+      loss->error = e.what();
+      store_.update_journal_loss(*loss);
+    }
+  } catch (const Error& se) {
+    // The same disk may be full for the store too; the loss is kept in memory and written
+    // with the next update.
+    if (store_error_.empty()) note_error("store", se.what());
+    store_error_ = se.what();
+  }
+}
+
+void FieldLogger::close_journal_loss(OpenRun& r, daq::Clock::time_point at) {
+  if (!r.journal_loss) return;
+  r.journal_loss->ended_at = iso(at);
+  try {
+    if (r.journal_loss->id == 0) r.journal_loss->id = store_.add_journal_loss(r.id, *r.journal_loss);
+    else store_.update_journal_loss(*r.journal_loss);
+    r.journal_loss.reset();
+  } catch (const Error& se) {
+    store_error_ = se.what();
+  }
+}
+
+void FieldLogger::journal_synced(daq::Clock::time_point at) {
+  JournalHealth& h = journal_health_;
+  if (!h.failing_since) return;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "writing again after %.1f s; %llu chunks (%llu bytes) in all were not journaled",
+                std::chrono::duration<double>(at - *h.failing_since).count(),
+                static_cast<unsigned long long>(h.chunks_lost), static_cast<unsigned long long>(h.bytes_lost));
+  note_error("journal", buf);
+  h.error.clear();
+  h.failing_since.reset();
+  if (run_) close_journal_loss(*run_, at);
 }
 
 void FieldLogger::schedule_rates() {
@@ -347,8 +421,16 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   commit_pending();
   if (!r.pending.empty()) throw RequestError(503, "run " + std::to_string(id) + ": cannot store samples: " + store_error_);
   if (journal_) {
-    try { journal_->flush(); } catch (const Error& e) { journal_error_ = e.what(); }
+    const auto now = daq::Clock::now();
+    try {
+      journal_->flush();
+      journal_synced(now);
+    } catch (const daq::JournalWriteError& e) {
+      journal_failed(e, now);
+    }
   }
+  // The run's hole in the journal, if the journal still fails, ends with the run.
+  close_journal_loss(r, daq::Clock::now());
   const auto samples = store_.samples(id);
   const auto summary = store::summarise(samples, r.decoder.counters(), r.builder.zero_counts());
   {
@@ -360,7 +442,10 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   }
   run_.reset();
   auto row = *store_.get_run(id);
-  if (cfg_.queue_simulations) {
+  if (summary.sample_count == 0) {
+    // Stored as what it was, an empty run; there is nothing to compare a simulation with.
+    note_error("run " + std::to_string(id), "stopped with no samples (no sample frame arrived); no simulation queued");
+  } else if (cfg_.queue_simulations) {
     try {
       jobs::JobQueue q(store_.db());
       jobs::SimParams p;
@@ -393,7 +478,11 @@ nlohmann::json FieldLogger::status() const {
           {"counters", stream_decoder_.counters().to_json()},
           {"open_run", run},
           {"journal", {{"path", journal_ ? journal_->path().string() : ""}, {"bytes", journal_ ? journal_->size() : 0},
-                       {"error", journal_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(journal_error_)}}},
+                       {"error", journal_health_.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(journal_health_.error)},
+                       {"failing_since", journal_health_.failing_since ? nlohmann::json(iso(*journal_health_.failing_since))
+                                                                       : nlohmann::json(nullptr)},
+                       {"chunks_lost", journal_health_.chunks_lost},
+                       {"bytes_lost", journal_health_.bytes_lost}}},
           {"store", {{"path", cfg_.database}, {"error", store_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(store_error_)}}},
           {"recovered", recovered_}};
 }

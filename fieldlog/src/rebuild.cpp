@@ -4,6 +4,7 @@
 #include "furrow/daq/journal.hpp"
 #include "furrow/decoder/frame_decoder.hpp"
 #include "furrow/decoder/sample.hpp"
+#include "furrow/store/sqlite.hpp"
 
 namespace furrow::fieldlog {
 
@@ -26,27 +27,39 @@ RebuildResult rebuild_run_from_journal(store::RunStore& st, std::int64_t run_id,
   decoder::FrameDecoder dec(layout);
   decoder::SampleBuilder builder(cal, geom.links_at(run->info.depth_setpoint_mm));
   std::vector<decoder::Frame> frames;
-  std::vector<decoder::Sample> samples;
   daq::JournalReader reader(run->journal->path);
   const std::uint64_t to = run->journal->end ? static_cast<std::uint64_t>(*run->journal->end) : UINT64_MAX;
   RebuildResult r;
+  // Everything in one transaction: a refusal below rolls the deletion back.
+  sql::Transaction tx(st.db());
+  st.delete_samples(run_id);
+  store::SampleAppender out(st, run_id);
   r.journal_end = reader.for_each(
       [&](const daq::JournalRecord& rec) {
         frames.clear();
         dec.feed(rec.bytes, frames);
-        for (const auto& f : frames) builder.push(f, samples);
+        for (const auto& f : frames) builder.push(f, out.pending());
+        out.flush_if_full();
       },
       static_cast<std::uint64_t>(run->journal->start), to);
   frames.clear();
   dec.finish(frames);
-  for (const auto& f : frames) builder.push(f, samples);
-  builder.finish(samples);
-
-  sql::Transaction tx(st.db());
-  st.delete_samples(run_id);
-  st.append_samples(run_id, samples);
-  r.summary = store::summarise(samples, dec.counters(), builder.zero_counts());
-  r.samples = static_cast<std::int64_t>(samples.size());
+  for (const auto& f : frames) builder.push(f, out.pending());
+  builder.finish(out.pending());
+  const std::int64_t held = run->summary.sample_count;
+  if (out.count() < held && !o.allow_fewer_samples) {
+    const auto losses = st.journal_losses(run_id);
+    std::int64_t chunks = 0;
+    for (const auto& l : losses) chunks += l.chunks;
+    throw Error(where + ": its journal span gives " + std::to_string(out.count()) + " samples, the run holds " +
+                std::to_string(held) +
+                (losses.empty() ? std::string(" (the journal ends early or was damaged)")
+                                : " (the journal missed " + std::to_string(chunks) + " chunks in " +
+                                      std::to_string(losses.size()) + " stretches: see the run's journal_losses)") +
+                "; nothing was replaced. To replace the samples with the journal's anyway, use --force");
+  }
+  r.summary = out.summary(dec.counters(), builder.zero_counts());
+  r.samples = r.summary.sample_count;
   st.finish_run(run_id, r.summary, new_state.value_or(run->state == "open" ? "interrupted" : run->state));
   auto span = *run->journal;
   span.end = static_cast<std::int64_t>(r.journal_end);

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "furrow/common/budget.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
 
@@ -131,17 +132,31 @@ std::vector<Triangle> read_ascii_stl(const std::string& text, const std::string&
 }  // namespace
 
 std::vector<Triangle> read_stl(const std::filesystem::path& path, double scale) {
-  const std::string data = read_text_file(path);
   const std::string file = path.string();
-  // Binary if the size matches 84 + 50 * count exactly; ASCII otherwise.
-  if (data.size() >= 84) {
+  // The size and the header first: a binary STL says how many triangles it holds, and a file
+  // far larger than any tool mesh is refused before a byte of it is read into memory.
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(file + ": cannot read STL: " + ec.message());
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(file + ": cannot open STL for reading");
+  char head[84] = {};
+  in.read(head, sizeof head);
+  const auto got = static_cast<std::size_t>(in.gcount());
+  if (got >= 84) {
     std::uint32_t count;
-    std::memcpy(&count, data.data() + 80, 4);
-    if (data.size() == 84 + 50ull * count) {
+    std::memcpy(&count, head + 80, 4);
+    if (size == 84 + 50ull * count) {
+      if (count > kMaxStlTriangles)
+        throw Error(file + ": binary STL of " + std::to_string(count) + " triangles; furrow reads at most " +
+                    std::to_string(kMaxStlTriangles) + " (a tool mesh needs thousands: simplify it)");
+      check_allocation(file, "triangles", double(count), sizeof(Triangle));
       std::vector<Triangle> tris(count);
+      float f[12];
+      char rec[50];
       for (std::uint32_t k = 0; k < count; ++k) {
-        float f[12];
-        std::memcpy(f, data.data() + 84 + 50ull * k, sizeof f);
+        if (!in.read(rec, sizeof rec)) throw Error(file + ": binary STL: cannot read triangle " + std::to_string(k));
+        std::memcpy(f, rec, sizeof f);
         for (int q = 3; q < 12; ++q)
           if (!std::isfinite(f[q]))
             throw Error(file + ": binary STL: triangle " + std::to_string(k) + " has a non-finite vertex");
@@ -151,10 +166,16 @@ std::vector<Triangle> read_stl(const std::filesystem::path& path, double scale) 
       return tris;
     }
   }
-  const auto first = data.find_first_not_of(" \t\r\n");
-  if (first == std::string::npos || data.compare(first, 5, "solid") != 0)
+  const std::string start(head, got);
+  const auto first = start.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos || start.compare(first, 5, "solid") != 0)
     throw Error(file + ": not an STL file (not ASCII 'solid ...' and the size does not match a binary STL)");
-  return read_ascii_stl(data, file, scale);
+  // An ASCII facet takes about 250 bytes: the same triangle limit as a size.
+  if (size > 256ull * kMaxStlTriangles)
+    throw Error(file + ": ASCII STL of " + format_bytes(double(size)) + " is larger than furrow reads (" +
+                format_bytes(256.0 * kMaxStlTriangles) + ", about " + std::to_string(kMaxStlTriangles) +
+                " triangles); simplify the mesh or save it as binary STL");
+  return read_ascii_stl(read_text_file(path), file, scale);
 }
 
 void write_stl_binary(const std::filesystem::path& path, const std::vector<Triangle>& tris) {

@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <map>
 #include <random>
+#include <set>
 
+#include "furrow/common/budget.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
 
@@ -76,11 +78,21 @@ std::vector<int> add_soil_bin(World& w, const std::string& name, Vec3 lo, Vec3 h
   return out;
 }
 
+namespace {
+// Lattice sites of a block along each axis, as doubles (the product of three ints overflows).
+Vec3 block_sites(const BlockSpec& b) {
+  const double pitch = 2 * b.radius_max_m * b.spacing_factor;
+  return {std::floor((b.hi.x - b.lo.x) / pitch), std::floor((b.hi.y - b.lo.y) / pitch),
+          std::floor((b.hi.z - b.lo.z) / pitch)};
+}
+}  // namespace
+
 std::size_t add_block(World& w, const BlockSpec& b) {
   const double pitch = 2 * b.radius_max_m * b.spacing_factor;
-  const int nx = int(std::floor((b.hi.x - b.lo.x) / pitch));
-  const int ny = int(std::floor((b.hi.y - b.lo.y) / pitch));
-  const int nz = int(std::floor((b.hi.z - b.lo.z) / pitch));
+  const Vec3 sites = block_sites(b);
+  const double made_max = b.count >= 0 ? std::min(double(b.count), sites.x * sites.y * sites.z) : sites.x * sites.y * sites.z;
+  check_allocation("block", "spheres", made_max, kBytesPerSphere);
+  const int nx = int(sites.x), ny = int(sites.y), nz = int(sites.z);
   std::mt19937_64 gen(b.seed);
   std::size_t made = 0;
   for (int k = 0; k < nz; ++k)
@@ -246,7 +258,8 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       b.radius_max_m = positive(o, "radius_max_m");
       if (b.radius_max_m < b.radius_min_m) o.fail("radius_max_m", "must be >= radius_min_m");
       if (!(b.hi.x > b.lo.x && b.hi.y > b.lo.y && b.hi.z > b.lo.z)) o.fail("max_m", "must exceed min_m in x, y and z");
-      b.count = o.integer_or("count", -1);
+      // Absent: fill the block. A count given is how many, so it is at least one.
+      b.count = o.has("count") ? o.integer_in("count", -1, 1, INT64_MAX) : -1;
       b.material = o.has("material") ? material(o, "material") : 0;
       b.seed = std::uint64_t(o.integer_or("seed", std::int64_t(seed * 1000003 + k)));
       b.velocity = vec3_or(o, "velocity_m_per_s", {});
@@ -254,6 +267,11 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       if (b.spacing_factor < 1) o.fail("spacing_factor", "must be >= 1 (spheres on the lattice would overlap)");
       b.jitter = o.number_or("jitter", 0.5);
       if (b.jitter < 0 || b.jitter > 1) o.fail("jitter", "must be in [0, 1]");
+      {
+        const Vec3 sites = block_sites(b);
+        const double cells = sites.x * sites.y * sites.z;
+        check_allocation(o.where(), "spheres", b.count >= 0 ? std::min(double(b.count), cells) : cells, kBytesPerSphere);
+      }
       const std::size_t made = add_block(w, b);
       if (made == 0) o.fail("max_m", "the block is smaller than one lattice cell (2 x radius_max_m x spacing_factor)");
       if (b.count >= 0 && std::int64_t(made) < b.count)
@@ -263,7 +281,11 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
   }
   if (w.num_particles() == 0) top.fail("particles", "the scene has no particles (give 'particles' or 'blocks')");
 
-  // Walls.
+  // Walls and meshes: each name once, since results are filed under them.
+  std::set<std::string> boundary_names;
+  auto claim_name = [&](const JsonObject& o, const std::string& name) {
+    if (!boundary_names.insert(name).second) o.fail("name", "'" + name + "' is already the name of a wall or mesh");
+  };
   if (top.has("walls")) {
     const auto& ws = top.array("walls");
     for (std::size_t k = 0; k < ws.size(); ++k) {
@@ -274,6 +296,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
         Wall wl;
         wl.name = o.string("name");
         check_name(o, "name", wl.name);
+        claim_name(o, wl.name);
         wl.point = vec3(o, "point_m");
         wl.normal = vec3(o, "normal");
         if (!(norm(wl.normal) > 0)) o.fail("normal", "must be non-zero");
@@ -285,6 +308,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
         Wall wl;
         wl.name = o.string("name");
         check_name(o, "name", wl.name);
+        claim_name(o, wl.name);
         wl.point = vec3(o, "center_m");
         wl.normal = vec3(o, "normal");
         if (!(norm(wl.normal) > 0)) o.fail("normal", "must be non-zero");
@@ -304,6 +328,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
         o.only({"name", "type", "min_m", "max_m", "open_top", "material"});
         const std::string name = o.string("name");
         check_name(o, "name", name);
+        for (const char* side : {"floor", "x_min", "x_max", "y_min", "y_max", "top"}) claim_name(o, name + "." + side);
         const Vec3 lo = vec3(o, "min_m"), hi = vec3(o, "max_m");
         if (!(hi.x > lo.x && hi.y > lo.y && hi.z > lo.z)) o.fail("max_m", "must exceed min_m in x, y and z");
         add_soil_bin(w, name, lo, hi, material(o, "material"), o.boolean_or("open_top", true));
@@ -321,6 +346,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       TriangleMesh m;
       m.name = o.string("name");
       check_name(o, "name", m.name);
+      claim_name(o, m.name);
       const double scale = o.number_or("scale", 1.0);
       if (!(scale > 0)) o.fail("scale", "must be > 0");
       if (o.has("stl") == o.has("triangles")) o.fail("stl", "give exactly one of 'stl' and 'triangles'");
@@ -399,6 +425,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
   }
   w.set_time_step(dt);
   if (sc.duration_s < dt) top.fail("duration_s", "shorter than one time step");
+  const double steps = checked_count(sc.duration_s / dt, kMaxSteps, where + ": duration_s / time_step_s", "time steps");
 
   // Recording.
   if (top.has("record")) {
@@ -431,7 +458,14 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       const auto s = r.object("snapshots");
       s.only({"interval_s"});
       sc.record.snapshot_interval_s = positive(s, "interval_s");
+      checked_count(sc.duration_s / sc.record.snapshot_interval_s, 1e6, r.where() + ".snapshots", "snapshots");
     }
+    // The series are held in memory until the end of the run.
+    const double records = sc.record.interval_s > 0 ? std::min(steps, sc.duration_s / sc.record.interval_s) + 1 : 101;
+    const double per_record =
+        8 + 24.0 * double(sc.record.particle_ids.size() * sc.record.particle_fields.size()) +
+        (sc.record.boundaries ? 72.0 * double(w.num_walls() + w.num_meshes()) : 0) + 24 + 16 + 24;
+    check_allocation(r.where(), "records", records, per_record);
   }
   if (top.has("checkpoint")) {
     const auto c = top.object("checkpoint");

@@ -9,6 +9,7 @@
 #include <random>
 #include <unistd.h>
 
+#include "furrow/common/budget.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/hash.hpp"
 #include "furrow/common/json_file.hpp"
@@ -342,6 +343,15 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   if (!(s.radius_ratio >= 1)) o.fail("radius_ratio", "must be >= 1 (largest / smallest)");
   s.count = o.integer("count");
   if (s.count < 10) o.fail("count", "must be at least 10");
+  check_allocation(o.where() + ": count", "spheres", double(s.count), kBytesPerSphere);
+  {
+    // The deposit and the levelling grid the bin's footprint in cells of about one largest
+    // diameter: a bin vast against its spheres is refused here, not in an allocation.
+    const double h = 2 * s.radius_min_m * s.radius_ratio;
+    check_allocation(o.where() + ": bin_size_m", "cells of the bin's footprint (one largest sphere diameter each)",
+                     std::ceil(s.bin_size_m.x / h) * std::ceil(s.bin_size_m.y / h), 48);
+    checked_count(s.bin_size_m.z / h, 1e6, o.where() + ": bin_size_m", "sphere diameters of height");
+  }
   s.porosity = o.number("porosity");
   if (!(s.porosity > 0.2 && s.porosity < 0.7)) o.fail("porosity", "must be in (0.2, 0.7) for a sphere packing");
   s.density_kg_per_m3 = o.number("density_kg_per_m3");

@@ -7,6 +7,7 @@
 #include <optional>
 #include <unistd.h>
 
+#include "furrow/common/budget.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
 #include "furrow/common/progress.hpp"
@@ -95,8 +96,11 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
                             : (p.bed.time_step_s > 0 ? p.bed.time_step_s : p.time_step_safety * w.stable_time_step());
   w.set_time_step(pw.dt);
   const double duration = p.travel_m / rq.speed_mps;
-  pw.steps = std::int64_t(std::ceil(duration / pw.dt));
-  pw.record_every = std::max<std::int64_t>(1, std::int64_t(std::llround(p.record_interval_s / pw.dt)));
+  pw.steps = std::int64_t(std::ceil(checked_count(duration / pw.dt, kMaxSteps, "sim: travel / speed / time step", "steps")));
+  pw.record_every = std::max<std::int64_t>(
+      1, std::int64_t(std::llround(checked_count(p.record_interval_s / pw.dt, kMaxSteps, "sim: record interval", "steps"))));
+  // The draft curve (seven series) stays in memory until the pass is written.
+  check_allocation("sim", "draft-curve records", double(pw.steps / pw.record_every + 2), 7 * 8.0);
 }
 
 void record(const PassWorld& pw, Series& s) {
@@ -194,8 +198,10 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.start_clearance_m = o.number_or("start_clearance_m", 0.02);
   if (p.start_clearance_m < 0) o.fail("start_clearance_m", "must be >= 0");
   p.travel_m = o.number("travel_m");
-  if (!(p.travel_m > 0)) o.fail("travel_m", "must be > 0");
+  if (!(p.travel_m > 0 && p.travel_m <= p.bed.bin_size_m.x))
+    o.fail("travel_m", "must be > 0 and no more than the bin's length (" + std::to_string(p.bed.bin_size_m.x) + " m)");
   p.snapshot_interval_s = o.number_or("snapshot_interval_s", 0);
+  if (!(p.snapshot_interval_s >= 0)) o.fail("snapshot_interval_s", "must be >= 0 (0 = no snapshots)");
   p.skin_m = o.number_or("skin_m", 0);
   if (p.skin_m < 0) o.fail("skin_m", "must be >= 0 (0 = 0.2 x the smallest radius)");
   p.boundary_skin_m = o.number_or("boundary_skin_m", 0);

@@ -110,6 +110,20 @@ ALTER TABLE runs ADD COLUMN steady_manual INTEGER NOT NULL DEFAULT 0;
 UPDATE runs SET steady_end_s = (SELECT max(t_s) FROM samples WHERE samples.run_id = runs.id)
   WHERE steady_start_s IS NOT NULL;
 )sql",
+      // v5: the stretches of a live run that the raw journal missed (docs/store.md).
+      R"sql(
+CREATE TABLE journal_losses (
+  id              INTEGER PRIMARY KEY,
+  run_id          INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+  started_at      TEXT NOT NULL,
+  ended_at        TEXT,
+  journal_offset  INTEGER NOT NULL,
+  chunks          INTEGER NOT NULL DEFAULT 0,
+  bytes           INTEGER NOT NULL DEFAULT 0,
+  error           TEXT NOT NULL
+);
+CREATE INDEX journal_losses_by_run ON journal_losses (run_id);
+)sql",
   };
   return m;
 }
@@ -124,7 +138,21 @@ std::string utc_now_iso8601() {
   return buf;
 }
 
-RunStore::RunStore(const std::filesystem::path& path) : db_(path) {
+RunStore::RunStore(const std::filesystem::path& path, StoreCheck check) : db_(path) {
+  if (check != StoreCheck::none) {
+    const auto problems = db_.check_integrity(check == StoreCheck::full);
+    if (!problems.empty()) {
+      std::string list;
+      for (std::size_t i = 0; i < problems.size() && i < 3; ++i) list += (i ? "; " : "") + problems[i];
+      if (problems.size() > 3) list += "; ...";
+      throw Error(path.string() + ": the database is damaged (" +
+                  (check == StoreCheck::full ? "integrity_check" : "quick_check") + ": " + list +
+                  "). Nothing was written to it. To recover: copy the file aside; `sqlite3 " + path.string() +
+                  " .recover | sqlite3 recovered.db` saves what it still holds; every logged run can be rebuilt from "
+                  "its raw journal with `furrow replay JOURNAL.frj --db recovered.db --depth-mm D --speed-mps S` "
+                  "(docs/store.md, Failure modes)");
+    }
+  }
   db_.migrate(migrations());
   insert_sample_ = db_.prepare(
       "INSERT INTO samples (run_id, seq, t_s, segment, count_top, count_left, count_right, "
@@ -289,6 +317,45 @@ std::vector<Gap> RunStore::gaps(std::int64_t run_id) {
   return out;
 }
 
+std::int64_t RunStore::add_journal_loss(std::int64_t run_id, const JournalLoss& l) {
+  auto st = db_.prepare(
+      "INSERT INTO journal_losses (run_id, started_at, ended_at, journal_offset, chunks, bytes, error) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+  st.bind(1, run_id).bind(2, std::string_view(l.started_at));
+  if (l.ended_at.empty()) st.bind(3, std::nullopt); else st.bind(3, std::string_view(l.ended_at));
+  st.bind(4, l.journal_offset).bind(5, l.chunks).bind(6, l.bytes).bind(7, std::string_view(l.error)).run();
+  return db_.last_insert_rowid();
+}
+
+void RunStore::update_journal_loss(const JournalLoss& l) {
+  auto st = db_.prepare("UPDATE journal_losses SET ended_at = ?2, chunks = ?3, bytes = ?4, error = ?5 WHERE id = ?1");
+  st.bind(1, l.id);
+  if (l.ended_at.empty()) st.bind(2, std::nullopt); else st.bind(2, std::string_view(l.ended_at));
+  st.bind(3, l.chunks).bind(4, l.bytes).bind(5, std::string_view(l.error)).run();
+}
+
+std::vector<JournalLoss> RunStore::journal_losses(std::int64_t run_id) {
+  auto st = db_.prepare(
+      "SELECT id, started_at, ifnull(ended_at, ''), journal_offset, chunks, bytes, error FROM journal_losses "
+      "WHERE run_id = ?1 ORDER BY id");
+  st.bind(1, run_id);
+  std::vector<JournalLoss> out;
+  while (st.step())
+    out.push_back({st.column_int(0), st.column_text(1), st.column_text(2), st.column_int(3), st.column_int(4),
+                   st.column_int(5), st.column_text(6)});
+  return out;
+}
+
+nlohmann::json JournalLoss::to_json() const {
+  return {{"id", id},
+          {"started_at", started_at},
+          {"ended_at", ended_at.empty() ? nlohmann::json(nullptr) : nlohmann::json(ended_at)},
+          {"journal_offset", journal_offset},
+          {"chunks", chunks},
+          {"bytes", bytes},
+          {"error", error}};
+}
+
 std::vector<std::int64_t> RunStore::runs_in_state(const std::string& state) {
   auto st = db_.prepare("SELECT id FROM runs WHERE state = ?1 ORDER BY id");
   st.bind(1, std::string_view(state));
@@ -394,23 +461,51 @@ std::vector<decoder::Sample> RunStore::samples(std::int64_t run_id) {
 
 RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::DecodeCounters& counters,
                      const std::array<double, 3>& tare) {
+  std::vector<double> t(samples.size()), draft(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    t[i] = samples[i].t_s;
+    draft[i] = samples[i].draft_n;
+  }
+  return summarise_series(t, draft, counters, tare);
+}
+
+RunSummary summarise_series(std::span<const double> t, std::span<const double> draft,
+                            const decoder::DecodeCounters& counters, const std::array<double, 3>& tare) {
   RunSummary s;
   s.counters = counters;
   s.tare_zero_counts = tare;
-  s.sample_count = static_cast<std::int64_t>(samples.size());
-  if (samples.empty()) return s;
-  s.duration_s = samples.back().t_s - samples.front().t_s;
-  std::vector<double> draft(samples.size());
-  for (std::size_t i = 0; i < samples.size(); ++i) draft[i] = samples[i].draft_n;
+  s.sample_count = static_cast<std::int64_t>(t.size());
+  if (t.empty()) return s;
+  s.duration_s = t.back() - t.front();
   const auto ss = decoder::mser5(draft);
   if (ss.count > 0) {
     s.mean_draft_n = ss.mean;
-    s.steady_start_s = samples[ss.start_index].t_s;
-    s.steady_end_s = samples.back().t_s;
+    s.steady_start_s = t[ss.start_index];
+    s.steady_end_s = t.back();
     s.draft_stddev_n = ss.stddev;
     s.draft_peak_to_peak_n = ss.peak_to_peak();
   }
   return s;
+}
+
+SampleAppender::SampleAppender(RunStore& store, std::int64_t run_id, std::size_t batch)
+    : store_(store), run_id_(run_id), batch_(std::max<std::size_t>(batch, 1)) {
+  pending_.reserve(batch_ + 64);
+}
+
+void SampleAppender::flush() {
+  if (pending_.empty()) return;
+  store_.append_samples(run_id_, pending_);
+  for (const auto& s : pending_) {
+    t_.push_back(s.t_s);
+    draft_.push_back(s.draft_n);
+  }
+  pending_.clear();
+}
+
+RunSummary SampleAppender::summary(const decoder::DecodeCounters& counters, const std::array<double, 3>& tare) {
+  flush();
+  return summarise_series(t_, draft_, counters, tare);
 }
 
 nlohmann::json RunRow::to_json() const {

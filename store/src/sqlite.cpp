@@ -37,6 +37,24 @@ void Database::exec(std::string_view sql) {
   }
 }
 
+std::vector<std::string> Database::check_integrity(bool full, int max_problems) {
+  std::vector<std::string> problems;
+  const std::string sql = std::string(full ? "PRAGMA integrity_check(" : "PRAGMA quick_check(") +
+                          std::to_string(max_problems) + ")";
+  sqlite3_stmt* st = nullptr;
+  int rc = sqlite3_prepare_v2(db_, sql.c_str(), -1, &st, nullptr);
+  if (rc == SQLITE_OK) {
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+      const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+      const std::string line = text ? text : "";
+      if (line != "ok") problems.push_back(line);
+    }
+  }
+  if (rc != SQLITE_DONE) problems.push_back(sqlite3_errmsg(db_));
+  sqlite3_finalize(st);
+  return problems;
+}
+
 int Database::user_version() {
   Statement st(*this, "PRAGMA user_version");
   st.step();

@@ -7,12 +7,13 @@
 #include "furrow/daq/collector_sim.hpp"
 #include "furrow/store/export.hpp"
 #include "furrow/store/h5.hpp"
-#include "furrow/store/replay.hpp"
+#include "furrow/fieldlog/replay.hpp"
 #include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace furrow;
 using namespace furrow::store;
+using namespace furrow::fieldlog;
 
 namespace {
 ReplayOptions defaults(double depth, int repeat = 1) {
@@ -289,7 +290,7 @@ TEST(RunStore, MigrationToVersion4FillsTheWindowEnd) {
     EXPECT_EQ(db.user_version(), 3);
   }
   RunStore st(dir.file("old.db"));
-  EXPECT_EQ(st.db().user_version(), 4);
+  EXPECT_EQ(st.db().user_version(), static_cast<int>(migrations().size()));
   const auto r = st.get_run(1);
   ASSERT_TRUE(r && r->summary.steady_end_s);
   EXPECT_DOUBLE_EQ(*r->summary.steady_end_s, 0.75);

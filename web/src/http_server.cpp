@@ -11,6 +11,9 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "furrow/common/json_file.hpp"
+#include "furrow/common/text.hpp"
+
 namespace furrow::web {
 
 namespace beast = boost::beast;
@@ -45,21 +48,21 @@ std::string Request::header(const std::string& name) const {
 nlohmann::json Request::json_body() const {
   if (body.empty()) return nlohmann::json::object();
   try {
-    return nlohmann::json::parse(body);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw HttpError(400, std::string("body: invalid JSON: ") + e.what());
+    return parse_json_text(body, "body");
+  } catch (const Error& e) {
+    throw HttpError(400, e.what());
   }
 }
 
 Response Response::json(const nlohmann::json& j, int status) {
   Response r;
   r.status = status;
-  r.body = j.dump(2);
+  r.body = dump_json(j, 2);  // never throws, whatever text a handler put in
   r.body += '\n';
   return r;
 }
 Response Response::error(int status, const std::string& message) {
-  return json({{"error", message}, {"status", status}}, status);
+  return json({{"error", to_valid_utf8(message)}, {"status", status}}, status);
 }
 Response Response::text(std::string body, std::string content_type, int status) {
   Response r;
@@ -124,6 +127,118 @@ Router::Match Router::match(Request& req) const {
 }
 
 namespace {
+// The parsed message as a Request (the body is moved out). Throws HttpError(400).
+Request request_from_message(http::request<http::string_body>& msg) {
+  Request req;
+  req.method = msg.method();
+  req.target = std::string(msg.target());
+  for (const auto& f : msg) {
+    std::string k(f.name_string());
+    for (auto& c : k) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    req.headers[k] = std::string(f.value());
+  }
+  req.body = std::move(msg.body());
+  const auto q = req.target.find('?');
+  req.path = url_decode(req.target.substr(0, q), false);
+  // Handlers echo paths and query values in their answers: text that is not UTF-8 stops here.
+  if (!is_valid_utf8(req.path)) throw HttpError(400, "path is not valid UTF-8 after percent-decoding");
+  if (q != std::string::npos) {
+    const std::string qs = req.target.substr(q + 1);
+    std::size_t p = 0;
+    while (p <= qs.size()) {
+      const auto amp = qs.find('&', p);
+      const std::string kv = qs.substr(p, amp == std::string::npos ? std::string::npos : amp - p);
+      if (!kv.empty()) {
+        const auto eq = kv.find('=');
+        std::string key = url_decode(kv.substr(0, eq), true);
+        std::string value = eq == std::string::npos ? "" : url_decode(kv.substr(eq + 1), true);
+        if (!is_valid_utf8(key) || !is_valid_utf8(value))
+          throw HttpError(400, "query parameter '" + to_valid_utf8(key) + "' is not valid UTF-8 after percent-decoding");
+        req.query[std::move(key)] = std::move(value);
+      }
+      if (amp == std::string::npos) break;
+      p = amp + 1;
+    }
+  }
+  return req;
+}
+}  // namespace
+
+Routed route_request(const Router& router, const std::optional<std::string>& token, Request& req) {
+  Routed out;
+  try {
+    if (token) {
+      const std::string auth = req.header("authorization");
+      const auto qt = req.query.find("token");
+      const bool ok = auth == "Bearer " + *token || (qt != req.query.end() && qt->second == *token);
+      if (!ok) {
+        out.response = Response::error(401, "missing or wrong token");
+        out.keep_alive = false;
+        return out;
+      }
+    }
+    // Nothing is served from the file system, but a path that tries to climb is refused
+    // outright rather than matched.
+    if (req.path.find("..") != std::string::npos || req.path.find('\0') != std::string::npos || req.path.empty() ||
+        req.path[0] != '/') {
+      out.response = Response::error(400, "bad path");
+      return out;
+    }
+    const Router::Match m = router.match(req);
+    if (m.stream) {
+      out.stream = m.stream;
+      return out;
+    }
+    if (!m.handler) {
+      out.response = m.path_known ? Response::error(405, "method not allowed for " + req.path)
+                                  : Response::error(404, "not found: " + req.path);
+      return out;
+    }
+    out.response = (*m.handler)(req);
+  } catch (const HttpError& e) {
+    out.response = Response::error(e.status(), e.what());
+  } catch (const std::exception& e) {
+    // A handler's failure is the request's, never the daemon's.
+    out.response = Response::error(500, e.what());
+  } catch (...) {
+    out.response = Response::error(500, "internal error");
+  }
+  return out;
+}
+
+Response respond_to_bytes(const Router& router, std::string_view bytes, const std::optional<std::string>& token,
+                          ServerLimits limits) {
+  http::request_parser<http::string_body> parser;
+  parser.body_limit(limits.max_body_bytes);
+  parser.header_limit(static_cast<std::uint32_t>(limits.max_header_bytes));
+  parser.eager(true);
+  beast::error_code ec;
+  std::size_t used = 0;
+  while (used < bytes.size() && !parser.is_done()) {
+    const std::size_t n = parser.put(net::buffer(bytes.data() + used, bytes.size() - used), ec);
+    if (ec == http::error::need_more) {
+      ec = {};
+      break;
+    }
+    if (ec) break;
+    if (n == 0) break;
+    used += n;
+  }
+  if (!ec && !parser.is_done()) parser.put_eof(ec);
+  if (ec == http::error::body_limit) return Response::error(413, "request body too large");
+  if (ec == http::error::header_limit) return Response::error(431, "request headers too large");
+  if (ec || !parser.is_done()) return Response::error(400, "bad request: " + (ec ? ec.message() : std::string("incomplete")));
+  try {
+    Request req = request_from_message(parser.get());
+    Routed r = route_request(router, token, req);
+    if (r.stream) return Response::text(": event stream\n\n", "text/event-stream");
+    return std::move(r.response);
+  } catch (const HttpError& e) {
+    return Response::error(e.status(), e.what());
+  }
+}
+
+namespace {
 
 class Session;
 
@@ -185,60 +300,19 @@ class Session : public std::enable_shared_from_this<Session> {
     if (ec) return send(Response::error(400, "bad request: " + ec.message()), false);
 
     auto& msg = parser_->get();
-    Request req;
-    req.method = msg.method();
-    req.target = std::string(msg.target());
-    for (const auto& f : msg) {
-      std::string k(f.name_string());
-      for (auto& c : k) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      req.headers[k] = std::string(f.value());
-    }
-    req.body = std::move(msg.body());
-    const auto q = req.target.find('?');
-    req.path = url_decode(req.target.substr(0, q), false);
-    if (q != std::string::npos) {
-      std::string qs = req.target.substr(q + 1);
-      std::size_t p = 0;
-      while (p <= qs.size()) {
-        const auto amp = qs.find('&', p);
-        const std::string kv = qs.substr(p, amp == std::string::npos ? std::string::npos : amp - p);
-        if (!kv.empty()) {
-          const auto eq = kv.find('=');
-          req.query[url_decode(kv.substr(0, eq), true)] = eq == std::string::npos ? "" : url_decode(kv.substr(eq + 1), true);
-        }
-        if (amp == std::string::npos) break;
-        p = amp + 1;
-      }
-    }
     const bool keep_alive = msg.keep_alive();
-
-    if (token_) {
-      const std::string auth = req.header("authorization");
-      const auto qt = req.query.find("token");
-      const bool ok = auth == "Bearer " + *token_ || (qt != req.query.end() && qt->second == *token_);
-      if (!ok) return send(Response::error(401, "missing or wrong token"), false);
-    }
-    // Nothing is served from the file system, but a path that tries to climb is refused
-    // outright rather than matched.
-    if (req.path.find("..") != std::string::npos || req.path.find('\0') != std::string::npos || req.path.empty() ||
-        req.path[0] != '/')
-      return send(Response::error(400, "bad path"), keep_alive);
-
-    Router::Match m = router_.match(req);
-    if (m.stream) return start_stream(req, *m.stream);
-    if (!m.handler) {
-      if (m.path_known) return send(Response::error(405, "method not allowed for " + req.path), keep_alive);
-      return send(Response::error(404, "not found: " + req.path), keep_alive);
-    }
-    Response res;
+    // Nothing a request holds may end the session's loop, let alone the daemon: whatever is
+    // thrown below becomes an answer.
     try {
-      res = (*m.handler)(req);
-    } catch (const HttpError& e) {
-      res = Response::error(e.status(), e.what());
+      Request req = request_from_message(msg);
+      Routed r = route_request(router_, token_, req);
+      if (r.stream) return start_stream(req, *r.stream);
+      send(std::move(r.response), keep_alive && r.keep_alive);
     } catch (const std::exception& e) {
-      res = Response::error(500, e.what());
+      send(Response::error(500, std::string("internal error: ") + e.what()), false);
+    } catch (...) {
+      send(Response::error(500, "internal error"), false);
     }
-    send(std::move(res), keep_alive);
   }
 
   void send(Response r, bool keep_alive) {

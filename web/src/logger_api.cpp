@@ -25,14 +25,18 @@ Response guarded(F&& f) {
   }
 }
 
-nlohmann::json run_json(store::RunStore& st, const store::RunRow& r) {
+}  // namespace
+
+nlohmann::json run_detail_json(store::RunStore& st, const store::RunRow& r) {
   auto j = r.to_json();
   nlohmann::json gaps = nlohmann::json::array();
   for (const auto& g : st.gaps(r.id)) gaps.push_back(g.to_json());
   j["gaps"] = gaps;
+  nlohmann::json losses = nlohmann::json::array();
+  for (const auto& l : st.journal_losses(r.id)) losses.push_back(l.to_json());
+  j["journal_losses"] = losses;
   return j;
 }
-}  // namespace
 
 void add_logger_routes(Router& router, fieldlog::FieldLogger& logger) {
   router.add(http::verb::get, "/api/status", [&logger](const Request&) { return Response::json(logger.status()); });
@@ -58,19 +62,19 @@ void add_logger_routes(Router& router, fieldlog::FieldLogger& logger) {
     const auto id = parse_id(req, "id");
     const auto r = logger.store().get_run(id);
     if (!r) throw HttpError(404, "no run with id " + std::to_string(id));
-    return Response::json(run_json(logger.store(), *r));
+    return Response::json(run_detail_json(logger.store(), *r));
   });
 
   router.add(http::verb::post, "/api/runs", [&logger](const Request& req) {
     return guarded([&] {
       const auto start = fieldlog::StartRunRequest::from_json(req.json_body());
-      return Response::json(run_json(logger.store(), logger.start_run(start)), 201);
+      return Response::json(run_detail_json(logger.store(), logger.start_run(start)), 201);
     });
   });
 
   router.add(http::verb::post, "/api/runs/{id}/stop", [&logger](const Request& req) {
     const auto id = parse_id(req, "id");
-    return guarded([&] { return Response::json(run_json(logger.store(), logger.stop_run(id))); });
+    return guarded([&] { return Response::json(run_detail_json(logger.store(), logger.stop_run(id))); });
   });
 
   router.add_stream("/api/live", [&logger](const Request&, std::shared_ptr<EventStream> s) {

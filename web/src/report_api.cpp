@@ -59,15 +59,6 @@ Handler page_handler(F f) {
 
 const std::initializer_list<const char*> kAsabeParams = {"texture", "a", "b", "c", "f_i", "range_pct", "tools"};
 
-nlohmann::json run_with_gaps(store::RunStore& st, std::int64_t id) {
-  const auto r = st.get_run(id);
-  auto j = r->to_json();
-  nlohmann::json gaps = nlohmann::json::array();
-  for (const auto& g : st.gaps(id)) gaps.push_back(g.to_json());
-  j["gaps"] = gaps;
-  return j;
-}
-
 std::optional<store::RunRow> finished_run(store::RunStore& st, const Request& req) {
   const auto id = parse_id(req, "id");
   auto r = st.get_run(id);
@@ -144,13 +135,13 @@ void add_report_routes(Router& router, store::RunStore& st) {
     } catch (const Error& e) {
       throw HttpError(400, e.what());
     }
-    return Response::json(run_with_gaps(st, run->id));
+    return Response::json(run_detail_json(st, *st.get_run(run->id)));
   });
 
   router.add(http::verb::delete_, "/api/runs/{id}/steady", [&st](const Request& req) {
     const auto run = finished_run(st, req);
     st.set_steady_window(run->id, std::nullopt);
-    return Response::json(run_with_gaps(st, run->id));
+    return Response::json(run_detail_json(st, *st.get_run(run->id)));
   });
 }
 

@@ -11,8 +11,22 @@
 
 namespace furrow {
 
-// Reads and parses a JSON file; errors name the file and the parse position.
+// Deeper nesting than this is refused while parsing: no file or request of furrow's needs a
+// tenth of it, and a recursive writer or comparison on a million nested arrays overflows the
+// stack.
+inline constexpr int kMaxJsonDepth = 64;
+
+// Parses JSON text. Errors are furrow::Error and name `where` and the line; a number too large
+// for a double (1e999) names the field it was given for ("field 'runs[2].depth_mm'"), and
+// nesting deeper than `max_depth` is refused. Strings must be valid UTF-8 (the parser's rule).
+nlohmann::json parse_json_text(std::string_view text, const std::string& where, int max_depth = kMaxJsonDepth);
+
+// Reads and parses a JSON file with parse_json_text; errors name the file and the line.
 nlohmann::json read_json_file(const std::filesystem::path& path);
+
+// Serialises JSON for output without ever throwing: a string that is not valid UTF-8 (which no
+// boundary should have let in) is written with U+FFFD in place of the bad bytes.
+std::string dump_json(const nlohmann::json& j, int indent = -1);
 
 // Reads a whole file into a string; a missing or unreadable file is an Error naming it.
 std::string read_text_file(const std::filesystem::path& path);
@@ -37,6 +51,8 @@ class JsonObject {
   double number_or(std::string_view key, double fallback) const;
   long long integer(std::string_view key) const;
   long long integer_or(std::string_view key, long long fallback) const;
+  // An integer in [lo, hi] (the range checked before any narrowing cast), or `fallback`.
+  long long integer_in(std::string_view key, long long fallback, long long lo, long long hi) const;
   std::string string(std::string_view key) const;
   std::string string_or(std::string_view key, std::string fallback) const;
   bool boolean_or(std::string_view key, bool fallback) const;

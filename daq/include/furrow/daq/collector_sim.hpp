@@ -37,6 +37,9 @@ struct CollectorSimOptions {
   unsigned drops = 0;            // frames never sent
   unsigned duplicates = 0;       // frames sent twice in a row
   unsigned unknown_type = 0;     // extra status frames of type 0x02
+  // The status frames carry a counter of their own (0, 1, 2, ...) instead of taking the next
+  // number of the samples' counter, as some collectors do.
+  bool status_numbered_apart = false;
 };
 
 // Field mean draft at a depth: linear through the study's Table 2 field values.
@@ -74,6 +77,7 @@ class CollectorSim {
   std::uint64_t delivered_ = 0, noise_bytes_ = 0, false_syncs_ = 0;
   std::uint64_t restarts_ = 0;
   std::uint64_t extra_seq_ = 0, extra_at_restart_ = 0;  // sequence numbers taken by status frames
+  std::uint64_t status_sent_ = 0;
   double sum_loaded_ = 0, sum_steady_ = 0;
   std::uint64_t n_loaded_ = 0, n_steady_ = 0;
   std::vector<std::uint8_t> pending_junk_;  // bytes of the last junk region, to look for syncs

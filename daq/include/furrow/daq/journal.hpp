@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "furrow/common/error.hpp"
+
 namespace furrow::daq {
 
 // Added by daq (format constants, see docs/journal.md).
@@ -28,6 +30,16 @@ struct JournalRecord {
   std::vector<std::uint8_t> bytes;
 };
 
+// A write or sync that failed, and what it cost: the records from `lost_from` on that had been
+// appended but are not in the file (the one being appended included).
+struct JournalWriteError : Error {
+  JournalWriteError(const std::string& what, std::uint64_t lost_from, std::uint64_t records, std::uint64_t bytes)
+      : Error(what), lost_from(lost_from), records_lost(records), bytes_lost(bytes) {}
+  std::uint64_t lost_from;
+  std::uint64_t records_lost;  // chunks that will never be read back
+  std::uint64_t bytes_lost;    // their payload bytes
+};
+
 class JournalWriter {
  public:
   // Opens for appending (creating the file with its header if new). A torn last record left
@@ -40,12 +52,14 @@ class JournalWriter {
   JournalWriter(const JournalWriter&) = delete;
   JournalWriter& operator=(const JournalWriter&) = delete;
 
-  // Returns the offset of the appended record. Throws furrow::Error on a write failure (full
-  // disk), naming the file; the caller reports it and keeps trying. After a failure the file
-  // is cut back to its last whole record on disk (records appended since the last flush()
-  // may be lost with it; the message says from which offset) and size() follows.
+  // Returns the offset of the appended record. Throws JournalWriteError on a write failure
+  // (full disk), naming the file; the caller reports it and keeps trying. After a failure the
+  // file is cut back to its last whole record on disk (records appended since the last
+  // flush() may be lost with it; the error says from which offset, and how many) and size()
+  // follows. An append that returns has only reached stdio's buffer: flush() says whether it
+  // reached the disk.
   std::uint64_t append(std::int64_t arrival_unix_us, std::span<const std::uint8_t> bytes);
-  // fflush + fdatasync: what has been appended survives a power cut.
+  // fflush + fdatasync: what has been appended survives a power cut. Throws JournalWriteError.
   void flush();
   std::uint64_t size() const { return size_; }
   const std::filesystem::path& path() const { return path_; }
@@ -56,6 +70,10 @@ class JournalWriter {
   std::FILE* f_ = nullptr;
   std::uint64_t size_ = 0;
   std::uint64_t synced_ = 0;  // end of the records known to be on disk
+  struct Unsynced {
+    std::uint64_t offset, payload;
+  };
+  std::vector<Unsynced> unsynced_;  // records appended since the last successful flush()
 };
 
 class JournalReader {

@@ -30,6 +30,9 @@ struct DecodeCounters {
   std::uint64_t duplicates = 0;      // exact repeats of the previous frame, dropped
   std::uint64_t out_of_order = 0;    // late frames (sequence behind), dropped
   std::uint64_t unknown_type = 0;    // CRC-good frames whose type is not a sample
+  // Of those, the ones numbered apart from the samples (their own counter): kept out of the
+  // sequence and clock tracking, so they never count samples lost nor start a segment.
+  std::uint64_t numbered_apart = 0;
   std::uint64_t restarts = 0;        // collector restarts (clock jumped back): new segments
 
   nlohmann::json to_json() const;
@@ -64,6 +67,9 @@ class FrameDecoder {
   std::size_t scan(const std::uint8_t* buf, std::size_t n, bool final, std::vector<Frame>& out);
   bool crc_ok(const std::uint8_t* f) const;
   void accept(const std::uint8_t* f, std::vector<Frame>& out);
+  // Whether a frame of another type is numbered by the samples' counter (so it may move the
+  // tracking on); `dseq`, `dclk` are its steps from the last tracked frame.
+  bool shares_sample_counter(std::uint32_t type, std::uint64_t dseq, std::uint64_t dclk);
 
   FrameLayout layout_;
   DecoderOptions opts_;
@@ -80,6 +86,13 @@ class FrameDecoder {
   std::uint32_t segment_ = 0;
   std::uint64_t seq_mask_, clock_mask_;
   std::uint64_t seq_half_, clock_half_;
+  // Per other frame type (without the layout's word on it): how often its number continued
+  // the samples' counter, and how often it did not.
+  struct TypeEvidence {
+    std::uint32_t type;
+    std::uint64_t continued = 0, did_not = 0;
+  };
+  std::vector<TypeEvidence> evidence_;
 };
 
 }  // namespace furrow::decoder

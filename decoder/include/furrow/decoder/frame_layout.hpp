@@ -35,6 +35,10 @@ struct FrameLayout {
 
   std::optional<FieldSpec> frame_type;  // absent: every frame is a sample
   std::uint32_t sample_type_value = 0;
+  // Which other frame types are numbered by the samples' sequence counter. Absent: the decoder
+  // tells from the numbers themselves (a type whose frames continue the samples' counter shares
+  // it); given: exactly these do, and every other type is numbered apart.
+  std::optional<std::vector<std::uint32_t>> sequence_shared_by;
 
   FieldSpec sequence;
   unsigned sequence_bits = 16;

@@ -34,6 +34,7 @@ struct ServeConfig {
   int worker_threads = 0;              // 0: every core
   int worker_stale_after_s = 15;       // a running job without a heartbeat this long is taken back
   double checkpoint_every_s = 30;      // wall time between a running job's checkpoints
+  bool integrity_check = false;        // at start, PRAGMA integrity_check instead of quick_check
 
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path);

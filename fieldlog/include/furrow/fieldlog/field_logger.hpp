@@ -14,6 +14,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <nlohmann/json.hpp>
 
+#include "furrow/common/process_lock.hpp"
 #include "furrow/daq/journal.hpp"
 #include "furrow/daq/source.hpp"
 #include "furrow/decoder/frame_decoder.hpp"
@@ -52,6 +53,9 @@ struct LiveSample {
 
 class FieldLogger {
  public:
+  // Takes the database's and the journal folder's locks (one daemon each: a second gets an
+  // error naming the holder's pid) and checks the database (quick_check, or integrity_check
+  // with cfg.integrity_check) before anything is written to it.
   FieldLogger(boost::asio::io_context& io, ServeConfig cfg);
   ~FieldLogger();
 
@@ -82,7 +86,19 @@ class FieldLogger {
     std::int64_t committed = 0;
     std::optional<daq::Clock::time_point> last_chunk_at;
     bool link_dropped = false;              // the source went down since the last chunk
+    std::optional<store::JournalLoss> journal_loss;  // open while the journal misses this run's bytes
   };
+
+  // The journal's health: a failed write or sync stays reported until a sync succeeds
+  // (appends only reach stdio's buffer, so an append that returns proves nothing).
+  struct JournalHealth {
+    std::string error;                            // empty: writing fine
+    std::optional<daq::Clock::time_point> failing_since;
+    std::uint64_t chunks_lost = 0, bytes_lost = 0;  // over the daemon's life
+  };
+  void journal_failed(const daq::JournalWriteError& e, daq::Clock::time_point at);
+  void journal_synced(daq::Clock::time_point at);
+  void close_journal_loss(OpenRun& r, daq::Clock::time_point at);
 
   void on_status(const daq::SourceStatus& s);
   void commit_pending();
@@ -95,6 +111,7 @@ class FieldLogger {
 
   boost::asio::io_context& io_;
   ServeConfig cfg_;
+  ProcessLock db_lock_, journal_lock_;  // before the store: nothing is opened unlocked
   decoder::FrameLayout layout_;
   decoder::Calibration calibration_;
   decoder::HitchGeometry geometry_;
@@ -117,7 +134,8 @@ class FieldLogger {
   double bytes_per_s_ = 0, frames_per_s_ = 0;
   std::optional<daq::Clock::time_point> last_byte_at_;
 
-  std::string journal_error_, store_error_;
+  JournalHealth journal_health_;
+  std::string store_error_;
   std::vector<std::string> recovered_;
 
   std::map<int, LiveHandler> subscribers_;

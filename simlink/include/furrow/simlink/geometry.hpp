@@ -1,6 +1,7 @@
 #pragma once
 // Rigid boundaries: plane walls, finite rectangles (soil-bin sides) and triangle meshes (tools),
 // each translating with a prescribed velocity.
+#include <cstdint>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -54,7 +55,9 @@ struct TriangleMesh {
 
 // Reads an STL file, ASCII or binary (detected by content, not by the first word alone, since
 // many binary files start with "solid" too). Errors name the file and the line (ASCII) or the
-// triangle (binary). `scale` multiplies coordinates (e.g. 0.001 for millimetres).
+// triangle (binary). `scale` multiplies coordinates (e.g. 0.001 for millimetres). The size
+// is checked against kMaxStlTriangles before the file is read.
+inline constexpr std::uint32_t kMaxStlTriangles = 2'000'000;  // a tool mesh needs thousands
 std::vector<Triangle> read_stl(const std::filesystem::path& path, double scale = 1.0);
 // Writes a binary STL (used by tests and to export generated tools).
 void write_stl_binary(const std::filesystem::path& path, const std::vector<Triangle>& tris);

@@ -64,6 +64,17 @@ struct Gap {
   nlohmann::json to_json() const;
 };
 
+// A stretch of a live run whose bytes did not reach the raw journal (a full disk, a failed
+// sync): they were decoded and stored, but a rebuild from the journal cannot see them.
+struct JournalLoss {
+  std::int64_t id = 0;
+  std::string started_at, ended_at;  // ended_at empty while the journal still fails
+  std::int64_t journal_offset = 0;   // where in the journal the missing records would be
+  std::int64_t chunks = 0, bytes = 0;
+  std::string error;
+  nlohmann::json to_json() const;
+};
+
 struct RunRow {
   std::int64_t id = 0;
   std::string state;  // open, complete, interrupted
@@ -83,9 +94,14 @@ struct SteadyWindow {
 // The schema, one migration per version (docs/store.md).
 const std::vector<std::string_view>& migrations();
 
+// How much RunStore checks a file before it migrates and writes to it.
+enum class StoreCheck { none, quick, full };
+
 class RunStore {
  public:
-  explicit RunStore(const std::filesystem::path& db_path);
+  // With a check, a damaged file is refused (furrow::Error naming it, the problems found, and
+  // the way to recover) before anything is written to it.
+  explicit RunStore(const std::filesystem::path& db_path, StoreCheck check = StoreCheck::none);
   sql::Database& db() { return db_; }
 
   std::int64_t create_run(const RunInfo& info, const std::string& state = "open");
@@ -104,6 +120,11 @@ class RunStore {
   void set_state(std::int64_t run_id, const std::string& state);
   std::int64_t add_gap(std::int64_t run_id, const Gap& gap);
   std::vector<Gap> gaps(std::int64_t run_id);
+  // Journal losses (schema v5): add one when the journal starts failing, update it as more
+  // chunks miss it and when it writes again.
+  std::int64_t add_journal_loss(std::int64_t run_id, const JournalLoss& loss);
+  void update_journal_loss(const JournalLoss& loss);
+  std::vector<JournalLoss> journal_losses(std::int64_t run_id);
   std::vector<std::int64_t> runs_in_state(const std::string& state);
 
   std::vector<RunRow> list_runs();
@@ -127,6 +148,33 @@ class RunStore {
 // Summary statistics of a run's samples: steady state by MSER-5 on the draft.
 RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::DecodeCounters& counters,
                      const std::array<double, 3>& tare_zero_counts);
+// The same from the sample times and drafts alone (what a streamed run keeps).
+RunSummary summarise_series(std::span<const double> t_s, std::span<const double> draft_n,
+                            const decoder::DecodeCounters& counters, const std::array<double, 3>& tare_zero_counts);
+
+// Appends one run's samples to the store in batches, inside the caller's transaction, and keeps
+// only the times and drafts its summary needs: a recording of hours never sits in memory as
+// samples (16 bytes a sample here against 96 in a decoder::Sample).
+class SampleAppender {
+ public:
+  SampleAppender(RunStore& store, std::int64_t run_id, std::size_t batch = 8192);
+  // Where the decoder's stages put new samples; call flush_if_full() after each push.
+  std::vector<decoder::Sample>& pending() { return pending_; }
+  void flush_if_full() {
+    if (pending_.size() >= batch_) flush();
+  }
+  void flush();
+  std::int64_t count() const { return static_cast<std::int64_t>(t_.size() + pending_.size()); }
+  // Of everything appended (flushes first).
+  RunSummary summary(const decoder::DecodeCounters& counters, const std::array<double, 3>& tare_zero_counts);
+
+ private:
+  RunStore& store_;
+  std::int64_t run_id_;
+  std::size_t batch_;
+  std::vector<decoder::Sample> pending_;
+  std::vector<double> t_, draft_;
+};
 
 std::string utc_now_iso8601();
 

@@ -72,6 +72,11 @@ class Database {
   const std::string& path() const { return path_; }
   [[noreturn]] void fail(const std::string& what) const;
 
+  // PRAGMA quick_check (or, with `full`, integrity_check: also every index against its table;
+  // slower): the problems found, at most `max_problems`; empty when the file is sound. A file
+  // too damaged to run the check at all gives that error as its one problem.
+  std::vector<std::string> check_integrity(bool full, int max_problems = 10);
+
   // Each migration takes the schema from version i to i + 1, in its own transaction.
   void migrate(const std::vector<std::string_view>& migrations);
 

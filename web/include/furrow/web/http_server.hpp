@@ -90,6 +90,23 @@ struct ServerLimits {
   std::chrono::seconds request_timeout{10};  // a request must arrive whole within this
 };
 
+// What the router makes of one request: an answer, or the event stream to start.
+struct Routed {
+  Response response;
+  const StreamHandler* stream = nullptr;
+  bool keep_alive = true;  // false when the answer should close the connection (a bad token)
+};
+// Checks the token and the path, routes, and calls the handler; every exception a handler
+// throws becomes an answer (HttpError its status, anything else 500), so a request can never
+// take the server down.
+Routed route_request(const Router& router, const std::optional<std::string>& token, Request& req);
+
+// One whole request as raw bytes, through Beast's parser with `limits`, the same conversion to a
+// Request and the same route_request as a connection uses (an event stream is not started).
+// For the fuzzer and tests of what a byte can do.
+Response respond_to_bytes(const Router& router, std::string_view bytes, const std::optional<std::string>& token = {},
+                          ServerLimits limits = {});
+
 class HttpServer {
  public:
   HttpServer(boost::asio::io_context& io, const std::string& address, unsigned short port, const Router& router,

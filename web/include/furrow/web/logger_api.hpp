@@ -7,6 +7,9 @@ namespace furrow::web {
 
 void add_logger_routes(Router& router, fieldlog::FieldLogger& logger);
 
+// A run as `GET /api/runs/{id}` answers it: the row with its gaps and journal losses.
+nlohmann::json run_detail_json(store::RunStore& st, const store::RunRow& r);
+
 // Parses a path id; throws HttpError(400) naming the parameter.
 std::int64_t parse_id(const Request& req, const std::string& param);
 
