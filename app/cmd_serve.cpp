@@ -20,7 +20,7 @@ void register_serve(CLI::App& app) {
   struct Args {
     std::string config, source, db, journal_dir, address, token, layout, calibration, geometry;
     int port = -1;
-    bool no_worker = false;
+    bool no_worker = false, integrity_check = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--config", a->config, "JSON config file (docs/config.md); flags override it");
@@ -34,6 +34,8 @@ void register_serve(CLI::App& app) {
   cmd->add_option("--calibration", a->calibration, "Calibration JSON");
   cmd->add_option("--geometry", a->geometry, "Hitch geometry JSON");
   cmd->add_flag("--no-worker", a->no_worker, "Do not run queued simulations here (run `furrow worker` instead)");
+  cmd->add_flag("--integrity-check", a->integrity_check,
+                "Check the database with PRAGMA integrity_check at start (slower) instead of quick_check");
   cmd->callback([a] {
     fieldlog::ServeConfig cfg = a->config.empty() ? fieldlog::ServeConfig{} : fieldlog::ServeConfig::load(a->config);
     if (!a->source.empty()) cfg.source = a->source;
@@ -46,6 +48,7 @@ void register_serve(CLI::App& app) {
     if (!a->calibration.empty()) cfg.calibration = a->calibration;
     if (!a->geometry.empty()) cfg.geometry = a->geometry;
     if (a->no_worker) cfg.run_worker = false;
+    if (a->integrity_check) cfg.integrity_check = true;
     cfg.validate(a->config.empty() ? "command line" : a->config);
 
     boost::asio::io_context io;

@@ -36,7 +36,7 @@ class FieldPath {
         if (d > 0 && d <= levels_.size() && levels_[d - 1].array) ++levels_[d - 1].index;
         if (depth >= max_depth_) {
           nested_too_deep_ = true;
-          throw Error("nested deeper than " + std::to_string(max_depth_) + " levels at " + describe());
+          throw Error("nested deeper than " + std::to_string(max_depth_) + " levels");
         }
         levels_.resize(d);
         levels_.push_back({ev == E::array_start, {}, -1});

@@ -145,11 +145,12 @@ RunStore::RunStore(const std::filesystem::path& path, StoreCheck check) : db_(pa
       std::string list;
       for (std::size_t i = 0; i < problems.size() && i < 3; ++i) list += (i ? "; " : "") + problems[i];
       if (problems.size() > 3) list += "; ...";
+      std::replace(list.begin(), list.end(), '\n', ' ');
       throw Error(path.string() + ": the database is damaged (" +
                   (check == StoreCheck::full ? "integrity_check" : "quick_check") + ": " + list +
-                  "). Nothing was written to it. To recover: copy the file aside; `sqlite3 " + path.string() +
-                  " .recover | sqlite3 recovered.db` saves what it still holds; every logged run can be rebuilt from "
-                  "its raw journal with `furrow replay JOURNAL.frj --db recovered.db --depth-mm D --speed-mps S` "
+                  "). Nothing was written to it. Move it aside and keep it: the runs furrow serve logged can be "
+                  "rebuilt from their raw journals into a new database (`furrow replay JOURNAL.frj --db new.db "
+                  "--depth-mm D --speed-mps S`), and the rest salvaged with sqlite3's .dump "
                   "(docs/store.md, Failure modes)");
     }
   }

@@ -23,6 +23,7 @@
 #include "furrow/daq/collector_sim.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
+#include "daemon/daemon_helpers.hpp"
 #include "support/daemon.hpp"
 #include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"
@@ -33,118 +34,7 @@ using furrow::testing::doc_block;
 using nlohmann::json;
 using namespace std::chrono_literals;
 
-namespace {
-
-const std::string F = FURROW_EXE;
-
-json api(const Daemon& d, const std::string& method, const std::string& target, const json& body = nullptr,
-         int want_status = 0) {
-  const auto r = web::http_request(d.endpoint(), method, target, body.is_null() ? "" : body.dump());
-  if (want_status) EXPECT_EQ(r.status, want_status) << method << " " << target << ": " << r.body;
-  return json::parse(r.body);
-}
-
-// Collector frames with the truth kept per frame, written at the collector's pace.
-struct Collector {
-  daq::CollectorSimOptions opts;
-  std::unique_ptr<daq::CollectorSim> sim;
-  explicit Collector(double depth, double duration_s, unsigned seed = 1) {
-    opts.depth_setpoint_mm = depth;
-    opts.duration_s = duration_s;
-    opts.tare_s = 0.5;
-    opts.entry_s = 0.5;
-    opts.seed = seed;
-    sim = std::make_unique<daq::CollectorSim>(opts, decoder::Calibration::builtin_default(),
-                                              decoder::HitchGeometry::builtin_default());
-  }
-  // Sends frames [0, n) through `write`, paced at the sample rate, a few frames per write as a
-  // serial bridge would deliver them. `skip(i)` frames are generated but not sent.
-  template <class Write, class Skip>
-  std::size_t send(std::size_t n, Write&& write, Skip&& skip, std::size_t per_write = 4) {
-    const auto start = std::chrono::steady_clock::now();
-    std::vector<std::uint8_t> buf, one;
-    std::size_t sent = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      one.clear();
-      if (!sim->next(one)) break;
-      if (!skip(i)) {
-        buf.insert(buf.end(), one.begin(), one.end());
-        ++sent;
-      }
-      if ((i + 1) % per_write == 0 || i + 1 == n) {
-        if (!buf.empty()) write(buf);
-        buf.clear();
-        std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<long long>((i + 1) * 1e6 / opts.rate_hz)));
-      }
-    }
-    return sent;
-  }
-  std::size_t frames() const { return sim->frame_count(); }
-};
-
-// Waits until the open run has committed `n` samples (or the time is up).
-void wait_committed(const Daemon& d, std::int64_t n, std::chrono::seconds timeout = 10s) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < deadline) {
-    const auto st = api(d, "GET", "/api/status");
-    if (!st["open_run"].is_null() && st["open_run"]["committed"].get<std::int64_t>() >= n) return;
-    std::this_thread::sleep_for(50ms);
-  }
-}
-
-// The stored samples' mean draft after the tare window against the simulator's true draft
-// at the same sample times: the 1 % bound of the issue; ADC noise (+/-2 counts) is far below it.
-void expect_draft_matches(const std::string& db, std::int64_t run_id, const Collector& c) {
-  store::RunStore st(db);
-  const auto samples = st.samples(run_id);
-  ASSERT_FALSE(samples.empty());
-  double got = 0, want = 0;
-  std::size_t n = 0;
-  const std::uint64_t seq0 = samples.front().seq;
-  for (const auto& s : samples) {
-    const double t = static_cast<double>(s.seq - seq0) / c.opts.rate_hz;
-    if (t < c.opts.tare_s) continue;
-    got += s.draft_n;
-    want += c.sim->true_draft_n(t);
-    ++n;
-  }
-  ASSERT_GT(n, 10u);
-  EXPECT_NEAR(got / double(n), want / double(n), 0.01 * want / double(n));
-}
-
-// Same keys, recursively, as the documented example (values may differ). Keys in
-// `free_keys` may be present or not (they depend on the source).
-void expect_same_shape(const json& doc, const json& real, const std::string& where,
-                       const std::set<std::string>& free_keys = {}) {
-  if (!doc.is_object() || !real.is_object()) return;
-  for (const auto& [k, v] : doc.items()) {
-    if (free_keys.count(k)) continue;
-    EXPECT_TRUE(real.contains(k)) << where << "." << k << " documented but missing";
-    if (real.contains(k)) expect_same_shape(v, real[k], where + "." + k, free_keys);
-  }
-  for (const auto& [k, v] : real.items())
-    if (!free_keys.count(k)) EXPECT_TRUE(doc.contains(k)) << where << "." << k << " returned but not documented";
-}
-
-// The collector side of a tcp-listen source; the daemon may still be binding its listener.
-boost::asio::ip::tcp::socket connect_collector(boost::asio::io_context& io, unsigned short port) {
-  boost::asio::ip::tcp::socket sock(io);
-  for (int i = 0; i < 50; ++i) {
-    boost::system::error_code ec;
-    sock.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
-    if (!ec) break;
-    sock.close();
-    std::this_thread::sleep_for(100ms);
-  }
-  return sock;
-}
-
-std::vector<std::string> base_args(const TempDir& dir, const std::string& source) {
-  // The simulation worker is tested in tests/jobs; here it would only compete for the cores.
-  return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0", "--no-worker"};
-}
-
-}  // namespace
+using namespace furrow::testing::daemon_helpers;
 
 TEST(Daemon, TcpRunHasEverySampleAndTheRightDraft) {
   TempDir dir;

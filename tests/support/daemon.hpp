@@ -76,6 +76,7 @@ class Daemon {
   Daemon& operator=(const Daemon&) = delete;
 
   web::Endpoint endpoint() const { return web::Endpoint::parse(url_); }
+  pid_t pid() const { return pid_; }
   const std::string& url() const { return url_; }
 
   // Sends `sig` and waits for the process; returns its wait status.

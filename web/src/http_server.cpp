@@ -308,6 +308,8 @@ class Session : public std::enable_shared_from_this<Session> {
       Routed r = route_request(router_, token_, req);
       if (r.stream) return start_stream(req, *r.stream);
       send(std::move(r.response), keep_alive && r.keep_alive);
+    } catch (const HttpError& e) {
+      send(Response::error(e.status(), e.what()), keep_alive);
     } catch (const std::exception& e) {
       send(Response::error(500, std::string("internal error: ") + e.what()), false);
     } catch (...) {

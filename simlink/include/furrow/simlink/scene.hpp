@@ -63,7 +63,8 @@ struct BlockSpec {
 std::size_t add_block(World& w, const BlockSpec& b);
 
 // What the engine holds per sphere (state, lists, contact history), for checking a request
-// against the memory before it is made: a rounded-up figure (docs/scene-format.md, "Limits").
+// against the memory before it is made: measured 1.7 KiB a sphere on a bonded lattice (the
+// peak RSS of `furrow dem run` at 20 000 and 80 000 spheres), rounded up.
 inline constexpr double kBytesPerSphere = 2048;
 // More steps than this is not a simulation anyone waits for (1e10 steps of even a thousand
 // spheres is months); a ratio past it is a typo in a time step or a duration.
