@@ -48,6 +48,12 @@ struct PassWorld {
   double dt = 0;
 };
 
+// The pass's step count, checked: travel / speed / time step must be a count the engine can
+// step (a step of 1e-300 s or a crawl of 1e-300 m/s is refused, not wrapped).
+std::int64_t pass_steps(const SimPreset& p, double speed_mps, double dt) {
+  return std::int64_t(std::ceil(checked_count(p.travel_m / speed_mps / dt, kMaxSteps, "sim: travel / speed / time step", "steps")));
+}
+
 void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   const SimPreset& p = rq.preset;
   World& w = pw.world;
@@ -95,8 +101,7 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   pw.dt = p.time_step_s > 0 ? p.time_step_s
                             : (p.bed.time_step_s > 0 ? p.bed.time_step_s : p.time_step_safety * w.stable_time_step());
   w.set_time_step(pw.dt);
-  const double duration = p.travel_m / rq.speed_mps;
-  pw.steps = std::int64_t(std::ceil(checked_count(duration / pw.dt, kMaxSteps, "sim: travel / speed / time step", "steps")));
+  pw.steps = pass_steps(p, rq.speed_mps, pw.dt);
   pw.record_every = std::max<std::int64_t>(
       1, std::int64_t(std::llround(checked_count(p.record_interval_s / pw.dt, kMaxSteps, "sim: record interval", "steps"))));
   // The draft curve (seven series) stays in memory until the pass is written.
@@ -257,6 +262,9 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   if (!(rq.speed_mps > 0)) throw Error("sim: speed must be > 0 m/s");
   if (rq.out.empty()) throw Error("sim: no output file given");
   if (rq.threads > 0) omp_set_num_threads(rq.threads);
+  // A step given outright is checked before the bed is built (an automatic one, after).
+  const double given_dt = rq.preset.time_step_s > 0 ? rq.preset.time_step_s : rq.preset.bed.time_step_s;
+  if (given_dt > 0) pass_steps(rq.preset, rq.speed_mps, given_dt);
   const auto t0 = std::chrono::steady_clock::now();
   const auto cache = rq.bed_cache_dir.empty() ? default_bed_cache_dir() : rq.bed_cache_dir;
   auto bed_progress = [&](double f, const std::string& stage) {

@@ -143,3 +143,42 @@ TEST(Cli, ReplaysQueueOneSimulationPerDepth) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("only failed or cancelled"), std::string::npos) << r.err;
 }
+
+TEST(Cli, AnArgumentThatIsNotUtf8IsRefusedBeforeAnythingIsStored) {
+  TempDir dir;
+  auto r = run_command(F + " collector-sim --duration-s 2 --out " + dir.file("r.bin"), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  // run_command goes through /bin/sh: printf makes the raw byte.
+  r = run_command(F + " replay " + dir.file("r.bin") + " --db " + dir.file("f.db") +
+                      " --depth-mm 220 --speed-mps 1 --notes \"$(printf 'wet \\377 clay')\"",
+                  dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("argument 10: not valid UTF-8 (byte 0xFF at offset 4)"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("f.db"))) << "refused before the database was opened";
+}
+
+TEST(Cli, AbsurdDurationsAreRefusedNotWrapped) {
+  TempDir dir;
+  auto r = run_command(F + " collector-sim --duration-s 1e300 --out " + dir.file("r.bin"), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("would be more than 1e9 frames"), std::string::npos) << r.err;
+  r = run_command(F + " collector-sim --duration-s 10 --restart-at-s 1e300 --out " + dir.file("r.bin"), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("--restart-at-s"), std::string::npos) << r.err;
+}
+
+TEST(Cli, StatusFramesNumberedApartDecodeWithoutRestartsOrLostSamples) {
+  TempDir dir;
+  const std::string truth = dir.file("t.json");
+  auto r = run_command(F + " collector-sim --duration-s 30 --unknown-type 40 --status-numbered-apart --drop 4 --truth " +
+                           truth + " --out " + dir.file("r.bin") + " && " + F + " decode --stats " + dir.file("r.bin") +
+                           " >/dev/null",
+                       dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto got = json::parse(r.err);
+  const auto want = json::parse(slurp(truth))["expected_counters"];
+  for (const char* k : {"samples", "frames_lost", "restarts", "unknown_type", "numbered_apart"})
+    EXPECT_EQ(got[k], want[k]) << k;
+  EXPECT_EQ(got["restarts"], 0);
+  EXPECT_EQ(got["numbered_apart"], 40);
+}

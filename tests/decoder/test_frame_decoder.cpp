@@ -228,3 +228,68 @@ TEST(FrameDecoder, PureNoiseIsCountedNeverFatal) {
   EXPECT_EQ(dec.counters().bytes_skipped + 23 * dec.counters().good_frames, noise.size());
   EXPECT_LE(out.size(), 1u);  // a chance CRC match is possible, more is not credible
 }
+
+// A collector that numbers its status frames apart from its samples (seq 0 in each): before,
+// every status frame looked like a collector restart, and the sample after it like a jump of
+// thousands of lost frames, stretching the run's time axis.
+TEST(FrameDecoder, StatusFramesWithACounterOfTheirOwnNeverMoveTheSampleTracking) {
+  Stream s;
+  std::uint64_t clock = 0;
+  for (std::uint64_t seq = 0; seq < 3000; ++seq, clock += 10000) {
+    if (seq == 1500) continue;  // one sample genuinely lost
+    s.frame(seq, clock);
+    if (seq % 100 == 50) s.frame(0, clock + 5000, {0, 0, 0}, 0x02);
+  }
+  // The worst coincidence: a status frame numbered exactly as the next sample would be.
+  s.frame(3000, clock + 5000, {0, 0, 0}, 0x02);
+  s.frame(3000, clock + 10000);
+  FrameDecoder dec(L());
+  const auto out = decode_all(s.bytes, dec);
+  const auto& c = dec.counters();
+  EXPECT_EQ(c.samples, 3000u);
+  EXPECT_EQ(c.restarts, 0u);
+  EXPECT_EQ(c.frames_lost, 1u) << "only the sample that was really lost";
+  EXPECT_EQ(c.unknown_type, 31u);
+  EXPECT_EQ(c.numbered_apart, 31u);
+  ASSERT_EQ(out.size(), 3000u);
+  EXPECT_EQ(out.back().segment, 0u);
+  EXPECT_EQ(out.back().seq, 3000u);
+  EXPECT_EQ(out.back().clock_us, 30010000) << "the time axis is the samples' own";
+}
+
+TEST(FrameDecoder, StatusFramesThatShareTheCounterStillDo) {
+  // The collector simulator's status frames take the next number of the samples' counter.
+  Stream s;
+  std::uint64_t seq = 0, clock = 0;
+  for (int i = 0; i < 500; ++i, clock += 10000) {
+    s.frame(seq++, clock);
+    if (i % 50 == 25) s.frame(seq++, clock + 5000, {0, 0, 0}, 0x02);
+  }
+  FrameDecoder dec(L());
+  decode_all(s.bytes, dec);
+  EXPECT_EQ(dec.counters().samples, 500u);
+  EXPECT_EQ(dec.counters().frames_lost, 0u) << "the status frames' numbers are not counted as lost samples";
+  EXPECT_EQ(dec.counters().numbered_apart, 0u);
+  EXPECT_EQ(dec.counters().unknown_type, 10u);
+}
+
+TEST(FrameDecoder, TheLayoutCanSayWhichTypesShareTheCounter) {
+  // Type 2 shares the counter, type 3 does not; said outright, no guessing from the numbers.
+  auto j = nlohmann::json::parse(FrameLayout::builtin_default_json());
+  for (auto& f : j["fields"])
+    if (f["role"] == "frame_type") f["sequence_shared_by"] = {2};
+  const FrameLayout layout = FrameLayout::from_json(j, "test");
+  ASSERT_TRUE(layout.sequence_shared_by);
+  EXPECT_EQ(FrameLayout::from_json(layout.to_json(), "round trip").sequence_shared_by, layout.sequence_shared_by);
+  std::vector<std::uint8_t> b;
+  encode_frame(layout, {1, 0, 0, {1, 2, 3}}, b);
+  encode_frame(layout, {2, 1, 5000, {0, 0, 0}}, b);  // shares: takes number 1
+  encode_frame(layout, {3, 1, 6000, {0, 0, 0}}, b);  // apart, even with the right-looking number
+  encode_frame(layout, {1, 2, 10000, {1, 2, 3}}, b);
+  FrameDecoder dec(layout);
+  decode_all(b, dec);
+  EXPECT_EQ(dec.counters().samples, 2u);
+  EXPECT_EQ(dec.counters().frames_lost, 0u);
+  EXPECT_EQ(dec.counters().numbered_apart, 1u);
+  EXPECT_EQ(dec.counters().restarts, 0u);
+}

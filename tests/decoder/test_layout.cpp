@@ -5,6 +5,9 @@
 #include "furrow/decoder/frame_encoder.hpp"
 #include "furrow/decoder/frame_layout.hpp"
 #include "support/doc_blocks.hpp"
+#include "support/temp_dir.hpp"
+
+#include <fstream>
 
 using namespace furrow::decoder;
 using furrow::testing::doc_block;
@@ -149,5 +152,50 @@ TEST(FrameLayout, MissingFileNamesIt) {
     FAIL();
   } catch (const furrow::Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/layout.json"), std::string::npos);
+  }
+}
+
+TEST(FrameLayout, OverlappingFieldsAndACrcOnAFieldAreErrors) {
+  auto j = default_json();
+  j["fields"][2]["offset"] = 4;  // the clock onto the sequence's second byte
+  const auto e = error_of(j);
+  EXPECT_NE(e.find("overlaps fields[1]"), std::string::npos) << e;
+  EXPECT_NE(e.find("test.json.fields[2]"), std::string::npos) << e;
+  j = default_json();
+  j["crc"]["offset"] = 18;  // on the last channel
+  j["crc"]["last"] = 17;
+  EXPECT_NE(error_of(j).find("the CRC (bytes 18..19) lies on fields["), std::string::npos) << error_of(j);
+  j = default_json();
+  j["crc"]["offset"] = 0;
+  j["crc"]["first"] = 2;
+  EXPECT_NE(error_of(j).find("offset"), std::string::npos) << error_of(j);
+}
+
+TEST(FrameLayout, AbsurdNumbersAreErrors) {
+  auto j = default_json();
+  for (auto& f : j["fields"])
+    if (f["role"] == "clock") f["tick_us"] = 1e300;
+  EXPECT_NE(error_of(j).find("tick_us"), std::string::npos);
+  j = default_json();
+  for (auto& f : j["fields"])
+    if (f["role"] == "frame_type") f["sample_value"] = 300;  // a u8 field
+  EXPECT_NE(error_of(j).find("sample_value"), std::string::npos) << error_of(j);
+  j = default_json();
+  j["frame_length"] = 18446744073709551615ull;
+  EXPECT_NE(error_of(j).find("frame_length"), std::string::npos) << error_of(j);
+}
+
+TEST(FrameLayout, DeeplyNestedFileIsRefusedNotACrash) {
+  furrow::testing::TempDir dir;
+  const std::string path = dir.file("deep.json");
+  {
+    std::ofstream f(path);
+    f << std::string(200000, '[') << std::string(200000, ']');
+  }
+  try {
+    FrameLayout::load(path);
+    FAIL();
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": invalid JSON: nested deeper than 64 levels"), std::string::npos) << e.what();
   }
 }
