@@ -10,7 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(FURROW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(FURROW_FUZZ "Build only the libFuzzer targets (needs clang)" OFF)
+option(FURROW_FUZZ "Also build the libFuzzer targets, with the libraries instrumented for them (needs clang)" OFF)
 option(FURROW_BUILD_TESTS "Build the test suite" ON)
 option(FURROW_BUILD_BENCH "Build the benchmarks" ON)
 
@@ -24,22 +24,14 @@ if(FURROW_SANITIZE)
 endif()
 
 find_package(nlohmann_json 3.10 REQUIRED)
-
-if(FURROW_FUZZ)
-  # The fuzz build needs the decoder only; clang's libFuzzer provides main().
-  add_subdirectory(common)
-  add_subdirectory(decoder)
-  add_subdirectory(fuzz)
-  return()
-endif()
-
 find_package(Boost 1.74 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+find_package(CLI11 REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(decoder)
@@ -50,6 +42,9 @@ add_subdirectory(jobs)
 add_subdirectory(simlink)
 add_subdirectory(web)
 add_subdirectory(app)
+if(FURROW_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(FURROW_BUILD_TESTS)
   enable_testing()

@@ -1,15 +1,44 @@
-# libFuzzer targets (clang only): the decoder on arbitrary bytes, the layout parser on
-# arbitrary JSON. Built by the `fuzz` preset; scripts/test.sh runs each for 60 s.
-if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  message(FATAL_ERROR "the fuzz targets need clang (cmake --preset fuzz)")
+# libFuzzer targets (clang only), one per reader of outside input: the decoder on arbitrary
+# bytes, the layout, config, preset and scene readers on arbitrary text, the CSV import, and
+# the daemon's HTTP router on arbitrary requests. Built in the `asan` preset (FURROW_FUZZ), on
+# the same sanitized libraries as the unit tests run there; scripts/test.sh runs each for
+# FUZZ_SECONDS.
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT FURROW_SANITIZE)
+  message(FATAL_ERROR "the fuzz targets need clang and the sanitizers (cmake --preset asan)")
 endif()
-foreach(target fuzz_decoder fuzz_layout)
+set(FURROW_FUZZ_TARGETS
+  fuzz_decoder:furrow_decoder
+  fuzz_layout:furrow_decoder
+  fuzz_config:furrow_fieldlog
+  fuzz_csv:furrow_fieldlog
+  fuzz_preset:furrow_simlink
+  fuzz_scene:furrow_simlink
+  fuzz_http:furrow_web)
+foreach(entry ${FURROW_FUZZ_TARGETS})
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 target)
+  list(GET parts 1 lib)
   add_executable(${target} ${target}.cpp)
-  target_link_libraries(${target} PRIVATE furrow_decoder)
-  target_compile_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${target} PRIVATE ${lib})
+  target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
-# The libraries the targets use get coverage instrumentation and sanitizers too.
-foreach(lib furrow_decoder furrow_common)
-  target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+add_custom_target(furrow_fuzz_targets)
+foreach(entry ${FURROW_FUZZ_TARGETS})
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 target)
+  add_dependencies(furrow_fuzz_targets ${target})
+endforeach()
+# The libraries the targets use get libFuzzer's coverage instrumentation too (the sanitizers
+# are on for everything in this build: FURROW_SANITIZE).
+foreach(lib furrow_common furrow_decoder furrow_store furrow_h5 furrow_daq furrow_jobs furrow_fieldlog furrow_simlink
+            furrow_web)
+  target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
+endforeach()
+# The target names, for scripts/test.sh.
+file(WRITE ${CMAKE_BINARY_DIR}/fuzz-targets.txt "")
+foreach(entry ${FURROW_FUZZ_TARGETS})
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 target)
+  file(APPEND ${CMAKE_BINARY_DIR}/fuzz-targets.txt "${target}\n")
 endforeach()

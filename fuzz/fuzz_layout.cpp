@@ -6,16 +6,17 @@
 #include <vector>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/json_file.hpp"
 #include "furrow/decoder/frame_decoder.hpp"
 
 using namespace furrow::decoder;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  const auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return 0;
   try {
-    const FrameLayout layout = FrameLayout::from_json(j, "fuzz");
+    // As a layout file is read: the nesting limit and the field naming of a number out of
+    // range are part of what is fuzzed.
+    const FrameLayout layout = FrameLayout::from_json(furrow::parse_json_text(text, "fuzz"), "fuzz");
     FrameDecoder dec(layout);
     std::vector<Frame> out;
     dec.feed({data, size}, out);

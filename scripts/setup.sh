@@ -7,7 +7,7 @@ packages=(
   g++ cmake ninja-build pkg-config git
   libboost-dev libsqlite3-dev sqlite3 nlohmann-json3-dev libeigen3-dev libhdf5-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  clang libclang-rt-14-dev        # libFuzzer targets
+  clang libclang-rt-14-dev libomp-dev  # libFuzzer targets (OpenMP for clang: the engine)
   socat procps                    # serial (pty) and process tests
 )
 # Extra groups, asked for by name: `setup.sh browser`, `setup.sh liggghts`.

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run): installs what is missing, builds the release preset and
 # runs every test, rebuilds with ASan+UBSan and runs the unit tests again, then runs each
-# libFuzzer target for FUZZ_SECONDS (default 60).
+# libFuzzer target for FUZZ_SECONDS (default 30), two at a time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-FUZZ_SECONDS="${FUZZ_SECONDS:-60}"
+FUZZ_SECONDS="${FUZZ_SECONDS:-30}"
 JOBS="${JOBS:-$(nproc)}"
 
 step() { printf '\n==== %s\n' "$*"; }
@@ -20,28 +20,41 @@ cmake --build --preset release -j "$JOBS"
 step "all tests (release)"
 ctest --preset release -j "$JOBS"
 
-step "unit tests under ASan + UBSan"
+step "unit tests under ASan + UBSan (clang; the fuzz targets are built on the same libraries)"
 cmake --preset asan >/dev/null
-cmake --build --preset asan -j "$JOBS" --target furrow_unit_tests
+cmake --build --preset asan -j "$JOBS" --target furrow_unit_tests furrow_fuzz_targets
 # Slow physics tests are left to the release run; the sanitizers look at the same code paths.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --preset asan -j "$JOBS" -E 'Slow'
 
-step "fuzzing (${FUZZ_SECONDS} s per target)"
-cmake --preset fuzz >/dev/null
-cmake --build --preset fuzz -j "$JOBS"
+step "fuzzing (${FUZZ_SECONDS} s per target, two at a time)"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-fuzz_failed=0
-for target in decoder layout; do
-  mkdir -p "$work/$target"
-  cp fuzz/corpus/"$target"/* "$work/$target/"
-  if ./build/fuzz/fuzz/fuzz_"$target" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
-       -artifact_prefix="$work/" "$work/$target" >"$work/$target.log" 2>&1; then
-    echo "fuzz_$target: $(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$work/$target.log" | grep -Eo '[0-9]+$') inputs, no crash, leak or sanitizer report"
+mapfile -t targets < build/asan/fuzz-targets.txt
+# Runs one target on a copy of its seed corpus; its log and status land in $work.
+fuzz_one() {
+  local target=$1 name=${1#fuzz_}
+  mkdir -p "$work/$name"
+  cp fuzz/corpus/"$name"/* "$work/$name/"
+  if ./build/asan/fuzz/"$target" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
+       -artifact_prefix="$work/$target-" "$work/$name" >"$work/$target.log" 2>&1; then
+    echo ok >"$work/$target.status"
   else
-    echo "fuzz_$target: FAILED"; tail -40 "$work/$target.log"; fuzz_failed=1
+    echo failed >"$work/$target.status"
+  fi
+}
+for ((i = 0; i < ${#targets[@]}; i += 2)); do
+  fuzz_one "${targets[i]}" &
+  if ((i + 1 < ${#targets[@]})); then fuzz_one "${targets[i + 1]}" & fi
+  wait
+done
+fuzz_failed=0
+for target in "${targets[@]}"; do
+  if [ "$(cat "$work/$target.status")" = ok ]; then
+    echo "$target: $(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$work/$target.log" | grep -Eo '[0-9]+$') inputs, no crash, leak or sanitizer report"
+  else
+    echo "$target: FAILED"; tail -40 "$work/$target.log"; fuzz_failed=$((fuzz_failed + 1))
   fi
 done
-[ "$fuzz_failed" -eq 0 ] || { echo "0 passed, 1 failed"; exit 1; }
-echo "fuzzing: 2 passed, 0 failed"
+[ "$fuzz_failed" -eq 0 ] || { echo "fuzzing: $((${#targets[@]} - fuzz_failed)) passed, $fuzz_failed failed"; exit 1; }
+echo "fuzzing: ${#targets[@]} passed, 0 failed"

@@ -143,7 +143,8 @@ HostPort parse_host_port(const SourceUri& uri, const std::string& default_host, 
 }
 
 void check_params(const SourceUri& uri, std::initializer_list<const char*> known) {
-  for (const auto& [k, v] : uri.query) {
+  for (const auto& kv : uri.query) {
+    const std::string& k = kv.first;  // a named reference: clang 14 cannot capture a structured binding
     if (std::none_of(known.begin(), known.end(), [&](const char* n) { return k == n; })) {
       std::string list;
       for (const char* n : known) list += (list.empty() ? "" : ", ") + std::string(n);

@@ -66,10 +66,14 @@ ReplayResult replay_recording(store::RunStore& store, const std::string& input, 
 }
 
 ReplayResult import_csv(store::RunStore& store, const std::filesystem::path& csv, ReplayOptions opts) {
-  fill_config_json(opts);
   std::ifstream in(csv, std::ios::binary);
   if (!in) throw Error(csv.string() + ": cannot open for reading");
-  const std::string where = csv.string();
+  if (opts.info.source.empty()) opts.info.source = "csv:" + csv.string();
+  return import_csv(store, in, csv.string(), std::move(opts));
+}
+
+ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::string& where, ReplayOptions opts) {
+  fill_config_json(opts);
   std::string line;
   std::size_t line_no = 0;
   auto at = [&] { return where + ":" + std::to_string(line_no); };
@@ -115,7 +119,7 @@ ReplayResult import_csv(store::RunStore& store, const std::filesystem::path& csv
   if (missing)
     throw Error(at() + ": header has no column '" + missing + "' (expected t_s, top_link_n, left_pin_n, right_pin_n)");
   const auto links = opts.geometry.links_at(opts.info.depth_setpoint_mm);
-  if (opts.info.source.empty()) opts.info.source = "csv:" + csv.string();
+  if (opts.info.source.empty()) opts.info.source = "csv:" + where;
 
   ReplayResult r;
   sql::Transaction tx(store.db());

@@ -16,7 +16,7 @@ namespace furrow::simlink {
 namespace {
 
 Vec3 vec3(const JsonObject& o, std::string_view key) {
-  const auto& a = o.raw().at(std::string(key));
+  const auto& a = o.get(key);
   if (!a.is_array() || a.size() != 3) o.fail(key, "expected an array of three numbers, got " + a.dump());
   Vec3 v;
   double* out[3] = {&v.x, &v.y, &v.z};
@@ -29,7 +29,7 @@ Vec3 vec3(const JsonObject& o, std::string_view key) {
 }
 Vec3 vec3_or(const JsonObject& o, std::string_view key, Vec3 fallback) {
   if (!o.has(key)) return fallback;
-  if (!o.raw().at(std::string(key)).is_array()) o.fail(key, "expected an array of three numbers");
+  if (!o.get(key).is_array()) o.fail(key, "expected an array of three numbers");
   return vec3(o, key);
 }
 double positive(const JsonObject& o, std::string_view key) {
@@ -134,8 +134,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
   const double alpha = non_negative(top, "local_damping", 0);
   if (alpha >= 1) top.fail("local_damping", "must be < 1");
   w.set_local_damping(alpha);
-  const auto sort_interval = top.integer_or("sort_interval", 20);
-  if (sort_interval < 0) top.fail("sort_interval", "must be >= 0");
+  const auto sort_interval = top.integer_in("sort_interval", 20, 0, 1000000);
   w.set_sort_interval(int(sort_interval));
 
   // Materials.
@@ -156,7 +155,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
     return idx;
   };
   auto material_pair = [&](const JsonObject& o) {
-    const auto& a = o.raw().at("materials");
+    const auto& a = o.get("materials");
     if (!a.is_array() || a.size() != 2 || !a[0].is_string() || !a[1].is_string())
       o.fail("materials", "expected two material names");
     const int m0 = w.material_index(a[0].get<std::string>()), m1 = w.material_index(a[1].get<std::string>());
@@ -315,7 +314,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
         wl.u = vec3(o, "u_axis");
         if (!(norm(cross(wl.u, wl.normal)) > 1e-9 * norm(wl.u) * norm(wl.normal)))
           o.fail("u_axis", "must not be parallel to the normal");
-        const auto& sz = o.raw().at("size_m");
+        const auto& sz = o.get("size_m");
         if (!sz.is_array() || sz.size() != 2 || !sz[0].is_number() || !sz[1].is_number() || !(sz[0].get<double>() > 0) ||
             !(sz[1].get<double>() > 0))
           o.fail("size_m", "expected two positive numbers [along u, along v]");
@@ -407,7 +406,7 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
   sc.stable_time_step_s = w.stable_time_step();
   const double safety = top.number_or("time_step_safety", 0.5);
   if (!(safety > 0 && safety <= 1)) top.fail("time_step_safety", "must be in (0, 1]");
-  const auto& dtj = top.raw().contains("time_step_s") ? top.raw().at("time_step_s") : nlohmann::json("auto");
+  const auto& dtj = top.raw().contains("time_step_s") ? top.get("time_step_s") : nlohmann::json("auto");
   double dt;
   if (dtj.is_string() && dtj.get<std::string>() == "auto") {
     if (!std::isfinite(sc.stable_time_step_s)) top.fail("time_step_s", "'auto' needs at least one contact model and one free particle");

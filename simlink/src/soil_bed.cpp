@@ -332,7 +332,7 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
           "wall_contact", "bond", "level_height_m", "seed", "time_step_s", "settle_force_ratio", "settle_max_steps",
           "deposit", "porosity_tolerance"});
   BedSpec s;
-  const auto& b = o.raw().at("bin_size_m");
+  const auto& b = o.get("bin_size_m");
   if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
     o.fail("bin_size_m", "must be [length, width, height] in m");
   s.bin_size_m = {b[0].get<double>(), b[1].get<double>(), b[2].get<double>()};
@@ -365,8 +365,7 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   if (s.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = automatic)");
   s.settle_force_ratio = o.number_or("settle_force_ratio", 0.01);
   if (!(s.settle_force_ratio > 0 && s.settle_force_ratio < 1)) o.fail("settle_force_ratio", "must be in (0, 1)");
-  s.settle_max_steps = o.integer_or("settle_max_steps", 400000);
-  if (s.settle_max_steps < 1000) o.fail("settle_max_steps", "must be >= 1000");
+  s.settle_max_steps = o.integer_in("settle_max_steps", 400000, 1000, static_cast<long long>(kMaxSteps));
   s.deposit = o.string_or("deposit", "lattice");
   if (s.deposit != "lattice" && s.deposit != "random") o.fail("deposit", "must be \"lattice\" or \"random\"");
   s.porosity_tolerance = o.number_or("porosity_tolerance", 0.003);

@@ -189,8 +189,8 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
-  p.bed = BedSpec::from_json(o.raw().at("bed"), where + ": bed");
-  p.tool = o.has("tool") ? ToolSpec::from_json(o.raw().at("tool"), where + ": tool", base) : ToolSpec{};
+  p.bed = BedSpec::from_json(o.get("bed"), where + ": bed");
+  p.tool = o.has("tool") ? ToolSpec::from_json(o.get("tool"), where + ": tool", base) : ToolSpec{};
   p.tool_contact = contact_from(o.object("tool_contact"));
   p.time_step_s = o.number_or("time_step_s", 0);
   if (p.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = the bed's)");

@@ -96,8 +96,7 @@ SubsoilerSpec SubsoilerSpec::from_json(const nlohmann::json& j, const std::strin
   s.point_rake_deg = o.number_or("point_rake_deg", s.point_rake_deg);
   if (!(s.point_rake_deg > 0 && s.point_rake_deg < 80)) o.fail("point_rake_deg", "must be in (0, 80) degrees");
   s.height_m = positive_number(o, "height_m", s.height_m);
-  s.arc_segments = int(o.integer_or("arc_segments", s.arc_segments));
-  if (s.arc_segments < 2 || s.arc_segments > 1000) o.fail("arc_segments", "must be in [2, 1000]");
+  s.arc_segments = int(o.integer_in("arc_segments", s.arc_segments, 2, 1000));
   s.triangles();  // checks that the dimensions fit together
   return s;
 }
@@ -167,14 +166,14 @@ ToolSpec ToolSpec::from_json(const nlohmann::json& j, const std::string& where, 
     t.stl_scale = positive_number(o, "stl_scale", 1.0);
     t.stl_yaw_deg = o.number_or("stl_yaw_deg", 0);
     if (o.has("stl_working_point_m")) {
-      const auto& a = o.raw().at("stl_working_point_m");
+      const auto& a = o.get("stl_working_point_m");
       if (!a.is_array() || a.size() != 3 || !a[0].is_number() || !a[1].is_number() || !a[2].is_number())
         o.fail("stl_working_point_m", "must be [x, y, z] in the STL's units after scaling (m)");
       t.stl_working_point = Vec3{a[0].get<double>(), a[1].get<double>(), a[2].get<double>()};
     }
     if (o.has("subsoiler")) o.fail("subsoiler", "give either stl or subsoiler, not both");
   } else if (o.has("subsoiler")) {
-    t.subsoiler = SubsoilerSpec::from_json(o.raw().at("subsoiler"), where + ": subsoiler");
+    t.subsoiler = SubsoilerSpec::from_json(o.get("subsoiler"), where + ": subsoiler");
   }
   return t;
 }

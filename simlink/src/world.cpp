@@ -35,13 +35,22 @@ struct CellGrid {
     }
     if (n == 0) lo = hi = {};
     h = h_min > 0 ? h_min : 1.0;
-    // Keep the cell count proportional to N even if one particle flew far away.
-    for (;;) {
-      nx = int((hi.x - lo.x) / h) + 1;
-      ny = int((hi.y - lo.y) / h) + 1;
-      nz = int((hi.z - lo.z) / h) + 1;
-      if (double(nx) * ny * nz <= 8.0 * double(n) + 64.0) break;
-      h *= 1.5;
+    // Keep the cell count proportional to N even if one particle flew far away; counted in
+    // doubles, since a span of 1e100 m over a 1 cm cell is no int. A span that is not finite
+    // (a particle gone to infinity) gets one cell: the search is then slow, never wrong.
+    const Vec3 span = hi - lo;
+    if (!(std::isfinite(span.x) && std::isfinite(span.y) && std::isfinite(span.z))) {
+      nx = ny = nz = 1;
+      h = std::numeric_limits<double>::infinity();
+    } else {
+      for (;;) {
+        const double cx = std::floor(span.x / h) + 1, cy = std::floor(span.y / h) + 1, cz = std::floor(span.z / h) + 1;
+        if (cx * cy * cz <= 8.0 * double(n) + 64.0) {
+          nx = int(cx), ny = int(cy), nz = int(cz);
+          break;
+        }
+        h *= 1.5;
+      }
     }
     const std::size_t nc = std::size_t(nx) * ny * nz;
     start.assign(nc + 1, 0);
@@ -56,8 +65,9 @@ struct CellGrid {
     for (std::size_t i = 0; i < n; ++i) list[fill[cell[i]]++] = std::int32_t(i);
   }
   int coord(double v, double l, int nmax) const {
-    int c = int((v - l) / h);
-    return std::clamp(c, 0, nmax - 1);
+    const double c = (v - l) / h;
+    if (!(c > 0)) return 0;  // NaN too
+    return c >= double(nmax - 1) ? nmax - 1 : int(c);
   }
   std::int32_t cell_of(Vec3 p) const {
     return std::int32_t((std::size_t(coord(p.z, lo.z, nz)) * ny + coord(p.y, lo.y, ny)) * nx +
@@ -694,13 +704,16 @@ void World::build_slabs() {
   const double* axis = along.axis == 0 ? xr_.data() : along.axis == 1 ? yr_.data() : zr_.data();
   const double a0 = along.low, len = along.length;
   const double cutoff = 2 * rmax + skin_;
-  const int ns = n == 0 ? 1 : std::max(1, std::min(int(len / cutoff), 4096));
+  // In doubles first: a span of 1e100 m (a particle thrown far away) or NaN is no int.
+  const double slabs = len / cutoff;
+  const int ns = n == 0 || !(slabs >= 2) ? 1 : slabs >= 4096 ? 4096 : int(slabs);
   const double width = ns > 1 ? len / ns : 1.0;  // >= cutoff
   std::vector<std::int32_t>& slab = slab_of_;
   slab.resize(n);
   slab_start_.assign(std::size_t(ns) + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    slab[i] = ns > 1 ? std::clamp(int((axis[i] - a0) / width), 0, ns - 1) : 0;
+    const double at = ns > 1 ? (axis[i] - a0) / width : 0;
+    slab[i] = !(at > 0) ? 0 : at >= double(ns - 1) ? ns - 1 : int(at);
     ++slab_start_[slab[i] + 1];
   }
   for (int q = 0; q < ns; ++q) slab_start_[q + 1] += slab_start_[q];

@@ -183,3 +183,31 @@ TEST(Limits, AnStlIsSizedFromItsHeaderBeforeItIsRead) {
   EXPECT_NE(e.find("ASCII STL of 1.0 GiB is larger than furrow reads"), std::string::npos) << e;
   std::filesystem::remove_all(dir);
 }
+
+// Found by fuzz_preset: a missing required object was a JSON library exception ("key 'bed'
+// not found"), an internal error, instead of a message naming the field.
+TEST(Limits, AMissingRequiredObjectIsNamedNotALibraryException) {
+  auto p = SimPreset::load("test").to_json();
+  p.erase("bed");
+  const auto e = error_of([&] { SimPreset::from_json(p, "p.json", "."); });
+  EXPECT_NE(e.find("p.json: field 'bed': missing"), std::string::npos) << e;
+  auto j = block_scene();
+  j.erase("blocks");
+  j["particles"] = json::array({{{"radius_m", 0.01}}});
+  EXPECT_NE(scene_error(j).find("field 'position_m': missing"), std::string::npos) << scene_error(j);
+}
+
+// Found by fuzz_scene: a particle 1e106 m away made the neighbour grid's cell count overflow an
+// int (undefined behaviour); now the grid coarsens in doubles and the world steps.
+TEST(Limits, AParticleFarAwayDoesNotOverflowTheNeighbourGrid) {
+  auto j = json::parse(R"({
+    "duration_s": 0.001, "time_step_s": 1e-5,
+    "materials": [{"name": "soil", "density_kg_per_m3": 2760}],
+    "contacts": [{"materials": ["soil", "soil"], "normal_stiffness_n_per_m": 4e5}],
+    "particles": [{"position_m": [0, 0, 0], "radius_m": 0.01}, {"position_m": [0.0199, 0, 0], "radius_m": 0.01},
+                  {"position_m": [3e106, 0, 0], "radius_m": 0.01}]
+  })");
+  auto sc = parse_scene(j, "scene.json", ".");
+  sc.world.step(10);
+  EXPECT_EQ(sc.world.num_sphere_contacts(), 1u) << "the two near spheres still find each other";
+}

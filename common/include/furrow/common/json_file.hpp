@@ -41,6 +41,8 @@ class JsonObject {
   const std::string& where() const { return where_; }
   const nlohmann::json& raw() const { return j_; }
   bool has(std::string_view key) const;
+  // The value at `key`, of any type; throws naming the field when it is missing.
+  const nlohmann::json& get(std::string_view key) const { return at(key); }
 
   // Throws unless every key is one of `allowed`.
   void only(std::initializer_list<std::string_view> allowed) const;

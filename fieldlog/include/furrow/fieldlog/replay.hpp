@@ -4,6 +4,7 @@
 // into the store in batches inside one transaction, so a recording of hours never sits in
 // memory and a failure (or an input with no samples at all) leaves no run behind.
 #include <filesystem>
+#include <istream>
 #include <string>
 
 #include "furrow/decoder/calibration.hpp"
@@ -35,5 +36,7 @@ ReplayResult replay_recording(store::RunStore& store, const std::string& input, 
 // CSV with a header naming t_s and the three link forces in newtons (docs/wire-format.md).
 // Errors name the file and the line; a file with no data rows is one.
 ReplayResult import_csv(store::RunStore& store, const std::filesystem::path& csv, ReplayOptions opts);
+// The same from a stream; `where` names it in errors.
+ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::string& where, ReplayOptions opts);
 
 }  // namespace furrow::fieldlog
