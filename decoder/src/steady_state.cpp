@@ -47,16 +47,10 @@ SteadyState window_stats_in_time(std::span<const double> t, std::span<const doub
   return window_stats(v, first, std::max(first, last));
 }
 
-SteadyState mser5(std::span<const double> v) {
+std::size_t mser5_start(std::span<const double> means) {
   constexpr std::size_t b = 5;
-  const std::size_t nb = v.size() / b;
-  if (nb < 4) return window_stats(v, 0, v.size());
-  std::vector<double> means(nb);
-  for (std::size_t k = 0; k < nb; ++k) {
-    double s = 0;
-    for (std::size_t i = 0; i < b; ++i) s += v[k * b + i];
-    means[k] = s / b;
-  }
+  const std::size_t nb = means.size();
+  if (nb < 4) return 0;
   // Suffix sums let every truncation point be scored in O(1).
   std::vector<double> suf(nb + 1, 0.0), suf2(nb + 1, 0.0);
   for (std::size_t k = nb; k-- > 0;) {
@@ -75,7 +69,20 @@ SteadyState mser5(std::span<const double> v) {
       best = d;
     }
   }
-  return window_stats(v, best * b, v.size());
+  return best * b;
+}
+
+SteadyState mser5(std::span<const double> v) {
+  constexpr std::size_t b = 5;
+  const std::size_t nb = v.size() / b;
+  if (nb < 4) return window_stats(v, 0, v.size());
+  std::vector<double> means(nb);
+  for (std::size_t k = 0; k < nb; ++k) {
+    double s = 0;
+    for (std::size_t i = 0; i < b; ++i) s += v[k * b + i];
+    means[k] = s / b;
+  }
+  return window_stats(v, mser5_start(means), v.size());
 }
 
 }  // namespace furrow::decoder

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <ctime>
 
 #include "furrow/decoder/steady_state.hpp"
@@ -462,27 +463,19 @@ std::vector<decoder::Sample> RunStore::samples(std::int64_t run_id) {
 
 RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::DecodeCounters& counters,
                      const std::array<double, 3>& tare) {
-  std::vector<double> t(samples.size()), draft(samples.size());
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    t[i] = samples[i].t_s;
-    draft[i] = samples[i].draft_n;
-  }
-  return summarise_series(t, draft, counters, tare);
-}
-
-RunSummary summarise_series(std::span<const double> t, std::span<const double> draft,
-                            const decoder::DecodeCounters& counters, const std::array<double, 3>& tare) {
   RunSummary s;
   s.counters = counters;
   s.tare_zero_counts = tare;
-  s.sample_count = static_cast<std::int64_t>(t.size());
-  if (t.empty()) return s;
-  s.duration_s = t.back() - t.front();
+  s.sample_count = static_cast<std::int64_t>(samples.size());
+  if (samples.empty()) return s;
+  s.duration_s = samples.back().t_s - samples.front().t_s;
+  std::vector<double> draft(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) draft[i] = samples[i].draft_n;
   const auto ss = decoder::mser5(draft);
   if (ss.count > 0) {
     s.mean_draft_n = ss.mean;
-    s.steady_start_s = t[ss.start_index];
-    s.steady_end_s = t.back();
+    s.steady_start_s = samples[ss.start_index].t_s;
+    s.steady_end_s = samples.back().t_s;
     s.draft_stddev_n = ss.stddev;
     s.draft_peak_to_peak_n = ss.peak_to_peak();
   }
@@ -497,16 +490,58 @@ SampleAppender::SampleAppender(RunStore& store, std::int64_t run_id, std::size_t
 void SampleAppender::flush() {
   if (pending_.empty()) return;
   store_.append_samples(run_id_, pending_);
+  if (appended_ == 0) first_t_ = pending_.front().t_s;
+  last_t_ = pending_.back().t_s;
   for (const auto& s : pending_) {
-    t_.push_back(s.t_s);
-    draft_.push_back(s.draft_n);
+    // The same sums, in the same order, as decoder::mser5 makes of the whole series.
+    batch_sum_ += s.draft_n;
+    if (++in_batch_ == 5) {
+      batch_means_.push_back(batch_sum_ / 5);
+      batch_sum_ = 0;
+      in_batch_ = 0;
+    }
   }
+  appended_ += static_cast<std::int64_t>(pending_.size());
   pending_.clear();
 }
 
 RunSummary SampleAppender::summary(const decoder::DecodeCounters& counters, const std::array<double, 3>& tare) {
   flush();
-  return summarise_series(t_, draft_, counters, tare);
+  RunSummary s;
+  s.counters = counters;
+  s.tare_zero_counts = tare;
+  s.sample_count = appended_;
+  if (appended_ == 0) return s;
+  s.duration_s = last_t_ - first_t_;
+  const auto start = static_cast<std::int64_t>(decoder::mser5_start(batch_means_));
+  // The window's statistics from the stored drafts, in two passes as decoder::window_stats
+  // makes them, so the figures are those summarise() gives to the last bit.
+  auto q = store_.db().prepare("SELECT t_s, draft_n FROM samples WHERE run_id = ?1 ORDER BY seq LIMIT -1 OFFSET ?2");
+  q.bind(1, run_id_).bind(2, start);
+  double sum = 0, lo = std::numeric_limits<double>::infinity(), hi = -lo, start_t = 0;
+  std::int64_t n = 0;
+  while (q.step()) {
+    const double d = q.column_double(1);
+    if (n == 0) start_t = q.column_double(0);
+    sum += d;
+    lo = std::min(lo, d);
+    hi = std::max(hi, d);
+    ++n;
+  }
+  if (n == 0) return s;
+  const double mean = sum / static_cast<double>(n);
+  q.reset();
+  double ss = 0;
+  while (q.step()) {
+    const double dv = q.column_double(1) - mean;
+    ss += dv * dv;
+  }
+  s.mean_draft_n = mean;
+  s.steady_start_s = start_t;
+  s.steady_end_s = last_t_;
+  s.draft_stddev_n = n > 1 ? std::sqrt(ss / (static_cast<double>(n) - 1)) : 0.0;
+  s.draft_peak_to_peak_n = hi - lo;
+  return s;
 }
 
 nlohmann::json RunRow::to_json() const {

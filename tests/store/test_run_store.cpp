@@ -296,3 +296,39 @@ TEST(RunStore, MigrationToVersion4FillsTheWindowEnd) {
   EXPECT_DOUBLE_EQ(*r->summary.steady_end_s, 0.75);
   EXPECT_FALSE(r->summary.steady_manual);
 }
+
+// The streamed summary (batch means in memory, the window read back from the store) is the
+// in-memory one to the last bit, for lengths that do and do not fill the last batch of five.
+TEST(RunStore, TheStreamedSummaryIsSummariseToTheLastBit) {
+  furrow::testing::TempDir dir;
+  RunStore st(dir.file("r.db"));
+  for (const std::size_t n : {3u, 19u, 20u, 2003u, 20000u}) {
+    std::vector<decoder::Sample> samples(n);
+    std::uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= h << 13, h ^= h >> 7, h ^= h << 17;
+      samples[i].seq = 3 * i + 1;  // sequence numbers with gaps, as after lost frames
+      samples[i].t_s = 0.01 * double(i);
+      samples[i].draft_n = 4000.0 * (1 - std::exp(-double(i) / 300.0)) + double(h % 1000) / 7.0;
+    }
+    auto info = RunInfo{};
+    info.name = "streamed";
+    info.layout = info.calibration = info.geometry = nlohmann::json::object();
+    const auto id = st.create_run(info, "open");
+    SampleAppender out(st, id, 97);  // a batch that does not divide the length
+    for (const auto& s : samples) {
+      out.pending().push_back(s);
+      out.flush_if_full();
+    }
+    const auto streamed = out.summary({}, {0, 0, 0});
+    const auto whole = summarise(samples, {}, {0, 0, 0});
+    EXPECT_EQ(streamed.sample_count, whole.sample_count) << n;
+    EXPECT_EQ(streamed.duration_s, whole.duration_s) << n;
+    EXPECT_EQ(streamed.mean_draft_n, whole.mean_draft_n) << n;
+    EXPECT_EQ(streamed.steady_start_s, whole.steady_start_s) << n;
+    EXPECT_EQ(streamed.steady_end_s, whole.steady_end_s) << n;
+    EXPECT_EQ(streamed.draft_stddev_n, whole.draft_stddev_n) << n;
+    EXPECT_EQ(streamed.draft_peak_to_peak_n, whole.draft_peak_to_peak_n) << n;
+    EXPECT_EQ(st.samples(id).size(), n);
+  }
+}

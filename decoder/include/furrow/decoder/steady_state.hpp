@@ -27,6 +27,10 @@ struct SteadyState {
 };
 
 SteadyState mser5(std::span<const double> values);
+// MSER-5's truncation alone, from the batch means of 5 (the part a long series can keep in
+// memory a fifth of): the index of the first value of the steady part. With fewer than four
+// batches, 0.
+std::size_t mser5_start(std::span<const double> batch_means);
 // Statistics of values[first, last).
 SteadyState window_stats(std::span<const double> values, std::size_t first, std::size_t last);
 // Statistics of the values whose time (ascending, one per value) is in [t0, t1].

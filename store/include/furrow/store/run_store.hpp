@@ -148,13 +148,11 @@ class RunStore {
 // Summary statistics of a run's samples: steady state by MSER-5 on the draft.
 RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::DecodeCounters& counters,
                      const std::array<double, 3>& tare_zero_counts);
-// The same from the sample times and drafts alone (what a streamed run keeps).
-RunSummary summarise_series(std::span<const double> t_s, std::span<const double> draft_n,
-                            const decoder::DecodeCounters& counters, const std::array<double, 3>& tare_zero_counts);
 
-// Appends one run's samples to the store in batches, inside the caller's transaction, and keeps
-// only the times and drafts its summary needs: a recording of hours never sits in memory as
-// samples (16 bytes a sample here against 96 in a decoder::Sample).
+// Appends one run's samples to the store in batches, inside the caller's transaction, and
+// keeps only what MSER-5 needs in memory (the drafts' batch means of 5: 1.6 bytes a sample);
+// the summary's window statistics are then read back from the store. So a recording of hours
+// never sits in memory, and the summary is the one summarise() gives for the same samples.
 class SampleAppender {
  public:
   SampleAppender(RunStore& store, std::int64_t run_id, std::size_t batch = 8192);
@@ -164,7 +162,7 @@ class SampleAppender {
     if (pending_.size() >= batch_) flush();
   }
   void flush();
-  std::int64_t count() const { return static_cast<std::int64_t>(t_.size() + pending_.size()); }
+  std::int64_t count() const { return appended_ + static_cast<std::int64_t>(pending_.size()); }
   // Of everything appended (flushes first).
   RunSummary summary(const decoder::DecodeCounters& counters, const std::array<double, 3>& tare_zero_counts);
 
@@ -173,7 +171,11 @@ class SampleAppender {
   std::int64_t run_id_;
   std::size_t batch_;
   std::vector<decoder::Sample> pending_;
-  std::vector<double> t_, draft_;
+  std::int64_t appended_ = 0;
+  double first_t_ = 0, last_t_ = 0;
+  std::vector<double> batch_means_;
+  double batch_sum_ = 0;
+  int in_batch_ = 0;
 };
 
 std::string utc_now_iso8601();
