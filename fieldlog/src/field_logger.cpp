@@ -166,13 +166,7 @@ void FieldLogger::stop() {
     // start treats it like any interrupted run.
     try { commit_pending(); } catch (...) {}
   }
-  if (journal_) {
-    try {
-      journal_->flush();
-    } catch (const daq::JournalWriteError& e) {
-      journal_failed(e, daq::Clock::now());
-    }
-  }
+  flush_journal();
 }
 
 void FieldLogger::on_status(const daq::SourceStatus& s) {
@@ -282,17 +276,20 @@ void FieldLogger::schedule_flush() {
   flush_timer_.expires_after(std::chrono::milliseconds(cfg_.journal_flush_interval_ms));
   flush_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || stopping_) return;
-    if (journal_) {
-      const auto now = daq::Clock::now();
-      try {
-        journal_->flush();
-        journal_synced(now);
-      } catch (const daq::JournalWriteError& e) {
-        journal_failed(e, now);
-      }
-    }
+    flush_journal();
     schedule_flush();
   });
+}
+
+void FieldLogger::flush_journal() {
+  if (!journal_) return;
+  const auto now = daq::Clock::now();
+  try {
+    journal_->flush();
+    journal_synced(now);
+  } catch (const daq::JournalWriteError& e) {
+    journal_failed(e, now);
+  }
 }
 
 void FieldLogger::journal_failed(const daq::JournalWriteError& e, daq::Clock::time_point at) {
@@ -420,15 +417,7 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   }
   commit_pending();
   if (!r.pending.empty()) throw RequestError(503, "run " + std::to_string(id) + ": cannot store samples: " + store_error_);
-  if (journal_) {
-    const auto now = daq::Clock::now();
-    try {
-      journal_->flush();
-      journal_synced(now);
-    } catch (const daq::JournalWriteError& e) {
-      journal_failed(e, now);
-    }
-  }
+  flush_journal();
   // The run's hole in the journal, if the journal still fails, ends with the run.
   close_journal_loss(r, daq::Clock::now());
   const auto samples = store_.samples(id);

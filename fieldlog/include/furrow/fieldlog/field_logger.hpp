@@ -96,6 +96,7 @@ class FieldLogger {
     std::optional<daq::Clock::time_point> failing_since;
     std::uint64_t chunks_lost = 0, bytes_lost = 0;  // over the daemon's life
   };
+  void flush_journal();  // fflush + fdatasync, and the health that follows from it
   void journal_failed(const daq::JournalWriteError& e, daq::Clock::time_point at);
   void journal_synced(daq::Clock::time_point at);
   void close_journal_loss(OpenRun& r, daq::Clock::time_point at);
