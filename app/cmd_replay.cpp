@@ -3,7 +3,7 @@
 
 #include "commands.hpp"
 #include "config_files.hpp"
-#include "furrow/jobs/job_queue.hpp"
+#include "run_events.hpp"
 #include "furrow/fieldlog/replay.hpp"
 
 namespace furrow::app {
@@ -37,15 +37,9 @@ void add_run_options(CLI::App* cmd, RunArgs& a, bool with_layout) {
   cmd->add_flag("--no-queue", a.no_queue, "Do not queue a simulation for this depth");
 }
 
-// A finished field run queues the simulation at its depth and speed (once per parameter set).
-void queue_simulation(store::RunStore& st, const RunArgs& a) {
-  if (a.no_queue) return;
-  jobs::JobQueue q(st.db());
-  jobs::SimParams p;
-  p.depth_setpoint_mm = a.depth;
-  p.speed_setpoint_mps = a.speed;
-  p.preset = a.preset;
-  q.enqueue(p);
+// A stored run queues the simulation at its depth and speed, as a run the daemon logged does.
+void queue_simulation(store::RunStore& st, const fieldlog::ReplayResult& r, const RunArgs& a) {
+  if (!a.no_queue) queue_simulation_for(st, *st.get_run(r.run_id), a.preset);
 }
 
 fieldlog::ReplayOptions to_options(const RunArgs& a, bool with_layout) {
@@ -82,7 +76,7 @@ void register_replay(CLI::App& app) {
     auto opts = to_options(*a, true);  // configuration errors before the database is touched
     store::RunStore st(a->db);
     const auto r = fieldlog::replay_recording(st, a->input, std::move(opts));
-    queue_simulation(st, *a);
+    queue_simulation(st, r, *a);
     print_result(st, r, a->json);
   });
 }
@@ -95,7 +89,7 @@ void register_import_csv(CLI::App& app) {
     auto opts = to_options(*a, false);
     store::RunStore st(a->db);
     const auto r = fieldlog::import_csv(st, a->input, std::move(opts));
-    queue_simulation(st, *a);
+    queue_simulation(st, r, *a);
     print_result(st, r, a->json);
   });
 }

@@ -5,6 +5,7 @@
 #include <boost/asio/signal_set.hpp>
 
 #include "commands.hpp"
+#include "run_events.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
 #include "furrow/web/http_server.hpp"
@@ -53,6 +54,11 @@ void register_serve(CLI::App& app) {
 
     boost::asio::io_context io;
     fieldlog::FieldLogger logger(io, cfg);
+    // A finished run queues the simulation at its depth (the daemon's wiring, not the logger's).
+    if (cfg.queue_simulations)
+      logger.on_run_finished([&logger, preset = cfg.sim_preset](const store::RunRow& run) {
+        queue_simulation_for(logger.store(), run, preset);
+      });
     logger.start();
     web::Router router;
     web::add_logger_routes(router, logger);

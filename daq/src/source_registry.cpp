@@ -3,6 +3,7 @@
 #include <cctype>
 #include <ctime>
 
+#include "furrow/common/utc_time.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/daq/source.hpp"
 #include "link_base.hpp"
@@ -21,17 +22,6 @@ const char* link_state_name(LinkState s) {
 
 namespace {
 
-std::string iso8601_ms(Clock::time_point t) {
-  const auto us = std::chrono::duration_cast<std::chrono::microseconds>(t.time_since_epoch()).count();
-  const std::time_t secs = static_cast<std::time_t>(us >= 0 ? us / 1000000 : (us - 999999) / 1000000);
-  const auto ms = static_cast<int>((us - static_cast<std::int64_t>(secs) * 1000000) / 1000);
-  std::tm tm{};
-  gmtime_r(&secs, &tm);
-  char buf[40];
-  const auto n = std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
-  std::snprintf(buf + n, sizeof buf - n, ".%03dZ", ms);
-  return buf;
-}
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -78,7 +68,7 @@ nlohmann::json SourceStatus::to_json() const {
           {"chunks", chunks},
           {"reconnects", reconnects},
           {"attempts", attempts},
-          {"state_since", iso8601_ms(state_since)},
+          {"state_since", utc_iso8601(state_since, TimeFormat::millis)},
           {"state_since_unix_us",
            std::chrono::duration_cast<std::chrono::microseconds>(state_since.time_since_epoch()).count()},
           {"local", local},

@@ -7,8 +7,8 @@
 #include <ctime>
 #include <filesystem>
 
+#include "furrow/common/utc_time.hpp"
 #include "furrow/fieldlog/rebuild.hpp"
-#include "furrow/jobs/job_queue.hpp"
 
 namespace furrow::fieldlog {
 namespace {
@@ -34,16 +34,7 @@ decoder::Calibration without_tare(decoder::Calibration c) {
 std::int64_t unix_us(daq::Clock::time_point t) {
   return std::chrono::duration_cast<std::chrono::microseconds>(t.time_since_epoch()).count();
 }
-std::string iso(daq::Clock::time_point t) {
-  const std::time_t tt = daq::Clock::to_time_t(t);
-  std::tm tm{};
-  gmtime_r(&tt, &tm);
-  char buf[96];  // room for any int the compiler can imagine in tm
-  const long ms = static_cast<long>(unix_us(t) / 1000 % 1000);
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03ldZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
-                tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
-  return buf;
-}
+std::string iso(daq::Clock::time_point t) { return utc_iso8601(t, TimeFormat::millis); }
 
 }  // namespace
 
@@ -105,8 +96,7 @@ FieldLogger::FieldLogger(boost::asio::io_context& io, ServeConfig cfg)
       layout_(load_layout(cfg_.layout)), calibration_(load_calibration(cfg_.calibration)),
       geometry_(load_geometry(cfg_.geometry)),
       store_(cfg_.database, cfg_.integrity_check ? store::StoreCheck::full : store::StoreCheck::quick),
-      stream_decoder_(layout_),
-      stream_builder_(without_tare(calibration_), geometry_.links_at(cfg_.default_depth_mm)), commit_timer_(io),
+      stream_(layout_, without_tare(calibration_), geometry_.links_at(cfg_.default_depth_mm)), commit_timer_(io),
       flush_timer_(io), rate_timer_(io) {
   calibration_.check_channel_count(layout_.channels.size(),
                                    cfg_.calibration.empty() ? "built-in calibration" : cfg_.calibration);
@@ -136,12 +126,8 @@ void FieldLogger::recover_interrupted_runs() {
 
 void FieldLogger::start() {
   recover_interrupted_runs();
-  char name[96];
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  std::snprintf(name, sizeof name, "journal-%04d%02d%02dT%02d%02d%02dZ-%d.frj", tm.tm_year + 1900, tm.tm_mon + 1,
-                tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(getpid()));
+  const std::string name =
+      "journal-" + utc_now_iso8601(TimeFormat::compact) + "-" + std::to_string(static_cast<int>(getpid())) + ".frj";
   journal_ = std::make_unique<daq::JournalWriter>(std::filesystem::absolute(std::filesystem::path(cfg_.journal_dir) / name));
   if (!cfg_.source.empty()) {
     source_ = daq::make_source(io_, cfg_.source, cfg_.reconnect);
@@ -187,28 +173,24 @@ void FieldLogger::on_chunk(std::span<const std::uint8_t> bytes, daq::Clock::time
       journal_failed(e, arrival);
     }
   }
-  frames_.clear();
-  stream_decoder_.feed(bytes, frames_);
+  samples_.clear();
+  stream_.feed(bytes, samples_);
   if (!run_) {
-    samples_.clear();
-    for (const auto& f : frames_) stream_builder_.push(f, samples_);
     for (const auto& s : samples_) publish(s, std::nullopt, arrival);
     return;
   }
   OpenRun& r = *run_;
   const bool gap = r.last_chunk_at &&
                    (r.link_dropped || std::chrono::duration<double>(arrival - *r.last_chunk_at).count() > cfg_.gap_threshold_s);
-  const auto lost_before = r.decoder.counters().frames_lost;
-  frames_.clear();
-  r.decoder.feed(bytes, frames_);
+  const auto lost_before = r.pipeline.counters().frames_lost;
   const std::size_t first_new = r.pending.size();
-  for (const auto& f : frames_) r.builder.push(f, r.pending);
+  r.pipeline.feed(bytes, r.pending);
   if (gap) {
     store::Gap g;
     g.started_at = iso(*r.last_chunk_at);
     g.ended_at = iso(arrival);
     g.duration_s = std::chrono::duration<double>(arrival - *r.last_chunk_at).count();
-    g.frames_lost = static_cast<std::int64_t>(r.decoder.counters().frames_lost - lost_before);
+    g.frames_lost = static_cast<std::int64_t>(r.pipeline.counters().frames_lost - lost_before);
     g.reason = r.link_dropped ? "link down: " + source_status_.last_error : "no bytes received";
     try {
       store_.add_gap(r.id, g);
@@ -250,7 +232,7 @@ void FieldLogger::commit_pending() {
   try {
     sql::Transaction tx(store_.db());
     store_.append_samples(run_->id, run_->pending);
-    store_.update_progress(run_->id, run_->decoder.counters(),
+    store_.update_progress(run_->id, run_->pipeline.counters(),
                            run_->committed + static_cast<std::int64_t>(run_->pending.size()));
     tx.commit();
     run_->committed += static_cast<std::int64_t>(run_->pending.size());
@@ -356,7 +338,7 @@ void FieldLogger::schedule_rates() {
   rate_timer_.expires_after(std::chrono::seconds(1));
   rate_timer_.async_wait([this](const boost::system::error_code& ec) {
     if (ec || stopping_) return;
-    const auto& c = stream_decoder_.counters();
+    const auto& c = stream_.counters();
     bytes_per_s_ = static_cast<double>(c.bytes_in - bytes_at_tick_);
     frames_per_s_ = static_cast<double>(c.good_frames - frames_at_tick_);
     bytes_at_tick_ = c.bytes_in;
@@ -392,8 +374,8 @@ store::RunRow FieldLogger::start_run(const StartRunRequest& req) {
     if (req.tare_window_s) store_.set_tare_window(id, *req.tare_window_s);
     tx.commit();
   }
-  run_.emplace(OpenRun{id, decoder::FrameDecoder(layout_), decoder::SampleBuilder(cal, geometry_.links_at(req.depth_setpoint_mm)),
-                       {}, 0, std::nullopt, false});
+  run_.emplace(OpenRun{id, decoder::Pipeline(layout_, cal, geometry_.links_at(req.depth_setpoint_mm)), {}, 0,
+                       std::nullopt, false});
   return *store_.get_run(id);
 }
 
@@ -403,10 +385,7 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
     throw RequestError(409, "run " + std::to_string(id) + " is not open");
   }
   OpenRun& r = *run_;
-  std::vector<decoder::Frame> tail;
-  r.decoder.finish(tail);
-  for (const auto& f : tail) r.builder.push(f, r.pending);
-  r.builder.finish(r.pending);
+  r.pipeline.finish(r.pending);
   if (r.link_dropped && r.last_chunk_at) {
     store::Gap g;
     g.started_at = iso(*r.last_chunk_at);
@@ -421,7 +400,7 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   // The run's hole in the journal, if the journal still fails, ends with the run.
   close_journal_loss(r, daq::Clock::now());
   const auto samples = store_.samples(id);
-  const auto summary = store::summarise(samples, r.decoder.counters(), r.builder.zero_counts());
+  const auto summary = store::summarise(samples, r.pipeline.counters(), r.pipeline.zero_counts());
   {
     sql::Transaction tx(store_.db());
     store_.finish_run(id, summary, "complete");
@@ -431,19 +410,15 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   }
   run_.reset();
   auto row = *store_.get_run(id);
-  if (summary.sample_count == 0) {
-    // Stored as what it was, an empty run; there is nothing to compare a simulation with.
-    note_error("run " + std::to_string(id), "stopped with no samples (no sample frame arrived); no simulation queued");
-  } else if (cfg_.queue_simulations) {
+  if (summary.sample_count == 0)
+    note_error("run " + std::to_string(id), "stopped with no samples (no sample frame arrived)");
+  // What follows a finished run (a simulation queued at its depth) is the daemon's wiring, not
+  // the logger's; a handler's failure is logged, the run is stored either way.
+  if (on_run_finished_) {
     try {
-      jobs::JobQueue q(store_.db());
-      jobs::SimParams p;
-      p.depth_setpoint_mm = row.info.depth_setpoint_mm;
-      p.speed_setpoint_mps = row.info.speed_setpoint_mps;
-      p.preset = cfg_.sim_preset;
-      q.enqueue(p);
-    } catch (const Error& e) {
-      note_error("jobs", e.what());
+      on_run_finished_(row);
+    } catch (const std::exception& e) {
+      note_error("run " + std::to_string(id), std::string("after the run: ") + e.what());
     }
   }
   return row;
@@ -452,9 +427,9 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
 nlohmann::json FieldLogger::status() const {
   nlohmann::json run = nullptr;
   if (run_) {
-    const auto& c = run_->decoder.counters();
+    const auto& c = run_->pipeline.counters();
     run = {{"id", run_->id}, {"samples", run_->committed + static_cast<std::int64_t>(run_->pending.size())},
-           {"committed", run_->committed}, {"tare_done", run_->builder.tare_done()}, {"counters", c.to_json()}};
+           {"committed", run_->committed}, {"tare_done", run_->pipeline.tare_done()}, {"counters", c.to_json()}};
   }
   // The source's own status carries live byte counts; the copy kept here only tracks changes.
   nlohmann::json link = source_ ? source_->status().to_json() : nlohmann::json{{"uri", nullptr}, {"state", "none"}};
@@ -464,7 +439,7 @@ nlohmann::json FieldLogger::status() const {
           {"bytes_per_s", bytes_per_s_},
           {"frames_per_s", frames_per_s_},
           {"silent_for_s", last_byte_at_ ? nlohmann::json(silent) : nlohmann::json(nullptr)},
-          {"counters", stream_decoder_.counters().to_json()},
+          {"counters", stream_.counters().to_json()},
           {"open_run", run},
           {"journal", {{"path", journal_ ? journal_->path().string() : ""}, {"bytes", journal_ ? journal_->size() : 0},
                        {"error", journal_health_.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(journal_health_.error)},

@@ -2,8 +2,7 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/daq/journal.hpp"
-#include "furrow/decoder/frame_decoder.hpp"
-#include "furrow/decoder/sample.hpp"
+#include "furrow/decoder/pipeline.hpp"
 #include "furrow/store/sqlite.hpp"
 
 namespace furrow::fieldlog {
@@ -24,9 +23,7 @@ RebuildResult rebuild_run_from_journal(store::RunStore& st, std::int64_t run_id,
     cal.tare.mode = decoder::TareMode::window;
     cal.tare.window_s = *run->tare_window_s;
   }
-  decoder::FrameDecoder dec(layout);
-  decoder::SampleBuilder builder(cal, geom.links_at(run->info.depth_setpoint_mm));
-  std::vector<decoder::Frame> frames;
+  decoder::Pipeline pipeline(layout, cal, geom.links_at(run->info.depth_setpoint_mm));
   daq::JournalReader reader(run->journal->path);
   const std::uint64_t to = run->journal->end ? static_cast<std::uint64_t>(*run->journal->end) : UINT64_MAX;
   RebuildResult r;
@@ -36,16 +33,11 @@ RebuildResult rebuild_run_from_journal(store::RunStore& st, std::int64_t run_id,
   store::SampleAppender out(st, run_id);
   r.journal_end = reader.for_each(
       [&](const daq::JournalRecord& rec) {
-        frames.clear();
-        dec.feed(rec.bytes, frames);
-        for (const auto& f : frames) builder.push(f, out.pending());
+        pipeline.feed(rec.bytes, out.pending());
         out.flush_if_full();
       },
       static_cast<std::uint64_t>(run->journal->start), to);
-  frames.clear();
-  dec.finish(frames);
-  for (const auto& f : frames) builder.push(f, out.pending());
-  builder.finish(out.pending());
+  pipeline.finish(out.pending());
   const std::int64_t held = run->summary.sample_count;
   if (out.count() < held && !o.allow_fewer_samples) {
     const auto losses = st.journal_losses(run_id);
@@ -58,7 +50,7 @@ RebuildResult rebuild_run_from_journal(store::RunStore& st, std::int64_t run_id,
                                       std::to_string(losses.size()) + " stretches: see the run's journal_losses)") +
                 "; nothing was replaced. To replace the samples with the journal's anyway, use --force");
   }
-  r.summary = out.summary(dec.counters(), builder.zero_counts());
+  r.summary = out.summary(pipeline.counters(), pipeline.zero_counts());
   r.samples = r.summary.sample_count;
   st.finish_run(run_id, r.summary, new_state.value_or(run->state == "open" ? "interrupted" : run->state));
   auto span = *run->journal;

@@ -6,8 +6,7 @@
 
 #include "furrow/common/text.hpp"
 #include "furrow/daq/recording.hpp"
-#include "furrow/decoder/frame_decoder.hpp"
-#include "furrow/decoder/sample.hpp"
+#include "furrow/decoder/pipeline.hpp"
 
 namespace furrow::fieldlog {
 namespace {
@@ -33,9 +32,7 @@ ReplayResult replay_recording(store::RunStore& store, const std::string& input, 
   fill_config_json(opts);
   const std::string name = input == "-" ? "standard input" : input;
   daq::RecordingReader reader(input);
-  decoder::FrameDecoder dec(opts.layout);
-  decoder::SampleBuilder builder(opts.calibration, opts.geometry.links_at(opts.info.depth_setpoint_mm));
-  std::vector<decoder::Frame> frames;
+  decoder::Pipeline pipeline(opts.layout, opts.calibration, opts.geometry.links_at(opts.info.depth_setpoint_mm));
   daq::RecordingChunk chunk;
   if (opts.info.source.empty()) opts.info.source = "file:" + input;
 
@@ -44,22 +41,17 @@ ReplayResult replay_recording(store::RunStore& store, const std::string& input, 
   r.run_id = store.create_run(opts.info, "open");
   store::SampleAppender out(store, r.run_id);
   while (reader.next(chunk, opts.chunk_bytes)) {
-    frames.clear();
-    dec.feed(chunk.bytes, frames);
-    for (const auto& f : frames) builder.push(f, out.pending());
+    pipeline.feed(chunk.bytes, out.pending());
     out.flush_if_full();
   }
-  frames.clear();
-  dec.finish(frames);
-  for (const auto& f : frames) builder.push(f, out.pending());
-  builder.finish(out.pending());
+  pipeline.finish(out.pending());
   if (out.count() == 0)
-    throw Error(name + ": no sample frame in it (" + counters_text(dec.counters()) + " with layout '" + opts.layout.name +
+    throw Error(name + ": no sample frame in it (" + counters_text(pipeline.counters()) + " with layout '" + opts.layout.name +
                 "'); nothing stored. Is it a recording of this collector, with this layout?");
   if (const auto tail = reader.unread_tail_bytes())
     r.warning = name + ": the journal ends in a torn or damaged record at offset " + std::to_string(reader.position()) +
                 "; the " + std::to_string(tail) + " bytes after it were not read";
-  r.summary = out.summary(dec.counters(), builder.zero_counts());
+  r.summary = out.summary(pipeline.counters(), pipeline.zero_counts());
   store.finish_run(r.run_id, r.summary, "complete");
   tx.commit();
   return r;

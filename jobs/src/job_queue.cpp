@@ -1,3 +1,4 @@
+#include "furrow/common/utc_time.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/common/hash.hpp"
 
@@ -85,7 +86,7 @@ std::pair<std::int64_t, bool> JobQueue::enqueue(const SimParams& p) {
       "INSERT OR IGNORE INTO jobs (params_json, params_hash, depth_setpoint_mm, speed_setpoint_mps, preset, state, "
       "created_at) VALUES (?1, ?2, ?3, ?4, ?5, 'queued', ?6)");
   ins.bind(1, std::string_view(p.to_json().dump())).bind(2, std::string_view(h)).bind(3, p.depth_setpoint_mm)
-      .bind(4, p.speed_setpoint_mps).bind(5, std::string_view(p.preset)).bind(6, std::string_view(store::utc_now_iso8601()));
+      .bind(4, p.speed_setpoint_mps).bind(5, std::string_view(p.preset)).bind(6, std::string_view(utc_now_iso8601()));
   ins.step();
   const bool added = sqlite3_changes(db_.handle()) > 0;
   std::int64_t id = db_.last_insert_rowid();
@@ -141,7 +142,7 @@ std::optional<Job> JobQueue::claim(const std::string& worker) {
   auto upd = db_.prepare(
       "UPDATE jobs SET state = 'running', worker = ?2, heartbeat_unix_s = ?3, attempts = attempts + 1, "
       "started_at = ifnull(started_at, ?4) WHERE id = ?1");
-  upd.bind(1, id).bind(2, std::string_view(worker)).bind(3, now).bind(4, std::string_view(store::utc_now_iso8601())).run();
+  upd.bind(1, id).bind(2, std::string_view(worker)).bind(3, now).bind(4, std::string_view(utc_now_iso8601())).run();
   tx.commit();
   return get(id);
 }
@@ -159,7 +160,7 @@ bool JobQueue::complete(std::int64_t id, const std::string& worker, const std::s
   auto st = db_.prepare(
       "UPDATE jobs SET state = 'done', progress = 1, finished_at = ?3, result_path = ?4, summary_json = ?5, "
       "completions = completions + 1, error = NULL, checkpoint_path = NULL WHERE id = ?1 AND worker = ?2 AND state = 'running' AND cancel_requested = 0");
-  st.bind(1, id).bind(2, std::string_view(worker)).bind(3, std::string_view(store::utc_now_iso8601()))
+  st.bind(1, id).bind(2, std::string_view(worker)).bind(3, std::string_view(utc_now_iso8601()))
       .bind(4, std::string_view(result_path)).bind(5, std::string_view(summary.dump()));
   st.run();
   return sqlite3_changes(db_.handle()) > 0;
@@ -171,7 +172,7 @@ bool JobQueue::fail(std::int64_t id, const std::string& worker, const std::strin
   auto st = db_.prepare(
       "UPDATE jobs SET state = CASE WHEN cancel_requested THEN 'cancelled' ELSE 'failed' END, finished_at = ?3, "
       "error = ?4 WHERE id = ?1 AND worker = ?2 AND state = 'running'");
-  st.bind(1, id).bind(2, std::string_view(worker)).bind(3, std::string_view(store::utc_now_iso8601())).bind(4, std::string_view(error));
+  st.bind(1, id).bind(2, std::string_view(worker)).bind(3, std::string_view(utc_now_iso8601())).bind(4, std::string_view(error));
   st.run();
   const bool ok = sqlite3_changes(db_.handle()) > 0;
   tx.commit();
@@ -196,7 +197,7 @@ Job JobQueue::cancel(std::int64_t id) {
     auto st = db_.prepare(
         "UPDATE jobs SET cancel_requested = 1, state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END, "
         "finished_at = CASE WHEN state = 'queued' THEN ?2 ELSE finished_at END WHERE id = ?1");
-    st.bind(1, id).bind(2, std::string_view(store::utc_now_iso8601())).run();
+    st.bind(1, id).bind(2, std::string_view(utc_now_iso8601())).run();
     tx.commit();
   }
   return *get(id);

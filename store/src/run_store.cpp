@@ -6,6 +6,7 @@
 #include <limits>
 #include <ctime>
 
+#include "furrow/common/utc_time.hpp"
 #include "furrow/decoder/steady_state.hpp"
 
 namespace furrow::store {
@@ -129,15 +130,6 @@ CREATE INDEX journal_losses_by_run ON journal_losses (run_id);
   return m;
 }
 
-std::string utc_now_iso8601() {
-  const auto now = std::chrono::system_clock::now();
-  const std::time_t t = std::chrono::system_clock::to_time_t(now);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 RunStore::RunStore(const std::filesystem::path& path, StoreCheck check) : db_(path) {
   if (check != StoreCheck::none) {

@@ -1,3 +1,4 @@
+#include "furrow/common/utc_time.hpp"
 #include "furrow/web/report.hpp"
 
 #include <algorithm>
@@ -928,7 +929,7 @@ std::string report_document(store::RunStore& st, const AsabeParams& asabe, XAxis
   o.interactive = false;
   const auto sum = study_summary(st, asabe);
   std::string s = "<h1>furrow report: field draft against the DEM simulation</h1>\n<p class=\"note\">Generated " +
-                  store::utc_now_iso8601() + " from " + html_escape(std::filesystem::path(st.db().path()).filename().string()) +
+                  utc_now_iso8601() + " from " + html_escape(std::filesystem::path(st.db().path()).filename().string()) +
                   ". Sections: <a href=\"#summary\">study summary</a>";
   for (const auto& e : sum["depths"]) {
     const std::string d = depth_label(e["depth_setpoint_mm"].get<double>());

@@ -17,7 +17,7 @@
 #include "furrow/common/process_lock.hpp"
 #include "furrow/daq/journal.hpp"
 #include "furrow/daq/source.hpp"
-#include "furrow/decoder/frame_decoder.hpp"
+#include "furrow/decoder/pipeline.hpp"
 #include "furrow/decoder/sample.hpp"
 #include "furrow/fieldlog/config.hpp"
 #include "furrow/store/run_store.hpp"
@@ -70,6 +70,10 @@ class FieldLogger {
   store::RunStore& store() { return store_; }
   const ServeConfig& config() const { return cfg_; }
 
+  // Called on the io thread once a stopped run is stored (state complete), with its row.
+  using RunFinishedHandler = std::function<void(const store::RunRow&)>;
+  void on_run_finished(RunFinishedHandler h) { on_run_finished_ = std::move(h); }
+
   using LiveHandler = std::function<void(const LiveSample&)>;
   int subscribe(LiveHandler h);
   void unsubscribe(int id);
@@ -80,8 +84,7 @@ class FieldLogger {
  private:
   struct OpenRun {
     std::int64_t id;
-    decoder::FrameDecoder decoder;
-    decoder::SampleBuilder builder;
+    decoder::Pipeline pipeline;             // the run's own decoder and tare
     std::vector<decoder::Sample> pending;   // decoded, not yet committed
     std::int64_t committed = 0;
     std::optional<daq::Clock::time_point> last_chunk_at;
@@ -121,10 +124,8 @@ class FieldLogger {
   std::unique_ptr<daq::Source> source_;
   daq::SourceStatus source_status_;
 
-  decoder::FrameDecoder stream_decoder_;     // every byte, for the link counters
-  decoder::SampleBuilder stream_builder_;    // the live view between runs (no tare)
-  std::vector<decoder::Frame> frames_;
-  std::vector<decoder::Sample> samples_;
+  decoder::Pipeline stream_;                 // every byte: the link counters, and the live view between runs (no tare)
+  std::vector<decoder::Sample> samples_;     // scratch for the stream's samples
   std::optional<OpenRun> run_;
 
   boost::asio::steady_timer commit_timer_, flush_timer_, rate_timer_;
@@ -139,6 +140,7 @@ class FieldLogger {
   std::string store_error_;
   std::vector<std::string> recovered_;
 
+  RunFinishedHandler on_run_finished_;
   std::map<int, LiveHandler> subscribers_;
   int next_subscriber_ = 1;
   double last_live_t_ = -1e300;

@@ -178,6 +178,4 @@ class SampleAppender {
   int in_batch_ = 0;
 };
 
-std::string utc_now_iso8601();
-
 }  // namespace furrow::store
