@@ -34,6 +34,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(CLI11 REQUIRED)
 
 add_subdirectory(common)
+add_subdirectory(analysis)
 add_subdirectory(decoder)
 add_subdirectory(store)
 add_subdirectory(daq)

@@ -36,7 +36,7 @@ void register_report(CLI::App& app) {
       if (!v->empty()) q[k] = *v;
     std::string html;
     try {
-      const auto asabe = web::AsabeParams::from_query(q);
+      const auto asabe = web::asabe_from_query(q);
       const auto axis = web::parse_axis(a->axis);
       store::RunStore st(a->db);
       html = web::report_document(st, asabe, axis);

@@ -13,7 +13,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
 
 add_library(furrow_decoder STATIC
   src/crc.cpp src/frame_layout.cpp src/frame_decoder.cpp src/calibration.cpp src/hitch.cpp
-  src/frame_encoder.cpp src/sample.cpp src/pipeline.cpp src/steady_state.cpp src/builtins.cpp ${FURROW_EMBED_CPP})
+  src/frame_encoder.cpp src/sample.cpp src/pipeline.cpp src/builtins.cpp ${FURROW_EMBED_CPP})
 add_library(furrow::decoder ALIAS furrow_decoder)
 target_include_directories(furrow_decoder PUBLIC include PRIVATE src)
 target_link_libraries(furrow_decoder PUBLIC furrow_common nlohmann_json::nlohmann_json PRIVATE furrow_warnings)

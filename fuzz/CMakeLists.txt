@@ -31,7 +31,7 @@ foreach(entry ${FURROW_FUZZ_TARGETS})
 endforeach()
 # The libraries the targets use get libFuzzer's coverage instrumentation too (the sanitizers
 # are on for everything in this build: FURROW_SANITIZE).
-foreach(lib furrow_common furrow_decoder furrow_store furrow_h5 furrow_daq furrow_jobs furrow_fieldlog furrow_simlink
+foreach(lib furrow_common furrow_analysis furrow_decoder furrow_store furrow_h5 furrow_daq furrow_jobs furrow_fieldlog furrow_simlink
             furrow_web)
   target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
 endforeach()

@@ -22,5 +22,5 @@ endif()
 target_include_directories(furrow_simlink PUBLIC include)
 target_compile_definitions(furrow_simlink PRIVATE FURROW_PRESET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")
 target_link_libraries(furrow_simlink
-  PUBLIC furrow_common furrow_h5 OpenMP::OpenMP_CXX
-  PRIVATE furrow_decoder furrow_warnings)
+  PUBLIC furrow_common furrow_h5 furrow_analysis OpenMP::OpenMP_CXX
+  PRIVATE furrow_warnings)

@@ -3,5 +3,5 @@ add_library(furrow_web STATIC src/http_server.cpp src/logger_api.cpp src/jobs_ap
   src/svg_chart.cpp src/sim_result.cpp src/report.cpp src/report_api.cpp)
 add_library(furrow::web ALIAS furrow_web)
 target_include_directories(furrow_web PUBLIC include)
-target_link_libraries(furrow_web PUBLIC furrow_fieldlog furrow_jobs furrow_store furrow_h5 Boost::headers Threads::Threads
+target_link_libraries(furrow_web PUBLIC furrow_fieldlog furrow_jobs furrow_store furrow_h5 furrow_analysis Boost::headers Threads::Threads
   nlohmann_json::nlohmann_json PRIVATE furrow_warnings)

@@ -11,7 +11,7 @@
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
 #include "furrow/common/progress.hpp"
-#include "furrow/decoder/steady_state.hpp"
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/simlink/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 #include "furrow/simlink/world.hpp"
@@ -347,7 +347,7 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   out.duration_s = pw.world.time();
   out.samples = s.t.size();
   // Steady state: MSER-5 over the whole curve (the rise is the warm-up it truncates).
-  const auto st = decoder::mser5(s.draft);
+  const auto st = analysis::mser5(s.draft);
   out.steady_start_s = s.t[st.start_index];
   out.steady_mean_n = st.mean;
   out.steady_std_n = st.stddev;
@@ -419,7 +419,7 @@ DraftCurve read_draft_curve(const std::filesystem::path& result_h5) {
   c.steady_start_s = root.attr_double("steady_start_s");
   c.steady_mean_n = root.attr_double("steady_mean_n");
   c.preset = root.attr_string("preset");
-  const auto w = decoder::window_stats_in_time(c.time_s, c.draft_n, c.steady_start_s);
+  const auto w = analysis::window_stats_in_time(c.time_s, c.draft_n, c.steady_start_s);
   c.steady_trend_n = w.trend;
   c.steady_trend_share = w.trend_share;
   c.levels_off = w.levels_off();

@@ -7,7 +7,7 @@
 #include <ctime>
 
 #include "furrow/common/utc_time.hpp"
-#include "furrow/decoder/steady_state.hpp"
+#include "furrow/analysis/steady_state.hpp"
 
 namespace furrow::store {
 
@@ -237,7 +237,7 @@ void RunStore::set_steady_window(std::int64_t run_id, const std::optional<Steady
       "draft_peak_to_peak_n = ?6, steady_manual = ?7 WHERE id = ?1");
   st.bind(1, run_id);
   if (!w) {
-    const auto ss = decoder::mser5(draft);
+    const auto ss = analysis::mser5(draft);
     if (ss.count == 0) {
       st.bind(2, std::nullopt).bind(3, std::nullopt).bind(4, std::nullopt).bind(5, std::nullopt).bind(6, std::nullopt);
     } else {
@@ -253,7 +253,7 @@ void RunStore::set_steady_window(std::int64_t run_id, const std::optional<Steady
     throw Error("steady window [" + std::to_string(w->start_s) + ", " + std::to_string(w->end_s) + "] s holds " +
                 std::to_string(last > first ? last - first : 0) + " samples; at least " +
                 std::to_string(kMinSteadySamples) + " are needed");
-  const auto ss = decoder::window_stats(draft, first, last);
+  const auto ss = analysis::window_stats(draft, first, last);
   st.bind(2, ss.mean).bind(3, w->start_s).bind(4, w->end_s).bind(5, ss.stddev).bind(6, ss.peak_to_peak()).bind(7, 1).run();
 }
 
@@ -463,7 +463,7 @@ RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::De
   s.duration_s = samples.back().t_s - samples.front().t_s;
   std::vector<double> draft(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) draft[i] = samples[i].draft_n;
-  const auto ss = decoder::mser5(draft);
+  const auto ss = analysis::mser5(draft);
   if (ss.count > 0) {
     s.mean_draft_n = ss.mean;
     s.steady_start_s = samples[ss.start_index].t_s;
@@ -485,7 +485,7 @@ void SampleAppender::flush() {
   if (appended_ == 0) first_t_ = pending_.front().t_s;
   last_t_ = pending_.back().t_s;
   for (const auto& s : pending_) {
-    // The same sums, in the same order, as decoder::mser5 makes of the whole series.
+    // The same sums, in the same order, as analysis::mser5 makes of the whole series.
     batch_sum_ += s.draft_n;
     if (++in_batch_ == 5) {
       batch_means_.push_back(batch_sum_ / 5);
@@ -505,8 +505,8 @@ RunSummary SampleAppender::summary(const decoder::DecodeCounters& counters, cons
   s.sample_count = appended_;
   if (appended_ == 0) return s;
   s.duration_s = last_t_ - first_t_;
-  const auto start = static_cast<std::int64_t>(decoder::mser5_start(batch_means_));
-  // The window's statistics from the stored drafts, in two passes as decoder::window_stats
+  const auto start = static_cast<std::int64_t>(analysis::mser5_start(batch_means_));
+  // The window's statistics from the stored drafts, in two passes as analysis::window_stats
   // makes them, so the figures are those summarise() gives to the last bit.
   auto q = store_.db().prepare("SELECT t_s, draft_n FROM samples WHERE run_id = ?1 ORDER BY seq LIMIT -1 OFFSET ?2");
   q.bind(1, run_id_).bind(2, start);

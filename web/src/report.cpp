@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <map>
 
-#include "furrow/decoder/steady_state.hpp"
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/web/sim_result.hpp"
 #include "furrow/web/svg_chart.hpp"
@@ -16,23 +16,6 @@
 namespace furrow::web {
 
 // ---- parameters ------------------------------------------------------------------------------
-
-double AsabeParams::texture_factor() const {
-  if (f_i) return *f_i;
-  if (texture == "fine") return 1.0;
-  if (texture == "coarse") return 0.45;
-  return 0.70;
-}
-
-double AsabeParams::draft_n(double depth_mm, double speed_mps) const {
-  const double s = speed_mps * 3.6;  // km/h
-  return texture_factor() * (a + b * s + c * s * s) * tools * (depth_mm / 10.0);
-}
-
-nlohmann::json AsabeParams::to_json() const {
-  return {{"texture", texture}, {"a", a}, {"b", b}, {"c", c}, {"f_i", texture_factor()},
-          {"range_pct", range_pct}, {"tools", tools}};
-}
 
 namespace {
 double query_number(const std::map<std::string, std::string>& q, const std::string& key, double def, double lo,
@@ -50,7 +33,7 @@ double query_number(const std::map<std::string, std::string>& q, const std::stri
 }
 }  // namespace
 
-AsabeParams AsabeParams::from_query(const std::map<std::string, std::string>& q) {
+AsabeParams asabe_from_query(const std::map<std::string, std::string>& q) {
   AsabeParams p;
   if (auto it = q.find("texture"); it != q.end()) {
     if (it->second != "fine" && it->second != "medium" && it->second != "coarse")
@@ -339,7 +322,7 @@ struct Curve {
   double win_start = 0, win_end = 0, mean = 0;  // window in the curve's own time
   std::size_t win_samples = 0;
   std::optional<double> sd, p2p;
-  std::optional<double> trend_share;  // of the window: does it level off (decoder::SteadyState)?
+  std::optional<double> trend_share;  // of the window: does it level off (analysis::SteadyState)?
   const store::RunRow* run = nullptr;
   std::vector<double> x() const {
     std::vector<double> v(t.size());
@@ -353,7 +336,7 @@ struct Curve {
 // [t0, t1]; empty with fewer than 3 of them.
 std::optional<double> window_trend_share(const std::vector<double>& t, const std::vector<double>& y, double t0,
                                          double t1) {
-  const auto w = decoder::window_stats_in_time(t, y, t0, t1);
+  const auto w = analysis::window_stats_in_time(t, y, t0, t1);
   if (w.count < 3) return std::nullopt;
   return w.trend_share;
 }
@@ -568,7 +551,7 @@ std::string depth_tables(const DepthView& v, bool interactive) {
          "</td><td>" + fmt(c.win_start, 2) + " &ndash; " + fmt(c.win_end, 2) + "</td><td>" + std::to_string(c.win_samples) +
          "</td><td>" + fmt(c.mean, 0) + "</td><td>" + num_or_dash(c.sd, 0) + "</td><td>" + num_or_dash(c.p2p, 0) +
          "</td><td>" +
-         (c.trend_share ? std::string(*c.trend_share < decoder::SteadyState::kLevelTrendShare ? "yes" : "<b>no</b>") +
+         (c.trend_share ? std::string(*c.trend_share < analysis::SteadyState::kLevelTrendShare ? "yes" : "<b>no</b>") +
                               " (" + fmt(*c.trend_share, 2) + ")"
                         : std::string("&ndash;")) +
          "</td><td class=\"l\">" + how + "</td>";

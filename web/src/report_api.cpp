@@ -72,7 +72,7 @@ std::optional<store::RunRow> finished_run(store::RunStore& st, const Request& re
 void add_report_routes(Router& router, store::RunStore& st) {
   auto summary = page_handler([&st](const Request& req) {
     only_params(req, kAsabeParams);
-    return summary_page(st, AsabeParams::from_query(req.query), options_for(req));
+    return summary_page(st, asabe_from_query(req.query), options_for(req));
   });
   router.add(http::verb::get, "/", summary);
   router.add(http::verb::get, "/report", summary);
@@ -107,7 +107,7 @@ void add_report_routes(Router& router, store::RunStore& st) {
     } else if (req.header("accept").find("text/csv") != std::string::npos) {
       format = "csv";
     }
-    const auto sum = study_summary(st, AsabeParams::from_query(req.query));
+    const auto sum = study_summary(st, asabe_from_query(req.query));
     if (format == "csv") {
       auto r = Response::text(summary_csv(sum), "text/csv; charset=utf-8");
       r.headers.emplace_back("Content-Disposition", "inline; filename=\"furrow-summary.csv\"");

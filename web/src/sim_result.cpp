@@ -1,6 +1,6 @@
 #include "furrow/web/sim_result.hpp"
 
-#include "furrow/decoder/steady_state.hpp"
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/store/h5.hpp"
 
 namespace furrow::web {
@@ -32,7 +32,7 @@ SimCurve read_sim_curve(const std::filesystem::path& path, bool curve) {
       throw Error(path.string() + ": /draft/time_s and /draft/draft_n differ in length (" +
                   std::to_string(c.time_s.size()) + " and " + std::to_string(c.draft_n.size()) + ")");
     if (!has_trend) {
-      const auto w = decoder::window_stats_in_time(c.time_s, c.draft_n, c.steady_start_s);
+      const auto w = analysis::window_stats_in_time(c.time_s, c.draft_n, c.steady_start_s);
       c.levels_off = w.levels_off();
       c.steady_trend_n = w.trend;
       c.steady_trend_share = w.trend_share;

@@ -176,7 +176,7 @@ struct SimSummary {
   std::size_t samples = 0;
   double steady_start_s = 0, steady_mean_n = 0, steady_std_n = 0, peak_to_peak_n = 0;
   // The steady window's straight-line rise and its share of the window's variance; the
-  // window levels off when that share is under a quarter (decoder::SteadyState). When it does
+  // window levels off when that share is under a quarter (analysis::SteadyState). When it does
   // not, steady_mean_n is the mean of a curve still rising, not a steady value.
   double steady_trend_n = 0, steady_trend_share = 0;
   bool levels_off = false;

@@ -9,27 +9,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "furrow/analysis/asabe.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_server.hpp"
 
 namespace furrow::web {
 
-// ASABE D497 implement draft: D = F_i (A + B S + C S^2) W T, S in km/h, T in cm, D in N
-// (parameters from Harrigan & Rotz 1995; the subsoiler row as recalled on the reference
-// sheet, hence configurable), with its stated range of +/- range_pct.
-struct AsabeParams {
-  std::string texture = "medium";   // fine (F_i 1.0), medium (0.70), coarse (0.45)
-  double a = 226, b = 0, c = 1.8;
-  std::optional<double> f_i;        // overrides the texture's factor
-  double range_pct = 50;
-  int tools = 1;                    // W
-  double texture_factor() const;
-  double draft_n(double depth_mm, double speed_mps) const;
-  nlohmann::json to_json() const;
-  // From the query parameters texture, a, b, c, f_i, range_pct, tools (others ignored);
-  // throws HttpError(400) naming the parameter.
-  static AsabeParams from_query(const std::map<std::string, std::string>& query);
-};
+// The ASABE D497 band's parameters (furrow/analysis/asabe.hpp), as the pages take them.
+using AsabeParams = analysis::AsabeD497;
+// From the query parameters texture, a, b, c, f_i, range_pct, tools (others ignored); throws
+// HttpError(400) naming the parameter.
+AsabeParams asabe_from_query(const std::map<std::string, std::string>& query);
 
 enum class XAxis { time, distance };
 // "time" or "distance"; throws HttpError(400).

@@ -15,7 +15,7 @@ struct SimCurve {
   double depth_mm = 0, speed_mps = 0;
   std::string preset;
   double steady_start_s = 0, steady_mean_n = 0, steady_std_n = 0, peak_to_peak_n = 0;
-  // Does the steady window level off (decoder::SteadyState::levels_off)? From the root
+  // Does the steady window level off (analysis::SteadyState::levels_off)? From the root
   // attributes, or, in result files older than them, from the curve itself.
   double steady_trend_n = 0, steady_trend_share = 0;
   bool levels_off = true;

@@ -7,7 +7,7 @@
 #include <limits>
 #include <span>
 
-namespace furrow::decoder {
+namespace furrow::analysis {
 
 struct SteadyState {
   std::size_t start_index = 0;  // first sample of the steady part
@@ -37,4 +37,4 @@ SteadyState window_stats(std::span<const double> values, std::size_t first, std:
 SteadyState window_stats_in_time(std::span<const double> time, std::span<const double> values, double t0,
                                  double t1 = std::numeric_limits<double>::infinity());
 
-}  // namespace furrow::decoder
+}  // namespace furrow::analysis

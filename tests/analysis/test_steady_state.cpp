@@ -3,9 +3,9 @@
 #include <cmath>
 #include <random>
 
-#include "furrow/decoder/steady_state.hpp"
+#include "furrow/analysis/steady_state.hpp"
 
-using namespace furrow::decoder;
+using namespace furrow::analysis;
 
 TEST(SteadyState, Mser5FindsTheEndOfARamp) {
   // 0 for 200 samples, a ramp over 100, then 1000 +/- noise for 2700: the truncation must

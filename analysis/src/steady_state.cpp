@@ -1,11 +1,11 @@
-#include "furrow/decoder/steady_state.hpp"
+#include "furrow/analysis/steady_state.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
 
-namespace furrow::decoder {
+namespace furrow::analysis {
 
 SteadyState window_stats(std::span<const double> v, std::size_t first, std::size_t last) {
   SteadyState s;
@@ -85,4 +85,4 @@ SteadyState mser5(std::span<const double> v) {
   return window_stats(v, mser5_start(means), v.size());
 }
 
-}  // namespace furrow::decoder
+}  // namespace furrow::analysis
