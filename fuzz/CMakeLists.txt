@@ -12,7 +12,7 @@ set(FURROW_FUZZ_TARGETS
   fuzz_config:furrow_fieldlog
   fuzz_csv:furrow_fieldlog
   fuzz_preset:furrow_simlink
-  fuzz_scene:furrow_simlink
+  fuzz_scene:furrow_dem
   fuzz_http:furrow_web)
 foreach(entry ${FURROW_FUZZ_TARGETS})
   string(REPLACE ":" ";" parts ${entry})
@@ -31,7 +31,7 @@ foreach(entry ${FURROW_FUZZ_TARGETS})
 endforeach()
 # The libraries the targets use get libFuzzer's coverage instrumentation too (the sanitizers
 # are on for everything in this build: FURROW_SANITIZE).
-foreach(lib furrow_common furrow_analysis furrow_decoder furrow_store furrow_h5 furrow_daq furrow_jobs furrow_fieldlog furrow_simlink
+foreach(lib furrow_common furrow_analysis furrow_decoder furrow_store furrow_h5 furrow_daq furrow_jobs furrow_fieldlog furrow_dem furrow_sim_result furrow_simlink
             furrow_web)
   target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
 endforeach()

@@ -136,6 +136,10 @@ JsonObject::JsonObject(const nlohmann::json& j, std::string where) : j_(j), wher
 bool JsonObject::has(std::string_view key) const { return j_.contains(std::string(key)); }
 
 void JsonObject::only(std::initializer_list<std::string_view> allowed) const {
+  only(std::vector<std::string_view>(allowed));
+}
+
+void JsonObject::only(const std::vector<std::string_view>& allowed) const {
   for (const auto& [k, v] : j_.items()) {
     bool ok = false;
     for (auto a : allowed) ok = ok || (a == k);

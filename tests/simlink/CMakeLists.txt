@@ -8,8 +8,8 @@ add_executable(furrow_simlink_tests
   test_scene.cpp
   test_limits.cpp)
 target_link_libraries(furrow_simlink_tests PRIVATE furrow_simlink furrow_h5 GTest::gtest_main furrow_warnings)
-# The bond lane kernels are internal (simlink/src); their test reads the header from there.
-target_include_directories(furrow_simlink_tests PRIVATE ${PROJECT_SOURCE_DIR}/simlink/src)
+# The bond lane kernels are internal (simlink/engine/src); their test reads the header from there.
+target_include_directories(furrow_simlink_tests PRIVATE ${PROJECT_SOURCE_DIR}/simlink/engine/src)
 target_compile_definitions(furrow_simlink_tests PRIVATE
   FURROW_SIMLINK_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/../../simlink/scenes")
 gtest_discover_tests(furrow_simlink_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -46,6 +47,7 @@ class JsonObject {
 
   // Throws unless every key is one of `allowed`.
   void only(std::initializer_list<std::string_view> allowed) const;
+  void only(const std::vector<std::string_view>& allowed) const;
 
   [[noreturn]] void fail(std::string_view key, const std::string& what) const;
 

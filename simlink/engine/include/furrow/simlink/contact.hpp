@@ -6,8 +6,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
+#include <string_view>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "furrow/simlink/vec3.hpp"
+
+namespace furrow {
+class JsonObject;  // furrow/common/json_file.hpp
+}
 
 namespace furrow::simlink {
 
@@ -18,6 +26,13 @@ struct LinearContact {
   double friction = 0;                    // Coulomb coefficient
   double damping_ratio_normal = 0;        // fraction of critical, beta_n
   double damping_ratio_shear = 0;         // beta_s
+
+  // The one reader of a contact's parameters, for scenes and presets alike: normal_stiffness_n_per_m
+  // (required, > 0), shear_stiffness_n_per_m, friction, damping_ratio_normal and
+  // damping_ratio_shear (each >= 0, default 0; the damping ratios < 1). Keys other than these
+  // and `also_allowed` are errors naming them.
+  static LinearContact from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed = {});
+  nlohmann::json to_json() const;
 };
 
 // Parallel bond (Potyondy & Cundall 2004) between two materials.
@@ -33,6 +48,12 @@ struct ParallelBondModel {
   // rupture distance of a bridge of that volume, S_c = V^(1/3) (Lian et al. 1993, zero contact
   // angle). 0: bonds break only at their strength (Potyondy-Cundall as is).
   double rupture_moisture_by_mass = 0;
+
+  // The one reader of a bond model: normal/shear stiffness (Pa/m) and strength (Pa), each
+  // required and > 0; radius_multiplier (> 0, default 1); rupture_moisture_by_mass in [0, 1)
+  // (default 0). Keys other than these and `also_allowed` are errors naming them.
+  static ParallelBondModel from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed = {});
+  nlohmann::json to_json() const;
 };
 
 // Rupture distance of a liquid bridge of volume v_m3 at zero contact angle (Lian, Thornton and

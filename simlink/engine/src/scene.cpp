@@ -166,17 +166,8 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
     const auto& cs = top.array("contacts");
     for (std::size_t k = 0; k < cs.size(); ++k) {
       const auto c = top.element("contacts", k);
-      c.only({"materials", "normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction",
-              "damping_ratio_normal", "damping_ratio_shear"});
+      const LinearContact lc = LinearContact::from_json(c, {"materials"});
       const auto [a, b] = material_pair(c);
-      LinearContact lc;
-      lc.contact_normal_stiffness_n_per_m = positive(c, "normal_stiffness_n_per_m");
-      lc.contact_shear_stiffness_n_per_m = non_negative(c, "shear_stiffness_n_per_m", 0);
-      lc.friction = non_negative(c, "friction", 0);
-      lc.damping_ratio_normal = non_negative(c, "damping_ratio_normal", 0);
-      lc.damping_ratio_shear = non_negative(c, "damping_ratio_shear", 0);
-      if (lc.damping_ratio_normal >= 1) c.fail("damping_ratio_normal", "must be < 1 (an overdamped contact never rebounds)");
-      if (lc.damping_ratio_shear >= 1) c.fail("damping_ratio_shear", "must be < 1");
       w.set_contact(a, b, lc);
     }
   }
@@ -184,19 +175,8 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
     const auto& bs = top.array("bond_models");
     for (std::size_t k = 0; k < bs.size(); ++k) {
       const auto c = top.element("bond_models", k);
-      c.only({"materials", "radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m",
-              "normal_strength_pa", "shear_strength_pa", "rupture_moisture_by_mass"});
+      const ParallelBondModel m = ParallelBondModel::from_json(c, {"materials"});
       const auto [a, b] = material_pair(c);
-      ParallelBondModel m;
-      m.radius_multiplier = c.number_or("radius_multiplier", 1.0);
-      if (!(m.radius_multiplier > 0)) c.fail("radius_multiplier", "must be > 0");
-      m.normal_stiffness_pa_per_m = positive(c, "normal_stiffness_pa_per_m");
-      m.shear_stiffness_pa_per_m = positive(c, "shear_stiffness_pa_per_m");
-      m.normal_strength_pa = positive(c, "normal_strength_pa");
-      m.shear_strength_pa = positive(c, "shear_strength_pa");
-      m.rupture_moisture_by_mass = c.number_or("rupture_moisture_by_mass", 0);
-      if (!(m.rupture_moisture_by_mass >= 0 && m.rupture_moisture_by_mass < 1))
-        c.fail("rupture_moisture_by_mass", "must be in [0, 1) (mass of water over mass of solid; 0: no rupture)");
       w.set_bond_model(a, b, m);
     }
   }

@@ -1,5 +1,5 @@
 #include "furrow/simlink/run.hpp"
-#include "snapshots.hpp"
+#include "furrow/simlink/snapshots.hpp"
 
 #include <omp.h>
 

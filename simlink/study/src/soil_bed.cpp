@@ -27,63 +27,6 @@ constexpr double kPi = 3.14159265358979323846;
 // its particles slab axis first, which changes the rounding of a settle and so the bed).
 constexpr int kBedFormat = 4;
 
-}  // namespace
-
-nlohmann::json contact_json(const LinearContact& c) {
-  return {{"normal_stiffness_n_per_m", c.contact_normal_stiffness_n_per_m},
-          {"shear_stiffness_n_per_m", c.contact_shear_stiffness_n_per_m},
-          {"friction", c.friction},
-          {"damping_ratio_normal", c.damping_ratio_normal},
-          {"damping_ratio_shear", c.damping_ratio_shear}};
-}
-
-LinearContact contact_from(const JsonObject& o) {
-  o.only({"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction", "damping_ratio_normal",
-          "damping_ratio_shear"});
-  LinearContact c;
-  c.contact_normal_stiffness_n_per_m = o.number("normal_stiffness_n_per_m");
-  c.contact_shear_stiffness_n_per_m = o.number("shear_stiffness_n_per_m");
-  c.friction = o.number("friction");
-  c.damping_ratio_normal = o.number("damping_ratio_normal");
-  c.damping_ratio_shear = o.number("damping_ratio_shear");
-  if (!(c.contact_normal_stiffness_n_per_m > 0)) o.fail("normal_stiffness_n_per_m", "must be > 0");
-  if (c.contact_shear_stiffness_n_per_m < 0) o.fail("shear_stiffness_n_per_m", "must be >= 0");
-  if (c.friction < 0) o.fail("friction", "must be >= 0");
-  if (c.damping_ratio_normal < 0 || c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be in [0, 1)");
-  if (c.damping_ratio_shear < 0 || c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be in [0, 1)");
-  return c;
-}
-
-namespace {
-
-nlohmann::json bond_json(const ParallelBondModel& b) {
-  nlohmann::json j = {{"radius_multiplier", b.radius_multiplier},
-          {"normal_stiffness_pa_per_m", b.normal_stiffness_pa_per_m},
-          {"shear_stiffness_pa_per_m", b.shear_stiffness_pa_per_m},
-          {"normal_strength_pa", b.normal_strength_pa},
-          {"shear_strength_pa", b.shear_strength_pa}};
-  if (b.rupture_moisture_by_mass > 0) j["rupture_moisture_by_mass"] = b.rupture_moisture_by_mass;
-  return j;
-}
-
-ParallelBondModel bond_from(const JsonObject& o) {
-  o.only({"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
-          "shear_strength_pa", "rupture_moisture_by_mass"});
-  ParallelBondModel b;
-  b.radius_multiplier = o.number("radius_multiplier");
-  b.normal_stiffness_pa_per_m = o.number("normal_stiffness_pa_per_m");
-  b.shear_stiffness_pa_per_m = o.number("shear_stiffness_pa_per_m");
-  b.normal_strength_pa = o.number("normal_strength_pa");
-  b.shear_strength_pa = o.number("shear_strength_pa");
-  for (auto k : {"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
-                 "shear_strength_pa"})
-    if (!(o.number(k) > 0)) o.fail(k, "must be > 0");
-  b.rupture_moisture_by_mass = o.number_or("rupture_moisture_by_mass", 0);
-  if (!(b.rupture_moisture_by_mass >= 0 && b.rupture_moisture_by_mass < 1))
-    o.fail("rupture_moisture_by_mass", "must be in [0, 1) (mass of water over mass of solid; 0: no rupture)");
-  return b;
-}
-
 double unit(std::mt19937_64& g) { return double(g() >> 11) * (1.0 / 9007199254740992.0); }
 
 // The bed as plain arrays between the stages (each stage builds a fresh World from them).
@@ -312,9 +255,9 @@ nlohmann::json BedSpec::to_json() const {
           {"count", count},
           {"porosity", porosity},
           {"density_kg_per_m3", density_kg_per_m3},
-          {"soil_contact", contact_json(soil)},
-          {"wall_contact", contact_json(wall)},
-          {"bond", bond_json(bond)},
+          {"soil_contact", soil.to_json()},
+          {"wall_contact", wall.to_json()},
+          {"bond", bond.to_json()},
           {"level_height_m", level_height_m},
           {"seed", seed},
           {"time_step_s", time_step_s},
@@ -356,9 +299,9 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   if (!(s.porosity > 0.2 && s.porosity < 0.7)) o.fail("porosity", "must be in (0.2, 0.7) for a sphere packing");
   s.density_kg_per_m3 = o.number("density_kg_per_m3");
   if (!(s.density_kg_per_m3 > 0)) o.fail("density_kg_per_m3", "must be > 0");
-  s.soil = contact_from(o.object("soil_contact"));
-  s.wall = contact_from(o.object("wall_contact"));
-  s.bond = bond_from(o.object("bond"));
+  s.soil = LinearContact::from_json(o.object("soil_contact"));
+  s.wall = LinearContact::from_json(o.object("wall_contact"));
+  s.bond = ParallelBondModel::from_json(o.object("bond"));
   s.level_height_m = o.number_or("level_height_m", 0);
   s.seed = std::uint64_t(o.integer_or("seed", 1));
   s.time_step_s = o.number_or("time_step_s", 0);

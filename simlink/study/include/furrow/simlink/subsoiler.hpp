@@ -16,6 +16,7 @@
 
 #include "furrow/simlink/contact.hpp"
 #include "furrow/simlink/geometry.hpp"
+#include "furrow/simlink/pass_result.hpp"
 #include "furrow/simlink/vec3.hpp"
 
 namespace furrow {
@@ -24,10 +25,6 @@ class JsonObject;  // furrow/common/json_file.hpp
 
 namespace furrow::simlink {
 
-// A linear contact as JSON (normal_stiffness_n_per_m, shear_stiffness_n_per_m, friction,
-// damping_ratio_normal, damping_ratio_shear), both ways; reading checks every key and range.
-nlohmann::json contact_json(const LinearContact& c);
-LinearContact contact_from(const furrow::JsonObject& o);
 
 // ---- soil beds -------------------------------------------------------------------------------
 
@@ -191,18 +188,8 @@ struct SimSummary {
 
 SimSummary run_subsoiler(const SimRequest& request);
 
-// The recorded curve of a result file.
-struct DraftCurve {
-  std::vector<double> time_s, tool_x_m, draft_n, vertical_n, lateral_n;
-  std::vector<std::int64_t> bonds_broken;
-  std::vector<double> far_wall_n, bin_drag_n;  // the bin's share (empty in older results)
-  double depth_mm = 0, speed_mps = 0, steady_start_s = 0, steady_mean_n = 0;
-  // Of the window from steady_start_s to the end, computed from the curve itself (so older
-  // result files, written before these were recorded, get them too).
-  double steady_trend_n = 0, steady_trend_share = 0;
-  bool levels_off = false;
-  std::string preset;
-};
+// The recorded curve of a result file, with its summary figures (furrow/simlink/pass_result.hpp).
+using DraftCurve = PassResult;
 DraftCurve read_draft_curve(const std::filesystem::path& result_h5);
 
 std::filesystem::path default_bed_cache_dir();  // $FURROW_BED_CACHE, else ~/.cache/furrow/beds

@@ -16,7 +16,7 @@
 #include "furrow/simlink/subsoiler.hpp"
 #include "furrow/simlink/world.hpp"
 #include "furrow/store/h5.hpp"
-#include "snapshots.hpp"
+#include "furrow/simlink/snapshots.hpp"
 
 #ifndef FURROW_PRESET_DIR
 #define FURROW_PRESET_DIR "simlink/presets"
@@ -26,16 +26,7 @@ namespace furrow::simlink {
 
 namespace {
 
-constexpr int kResultFormat = 1;
 
-struct Series {
-  std::vector<double> t, x, draft, vert, lat;
-  std::vector<std::int64_t> broken;
-  // What the bin's walls take along the travel: the far wall's push, and the rest (the friction
-  // on the floor and the two side walls, and the entry wall). The tool can only push the soil
-  // against the bin, so over a pass their sum balances the draft (less the soil's momentum).
-  std::vector<double> far_wall, bin_drag;
-};
 
 // Everything the pass needs, built the same way for a fresh start and for a resume (a
 // checkpoint restores state into an identically set-up world).
@@ -108,58 +99,33 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   check_allocation("sim", "draft-curve records", double(pw.steps / pw.record_every + 2), 7 * 8.0);
 }
 
-void record(const PassWorld& pw, Series& s) {
+void record(const PassWorld& pw, DraftSeries& s) {
   const World& w = pw.world;
   const auto& load = w.mesh_load(pw.tool);
-  s.t.push_back(w.time());
-  s.x.push_back(pw.tool_start.x + w.mesh_offset(pw.tool).x);
-  s.draft.push_back(-load.force.x);  // the soil pushes the tool back: draft opposes travel
-  s.vert.push_back(load.force.z);
-  s.lat.push_back(load.force.y);
+  s.time_s.push_back(w.time());
+  s.tool_x_m.push_back(pw.tool_start.x + w.mesh_offset(pw.tool).x);
+  s.draft_n.push_back(-load.force.x);  // the soil pushes the tool back: draft opposes travel
+  s.vertical_n.push_back(load.force.z);
+  s.lateral_n.push_back(load.force.y);
   const auto bc = w.bond_counts();
-  s.broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear));
-  s.far_wall.push_back(w.wall_load(pw.bin[2]).force.x);
-  s.bin_drag.push_back(w.wall_load(pw.bin[0]).force.x + w.wall_load(pw.bin[1]).force.x + w.wall_load(pw.bin[3]).force.x +
+  s.bonds_broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear));
+  s.far_wall_n.push_back(w.wall_load(pw.bin[2]).force.x);
+  s.bin_drag_n.push_back(w.wall_load(pw.bin[0]).force.x + w.wall_load(pw.bin[1]).force.x + w.wall_load(pw.bin[3]).force.x +
                        w.wall_load(pw.bin[4]).force.x);
-}
-
-void write_series(const h5::Group& g, const Series& s) {
-  g.write("time_s", s.t);
-  g.write("tool_x_m", s.x);
-  g.write("draft_n", s.draft);
-  g.write("vertical_n", s.vert);
-  g.write("lateral_n", s.lat);
-  g.write("bonds_broken", s.broken);
-  g.write("far_wall_n", s.far_wall);
-  g.write("bin_drag_n", s.bin_drag);
-}
-
-Series read_series(const h5::Group& g) {
-  Series s;
-  s.t = g.read_doubles("time_s");
-  s.x = g.read_doubles("tool_x_m");
-  s.draft = g.read_doubles("draft_n");
-  s.vert = g.read_doubles("vertical_n");
-  s.lat = g.read_doubles("lateral_n");
-  s.broken = g.read_int64("bonds_broken");
-  // Results written before the bin's loads were recorded have none.
-  if (g.exists("far_wall_n")) s.far_wall = g.read_doubles("far_wall_n");
-  if (g.exists("bin_drag_n")) s.bin_drag = g.read_doubles("bin_drag_n");
-  return s;
 }
 
 std::string request_key(const SimRequest& rq) {
   return nlohmann::json{{"depth_mm", rq.depth_mm}, {"speed_mps", rq.speed_mps}, {"preset", rq.preset.to_json()}}.dump();
 }
 
-void write_checkpoint(const std::filesystem::path& file, const SimRequest& rq, const PassWorld& pw, const Series& s) {
+void write_checkpoint(const std::filesystem::path& file, const SimRequest& rq, const PassWorld& pw, const DraftSeries& s) {
   const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());
   {
     h5::File f(tmp, h5::File::Mode::create_truncate);
     const auto root = f.root();
     root.set_attr("request", request_key(rq));
     pw.world.save_checkpoint(root.create_group("world"));
-    write_series(root.create_group("draft"), s);
+    s.write(root.create_group("draft"));
   }
   std::filesystem::rename(tmp, file);
 }
@@ -171,7 +137,7 @@ nlohmann::json SimPreset::to_json() const {
           {"description", description},
           {"bed", bed.to_json()},
           {"tool", tool.to_json()},
-          {"tool_contact", contact_json(tool_contact)},
+          {"tool_contact", tool_contact.to_json()},
           {"time_step_s", time_step_s},
           {"time_step_safety", time_step_safety},
           {"record_interval_s", record_interval_s},
@@ -191,7 +157,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.description = o.string_or("description", "");
   p.bed = BedSpec::from_json(o.get("bed"), where + ": bed");
   p.tool = o.has("tool") ? ToolSpec::from_json(o.get("tool"), where + ": tool", base) : ToolSpec{};
-  p.tool_contact = contact_from(o.object("tool_contact"));
+  p.tool_contact = LinearContact::from_json(o.object("tool_contact"));
   p.time_step_s = o.number_or("time_step_s", 0);
   if (p.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = the bed's)");
   p.time_step_safety = o.number_or("time_step_safety", p.time_step_safety);  // the struct's default
@@ -274,7 +240,7 @@ SimSummary run_subsoiler(const SimRequest& rq) {
 
   PassWorld pw;
   build_pass(pw, rq, bed);
-  Series s;
+  DraftSeries s;
   bool resumed = false;
   if (!rq.resume_from.empty() && std::filesystem::exists(rq.resume_from)) {
     h5::File f(rq.resume_from, h5::File::Mode::read_only);
@@ -282,7 +248,7 @@ SimSummary run_subsoiler(const SimRequest& rq) {
     if (root.attr_string("request") != request_key(rq))
       throw Error(rq.resume_from.string() + ": the checkpoint belongs to another simulation (depth, speed or preset differ)");
     pw.world.load_checkpoint(root.open_group("world"));
-    s = read_series(root.open_group("draft"));
+    s = DraftSeries::read(root.open_group("draft"));
     resumed = true;
   }
   // The bed part of the progress is done either way once here.
@@ -345,10 +311,10 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   out.speed_mps = rq.speed_mps;
   out.preset = rq.preset.name;
   out.duration_s = pw.world.time();
-  out.samples = s.t.size();
+  out.samples = s.time_s.size();
   // Steady state: MSER-5 over the whole curve (the rise is the warm-up it truncates).
-  const auto st = analysis::mser5(s.draft);
-  out.steady_start_s = s.t[st.start_index];
+  const auto st = analysis::mser5(s.draft_n);
+  out.steady_start_s = s.time_s[st.start_index];
   out.steady_mean_n = st.mean;
   out.steady_std_n = st.stddev;
   out.peak_to_peak_n = st.peak_to_peak();
@@ -356,8 +322,8 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   out.steady_trend_share = st.trend_share;
   out.levels_off = st.levels_off();
   double sv = 0, sl = 0;
-  for (std::size_t i = st.start_index; i < s.t.size(); ++i) sv += s.vert[i], sl += s.lat[i];
-  const double cnt = double(s.t.size() - st.start_index);
+  for (std::size_t i = st.start_index; i < s.time_s.size(); ++i) sv += s.vertical_n[i], sl += s.lateral_n[i];
+  const double cnt = double(s.time_s.size() - st.start_index);
   out.mean_vertical_n = cnt > 0 ? sv / cnt : 0;
   out.mean_lateral_n = cnt > 0 ? sl / cnt : 0;
   out.bonds_total = pw.world.num_bonds();
@@ -368,62 +334,29 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   out.neighbour_rebuilds = std::int64_t(pw.world.neighbour_rebuilds());
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  // Result file, written whole under a temporary name then renamed.
-  if (rq.out.has_parent_path()) std::filesystem::create_directories(rq.out.parent_path());
-  const auto tmp = rq.out.string() + ".tmp." + std::to_string(::getpid());
-  {
-    h5::File f(tmp, h5::File::Mode::create_truncate);
-    const auto root = f.root();
-    root.set_attr("format", std::int64_t(kResultFormat));
-    root.set_attr("depth_mm", rq.depth_mm);
-    root.set_attr("speed_mps", rq.speed_mps);
-    root.set_attr("preset", rq.preset.name);
-    root.set_attr("steady_start_s", out.steady_start_s);
-    root.set_attr("steady_mean_n", out.steady_mean_n);
-    root.set_attr("steady_std_n", out.steady_std_n);
-    root.set_attr("peak_to_peak_n", out.peak_to_peak_n);
-    root.set_attr("steady_trend_n", out.steady_trend_n);
-    root.set_attr("steady_trend_share", out.steady_trend_share);
-    root.set_attr("levels_off", std::int64_t(out.levels_off));
-    root.set_attr("time_step_s", pw.dt);
-    root.set_attr("preset_json", rq.preset.to_json().dump());
-    root.set_attr("summary_json", out.to_json().dump());
-    write_series(root.create_group("draft"), s);
-    const auto tg = root.create_group("tool");
-    std::vector<double> tri;
-    for (const auto& t : pw.world.mesh(pw.tool).triangles)
-      for (const Vec3& v : {t.a, t.b, t.c}) tri.insert(tri.end(), {v.x, v.y, v.z});
-    tg.write("triangles_m", tri, {hsize_t(tri.size() / 9), 3, 3});
-  }
-  std::filesystem::rename(tmp, rq.out);
+  PassResult result;
+  static_cast<DraftSeries&>(result) = std::move(s);
+  result.depth_mm = rq.depth_mm;
+  result.speed_mps = rq.speed_mps;
+  result.preset = rq.preset.name;
+  result.steady_start_s = out.steady_start_s;
+  result.steady_mean_n = out.steady_mean_n;
+  result.steady_std_n = out.steady_std_n;
+  result.peak_to_peak_n = out.peak_to_peak_n;
+  result.steady_trend_n = out.steady_trend_n;
+  result.steady_trend_share = out.steady_trend_share;
+  result.levels_off = out.levels_off;
+  result.time_step_s = pw.dt;
+  result.preset_json = rq.preset.to_json().dump();
+  result.summary_json = out.to_json().dump();
+  for (const auto& t : pw.world.mesh(pw.tool).triangles)
+    for (const Vec3& v : {t.a, t.b, t.c}) result.tool_triangles_m.insert(result.tool_triangles_m.end(), {v.x, v.y, v.z});
+  result.write(rq.out);
   if (!rq.checkpoint.empty()) std::filesystem::remove(rq.checkpoint);
   if (rq.progress) rq.progress(1.0, "done");
   return out;
 }
 
-DraftCurve read_draft_curve(const std::filesystem::path& result_h5) {
-  h5::File f(result_h5, h5::File::Mode::read_only);
-  const auto root = f.root();
-  DraftCurve c;
-  const auto s = read_series(root.open_group("draft"));
-  c.time_s = s.t;
-  c.tool_x_m = s.x;
-  c.draft_n = s.draft;
-  c.vertical_n = s.vert;
-  c.lateral_n = s.lat;
-  c.bonds_broken = s.broken;
-  c.far_wall_n = s.far_wall;
-  c.bin_drag_n = s.bin_drag;
-  c.depth_mm = root.attr_double("depth_mm");
-  c.speed_mps = root.attr_double("speed_mps");
-  c.steady_start_s = root.attr_double("steady_start_s");
-  c.steady_mean_n = root.attr_double("steady_mean_n");
-  c.preset = root.attr_string("preset");
-  const auto w = analysis::window_stats_in_time(c.time_s, c.draft_n, c.steady_start_s);
-  c.steady_trend_n = w.trend;
-  c.steady_trend_share = w.trend_share;
-  c.levels_off = w.levels_off();
-  return c;
-}
+DraftCurve read_draft_curve(const std::filesystem::path& result_h5) { return PassResult::read(result_h5); }
 
 }  // namespace furrow::simlink

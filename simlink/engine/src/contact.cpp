@@ -1,0 +1,83 @@
+// The contact and bond laws' parameters as JSON: one reader each, with one set of defaults and
+// checks, for scene files and presets alike.
+#include "furrow/simlink/contact.hpp"
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "furrow/common/json_file.hpp"
+
+namespace furrow::simlink {
+namespace {
+
+void only(const JsonObject& o, std::initializer_list<std::string_view> own, std::initializer_list<std::string_view> also) {
+  std::vector<std::string_view> keys(own);
+  keys.insert(keys.end(), also.begin(), also.end());
+  o.only(keys);
+}
+double positive(const JsonObject& o, std::string_view key) {
+  const double v = o.number(key);
+  if (!(v > 0)) o.fail(key, "must be > 0, got " + std::to_string(v));
+  return v;
+}
+double non_negative(const JsonObject& o, std::string_view key, double fallback) {
+  const double v = o.number_or(key, fallback);
+  if (v < 0) o.fail(key, "must be >= 0, got " + std::to_string(v));
+  return v;
+}
+
+}  // namespace
+
+LinearContact LinearContact::from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed) {
+  only(o, {"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction", "damping_ratio_normal", "damping_ratio_shear"},
+       also_allowed);
+  LinearContact c;
+  c.contact_normal_stiffness_n_per_m = positive(o, "normal_stiffness_n_per_m");
+  c.contact_shear_stiffness_n_per_m = non_negative(o, "shear_stiffness_n_per_m", 0);
+  c.friction = non_negative(o, "friction", 0);
+  c.damping_ratio_normal = non_negative(o, "damping_ratio_normal", 0);
+  c.damping_ratio_shear = non_negative(o, "damping_ratio_shear", 0);
+  if (c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be < 1 (an overdamped contact never rebounds)");
+  if (c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be < 1");
+  return c;
+}
+
+nlohmann::json LinearContact::to_json() const {
+  return {{"normal_stiffness_n_per_m", contact_normal_stiffness_n_per_m},
+          {"shear_stiffness_n_per_m", contact_shear_stiffness_n_per_m},
+          {"friction", friction},
+          {"damping_ratio_normal", damping_ratio_normal},
+          {"damping_ratio_shear", damping_ratio_shear}};
+}
+
+ParallelBondModel ParallelBondModel::from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed) {
+  only(o, {"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
+           "shear_strength_pa", "rupture_moisture_by_mass"},
+       also_allowed);
+  ParallelBondModel m;
+  m.radius_multiplier = o.number_or("radius_multiplier", 1.0);
+  if (!(m.radius_multiplier > 0)) o.fail("radius_multiplier", "must be > 0");
+  m.normal_stiffness_pa_per_m = positive(o, "normal_stiffness_pa_per_m");
+  m.shear_stiffness_pa_per_m = positive(o, "shear_stiffness_pa_per_m");
+  m.normal_strength_pa = positive(o, "normal_strength_pa");
+  m.shear_strength_pa = positive(o, "shear_strength_pa");
+  m.rupture_moisture_by_mass = o.number_or("rupture_moisture_by_mass", 0);
+  if (!(m.rupture_moisture_by_mass >= 0 && m.rupture_moisture_by_mass < 1))
+    o.fail("rupture_moisture_by_mass", "must be in [0, 1) (mass of water over mass of solid; 0: no rupture)");
+  return m;
+}
+
+nlohmann::json ParallelBondModel::to_json() const {
+  nlohmann::json j = {{"radius_multiplier", radius_multiplier},
+                      {"normal_stiffness_pa_per_m", normal_stiffness_pa_per_m},
+                      {"shear_stiffness_pa_per_m", shear_stiffness_pa_per_m},
+                      {"normal_strength_pa", normal_strength_pa},
+                      {"shear_strength_pa", shear_strength_pa}};
+  // Written only when set, so a bed's hash (and its cache) is what it was before the option.
+  if (rupture_moisture_by_mass > 0) j["rupture_moisture_by_mass"] = rupture_moisture_by_mass;
+  return j;
+}
+
+}  // namespace furrow::simlink

@@ -1,0 +1,100 @@
+#include "furrow/simlink/pass_result.hpp"
+
+#include <unistd.h>
+
+#include "furrow/analysis/steady_state.hpp"
+#include "furrow/common/error.hpp"
+#include "furrow/store/h5.hpp"
+
+namespace furrow::simlink {
+
+void DraftSeries::write(const h5::Group& g) const {
+  g.write("time_s", time_s);
+  g.write("tool_x_m", tool_x_m);
+  g.write("draft_n", draft_n);
+  g.write("vertical_n", vertical_n);
+  g.write("lateral_n", lateral_n);
+  g.write("bonds_broken", bonds_broken);
+  g.write("far_wall_n", far_wall_n);
+  g.write("bin_drag_n", bin_drag_n);
+}
+
+DraftSeries DraftSeries::read(const h5::Group& g) {
+  DraftSeries s;
+  s.time_s = g.read_doubles("time_s");
+  s.tool_x_m = g.read_doubles("tool_x_m");
+  s.draft_n = g.read_doubles("draft_n");
+  s.vertical_n = g.read_doubles("vertical_n");
+  s.lateral_n = g.read_doubles("lateral_n");
+  s.bonds_broken = g.read_int64("bonds_broken");
+  if (g.exists("far_wall_n")) s.far_wall_n = g.read_doubles("far_wall_n");
+  if (g.exists("bin_drag_n")) s.bin_drag_n = g.read_doubles("bin_drag_n");
+  if (s.time_s.size() != s.draft_n.size())
+    throw Error(g.where() + ": time_s and draft_n differ in length (" + std::to_string(s.time_s.size()) + " and " +
+                std::to_string(s.draft_n.size()) + ")");
+  return s;
+}
+
+void PassResult::write(const std::filesystem::path& file) const {
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
+  const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());
+  {
+    h5::File f(tmp, h5::File::Mode::create_truncate);
+    const auto root = f.root();
+    root.set_attr("format", kPassResultFormat);
+    root.set_attr("depth_mm", depth_mm);
+    root.set_attr("speed_mps", speed_mps);
+    root.set_attr("preset", preset);
+    root.set_attr("steady_start_s", steady_start_s);
+    root.set_attr("steady_mean_n", steady_mean_n);
+    root.set_attr("steady_std_n", steady_std_n);
+    root.set_attr("peak_to_peak_n", peak_to_peak_n);
+    root.set_attr("steady_trend_n", steady_trend_n);
+    root.set_attr("steady_trend_share", steady_trend_share);
+    root.set_attr("levels_off", std::int64_t(levels_off));
+    root.set_attr("time_step_s", time_step_s);
+    root.set_attr("preset_json", preset_json);
+    root.set_attr("summary_json", summary_json);
+    DraftSeries::write(root.create_group("draft"));
+    root.create_group("tool").write("triangles_m", tool_triangles_m, {hsize_t(tool_triangles_m.size() / 9), 3, 3});
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+PassResult PassResult::read(const std::filesystem::path& file, bool curve) {
+  if (!std::filesystem::exists(file)) throw Error(file.string() + ": simulation result not found");
+  h5::File f(file, h5::File::Mode::read_only);
+  const auto root = f.root();
+  PassResult r;
+  r.depth_mm = root.attr_double("depth_mm");
+  r.speed_mps = root.attr_double("speed_mps");
+  r.preset = root.has_attr("preset") ? root.attr_string("preset") : "";
+  r.steady_start_s = root.attr_double("steady_start_s");
+  r.steady_mean_n = root.attr_double("steady_mean_n");
+  r.steady_std_n = root.has_attr("steady_std_n") ? root.attr_double("steady_std_n") : 0.0;
+  r.peak_to_peak_n = root.has_attr("peak_to_peak_n") ? root.attr_double("peak_to_peak_n") : 0.0;
+  r.time_step_s = root.has_attr("time_step_s") ? root.attr_double("time_step_s") : 0.0;
+  r.preset_json = root.has_attr("preset_json") ? root.attr_string("preset_json") : "";
+  r.summary_json = root.has_attr("summary_json") ? root.attr_string("summary_json") : "";
+  const bool has_trend = root.has_attr("levels_off") && root.has_attr("steady_trend_share") && root.has_attr("steady_trend_n");
+  if (has_trend) {
+    r.levels_off = root.attr_int("levels_off") != 0;
+    r.steady_trend_n = root.attr_double("steady_trend_n");
+    r.steady_trend_share = root.attr_double("steady_trend_share");
+  }
+  if (curve || !has_trend) {
+    static_cast<DraftSeries&>(r) = DraftSeries::read(root.open_group("draft"));
+    if (!has_trend) {
+      // Written before the trend was recorded: the same figures from the curve itself.
+      const auto w = analysis::window_stats_in_time(r.time_s, r.draft_n, r.steady_start_s);
+      r.levels_off = w.levels_off();
+      r.steady_trend_n = w.trend;
+      r.steady_trend_share = w.trend_share;
+    }
+    if (!curve) static_cast<DraftSeries&>(r) = DraftSeries{};
+    else if (root.exists("tool")) r.tool_triangles_m = root.open_group("tool").read_doubles("triangles_m");
+  }
+  return r;
+}
+
+}  // namespace furrow::simlink
