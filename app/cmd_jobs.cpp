@@ -23,7 +23,7 @@ void register_jobs(CLI::App& app) {
     jobs::JobQueue q(st.db());
     if (cancel->parsed() || retry->parsed()) {
       const auto j = cancel->parsed() ? q.cancel(*id) : q.retry(*id);
-      std::printf("%s\n", *json ? j.to_json().dump(2).c_str() : ("job " + std::to_string(j.id) + ": " + j.state).c_str());
+      std::printf("%s\n", *json ? j.to_json().dump(2).c_str() : ("job " + std::to_string(j.id) + ": " + jobs::job_state_name(j.state)).c_str());
       return;
     }
     const auto all = q.list();
@@ -35,7 +35,7 @@ void register_jobs(CLI::App& app) {
     }
     std::printf("%4s  %-9s %8s %6s %-8s %7s %4s  %s\n", "id", "state", "depth_mm", "speed", "preset", "percent", "try", "worker / error");
     for (const auto& j : all)
-      std::printf("%4lld  %-9s %8.0f %6.2f %-8s %6.1f%% %4d  %s\n", static_cast<long long>(j.id), j.state.c_str(),
+      std::printf("%4lld  %-9s %8.0f %6.2f %-8s %6.1f%% %4d  %s\n", static_cast<long long>(j.id), jobs::job_state_name(j.state),
                   j.params.depth_setpoint_mm, j.params.speed_setpoint_mps, j.params.preset.c_str(), 100 * j.progress,
                   j.attempts, !j.error.empty() ? j.error.c_str() : j.worker.c_str());
   });

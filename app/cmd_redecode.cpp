@@ -29,7 +29,7 @@ void register_redecode(CLI::App& app) {
     o.allow_fewer_samples = a->force;
     store::RunStore st(a->db);
     // The run being logged belongs to the daemon that logs it.
-    if (const auto run = st.get_run(a->run); run && run->state == "open") {
+    if (const auto run = st.get_run(a->run); run && run->state == store::RunState::open) {
       if (const auto pid = ProcessLock::holder(database_lock_file(a->db)))
         throw Error("run " + std::to_string(a->run) + " is being logged by furrow serve (pid " + std::to_string(*pid) +
                     "); stop the run first");

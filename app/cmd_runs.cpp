@@ -29,7 +29,7 @@ void register_runs(CLI::App& app) {
     for (const auto& r : runs) {
       const auto& c = r.summary.counters;
       std::printf("%4lld  %-16.16s %-9s %8.0f %6.2f %3d %8lld %8.2f %6llu %6llu %6llu %11.1f %9.2f\n",
-                  static_cast<long long>(r.id), r.info.name.c_str(), r.state.c_str(),
+                  static_cast<long long>(r.id), r.info.name.c_str(), store::run_state_name(r.state),
                   r.info.depth_setpoint_mm, r.info.speed_setpoint_mps, r.info.repeat,
                   static_cast<long long>(r.summary.sample_count), r.summary.duration_s,
                   static_cast<unsigned long long>(c.frames_lost),

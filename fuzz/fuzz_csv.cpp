@@ -23,7 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const auto r = furrow::fieldlog::import_csv(store, in, "fuzz.csv", opts);
     const auto run = store.get_run(r.run_id);
-    if (!run || run->state != "complete" || run->summary.sample_count < 1) furrow::fuzz::fail("an import stored an incomplete run");
+    if (!run || run->state != furrow::store::RunState::complete || run->summary.sample_count < 1) furrow::fuzz::fail("an import stored an incomplete run");
     store.delete_run(r.run_id);  // keep the file small
   } catch (const furrow::Error&) {
     if (store.list_runs().size() != runs_before) furrow::fuzz::fail("a failed import left a run behind");

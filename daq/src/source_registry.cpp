@@ -3,8 +3,8 @@
 #include <cctype>
 #include <ctime>
 
-#include "furrow/common/utc_time.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/daq/source.hpp"
 #include "link_base.hpp"
 

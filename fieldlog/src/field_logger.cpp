@@ -109,15 +109,15 @@ void FieldLogger::note_error(const std::string& where, const std::string& what) 
 }
 
 void FieldLogger::recover_interrupted_runs() {
-  for (const auto id : store_.runs_in_state("open")) {
+  for (const auto id : store_.runs_in_state(store::RunState::open)) {
     try {
       // Never with fewer samples than were committed (a journal that missed bytes): then the
       // committed samples stand and the run is only marked.
-      const auto r = rebuild_run_from_journal(store_, id, {}, std::string("interrupted"));
+      const auto r = rebuild_run_from_journal(store_, id, {}, store::RunState::interrupted);
       recovered_.push_back("run " + std::to_string(id) + ": interrupted, " + std::to_string(r.samples) +
                            " samples rebuilt from the journal");
     } catch (const Error& e) {
-      store_.set_state(id, "interrupted");
+      store_.set_state(id, store::RunState::interrupted);
       recovered_.push_back("run " + std::to_string(id) + ": interrupted, not rebuilt: " + e.what());
     }
     std::fprintf(stderr, "furrow serve: %s\n", recovered_.back().c_str());
@@ -369,7 +369,7 @@ store::RunRow FieldLogger::start_run(const StartRunRequest& req) {
   std::int64_t id = 0;
   {
     sql::Transaction tx(store_.db());
-    id = store_.create_run(info, "open");
+    id = store_.create_run(info, store::RunState::open);
     if (journal_) store_.set_journal(id, {journal_->path().string(), static_cast<std::int64_t>(journal_->size()), std::nullopt});
     if (req.tare_window_s) store_.set_tare_window(id, *req.tare_window_s);
     tx.commit();
@@ -403,7 +403,7 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   const auto summary = store::summarise(samples, r.pipeline.counters(), r.pipeline.zero_counts());
   {
     sql::Transaction tx(store_.db());
-    store_.finish_run(id, summary, "complete");
+    store_.finish_run(id, summary, store::RunState::complete);
     if (journal_) store_.set_journal(id, {journal_->path().string(), store_.get_run(id)->journal->start,
                                           static_cast<std::int64_t>(journal_->size())});
     tx.commit();

@@ -8,7 +8,7 @@
 namespace furrow::fieldlog {
 
 RebuildResult rebuild_run_from_journal(store::RunStore& st, std::int64_t run_id, const RebuildOverrides& o,
-                                       const std::optional<std::string>& new_state) {
+                                       const std::optional<store::RunState>& new_state) {
   const auto run = st.get_run(run_id);
   if (!run) throw Error(st.db().path() + ": no run with id " + std::to_string(run_id));
   if (!run->journal)
@@ -52,7 +52,7 @@ RebuildResult rebuild_run_from_journal(store::RunStore& st, std::int64_t run_id,
   }
   r.summary = out.summary(pipeline.counters(), pipeline.zero_counts());
   r.samples = r.summary.sample_count;
-  st.finish_run(run_id, r.summary, new_state.value_or(run->state == "open" ? "interrupted" : run->state));
+  st.finish_run(run_id, r.summary, new_state.value_or(run->state == store::RunState::open ? store::RunState::interrupted : run->state));
   auto span = *run->journal;
   span.end = static_cast<std::int64_t>(r.journal_end);
   st.set_journal(run_id, span);

@@ -38,7 +38,7 @@ ReplayResult replay_recording(store::RunStore& store, const std::string& input, 
 
   ReplayResult r;
   sql::Transaction tx(store.db());
-  r.run_id = store.create_run(opts.info, "open");
+  r.run_id = store.create_run(opts.info, store::RunState::open);
   store::SampleAppender out(store, r.run_id);
   while (reader.next(chunk, opts.chunk_bytes)) {
     pipeline.feed(chunk.bytes, out.pending());
@@ -52,7 +52,7 @@ ReplayResult replay_recording(store::RunStore& store, const std::string& input, 
     r.warning = name + ": the journal ends in a torn or damaged record at offset " + std::to_string(reader.position()) +
                 "; the " + std::to_string(tail) + " bytes after it were not read";
   r.summary = out.summary(pipeline.counters(), pipeline.zero_counts());
-  store.finish_run(r.run_id, r.summary, "complete");
+  store.finish_run(r.run_id, r.summary, store::RunState::complete);
   tx.commit();
   return r;
 }
@@ -115,7 +115,7 @@ ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::str
 
   ReplayResult r;
   sql::Transaction tx(store.db());
-  r.run_id = store.create_run(opts.info, "open");
+  r.run_id = store.create_run(opts.info, store::RunState::open);
   store::SampleAppender out(store, r.run_id);
   double first_t = NAN, last_t = -INFINITY;
   while (next_line()) {
@@ -153,7 +153,7 @@ ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::str
   decoder::DecodeCounters counters;
   counters.samples = static_cast<std::uint64_t>(out.count());
   r.summary = out.summary(counters, {0, 0, 0});
-  store.finish_run(r.run_id, r.summary, "complete");
+  store.finish_run(r.run_id, r.summary, store::RunState::complete);
   tx.commit();
   return r;
 }

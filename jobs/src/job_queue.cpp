@@ -1,13 +1,33 @@
-#include "furrow/common/utc_time.hpp"
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/common/hash.hpp"
 
 #include <cstdio>
+#include <ostream>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/hash.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/store/run_store.hpp"
 
 namespace furrow::jobs {
+
+const char* job_state_name(JobState s) {
+  switch (s) {
+    case JobState::queued: return "queued";
+    case JobState::running: return "running";
+    case JobState::done: return "done";
+    case JobState::failed: return "failed";
+    case JobState::cancelled: return "cancelled";
+  }
+  return "queued";
+}
+
+JobState job_state_from_name(std::string_view name) {
+  for (const JobState s : {JobState::queued, JobState::running, JobState::done, JobState::failed, JobState::cancelled})
+    if (name == job_state_name(s)) return s;
+  throw Error("unknown job state '" + std::string(name) + "' (expected queued, running, done, failed or cancelled)");
+}
+
+std::ostream& operator<<(std::ostream& os, JobState s) { return os << job_state_name(s); }
 namespace {
 
 double now_unix_s() {
@@ -24,7 +44,7 @@ Job read_job(sql::Statement& st) {
   j.id = st.column_int(0);
   j.params = SimParams::from_json(nlohmann::json::parse(st.column_text(1)));
   j.params_hash = st.column_text(2);
-  j.state = st.column_text(3);
+  j.state = job_state_from_name(st.column_text(3));
   j.progress = st.column_double(4);
   j.created_at = st.column_text(5);
   j.started_at = st.column_text(6);
@@ -66,7 +86,7 @@ std::string SimParams::hash() const {
 
 nlohmann::json Job::to_json() const {
   auto opt = [](const std::string& s) { return s.empty() ? nlohmann::json(nullptr) : nlohmann::json(s); };
-  return {{"id", id}, {"params", params.to_json()}, {"params_hash", params_hash}, {"state", state},
+  return {{"id", id}, {"params", params.to_json()}, {"params_hash", params_hash}, {"state", job_state_name(state)},
           {"progress", progress}, {"percent", 100.0 * progress}, {"created_at", created_at},
           {"started_at", opt(started_at)}, {"finished_at", opt(finished_at)}, {"attempts", attempts},
           {"completions", completions}, {"worker", opt(worker)},
@@ -192,8 +212,7 @@ Job JobQueue::cancel(std::int64_t id) {
     sql::Transaction tx(db_);
     const auto j = get(id);
     if (!j) throw Error("no job with id " + std::to_string(id));
-    if (j->state == "done" || j->state == "failed" || j->state == "cancelled")
-      throw Error("job " + std::to_string(id) + " is already " + j->state);
+    if (finished(j->state)) throw Error("job " + std::to_string(id) + " is already " + job_state_name(j->state));
     auto st = db_.prepare(
         "UPDATE jobs SET cancel_requested = 1, state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END, "
         "finished_at = CASE WHEN state = 'queued' THEN ?2 ELSE finished_at END WHERE id = ?1");
@@ -208,8 +227,9 @@ Job JobQueue::retry(std::int64_t id) {
     sql::Transaction tx(db_);
     const auto j = get(id);
     if (!j) throw Error("no job with id " + std::to_string(id));
-    if (j->state != "failed" && j->state != "cancelled")
-      throw Error("job " + std::to_string(id) + " is " + j->state + "; only failed or cancelled jobs can be retried");
+    if (j->state != JobState::failed && j->state != JobState::cancelled)
+      throw Error("job " + std::to_string(id) + " is " + job_state_name(j->state) +
+                  "; only failed or cancelled jobs can be retried");
     auto live = db_.prepare("SELECT id FROM jobs WHERE params_hash = ?1 AND state IN ('queued', 'running', 'done') AND id != ?2");
     live.bind(1, std::string_view(j->params_hash)).bind(2, id);
     if (live.step())

@@ -96,7 +96,7 @@ bool Worker::run_one(const std::atomic<bool>* shutdown) {
   // Why a job this worker stopped holding ended: cancelled by a user, or taken back.
   auto gone = [&] {
     const auto now = q.get(job->id);
-    return now && now->state == "cancelled" ? std::string("cancelled") : std::string("lost");
+    return now && now->state == JobState::cancelled ? std::string("cancelled") : std::string("lost");
   };
 
   std::string outcome, detail;
@@ -129,7 +129,7 @@ bool Worker::run_one(const std::atomic<bool>* shutdown) {
   } catch (const std::exception& e) {
     stop_beat();
     detail = e.what();
-    outcome = q.fail(job->id, name_, e.what()) ? q.get(job->id)->state : gone();
+    outcome = q.fail(job->id, name_, e.what()) ? job_state_name(q.get(job->id)->state) : gone();
   }
   if (opts_.events.finished) opts_.events.finished(*job, outcome, detail);
   return true;

@@ -43,7 +43,7 @@ void export_h5(RunStore& store, std::int64_t run_id, const std::filesystem::path
   const auto g = root.create_group("run");
   g.set_attr("id", run.id);
   g.set_attr("name", run.info.name);
-  g.set_attr("state", run.state);
+  g.set_attr("state", std::string(run_state_name(run.state)));
   g.set_attr("started_at", run.started_at);
   g.set_attr("source", run.info.source);
   g.set_attr("depth_setpoint_mm", run.info.depth_setpoint_mm);

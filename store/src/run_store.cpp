@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ostream>
 #include <limits>
 #include <ctime>
 
@@ -154,12 +155,29 @@ RunStore::RunStore(const std::filesystem::path& path, StoreCheck check) : db_(pa
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
 }
 
-std::int64_t RunStore::create_run(const RunInfo& info, const std::string& state) {
+const char* run_state_name(RunState s) {
+  switch (s) {
+    case RunState::open: return "open";
+    case RunState::complete: return "complete";
+    case RunState::interrupted: return "interrupted";
+  }
+  return "open";
+}
+
+RunState run_state_from_name(std::string_view name) {
+  for (const RunState s : {RunState::open, RunState::complete, RunState::interrupted})
+    if (name == run_state_name(s)) return s;
+  throw Error("unknown run state '" + std::string(name) + "' (expected open, complete or interrupted)");
+}
+
+std::ostream& operator<<(std::ostream& os, RunState s) { return os << run_state_name(s); }
+
+std::int64_t RunStore::create_run(const RunInfo& info, RunState state) {
   auto st = db_.prepare(
       "INSERT INTO runs (name, state, started_at, source, depth_setpoint_mm, speed_setpoint_mps, "
       "repeat_no, soil_moisture_pct, soil_porosity, soil_texture, notes, layout_json, "
       "calibration_json, geometry_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
-  st.bind(1, std::string_view(info.name)).bind(2, std::string_view(state))
+  st.bind(1, std::string_view(info.name)).bind(2, std::string_view(run_state_name(state)))
       .bind(3, std::string_view(utc_now_iso8601())).bind(4, std::string_view(info.source))
       .bind(5, info.depth_setpoint_mm).bind(6, info.speed_setpoint_mps).bind(7, info.repeat)
       .bind(8, info.soil.moisture_pct).bind(9, info.soil.porosity).bind(10, info.soil.texture)
@@ -185,7 +203,7 @@ void RunStore::append_samples(std::int64_t run_id, std::span<const decoder::Samp
   }
 }
 
-void RunStore::finish_run(std::int64_t run_id, const RunSummary& s, const std::string& state) {
+void RunStore::finish_run(std::int64_t run_id, const RunSummary& s, RunState state) {
   // A window set by hand on the report outlives a redecode: it is applied again to the new samples.
   std::optional<SteadyWindow> manual;
   {
@@ -198,7 +216,7 @@ void RunStore::finish_run(std::int64_t run_id, const RunSummary& s, const std::s
       "sample_count = ?6, duration_s = ?7, mean_draft_n = ?8, steady_start_s = ?9, "
       "draft_stddev_n = ?10, draft_peak_to_peak_n = ?11, steady_end_s = ?12, steady_manual = 0 WHERE id = ?1");
   const nlohmann::json tare = s.tare_zero_counts;
-  st.bind(1, run_id).bind(2, std::string_view(state)).bind(3, std::string_view(utc_now_iso8601()))
+  st.bind(1, run_id).bind(2, std::string_view(run_state_name(state))).bind(3, std::string_view(utc_now_iso8601()))
       .bind(4, std::string_view(s.counters.to_json().dump())).bind(5, std::string_view(tare.dump()))
       .bind(6, s.sample_count).bind(7, s.duration_s).bind(8, s.mean_draft_n).bind(9, s.steady_start_s)
       .bind(10, s.draft_stddev_n).bind(11, s.draft_peak_to_peak_n).bind(12, s.steady_end_s);
@@ -286,9 +304,9 @@ void RunStore::set_config_json(std::int64_t run_id, const nlohmann::json& layout
       .bind(4, std::string_view(geom.dump())).run();
 }
 
-void RunStore::set_state(std::int64_t run_id, const std::string& state) {
+void RunStore::set_state(std::int64_t run_id, RunState state) {
   auto st = db_.prepare("UPDATE runs SET state = ?2 WHERE id = ?1");
-  st.bind(1, run_id).bind(2, std::string_view(state)).run();
+  st.bind(1, run_id).bind(2, std::string_view(run_state_name(state))).run();
 }
 
 std::int64_t RunStore::add_gap(std::int64_t run_id, const Gap& g) {
@@ -350,9 +368,9 @@ nlohmann::json JournalLoss::to_json() const {
           {"error", error}};
 }
 
-std::vector<std::int64_t> RunStore::runs_in_state(const std::string& state) {
+std::vector<std::int64_t> RunStore::runs_in_state(RunState state) {
   auto st = db_.prepare("SELECT id FROM runs WHERE state = ?1 ORDER BY id");
-  st.bind(1, std::string_view(state));
+  st.bind(1, std::string_view(run_state_name(state)));
   std::vector<std::int64_t> out;
   while (st.step()) out.push_back(st.column_int(0));
   return out;
@@ -381,7 +399,7 @@ RunRow read_run(sql::Statement& st) {
   RunRow r;
   r.id = st.column_int(0);
   r.info.name = st.column_text(1);
-  r.state = st.column_text(2);
+  r.state = run_state_from_name(st.column_text(2));
   r.started_at = st.column_text(3);
   r.ended_at = st.column_text(4);
   r.info.source = st.column_text(5);
@@ -539,7 +557,7 @@ RunSummary SampleAppender::summary(const decoder::DecodeCounters& counters, cons
 nlohmann::json RunRow::to_json() const {
   auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   auto opts = [](const std::optional<std::string>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
-  return {{"id", id}, {"name", info.name}, {"state", state}, {"started_at", started_at},
+  return {{"id", id}, {"name", info.name}, {"state", run_state_name(state)}, {"started_at", started_at},
           {"ended_at", ended_at}, {"source", info.source},
           {"depth_setpoint_mm", info.depth_setpoint_mm}, {"speed_setpoint_mps", info.speed_setpoint_mps},
           {"repeat", info.repeat},

@@ -150,7 +150,7 @@ TEST(Rebuild, AJournalThatGivesFewerSamplesThanTheRunHoldsIsRefusedUnlessForced)
   o.info.layout = o.layout.to_json();
   o.info.calibration = o.calibration.to_json();
   o.info.geometry = o.geometry.to_json();
-  const auto id = st.create_run(o.info, "open");
+  const auto id = st.create_run(o.info, store::RunState::open);
   st.set_journal(id, {jpath, 16, full_size});
   const auto first = rebuild_run_from_journal(st, id);
   EXPECT_GT(first.samples, 900);

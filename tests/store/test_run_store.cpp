@@ -314,7 +314,7 @@ TEST(RunStore, TheStreamedSummaryIsSummariseToTheLastBit) {
     auto info = RunInfo{};
     info.name = "streamed";
     info.layout = info.calibration = info.geometry = nlohmann::json::object();
-    const auto id = st.create_run(info, "open");
+    const auto id = st.create_run(info, RunState::open);
     SampleAppender out(st, id, 97);  // a batch that does not divide the length
     for (const auto& s : samples) {
       out.pending().push_back(s);

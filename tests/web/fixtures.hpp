@@ -42,7 +42,7 @@ inline std::int64_t add_field_run(store::RunStore& st, const FieldCurveSpec& s) 
   info.repeat = s.repeat;
   info.soil.moisture_pct = 19;
   info.layout = info.calibration = info.geometry = nlohmann::json::object();
-  const auto id = st.create_run(info, "open");
+  const auto id = st.create_run(info, store::RunState::open);
   std::mt19937 rng(s.seed);
   const auto n = static_cast<std::size_t>(s.duration_s * s.rate_hz);
   std::vector<decoder::Sample> samples(n);
@@ -60,7 +60,7 @@ inline std::int64_t add_field_run(store::RunStore& st, const FieldCurveSpec& s) 
     c.samples = n;
     c.good_frames = n;
     c.frames_lost = s.seed;  // a value the runs page must show
-    st.finish_run(id, store::summarise(samples, c, {}), "complete");
+    st.finish_run(id, store::summarise(samples, c, {}), store::RunState::complete);
     tx.commit();
   }
   return id;

@@ -338,7 +338,7 @@ TEST(ReportHttp, SteadyWindowSetByHandAndTheTableFollows) {
   info.depth_setpoint_mm = 220;
   info.speed_setpoint_mps = 1;
   info.layout = info.calibration = info.geometry = json::object();
-  const auto open_id = s.setup->create_run(info, "open");
+  const auto open_id = s.setup->create_run(info, store::RunState::open);
   s.api("/api/runs/" + std::to_string(open_id) + "/steady", 409, "POST", R"({"start_s": 5, "end_s": 9})");
   // The example in docs/api.md is what the endpoint takes.
   const auto ex = json::parse(doc_block("docs/api.md", "steady-request-example"));

@@ -13,7 +13,7 @@ nlohmann::json depth_summary(store::RunStore& st, double depth) {
   for (const auto& r : st.list_runs()) {
     if (std::abs(r.info.depth_setpoint_mm - depth) >= 0.5) continue;
     runs.push_back(r.to_json());
-    if (r.state == "complete" && r.summary.mean_draft_n) means.push_back(*r.summary.mean_draft_n);
+    if (r.state == store::RunState::complete && r.summary.mean_draft_n) means.push_back(*r.summary.mean_draft_n);
   }
   nlohmann::json field = nullptr;
   if (!means.empty()) {

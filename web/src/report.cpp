@@ -1,4 +1,3 @@
-#include "furrow/common/utc_time.hpp"
 #include "furrow/web/report.hpp"
 
 #include <algorithm>
@@ -9,6 +8,7 @@
 #include <map>
 
 #include "furrow/analysis/steady_state.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/web/sim_result.hpp"
 #include "furrow/web/svg_chart.hpp"
@@ -100,7 +100,7 @@ std::optional<FieldStats> field_stats(const std::vector<store::RunRow>& runs, do
   std::vector<double> means, p2p;
   double speed = 0;
   for (const auto& r : runs) {
-    if (!same_depth(r.info.depth_setpoint_mm, depth) || r.state != "complete" || !r.summary.mean_draft_n) continue;
+    if (!same_depth(r.info.depth_setpoint_mm, depth) || r.state != store::RunState::complete || !r.summary.mean_draft_n) continue;
     means.push_back(*r.summary.mean_draft_n);
     if (r.summary.draft_peak_to_peak_n) p2p.push_back(*r.summary.draft_peak_to_peak_n);
     speed += r.info.speed_setpoint_mps;
@@ -141,7 +141,7 @@ std::optional<double> json_number(const nlohmann::json& j, const char* key) {
 SimInfo sim_at(jobs::JobQueue& q, double depth, bool curve) {
   SimInfo s;
   s.job = q.for_depth(depth);
-  if (!s.job || s.job->state != "done") return s;
+  if (!s.job || s.job->state != jobs::JobState::done) return s;
   if (!s.job->result_path.empty()) {
     try {
       s.result = read_sim_curve(s.job->result_path, curve);
@@ -189,7 +189,7 @@ nlohmann::json study_summary(store::RunStore& st, const AsabeParams& asabe) {
                                     {"max_n", f->max}, {"peak_to_peak_n", f->p2p}}
                    : nlohmann::json(nullptr);
     if (s.job) {
-      e["simulation"] = {{"job_id", s.job->id}, {"state", s.job->state}, {"preset", s.job->params.preset},
+      e["simulation"] = {{"job_id", s.job->id}, {"state", jobs::job_state_name(s.job->state)}, {"preset", s.job->params.preset},
                          {"percent", 100.0 * s.job->progress}, {"mean_draft_n", opt_json(s.mean)},
                          {"steady_start_s", opt_json(s.steady_start)}, {"peak_to_peak_n", opt_json(s.p2p)},
                          {"levels_off", s.levels_off ? nlohmann::json(*s.levels_off) : nlohmann::json(nullptr)},
@@ -307,8 +307,8 @@ std::string num_or_dash(const std::optional<double>& v, int dec) { return v ? fm
 
 std::string sim_state_text(const std::optional<jobs::Job>& j) {
   if (!j) return "none";
-  std::string s = j->state;
-  if (j->state == "running") s += " (" + fmt(100.0 * j->progress, 0) + " %)";
+  std::string s = jobs::job_state_name(j->state);
+  if (j->state == jobs::JobState::running) s += " (" + fmt(100.0 * j->progress, 0) + " %)";
   return s;
 }
 
@@ -457,7 +457,7 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
   v.stats = field_stats(v.runs, depth);
   std::size_t k = 0;
   for (const auto& r : v.runs) {
-    if (r.state != "complete" || !r.summary.mean_draft_n || !r.summary.steady_start_s) continue;
+    if (r.state != store::RunState::complete || !r.summary.mean_draft_n || !r.summary.steady_start_s) continue;
     Curve c;
     c.run = &r;
     c.colour = kRunColours[k++ % std::size(kRunColours)];
@@ -614,10 +614,10 @@ std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis
   s += depth_tables(v, o.interactive && !in_document);
   std::vector<const store::RunRow*> others;
   for (const auto& r : v.runs)
-    if (r.state != "complete") others.push_back(&r);
+    if (r.state != store::RunState::complete) others.push_back(&r);
   if (!others.empty()) {
     s += "<p class=\"note\">Not drawn:";
-    for (const auto* r : others) s += " run " + std::to_string(r->id) + " (" + html_escape(r->state) + ")";
+    for (const auto* r : others) s += " run " + std::to_string(r->id) + " (" + html_escape(store::run_state_name(r->state)) + ")";
     s += ".</p>\n";
   }
   return s;
@@ -847,7 +847,7 @@ std::string runs_page(store::RunStore& st, std::optional<double> depth, const Pa
     }
     s += "<tr><td><a href=\"" + href("/report/depth/" + depth_label(r.info.depth_setpoint_mm), o) + "\">" +
          std::to_string(r.id) + "</a></td><td class=\"l\">" + html_escape(r.info.name) + "</td><td class=\"l\">" +
-         html_escape(r.state) + "</td><td>" + depth_label(r.info.depth_setpoint_mm) + "</td><td>" +
+         html_escape(store::run_state_name(r.state)) + "</td><td>" + depth_label(r.info.depth_setpoint_mm) + "</td><td>" +
          fmt(r.info.speed_setpoint_mps, 2) + "</td><td>" + std::to_string(r.info.repeat) + "</td><td>" +
          fmt(r.summary.duration_s, 2) + "</td><td>" + std::to_string(r.summary.sample_count) + "</td><td>" +
          std::to_string(r.summary.counters.frames_lost) + "</td><td>" + num_or_dash(r.summary.mean_draft_n, 0) +

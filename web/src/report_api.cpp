@@ -63,7 +63,7 @@ std::optional<store::RunRow> finished_run(store::RunStore& st, const Request& re
   const auto id = parse_id(req, "id");
   auto r = st.get_run(id);
   if (!r) throw HttpError(404, "no run with id " + std::to_string(id));
-  if (r->state == "open") throw HttpError(409, "run " + std::to_string(id) + " is still open");
+  if (r->state == store::RunState::open) throw HttpError(409, "run " + std::to_string(id) + " is still open");
   return r;
 }
 

@@ -29,10 +29,10 @@ struct RebuildResult {
 // Replaces the run's samples with those decoded from its journal span (to the journal's last
 // whole record if the span is open), in one transaction, and updates its summary. The run's
 // own layout, calibration and geometry are used unless overridden; the tare window it was
-// started with is applied again. `new_state` (e.g. "interrupted") is set if given. Throws
+// started with is applied again. `new_state` (e.g. interrupted) is set if given. Throws
 // furrow::Error, and changes nothing, when the journal gives fewer samples than the run holds
 // (see RebuildOverrides::allow_fewer_samples).
 RebuildResult rebuild_run_from_journal(store::RunStore& store, std::int64_t run_id, const RebuildOverrides& o = {},
-                                       const std::optional<std::string>& new_state = std::nullopt);
+                                       const std::optional<store::RunState>& new_state = std::nullopt);
 
 }  // namespace furrow::fieldlog

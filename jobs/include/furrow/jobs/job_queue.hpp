@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <iosfwd>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -29,11 +31,21 @@ struct SimParams {
   std::string hash() const;               // SHA-like stable hex of the canonical JSON
 };
 
+// A job's life. Stored by name; queued, running and done are "live" (one per parameter set).
+enum class JobState { queued, running, done, failed, cancelled };
+const char* job_state_name(JobState s);
+JobState job_state_from_name(std::string_view name);  // throws furrow::Error for another name
+// Against a stored or documented name ("done"), as the JSON and the tests say it.
+inline bool operator==(JobState s, std::string_view name) { return name == job_state_name(s); }
+std::ostream& operator<<(std::ostream& os, JobState s);
+// A job that has ended and can only be retried (failed, cancelled) or read (done).
+inline bool finished(JobState s) { return s == JobState::done || s == JobState::failed || s == JobState::cancelled; }
+
 struct Job {
   std::int64_t id = 0;
   SimParams params;
   std::string params_hash;
-  std::string state;                      // queued, running, done, failed, cancelled
+  JobState state = JobState::queued;
   double progress = 0;                    // 0..1
   std::string created_at, started_at, finished_at;
   int attempts = 0;

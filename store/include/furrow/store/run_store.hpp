@@ -2,9 +2,11 @@
 // Field runs and their samples in one SQLite file.
 #include <cstdint>
 #include <filesystem>
+#include <iosfwd>
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -21,6 +23,15 @@ struct SoilNotes {
   std::optional<std::string> texture;
   std::optional<std::string> notes;
 };
+
+// A run's life: open while it is logged, complete when stopped, interrupted when the daemon
+// died with it open (recovered from the journal at the next start). Stored by name.
+enum class RunState { open, complete, interrupted };
+const char* run_state_name(RunState s);
+RunState run_state_from_name(std::string_view name);  // throws furrow::Error for another name
+// Against a stored or documented name ("open"), as the JSON and the tests say it.
+inline bool operator==(RunState s, std::string_view name) { return name == run_state_name(s); }
+std::ostream& operator<<(std::ostream& os, RunState s);
 
 // What is known when a run starts.
 struct RunInfo {
@@ -77,7 +88,7 @@ struct JournalLoss {
 
 struct RunRow {
   std::int64_t id = 0;
-  std::string state;  // open, complete, interrupted
+  RunState state = RunState::open;
   std::string started_at, ended_at;
   RunInfo info;
   RunSummary summary;
@@ -104,9 +115,9 @@ class RunStore {
   explicit RunStore(const std::filesystem::path& db_path, StoreCheck check = StoreCheck::none);
   sql::Database& db() { return db_; }
 
-  std::int64_t create_run(const RunInfo& info, const std::string& state = "open");
+  std::int64_t create_run(const RunInfo& info, RunState state = RunState::open);
   void append_samples(std::int64_t run_id, std::span<const decoder::Sample> samples);
-  void finish_run(std::int64_t run_id, const RunSummary& summary, const std::string& state = "complete");
+  void finish_run(std::int64_t run_id, const RunSummary& summary, RunState state = RunState::complete);
   void delete_run(std::int64_t run_id);
   // Replaces a run's samples (redecode, crash recovery); call inside a transaction.
   void delete_samples(std::int64_t run_id);
@@ -117,7 +128,7 @@ class RunStore {
   // After a redecode with other files: what the samples were decoded with now.
   void set_config_json(std::int64_t run_id, const nlohmann::json& layout, const nlohmann::json& calibration,
                        const nlohmann::json& geometry);
-  void set_state(std::int64_t run_id, const std::string& state);
+  void set_state(std::int64_t run_id, RunState state);
   std::int64_t add_gap(std::int64_t run_id, const Gap& gap);
   std::vector<Gap> gaps(std::int64_t run_id);
   // Journal losses (schema v5): add one when the journal starts failing, update it as more
@@ -125,7 +136,7 @@ class RunStore {
   std::int64_t add_journal_loss(std::int64_t run_id, const JournalLoss& loss);
   void update_journal_loss(const JournalLoss& loss);
   std::vector<JournalLoss> journal_losses(std::int64_t run_id);
-  std::vector<std::int64_t> runs_in_state(const std::string& state);
+  std::vector<std::int64_t> runs_in_state(RunState state);
 
   std::vector<RunRow> list_runs();
   std::optional<RunRow> get_run(std::int64_t run_id);
