@@ -4,6 +4,7 @@
 // handler holds that pointer and checks the stop flag under the link's mutex first, so a
 // handler may run after its Source was destroyed (cancelled operations complete later) but
 // it never touches the caller's handlers once stop() has returned.
+#include <array>
 #include <concepts>
 #include <exception>
 #include <functional>
@@ -12,6 +13,7 @@
 #include <string>
 #include <utility>
 
+#include <boost/asio/buffer.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/system/error_code.hpp>
@@ -71,12 +73,31 @@ class Link : public std::enable_shared_from_this<Link> {
   void cancel_retry() noexcept;
   bool stopped() const { return stopped_; }  // under the lock (inside a guarded body)
 
+  // The one read loop of the stream links (serial, TCP, TCP-listen): reads what `stream` has
+  // into a buffer of the link's, delivers each chunk with its arrival time, and reads again,
+  // until an error; then `on_error(ec)` decides (retry with backoff, or wait for the next peer).
+  // A read of an older connection (gen_ moved on) is dropped.
+  template <class Stream, class OnError>
+  void read_loop(Stream& stream, OnError on_error) {
+    stream.async_read_some(boost::asio::buffer(read_buf_),
+                           guarded([this, &stream, on_error, g = gen_](const boost::system::error_code& ec,
+                                                                       std::size_t n) mutable {
+                             const auto arrival = Clock::now();
+                             if (g != gen_) return;
+                             if (n > 0) deliver(read_buf_.data(), n, arrival);
+                             if (stopped()) return;
+                             if (ec) return on_error(ec);
+                             read_loop(stream, std::move(on_error));
+                           }));
+  }
+
   boost::asio::io_context& io_;
   SourceUri uri_;
   ReconnectPolicy policy_;
   SourceStatus status_;
   boost::asio::steady_timer retry_timer_;
   std::uint64_t gen_ = 0;  // bumped when a connection is torn down; stale handlers compare it
+  std::array<std::uint8_t, 4096> read_buf_{};
 
  private:
   void call_user(const std::function<void()>& fn);

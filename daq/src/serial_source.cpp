@@ -59,18 +59,10 @@ class SerialLink final : public Link {
   }
 
   void read() {
-    port_.async_read_some(boost::asio::buffer(buf_),
-                          guarded([this, g = gen_](const boost::system::error_code& ec, std::size_t n) {
-                            const auto arrival = Clock::now();
-                            if (g != gen_) return;
-                            if (n > 0) deliver(buf_.data(), n, arrival);
-                            if (stopped()) return;
-                            if (ec) {
-                              close_port();
-                              return fail(ec == boost::asio::error::eof ? "device closed (end of file)" : ec.message());
-                            }
-                            read();
-                          }));
+    read_loop(port_, [this](const boost::system::error_code& ec) {
+      close_port();
+      fail(ec == boost::asio::error::eof ? "device closed (end of file)" : ec.message());
+    });
   }
 
   void close_port() noexcept {
@@ -84,7 +76,6 @@ class SerialLink final : public Link {
   std::string device_;
   unsigned baud_;
   boost::asio::serial_port port_;
-  std::array<std::uint8_t, 4096> buf_{};
 };
 
 }  // namespace

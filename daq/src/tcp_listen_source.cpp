@@ -68,15 +68,7 @@ class TcpListenLink final : public Link {
   }
 
   void read() {
-    socket_.async_read_some(boost::asio::buffer(buf_),
-                            guarded([this, g = gen_](const boost::system::error_code& ec, std::size_t n) {
-                              const auto arrival = Clock::now();
-                              if (g != gen_) return;
-                              if (n > 0) deliver(buf_.data(), n, arrival);
-                              if (stopped()) return;
-                              if (ec) return dropped(ec);
-                              read();
-                            }));
+    read_loop(socket_, [this](const boost::system::error_code& ec) { dropped(ec); });
   }
 
   void dropped(const boost::system::error_code& why) {
@@ -99,7 +91,6 @@ class TcpListenLink final : public Link {
   HostPort hp_;
   tcp::acceptor acceptor_;
   tcp::socket socket_;
-  std::array<std::uint8_t, 4096> buf_{};
 };
 
 }  // namespace

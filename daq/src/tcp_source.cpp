@@ -63,18 +63,10 @@ class TcpLink final : public Link {
   }
 
   void read() {
-    socket_.async_read_some(boost::asio::buffer(buf_),
-                            guarded([this, g = gen_](const boost::system::error_code& ec, std::size_t n) {
-                              const auto arrival = Clock::now();
-                              if (g != gen_) return;
-                              if (n > 0) deliver(buf_.data(), n, arrival);
-                              if (stopped()) return;
-                              if (ec) {
-                                teardown();
-                                return fail(describe(ec));
-                              }
-                              read();
-                            }));
+    read_loop(socket_, [this](const boost::system::error_code& ec) {
+      teardown();
+      fail(describe(ec));
+    });
   }
 
   void fail(const std::string& why) {
@@ -97,7 +89,6 @@ class TcpLink final : public Link {
   tcp::resolver resolver_;
   tcp::socket socket_;
   boost::asio::steady_timer deadline_;
-  std::array<std::uint8_t, 4096> buf_{};
 };
 
 }  // namespace
