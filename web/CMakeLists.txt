@@ -1,7 +1,19 @@
 # The HTTP server (Boost.Beast), the API, and the report pages with their SVG charts.
+
+# The pages' style sheet and scripts (assets/) are compiled in, as decoder's defaults are.
+set(FURROW_ASSETS_CPP ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.css FURROW_REPORT_CSS)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/assets/error-trap.js FURROW_ERROR_TRAP_JS)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/assets/api.js FURROW_API_JS)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/assets/depth.js FURROW_DEPTH_JS)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/assets/live.js FURROW_LIVE_JS)
+configure_file(src/assets.cpp.in ${FURROW_ASSETS_CPP} @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  assets/report.css assets/error-trap.js assets/api.js assets/depth.js assets/live.js)
+
 add_library(furrow_web STATIC src/http_server.cpp src/logger_api.cpp src/jobs_api.cpp src/http_client.cpp
-  src/svg_chart.cpp src/report.cpp src/report_api.cpp)
+  src/svg_chart.cpp src/report.cpp src/report_api.cpp ${FURROW_ASSETS_CPP})
 add_library(furrow::web ALIAS furrow_web)
-target_include_directories(furrow_web PUBLIC include)
+target_include_directories(furrow_web PUBLIC include PRIVATE src)
 target_link_libraries(furrow_web PUBLIC furrow_fieldlog furrow_jobs furrow_store furrow_h5 furrow_analysis furrow_sim_result Boost::headers Threads::Threads
   nlohmann_json::nlohmann_json PRIVATE furrow_warnings)

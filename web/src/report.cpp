@@ -1,5 +1,7 @@
 #include "furrow/web/report.hpp"
 
+#include "web_assets.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -247,25 +249,7 @@ std::string summary_csv(const nlohmann::json& summary) {
 
 namespace {
 
-const char* const kStyle = R"css(
-body{font-family:"DejaVu Sans",Verdana,sans-serif;margin:1.2em 2em;color:#222;max-width:1100px}
-h1{font-size:1.5em;margin:.2em 0 .6em} h2{font-size:1.2em;margin-top:1.6em;border-bottom:1px solid #ccc}
-nav{margin-bottom:1em;font-size:.95em} nav a{margin-right:1em}
-table{border-collapse:collapse;margin:.6em 0 1em;font-size:.9em}
-th,td{border:1px solid #bbb;padding:.25em .55em;text-align:right} th{background:#f2f2f2}
-td.l,th.l{text-align:left} .note{color:#555;font-size:.88em} .err{color:#a00}
-.big{font-size:2.2em;font-weight:bold} .cards{display:flex;gap:1.2em;flex-wrap:wrap;margin:.8em 0}
-.card{border:1px solid #ccc;border-radius:4px;padding:.5em 1em;min-width:10em}
-.card .k{color:#555;font-size:.85em} form.window input{width:6em} svg.chart{max-width:100%;height:auto}
-.swatch{display:inline-block;width:.9em;height:.9em;vertical-align:middle;margin-right:.3em}
-@media print{nav,form,.noprint{display:none}}
-)css";
 
-// window.onerror into the page, so a headless browser's DOM shows any script error.
-const char* const kErrorTrap =
-    "<script>window.furrowErrors=[];window.addEventListener('error',function(e){window.furrowErrors.push(String(e.message));"
-    "var el=document.getElementById('js-errors');if(el){el.hidden=false;el.textContent=window.furrowErrors.join('\\n');}});"
-    "</script>";
 
 std::string href(const std::string& path, const PageOptions& o) {
   if (o.token.empty()) return html_escape(path);
@@ -296,10 +280,10 @@ std::string nav(store::RunStore& st, const PageOptions& o) {
 std::string page(const std::string& title, const std::string& nav_html, const std::string& body, const std::string& script = "") {
   std::string p = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<meta name=\"viewport\" "
                   "content=\"width=device-width, initial-scale=1\">\n<title>" +
-                  html_escape(title) + " - furrow</title>\n<style>" + kStyle + "</style>\n";
-  if (!script.empty()) p += kErrorTrap;
+                  html_escape(title) + " - furrow</title>\n<style>\n" + assets::report_css + "</style>\n";
+  if (!script.empty()) p += std::string("<script>\n") + assets::error_trap_js + "</script>\n";
   p += "</head><body>\n" + nav_html + "<pre id=\"js-errors\" class=\"err\" hidden></pre>\n" + body;
-  if (!script.empty()) p += "<script>\n" + script + "\n</script>\n";
+  if (!script.empty()) p += std::string("<script>\n") + assets::api_js + script + "</script>\n";
   return p + "</body></html>\n";
 }
 
@@ -384,60 +368,6 @@ void average_curve(const std::vector<std::vector<double>>& xs, const std::vector
   for (auto& v : gy) v /= double(xs.size());
 }
 
-const char* const kDepthScript = R"js(
-(function () {
-  var tok = new URLSearchParams(location.search).get('token');
-  function api(p) { return tok ? p + (p.indexOf('?') < 0 ? '?' : '&') + 'token=' + encodeURIComponent(tok) : p; }
-  var status = document.getElementById('window-status');
-  function send(run, method, body) {
-    status.textContent = 'saving the window of run ' + run + '...';
-    var init = {method: method, headers: {'Content-Type': 'application/json'}};
-    if (body) init.body = JSON.stringify(body);
-    return fetch(api('/api/runs/' + run + '/steady'), init).then(function (r) {
-      return r.json().then(function (j) {
-        if (!r.ok) throw new Error(j.error || ('HTTP ' + r.status));
-        location.reload();
-      });
-    }).catch(function (e) { status.textContent = 'run ' + run + ': ' + e.message; });
-  }
-  function formOf(run) { return document.querySelector('form.window[data-run="' + run + '"]'); }
-  function post(run) {
-    var f = formOf(run);
-    return send(run, 'POST', {start_s: parseFloat(f.elements.start_s.value), end_s: parseFloat(f.elements.end_s.value)});
-  }
-  Array.prototype.forEach.call(document.querySelectorAll('form.window'), function (f) {
-    f.addEventListener('submit', function (ev) { ev.preventDefault(); post(f.dataset.run); });
-    f.querySelector('button.reset').addEventListener('click', function (ev) { ev.preventDefault(); send(f.dataset.run, 'DELETE'); });
-  });
-  var svg = document.getElementById('depth-chart');
-  if (!svg) return;
-  var xlo = +svg.dataset.xLo, xhi = +svg.dataset.xHi, left = +svg.dataset.plotLeft, pw = +svg.dataset.plotWidth;
-  function userX(ev) {
-    var pt = svg.createSVGPoint();
-    pt.x = ev.clientX; pt.y = ev.clientY;
-    return pt.matrixTransform(svg.getScreenCTM().inverse()).x;
-  }
-  Array.prototype.forEach.call(svg.querySelectorAll('g.handle'), function (h) {
-    var dragging = false, px = null;
-    h.addEventListener('pointerdown', function (ev) { dragging = true; h.setPointerCapture(ev.pointerId); ev.preventDefault(); });
-    h.addEventListener('pointermove', function (ev) {
-      if (!dragging) return;
-      px = Math.max(left, Math.min(left + pw, userX(ev)));
-      h.setAttribute('transform', 'translate(' + px.toFixed(1) + ' 0)');
-    });
-    h.addEventListener('pointerup', function () {
-      if (!dragging) return;
-      dragging = false;
-      if (px === null) return;
-      var x = xlo + (px - left) / pw * (xhi - xlo);
-      var t = x / (+h.dataset.scale) + (+h.dataset.offset);
-      var f = formOf(h.dataset.run);
-      f.elements[h.dataset.edge === 'start' ? 'start_s' : 'end_s'].value = t.toFixed(3);
-      post(h.dataset.run);
-    });
-  });
-})();
-)js";
 
 struct DepthView {
   std::vector<Curve> field;
@@ -753,72 +683,6 @@ std::string asabe_form(const AsabeParams& a, const PageOptions& o) {
 
 // ---- live ------------------------------------------------------------------------------------
 
-const char* const kLiveScript = R"js(
-(function () {
-  var tok = new URLSearchParams(location.search).get('token');
-  function api(p) { return tok ? p + (p.indexOf('?') < 0 ? '?' : '&') + 'token=' + encodeURIComponent(tok) : p; }
-  function set(id, v) { document.getElementById(id).textContent = v; }
-  var SPAN = 20;  // seconds of draft on the chart
-  var svg = document.getElementById('live-chart'), path = document.getElementById('live-path');
-  var gx = document.getElementById('live-xticks'), gy = document.getElementById('live-yticks');
-  var L = +svg.dataset.plotLeft, T = +svg.dataset.plotTop, W = +svg.dataset.plotWidth, H = +svg.dataset.plotHeight;
-  var pts = [], run, sum = 0, n = 0, events = 0, dirty = false;
-  function ticks(lo, hi, k) {
-    var raw = (hi - lo) / k, mag = Math.pow(10, Math.floor(Math.log10(raw))), step = mag;
-    [1, 2, 5, 10].some(function (m) { step = m * mag; return step >= raw; });
-    var out = [];
-    for (var v = Math.ceil(lo / step) * step; v <= hi + step * 1e-9; v += step) out.push(v);
-    return {v: out, step: step};
-  }
-  function text(g, x, y, s, anchor) {
-    var e = document.createElementNS(svg.namespaceURI, 'text');
-    e.setAttribute('x', x); e.setAttribute('y', y); e.setAttribute('text-anchor', anchor); e.textContent = s;
-    g.appendChild(e);
-  }
-  function draw() {
-    if (!pts.length) return;
-    var t1 = pts[pts.length - 1][0], t0 = t1 - SPAN, lo = 0, hi = 1;
-    pts.forEach(function (p) { lo = Math.min(lo, p[1]); hi = Math.max(hi, p[1]); });
-    var ty = ticks(lo, hi * 1.05, 5);
-    lo = Math.floor(lo / ty.step) * ty.step; hi = Math.ceil(hi * 1.05 / ty.step) * ty.step;
-    function X(t) { return L + (t - t0) / SPAN * W; }
-    function Y(v) { return T + H - (v - lo) / (hi - lo) * H; }
-    var d = '';
-    pts.forEach(function (p, i) { d += (i ? 'L' : 'M') + X(p[0]).toFixed(1) + ',' + Y(p[1]).toFixed(1); });
-    path.setAttribute('d', d);
-    gx.textContent = ''; gy.textContent = '';
-    ticks(t0, t1, 8).v.forEach(function (t) { if (t >= t0) text(gx, X(t).toFixed(1), T + H + 18, t.toFixed(0), 'middle'); });
-    ticks(lo, hi, 5).v.forEach(function (v) { text(gy, L - 8, (Y(v) + 4).toFixed(1), v.toFixed(0), 'end'); });
-  }
-  var es = new EventSource(api('/api/live'));
-  es.onopen = function () { set('stream', 'open'); };
-  es.onerror = function () { set('stream', 'reconnecting'); };
-  es.addEventListener('sample', function (e) {
-    var s = JSON.parse(e.data);
-    if (s.run_id !== run) { run = s.run_id; sum = 0; n = 0; pts = []; }
-    if (pts.length && s.t_s < pts[pts.length - 1][0]) pts = [];
-    pts.push([s.t_s, s.draft_n]);
-    while (pts.length && pts[0][0] < s.t_s - SPAN) pts.shift();
-    sum += s.draft_n; n += 1; events += 1;
-    set('value', s.draft_n.toFixed(0));
-    set('mean', (sum / n).toFixed(0));
-    set('mean-count', n);
-    set('events', events);
-    set('run', run === null ? 'none (between runs)' : String(run));
-    dirty = true;
-  });
-  setInterval(function () { if (dirty) { dirty = false; draw(); } }, 100);
-  function poll() {
-    fetch(api('/api/status')).then(function (r) { return r.json(); }).then(function (s) {
-      set('link', s.link ? s.link.state + (s.link.last_error ? ' (' + s.link.last_error + ')' : '') : 'no source');
-      var c = s.open_run ? s.open_run.counters : s.counters;
-      set('frames-lost', c ? c.frames_lost : '?');
-      set('rate', s.frames_per_s !== undefined ? s.frames_per_s.toFixed(0) : '?');
-    }).catch(function () { set('link', 'daemon not answering'); }).then(function () { setTimeout(poll, 1000); });
-  }
-  poll();
-})();
-)js";
 
 }  // namespace
 
@@ -863,7 +727,7 @@ std::string runs_page(store::RunStore& st, std::optional<double> depth, const Pa
 std::string depth_page(store::RunStore& st, double depth, XAxis axis, const PageOptions& o) {
   const auto v = load_depth(st, depth, axis);
   return page("Depth " + depth_label(depth) + " mm", nav(st, o), depth_body(st, v, depth, axis, o, false),
-              o.interactive && !v.field.empty() ? kDepthScript : "");
+              o.interactive && !v.field.empty() ? assets::depth_js : "");
 }
 
 std::string summary_page(store::RunStore& st, const AsabeParams& asabe, const PageOptions& o) {
@@ -904,7 +768,7 @@ std::string live_page(const PageOptions& o) {
        "every second. The mean is over the samples of the open run that reached this page.</p>\n";
   const std::string navs = "<nav><a href=\"" + href("/report/summary", o) + "\">Study summary</a><a href=\"" +
                            href("/report/runs", o) + "\">Runs</a><a href=\"" + href("/report/live", o) + "\">Live</a></nav>\n";
-  return page("Live", navs, s, kLiveScript);
+  return page("Live", navs, s, assets::live_js);
 }
 
 std::string report_document(store::RunStore& st, const AsabeParams& asabe, XAxis axis) {

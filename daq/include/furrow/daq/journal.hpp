@@ -14,7 +14,7 @@
 
 namespace furrow::daq {
 
-// Added by daq (format constants, see docs/journal.md).
+// Format constants (docs/journal.md).
 inline constexpr std::uint64_t kJournalHeaderSize = 16;
 inline constexpr std::uint64_t kJournalRecordOverhead = 16;     // arrival, length, CRC
 inline constexpr std::uint32_t kJournalMaxRecord = 16u << 20;   // longest chunk a record holds
@@ -81,7 +81,7 @@ class JournalReader {
   explicit JournalReader(const std::filesystem::path& path);  // throws furrow::Error naming the file
   // Calls `fn` for each whole record with offset in [from, to); stops at a torn tail.
   // Returns the offset just past the last whole record read.
-  // (daq:) `from` is 0 (the first record), a record's offset, or a value this returned; a
+  // `from` is 0 (the first record), a record's offset, or a value this returned; a
   // record that fails its CRC or has an impossible length ends the read like a torn tail.
   // Returns max(from, header size) when no record was read. Throws furrow::Error naming
   // the file when it cannot be read (not for a torn tail).

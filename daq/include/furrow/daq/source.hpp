@@ -29,7 +29,7 @@ struct SourceStatus {
   std::uint64_t chunks = 0;
   std::uint64_t reconnects = 0;  // successful connections after the first
   Clock::time_point state_since{};
-  // Added by daq: connection attempts made (opens, connects, binds; the first included) and
+  // Connection attempts made (opens, connects, binds; the first included) and
   // the link's endpoints: `local` is the bound address of tcp-listen and udp (the real port
   // when the URI asked for port 0) or the local end of a tcp connection; `peer` is the
   // connected peer of tcp and tcp-listen. Both empty when there is none.
@@ -49,7 +49,7 @@ struct ReconnectPolicy {
   std::chrono::milliseconds initial{200};
   std::chrono::milliseconds max{5000};
   double factor = 2.0;
-  // Added by daq: a TCP connect (resolve included) that takes longer than this is abandoned
+  // A TCP connect (resolve included) that takes longer than this is abandoned
   // and counted as a failed attempt.
   std::chrono::milliseconds connect_timeout{10000};
 };
@@ -79,7 +79,7 @@ class Source {
 // serial:///dev/ttyUSB0?baud=115200, tcp://host:port, tcp-listen://127.0.0.1:port,
 // udp://127.0.0.1:port, file://PATH?rate=realtime|max. Throws furrow::Error for an unknown
 // scheme or a bad parameter, naming it.
-// (daq:) In detail —
+// In detail:
 //   serial:///abs/path or serial:/abs/path, baud=9600|19200|38400|57600|115200 (default
 //     115200); 8N1, no flow control, raw; an exclusive flock keeps a second reader off.
 //   tcp://host:port (also [v6]:port): connect, keepalive, reconnect with backoff.

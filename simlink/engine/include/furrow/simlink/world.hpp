@@ -190,9 +190,8 @@ class World {
   void build_slabs();
   // The run of slabs [first, last) that thread t of nt works on in every per-particle loop of a
   // step and in the pair loop (each colour's slabs within it), about n/nt particles: one thread
-  // keeps touching the same particles, so their data stays in its core's cache (with dynamic
-  // scheduling half of it crossed between cores every step, which cost 30 % on two threads on
-  // one VM). In the pair loop a thread that is done with its own slabs of a colour helps with
+  // keeps touching the same particles, so their data stays in its core's cache (dynamic
+  // scheduling would move half of it between cores every step). In the pair loop a thread that is done with its own slabs of a colour helps with
   // the others' (SlabClaim), so the load still balances.
   struct SlabRun {
     int first = 0, last = 0;
