@@ -1,5 +1,6 @@
 #include "furrow/web/report.hpp"
 
+#include "report_model.hpp"
 #include "web_assets.hpp"
 
 #include <algorithm>
@@ -16,234 +17,6 @@
 #include "furrow/web/svg_chart.hpp"
 
 namespace furrow::web {
-
-// ---- parameters ------------------------------------------------------------------------------
-
-namespace {
-double query_number(const std::map<std::string, std::string>& q, const std::string& key, double def, double lo,
-                    double hi) {
-  const auto it = q.find(key);
-  if (it == q.end()) return def;
-  const std::string& s = it->second;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v))
-    throw HttpError(400, "query parameter '" + key + "': '" + s + "' is not a number");
-  if (v < lo || v > hi)
-    throw HttpError(400, "query parameter '" + key + "': " + s + " is outside [" + fmt(lo, 2) + ", " + fmt(hi, 2) + "]");
-  return v;
-}
-}  // namespace
-
-AsabeParams asabe_from_query(const std::map<std::string, std::string>& q) {
-  AsabeParams p;
-  if (auto it = q.find("texture"); it != q.end()) {
-    if (it->second != "fine" && it->second != "medium" && it->second != "coarse")
-      throw HttpError(400, "query parameter 'texture': '" + it->second + "' is not fine, medium or coarse");
-    p.texture = it->second;
-  }
-  p.a = query_number(q, "a", p.a, -1e6, 1e6);
-  p.b = query_number(q, "b", p.b, -1e6, 1e6);
-  p.c = query_number(q, "c", p.c, -1e6, 1e6);
-  // An empty f_i (the summary page's form left blank) means the texture's factor.
-  if (auto it = q.find("f_i"); it != q.end() && !it->second.empty()) p.f_i = query_number(q, "f_i", 1.0, 0.01, 10);
-  p.range_pct = query_number(q, "range_pct", p.range_pct, 0, 100);
-  const double w = query_number(q, "tools", p.tools, 1, 100);
-  if (w != std::floor(w)) throw HttpError(400, "query parameter 'tools': '" + q.at("tools") + "' is not a whole number");
-  p.tools = static_cast<int>(w);
-  return p;
-}
-
-XAxis parse_axis(const std::string& s) {
-  if (s == "time") return XAxis::time;
-  if (s == "distance") return XAxis::distance;
-  throw HttpError(400, "query parameter 'axis': '" + s + "' is not time or distance");
-}
-
-double parse_depth_mm(const std::string& s, const std::string& what) {
-  char* end = nullptr;
-  const double d = std::strtod(s.c_str(), &end);
-  if (s.empty() || end != s.c_str() + s.size() || !(d > 0 && d < 2000))
-    throw HttpError(400, what + ": '" + s + "' is not a depth in mm");
-  return d;
-}
-
-// ---- the data behind the pages ---------------------------------------------------------------
-
-namespace {
-
-constexpr double kSameDepthMm = 0.5;
-const char* const kRunColours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"};
-const char* const kSimColour = "#d62728";
-const char* const kRisingSimColour = "#ff9896";  // the simulation's colour, pale: not a steady value
-const char* const kAverageColour = "#111111";
-
-bool same_depth(double a, double b) { return std::abs(a - b) < kSameDepthMm; }
-
-// The depth set-points that have runs or jobs, ascending; values within 0.5 mm are one.
-std::vector<double> study_depths(const std::vector<store::RunRow>& runs, const std::vector<jobs::Job>& jobs) {
-  std::vector<double> all;
-  for (const auto& r : runs) all.push_back(r.info.depth_setpoint_mm);
-  for (const auto& j : jobs) all.push_back(j.params.depth_setpoint_mm);
-  std::sort(all.begin(), all.end());
-  std::vector<double> out;
-  for (double d : all)
-    if (out.empty() || !same_depth(out.back(), d)) out.push_back(d);
-  return out;
-}
-
-struct FieldStats {
-  int runs = 0;
-  double mean = 0, sd = 0, min = 0, max = 0, p2p = 0, speed = 0;
-};
-
-std::optional<FieldStats> field_stats(const std::vector<store::RunRow>& runs, double depth) {
-  FieldStats f;
-  std::vector<double> means, p2p;
-  double speed = 0;
-  for (const auto& r : runs) {
-    if (!same_depth(r.info.depth_setpoint_mm, depth) || r.state != store::RunState::complete || !r.summary.mean_draft_n) continue;
-    means.push_back(*r.summary.mean_draft_n);
-    if (r.summary.draft_peak_to_peak_n) p2p.push_back(*r.summary.draft_peak_to_peak_n);
-    speed += r.info.speed_setpoint_mps;
-  }
-  if (means.empty()) return std::nullopt;
-  f.runs = static_cast<int>(means.size());
-  double sum = 0;
-  for (double m : means) sum += m;
-  f.mean = sum / double(means.size());
-  double ss = 0;
-  for (double m : means) ss += (m - f.mean) * (m - f.mean);
-  f.sd = means.size() > 1 ? std::sqrt(ss / double(means.size() - 1)) : 0.0;
-  f.min = *std::min_element(means.begin(), means.end());
-  f.max = *std::max_element(means.begin(), means.end());
-  double ps = 0;
-  for (double v : p2p) ps += v;
-  f.p2p = p2p.empty() ? 0.0 : ps / double(p2p.size());
-  f.speed = speed / double(means.size());
-  return f;
-}
-
-// The simulation at a depth: the newest done job (else the newest job), and its result.
-struct SimInfo {
-  std::optional<jobs::Job> job;
-  std::optional<SimCurve> result;  // read from the job's result file
-  std::string error;               // why the result could not be read
-  std::optional<double> mean, p2p, steady_start;
-  // Whether the window levels off, and its straight-line rise and share of its variance.
-  std::optional<bool> levels_off;
-  std::optional<double> trend_n, trend_share;
-};
-
-std::optional<double> json_number(const nlohmann::json& j, const char* key) {
-  if (j.is_object() && j.contains(key) && j[key].is_number()) return j[key].get<double>();
-  return std::nullopt;
-}
-
-SimInfo sim_at(jobs::JobQueue& q, double depth, bool curve) {
-  SimInfo s;
-  s.job = q.for_depth(depth);
-  if (!s.job || s.job->state != jobs::JobState::done) return s;
-  if (!s.job->result_path.empty()) {
-    try {
-      s.result = read_sim_curve(s.job->result_path, curve);
-      s.mean = s.result->steady_mean_n;
-      s.p2p = s.result->peak_to_peak_n;
-      s.steady_start = s.result->steady_start_s;
-      s.levels_off = s.result->levels_off;
-      s.trend_n = s.result->steady_trend_n;
-      s.trend_share = s.result->steady_trend_share;
-      return s;
-    } catch (const std::exception& e) {
-      s.error = e.what();
-    }
-  } else {
-    s.error = "the job has no result file";
-  }
-  // The job's summary has the same figures when the file is gone.
-  s.mean = json_number(s.job->summary, "steady_mean_n");
-  s.p2p = json_number(s.job->summary, "peak_to_peak_n");
-  s.steady_start = json_number(s.job->summary, "steady_start_s");
-  s.trend_n = json_number(s.job->summary, "steady_trend_n");
-  s.trend_share = json_number(s.job->summary, "steady_trend_share");
-  if (s.job->summary.is_object() && s.job->summary.contains("levels_off") && s.job->summary["levels_off"].is_boolean())
-    s.levels_off = s.job->summary["levels_off"].get<bool>();
-  return s;
-}
-
-nlohmann::json opt_json(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
-
-}  // namespace
-
-nlohmann::json study_summary(store::RunStore& st, const AsabeParams& asabe) {
-  const auto runs = st.list_runs();
-  jobs::JobQueue q(st.db());
-  const auto all_jobs = q.list();
-  nlohmann::json depths = nlohmann::json::array();
-  for (double d : study_depths(runs, all_jobs)) {
-    const auto f = field_stats(runs, d);
-    const auto s = sim_at(q, d, false);
-    nlohmann::json e;
-    e["depth_setpoint_mm"] = d;
-    const double speed = f ? f->speed : s.job ? s.job->params.speed_setpoint_mps : 1.0;
-    e["speed_mps"] = speed;
-    e["field"] = f ? nlohmann::json{{"runs", f->runs}, {"mean_draft_n", f->mean}, {"stddev_n", f->sd}, {"min_n", f->min},
-                                    {"max_n", f->max}, {"peak_to_peak_n", f->p2p}}
-                   : nlohmann::json(nullptr);
-    if (s.job) {
-      e["simulation"] = {{"job_id", s.job->id}, {"state", jobs::job_state_name(s.job->state)}, {"preset", s.job->params.preset},
-                         {"percent", 100.0 * s.job->progress}, {"mean_draft_n", opt_json(s.mean)},
-                         {"steady_start_s", opt_json(s.steady_start)}, {"peak_to_peak_n", opt_json(s.p2p)},
-                         {"levels_off", s.levels_off ? nlohmann::json(*s.levels_off) : nlohmann::json(nullptr)},
-                         {"steady_trend_n", opt_json(s.trend_n)}, {"steady_trend_share", opt_json(s.trend_share)},
-                         {"error", s.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.error)}};
-    } else {
-      e["simulation"] = nullptr;
-    }
-    e["relative_error_pct"] = f && s.mean && f->mean != 0 ? nlohmann::json(100.0 * std::abs(f->mean - *s.mean) / f->mean)
-                                                          : nlohmann::json(nullptr);
-    const double nominal = asabe.draft_n(d, speed);
-    e["asabe_d497"] = {{"draft_n", nominal}, {"low_n", nominal * (1 - asabe.range_pct / 100)},
-                       {"high_n", nominal * (1 + asabe.range_pct / 100)}};
-    depths.push_back(e);
-  }
-  return {{"asabe_d497", asabe.to_json()}, {"depths", depths}};
-}
-
-namespace {
-// RFC 4180: a field holding a comma, quote or line break is quoted, its quotes doubled.
-std::string csv_field(const std::string& v) {
-  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
-  std::string o = "\"";
-  for (char c : v) o += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return o + "\"";
-}
-}  // namespace
-
-std::string summary_csv(const nlohmann::json& summary) {
-  std::string o =
-      "depth_mm,speed_mps,field_runs,field_mean_n,field_stddev_n,field_min_n,field_max_n,field_peak_to_peak_n,"
-      "sim_job,sim_state,sim_preset,sim_mean_n,sim_peak_to_peak_n,relative_error_pct,asabe_n,asabe_low_n,asabe_high_n,sim_levels_off\n";
-  auto num = [](const nlohmann::json& v, int dec) { return v.is_number() ? fmt(v.get<double>(), dec) : std::string(); };
-  for (const auto& e : summary["depths"]) {
-    const auto& f = e["field"];
-    const auto& s = e["simulation"];
-    const auto& a = e["asabe_d497"];
-    const nlohmann::json null;
-    o += fmt(e["depth_setpoint_mm"].get<double>(), 1) + "," + fmt(e["speed_mps"].get<double>(), 3) + ",";
-    o += (f.is_null() ? "" : std::to_string(f["runs"].get<int>())) + ",";
-    for (const char* k : {"mean_draft_n", "stddev_n", "min_n", "max_n", "peak_to_peak_n"})
-      o += num(f.is_null() ? null : f[k], 1) + ",";
-    o += (s.is_null() ? "" : std::to_string(s["job_id"].get<std::int64_t>())) + ",";
-    o += (s.is_null() ? "" : s["state"].get<std::string>()) + ",";
-    o += (s.is_null() ? "" : csv_field(s["preset"].get<std::string>())) + ",";
-    o += num(s.is_null() ? null : s["mean_draft_n"], 1) + "," + num(s.is_null() ? null : s["peak_to_peak_n"], 1) + ",";
-    o += num(e["relative_error_pct"], 2) + ",";
-    o += num(a["draft_n"], 1) + "," + num(a["low_n"], 1) + "," + num(a["high_n"], 1) + ",";
-    o += std::string(s.is_null() || !s["levels_off"].is_boolean() ? "" : s["levels_off"].get<bool>() ? "1" : "0") + "\n";
-  }
-  return o;
-}
 
 // ---- HTML ------------------------------------------------------------------------------------
 
@@ -265,7 +38,6 @@ std::string href(const std::string& path, const PageOptions& o) {
   return html_escape(path + (path.find('?') == std::string::npos ? "?" : "&") + "token=" + tok);
 }
 
-std::string depth_label(double d) { return fmt(d, std::abs(d - std::round(d)) < 1e-9 ? 0 : 1); }
 
 std::string nav(store::RunStore& st, const PageOptions& o) {
   const auto runs = st.list_runs();
@@ -297,136 +69,8 @@ std::string sim_state_text(const std::optional<jobs::Job>& j) {
 }
 
 // ---- depth report ----------------------------------------------------------------------------
+// ---- depth report ----------------------------------------------------------------------------
 
-// A curve on the depth chart, in the chosen axis: x = (t - entry) * scale.
-struct Curve {
-  std::string label, colour;
-  std::vector<double> t, y;  // full data, in the curve's own time
-  double entry = 0, scale = 1;
-  double win_start = 0, win_end = 0, mean = 0;  // window in the curve's own time
-  std::size_t win_samples = 0;
-  std::optional<double> sd, p2p;
-  std::optional<double> trend_share;  // of the window: does it level off (analysis::SteadyState)?
-  const store::RunRow* run = nullptr;
-  std::vector<double> x() const {
-    std::vector<double> v(t.size());
-    for (std::size_t i = 0; i < t.size(); ++i) v[i] = (t[i] - entry) * scale;
-    return v;
-  }
-  double ax(double tt) const { return (tt - entry) * scale; }
-};
-
-// The straight-line trend's share of a window's variance, over the samples with t in
-// [t0, t1]; empty with fewer than 3 of them.
-std::optional<double> window_trend_share(const std::vector<double>& t, const std::vector<double>& y, double t0,
-                                         double t1) {
-  const auto w = analysis::window_stats_in_time(t, y, t0, t1);
-  if (w.count < 3) return std::nullopt;
-  return w.trend_share;
-}
-
-// The tool's entry: the first sample reaching 10 % of the steady mean.
-double entry_time(const std::vector<double>& t, const std::vector<double>& y, double mean) {
-  if (t.empty()) return 0;
-  if (mean > 0)
-    for (std::size_t i = 0; i < t.size(); ++i)
-      if (y[i] >= 0.1 * mean) return t[i];
-  return t.front();
-}
-
-std::size_t count_in(const std::vector<double>& t, double a, double b) {
-  return static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), b) - std::lower_bound(t.begin(), t.end(), a));
-}
-
-// The pointwise mean of the curves on a common grid over the x range they all cover.
-void average_curve(const std::vector<std::vector<double>>& xs, const std::vector<const std::vector<double>*>& ys,
-                   std::vector<double>& gx, std::vector<double>& gy) {
-  double lo = -INFINITY, hi = INFINITY;
-  std::size_t n = SIZE_MAX;
-  for (const auto& x : xs) {
-    if (x.size() < 2) return;
-    lo = std::max(lo, x.front());
-    hi = std::min(hi, x.back());
-    n = std::min(n, x.size());
-  }
-  if (!(hi > lo) || n < 2) return;
-  const std::size_t m = n;
-  gx.resize(m);
-  gy.assign(m, 0.0);
-  for (std::size_t k = 0; k < m; ++k) gx[k] = lo + (hi - lo) * double(k) / double(m - 1);
-  for (std::size_t c = 0; c < xs.size(); ++c) {
-    const auto& x = xs[c];
-    const auto& y = *ys[c];
-    std::size_t i = 0;
-    for (std::size_t k = 0; k < m; ++k) {
-      while (i + 2 < x.size() && x[i + 1] < gx[k]) ++i;
-      const double dx = x[i + 1] - x[i];
-      const double f = dx > 0 ? std::clamp((gx[k] - x[i]) / dx, 0.0, 1.0) : 0.0;
-      gy[k] += y[i] + f * (y[i + 1] - y[i]);
-    }
-  }
-  for (auto& v : gy) v /= double(xs.size());
-}
-
-
-struct DepthView {
-  std::vector<Curve> field;
-  std::optional<Curve> sim;
-  SimInfo sim_info;
-  std::vector<store::RunRow> runs;  // every run at the depth
-  std::optional<FieldStats> stats;
-};
-
-DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
-  DepthView v;
-  for (auto& r : st.list_runs())
-    if (same_depth(r.info.depth_setpoint_mm, depth)) v.runs.push_back(std::move(r));
-  jobs::JobQueue q(st.db());
-  v.sim_info = sim_at(q, depth, true);
-  if (v.runs.empty() && !v.sim_info.job) throw HttpError(404, "no runs or simulation at " + depth_label(depth) + " mm");
-  v.stats = field_stats(v.runs, depth);
-  std::size_t k = 0;
-  for (const auto& r : v.runs) {
-    if (r.state != store::RunState::complete || !r.summary.mean_draft_n || !r.summary.steady_start_s) continue;
-    Curve c;
-    c.run = &r;
-    c.colour = kRunColours[k++ % std::size(kRunColours)];
-    c.label = "run " + std::to_string(r.id) + " (repeat " + std::to_string(r.info.repeat) + ")";
-    st.draft_series(r.id, c.t, c.y);
-    if (c.t.empty()) continue;
-    c.mean = *r.summary.mean_draft_n;
-    c.entry = entry_time(c.t, c.y, c.mean);
-    c.scale = axis == XAxis::distance && r.info.speed_setpoint_mps > 0 ? r.info.speed_setpoint_mps : 1.0;
-    c.win_start = *r.summary.steady_start_s;
-    c.win_end = r.summary.steady_end_s.value_or(c.t.back());
-    c.win_samples = count_in(c.t, c.win_start, c.win_end);
-    c.sd = r.summary.draft_stddev_n;
-    c.p2p = r.summary.draft_peak_to_peak_n;
-    c.trend_share = window_trend_share(c.t, c.y, c.win_start, c.win_end);
-    if (r.summary.steady_manual) c.label += ", window set by hand";
-    v.field.push_back(std::move(c));
-  }
-  if (v.sim_info.result && !v.sim_info.result->time_s.empty()) {
-    const auto& res = *v.sim_info.result;
-    Curve c;
-    c.colour = kSimColour;
-    c.label = "simulation (job " + std::to_string(v.sim_info.job->id) + ", " + res.preset + " preset" +
-              (res.levels_off ? ")" : "; it does not level off)");
-    c.t = res.time_s;
-    c.y = res.draft_n;
-    c.mean = res.steady_mean_n;
-    c.entry = entry_time(c.t, c.y, c.mean);
-    c.scale = axis == XAxis::distance && res.speed_mps > 0 ? res.speed_mps : 1.0;
-    c.win_start = res.steady_start_s;
-    c.win_end = c.t.back();
-    c.win_samples = count_in(c.t, c.win_start, c.win_end);
-    c.sd = res.steady_std_n;
-    c.p2p = res.peak_to_peak_n;
-    c.trend_share = res.steady_trend_share;
-    v.sim = std::move(c);
-  }
-  return v;
-}
 
 std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool interactive, const std::string& id) {
   SvgChart ch(960, 460);
@@ -555,47 +199,45 @@ std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis
 
 // ---- study summary ---------------------------------------------------------------------------
 
-std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool links) {
-  const auto& ap = sum["asabe_d497"];
+std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links) {
+  const auto& ap = sum.asabe;
   std::string s = "<table class=\"summary\"><tr><th>depth / mm</th><th>field runs</th><th>field mean / N</th>"
                   "<th>field std. dev. / N</th><th>field range of run means / N</th><th>simulated mean / N</th>"
                   "<th>relative error / %</th><th>field fluctuation, peak-to-peak / N</th>"
                   "<th>simulated fluctuation, peak-to-peak / N</th><th>ASABE D497 (" +
-                  html_escape(ap["texture"].get<std::string>()) + ") / N</th></tr>\n";
-  auto n = [](const nlohmann::json& v, int dec) { return v.is_number() ? fmt(v.get<double>(), dec) : std::string("&ndash;"); };
+                  html_escape(ap.texture) + ") / N</th></tr>\n";
+  auto n = [](const std::optional<double>& v, int dec) { return v ? fmt(*v, dec) : std::string("&ndash;"); };
   bool any_rising = false;
-  for (const auto& e : sum["depths"]) {
-    const double d = e["depth_setpoint_mm"].get<double>();
-    const auto& f = e["field"];
-    const auto& sim = e["simulation"];
-    const nlohmann::json null;
+  for (const auto& e : sum.depths) {
+    const double d = e.depth_setpoint_mm;
+    const auto& f = e.field;
+    const auto& sim = e.sim;
     s += "<tr><td>" + (links ? "<a href=\"" + href("/report/depth/" + depth_label(d), o) + "\">" + depth_label(d) + "</a>"
                              : "<a href=\"#depth-" + depth_label(d) + "\">" + depth_label(d) + "</a>") +
          "</td>";
-    s += "<td>" + (f.is_null() ? std::string("0") : std::to_string(f["runs"].get<int>())) + "</td>";
-    s += "<td>" + n(f.is_null() ? null : f["mean_draft_n"], 0) + "</td>";
-    s += "<td>" + n(f.is_null() ? null : f["stddev_n"], 0) + "</td>";
-    s += "<td>" + (f.is_null() ? std::string("&ndash;") : n(f["min_n"], 0) + " &ndash; " + n(f["max_n"], 0)) + "</td>";
+    s += "<td>" + (f ? std::to_string(f->runs) : std::string("0")) + "</td>";
+    s += "<td>" + n(f ? std::optional(f->mean) : std::nullopt, 0) + "</td>";
+    s += "<td>" + n(f ? std::optional(f->sd) : std::nullopt, 0) + "</td>";
+    s += "<td>" + (f ? fmt(f->min, 0) + " &ndash; " + fmt(f->max, 0) : std::string("&ndash;")) + "</td>";
     // levels_off is null until the job is done, so only a done curve that rises is marked.
-    const bool rising = !sim.is_null() && sim["levels_off"] == false;
+    const bool rising = sim.job && sim.rising();
     any_rising = any_rising || rising;
     std::string simtxt;
-    if (sim.is_null()) simtxt = "no job";
-    else if (sim["mean_draft_n"].is_number()) {
-      simtxt = n(sim["mean_draft_n"], 0);
+    if (!sim.job) simtxt = "no job";
+    else if (sim.mean) {
+      simtxt = fmt(*sim.mean, 0);
       if (rising) {
-        simtxt += " <span class=\"rising\">&dagger; does not level off: rises " + n(sim["steady_trend_n"], 0) +
+        simtxt += " <span class=\"rising\">&dagger; does not level off: rises " + n(sim.trend_n, 0) +
                   " N across its window</span>";
       }
     }
-    else simtxt = html_escape(sim["state"].get<std::string>()) +
-                  (sim["state"] == "running" ? " (" + n(sim["percent"], 0) + " %)" : std::string());
+    else simtxt = html_escape(jobs::job_state_name(sim.job->state)) +
+                  (sim.job->state == jobs::JobState::running ? " (" + fmt(100.0 * sim.job->progress, 0) + " %)" : std::string());
     s += "<td>" + simtxt + "</td>";
-    s += "<td>" + n(e["relative_error_pct"], 2) + (rising ? " &dagger;" : "") + "</td>";
-    s += "<td>" + n(f.is_null() ? null : f["peak_to_peak_n"], 0) + "</td>";
-    s += "<td>" + n(sim.is_null() ? null : sim["peak_to_peak_n"], 0) + "</td>";
-    const auto& a = e["asabe_d497"];
-    s += "<td>" + n(a["draft_n"], 0) + " (" + n(a["low_n"], 0) + " &ndash; " + n(a["high_n"], 0) + ")</td></tr>\n";
+    s += "<td>" + n(e.relative_error_pct, 2) + (rising ? " &dagger;" : "") + "</td>";
+    s += "<td>" + n(f ? std::optional(f->p2p) : std::nullopt, 0) + "</td>";
+    s += "<td>" + n(sim.job ? sim.p2p : std::nullopt, 0) + "</td>";
+    s += "<td>" + fmt(e.asabe_n, 0) + " (" + fmt(e.asabe_low_n, 0) + " &ndash; " + fmt(e.asabe_high_n, 0) + ")</td></tr>\n";
   }
   s += "</table>\n";
   s += "<p class=\"note\">Field mean: the mean of the complete runs' steady-state means (each over its steady window, "
@@ -608,13 +250,14 @@ std::string summary_table(const nlohmann::json& sum, const PageOptions& o, bool 
                               : "") +
        "Fluctuation: the peak-to-peak draft within the steady window (field: mean over the runs). ASABE D497: "
        "D = F<sub>i</sub> (A + B S + C S<sup>2</sup>) W T with A = " +
-       fmt(ap["a"].get<double>(), 3) + ", B = " + fmt(ap["b"].get<double>(), 3) + ", C = " + fmt(ap["c"].get<double>(), 3) +
-       ", F<sub>i</sub> = " + fmt(ap["f_i"].get<double>(), 2) + ", W = " + std::to_string(ap["tools"].get<int>()) +
-       " tool(s), S in km/h, T in cm, range &plusmn;" + fmt(ap["range_pct"].get<double>(), 0) + " %.</p>\n";
+       fmt(ap.a, 3) + ", B = " + fmt(ap.b, 3) + ", C = " + fmt(ap.c, 3) + ", F<sub>i</sub> = " + fmt(ap.texture_factor(), 2) +
+       ", W = " + std::to_string(ap.tools) + " tool(s), S in km/h, T in cm, range &plusmn;" + fmt(ap.range_pct, 0) +
+       " %.</p>\n";
   return s;
 }
 
-std::string summary_chart(const nlohmann::json& sum, const AsabeParams& asabe, const std::string& id) {
+std::string summary_chart(const StudySummary& sum, const std::string& id) {
+  const AsabeParams& asabe = sum.asabe;
   SvgChart ch(960, 440);
   ch.id(id);
   ch.caption("Draft against depth: field, simulation and ASABE D497");
@@ -623,23 +266,21 @@ std::string summary_chart(const nlohmann::json& sum, const AsabeParams& asabe, c
   ch.y_from_zero(true);
   std::vector<double> fx, fy, flo, fhi, sx, sy, rx, ry, depths;
   double speed_sum = 0;
-  for (const auto& e : sum["depths"]) {
-    const double d = e["depth_setpoint_mm"].get<double>();
+  for (const auto& e : sum.depths) {
+    const double d = e.depth_setpoint_mm;
     depths.push_back(d);
-    speed_sum += e["speed_mps"].get<double>();
-    const auto& f = e["field"];
-    if (!f.is_null()) {
+    speed_sum += e.speed_mps;
+    if (e.field) {
       fx.push_back(d);
-      fy.push_back(f["mean_draft_n"].get<double>());
-      flo.push_back(f["min_n"].get<double>());
-      fhi.push_back(f["max_n"].get<double>());
+      fy.push_back(e.field->mean);
+      flo.push_back(e.field->min);
+      fhi.push_back(e.field->max);
     }
-    const auto& s = e["simulation"];
-    if (!s.is_null() && s["mean_draft_n"].is_number()) {
+    if (e.sim.job && e.sim.mean) {
       // A curve that does not level off has no steady value: its window mean is drawn apart.
-      const bool rising = s["levels_off"] == false;
+      const bool rising = e.sim.rising();
       (rising ? rx : sx).push_back(d);
-      (rising ? ry : sy).push_back(s["mean_draft_n"].get<double>());
+      (rising ? ry : sy).push_back(*e.sim.mean);
     }
   }
   const double lo = depths.empty() ? 150 : std::max(1.0, depths.front() - 30);
@@ -649,11 +290,10 @@ std::string summary_chart(const nlohmann::json& sum, const AsabeParams& asabe, c
   std::vector<double> ax, alo, ahi, anom;
   for (int i = 0; i <= 40; ++i) {
     const double d = lo + (hi - lo) * i / 40.0;
-    const double v = asabe.draft_n(d, speed);
     ax.push_back(d);
-    anom.push_back(v);
-    alo.push_back(v * (1 - asabe.range_pct / 100));
-    ahi.push_back(v * (1 + asabe.range_pct / 100));
+    anom.push_back(asabe.draft_n(d, speed));
+    alo.push_back(asabe.low_n(d, speed));
+    ahi.push_back(asabe.high_n(d, speed));
   }
   ch.area("ASABE D497, " + asabe.texture + " (F_i " + fmt(asabe.texture_factor(), 2) + "), +/-" + fmt(asabe.range_pct, 0) +
               " % at " + fmt(speed, 2) + " m/s",
@@ -733,9 +373,9 @@ std::string depth_page(store::RunStore& st, double depth, XAxis axis, const Page
 std::string summary_page(store::RunStore& st, const AsabeParams& asabe, const PageOptions& o) {
   const auto sum = study_summary(st, asabe);
   std::string s = "<h1>Study summary: field draft against the DEM simulation</h1>\n";
-  if (sum["depths"].empty()) s += "<p>No runs or simulations yet.</p>\n";
+  if (sum.depths.empty()) s += "<p>No runs or simulations yet.</p>\n";
   s += summary_table(sum, o, true);
-  s += summary_chart(sum, asabe, "summary-chart");
+  s += summary_chart(sum, "summary-chart");
   s += asabe_form(asabe, o);
   s += "<p class=\"noprint\">The table as <a href=\"" + href("/api/summary?format=csv", o) + "\">CSV</a> or <a href=\"" +
        href("/api/summary", o) + "\">JSON</a>.</p>\n";
@@ -778,16 +418,16 @@ std::string report_document(store::RunStore& st, const AsabeParams& asabe, XAxis
   std::string s = "<h1>furrow report: field draft against the DEM simulation</h1>\n<p class=\"note\">Generated " +
                   utc_now_iso8601() + " from " + html_escape(std::filesystem::path(st.db().path()).filename().string()) +
                   ". Sections: <a href=\"#summary\">study summary</a>";
-  for (const auto& e : sum["depths"]) {
-    const std::string d = depth_label(e["depth_setpoint_mm"].get<double>());
+  for (const auto& e : sum.depths) {
+    const std::string d = depth_label(e.depth_setpoint_mm);
     s += ", <a href=\"#depth-" + d + "\">" + d + " mm</a>";
   }
   s += ".</p>\n<h2 id=\"summary\">Study summary</h2>\n";
-  if (sum["depths"].empty()) s += "<p>No runs or simulations.</p>\n";
+  if (sum.depths.empty()) s += "<p>No runs or simulations.</p>\n";
   s += summary_table(sum, o, false);
-  s += summary_chart(sum, asabe, "summary-chart");
-  for (const auto& e : sum["depths"]) {
-    const double d = e["depth_setpoint_mm"].get<double>();
+  s += summary_chart(sum, "summary-chart");
+  for (const auto& e : sum.depths) {
+    const double d = e.depth_setpoint_mm;
     s += "<h2 id=\"depth-" + depth_label(d) + "\">Depth " + depth_label(d) + " mm</h2>\n";
     s += depth_body(st, load_depth(st, d, axis), d, axis, o, true);
   }

@@ -109,11 +109,11 @@ void add_report_routes(Router& router, store::RunStore& st) {
     }
     const auto sum = study_summary(st, asabe_from_query(req.query));
     if (format == "csv") {
-      auto r = Response::text(summary_csv(sum), "text/csv; charset=utf-8");
+      auto r = Response::text(sum.to_csv(), "text/csv; charset=utf-8");
       r.headers.emplace_back("Content-Disposition", "inline; filename=\"furrow-summary.csv\"");
       return r;
     }
-    return Response::json(sum);
+    return Response::json(sum.to_json());
   });
 
   router.add(http::verb::post, "/api/runs/{id}/steady", [&st](const Request& req) {

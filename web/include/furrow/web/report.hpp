@@ -6,12 +6,15 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "furrow/analysis/asabe.hpp"
+#include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_server.hpp"
+#include "furrow/web/sim_result.hpp"
 
 namespace furrow::web {
 
@@ -30,9 +33,41 @@ struct PageOptions {
   std::string token;        // carried on links and API calls when the server wants one
 };
 
-// The study's comparison, one entry per depth set-point (GET /api/summary).
-nlohmann::json study_summary(store::RunStore& st, const AsabeParams& asabe);
-std::string summary_csv(const nlohmann::json& summary);
+// The field side at one depth: the complete runs' steady means (each over its window).
+struct FieldStats {
+  int runs = 0;
+  double mean = 0, sd = 0, min = 0, max = 0, p2p = 0, speed = 0;  // p2p: mean peak-to-peak within the windows
+};
+
+// The simulation at one depth: the newest done job (else the newest job), and its figures
+// from the result file (or the job's summary when the file cannot be read, with `error` why).
+struct SimAtDepth {
+  std::optional<jobs::Job> job;
+  std::optional<SimCurve> result;
+  std::string error;
+  std::optional<double> mean, p2p, steady_start;
+  std::optional<bool> levels_off;  // null until the job is done
+  std::optional<double> trend_n, trend_share;
+  bool rising() const { return levels_off && !*levels_off; }
+};
+
+// The study's comparison, built from the store once per request: one row per depth set-point
+// (runs or jobs within 0.5 mm are one). The summary page, the report document, /api/summary
+// and its CSV all render from it.
+struct StudySummary {
+  struct Row {
+    double depth_setpoint_mm = 0, speed_mps = 0;
+    std::optional<FieldStats> field;
+    SimAtDepth sim;
+    std::optional<double> relative_error_pct;  // |field - simulated| / field, when both exist
+    double asabe_n = 0, asabe_low_n = 0, asabe_high_n = 0;
+  };
+  AsabeParams asabe;
+  std::vector<Row> depths;
+  nlohmann::json to_json() const;  // GET /api/summary (docs/api.md)
+  std::string to_csv() const;      // ?format=csv
+};
+StudySummary study_summary(store::RunStore& st, const AsabeParams& asabe);
 
 std::string runs_page(store::RunStore& st, std::optional<double> depth_mm, const PageOptions& o);
 // Throws HttpError(404) when there are neither runs nor a simulation at that depth.

@@ -1,0 +1,358 @@
+// The report's model: what the pages show, built from the store once per request (the study
+// summary, the depth view), and the parameters the pages take. The views in report.cpp render
+// only from these.
+#include "report_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "furrow/analysis/steady_state.hpp"
+#include "furrow/jobs/job_queue.hpp"
+
+namespace furrow::web {
+
+// ---- parameters ------------------------------------------------------------------------------
+
+namespace {
+double query_number(const std::map<std::string, std::string>& q, const std::string& key, double def, double lo,
+                    double hi) {
+  const auto it = q.find(key);
+  if (it == q.end()) return def;
+  const std::string& s = it->second;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v))
+    throw HttpError(400, "query parameter '" + key + "': '" + s + "' is not a number");
+  if (v < lo || v > hi)
+    throw HttpError(400, "query parameter '" + key + "': " + s + " is outside [" + fmt(lo, 2) + ", " + fmt(hi, 2) + "]");
+  return v;
+}
+}  // namespace
+
+AsabeParams asabe_from_query(const std::map<std::string, std::string>& q) {
+  AsabeParams p;
+  if (auto it = q.find("texture"); it != q.end()) {
+    if (it->second != "fine" && it->second != "medium" && it->second != "coarse")
+      throw HttpError(400, "query parameter 'texture': '" + it->second + "' is not fine, medium or coarse");
+    p.texture = it->second;
+  }
+  p.a = query_number(q, "a", p.a, -1e6, 1e6);
+  p.b = query_number(q, "b", p.b, -1e6, 1e6);
+  p.c = query_number(q, "c", p.c, -1e6, 1e6);
+  // An empty f_i (the summary page's form left blank) means the texture's factor.
+  if (auto it = q.find("f_i"); it != q.end() && !it->second.empty()) p.f_i = query_number(q, "f_i", 1.0, 0.01, 10);
+  p.range_pct = query_number(q, "range_pct", p.range_pct, 0, 100);
+  const double w = query_number(q, "tools", p.tools, 1, 100);
+  if (w != std::floor(w)) throw HttpError(400, "query parameter 'tools': '" + q.at("tools") + "' is not a whole number");
+  p.tools = static_cast<int>(w);
+  return p;
+}
+
+XAxis parse_axis(const std::string& s) {
+  if (s == "time") return XAxis::time;
+  if (s == "distance") return XAxis::distance;
+  throw HttpError(400, "query parameter 'axis': '" + s + "' is not time or distance");
+}
+
+double parse_depth_mm(const std::string& s, const std::string& what) {
+  char* end = nullptr;
+  const double d = std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size() || !(d > 0 && d < 2000))
+    throw HttpError(400, what + ": '" + s + "' is not a depth in mm");
+  return d;
+}
+
+// ---- the data behind the pages ---------------------------------------------------------------
+
+
+const char* const kRunColours[8] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"};
+const char* const kSimColour = "#d62728";
+const char* const kRisingSimColour = "#ff9896";
+const char* const kAverageColour = "#111111";
+
+bool same_depth(double a, double b) { return std::abs(a - b) < kSameDepthMm; }
+
+// The depth set-points that have runs or jobs, ascending; values within 0.5 mm are one.
+std::vector<double> study_depths(const std::vector<store::RunRow>& runs, const std::vector<jobs::Job>& jobs) {
+  std::vector<double> all;
+  for (const auto& r : runs) all.push_back(r.info.depth_setpoint_mm);
+  for (const auto& j : jobs) all.push_back(j.params.depth_setpoint_mm);
+  std::sort(all.begin(), all.end());
+  std::vector<double> out;
+  for (double d : all)
+    if (out.empty() || !same_depth(out.back(), d)) out.push_back(d);
+  return out;
+}
+
+
+std::optional<FieldStats> field_stats(const std::vector<store::RunRow>& runs, double depth) {
+  FieldStats f;
+  std::vector<double> means, p2p;
+  double speed = 0;
+  for (const auto& r : runs) {
+    if (!same_depth(r.info.depth_setpoint_mm, depth) || r.state != store::RunState::complete || !r.summary.mean_draft_n) continue;
+    means.push_back(*r.summary.mean_draft_n);
+    if (r.summary.draft_peak_to_peak_n) p2p.push_back(*r.summary.draft_peak_to_peak_n);
+    speed += r.info.speed_setpoint_mps;
+  }
+  if (means.empty()) return std::nullopt;
+  f.runs = static_cast<int>(means.size());
+  double sum = 0;
+  for (double m : means) sum += m;
+  f.mean = sum / double(means.size());
+  double ss = 0;
+  for (double m : means) ss += (m - f.mean) * (m - f.mean);
+  f.sd = means.size() > 1 ? std::sqrt(ss / double(means.size() - 1)) : 0.0;
+  f.min = *std::min_element(means.begin(), means.end());
+  f.max = *std::max_element(means.begin(), means.end());
+  double ps = 0;
+  for (double v : p2p) ps += v;
+  f.p2p = p2p.empty() ? 0.0 : ps / double(p2p.size());
+  f.speed = speed / double(means.size());
+  return f;
+}
+
+
+namespace {
+std::optional<double> json_number(const nlohmann::json& j, const char* key) {
+  if (j.is_object() && j.contains(key) && j[key].is_number()) return j[key].get<double>();
+  return std::nullopt;
+}
+}  // namespace
+
+SimAtDepth sim_at(jobs::JobQueue& q, double depth, bool curve) {
+  SimAtDepth s;
+  s.job = q.for_depth(depth);
+  if (!s.job || s.job->state != jobs::JobState::done) return s;
+  if (!s.job->result_path.empty()) {
+    try {
+      s.result = read_sim_curve(s.job->result_path, curve);
+      s.mean = s.result->steady_mean_n;
+      s.p2p = s.result->peak_to_peak_n;
+      s.steady_start = s.result->steady_start_s;
+      s.levels_off = s.result->levels_off;
+      s.trend_n = s.result->steady_trend_n;
+      s.trend_share = s.result->steady_trend_share;
+      return s;
+    } catch (const std::exception& e) {
+      s.error = e.what();
+    }
+  } else {
+    s.error = "the job has no result file";
+  }
+  // The job's summary has the same figures when the file is gone.
+  s.mean = json_number(s.job->summary, "steady_mean_n");
+  s.p2p = json_number(s.job->summary, "peak_to_peak_n");
+  s.steady_start = json_number(s.job->summary, "steady_start_s");
+  s.trend_n = json_number(s.job->summary, "steady_trend_n");
+  s.trend_share = json_number(s.job->summary, "steady_trend_share");
+  if (s.job->summary.is_object() && s.job->summary.contains("levels_off") && s.job->summary["levels_off"].is_boolean())
+    s.levels_off = s.job->summary["levels_off"].get<bool>();
+  return s;
+}
+
+namespace {
+nlohmann::json opt_json(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+}  // namespace
+
+
+StudySummary study_summary(store::RunStore& st, const AsabeParams& asabe) {
+  const auto runs = st.list_runs();
+  jobs::JobQueue q(st.db());
+  StudySummary sum;
+  sum.asabe = asabe;
+  for (double d : study_depths(runs, q.list())) {
+    StudySummary::Row e;
+    e.depth_setpoint_mm = d;
+    e.field = field_stats(runs, d);
+    e.sim = sim_at(q, d, false);
+    e.speed_mps = e.field ? e.field->speed : e.sim.job ? e.sim.job->params.speed_setpoint_mps : 1.0;
+    if (e.field && e.sim.mean && e.field->mean != 0)
+      e.relative_error_pct = 100.0 * std::abs(e.field->mean - *e.sim.mean) / e.field->mean;
+    e.asabe_n = asabe.draft_n(d, e.speed_mps);
+    e.asabe_low_n = asabe.low_n(d, e.speed_mps);
+    e.asabe_high_n = asabe.high_n(d, e.speed_mps);
+    sum.depths.push_back(std::move(e));
+  }
+  return sum;
+}
+
+nlohmann::json StudySummary::to_json() const {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& e : depths) {
+    nlohmann::json j;
+    j["depth_setpoint_mm"] = e.depth_setpoint_mm;
+    j["speed_mps"] = e.speed_mps;
+    const auto& f = e.field;
+    j["field"] = f ? nlohmann::json{{"runs", f->runs}, {"mean_draft_n", f->mean}, {"stddev_n", f->sd}, {"min_n", f->min},
+                                    {"max_n", f->max}, {"peak_to_peak_n", f->p2p}}
+                   : nlohmann::json(nullptr);
+    const auto& s = e.sim;
+    if (s.job) {
+      j["simulation"] = {{"job_id", s.job->id}, {"state", jobs::job_state_name(s.job->state)}, {"preset", s.job->params.preset},
+                         {"percent", 100.0 * s.job->progress}, {"mean_draft_n", opt_json(s.mean)},
+                         {"steady_start_s", opt_json(s.steady_start)}, {"peak_to_peak_n", opt_json(s.p2p)},
+                         {"levels_off", s.levels_off ? nlohmann::json(*s.levels_off) : nlohmann::json(nullptr)},
+                         {"steady_trend_n", opt_json(s.trend_n)}, {"steady_trend_share", opt_json(s.trend_share)},
+                         {"error", s.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.error)}};
+    } else {
+      j["simulation"] = nullptr;
+    }
+    j["relative_error_pct"] = opt_json(e.relative_error_pct);
+    j["asabe_d497"] = {{"draft_n", e.asabe_n}, {"low_n", e.asabe_low_n}, {"high_n", e.asabe_high_n}};
+    rows.push_back(j);
+  }
+  return {{"asabe_d497", asabe.to_json()}, {"depths", rows}};
+}
+
+namespace {
+// RFC 4180: a field holding a comma, quote or line break is quoted, its quotes doubled.
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string o = "\"";
+  for (char c : v) o += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return o + "\"";
+}
+// A number, or an empty cell.
+std::string cell(const std::optional<double>& v, int dec) { return v ? fmt(*v, dec) : std::string(); }
+}  // namespace
+
+std::string StudySummary::to_csv() const {
+  std::string o =
+      "depth_mm,speed_mps,field_runs,field_mean_n,field_stddev_n,field_min_n,field_max_n,field_peak_to_peak_n,"
+      "sim_job,sim_state,sim_preset,sim_mean_n,sim_peak_to_peak_n,relative_error_pct,asabe_n,asabe_low_n,asabe_high_n,sim_levels_off\n";
+  for (const auto& e : depths) {
+    const auto& f = e.field;
+    const auto& s = e.sim;
+    o += fmt(e.depth_setpoint_mm, 1) + "," + fmt(e.speed_mps, 3) + ",";
+    o += (f ? std::to_string(f->runs) : "") + ",";
+    for (const double* v : {f ? &f->mean : nullptr, f ? &f->sd : nullptr, f ? &f->min : nullptr, f ? &f->max : nullptr,
+                            f ? &f->p2p : nullptr})
+      o += (v ? fmt(*v, 1) : std::string()) + ",";
+    o += (s.job ? std::to_string(s.job->id) : "") + ",";
+    o += (s.job ? std::string(jobs::job_state_name(s.job->state)) : "") + ",";
+    o += (s.job ? csv_field(s.job->params.preset) : "") + ",";
+    o += (s.job ? cell(s.mean, 1) : "") + "," + (s.job ? cell(s.p2p, 1) : "") + ",";
+    o += cell(e.relative_error_pct, 2) + ",";
+    o += fmt(e.asabe_n, 1) + "," + fmt(e.asabe_low_n, 1) + "," + fmt(e.asabe_high_n, 1) + ",";
+    o += std::string(!s.job || !s.levels_off ? "" : *s.levels_off ? "1" : "0") + "\n";
+  }
+  return o;
+}
+
+std::string depth_label(double d) { return fmt(d, std::abs(d - std::round(d)) < 1e-9 ? 0 : 1); }
+
+// ---- the depth view --------------------------------------------------------------------------
+
+
+
+// The straight-line trend's share of a window's variance, over the samples with t in
+// [t0, t1]; empty with fewer than 3 of them.
+std::optional<double> window_trend_share(const std::vector<double>& t, const std::vector<double>& y, double t0,
+                                         double t1) {
+  const auto w = analysis::window_stats_in_time(t, y, t0, t1);
+  if (w.count < 3) return std::nullopt;
+  return w.trend_share;
+}
+
+namespace {
+// The tool's entry: the first sample reaching 10 % of the steady mean.
+double entry_time(const std::vector<double>& t, const std::vector<double>& y, double mean) {
+  if (t.empty()) return 0;
+  if (mean > 0)
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (y[i] >= 0.1 * mean) return t[i];
+  return t.front();
+}
+}  // namespace
+
+std::size_t count_in(const std::vector<double>& t, double a, double b) {
+  return static_cast<std::size_t>(std::upper_bound(t.begin(), t.end(), b) - std::lower_bound(t.begin(), t.end(), a));
+}
+
+// The pointwise mean of the curves on a common grid over the x range they all cover.
+void average_curve(const std::vector<std::vector<double>>& xs, const std::vector<const std::vector<double>*>& ys,
+                   std::vector<double>& gx, std::vector<double>& gy) {
+  double lo = -INFINITY, hi = INFINITY;
+  std::size_t n = SIZE_MAX;
+  for (const auto& x : xs) {
+    if (x.size() < 2) return;
+    lo = std::max(lo, x.front());
+    hi = std::min(hi, x.back());
+    n = std::min(n, x.size());
+  }
+  if (!(hi > lo) || n < 2) return;
+  const std::size_t m = n;
+  gx.resize(m);
+  gy.assign(m, 0.0);
+  for (std::size_t k = 0; k < m; ++k) gx[k] = lo + (hi - lo) * double(k) / double(m - 1);
+  for (std::size_t c = 0; c < xs.size(); ++c) {
+    const auto& x = xs[c];
+    const auto& y = *ys[c];
+    std::size_t i = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      while (i + 2 < x.size() && x[i + 1] < gx[k]) ++i;
+      const double dx = x[i + 1] - x[i];
+      const double f = dx > 0 ? std::clamp((gx[k] - x[i]) / dx, 0.0, 1.0) : 0.0;
+      gy[k] += y[i] + f * (y[i + 1] - y[i]);
+    }
+  }
+  for (auto& v : gy) v /= double(xs.size());
+}
+
+
+
+DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
+  DepthView v;
+  for (auto& r : st.list_runs())
+    if (same_depth(r.info.depth_setpoint_mm, depth)) v.runs.push_back(std::move(r));
+  jobs::JobQueue q(st.db());
+  v.sim_info = sim_at(q, depth, true);
+  if (v.runs.empty() && !v.sim_info.job) throw HttpError(404, "no runs or simulation at " + depth_label(depth) + " mm");
+  v.stats = field_stats(v.runs, depth);
+  std::size_t k = 0;
+  for (const auto& r : v.runs) {
+    if (r.state != store::RunState::complete || !r.summary.mean_draft_n || !r.summary.steady_start_s) continue;
+    Curve c;
+    c.run = &r;
+    c.colour = kRunColours[k++ % std::size(kRunColours)];
+    c.label = "run " + std::to_string(r.id) + " (repeat " + std::to_string(r.info.repeat) + ")";
+    st.draft_series(r.id, c.t, c.y);
+    if (c.t.empty()) continue;
+    c.mean = *r.summary.mean_draft_n;
+    c.entry = entry_time(c.t, c.y, c.mean);
+    c.scale = axis == XAxis::distance && r.info.speed_setpoint_mps > 0 ? r.info.speed_setpoint_mps : 1.0;
+    c.win_start = *r.summary.steady_start_s;
+    c.win_end = r.summary.steady_end_s.value_or(c.t.back());
+    c.win_samples = count_in(c.t, c.win_start, c.win_end);
+    c.sd = r.summary.draft_stddev_n;
+    c.p2p = r.summary.draft_peak_to_peak_n;
+    c.trend_share = window_trend_share(c.t, c.y, c.win_start, c.win_end);
+    if (r.summary.steady_manual) c.label += ", window set by hand";
+    v.field.push_back(std::move(c));
+  }
+  if (v.sim_info.result && !v.sim_info.result->time_s.empty()) {
+    const auto& res = *v.sim_info.result;
+    Curve c;
+    c.colour = kSimColour;
+    c.label = "simulation (job " + std::to_string(v.sim_info.job->id) + ", " + res.preset + " preset" +
+              (res.levels_off ? ")" : "; it does not level off)");
+    c.t = res.time_s;
+    c.y = res.draft_n;
+    c.mean = res.steady_mean_n;
+    c.entry = entry_time(c.t, c.y, c.mean);
+    c.scale = axis == XAxis::distance && res.speed_mps > 0 ? res.speed_mps : 1.0;
+    c.win_start = res.steady_start_s;
+    c.win_end = c.t.back();
+    c.win_samples = count_in(c.t, c.win_start, c.win_end);
+    c.sd = res.steady_std_n;
+    c.p2p = res.peak_to_peak_n;
+    c.trend_share = res.steady_trend_share;
+    v.sim = std::move(c);
+  }
+  return v;
+}
+
+}  // namespace furrow::web

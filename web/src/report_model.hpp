@@ -1,0 +1,69 @@
+#pragma once
+// The report's model, inside web: the depth view and what the summary and the views share.
+// The study summary itself is public (furrow/web/report.hpp: StudySummary).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "furrow/jobs/job_queue.hpp"
+#include "furrow/store/run_store.hpp"
+#include "furrow/web/report.hpp"
+#include "furrow/web/svg_chart.hpp"
+
+namespace furrow::web {
+
+// Runs and jobs whose depth set-points are this close are one depth.
+inline constexpr double kSameDepthMm = 0.5;
+bool same_depth(double a, double b);
+// The depth set-points that have runs or jobs, ascending.
+std::vector<double> study_depths(const std::vector<store::RunRow>& runs, const std::vector<jobs::Job>& jobs);
+std::optional<FieldStats> field_stats(const std::vector<store::RunRow>& runs, double depth);
+// With `curve`, the result's series are read too.
+SimAtDepth sim_at(jobs::JobQueue& q, double depth, bool curve);
+// "220" or "220.5": a depth set-point in links, labels and messages.
+std::string depth_label(double depth_mm);
+
+extern const char* const kRunColours[8];
+extern const char* const kSimColour;
+extern const char* const kRisingSimColour;  // the simulation's colour, pale: not a steady value
+extern const char* const kAverageColour;
+
+// A curve on the depth chart, in the chosen axis: x = (t - entry) * scale.
+struct Curve {
+  std::string label, colour;
+  std::vector<double> t, y;  // full data, in the curve's own time
+  double entry = 0, scale = 1;
+  double win_start = 0, win_end = 0, mean = 0;  // window in the curve's own time
+  std::size_t win_samples = 0;
+  std::optional<double> sd, p2p;
+  std::optional<double> trend_share;  // of the window: does it level off (analysis::SteadyState)?
+  const store::RunRow* run = nullptr;
+  std::vector<double> x() const {
+    std::vector<double> v(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) v[i] = (t[i] - entry) * scale;
+    return v;
+  }
+  double ax(double tt) const { return (tt - entry) * scale; }
+};
+
+// The straight-line trend's share of a window's variance, over the samples with t in
+// [t0, t1]; empty with fewer than 3 of them.
+std::optional<double> window_trend_share(const std::vector<double>& t, const std::vector<double>& y, double t0,
+                                         double t1);
+std::size_t count_in(const std::vector<double>& t, double a, double b);
+// The pointwise mean of the curves on a common grid over the x range they all cover.
+void average_curve(const std::vector<std::vector<double>>& xs, const std::vector<const std::vector<double>*>& ys,
+                   std::vector<double>& gx, std::vector<double>& gy);
+
+// One depth set-point: its runs, their curves, and the simulated curve.
+struct DepthView {
+  std::vector<Curve> field;
+  std::optional<Curve> sim;
+  SimAtDepth sim_info;
+  std::vector<store::RunRow> runs;  // every run at the depth
+  std::optional<FieldStats> stats;
+};
+// Throws HttpError(404) when there are neither runs nor a simulation at that depth.
+DepthView load_depth(store::RunStore& st, double depth, XAxis axis);
+
+}  // namespace furrow::web
