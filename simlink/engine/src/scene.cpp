@@ -117,16 +117,56 @@ Scene load_scene(const std::filesystem::path& file) {
   return parse_scene(j, file.string(), file.parent_path());
 }
 
-Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base_dir) {
-  const JsonObject top(j, where);
-  top.only({"name", "description", "seed", "gravity_m_per_s2", "time_step_s", "time_step_safety",
-            "allow_unstable_time_step", "duration_s", "skin_m", "boundary_skin_m", "local_damping", "sort_interval",
-            "overlap_tolerance", "materials", "contacts", "bond_models", "particles", "blocks", "bonds", "walls",
-            "meshes", "record", "checkpoint"});
-  Scene sc;
-  World& w = sc.world;
+namespace {
+
+// The scene file read section by section, each with the world built so far (materials before
+// the laws and particles that name them, particles before the bonds between them, everything
+// before the time step that depends on it).
+struct SceneReader {
+  const JsonObject& top;
+  Scene& sc;
+  World& w;
+  const std::string& where;
+  const std::filesystem::path& base_dir;
+  std::uint64_t seed = 1;
+  std::size_t n_explicit = 0;  // particles given one by one (ids 0..n-1), before the blocks'
+  double steps = 0;
+  std::set<std::string> boundary_names;  // walls and meshes: each name once, results are filed under them
+
+  int material(const JsonObject& o, std::string_view key) const {
+    const std::string name = o.string(key);
+    const int idx = w.material_index(name);
+    if (idx < 0) o.fail(key, "unknown material '" + name + "'");
+    return idx;
+  }
+  std::pair<int, int> material_pair(const JsonObject& o) const {
+    const auto& a = o.get("materials");
+    if (!a.is_array() || a.size() != 2 || !a[0].is_string() || !a[1].is_string())
+      o.fail("materials", "expected two material names");
+    const int m0 = w.material_index(a[0].get<std::string>()), m1 = w.material_index(a[1].get<std::string>());
+    if (m0 < 0 || m1 < 0) o.fail("materials", "unknown material in " + a.dump());
+    return {m0, m1};
+  }
+  void claim_name(const JsonObject& o, const std::string& name) {
+    if (!boundary_names.insert(name).second) o.fail("name", "'" + name + "' is already the name of a wall or mesh");
+  }
+
+  void settings();
+  void materials();
+  void laws();
+  void particles();
+  void blocks();
+  void walls();
+  void meshes();
+  void bonds();
+  void time_step();
+  void record();
+  void checkpoint();
+};
+
+void SceneReader::settings() {
   sc.name = top.string_or("name", std::filesystem::path(where).stem().string());
-  const auto seed = std::uint64_t(top.integer_or("seed", 1));
+  seed = std::uint64_t(top.integer_or("seed", 1));
   w.set_gravity(vec3_or(top, "gravity_m_per_s2", {0, 0, -9.81}));
   sc.duration_s = positive(top, "duration_s");
   w.set_skin(non_negative(top, "skin_m", 0));
@@ -136,7 +176,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
   w.set_local_damping(alpha);
   const auto sort_interval = top.integer_in("sort_interval", 20, 0, 1000000);
   w.set_sort_interval(int(sort_interval));
+}
 
+void SceneReader::materials() {
   // Materials.
   const auto& mats = top.array("materials");
   if (mats.empty()) top.fail("materials", "at least one material is needed");
@@ -148,20 +190,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
     if (w.material_index(name) >= 0) m.fail("name", "duplicate material '" + name + "'");
     w.add_material({name, positive(m, "density_kg_per_m3")});
   }
-  auto material = [&](const JsonObject& o, std::string_view key) {
-    const std::string name = o.string(key);
-    const int idx = w.material_index(name);
-    if (idx < 0) o.fail(key, "unknown material '" + name + "'");
-    return idx;
-  };
-  auto material_pair = [&](const JsonObject& o) {
-    const auto& a = o.get("materials");
-    if (!a.is_array() || a.size() != 2 || !a[0].is_string() || !a[1].is_string())
-      o.fail("materials", "expected two material names");
-    const int m0 = w.material_index(a[0].get<std::string>()), m1 = w.material_index(a[1].get<std::string>());
-    if (m0 < 0 || m1 < 0) o.fail("materials", "unknown material in " + a.dump());
-    return std::pair{m0, m1};
-  };
+}
+
+void SceneReader::laws() {
   if (top.has("contacts")) {
     const auto& cs = top.array("contacts");
     for (std::size_t k = 0; k < cs.size(); ++k) {
@@ -180,9 +211,10 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       w.set_bond_model(a, b, m);
     }
   }
+}
 
+void SceneReader::particles() {
   // Particles: the explicit list first (ids 0..n-1 in order), then the blocks.
-  std::size_t n_explicit = 0;
   if (top.has("particles")) {
     const auto& ps = top.array("particles");
     for (std::size_t k = 0; k < ps.size(); ++k) {
@@ -224,6 +256,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
         }
       }
   }
+}
+
+void SceneReader::blocks() {
   if (top.has("blocks")) {
     const auto& bs = top.array("blocks");
     for (std::size_t k = 0; k < bs.size(); ++k) {
@@ -258,13 +293,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
                             " asked");
     }
   }
-  if (w.num_particles() == 0) top.fail("particles", "the scene has no particles (give 'particles' or 'blocks')");
+}
 
-  // Walls and meshes: each name once, since results are filed under them.
-  std::set<std::string> boundary_names;
-  auto claim_name = [&](const JsonObject& o, const std::string& name) {
-    if (!boundary_names.insert(name).second) o.fail("name", "'" + name + "' is already the name of a wall or mesh");
-  };
+void SceneReader::walls() {
   if (top.has("walls")) {
     const auto& ws = top.array("walls");
     for (std::size_t k = 0; k < ws.size(); ++k) {
@@ -316,6 +347,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       }
     }
   }
+}
+
+void SceneReader::meshes() {
   // Meshes.
   if (top.has("meshes")) {
     const auto& ms = top.array("meshes");
@@ -358,6 +392,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
       w.add_mesh(m);
     }
   }
+}
+
+void SceneReader::bonds() {
   // Bonds.
   if (top.has("bonds")) {
     const auto o = top.object("bonds");
@@ -381,7 +418,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
     }
     if (o.has("all_within_gap_m")) w.bond_all_within(non_negative(o, "all_within_gap_m", 0));
   }
+}
 
+void SceneReader::time_step() {
   // Time step: given, or a safety factor times the stable limit.
   sc.stable_time_step_s = w.stable_time_step();
   const double safety = top.number_or("time_step_safety", 0.5);
@@ -404,8 +443,10 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
   }
   w.set_time_step(dt);
   if (sc.duration_s < dt) top.fail("duration_s", "shorter than one time step");
-  const double steps = checked_count(sc.duration_s / dt, kMaxSteps, where + ": duration_s / time_step_s", "time steps");
+  steps = checked_count(sc.duration_s / dt, kMaxSteps, where + ": duration_s / time_step_s", "time steps");
+}
 
+void SceneReader::record() {
   // Recording.
   if (top.has("record")) {
     const auto r = top.object("record");
@@ -446,6 +487,9 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
         (sc.record.boundaries ? 72.0 * double(w.num_walls() + w.num_meshes()) : 0) + 24 + 16 + 24;
     check_allocation(r.where(), "records", records, per_record);
   }
+}
+
+void SceneReader::checkpoint() {
   if (top.has("checkpoint")) {
     const auto c = top.object("checkpoint");
     c.only({"interval_s", "file"});
@@ -453,6 +497,30 @@ Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::
     std::filesystem::path f = c.string("file");
     sc.checkpoint.file = f;
   }
+}
+
+}  // namespace
+
+Scene parse_scene(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base_dir) {
+  const JsonObject top(j, where);
+  top.only({"name", "description", "seed", "gravity_m_per_s2", "time_step_s", "time_step_safety",
+            "allow_unstable_time_step", "duration_s", "skin_m", "boundary_skin_m", "local_damping", "sort_interval",
+            "overlap_tolerance", "materials", "contacts", "bond_models", "particles", "blocks", "bonds", "walls",
+            "meshes", "record", "checkpoint"});
+  Scene sc;
+  SceneReader r{top, sc, sc.world, where, base_dir};
+  r.settings();
+  r.materials();
+  r.laws();
+  r.particles();
+  r.blocks();
+  if (sc.world.num_particles() == 0) top.fail("particles", "the scene has no particles (give 'particles' or 'blocks')");
+  r.walls();
+  r.meshes();
+  r.bonds();
+  r.time_step();
+  r.record();
+  r.checkpoint();
   return sc;
 }
 
