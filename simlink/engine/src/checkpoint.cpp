@@ -140,7 +140,16 @@ void World::load_checkpoint(const h5::Group& g) {
   bond_counts_.intact = std::size_t(g.attr_int("bonds_intact"));
   bond_counts_.broken_tensile = std::size_t(g.attr_int("bonds_broken_tensile"));
   bond_counts_.broken_shear = std::size_t(g.attr_int("bonds_broken_shear"));
+  load_particles(g);
+  load_neighbours(g);
+  load_bonds(g);
+  load_boundaries(g);
+  build_slabs();  // derived from the reference positions, exactly as when the lists were built
+  prepared_ = true;
+}
 
+void World::load_particles(const h5::Group& g) {
+  const auto where = g.where();
   const auto P = g.open_group("particles");
   p_.id = P.read_int64("id");
   const std::size_t n = p_.id.size();
@@ -167,7 +176,11 @@ void World::load_checkpoint(const h5::Group& g) {
     inv_mass_[i] = p_.fixed[i] ? 0.0 : 1.0 / p_.mass[i];
     inv_inertia_[i] = p_.fixed[i] ? 0.0 : 1.0 / p_.inertia[i];
   }
+}
 
+void World::load_neighbours(const h5::Group& g) {
+  const auto where = g.where();
+  const std::size_t n = p_.id.size();
   const auto N = g.open_group("neighbours");
   nbr_start_ = N.read_int32("start");
   nbr_j_ = N.read_int32("j");
@@ -177,7 +190,9 @@ void World::load_checkpoint(const h5::Group& g) {
   for (auto j : nbr_j_)
     if (j < 0 || std::size_t(j) >= n) throw Error(where + "/neighbours: partner index out of range");
   refresh_pair_damping();  // derived from the masses and models, so not stored
+}
 
+void World::load_bonds(const h5::Group& g) {
   const auto B = g.open_group("bonds");
   bonds_.i = B.read_int32("i");
   bonds_.j = B.read_int32("j");
@@ -190,7 +205,10 @@ void World::load_checkpoint(const h5::Group& g) {
   bond_slot_ = bonds_.serial;
   bonds_unsorted_ = true;
   rebuild_bond_rows();
+}
 
+void World::load_boundaries(const h5::Group& g) {
+  const auto where = g.where();
   const auto W = g.open_group("walls");
   wall_offset_ = unflat<Vec3>(W.read_doubles("offset"), "walls/offset");
   wall_offset_ref_ = unflat<Vec3>(W.read_doubles("offset_ref"), "walls/offset_ref");
@@ -219,8 +237,6 @@ void World::load_checkpoint(const h5::Group& g) {
                     {slots[6 * k + 3], slots[6 * k + 4], slots[6 * k + 5]},
                     used[k]};
   mp_out_.assign(mp_mesh_.size(), BoundaryLoad{});
-  build_slabs();  // derived from the reference positions, exactly as when the lists were built
-  prepared_ = true;
 }
 
 }  // namespace furrow::simlink

@@ -150,6 +150,11 @@ class World {
   void load_checkpoint(const h5::Group& g);
 
  private:
+  // load_checkpoint's parts, in the order a restart needs them (checkpoint.cpp).
+  void load_particles(const h5::Group& g);
+  void load_neighbours(const h5::Group& g);
+  void load_bonds(const h5::Group& g);
+  void load_boundaries(const h5::Group& g);
   void prepare();
   void rebuild();
   void build_neighbours(const std::vector<std::int64_t>& perm_old);
