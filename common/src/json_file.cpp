@@ -171,6 +171,16 @@ double JsonObject::number(std::string_view key) const {
 double JsonObject::number_or(std::string_view key, double fallback) const {
   return has(key) ? number(key) : fallback;
 }
+double JsonObject::positive(std::string_view key) const {
+  const double v = number(key);
+  if (!(v > 0)) fail(key, "must be > 0, got " + std::to_string(v));
+  return v;
+}
+double JsonObject::non_negative_or(std::string_view key, double fallback) const {
+  const double v = number_or(key, fallback);
+  if (v < 0) fail(key, "must be >= 0, got " + std::to_string(v));
+  return v;
+}
 long long JsonObject::integer(std::string_view key) const {
   const auto& v = at(key);
   if (!v.is_number_integer()) fail(key, "expected an integer, got " + brief(v));

@@ -17,16 +17,6 @@ void only(const JsonObject& o, std::initializer_list<std::string_view> own, std:
   keys.insert(keys.end(), also.begin(), also.end());
   o.only(keys);
 }
-double positive(const JsonObject& o, std::string_view key) {
-  const double v = o.number(key);
-  if (!(v > 0)) o.fail(key, "must be > 0, got " + std::to_string(v));
-  return v;
-}
-double non_negative(const JsonObject& o, std::string_view key, double fallback) {
-  const double v = o.number_or(key, fallback);
-  if (v < 0) o.fail(key, "must be >= 0, got " + std::to_string(v));
-  return v;
-}
 
 }  // namespace
 
@@ -34,11 +24,11 @@ LinearContact LinearContact::from_json(const JsonObject& o, std::initializer_lis
   only(o, {"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction", "damping_ratio_normal", "damping_ratio_shear"},
        also_allowed);
   LinearContact c;
-  c.contact_normal_stiffness_n_per_m = positive(o, "normal_stiffness_n_per_m");
-  c.contact_shear_stiffness_n_per_m = non_negative(o, "shear_stiffness_n_per_m", 0);
-  c.friction = non_negative(o, "friction", 0);
-  c.damping_ratio_normal = non_negative(o, "damping_ratio_normal", 0);
-  c.damping_ratio_shear = non_negative(o, "damping_ratio_shear", 0);
+  c.contact_normal_stiffness_n_per_m = o.positive("normal_stiffness_n_per_m");
+  c.contact_shear_stiffness_n_per_m = o.non_negative_or("shear_stiffness_n_per_m", 0);
+  c.friction = o.non_negative_or("friction", 0);
+  c.damping_ratio_normal = o.non_negative_or("damping_ratio_normal", 0);
+  c.damping_ratio_shear = o.non_negative_or("damping_ratio_shear", 0);
   if (c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be < 1 (an overdamped contact never rebounds)");
   if (c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be < 1");
   return c;
@@ -59,10 +49,10 @@ ParallelBondModel ParallelBondModel::from_json(const JsonObject& o, std::initial
   ParallelBondModel m;
   m.radius_multiplier = o.number_or("radius_multiplier", 1.0);
   if (!(m.radius_multiplier > 0)) o.fail("radius_multiplier", "must be > 0");
-  m.normal_stiffness_pa_per_m = positive(o, "normal_stiffness_pa_per_m");
-  m.shear_stiffness_pa_per_m = positive(o, "shear_stiffness_pa_per_m");
-  m.normal_strength_pa = positive(o, "normal_strength_pa");
-  m.shear_strength_pa = positive(o, "shear_strength_pa");
+  m.normal_stiffness_pa_per_m = o.positive("normal_stiffness_pa_per_m");
+  m.shear_stiffness_pa_per_m = o.positive("shear_stiffness_pa_per_m");
+  m.normal_strength_pa = o.positive("normal_strength_pa");
+  m.shear_strength_pa = o.positive("shear_strength_pa");
   m.rupture_moisture_by_mass = o.number_or("rupture_moisture_by_mass", 0);
   if (!(m.rupture_moisture_by_mass >= 0 && m.rupture_moisture_by_mass < 1))
     o.fail("rupture_moisture_by_mass", "must be in [0, 1) (mass of water over mass of solid; 0: no rupture)");

@@ -32,16 +32,6 @@ Vec3 vec3_or(const JsonObject& o, std::string_view key, Vec3 fallback) {
   if (!o.get(key).is_array()) o.fail(key, "expected an array of three numbers");
   return vec3(o, key);
 }
-double positive(const JsonObject& o, std::string_view key) {
-  const double v = o.number(key);
-  if (!(v > 0)) o.fail(key, "must be > 0, got " + std::to_string(v));
-  return v;
-}
-double non_negative(const JsonObject& o, std::string_view key, double fallback) {
-  const double v = o.number_or(key, fallback);
-  if (v < 0) o.fail(key, "must be >= 0, got " + std::to_string(v));
-  return v;
-}
 void check_name(const JsonObject& o, std::string_view key, const std::string& name) {
   if (name.empty()) o.fail(key, "must not be empty");
   for (char c : name)
@@ -168,10 +158,10 @@ void SceneReader::settings() {
   sc.name = top.string_or("name", std::filesystem::path(where).stem().string());
   seed = std::uint64_t(top.integer_or("seed", 1));
   w.set_gravity(vec3_or(top, "gravity_m_per_s2", {0, 0, -9.81}));
-  sc.duration_s = positive(top, "duration_s");
-  w.set_skin(non_negative(top, "skin_m", 0));
-  w.set_boundary_skin(non_negative(top, "boundary_skin_m", 0));
-  const double alpha = non_negative(top, "local_damping", 0);
+  sc.duration_s = top.positive("duration_s");
+  w.set_skin(top.non_negative_or("skin_m", 0));
+  w.set_boundary_skin(top.non_negative_or("boundary_skin_m", 0));
+  const double alpha = top.non_negative_or("local_damping", 0);
   if (alpha >= 1) top.fail("local_damping", "must be < 1");
   w.set_local_damping(alpha);
   const auto sort_interval = top.integer_in("sort_interval", 20, 0, 1000000);
@@ -188,7 +178,7 @@ void SceneReader::materials() {
     const std::string name = m.string("name");
     check_name(m, "name", name);
     if (w.material_index(name) >= 0) m.fail("name", "duplicate material '" + name + "'");
-    w.add_material({name, positive(m, "density_kg_per_m3")});
+    w.add_material({name, m.positive("density_kg_per_m3")});
   }
 }
 
@@ -232,7 +222,7 @@ void SceneReader::particles() {
     }
     n_explicit = ps.size();
   }
-  const double overlap_tol = non_negative(top, "overlap_tolerance", 0.01);
+  const double overlap_tol = top.non_negative_or("overlap_tolerance", 0.01);
   {
     // Explicit particles may touch but not overlap by more than overlap_tolerance x the smaller
     // radius: a bigger overlap is almost always a typo and would explode on the first step.
@@ -268,8 +258,8 @@ void SceneReader::blocks() {
       BlockSpec b;
       b.lo = vec3(o, "min_m");
       b.hi = vec3(o, "max_m");
-      b.radius_min_m = positive(o, "radius_min_m");
-      b.radius_max_m = positive(o, "radius_max_m");
+      b.radius_min_m = o.positive("radius_min_m");
+      b.radius_max_m = o.positive("radius_max_m");
       if (b.radius_max_m < b.radius_min_m) o.fail("radius_max_m", "must be >= radius_min_m");
       if (!(b.hi.x > b.lo.x && b.hi.y > b.lo.y && b.hi.z > b.lo.z)) o.fail("max_m", "must exceed min_m in x, y and z");
       // Absent: fill the block. A count given is how many, so it is at least one.
@@ -416,7 +406,7 @@ void SceneReader::bonds() {
         }
       }
     }
-    if (o.has("all_within_gap_m")) w.bond_all_within(non_negative(o, "all_within_gap_m", 0));
+    if (o.has("all_within_gap_m")) w.bond_all_within(o.non_negative_or("all_within_gap_m", 0));
   }
 }
 
@@ -431,7 +421,7 @@ void SceneReader::time_step() {
     if (!std::isfinite(sc.stable_time_step_s)) top.fail("time_step_s", "'auto' needs at least one contact model and one free particle");
     dt = safety * sc.stable_time_step_s;
   } else {
-    dt = positive(top, "time_step_s");
+    dt = top.positive("time_step_s");
     if (dt > sc.stable_time_step_s) {
       char buf[200];
       std::snprintf(buf, sizeof buf, "%.4g s is above the stable limit %.4g s (sqrt(m_min/k_max) reduced for damping)",
@@ -451,7 +441,7 @@ void SceneReader::record() {
   if (top.has("record")) {
     const auto r = top.object("record");
     r.only({"interval_s", "particles", "boundaries", "bonds", "contacts", "energy", "snapshots"});
-    sc.record.interval_s = non_negative(r, "interval_s", 0);
+    sc.record.interval_s = r.non_negative_or("interval_s", 0);
     sc.record.boundaries = r.boolean_or("boundaries", true);
     sc.record.bonds = r.boolean_or("bonds", true);
     sc.record.contacts = r.boolean_or("contacts", true);
@@ -477,7 +467,7 @@ void SceneReader::record() {
     if (r.has("snapshots")) {
       const auto s = r.object("snapshots");
       s.only({"interval_s"});
-      sc.record.snapshot_interval_s = positive(s, "interval_s");
+      sc.record.snapshot_interval_s = s.positive("interval_s");
       checked_count(sc.duration_s / sc.record.snapshot_interval_s, 1e6, r.where() + ".snapshots", "snapshots");
     }
     // The series are held in memory until the end of the run.
@@ -493,7 +483,7 @@ void SceneReader::checkpoint() {
   if (top.has("checkpoint")) {
     const auto c = top.object("checkpoint");
     c.only({"interval_s", "file"});
-    sc.checkpoint.interval_s = positive(c, "interval_s");
+    sc.checkpoint.interval_s = c.positive("interval_s");
     std::filesystem::path f = c.string("file");
     sc.checkpoint.file = f;
   }

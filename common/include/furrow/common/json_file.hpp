@@ -53,6 +53,9 @@ class JsonObject {
 
   double number(std::string_view key) const;
   double number_or(std::string_view key, double fallback) const;
+  // A number > 0 (required), or one >= 0 (with a fallback); the failure names the field.
+  double positive(std::string_view key) const;
+  double non_negative_or(std::string_view key, double fallback) const;
   long long integer(std::string_view key) const;
   long long integer_or(std::string_view key, long long fallback) const;
   // An integer in [lo, hi] (the range checked before any narrowing cast), or `fallback`.
