@@ -3,6 +3,8 @@
 add_library(furrow_dem STATIC
   src/geometry.cpp
   src/world.cpp
+  src/neighbours.cpp
+  src/forces.cpp
   src/bond_lanes.cpp
   src/checkpoint.cpp
   src/contact.cpp

@@ -10,7 +10,9 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "furrow/simlink/contact.hpp"
@@ -22,6 +24,8 @@ class Group;
 }
 
 namespace furrow::simlink {
+
+struct CellGrid;  // src/world_internal.hpp
 
 struct Material {
   std::string name;
@@ -57,6 +61,9 @@ struct BondCounts {
 
 class World {
  public:
+  // The contact law the pair, wall and mesh loops are instantiated with (linear_contact.hpp).
+  using ContactLaw = LinearContactLaw;
+
   World();
 
   // ---- set-up (before the first step)
@@ -157,18 +164,45 @@ class World {
   void load_boundaries(const h5::Group& g);
   void prepare();
   void rebuild();
-  void build_neighbours(const std::vector<std::int64_t>& perm_old);
   void apply_permutation(const std::vector<std::int32_t>& order);
-  // dt scales the incremental parts (shear springs, bonds) of this evaluation; kick_h > 0 also
-  // applies the closing half kick.
+
+  // The neighbour build (neighbours.cpp): sphere pairs within the skin, their histories carried
+  // over from the old list (perm_old maps new indices to old), wall entries, mesh entries.
+  void build_neighbours(const std::vector<std::int64_t>& perm_old);
+  void build_pair_list(const CellGrid& g);
+  void carry_pair_history(const std::vector<std::int32_t>& old_start, const std::vector<std::int32_t>& old_j,
+                          const std::vector<ContactLaw::History>& old_history, const std::vector<std::int64_t>& perm_old);
+  void build_wall_entries(const std::vector<std::int64_t>& perm_old);
+  void build_mesh_entries(const CellGrid& g, double rmax, const std::vector<std::int64_t>& perm_old);
+  void group_mesh_entries(const std::vector<std::pair<std::int32_t, std::int32_t>>& candidates);
+
+  // The force evaluation (forces.cpp), in passes. dt scales the incremental parts (shear
+  // springs, bonds) of this evaluation; kick_h > 0 also applies the closing half kick.
+  struct ForceTally {
+    std::size_t pair_contacts = 0, boundary_contacts = 0, broke_tensile = 0, broke_shear = 0;
+  };
   void compute_forces(double dt, double kick_h);
+  void pair_and_slab_bond_forces(double dt, ForceTally& tally);   // pass 1, in slab colours
+  void leftover_bond_forces(double dt, ForceTally& tally);        // pass 2, serially
+  void particle_forces_and_kick(double dt, double kick_h, ForceTally& tally);  // pass 3
+  void sum_boundary_loads();                                      // pass 4
+  // One sphere as the boundary contacts see it.
+  struct SphereAt {
+    Vec3 x, v, w;
+    double r = 0, m_eff = 0;
+    int material = 0;
+  };
+  template <class Law>
+  std::size_t add_wall_contacts(std::size_t i, const SphereAt& s, double dt, Vec3& f, Vec3& t);
+  template <class Law>
+  std::size_t add_mesh_contacts(std::int32_t entry, const SphereAt& s, double dt, Vec3& f, Vec3& t);
   void rebuild_bond_rows();
   void sort_bonds_by_owner();
   void add_bond_no_rows(std::int64_t id_a, std::int64_t id_b);
   double boundary_displacement() const;
 
   std::vector<Material> materials_;
-  std::vector<LinearContact> contact_table_;
+  std::vector<ContactLaw::Params> contact_table_;
   std::vector<std::uint8_t> has_contact_;
   std::vector<ParallelBondModel> bond_table_;
   std::vector<std::uint8_t> has_bond_;
@@ -180,12 +214,12 @@ class World {
   std::vector<double> xr_, yr_, zr_;  // positions at the last neighbour build
   std::vector<std::int64_t> index_of_id_;
 
-  // Half neighbour list (j > i), CSR, with the shear spring history per entry.
+  // Half neighbour list (j > i), CSR, with the contact law's history (the shear spring) per entry.
   std::vector<std::int32_t> nbr_start_, nbr_j_;
-  std::vector<Vec3> pair_shear_;
-  // Dashpot coefficients per entry (they depend only on the pair's masses and model), so the
-  // pair loop does not take a division and two square roots per contact each step.
-  std::vector<ContactDamping> pair_damp_;
+  std::vector<ContactLaw::History> pair_shear_;
+  // The law's per-pair constants (dashpot coefficients, which depend only on the pair's masses
+  // and model), so the pair loop does not take a division and two square roots per contact.
+  std::vector<ContactLaw::Damping> pair_damp_;
   void refresh_pair_damping();
   // Slabs along the longest axis, at least one cutoff wide, so a listed pair spans at most two
   // neighbouring slabs: slabs three apart never share a particle and can add pair forces
@@ -209,28 +243,22 @@ class World {
     double low = 0, length = 0;
   };
   AxisExtent longest_axis() const;
-  // Per colour and thread: the next of that thread's slabs of the colour to be claimed.
-  struct alignas(64) SlabClaim {
-    std::atomic<int> next{0};
-    SlabClaim() = default;
-    // Scratch of one step: a copied world starts its own.
-    SlabClaim(const SlabClaim&) {}
-    SlabClaim& operator=(const SlabClaim&) {
-      next.store(0);
-      return *this;
-    }
+  // Per-step scratch arrays (src/world_internal.hpp), behind a pointer so that the header does
+  // not show them; a copy of the world gets fresh, empty ones.
+  struct Scratch;
+  class ScratchBox {
+   public:
+    ScratchBox();
+    ~ScratchBox();
+    ScratchBox(const ScratchBox&);
+    ScratchBox& operator=(const ScratchBox&);
+    Scratch* operator->() const { return p_.get(); }
+    Scratch& operator*() const { return *p_; }
+
+   private:
+    std::unique_ptr<Scratch> p_;
   };
-  std::vector<SlabClaim> slab_claims_;
-  // Interleaved copies of the per-sphere data the pair loop reads at random (a partner's
-  // position and radius, velocities) and writes (force and torque): a few cache lines per
-  // partner instead of one per component. Filled and drained in the same step.
-  struct HotPos { double x, y, z, r; };
-  struct HotVel { Vec3 v, w; };
-  struct HotAcc { Vec3 f, t; };
-  std::vector<HotPos> hot_pos_;
-  std::vector<HotVel> hot_vel_;
-  std::vector<HotAcc> hot_acc_;
-  std::vector<HotPos> search_pos_;  // list positions and radii, for the neighbour search
+  ScratchBox scratch_;
 
   // Bonds.
   struct Bonds {
@@ -252,10 +280,6 @@ class World {
   // Bonds grouped by their particle i (in bond order), computed in the same slab colours as the
   // pairs; bonds stretched across more than one slab boundary are done serially afterwards.
   std::vector<std::int32_t> bond_own_start_, bond_own_, bond_leftover_;
-  // Each step's bond results (what each intact bond pushes, and its outcome), computed in lanes
-  // (simlink/src/bond_lanes.hpp) before the pairs of the bond's slab, and added in the pair loop.
-  std::vector<BondPush> bond_push_;
-  std::vector<std::uint8_t> bond_outcome_;
   // The bonds owned by each slab's particles (storage indices, in the slab's row order): a slab
   // steps its bonds just before its pairs, so their results are still in cache when added.
   std::vector<std::int32_t> slab_bond_start_, slab_bonds_;

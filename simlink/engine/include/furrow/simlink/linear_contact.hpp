@@ -1,0 +1,127 @@
+#pragma once
+// The linear contact law (PFC's linear model): a spring-dashpot normal part that cannot pull, an
+// incremental shear spring with a Coulomb slider and a shear dashpot. Its parameters, their one
+// JSON reader (contact.cpp), the per-contact history and the evaluator the generic pair, wall and
+// mesh loops of the engine call (LinearContactLaw). docs/dem-model.md writes out the equations.
+#include <algorithm>
+#include <cmath>
+#include <initializer_list>
+#include <string_view>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "furrow/simlink/vec3.hpp"
+
+namespace furrow {
+class JsonObject;  // furrow/common/json_file.hpp
+}
+
+namespace furrow::simlink {
+
+
+// PFC-style linear contact between two materials.
+struct LinearContact {
+  double contact_normal_stiffness_n_per_m = 0;
+  double contact_shear_stiffness_n_per_m = 0;
+  double friction = 0;                    // Coulomb coefficient
+  double damping_ratio_normal = 0;        // fraction of critical, beta_n
+  double damping_ratio_shear = 0;         // beta_s
+
+  // The one reader of a contact's parameters, for scenes and presets alike: normal_stiffness_n_per_m
+  // (required, > 0), shear_stiffness_n_per_m, friction, damping_ratio_normal and
+  // damping_ratio_shear (each >= 0, default 0; the damping ratios < 1). Keys other than these
+  // and `also_allowed` are errors naming them.
+  static LinearContact from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed = {});
+  nlohmann::json to_json() const;
+};
+
+// Result of one linear contact evaluation: the force on body i (the other body gets -force).
+struct ContactForce {
+  Vec3 force;
+  double normal_force = 0;  // magnitude of the (repulsive) normal force, >= 0
+};
+
+// Dashpot coefficients of a contact, c = 2 beta sqrt(m_eff k), normal and shear. They depend
+// only on the model and the two masses, so the pair loop keeps them per neighbour entry.
+struct ContactDamping {
+  double normal = 0, shear = 0;
+};
+inline ContactDamping contact_damping(const LinearContact& c, double m_eff) {
+  return {2.0 * c.damping_ratio_normal * std::sqrt(m_eff * c.contact_normal_stiffness_n_per_m),
+          2.0 * c.damping_ratio_shear * std::sqrt(m_eff * c.contact_shear_stiffness_n_per_m)};
+}
+
+// Evaluates the linear contact. n points from body i to body j; overlap > 0; v_rel is the
+// velocity of j's surface relative to i's at the contact point; shear is the shear spring force
+// on i carried from the previous step (updated in place); cd the dashpot coefficients.
+inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, double overlap, Vec3 v_rel,
+                                            ContactDamping cd, double dt, Vec3& shear) {
+  const double vn = dot(v_rel, n);  // < 0 while approaching
+  const Vec3 vt = v_rel - vn * n;
+  const double kn = c.contact_normal_stiffness_n_per_m, ks = c.contact_shear_stiffness_n_per_m;
+  const double cn = cd.normal, cs = cd.shear;
+  // Normal: spring plus dashpot, never tensile (the contact cannot pull).
+  const double fn = std::max(0.0, kn * overlap - cn * vn);
+  // Shear spring: keep the carried force in the current contact plane (project, keep its size),
+  // then add the increment from this step's tangential motion.
+  const double s_old2 = norm2(shear);
+  if (s_old2 > 0) {
+    shear -= dot(shear, n) * n;
+    const double s_new2 = norm2(shear);
+    if (s_new2 > 0) shear *= std::sqrt(s_old2 / s_new2);
+  }
+  shear += (ks * dt) * vt;
+  const double fs_max = c.friction * fn;
+  Vec3 fs;
+  const double s2 = norm2(shear);
+  if (s2 > fs_max * fs_max) {
+    // Sliding: the spring sits on the Coulomb limit and the shear dashpot is inactive.
+    shear *= (s2 > 0 ? fs_max / std::sqrt(s2) : 0.0);
+    fs = shear;
+  } else {
+    fs = shear + cs * vt;
+    const double f2 = norm2(fs);
+    if (f2 > fs_max * fs_max) fs *= fs_max / std::sqrt(f2);
+  }
+  return {fs - fn * n, fn};
+}
+
+// The same with the reduced mass m_eff (walls, meshes: the dashpots are computed here).
+inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, double overlap, Vec3 v_rel,
+                                            double m_eff, double dt, Vec3& shear) {
+  return evaluate_linear_contact(c, n, overlap, v_rel, contact_damping(c, m_eff), dt, shear);
+}
+
+
+// The law as the engine's loops see it (HOOMD-style evaluator: no virtual call, the loop is a
+// template over it). A contact law provides:
+//   Params      its parameters per material pair (read by Params::from_json);
+//   History     what one contact carries from step to step (stored per pair, wall and mesh entry
+//               and checkpointed as three doubles, so a law with other history adds its own
+//               checkpoint fields);
+//   Damping     per-contact constants that depend only on the pair's masses (cached per pair);
+//   force       the force on body i for one step;
+//   normal_energy / history_energy   the elastic energy it stores (diagnostics);
+//   stiffness / damping_ratio         the largest of each, for the stable time step.
+struct LinearContactLaw {
+  using Params = LinearContact;
+  using History = Vec3;  // the shear spring's force on body i
+  using Damping = ContactDamping;
+
+  static Damping damping(const Params& c, double m_eff) { return contact_damping(c, m_eff); }
+  static ContactForce force(const Params& c, Vec3 n, double overlap, Vec3 v_rel, Damping d, double dt, History& h) {
+    return evaluate_linear_contact(c, n, overlap, v_rel, d, dt, h);
+  }
+  static double normal_energy(const Params& c, double overlap) {
+    return 0.5 * c.contact_normal_stiffness_n_per_m * overlap * overlap;
+  }
+  static double history_energy(const Params& c, const History& h) {
+    return c.contact_shear_stiffness_n_per_m > 0 ? 0.5 * norm2(h) / c.contact_shear_stiffness_n_per_m : 0.0;
+  }
+  static double stiffness(const Params& c) {
+    return std::max(c.contact_normal_stiffness_n_per_m, c.contact_shear_stiffness_n_per_m);
+  }
+  static double damping_ratio(const Params& c) { return std::max(c.damping_ratio_normal, c.damping_ratio_shear); }
+};
+
+}  // namespace furrow::simlink
