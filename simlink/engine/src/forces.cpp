@@ -128,7 +128,7 @@ void slab_forces(int sl, const std::int32_t* slab_start, const std::int32_t* sla
 void World::compute_forces(double dt, double kick_h) {
   ForceTally tally;
   pair_and_slab_bond_forces(dt, tally);
-  leftover_bond_forces(dt, tally);
+  leftover_bond_forces(tally);
   bond_counts_.broken_tensile += tally.broke_tensile;
   bond_counts_.broken_shear += tally.broke_shear;
   bond_counts_.intact -= tally.broke_tensile + tally.broke_shear;
@@ -172,6 +172,7 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
   batch.dt = dt;
   batch.push = s.bond_push.data();
   batch.outcome = s.bond_outcome.data();
+  s.bond_batch = batch;  // pass 2 steps the leftovers with the same
   batch.order = slab_bonds_.data();
   const bond_lanes::StepFn bond_step = bond_lanes::chosen_step();
   const PairRows<ContactLaw> pairs{P, V, A, nbr_start_.data(), nbr_j_.data(), nbr_j_.empty() ? 0 : nbr_j_.size() - 1,
@@ -219,18 +220,9 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
   tally.broke_shear += broke_s;
 }
 
-void World::leftover_bond_forces(double dt, ForceTally& tally) {
+void World::leftover_bond_forces(ForceTally& tally) {
   Scratch& s = *scratch_;
-  bond_lanes::Batch batch = bond_batch(s.hot_pos.data(), s.hot_vel.data());
-  batch.i = bonds_.i.data();
-  batch.j = bonds_.j.data();
-  batch.state = bonds_.state.data();
-  batch.forces = bonds_.forces.data();
-  batch.constants = bonds_.stiffness.data();
-  batch.rupture_gap = bonds_.rupture_gap.data();
-  batch.dt = dt;
-  batch.push = s.bond_push.data();
-  batch.outcome = s.bond_outcome.data();
+  bond_lanes::Batch batch = s.bond_batch;  // pass 1's, over the leftovers
   batch.order = bond_leftover_.data();
   bond_lanes::chosen_step()(batch, 0, bond_leftover_.size());
   HotAcc* A = s.hot_acc.data();

@@ -10,6 +10,7 @@
 #include <limits>
 #include <vector>
 
+#include "bond_lanes.hpp"
 #include "furrow/simlink/world.hpp"
 
 namespace furrow::simlink {
@@ -86,6 +87,7 @@ struct World::Scratch {
   // (bond_lanes.hpp) before the pairs of the bond's slab, and added in the pair loop.
   std::vector<BondPush> bond_push;
   std::vector<std::uint8_t> bond_outcome;
+  bond_lanes::Batch bond_batch;  // the step's bond arrays, as pass 1 set them
 };
 
 }  // namespace furrow::simlink

@@ -183,7 +183,7 @@ class World {
   };
   void compute_forces(double dt, double kick_h);
   void pair_and_slab_bond_forces(double dt, ForceTally& tally);   // pass 1, in slab colours
-  void leftover_bond_forces(double dt, ForceTally& tally);        // pass 2, serially
+  void leftover_bond_forces(ForceTally& tally);  // pass 2, serially, with pass 1's bond batch
   void particle_forces_and_kick(double dt, double kick_h, ForceTally& tally);  // pass 3
   void sum_boundary_loads();                                      // pass 4
   // One sphere as the boundary contacts see it.
