@@ -4,6 +4,9 @@
 
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
+#include "furrow/common/json_file.hpp"
 #include "helpers.hpp"
 
 using namespace furrow::simlink;
@@ -205,4 +208,93 @@ TEST(ParallelBond, BondAllWithinGap) {
   w.add_sphere({{0, 0.5, 0}, {}, {}, R, 0, false});  // far away: no bond
   EXPECT_EQ(w.bond_all_within(2e-5), 4u);
   EXPECT_EQ(w.num_bonds(), 4u);
+}
+
+namespace {
+
+// The cemented bond: stiffness by the contact rule (kn-bar = kn / A, ks-bar = ks / A).
+ParallelBondModel cemented(double sigma_c, double tau_c) {
+  ParallelBondModel b;
+  b.radius_multiplier = 0.8;
+  b.stiffness_from_contact = true;
+  b.normal_strength_pa = sigma_c;
+  b.shear_strength_pa = tau_c;
+  return b;
+}
+
+}  // namespace
+
+TEST(CementedBond, AxialStiffnessIsTheContactsAndItBreaksInTensionAtStrengthTimesArea) {
+  const double sigma_c = 2e4, v = 0.01, dt = 1e-6;
+  const auto b = cemented(sigma_c, 1e12);
+  const double area = bond_area(b);
+  World w = bonded_pair({v, 0, 0}, {}, {}, b);
+  w.step(1000);
+  // In tension the bond alone carries the load, with the contact's kn (tolerance as in the
+  // given-stiffness test: one step's lag in 1000).
+  EXPECT_NEAR(-w.force(1).x / (w.position(1).x - 2 * R), kn, 1e-3 * kn);
+  double peak = 0, stretch_at_peak = 0;
+  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+    w.step();
+    if (w.bond_counts().intact == 1) peak = std::max(peak, -w.force(1).x), stretch_at_peak = w.position(1).x - 2 * R;
+  }
+  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
+  EXPECT_EQ(w.bond_counts().broken_shear, 0u);
+  // Breaks at sigma_c A (within one step's increment kn v dt), so at a stretch sigma_c A / kn:
+  // 40 um here, where Table 1's given 1e6 Pa/m would need 20 mm.
+  EXPECT_LE(peak, sigma_c * area);
+  EXPECT_GE(peak, sigma_c * area - 1.01 * kn * v * dt);
+  EXPECT_NEAR(stretch_at_peak, sigma_c * area / kn, 1.01 * v * dt);
+}
+
+TEST(CementedBond, ShearStiffnessIsTheContactsAndItBreaksInShearAtStrengthTimesArea) {
+  const double tau_c = 1.5e4, v = 0.01, ks = 8e4;  // ks: the pair's contact (bonded_pair)
+  const auto b = cemented(1e12, tau_c);
+  const double area = bond_area(b);
+  World w = bonded_pair({0, v, 0}, {}, {}, b);
+  w.step(500);
+  // Small shear: F = ks u (the bond axis has turned by u / 2R = 2.5e-4 rad: below 1e-3).
+  EXPECT_NEAR(std::abs(w.force(1).y) / (w.position(1).y), ks, 1e-3 * ks);
+  double peak = 0, slide_at_peak = 0;
+  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+    w.step();
+    if (w.bond_counts().intact == 1) peak = std::max(peak, std::abs(w.force(1).y)), slide_at_peak = w.position(1).y;
+  }
+  EXPECT_EQ(w.bond_counts().broken_shear, 1u);
+  EXPECT_EQ(w.bond_counts().broken_tensile, 0u);
+  // Within 0.5 % of tau_c x area, as for the given stiffness (the axis's tilt), at a slide of
+  // tau_c A / ks.
+  EXPECT_NEAR(peak, tau_c * area, 5e-3 * tau_c * area);
+  EXPECT_NEAR(slide_at_peak, tau_c * area / ks, 5e-3 * tau_c * area / ks);
+}
+
+TEST(CementedBond, TheStableStepCountsTheBondAsStiffAsTheContact) {
+  // One free sphere on a fixed one: the step bound is sqrt(m / k) with k = contact + bond.
+  World w = one_material_world(contact(kn, 8e4, 0.5, 0, 0));
+  w.set_bond_model(0, 0, cemented(1e5, 1e5));
+  w.add_sphere({{0, 0, 0}, {}, {}, R, 0, true});
+  w.add_sphere({{2 * R, 0, 0}, {}, {}, R, 0, false});
+  const double unbonded = w.stable_time_step();
+  w.add_bond(0, 1);
+  EXPECT_NEAR(w.stable_time_step(), unbonded / std::sqrt(2.0), 1e-12 * unbonded);
+}
+
+TEST(CementedBond, TheRuleIsReadFromJsonAndAGivenStiffnessBesideItIsAnErrorNamingIt) {
+  using furrow::JsonObject;
+  const auto j = nlohmann::json::parse(R"({"stiffness_rule": "contact", "normal_strength_pa": 1e5, "shear_strength_pa": 2e5})");
+  const auto b = ParallelBondModel::from_json(JsonObject(j, "bond"));
+  EXPECT_TRUE(b.stiffness_from_contact);
+  EXPECT_EQ(b.shear_strength_pa, 2e5);
+  EXPECT_EQ(ParallelBondModel::from_json(JsonObject(b.to_json(), "again")).to_json(), b.to_json());
+  auto both = j;
+  both["normal_stiffness_pa_per_m"] = 1e6;
+  try {
+    ParallelBondModel::from_json(JsonObject(both, "bond"));
+    FAIL() << "a given stiffness beside the rule was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("normal_stiffness_pa_per_m"), std::string::npos) << e.what();
+  }
+  auto bad = j;
+  bad["stiffness_rule"] = "pfc";
+  EXPECT_THROW(ParallelBondModel::from_json(JsonObject(bad, "bond")), std::exception);
 }

@@ -43,14 +43,23 @@ nlohmann::json LinearContact::to_json() const {
 }
 
 ParallelBondModel ParallelBondModel::from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed) {
-  only(o, {"radius_multiplier", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m", "normal_strength_pa",
-           "shear_strength_pa", "rupture_moisture_by_mass"},
+  only(o, {"radius_multiplier", "stiffness_rule", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m",
+           "normal_strength_pa", "shear_strength_pa", "rupture_moisture_by_mass"},
        also_allowed);
   ParallelBondModel m;
   m.radius_multiplier = o.number_or("radius_multiplier", 1.0);
   if (!(m.radius_multiplier > 0)) o.fail("radius_multiplier", "must be > 0");
-  m.normal_stiffness_pa_per_m = o.positive("normal_stiffness_pa_per_m");
-  m.shear_stiffness_pa_per_m = o.positive("shear_stiffness_pa_per_m");
+  const std::string rule = o.string_or("stiffness_rule", "given");
+  if (rule != "given" && rule != "contact")
+    o.fail("stiffness_rule", "must be \"given\" (the two stiffnesses below) or \"contact\" (as stiff as the pair's contact)");
+  m.stiffness_from_contact = rule == "contact";
+  if (m.stiffness_from_contact) {
+    for (const char* k : {"normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m"})
+      if (o.has(k)) o.fail(k, "is set by the rule with \"stiffness_rule\": \"contact\" (kn / A, ks / A): leave it out");
+  } else {
+    m.normal_stiffness_pa_per_m = o.positive("normal_stiffness_pa_per_m");
+    m.shear_stiffness_pa_per_m = o.positive("shear_stiffness_pa_per_m");
+  }
   m.normal_strength_pa = o.positive("normal_strength_pa");
   m.shear_strength_pa = o.positive("shear_strength_pa");
   m.rupture_moisture_by_mass = o.number_or("rupture_moisture_by_mass", 0);
@@ -61,10 +70,15 @@ ParallelBondModel ParallelBondModel::from_json(const JsonObject& o, std::initial
 
 nlohmann::json ParallelBondModel::to_json() const {
   nlohmann::json j = {{"radius_multiplier", radius_multiplier},
-                      {"normal_stiffness_pa_per_m", normal_stiffness_pa_per_m},
-                      {"shear_stiffness_pa_per_m", shear_stiffness_pa_per_m},
                       {"normal_strength_pa", normal_strength_pa},
                       {"shear_strength_pa", shear_strength_pa}};
+  // The rule is written only when set, so a bed's hash (and its cache) is what it was before it.
+  if (stiffness_from_contact) {
+    j["stiffness_rule"] = "contact";
+  } else {
+    j["normal_stiffness_pa_per_m"] = normal_stiffness_pa_per_m;
+    j["shear_stiffness_pa_per_m"] = shear_stiffness_pa_per_m;
+  }
   // Written only when set, so a bed's hash (and its cache) is what it was before the option.
   if (rupture_moisture_by_mass > 0) j["rupture_moisture_by_mass"] = rupture_moisture_by_mass;
   return j;

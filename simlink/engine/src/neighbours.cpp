@@ -408,6 +408,18 @@ void World::sort_bonds_by_owner() {
   bonds_unsorted_ = false;
 }
 
+BondStiffness World::bond_constants_of(std::size_t b) const {
+  const int pair = p_.material[bonds_.i[b]] * table_size_ + p_.material[bonds_.j[b]];
+  const ParallelBondModel& m = bond_table_[pair];
+  if (!m.stiffness_from_contact) return bond_stiffness(m, bonds_.geom[b]);
+  const auto& c = contact_table_[pair];
+  return bond_stiffness_from_contact(m, bonds_.geom[b], ContactLaw::normal_stiffness(c), ContactLaw::shear_stiffness(c));
+}
+
+BondStiffness World::bond_constants(std::size_t b) const {
+  return bonds_.stiffness.size() == bonds_.i.size() ? bonds_.stiffness[b] : bond_constants_of(b);
+}
+
 void World::rebuild_bond_rows() {
   const std::size_t n = p_.size();
   // Bonds are only ever added, so a size change means the list (and each sphere's share of its
@@ -420,7 +432,7 @@ void World::rebuild_bond_rows() {
     for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
       const std::int32_t i = bonds_.i[b], j = bonds_.j[b];
       const ParallelBondModel& m = bond_table_[p_.material[i] * table_size_ + p_.material[j]];
-      bonds_.stiffness[b] = bond_stiffness(m, bonds_.geom[b]);
+      bonds_.stiffness[b] = bond_constants_of(b);
       if (!(m.rupture_moisture_by_mass > 0)) continue;
       const double water_i = m.rupture_moisture_by_mass * p_.mass[i] / kWaterDensityKgPerM3;
       const double water_j = m.rupture_moisture_by_mass * p_.mass[j] / kWaterDensityKgPerM3;

@@ -60,10 +60,16 @@ void World::set_contact(int a, int b, const LinearContact& c) {
   contact_table_[a * table_size_ + b] = contact_table_[b * table_size_ + a] = c;
   has_contact_[a * table_size_ + b] = has_contact_[b * table_size_ + a] = 1;
   refresh_pair_damping();  // listed pairs of these materials get the new dashpots
+  // Bonds whose stiffness follows the contact (the cemented rule) get it anew.
+  bonds_.rupture_gap.clear();
+  if (prepared_) rebuild_bond_rows();
 }
 
 void World::set_bond_model(int a, int b, const ParallelBondModel& m) {
   if (a < 0 || b < 0 || a >= table_size_ || b >= table_size_) throw Error("set_bond_model: bad material index");
+  if (m.stiffness_from_contact && !has_contact_[a * table_size_ + b])
+    throw Error("bond model for materials '" + materials_[a].name + "' and '" + materials_[b].name +
+                "': stiffness_rule \"contact\" needs their contact set first");
   bond_table_[a * table_size_ + b] = bond_table_[b * table_size_ + a] = m;
   has_bond_[a * table_size_ + b] = has_bond_[b * table_size_ + a] = 1;
   // Bonds already made get their rupture gaps from the new model.
@@ -212,7 +218,9 @@ double World::stable_time_step() const {
       k = std::max(k, ContactLaw::stiffness(contact_table_[a]));
       beta = std::max(beta, ContactLaw::damping_ratio(contact_table_[a]));
     }
-    if (has_bond_[a] && !bonds_.i.empty()) kb = std::max(kb, parallel_bond_stiffness_bound(bond_table_[a], r_max));
+    if (has_bond_[a] && !bonds_.i.empty())
+      kb = std::max(kb, bond_table_[a].stiffness_from_contact ? ContactLaw::stiffness(contact_table_[a])
+                                                              : parallel_bond_stiffness_bound(bond_table_[a], r_max));
   }
   k += kb;
   if (!(k > 0) || !std::isfinite(m_min)) return std::numeric_limits<double>::infinity();
@@ -368,8 +376,7 @@ double World::elastic_energy() const {
   }
   for (const std::int32_t b : bond_slot_) {  // in the order added, so the sum does not depend on the sort
     if (bonds_.state[b]) continue;
-    const auto& m = bond_table_[p_.material[bonds_.i[b]] * ts + p_.material[bonds_.j[b]]];
-    e += parallel_bond_energy(m, bonds_.geom[b], bonds_.forces[b]);
+    e += parallel_bond_energy(bond_constants(b), bonds_.forces[b]);
   }
   return e;
 }

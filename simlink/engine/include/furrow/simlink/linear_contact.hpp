@@ -118,6 +118,9 @@ struct LinearContactLaw {
   static double history_energy(const Params& c, const History& h) {
     return c.contact_shear_stiffness_n_per_m > 0 ? 0.5 * norm2(h) / c.contact_shear_stiffness_n_per_m : 0.0;
   }
+  // The contact's normal and shear spring stiffness (N/m): the cemented bond's rule copies them.
+  static double normal_stiffness(const Params& c) { return c.contact_normal_stiffness_n_per_m; }
+  static double shear_stiffness(const Params& c) { return c.contact_shear_stiffness_n_per_m; }
   static double stiffness(const Params& c) {
     return std::max(c.contact_normal_stiffness_n_per_m, c.contact_shear_stiffness_n_per_m);
   }

@@ -33,6 +33,11 @@ struct ParallelBondModel {
   // rupture distance of a bridge of that volume, S_c = V^(1/3) (Lian et al. 1993, zero contact
   // angle). 0: bonds break only at their strength (Potyondy-Cundall as is).
   double rupture_moisture_by_mass = 0;
+  // The cemented bond's rule (PFC's deformability idea): each bond is as stiff as the contact
+  // of the same pair, kn-bar = kn / A and ks-bar = ks / A with A the bond's own area, so its
+  // axial stiffness is the contact's kn and shear/normal is ks/kn. The two stiffnesses above
+  // are then unused (0). JSON: "stiffness_rule": "contact" (default "given").
+  bool stiffness_from_contact = false;
 
   // The one reader of a bond model: normal/shear stiffness (Pa/m) and strength (Pa), each
   // required and > 0; radius_multiplier (> 0, default 1); rupture_moisture_by_mass in [0, 1)
@@ -106,6 +111,11 @@ struct BondStiffness {
   double inv_area = 0, rim_over_inertia = 0, rim_over_polar = 0;
   double normal_strength_pa = 0, shear_strength_pa = 0;  // sigma_c, tau_c of the model
 };
+// The same by the cemented bond's rule, from the contact's normal and shear stiffness (N/m).
+inline BondStiffness bond_stiffness_from_contact(const ParallelBondModel& b, const BondGeometry& g, double kn, double ks) {
+  return {kn, ks, ks * g.polar * g.inv_area, kn * g.inertia * g.inv_area, g.inv_area, g.rim_over_inertia,
+          g.rim_over_polar, b.normal_strength_pa, b.shear_strength_pa};
+}
 inline BondStiffness bond_stiffness(const ParallelBondModel& b, const BondGeometry& g) {
   return {b.normal_stiffness_pa_per_m * g.area,
           b.shear_stiffness_pa_per_m * g.area,
@@ -145,16 +155,17 @@ inline BondState update_parallel_bond(const ParallelBondModel& b, const BondGeom
 
 
 // Elastic energy a bond stores in its four springs (normal, shear, twist, bending).
-inline double parallel_bond_energy(const ParallelBondModel& m, const BondGeometry& g, const BondForces& s) {
-  const double kn = m.normal_stiffness_pa_per_m, ks = m.shear_stiffness_pa_per_m;
+inline double parallel_bond_energy(const BondStiffness& k, const BondForces& s) {
   double e = 0;
-  if (kn > 0) e += 0.5 * s.normal_force * s.normal_force / (kn * g.area) + 0.5 * norm2(s.bending_moment) / (kn * g.inertia);
-  if (ks > 0) e += 0.5 * norm2(s.shear_force) / (ks * g.area) + 0.5 * s.twist_moment * s.twist_moment / (ks * g.polar);
+  if (k.normal_n_per_m > 0)
+    e += 0.5 * s.normal_force * s.normal_force / k.normal_n_per_m + 0.5 * norm2(s.bending_moment) / k.bend_nm_per_rad;
+  if (k.shear_n_per_m > 0)
+    e += 0.5 * norm2(s.shear_force) / k.shear_n_per_m + 0.5 * s.twist_moment * s.twist_moment / k.twist_nm_per_rad;
   return e;
 }
 
 // Largest axial or shear stiffness (N/m) a bond of this model between spheres of radius at most
-// r_max can have, for the stable time step.
+// r_max can have, for the stable time step (by the contact rule: the contact's, given apart).
 inline double parallel_bond_stiffness_bound(const ParallelBondModel& b, double r_max) {
   constexpr double pi = 3.14159265358979323846;
   const double rb = b.radius_multiplier * r_max;

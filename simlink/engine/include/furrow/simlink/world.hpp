@@ -197,6 +197,10 @@ class World {
   template <class Law>
   std::size_t add_mesh_contacts(std::int32_t entry, const SphereAt& s, double dt, Vec3& f, Vec3& t);
   void rebuild_bond_rows();
+  // A bond's constants (stiffnesses by its model's rule, rim factors, strengths): the stored
+  // ones once rebuild_bond_rows has made them, else made now (bond_constants_of).
+  BondStiffness bond_constants(std::size_t storage_index) const;
+  BondStiffness bond_constants_of(std::size_t storage_index) const;
   void sort_bonds_by_owner();
   void add_bond_no_rows(std::int64_t id_a, std::int64_t id_b);
   double boundary_displacement() const;
