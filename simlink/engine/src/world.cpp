@@ -153,6 +153,12 @@ void World::add_bond(std::int64_t id_a, std::int64_t id_b) {
   if (prepared_) rebuild_bond_rows();
 }
 
+void World::add_bonds(const std::vector<std::int32_t>& ids_a, const std::vector<std::int32_t>& ids_b) {
+  if (ids_a.size() != ids_b.size()) throw Error("add_bonds: two id lists of different lengths");
+  for (std::size_t k = 0; k < ids_a.size(); ++k) add_bond_no_rows(ids_a[k], ids_b[k]);
+  if (prepared_) rebuild_bond_rows();
+}
+
 void World::add_bond_no_rows(std::int64_t id_a, std::int64_t id_b) {
   if (id_a == id_b) throw Error("bond: a particle cannot bond to itself (id " + std::to_string(id_a) + ")");
   const std::size_t a = index_of(id_a), b = index_of(id_b);
@@ -206,7 +212,7 @@ std::size_t World::bond_all_within(double gap_m) {
   return made;
 }
 
-double World::stable_time_step() const {
+double World::stable_time_step(bool bonds_to_come) const {
   double m_min = std::numeric_limits<double>::infinity(), r_max = 0;
   for (std::size_t i = 0; i < p_.size(); ++i) {
     if (!p_.fixed[i]) m_min = std::min(m_min, p_.mass[i]);
@@ -218,7 +224,7 @@ double World::stable_time_step() const {
       k = std::max(k, ContactLaw::stiffness(contact_table_[a]));
       beta = std::max(beta, ContactLaw::damping_ratio(contact_table_[a]));
     }
-    if (has_bond_[a] && !bonds_.i.empty())
+    if (has_bond_[a] && (bonds_to_come || !bonds_.i.empty()))
       kb = std::max(kb, bond_table_[a].stiffness_from_contact ? ContactLaw::stiffness(contact_table_[a])
                                                               : parallel_bond_stiffness_bound(bond_table_[a], r_max));
   }

@@ -37,7 +37,44 @@ struct PassWorld {
   Vec3 tool_start;  // working point at t = 0
   std::int64_t steps = 0, record_every = 1;
   double dt = 0;
+  // The pass proper starts after the rest (if any): its step and time there.
+  std::int64_t first_step = 0;
+  double start_time_s = 0;
+  double rest_force_ratio = 0;
+  std::size_t bonds_broken_before_tool = 0;
+  bool tool_in_soil = false;
+  std::int64_t last_step() const { return first_step + steps; }
 };
+
+// Mean unbalanced force over mean weight of the free spheres (1 = free fall, 0 = at rest).
+double unbalanced_force_ratio(const World& w) {
+  const auto& p = w.particles();
+  double f = 0, mg = 0;
+  const double g = norm(w.gravity());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.fixed[i]) continue;
+    f += std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]);
+    mg += p.mass[i] * g;
+  }
+  return mg > 0 ? f / mg : 0;
+}
+
+// The rest before bonding (SimPreset::rest_before_bonding_s), then the bonds and the tool's
+// speed. Deterministic, so a resume repeats it exactly before loading its checkpoint.
+void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
+  World& w = pw.world;
+  const double rest_s = rq.preset.rest_before_bonding_s;
+  if (rest_s > 0) {
+    w.set_local_damping(0.7);
+    w.step(std::max<std::int64_t>(1, std::llround(checked_count(rest_s / pw.dt, kMaxSteps, "sim: rest", "steps"))));
+    w.set_local_damping(0);
+    pw.rest_force_ratio = unbalanced_force_ratio(w);
+    w.add_bonds(bed.bond_i, bed.bond_j);
+    w.set_mesh_velocity(pw.tool, {rq.speed_mps, 0, 0});
+  }
+  pw.first_step = w.steps_done();
+  pw.start_time_s = w.time();
+}
 
 // The pass's step count, checked: travel / speed / time step must be a count the engine can
 // step (a step of 1e-300 s or a crawl of 1e-300 m/s is refused, not wrapped).
@@ -64,7 +101,7 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     s.material = soil;
     w.add_sphere(s);
   }
-  for (std::size_t b = 0; b < bed.bond_i.size(); ++b) w.add_bond(bed.bond_i[b], bed.bond_j[b]);
+  if (!(p.rest_before_bonding_s > 0)) w.add_bonds(bed.bond_i, bed.bond_j);
   // The tool: working point at the depth below the levelled surface, centred across the bin,
   // its front `start_clearance_m` behind the x_min wall.
   TriangleMesh m;
@@ -83,14 +120,16 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     t.c += pw.tool_start;
   }
   m.reference_point = pw.tool_start;
-  m.velocity = {rq.speed_mps, 0, 0};
+  // Held still through a rest (rest_then_bond sets the speed then).
+  m.velocity = p.rest_before_bonding_s > 0 ? Vec3{} : Vec3{rq.speed_mps, 0, 0};
   m.material = steel;
   pw.tool = w.add_mesh(m);
   w.set_gravity({0, 0, -9.81});
   w.set_skin(p.skin_m);
   w.set_boundary_skin(p.boundary_skin_m);
   pw.dt = p.time_step_s > 0 ? p.time_step_s
-                            : (p.bed.time_step_s > 0 ? p.bed.time_step_s : p.time_step_safety * w.stable_time_step());
+                            : (p.bed.time_step_s > 0 ? p.bed.time_step_s
+                                                     : p.time_step_safety * w.stable_time_step(!bed.bond_i.empty()));
   w.set_time_step(pw.dt);
   pw.steps = pass_steps(p, rq.speed_mps, pw.dt);
   pw.record_every = std::max<std::int64_t>(
@@ -102,7 +141,7 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
 void record(const PassWorld& pw, DraftSeries& s) {
   const World& w = pw.world;
   const auto& load = w.mesh_load(pw.tool);
-  s.time_s.push_back(w.time());
+  s.time_s.push_back(w.time() - pw.start_time_s);
   s.tool_x_m.push_back(pw.tool_start.x + w.mesh_offset(pw.tool).x);
   s.draft_n.push_back(-load.force.x);  // the soil pushes the tool back: draft opposes travel
   s.vertical_n.push_back(load.force.z);
@@ -133,7 +172,7 @@ void write_checkpoint(const std::filesystem::path& file, const SimRequest& rq, c
 }  // namespace
 
 nlohmann::json SimPreset::to_json() const {
-  return {{"name", name},
+  nlohmann::json j = {{"name", name},
           {"description", description},
           {"bed", bed.to_json()},
           {"tool", tool.to_json()},
@@ -146,12 +185,15 @@ nlohmann::json SimPreset::to_json() const {
           {"snapshot_interval_s", snapshot_interval_s},
           {"skin_m", skin_m},
           {"boundary_skin_m", boundary_skin_m}};
+  // Written only when set, so the printed presets' requests and files are what they were.
+  if (rest_before_bonding_s > 0) j["rest_before_bonding_s"] = rest_before_bonding_s;
+  return j;
 }
 
 SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base) {
   const JsonObject o(j, where);
   o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "time_step_safety", "record_interval_s",
-          "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m"});
+          "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m", "rest_before_bonding_s"});
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
@@ -177,6 +219,9 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   if (p.skin_m < 0) o.fail("skin_m", "must be >= 0 (0 = 0.2 x the smallest radius)");
   p.boundary_skin_m = o.number_or("boundary_skin_m", 0);
   if (p.boundary_skin_m < 0) o.fail("boundary_skin_m", "must be >= 0 (0 = skin_m)");
+  p.rest_before_bonding_s = o.number_or("rest_before_bonding_s", 0);
+  if (!(p.rest_before_bonding_s >= 0 && p.rest_before_bonding_s <= 1))
+    o.fail("rest_before_bonding_s", "must be in [0, 1] s (0 = bonds at once)");
   return p;
 }
 
@@ -218,99 +263,103 @@ nlohmann::json SimSummary::to_json() const {
           {"mean_lateral_n", mean_lateral_n},
           {"bonds_total", bonds_total},
           {"bonds_broken", bonds_broken},
+          {"bonds_broken_before_tool", bonds_broken_before_tool},
+          {"rest_force_ratio", rest_force_ratio},
           {"bed", bed.to_json()},
           {"wall_time_s", wall_time_s},
           {"neighbour_rebuilds", neighbour_rebuilds},
           {"resumed", resumed}};
 }
 
-SimSummary run_subsoiler(const SimRequest& rq) {
-  if (!(rq.speed_mps > 0)) throw Error("sim: speed must be > 0 m/s");
-  if (rq.out.empty()) throw Error("sim: no output file given");
-  if (rq.threads > 0) omp_set_num_threads(rq.threads);
-  // A step given outright is checked before the bed is built (an automatic one, after).
-  const double given_dt = rq.preset.time_step_s > 0 ? rq.preset.time_step_s : rq.preset.bed.time_step_s;
-  if (given_dt > 0) pass_steps(rq.preset, rq.speed_mps, given_dt);
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto cache = rq.bed_cache_dir.empty() ? default_bed_cache_dir() : rq.bed_cache_dir;
-  auto bed_progress = [&](double f, const std::string& stage) {
-    if (rq.progress) rq.progress(0.3 * f, "bed:" + stage);
-  };
-  Bed bed = build_bed(rq.preset.bed, cache, rq.threads, bed_progress);
+namespace {
 
-  PassWorld pw;
-  build_pass(pw, rq, bed);
-  DraftSeries s;
-  bool resumed = false;
-  if (!rq.resume_from.empty() && std::filesystem::exists(rq.resume_from)) {
-    h5::File f(rq.resume_from, h5::File::Mode::read_only);
-    const auto root = f.root();
-    if (root.attr_string("request") != request_key(rq))
-      throw Error(rq.resume_from.string() + ": the checkpoint belongs to another simulation (depth, speed or preset differ)");
-    pw.world.load_checkpoint(root.open_group("world"));
-    s = DraftSeries::read(root.open_group("draft"));
-    resumed = true;
+// Continues from the request's checkpoint when there is one (the world set up the same way).
+bool resume(PassWorld& pw, const SimRequest& rq, DraftSeries& s) {
+  if (rq.resume_from.empty() || !std::filesystem::exists(rq.resume_from)) return false;
+  h5::File f(rq.resume_from, h5::File::Mode::read_only);
+  const auto root = f.root();
+  if (root.attr_string("request") != request_key(rq))
+    throw Error(rq.resume_from.string() + ": the checkpoint belongs to another simulation (depth, speed or preset differ)");
+  pw.world.load_checkpoint(root.open_group("world"));
+  s = DraftSeries::read(root.open_group("draft"));
+  return true;
+}
+
+// Optional snapshots: OUT.snapshots.h5 with OUT.xdmf for ParaView; a resumed run starts a new
+// series from where it resumes.
+struct Snapshots {
+  std::int64_t every = 0, next = 0;
+  std::filesystem::path path;
+  std::optional<h5::File> file;
+  std::optional<h5::Group> group;
+  std::vector<double> times;
+
+  Snapshots(const SimRequest& rq, const PassWorld& pw) {
+    if (!(rq.preset.snapshot_interval_s > 0)) return;
+    every = std::max<std::int64_t>(1, std::llround(rq.preset.snapshot_interval_s / pw.dt));
+    next = (pw.world.steps_done() / every + 1) * every;
+    path = rq.out;
+    path.replace_extension(".snapshots.h5");
+    if (rq.out.has_parent_path()) std::filesystem::create_directories(rq.out.parent_path());
+    file.emplace(path, h5::File::Mode::create_truncate);
+    group.emplace(file->root().create_group("snapshots"));
+    take(pw.world);
   }
-  // The bed part of the progress is done either way once here.
-  const double bed_share = 0.3;
+  void take(const World& w) {
+    write_snapshot(*group, times.size(), w);
+    times.push_back(w.time());
+  }
+  void after_step(const World& w) {
+    if (every <= 0 || w.steps_done() < next) return;
+    take(w);
+    next = (w.steps_done() / every + 1) * every;
+  }
+  void finish(const SimRequest& rq, std::size_t particles) {
+    if (every <= 0) return;
+    group.reset();
+    file.reset();
+    auto xdmf = rq.out;
+    xdmf.replace_extension(".xdmf");
+    write_xdmf(xdmf, path.filename().string(), times, particles);
+  }
+};
+
+// Drives the tool through its travel, recording the draft every record interval, with progress
+// (bar and callback) and checkpoints.
+void drive(PassWorld& pw, const SimRequest& rq, DraftSeries& s, bool resumed) {
+  const double bed_share = 0.3;  // the bed part of the progress is done either way once here
   std::optional<ProgressBar> bar;
   if (rq.progress_bar) bar.emplace("sim " + std::to_string(int(rq.depth_mm)) + " mm", double(pw.steps));
   if (!resumed) record(pw, s);
-  // Snapshots (optional) go to OUT.snapshots.h5 with OUT.xdmf for ParaView; a resumed run
-  // starts a new series from where it resumes.
-  std::optional<h5::File> snap_file;
-  std::optional<h5::Group> snaps;
-  std::vector<double> snap_times;
-  const std::int64_t snap_every =
-      rq.preset.snapshot_interval_s > 0 ? std::max<std::int64_t>(1, std::llround(rq.preset.snapshot_interval_s / pw.dt)) : 0;
-  std::int64_t next_snap = snap_every > 0 ? (pw.world.steps_done() / snap_every + 1) * snap_every : 0;
-  auto snap_path = rq.out;
-  snap_path.replace_extension(".snapshots.h5");
-  if (snap_every > 0) {
-    if (rq.out.has_parent_path()) std::filesystem::create_directories(rq.out.parent_path());
-    snap_file.emplace(snap_path, h5::File::Mode::create_truncate);
-    snaps.emplace(snap_file->root().create_group("snapshots"));
-    write_snapshot(*snaps, 0, pw.world);
-    snap_times.push_back(pw.world.time());
-  }
+  Snapshots snaps(rq, pw);
   auto last_report = std::chrono::steady_clock::now(), last_ckpt = last_report;
-  const std::int64_t chunk = pw.record_every;
-  while (pw.world.steps_done() < pw.steps) {
-    const std::int64_t n = std::min(chunk, pw.steps - pw.world.steps_done());
-    pw.world.step(n);
+  auto done_fraction = [&] { return double(pw.world.steps_done() - pw.first_step) / double(pw.steps); };
+  while (pw.world.steps_done() < pw.last_step()) {
+    pw.world.step(std::min(pw.record_every, pw.last_step() - pw.world.steps_done()));
     record(pw, s);
-    if (snap_every > 0 && pw.world.steps_done() >= next_snap) {
-      write_snapshot(*snaps, snap_times.size(), pw.world);
-      snap_times.push_back(pw.world.time());
-      next_snap = (pw.world.steps_done() / snap_every + 1) * snap_every;
-    }
+    snaps.after_step(pw.world);
     const auto now = std::chrono::steady_clock::now();
-    if (now - last_report > std::chrono::milliseconds(250) || pw.world.steps_done() == pw.steps) {
+    if (now - last_report > std::chrono::milliseconds(250) || pw.world.steps_done() == pw.last_step()) {
       last_report = now;
-      const double f = double(pw.world.steps_done()) / double(pw.steps);
-      if (bar) bar->update(double(pw.world.steps_done()));
-      if (rq.progress) rq.progress(bed_share + (1 - bed_share) * f, "pass");
+      if (bar) bar->update(done_fraction() * double(pw.steps));
+      if (rq.progress) rq.progress(bed_share + (1 - bed_share) * done_fraction(), "pass");
     }
     if (!rq.checkpoint.empty() && now - last_ckpt > std::chrono::duration<double>(rq.checkpoint_every_s)) {
       last_ckpt = now;
       write_checkpoint(rq.checkpoint, rq, pw, s);
-      if (rq.progress) rq.progress(bed_share + (1 - bed_share) * double(pw.world.steps_done()) / double(pw.steps), "checkpoint");
+      if (rq.progress) rq.progress(bed_share + (1 - bed_share) * done_fraction(), "checkpoint");
     }
   }
   if (bar) bar->finish();
-  if (snap_every > 0) {
-    snaps.reset();
-    snap_file.reset();
-    auto xdmf = rq.out;
-    xdmf.replace_extension(".xdmf");
-    write_xdmf(xdmf, snap_path.filename().string(), snap_times, pw.world.num_particles());
-  }
+  snaps.finish(rq, pw.world.num_particles());
+}
 
+SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSeries& s, const Bed& bed) {
   SimSummary out;
   out.depth_mm = rq.depth_mm;
   out.speed_mps = rq.speed_mps;
   out.preset = rq.preset.name;
-  out.duration_s = pw.world.time();
+  out.duration_s = pw.world.time() - pw.start_time_s;
   out.samples = s.time_s.size();
   // Steady state: MSER-5 over the whole curve (the rise is the warm-up it truncates).
   const auto st = analysis::mser5(s.draft_n);
@@ -329,11 +378,18 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   out.bonds_total = pw.world.num_bonds();
   const auto bc = pw.world.bond_counts();
   out.bonds_broken = bc.broken_tensile + bc.broken_shear;
+  // The tool's front reaches the soil (the entry wall, x = 0) after start_clearance_m of travel.
+  for (std::size_t k = 0; k < s.time_s.size(); ++k) {
+    out.bonds_broken_before_tool = std::size_t(s.bonds_broken[k]);
+    if (s.tool_x_m[k] - pw.tool_start.x >= rq.preset.start_clearance_m) break;
+  }
+  out.rest_force_ratio = pw.rest_force_ratio;
   out.bed = bed.info;
-  out.resumed = resumed;
   out.neighbour_rebuilds = std::int64_t(pw.world.neighbour_rebuilds());
-  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
 
+void write_result(const PassWorld& pw, const SimRequest& rq, const SimSummary& out, DraftSeries&& s) {
   PassResult result;
   static_cast<DraftSeries&>(result) = std::move(s);
   result.depth_mm = rq.depth_mm;
@@ -352,6 +408,33 @@ SimSummary run_subsoiler(const SimRequest& rq) {
   for (const auto& t : pw.world.mesh(pw.tool).triangles)
     for (const Vec3& v : {t.a, t.b, t.c}) result.tool_triangles_m.insert(result.tool_triangles_m.end(), {v.x, v.y, v.z});
   result.write(rq.out);
+}
+
+}  // namespace
+
+SimSummary run_subsoiler(const SimRequest& rq) {
+  if (!(rq.speed_mps > 0)) throw Error("sim: speed must be > 0 m/s");
+  if (rq.out.empty()) throw Error("sim: no output file given");
+  if (rq.threads > 0) omp_set_num_threads(rq.threads);
+  // A step given outright is checked before the bed is built (an automatic one, after).
+  const double given_dt = rq.preset.time_step_s > 0 ? rq.preset.time_step_s : rq.preset.bed.time_step_s;
+  if (given_dt > 0) pass_steps(rq.preset, rq.speed_mps, given_dt);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto cache = rq.bed_cache_dir.empty() ? default_bed_cache_dir() : rq.bed_cache_dir;
+  auto bed_progress = [&](double f, const std::string& stage) {
+    if (rq.progress) rq.progress(0.3 * f, "bed:" + stage);
+  };
+  const Bed bed = build_bed(rq.preset.bed, cache, rq.threads, bed_progress);
+  PassWorld pw;
+  build_pass(pw, rq, bed);
+  rest_then_bond(pw, rq, bed);
+  DraftSeries s;
+  const bool resumed = resume(pw, rq, s);
+  drive(pw, rq, s, resumed);
+  SimSummary out = summarise(pw, rq, s, bed);
+  out.resumed = resumed;
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_result(pw, rq, out, std::move(s));
   if (!rq.checkpoint.empty()) std::filesystem::remove(rq.checkpoint);
   if (rq.progress) rq.progress(1.0, "done");
   return out;

@@ -79,6 +79,8 @@ class World {
   int add_wall(const Wall& w);
   int add_mesh(const TriangleMesh& m);
   void add_bond(std::int64_t id_a, std::int64_t id_b);
+  // Bonds the pairs (ids_a[k], ids_b[k]) at once (one rebuild of the bond rows, not one per bond).
+  void add_bonds(const std::vector<std::int32_t>& ids_a, const std::vector<std::int32_t>& ids_b);
   // Bonds every pair whose surfaces are closer than gap_m (and whose materials have a bond
   // model); returns how many were made.
   std::size_t bond_all_within(double gap_m);
@@ -100,8 +102,9 @@ class World {
   // Particles are re-sorted by cell every this many neighbour-list rebuilds (0 = never).
   void set_sort_interval(int rebuilds) { sort_interval_ = rebuilds; }
 
-  // Largest stable step: sqrt(m_min / k_max) reduced for damping (docs/dem-model.md).
-  double stable_time_step() const;
+  // Largest stable step: sqrt(m_min / k_max) reduced for damping (docs/dem-model.md). The
+  // bond models count once bonds exist, or already when `bonds_to_come` (bonds added later).
+  double stable_time_step(bool bonds_to_come = false) const;
 
   // ---- running
   void step(std::int64_t n = 1);
@@ -128,6 +131,8 @@ class World {
   const BoundaryLoad& wall_load(int w) const { return wall_load_[w]; }
   std::size_t num_meshes() const { return meshes_.size(); }
   const TriangleMesh& mesh(int m) const { return meshes_[m]; }
+  // A mesh's prescribed velocity from now on (e.g. a tool held still while the bed rests).
+  void set_mesh_velocity(int m, Vec3 v) { meshes_[m].velocity = v; }
   Vec3 mesh_offset(int m) const { return mesh_offset_[m]; }
   const BoundaryLoad& mesh_load(int m) const { return mesh_load_[m]; }
 

@@ -144,6 +144,12 @@ struct SimPreset {
   double snapshot_interval_s = 0;   // 0: none
   double skin_m = 0;                // Verlet skin of the sphere pairs in the pass; 0: the engine's
   double boundary_skin_m = 0;       // ... of the tool and bin entries; 0: skin_m
+  // The pass world rests this long (local damping 0.7, the tool still outside the bin) before
+  // the bed's bonds are installed and the tool starts: the bed file holds positions, not the
+  // contacts' shear springs, so without a rest the bed slumps a few micrometres as they rebuild,
+  // and bonds as stiff as the contacts break under it. 0 (Table 1's presets, as documented):
+  // bonds at once.
+  double rest_before_bonding_s = 0;
 
   nlohmann::json to_json() const;
   static SimPreset from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
@@ -179,6 +185,10 @@ struct SimSummary {
   bool levels_off = false;
   double mean_vertical_n = 0, mean_lateral_n = 0;
   std::size_t bonds_total = 0, bonds_broken = 0;
+  // Bonds broken before the tool's front reached the soil (the bin's entry wall): the bed
+  // breaking under its own weight, not the tool's work. Should be 0.
+  std::size_t bonds_broken_before_tool = 0;
+  double rest_force_ratio = 0;  // unbalanced force / weight when the bonds were installed (0: no rest)
   BedInfo bed;
   double wall_time_s = 0;
   std::int64_t neighbour_rebuilds = 0;

@@ -1,0 +1,80 @@
+#pragma once
+// Calibrating the cemented soil against the field: the one unknown is the bond strength
+// (normal = shear, Pa); everything else is the preset's (Table 1). The steady draft of a pass is
+// monotone and smooth in the strength, close to a power law, so the search brackets the target
+// on a log scale and then closes in by regula falsi (Illinois) on log draft against log strength
+// (docs/calibration.md).
+//
+//   CalibrationSettings cs{.target_n = 4268};
+//   CalibrationResult r = calibrate_strength(cs, [&](double s, int k) { return run_trial(s); });
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "furrow/simlink/subsoiler.hpp"
+
+namespace furrow::simlink {
+
+// The soil of a preset with Table 1's bond replaced by the cemented bond of one strength (the
+// stiffness rule: as stiff as the contact), a rest before bonding, and its own name.
+SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::string& name = "");
+constexpr double kCementedRestS = 0.03;  // the rest before bonding of a cemented preset (s)
+
+// One strength tried: the steady draft of each replica (independent beds) and their statistics.
+struct StrengthTrial {
+  double strength_pa = 0;
+  std::vector<double> replica_means_n;
+  std::vector<bool> replica_levels_off;
+  double mean_n = 0;    // mean of the replicas' steady means
+  double spread_n = 0;  // their sample standard deviation (0 for one replica)
+  double sem_n = 0;     // spread / sqrt(replicas): the uncertainty of mean_n
+  double wall_time_s = 0;
+  std::vector<std::string> result_files;
+  bool levels_off() const;  // every replica levels off
+  // Fills mean, spread and sem from replica_means_n.
+  void summarise();
+  nlohmann::json to_json() const;
+  static StrengthTrial from_json(const nlohmann::json& j);
+};
+
+struct CalibrationSettings {
+  double target_n = 0;                 // the field's mean steady draft at the training depth
+  double first_strength_pa = 3e5;      // where the search starts
+  double strength_min_pa = 1e3;        // the search range (the reference's 1e3 .. 1e7 Pa)
+  double strength_max_pa = 1e7;
+  double bracket_factor = 3;           // step of the bracketing on the log scale
+  // Done when |mean - target| <= max(2 sem, relative_tolerance x target): the target inside the
+  // simulated mean's uncertainty, or closer than the tolerance the field itself can resolve.
+  double relative_tolerance = 0.03;
+  int max_trials = 8;                  // strengths tried at most (each with its replicas)
+  nlohmann::json to_json() const;
+};
+
+struct CalibrationResult {
+  double strength_pa = 0;    // the calibrated strength (the converged trial, else the closest)
+  bool converged = false;
+  std::string stop_reason;
+  std::vector<StrengthTrial> trials;  // in the order tried
+  const StrengthTrial& chosen() const;
+  nlohmann::json to_json() const;
+};
+
+// A target the model cannot reach with strengths in the search range: the message gives the
+// range of draft it can reach.
+struct UnreachableTarget : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Runs one strength (all its replicas); k is the trial's number (0, 1, ...).
+using TrialFn = std::function<StrengthTrial(double strength_pa, int k)>;
+// Called after each trial (e.g. to save progress so that a killed calibration resumes).
+using TrialDoneFn = std::function<void(const StrengthTrial&, int k)>;
+
+// The search. `known` are trials already done (a resumed calibration): a strength the search
+// asks for again is taken from there instead of being run, so the search retraces its steps.
+CalibrationResult calibrate_strength(const CalibrationSettings& settings, const TrialFn& run_trial,
+                                     const std::vector<StrengthTrial>& known = {}, const TrialDoneFn& on_trial = {});
+
+}  // namespace furrow::simlink

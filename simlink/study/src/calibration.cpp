@@ -1,0 +1,201 @@
+// The strength search of docs/calibration.md: bracket on a log scale, then Illinois regula falsi
+// on log draft against log strength, with the replicas' scatter as the tolerance.
+#include "furrow/simlink/calibration.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "furrow/common/error.hpp"
+
+namespace furrow::simlink {
+
+SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::string& name) {
+  if (!(strength_pa > 0) || !std::isfinite(strength_pa)) throw Error("cemented soil: the bond strength must be > 0 Pa");
+  SimPreset p = base;
+  ParallelBondModel b;
+  b.radius_multiplier = base.bed.bond.radius_multiplier;
+  b.stiffness_from_contact = true;
+  b.normal_strength_pa = b.shear_strength_pa = strength_pa;
+  p.bed.bond = b;
+  p.rest_before_bonding_s = kCementedRestS;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", strength_pa);
+  p.name = name.empty() ? base.name + "-cemented-" + buf : name;
+  p.description = "Preset '" + base.name + "' with Table 1's bond replaced by the cemented bond (as stiff as the contact, " +
+                  "normal = shear strength " + buf + " Pa), rested before bonding.";
+  return p;
+}
+
+bool StrengthTrial::levels_off() const {
+  for (bool b : replica_levels_off)
+    if (!b) return false;
+  return !replica_levels_off.empty();
+}
+
+void StrengthTrial::summarise() {
+  const double n = double(replica_means_n.size());
+  if (n == 0) throw Error("calibration: a trial without passes");
+  double s = 0;
+  for (double m : replica_means_n) s += m;
+  mean_n = s / n;
+  double ss = 0;
+  for (double m : replica_means_n) ss += (m - mean_n) * (m - mean_n);
+  spread_n = n > 1 ? std::sqrt(ss / (n - 1)) : 0;
+  sem_n = spread_n / std::sqrt(n);
+}
+
+nlohmann::json StrengthTrial::to_json() const {
+  return {{"strength_pa", strength_pa}, {"replica_means_n", replica_means_n}, {"replica_levels_off", replica_levels_off},
+          {"mean_n", mean_n},           {"spread_n", spread_n},               {"sem_n", sem_n},
+          {"levels_off", levels_off()}, {"wall_time_s", wall_time_s},         {"result_files", result_files}};
+}
+
+StrengthTrial StrengthTrial::from_json(const nlohmann::json& j) {
+  StrengthTrial t;
+  t.strength_pa = j.at("strength_pa").get<double>();
+  t.replica_means_n = j.at("replica_means_n").get<std::vector<double>>();
+  t.replica_levels_off = j.at("replica_levels_off").get<std::vector<bool>>();
+  t.wall_time_s = j.value("wall_time_s", 0.0);
+  t.result_files = j.value("result_files", std::vector<std::string>{});
+  t.summarise();
+  return t;
+}
+
+nlohmann::json CalibrationSettings::to_json() const {
+  return {{"target_n", target_n},
+          {"first_strength_pa", first_strength_pa},
+          {"strength_min_pa", strength_min_pa},
+          {"strength_max_pa", strength_max_pa},
+          {"bracket_factor", bracket_factor},
+          {"relative_tolerance", relative_tolerance},
+          {"max_trials", max_trials}};
+}
+
+const StrengthTrial& CalibrationResult::chosen() const {
+  for (const auto& t : trials)
+    if (t.strength_pa == strength_pa) return t;
+  throw Error("calibration: no trial at the chosen strength");
+}
+
+nlohmann::json CalibrationResult::to_json() const {
+  nlohmann::json tj = nlohmann::json::array();
+  for (const auto& t : trials) tj.push_back(t.to_json());
+  return {{"strength_pa", strength_pa}, {"converged", converged}, {"stop_reason", stop_reason}, {"trials", tj}};
+}
+
+namespace {
+
+std::string newtons(double f) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f N", f);
+  return buf;
+}
+std::string pascals(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g Pa", s);
+  return buf;
+}
+
+// The search's state: the trials so far and the tolerance test.
+struct Search {
+  const CalibrationSettings& cs;
+  const TrialFn& run;
+  const std::vector<StrengthTrial>& known;
+  const TrialDoneFn& on_trial;
+  CalibrationResult result;
+
+  // Runs (or recalls) the trial at s.
+  const StrengthTrial& trial(double s) {
+    const int k = int(result.trials.size());
+    StrengthTrial t;
+    bool recalled = false;
+    for (const auto& q : known)
+      if (std::abs(q.strength_pa - s) <= 1e-9 * s) t = q, recalled = true;
+    if (!recalled) {
+      t = run(s, k);
+      t.strength_pa = s;
+      t.summarise();
+    }
+    result.trials.push_back(t);
+    if (on_trial && !recalled) on_trial(result.trials.back(), k);
+    return result.trials.back();
+  }
+  bool close_enough(const StrengthTrial& t) const {
+    return std::abs(t.mean_n - cs.target_n) <= std::max(2 * t.sem_n, cs.relative_tolerance * cs.target_n);
+  }
+  bool out_of_trials() const { return int(result.trials.size()) >= cs.max_trials; }
+  CalibrationResult done(double s, bool converged, std::string why) {
+    result.strength_pa = s;
+    result.converged = converged;
+    result.stop_reason = std::move(why);
+    return result;
+  }
+  // The trial closest to the target, when the trials run out.
+  CalibrationResult closest(std::string why) {
+    const StrengthTrial* best = &result.trials.front();
+    for (const auto& t : result.trials)
+      if (std::abs(t.mean_n - cs.target_n) < std::abs(best->mean_n - cs.target_n)) best = &t;
+    return done(best->strength_pa, false, std::move(why));
+  }
+};
+
+}  // namespace
+
+CalibrationResult calibrate_strength(const CalibrationSettings& cs, const TrialFn& run_trial,
+                                     const std::vector<StrengthTrial>& known, const TrialDoneFn& on_trial) {
+  if (!(cs.target_n > 0)) throw Error("calibration: the target draft must be > 0 N");
+  if (!(cs.strength_min_pa > 0 && cs.strength_min_pa <= cs.first_strength_pa && cs.first_strength_pa <= cs.strength_max_pa))
+    throw Error("calibration: the strengths must be 0 < min <= first <= max");
+  if (!(cs.bracket_factor > 1) || cs.max_trials < 2) throw Error("calibration: bracket factor must be > 1 and max trials >= 2");
+  Search q{cs, run_trial, known, on_trial, {}};
+  const double T = cs.target_n;
+  // 1. Bracket: step by the factor from the first strength towards the target.
+  double s = cs.first_strength_pa;
+  StrengthTrial a = q.trial(s);
+  if (q.close_enough(a)) return q.done(s, true, "the first strength is within the tolerance");
+  const bool up = a.mean_n < T;
+  StrengthTrial b = a;
+  for (;;) {
+    if (q.out_of_trials()) return q.closest("no bracket within " + std::to_string(cs.max_trials) + " trials");
+    const double next = up ? std::min(s * cs.bracket_factor, cs.strength_max_pa) : std::max(s / cs.bracket_factor, cs.strength_min_pa);
+    if (next == s) {
+      if (up)
+        throw UnreachableTarget("target " + newtons(T) + " is above the draft of the strongest bond tried (" + pascals(s) +
+                                ": " + newtons(b.mean_n) + "); reachable in " + pascals(cs.strength_min_pa) + " .. " +
+                                pascals(cs.strength_max_pa) + ": up to " + newtons(b.mean_n));
+      throw UnreachableTarget("target " + newtons(T) + " is below the draft of the weakest bond tried (" + pascals(s) + ": " +
+                              newtons(b.mean_n) + ", close to the cohesionless soil's); reachable in " +
+                              pascals(cs.strength_min_pa) + " .. " + pascals(cs.strength_max_pa) + ": from " +
+                              newtons(b.mean_n));
+    }
+    a = b;
+    s = next;
+    b = q.trial(s);
+    if (q.close_enough(b)) return q.done(s, true, "within the tolerance while bracketing");
+    if ((b.mean_n < T) != up) break;
+  }
+  // 2. Illinois regula falsi on y = ln(draft / target) against x = ln(strength), lo below the
+  //    target and hi above it.
+  StrengthTrial lo = up ? a : b, hi = up ? b : a;
+  double xl = std::log(lo.strength_pa), xh = std::log(hi.strength_pa);
+  double yl = std::log(std::max(lo.mean_n, 1e-9) / T), yh = std::log(hi.mean_n / T);
+  int side = 0;  // which end was kept last time (Illinois halves the other's weight)
+  while (!q.out_of_trials()) {
+    const double x = yh == yl ? 0.5 * (xl + xh) : xl - yl * (xh - xl) / (yh - yl);
+    const StrengthTrial& t = q.trial(std::exp(x));
+    if (q.close_enough(t)) return q.done(t.strength_pa, true, "within the tolerance");
+    const double y = std::log(std::max(t.mean_n, 1e-9) / T);
+    if (y < 0) {
+      xl = x, yl = y;
+      if (side == -1) yh *= 0.5;
+      side = -1;
+    } else {
+      xh = x, yh = y;
+      if (side == 1) yl *= 0.5;
+      side = 1;
+    }
+  }
+  return q.closest("the closest of " + std::to_string(cs.max_trials) + " trials (none within the tolerance)");
+}
+
+}  // namespace furrow::simlink

@@ -1,0 +1,122 @@
+// The strength search on a draft law given in closed form (a power law with or without the
+// replicas' scatter), so that its answer is known: it must land on the strength that gives the
+// target, within the tolerance it was given, in few trials; and refuse targets out of reach.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "furrow/simlink/calibration.hpp"
+
+using namespace furrow::simlink;
+
+namespace {
+
+// Draft of a soil: a cohesionless part plus a cohesive part growing as S^0.9 (near the slope of
+// the quick probe's 552 / 1465 N at 1e5 / 3e5 Pa).
+double law(double s) { return 300.0 + 0.2 * std::pow(s, 0.9); }
+
+TrialFn exact(int& calls) {
+  return [&calls](double s, int) {
+    ++calls;
+    StrengthTrial t;
+    t.replica_means_n = {law(s)};
+    t.replica_levels_off = {true};
+    return t;
+  };
+}
+
+}  // namespace
+
+TEST(Calibration, FindsTheStrengthThatGivesTheTargetWithinItsTolerance) {
+  for (double s_true : {2e4, 3e5, 2.5e6}) {
+    CalibrationSettings cs;
+    cs.target_n = law(s_true);
+    int calls = 0;
+    const auto r = calibrate_strength(cs, exact(calls));
+    EXPECT_TRUE(r.converged) << r.stop_reason;
+    EXPECT_LE(std::abs(r.chosen().mean_n - cs.target_n), cs.relative_tolerance * cs.target_n);
+    // The draft is within 3 %, so (slope 0.9 at most in log-log) the strength within ~3.5 %.
+    EXPECT_NEAR(std::log(r.strength_pa), std::log(s_true), 0.04) << s_true;
+    EXPECT_LE(calls, cs.max_trials);
+    EXPECT_EQ(std::size_t(calls), r.trials.size());
+  }
+}
+
+TEST(Calibration, WithScatterTheTargetInsideTwoStandardErrorsIsEnough) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.04);  // 4 % scatter between beds
+  CalibrationSettings cs;
+  cs.target_n = law(5e5);
+  cs.relative_tolerance = 0.0;  // only the scatter decides
+  const auto r = calibrate_strength(cs, [&](double s, int) {
+    StrengthTrial t;
+    for (int k = 0; k < 3; ++k) t.replica_means_n.push_back(law(s) * (1 + noise(rng)));
+    t.replica_levels_off = {true, true, true};
+    return t;
+  });
+  ASSERT_TRUE(r.converged) << r.stop_reason;
+  const auto& t = r.chosen();
+  EXPECT_GT(t.sem_n, 0.0);
+  EXPECT_LE(std::abs(t.mean_n - cs.target_n), 2 * t.sem_n);
+}
+
+TEST(Calibration, ATargetBelowTheWeakestBondOrAboveTheStrongestIsAnErrorGivingTheRange) {
+  int calls = 0;
+  CalibrationSettings cs;
+  cs.max_trials = 20;
+  cs.target_n = 100;  // below the cohesionless 300 N
+  try {
+    calibrate_strength(cs, exact(calls));
+    FAIL() << "an unreachable target was calibrated";
+  } catch (const UnreachableTarget& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("below"), std::string::npos) << m;
+    EXPECT_NE(m.find("reachable"), std::string::npos) << m;
+    EXPECT_NE(m.find("1e+03 Pa"), std::string::npos) << m;  // the weakest strength tried
+  }
+  cs.target_n = 10 * law(cs.strength_max_pa);
+  try {
+    calibrate_strength(cs, exact(calls));
+    FAIL() << "an unreachable target was calibrated";
+  } catch (const UnreachableTarget& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("above"), std::string::npos) << m;
+    EXPECT_NE(m.find("1e+07 Pa"), std::string::npos) << m;
+  }
+}
+
+TEST(Calibration, AResumedSearchRetracesItsStepsWithoutRunningTheKnownTrials) {
+  CalibrationSettings cs;
+  cs.target_n = law(8e5);
+  int calls = 0;
+  std::vector<StrengthTrial> saved;
+  const auto whole = calibrate_strength(cs, exact(calls), {}, [&](const StrengthTrial& t, int) { saved.push_back(t); });
+  ASSERT_GE(saved.size(), 3u);
+  // Killed after two trials: those two are known, the rest is run.
+  std::vector<StrengthTrial> known(saved.begin(), saved.begin() + 2);
+  int calls2 = 0;
+  const auto resumed = calibrate_strength(cs, exact(calls2), known);
+  EXPECT_EQ(resumed.strength_pa, whole.strength_pa);
+  EXPECT_EQ(resumed.trials.size(), whole.trials.size());
+  EXPECT_EQ(std::size_t(calls2), whole.trials.size() - 2);
+}
+
+TEST(Calibration, TheCementedPresetKeepsEverythingButTheBond) {
+  SimPreset base;
+  base.name = "quick";
+  base.bed.bond.radius_multiplier = 1.0;
+  base.bed.bond.normal_stiffness_pa_per_m = 1e6;
+  base.bed.soil.contact_normal_stiffness_n_per_m = 4e5;
+  base.travel_m = 0.7;
+  const SimPreset p = cemented_preset(base, 2.5e5);
+  EXPECT_TRUE(p.bed.bond.stiffness_from_contact);
+  EXPECT_EQ(p.bed.bond.normal_strength_pa, 2.5e5);
+  EXPECT_EQ(p.bed.bond.shear_strength_pa, 2.5e5);
+  EXPECT_EQ(p.bed.soil.contact_normal_stiffness_n_per_m, 4e5);
+  EXPECT_EQ(p.travel_m, 0.7);
+  EXPECT_GT(p.rest_before_bonding_s, 0.0);
+  EXPECT_EQ(p.name, "quick-cemented-2.5e+05");
+  // The bed (its hash leaves the bond out) is the base's: no new bed per strength tried.
+  EXPECT_EQ(p.bed.hash(), base.bed.hash());
+}
