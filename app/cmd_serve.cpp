@@ -56,8 +56,11 @@ void register_serve(CLI::App& app) {
     fieldlog::FieldLogger logger(io, cfg);
     // A finished run queues the simulation at its depth (the daemon's wiring, not the logger's).
     if (cfg.queue_simulations)
-      logger.on_run_finished([&logger, preset = cfg.sim_preset](const store::RunRow& run) {
-        queue_simulation_for(logger.store(), run, preset);
+      logger.on_run_finished([&logger, &cfg](const store::RunRow& run) {
+        if (cfg.soil_calibration.automatic())
+          queue_calibrated_work_for(logger.store(), run, cfg.sim_preset, cfg.soil_calibration);
+        else
+          queue_simulation_for(logger.store(), run, cfg.sim_preset);
       });
     logger.start();
     web::Router router;

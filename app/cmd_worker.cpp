@@ -61,6 +61,7 @@ void register_worker(CLI::App& app) {
     s.runner.bed_cache_dir = a->bed_cache;
     s.runner.threads = a->threads;
     s.runner.checkpoint_every_s = a->checkpoint_every_s;
+    s.runner.db_path = a->db;
     s.stale_after = std::chrono::seconds(a->stale_after_s);
     s.progress_every_s = a->progress_every_s;
     jobs::Worker w = make_sim_worker(s);

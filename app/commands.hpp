@@ -20,4 +20,6 @@ void register_dem(CLI::App& app);  // simlink's DEM engine (cmd_dem.cpp)
 void register_sim(CLI::App& app);   // the subsoiler simulation (cmd_sim.cpp)
 void register_tool(CLI::App& app);  // tool export (cmd_sim.cpp)
 void register_sim_plot(CLI::App& app);  // draft curves as SVG (cmd_sim_plot.cpp)
+void register_calibrate(CLI::App& app);  // the soil calibration (cmd_calibrate.cpp)
+void register_soils(CLI::App& app);      // the calibrated soil models (cmd_calibrate.cpp)
 }  // namespace furrow::app

@@ -1,9 +1,16 @@
 #include "sim_runner.hpp"
 
+#include <cmath>
+#include <fstream>
+#include <memory>
 #include <system_error>
+
+#include "soil_calibration.hpp"
 
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
+#include "furrow/jobs/job_queue.hpp"
+#include "furrow/simlink/pass_result.hpp"
 
 namespace furrow::app {
 namespace {
@@ -75,45 +82,146 @@ simlink::SimRequest make_sim_request(const jobs::Job& job, const SimRunnerOption
   return req;
 }
 
+namespace {
+
+// One replica of a pass job: resumed from its checkpoint when one is there (a checkpoint that
+// cannot be read, or from another version of the job, starts it afresh).
+nlohmann::json run_one_replica(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts,
+                               simlink::SimRequest req, double share_begin, double share) {
+  const std::string checkpoint = req.checkpoint.string();
+  bool passing = false;  // the pass itself has reported (bed stages come before a resume)
+  // The simulation calls this outside its parallel regions, so JobStopped thrown by report()
+  // (cancelled, taken back, or the worker stopping) unwinds through it cleanly.
+  req.progress = [&](double fraction, const std::string& stage) {
+    if (stage == "pass" || stage == "checkpoint") passing = true;
+    const double f = share_begin + share * fraction;
+    if (opts.on_progress) opts.on_progress(job, f, stage);
+    ctx.report(f, stage == "checkpoint" ? checkpoint : "");
+  };
+  if (std::filesystem::is_regular_file(req.checkpoint)) req.resume_from = req.checkpoint;
+  simlink::SimSummary summary;
+  try {
+    summary = simlink::run_subsoiler(req);
+  } catch (const jobs::JobStopped&) {
+    throw;
+  } catch (const std::exception& e) {
+    if (req.resume_from.empty() || passing) throw;
+    if (opts.on_note) opts.on_note(job, "cannot resume from " + req.resume_from.string() + " (" + e.what() + "); starting afresh");
+    req.resume_from.clear();
+    summary = simlink::run_subsoiler(req);
+  }
+  std::error_code ec;
+  std::filesystem::remove(req.checkpoint, ec);  // the result has everything now
+  return summary.to_json();
+}
+
+jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts) {
+  const simlink::SimRequest base = make_sim_request(job, opts);
+  if (!ctx.resume_from().empty() && !std::filesystem::is_regular_file(ctx.resume_from()) && opts.on_note)
+    opts.on_note(job, "checkpoint " + ctx.resume_from() + " is gone; starting afresh");
+  const int n = job.params.replicas;
+  std::vector<nlohmann::json> passes;
+  for (int k = 0; k < n; ++k) {
+    const simlink::SimRequest rk = replica_request(base, k);
+    // A replica an earlier attempt finished is read back, not run again.
+    if (std::filesystem::is_regular_file(rk.out)) {
+      try {
+        passes.push_back(nlohmann::json::parse(simlink::PassResult::read(rk.out).summary_json));
+        continue;
+      } catch (const std::exception&) {
+        // unreadable: run it again
+      }
+    }
+    passes.push_back(run_one_replica(job, ctx, opts, rk, double(k) / n, 1.0 / n));
+    passes.back()["file"] = rk.out.string();
+  }
+  nlohmann::json summary = passes.front();
+  if (!job.params.soil_model.empty()) summary["soil_model"] = job.params.soil_model;
+  if (n > 1) {
+    double s = 0, ss = 0;
+    bool levels = true;
+    for (const auto& p : passes) s += p.at("steady_mean_n").get<double>(), levels = levels && p.at("levels_off").get<bool>();
+    const double mean = s / n;
+    for (const auto& p : passes) ss += std::pow(p.at("steady_mean_n").get<double>() - mean, 2);
+    summary["replicas"] = passes;
+    summary["replica_mean_n"] = mean;
+    summary["replica_spread_n"] = std::sqrt(ss / (n - 1));
+    summary["replica_levels_off"] = levels;
+  }
+  return {base.out.string(), summary};
+}
+
+std::filesystem::path calibration_progress_file(const std::filesystem::path& dir, std::int64_t id) {
+  return dir / ("job-" + std::to_string(id) + ".calibration.json");
+}
+
+jobs::RunnerResult run_calibration_job(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts) {
+  if (opts.db_path.empty()) throw Error("job " + std::to_string(job.id) + ": a calibration job needs the run store (no --db)");
+  SoilCalibration c;
+  c.db = opts.db_path;
+  c.depth_mm = job.params.depth_setpoint_mm;
+  if (job.params.speed_setpoint_mps > 0) c.speed_mps = job.params.speed_setpoint_mps;
+  c.base_preset = job.params.preset;
+  c.replicas = job.params.replicas;
+  c.out_dir = opts.result_dir / ("job-" + std::to_string(job.id) + "-calibration");
+  c.bed_cache_dir = opts.bed_cache_dir;
+  c.threads = opts.threads;
+  const auto progress_file = calibration_progress_file(opts.result_dir, job.id);
+  // The trials an earlier attempt finished: the search retraces them instead of running them.
+  if (std::filesystem::is_regular_file(progress_file)) {
+    try {
+      for (const auto& t : read_json_file(progress_file).at("trials")) c.known.push_back(simlink::StrengthTrial::from_json(t));
+      if (opts.on_note) opts.on_note(job, "resuming the calibration after " + std::to_string(c.known.size()) + " trials");
+    } catch (const std::exception& e) {
+      if (opts.on_note) opts.on_note(job, progress_file.string() + ": " + e.what() + "; starting the calibration afresh");
+      c.known.clear();
+    }
+  }
+  auto trials = std::make_shared<nlohmann::json>(nlohmann::json::array());
+  for (const auto& t : c.known) trials->push_back(t.to_json());
+  c.on_trial = [trials, progress_file](const simlink::StrengthTrial& t, int) {
+    trials->push_back(t.to_json());
+    const auto tmp = progress_file.string() + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << nlohmann::json{{"trials", *trials}}.dump(1) << "\n";
+    }
+    std::filesystem::rename(tmp, progress_file);
+  };
+  c.progress = [&](double fraction, const std::string& stage) {
+    if (opts.on_progress) opts.on_progress(job, fraction, stage);
+    ctx.report(fraction, progress_file.string());
+  };
+  const store::SoilModel m = calibrate_soil(c);
+  // Every depth with field runs is simulated with the model (the training depth too: its
+  // replicas are the report's, beside the held-out depths').
+  store::RunStore st(opts.db_path);
+  jobs::JobQueue q(st.db());
+  for (double d : depths_with_runs(st)) {
+    jobs::SimParams p;
+    p.depth_setpoint_mm = d;
+    p.speed_setpoint_mps = m.speed_setpoint_mps;
+    p.preset = m.preset_path;
+    p.soil_model = m.name;
+    p.replicas = opts.sim_replicas;
+    q.enqueue(p);
+  }
+  std::error_code ec;
+  std::filesystem::remove(progress_file, ec);
+  nlohmann::json summary = m.to_json();
+  summary.erase("preset");
+  return {m.preset_path, summary};
+}
+
+}  // namespace
+
 jobs::JobRunner make_sim_runner(SimRunnerOptions opts) {
   opts.result_dir = std::filesystem::absolute(opts.result_dir);
   if (!opts.bed_cache_dir.empty()) opts.bed_cache_dir = std::filesystem::absolute(opts.bed_cache_dir);
+  if (!opts.db_path.empty()) opts.db_path = std::filesystem::absolute(opts.db_path);
   return [opts](const jobs::Job& job, jobs::JobContext& ctx) -> jobs::RunnerResult {
     std::filesystem::create_directories(opts.result_dir);
-    simlink::SimRequest req = make_sim_request(job, opts);
-    const std::string checkpoint = req.checkpoint.string();
-    bool passing = false;  // the pass itself has reported (bed stages come before a resume)
-    // The simulation calls this outside its parallel regions, so JobStopped thrown by
-    // report() (cancelled, taken back, or the worker stopping) unwinds through it cleanly.
-    req.progress = [&](double fraction, const std::string& stage) {
-      if (stage == "pass" || stage == "checkpoint") passing = true;
-      if (opts.on_progress) opts.on_progress(job, fraction, stage);
-      ctx.report(fraction, stage == "checkpoint" ? checkpoint : "");
-    };
-    auto note = [&](const std::string& s) {
-      if (opts.on_note) opts.on_note(job, s);
-    };
-    if (!ctx.resume_from().empty()) {
-      if (std::filesystem::is_regular_file(ctx.resume_from())) req.resume_from = ctx.resume_from();
-      else note("checkpoint " + ctx.resume_from() + " is gone; starting afresh");
-    }
-
-    simlink::SimSummary summary;
-    try {
-      summary = simlink::run_subsoiler(req);
-    } catch (const jobs::JobStopped&) {
-      throw;
-    } catch (const std::exception& e) {
-      // A checkpoint that cannot be read, or from another version of the job, fails before the
-      // pass reports anything: run again from the start rather than fail the job.
-      if (req.resume_from.empty() || passing) throw;
-      note("cannot resume from " + req.resume_from.string() + " (" + e.what() + "); starting afresh");
-      req.resume_from.clear();
-      summary = simlink::run_subsoiler(req);
-    }
-    std::error_code ec;
-    std::filesystem::remove(req.checkpoint, ec);  // the result has everything now
-    return {req.out.string(), summary.to_json()};
+    return job.params.is_calibration() ? run_calibration_job(job, ctx, opts) : run_pass_job(job, ctx, opts);
   };
 }
 

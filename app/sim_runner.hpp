@@ -8,9 +8,15 @@
 // {"bed": {"seed": 7}} changes one setting. Every key of the overrides must be a setting of
 // the preset: a misspelt key is an error, never silently ignored.
 //
-// Files: <result_dir>/job-<id>.h5 (the result) and <result_dir>/job-<id>.ckpt.h5 (the
-// checkpoint, removed once the job is done). A job whose previous attempt left a checkpoint
-// resumes from it; if that checkpoint is missing or cannot be read, it starts afresh.
+// Files: <result_dir>/job-<id>.h5 (the result; replicas 2, 3, ...: job-<id>-r2.h5, ...) and
+// <result_dir>/job-<id>.ckpt.h5 (the checkpoint, removed once the job is done). A job whose
+// previous attempt left a checkpoint resumes from it; if that checkpoint is missing or cannot be
+// read, it starts afresh. Replicas already written by an earlier attempt are not run again.
+//
+// A calibration job (kind "calibration") runs the soil calibration (soil_calibration.hpp) on its
+// preset at its depth; its trials so far are kept in <result_dir>/job-<id>.calibration.json, so
+// a job taken back mid-way retraces them and runs only the rest. When it is done it queues the
+// simulation of every depth with field runs with the calibrated model.
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -29,6 +35,11 @@ struct SimRunnerOptions {
   std::function<void(const jobs::Job&, double fraction, const std::string& stage)> on_progress;
   // Notes worth a line in the log (a checkpoint that could not be resumed from).
   std::function<void(const jobs::Job&, const std::string& note)> on_note;
+  // Calibration jobs: the run store they read the field runs from and store the soil model in
+  // (empty: calibration jobs fail, saying so), and the replicas of the simulations they queue
+  // at every depth with runs once the model is made.
+  std::filesystem::path db_path;
+  int sim_replicas = 2;
 };
 
 // The preset a job runs: its preset with its tool and overrides applied. Throws furrow::Error

@@ -135,6 +135,8 @@ SimWorkerSetup serve_worker_setup(const fieldlog::ServeConfig& cfg) {
   s.runner.bed_cache_dir = cfg.bed_cache_dir;
   s.runner.threads = cfg.worker_threads;
   s.runner.checkpoint_every_s = cfg.checkpoint_every_s;
+  s.runner.db_path = cfg.database;
+  s.runner.sim_replicas = cfg.soil_calibration.sim_replicas;
   s.stale_after = std::chrono::seconds(cfg.worker_stale_after_s);
   s.log = stderr;
   s.prefix = "furrow serve: worker: ";

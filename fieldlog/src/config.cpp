@@ -13,7 +13,7 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
           "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
           "queue_simulations", "sim_preset", "run_worker", "result_dir", "bed_cache_dir", "worker_threads",
-          "worker_stale_after_s", "checkpoint_every_s", "integrity_check"});
+          "worker_stale_after_s", "checkpoint_every_s", "integrity_check", "soil_calibration"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -41,6 +41,17 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   c.worker_stale_after_s = static_cast<int>(o.integer_in("worker_stale_after_s", c.worker_stale_after_s, 1, 86400));
   c.checkpoint_every_s = o.number_or("checkpoint_every_s", c.checkpoint_every_s);
   c.integrity_check = o.boolean_or("integrity_check", c.integrity_check);
+  if (auto sc = o.optional_object("soil_calibration")) {
+    sc->only({"mode", "calibrate_at_depth_mm", "replicas", "sim_replicas"});
+    auto& k = c.soil_calibration;
+    k.mode = sc->string_or("mode", k.mode);
+    if (k.mode != "auto" && k.mode != "off") sc->fail("mode", "must be \"auto\" or \"off\"");
+    k.calibrate_at_depth_mm = sc->number_or("calibrate_at_depth_mm", k.calibrate_at_depth_mm);
+    if (!(k.calibrate_at_depth_mm >= 0 && k.calibrate_at_depth_mm <= 2000))
+      sc->fail("calibrate_at_depth_mm", "must be 0 (the middle depth with runs) ..2000");
+    k.replicas = static_cast<int>(sc->integer_in("replicas", k.replicas, 1, 16));
+    k.sim_replicas = static_cast<int>(sc->integer_in("sim_replicas", k.sim_replicas, 1, 16));
+  }
   if (auto r = o.optional_object("reconnect")) {
     r->only({"initial_ms", "max_ms", "factor"});
     c.reconnect.initial = std::chrono::milliseconds(r->integer_in("initial_ms", c.reconnect.initial.count(), 1, 3'600'000));
@@ -87,6 +98,8 @@ nlohmann::json ServeConfig::to_json() const {
           {"run_worker", run_worker}, {"result_dir", result_dir}, {"bed_cache_dir", bed_cache_dir},
           {"worker_threads", worker_threads}, {"worker_stale_after_s", worker_stale_after_s},
           {"checkpoint_every_s", checkpoint_every_s}, {"integrity_check", integrity_check},
+          {"soil_calibration", {{"mode", soil_calibration.mode}, {"calibrate_at_depth_mm", soil_calibration.calibrate_at_depth_mm},
+                                {"replicas", soil_calibration.replicas}, {"sim_replicas", soil_calibration.sim_replicas}}},
           {"reconnect", {{"initial_ms", reconnect.initial.count()}, {"max_ms", reconnect.max.count()},
                          {"factor", reconnect.factor}}}};
 }

@@ -64,8 +64,13 @@ Job read_job(sql::Statement& st) {
 }  // namespace
 
 nlohmann::json SimParams::to_json() const {
-  return {{"depth_setpoint_mm", depth_setpoint_mm}, {"speed_setpoint_mps", speed_setpoint_mps},
-          {"preset", preset}, {"tool", tool}, {"overrides", overrides}};
+  nlohmann::json j = {{"depth_setpoint_mm", depth_setpoint_mm}, {"speed_setpoint_mps", speed_setpoint_mps},
+                      {"preset", preset}, {"tool", tool}, {"overrides", overrides}};
+  // Written only when not the default, so jobs queued before these keys keep their hash.
+  if (kind != "pass") j["kind"] = kind;
+  if (replicas != 1) j["replicas"] = replicas;
+  if (!soil_model.empty()) j["soil_model"] = soil_model;
+  return j;
 }
 
 SimParams SimParams::from_json(const nlohmann::json& j) {
@@ -75,6 +80,12 @@ SimParams SimParams::from_json(const nlohmann::json& j) {
   p.preset = j.value("preset", "quick");
   p.tool = j.value("tool", "");
   p.overrides = j.value("overrides", nlohmann::json::object());
+  p.kind = j.value("kind", "pass");
+  if (p.kind != "pass" && p.kind != "calibration")
+    throw Error("job parameters: field 'kind': '" + p.kind + "' is not a job kind (pass or calibration)");
+  p.replicas = j.value("replicas", 1);
+  if (p.replicas < 1 || p.replicas > 16) throw Error("job parameters: field 'replicas': must be in 1..16");
+  p.soil_model = j.value("soil_model", "");
   return p;
 }
 
@@ -137,6 +148,7 @@ std::vector<Job> JobQueue::list() {
 std::optional<Job> JobQueue::for_depth(double depth, std::optional<double> speed) {
   auto st = db_.prepare(std::string("SELECT ") + kColumns +
                         " FROM jobs WHERE abs(depth_setpoint_mm - ?1) < 0.5 AND (?2 IS NULL OR abs(speed_setpoint_mps - ?2) < 1e-6) "
+                        "AND ifnull(json_extract(params_json, '$.kind'), 'pass') = 'pass' "
                         "ORDER BY state = 'done' DESC, id DESC LIMIT 1");
   st.bind(1, depth);
   if (speed) st.bind(2, *speed); else st.bind(2, std::nullopt);

@@ -127,6 +127,26 @@ CREATE TABLE journal_losses (
 );
 CREATE INDEX journal_losses_by_run ON journal_losses (run_id);
 )sql",
+      // v6: calibrated soil models, each with its provenance (docs/calibration.md).
+      R"sql(
+CREATE TABLE soil_models (
+  id                 INTEGER PRIMARY KEY,
+  name               TEXT NOT NULL UNIQUE,
+  base_preset        TEXT NOT NULL,
+  preset_hash        TEXT NOT NULL,
+  preset_path        TEXT NOT NULL,
+  preset_json        TEXT NOT NULL,
+  depth_setpoint_mm  REAL NOT NULL,
+  speed_setpoint_mps REAL NOT NULL,
+  target_n           REAL NOT NULL,
+  run_ids_json       TEXT NOT NULL,
+  strength_pa        REAL NOT NULL,
+  converged          INTEGER NOT NULL,
+  calibration_json   TEXT NOT NULL,
+  created_at         TEXT NOT NULL
+);
+CREATE INDEX soil_models_by_base ON soil_models (base_preset, id);
+)sql",
   };
   return m;
 }

@@ -35,6 +35,18 @@ struct ServeConfig {
   int worker_stale_after_s = 15;       // a running job without a heartbeat this long is taken back
   double checkpoint_every_s = 30;      // wall time between a running job's checkpoints
   bool integrity_check = false;        // at start, PRAGMA integrity_check instead of quick_check
+  // The soil calibration (docs/calibration.md). "auto": once complete runs exist at two or more
+  // depths and no model is calibrated on sim_preset, a calibration job is queued at
+  // calibrate_at_depth_mm (0: the middle depth with runs), and every depth is then simulated
+  // with the model (sim_replicas passes each); runs at one depth only queue nothing yet.
+  // "off": each finished run queues sim_preset's simulation at its depth, as printed.
+  struct SoilCalibrationConfig {
+    std::string mode = "auto";
+    double calibrate_at_depth_mm = 0;
+    int replicas = 1;       // passes per strength tried
+    int sim_replicas = 2;   // passes per depth simulated with the model
+    bool automatic() const { return mode == "auto"; }
+  } soil_calibration;
 
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path);

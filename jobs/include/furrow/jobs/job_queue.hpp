@@ -21,11 +21,17 @@ namespace furrow::jobs {
 // What a simulation job is: everything that decides its result, and nothing else, so that
 // the hash identifies equal jobs.
 struct SimParams {
+  // "pass": simulate the depth (its replicas); "calibration": calibrate the cemented soil on
+  // `preset` against the field runs at the depth (docs/calibration.md).
+  std::string kind = "pass";
   double depth_setpoint_mm = 0;
   double speed_setpoint_mps = 0;
   std::string preset = "quick";
   std::string tool;                       // empty: the parametric subsoiler
   nlohmann::json overrides = nlohmann::json::object();
+  int replicas = 1;                       // passes on independent beds (seed, seed + 1, ...)
+  std::string soil_model;                 // the calibrated soil model `preset` is (empty: none)
+  bool is_calibration() const { return kind == "calibration"; }
   nlohmann::json to_json() const;
   static SimParams from_json(const nlohmann::json& j);
   std::string hash() const;               // SHA-like stable hex of the canonical JSON
@@ -68,7 +74,8 @@ class JobQueue {
   std::pair<std::int64_t, bool> enqueue(const SimParams& p);
   std::optional<Job> get(std::int64_t id);
   std::vector<Job> list();
-  // The newest done (or else the newest) job for a depth and speed, any preset.
+  // The newest done (or else the newest) simulation job (not a calibration) for a depth and
+  // speed, any preset.
   std::optional<Job> for_depth(double depth_setpoint_mm, std::optional<double> speed_mps = std::nullopt);
 
   // Takes the oldest queued job, or a running one whose heartbeat is older than stale_after.

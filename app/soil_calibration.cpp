@@ -1,0 +1,199 @@
+#include "soil_calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "furrow/common/error.hpp"
+#include "furrow/common/hash.hpp"
+
+namespace furrow::app {
+namespace {
+
+constexpr double kSameDepthMm = 0.5;  // set-points this close are one depth (as the report)
+
+std::string mm(double d) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", d);
+  return buf;
+}
+
+}  // namespace
+
+std::vector<double> depths_with_runs(store::RunStore& st) {
+  std::vector<double> all;
+  for (const auto& r : st.list_runs())
+    if (r.state == store::RunState::complete && r.summary.mean_draft_n) all.push_back(r.info.depth_setpoint_mm);
+  std::sort(all.begin(), all.end());
+  std::vector<double> out;
+  for (double d : all)
+    if (out.empty() || std::abs(out.back() - d) > kSameDepthMm) out.push_back(d);
+  return out;
+}
+
+std::optional<double> middle_depth(const std::vector<double>& depths) {
+  if (depths.empty()) return std::nullopt;
+  return depths[(depths.size() - 1) / 2];
+}
+
+FieldTarget field_target(store::RunStore& st, double depth_mm, std::optional<double> speed_mps) {
+  FieldTarget t;
+  t.depth_mm = depth_mm;
+  std::vector<double> means;
+  double speed = 0;
+  for (const auto& r : st.list_runs()) {
+    if (r.state != store::RunState::complete || !r.summary.mean_draft_n) continue;
+    if (std::abs(r.info.depth_setpoint_mm - depth_mm) > kSameDepthMm) continue;
+    if (speed_mps && std::abs(r.info.speed_setpoint_mps - *speed_mps) > 0.005) continue;
+    means.push_back(*r.summary.mean_draft_n);
+    t.run_ids.push_back(r.id);
+    speed += r.info.speed_setpoint_mps;
+  }
+  if (means.empty()) {
+    std::string have;
+    for (double d : depths_with_runs(st)) have += (have.empty() ? "" : ", ") + mm(d) + " mm";
+    throw Error(st.db().path() + ": no complete field runs at " + mm(depth_mm) + " mm" +
+                (speed_mps ? " and " + mm(*speed_mps) + " m/s" : "") + " to calibrate against (" +
+                (have.empty() ? "no depth has complete runs" : "depths with complete runs: " + have) + ")");
+  }
+  double s = 0;
+  for (double m : means) s += m;
+  t.mean_n = s / double(means.size());
+  double ss = 0;
+  for (double m : means) ss += (m - t.mean_n) * (m - t.mean_n);
+  t.sd_n = means.size() > 1 ? std::sqrt(ss / double(means.size() - 1)) : 0;
+  t.speed_mps = speed / double(means.size());
+  return t;
+}
+
+std::filesystem::path default_soil_dir(const std::filesystem::path& db) {
+  auto p = std::filesystem::absolute(db);
+  return p.parent_path() / (p.filename().string() + ".soils");
+}
+
+std::filesystem::path replica_file(const std::filesystem::path& out, int k) {
+  if (k == 0) return out;
+  auto p = out;
+  p.replace_filename(out.stem().string() + "-r" + std::to_string(k + 1) + out.extension().string());
+  return p;
+}
+
+simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
+  simlink::SimRequest r = base;
+  r.preset.bed.seed = base.preset.bed.seed + std::uint64_t(k);  // another bed: an independent sample
+  r.out = replica_file(base.out, k);
+  if (!base.checkpoint.empty()) r.checkpoint = replica_file(base.checkpoint, k);
+  if (!base.resume_from.empty()) r.resume_from = replica_file(base.resume_from, k);
+  return r;
+}
+
+nlohmann::json ReplicaSet::to_json() const {
+  nlohmann::json p = nlohmann::json::array();
+  for (std::size_t k = 0; k < passes.size(); ++k) {
+    auto j = passes[k].to_json();
+    j["file"] = files[k].string();
+    j["bed_seed"] = passes[k].bed.to_json().value("seed", nlohmann::json());
+    p.push_back(j);
+  }
+  return {{"replicas", p}, {"mean_n", mean_n}, {"spread_n", spread_n}, {"levels_off", levels_off}};
+}
+
+ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas) {
+  if (replicas < 1) throw Error("replicas: must be >= 1");
+  ReplicaSet set;
+  for (int k = 0; k < replicas; ++k) {
+    simlink::SimRequest r = replica_request(base, k);
+    if (base.progress)
+      r.progress = [&base, k, replicas](double f, const std::string& stage) {
+        base.progress((double(k) + f) / double(replicas), stage);
+      };
+    set.passes.push_back(simlink::run_subsoiler(r));
+    set.files.push_back(r.out);
+  }
+  double s = 0;
+  for (const auto& p : set.passes) s += p.steady_mean_n, set.levels_off = set.levels_off && p.levels_off;
+  set.mean_n = s / double(replicas);
+  double ss = 0;
+  for (const auto& p : set.passes) ss += (p.steady_mean_n - set.mean_n) * (p.steady_mean_n - set.mean_n);
+  set.spread_n = replicas > 1 ? std::sqrt(ss / double(replicas - 1)) : 0;
+  return set;
+}
+
+store::SoilModel calibrate_soil(const SoilCalibration& c) {
+  store::RunStore st(c.db);
+  const FieldTarget target = field_target(st, c.depth_mm, c.speed_mps);
+  const simlink::SimPreset base = simlink::SimPreset::load(c.base_preset);
+  simlink::CalibrationSettings cs = c.settings;
+  cs.target_n = target.mean_n;
+  const auto dir = c.out_dir.empty() ? default_soil_dir(c.db) : c.out_dir;
+  std::filesystem::create_directories(dir);
+  const double budget = double(cs.max_trials);
+  auto run_trial = [&](double strength, int k) {
+    simlink::SimRequest rq;
+    rq.depth_mm = target.depth_mm;
+    rq.speed_mps = target.speed_mps;
+    rq.preset = simlink::cemented_preset(base, strength);
+    char name[96];
+    std::snprintf(name, sizeof name, "calibration-%gmm-trial%d-%.4g.h5", target.depth_mm, k + 1, strength);
+    rq.out = dir / name;
+    rq.bed_cache_dir = c.bed_cache_dir;
+    rq.threads = c.threads;
+    rq.progress_bar = c.progress_bar;
+    char stage[96];
+    std::snprintf(stage, sizeof stage, "trial %d: %.3g Pa", k + 1, strength);
+    const std::string stage_name = stage;
+    if (c.progress) {
+      c.progress(double(k) / budget, stage_name);
+      rq.progress = [&c, k, budget, stage_name](double f, const std::string&) { c.progress((double(k) + f) / budget, stage_name); };
+    }
+    if (c.progress_bar) std::fprintf(stderr, "calibration %s (target %.0f N)\n", stage, target.mean_n);
+    const ReplicaSet set = run_replicas(rq, c.replicas);
+    simlink::StrengthTrial t;
+    t.strength_pa = strength;
+    for (std::size_t q = 0; q < set.passes.size(); ++q) {
+      t.replica_means_n.push_back(set.passes[q].steady_mean_n);
+      t.replica_levels_off.push_back(set.passes[q].levels_off);
+      t.wall_time_s += set.passes[q].wall_time_s;
+      t.result_files.push_back(set.files[q].string());
+    }
+    t.summarise();
+    if (c.progress_bar)
+      std::fprintf(stderr, "calibration %s -> %.0f N (sd %.0f N over %d beds)%s; target %.0f N\n", stage, t.mean_n, t.spread_n,
+                   c.replicas, t.levels_off() ? "" : ", does not level off", target.mean_n);
+    return t;
+  };
+  const simlink::CalibrationResult r = simlink::calibrate_strength(cs, run_trial, c.known, c.on_trial);
+
+  store::SoilModel m;
+  const simlink::SimPreset calibrated = simlink::cemented_preset(base, r.strength_pa);
+  m.preset = calibrated.to_json();
+  m.preset_hash = fnv1a_hex(m.preset.dump());
+  m.name = calibrated.name + "-" + m.preset_hash.substr(0, 8);
+  m.preset["name"] = m.name;
+  m.preset["description"] = calibrated.description + " Calibrated at " + mm(target.depth_mm) + " mm against " +
+                            std::to_string(target.run_ids.size()) + " field runs (" + mm(std::round(target.mean_n)) + " N).";
+  m.base_preset = base.name;
+  m.preset_path = (dir / (m.name + ".json")).string();
+  {
+    std::ofstream f(m.preset_path);
+    f << m.preset.dump(2) << "\n";
+    if (!f) throw Error(m.preset_path + ": cannot write the calibrated preset");
+  }
+  m.depth_setpoint_mm = target.depth_mm;
+  m.speed_setpoint_mps = target.speed_mps;
+  m.target_n = target.mean_n;
+  m.run_ids = target.run_ids;
+  m.strength_pa = r.strength_pa;
+  m.converged = r.converged;
+  m.calibration = r.to_json();
+  m.calibration["settings"] = cs.to_json();
+  m.calibration["replicas"] = c.replicas;
+  m.calibration["field_sd_n"] = target.sd_n;
+  store::SoilModels models(st.db());
+  if (auto same = models.by_name(m.name)) return *same;  // the same calibration again: the same model
+  m.id = models.add(m);
+  return m;
+}
+
+}  // namespace furrow::app

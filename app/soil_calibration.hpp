@@ -1,0 +1,70 @@
+#pragma once
+// Calibrating the cemented soil against the field runs in a run store (docs/calibration.md):
+// the target from the complete runs at one depth set-point, a strength search whose every trial
+// is a set of replica passes, and the calibrated soil model written as a preset JSON beside the
+// database and as a row of the store's soil_models table. Used by `furrow calibrate` and by the
+// daemon's calibration jobs.
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "furrow/simlink/calibration.hpp"
+#include "furrow/store/run_store.hpp"
+#include "furrow/store/soil_models.hpp"
+
+namespace furrow::app {
+
+// The field's mean steady draft at a depth set-point (and speed): the complete runs there.
+struct FieldTarget {
+  double depth_mm = 0, speed_mps = 0;
+  double mean_n = 0, sd_n = 0;
+  std::vector<std::int64_t> run_ids;
+};
+// No complete run at the depth: an error naming the depths that have complete runs.
+FieldTarget field_target(store::RunStore& st, double depth_mm, std::optional<double> speed_mps = std::nullopt);
+// The depth set-points with complete runs, ascending.
+std::vector<double> depths_with_runs(store::RunStore& st);
+// The middle one of those (the lower middle of an even count's two): where a calibration trains.
+std::optional<double> middle_depth(const std::vector<double>& depths);
+
+struct SoilCalibration {
+  std::filesystem::path db;
+  double depth_mm = 220;
+  std::optional<double> speed_mps;
+  std::string base_preset = "quick";  // a name or a preset JSON file
+  int replicas = 1;                   // passes per strength tried, on beds of seed, seed + 1, ...
+  simlink::CalibrationSettings settings;  // target_n is filled in from the field
+  // Where the trial passes and the soil preset go (default: <db>.soils beside the database).
+  std::filesystem::path out_dir;
+  std::filesystem::path bed_cache_dir;
+  int threads = 0;
+  bool progress_bar = false;
+  // Progress in [0, 1] of the whole search (its trial budget) and what is running.
+  std::function<void(double, const std::string&)> progress;
+  // Trials already done (a resumed calibration job) and a callback after each new one.
+  std::vector<simlink::StrengthTrial> known;
+  simlink::TrialDoneFn on_trial;
+};
+
+std::filesystem::path default_soil_dir(const std::filesystem::path& db);
+
+// Runs the search and stores the model; returns it (with its id). Errors: no runs at the depth
+// (naming the depths that have them), a target out of reach (simlink::UnreachableTarget).
+store::SoilModel calibrate_soil(const SoilCalibration& c);
+
+// The simulation replicas of one pass request: `replicas` passes on beds of seed, seed + 1, ...
+// written to out, out-r2, ..., and what they give together.
+struct ReplicaSet {
+  std::vector<simlink::SimSummary> passes;
+  std::vector<std::filesystem::path> files;
+  double mean_n = 0, spread_n = 0;
+  bool levels_off = true;
+  nlohmann::json to_json() const;
+};
+std::filesystem::path replica_file(const std::filesystem::path& out, int k);  // k = 0: out itself
+simlink::SimRequest replica_request(const simlink::SimRequest& base, int k);
+ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas);
+
+}  // namespace furrow::app
