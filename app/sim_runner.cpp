@@ -170,7 +170,8 @@ jobs::RunnerResult run_calibration_job(const jobs::Job& job, jobs::JobContext& c
   // The trials an earlier attempt finished: the search retraces them instead of running them.
   if (std::filesystem::is_regular_file(progress_file)) {
     try {
-      for (const auto& t : read_json_file(progress_file).at("trials")) c.known.push_back(simlink::StrengthTrial::from_json(t));
+      const nlohmann::json saved = read_json_file(progress_file);  // kept alive through the loop
+      for (const auto& t : saved.at("trials")) c.known.push_back(simlink::StrengthTrial::from_json(t));
       if (opts.on_note) opts.on_note(job, "resuming the calibration after " + std::to_string(c.known.size()) + " trials");
     } catch (const std::exception& e) {
       if (opts.on_note) opts.on_note(job, progress_file.string() + ": " + e.what() + "; starting the calibration afresh");

@@ -154,6 +154,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
     for (std::size_t q = 0; q < set.passes.size(); ++q) {
       t.replica_means_n.push_back(set.passes[q].steady_mean_n);
       t.replica_levels_off.push_back(set.passes[q].levels_off);
+      t.replica_sems_n.push_back(set.passes[q].steady_sem_n);
       t.wall_time_s += set.passes[q].wall_time_s;
       t.result_files.push_back(set.files[q].string());
     }

@@ -72,6 +72,24 @@ std::size_t mser5_start(std::span<const double> means) {
   return best * b;
 }
 
+double batch_means_sem(std::span<const double> v, std::size_t first, int batches) {
+  if (batches < 2 || first >= v.size()) return 0;
+  const std::size_t n = v.size() - first, per = n / std::size_t(batches);
+  if (per < 2) return 0;
+  std::vector<double> means(std::size_t(batches), 0.0);
+  for (int b = 0; b < batches; ++b) {
+    double s = 0;
+    for (std::size_t k = 0; k < per; ++k) s += v[first + std::size_t(b) * per + k];
+    means[std::size_t(b)] = s / double(per);
+  }
+  double m = 0;
+  for (double x : means) m += x;
+  m /= double(batches);
+  double ss = 0;
+  for (double x : means) ss += (x - m) * (x - m);
+  return std::sqrt(ss / double(batches - 1)) / std::sqrt(double(batches));
+}
+
 SteadyState mser5(std::span<const double> v) {
   constexpr std::size_t b = 5;
   const std::size_t nb = v.size() / b;

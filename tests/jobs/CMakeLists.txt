@@ -30,3 +30,14 @@ file(WRITE "${CMAKE_BINARY_DIR}/test-presets/test.json" "${furrow_test_preset}")
 # threads at every step, which costs far more than running them one after the other.
 gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
   RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
+
+# The soil calibration with the real binary and DEM (the same short test preset and bed cache).
+add_executable(furrow_calibration_integration_tests test_calibration_integration.cpp)
+target_include_directories(furrow_calibration_integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(furrow_calibration_integration_tests PRIVATE FURROW_EXE="$<TARGET_FILE:furrow>"
+  FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
+target_link_libraries(furrow_calibration_integration_tests PRIVATE furrow_jobs furrow_store GTest::gtest_main)
+add_dependencies(furrow_calibration_integration_tests furrow)
+gtest_discover_tests(furrow_calibration_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
+  RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")

@@ -41,11 +41,15 @@ void StrengthTrial::summarise() {
   double ss = 0;
   for (double m : replica_means_n) ss += (m - mean_n) * (m - mean_n);
   spread_n = n > 1 ? std::sqrt(ss / (n - 1)) : 0;
-  sem_n = spread_n / std::sqrt(n);
+  double within2 = 0;
+  for (double e : replica_sems_n) within2 += e * e;
+  const double within = replica_sems_n.empty() ? 0 : std::sqrt(within2 / double(replica_sems_n.size()));
+  sem_n = std::max(spread_n, within) / std::sqrt(n);
 }
 
 nlohmann::json StrengthTrial::to_json() const {
   return {{"strength_pa", strength_pa}, {"replica_means_n", replica_means_n}, {"replica_levels_off", replica_levels_off},
+          {"replica_sems_n", replica_sems_n},
           {"mean_n", mean_n},           {"spread_n", spread_n},               {"sem_n", sem_n},
           {"levels_off", levels_off()}, {"wall_time_s", wall_time_s},         {"result_files", result_files}};
 }
@@ -55,6 +59,7 @@ StrengthTrial StrengthTrial::from_json(const nlohmann::json& j) {
   t.strength_pa = j.at("strength_pa").get<double>();
   t.replica_means_n = j.at("replica_means_n").get<std::vector<double>>();
   t.replica_levels_off = j.at("replica_levels_off").get<std::vector<bool>>();
+  t.replica_sems_n = j.value("replica_sems_n", std::vector<double>{});
   t.wall_time_s = j.value("wall_time_s", 0.0);
   t.result_files = j.value("result_files", std::vector<std::string>{});
   t.summarise();

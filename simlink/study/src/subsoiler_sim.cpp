@@ -256,6 +256,7 @@ nlohmann::json SimSummary::to_json() const {
           {"steady_mean_n", steady_mean_n},
           {"steady_std_n", steady_std_n},
           {"peak_to_peak_n", peak_to_peak_n},
+          {"steady_sem_n", steady_sem_n},
           {"steady_trend_n", steady_trend_n},
           {"steady_trend_share", steady_trend_share},
           {"levels_off", levels_off},
@@ -367,6 +368,7 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   out.steady_mean_n = st.mean;
   out.steady_std_n = st.stddev;
   out.peak_to_peak_n = st.peak_to_peak();
+  out.steady_sem_n = analysis::batch_means_sem(s.draft_n, st.start_index);
   out.steady_trend_n = st.trend;
   out.steady_trend_share = st.trend_share;
   out.levels_off = st.levels_off();

@@ -27,6 +27,10 @@ struct SteadyState {
 };
 
 SteadyState mser5(std::span<const double> values);
+// Standard error of the mean of values[first, end) for a correlated series, by batch means:
+// the window in `batches` equal batches, sd of their means / sqrt(batches). 0 with fewer than
+// two samples per batch.
+double batch_means_sem(std::span<const double> values, std::size_t first, int batches = 10);
 // MSER-5's truncation alone, from the batch means of 5 (the part a long series can keep in
 // memory a fifth of): the index of the first value of the steady part. With fewer than four
 // batches, 0.

@@ -27,9 +27,12 @@ struct StrengthTrial {
   double strength_pa = 0;
   std::vector<double> replica_means_n;
   std::vector<bool> replica_levels_off;
+  std::vector<double> replica_sems_n;  // each pass's own standard error of its mean (batch means)
   double mean_n = 0;    // mean of the replicas' steady means
   double spread_n = 0;  // their sample standard deviation (0 for one replica)
-  double sem_n = 0;     // spread / sqrt(replicas): the uncertainty of mean_n
+  // The uncertainty of mean_n: the larger of spread / sqrt(replicas) and the passes' own
+  // standard errors (rms) / sqrt(replicas); with one replica, that pass's own.
+  double sem_n = 0;
   double wall_time_s = 0;
   std::vector<std::string> result_files;
   bool levels_off() const;  // every replica levels off

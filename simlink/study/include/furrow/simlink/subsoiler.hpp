@@ -178,6 +178,9 @@ struct SimSummary {
   double duration_s = 0;
   std::size_t samples = 0;
   double steady_start_s = 0, steady_mean_n = 0, steady_std_n = 0, peak_to_peak_n = 0;
+  // Standard error of steady_mean_n within this pass (batch means over the window): how well
+  // one pass pins its own mean, not the scatter between beds.
+  double steady_sem_n = 0;
   // The steady window's straight-line rise and its share of the window's variance; the
   // window levels off when that share is under a quarter (analysis::SteadyState). When it does
   // not, steady_mean_n is the mean of a curve still rising, not a steady value.
