@@ -33,11 +33,16 @@ void register_jobs(CLI::App& app) {
       std::printf("%s\n", arr.dump(2).c_str());
       return;
     }
-    std::printf("%4s  %-9s %8s %6s %-8s %7s %4s  %s\n", "id", "state", "depth_mm", "speed", "preset", "percent", "try", "worker / error");
-    for (const auto& j : all)
-      std::printf("%4lld  %-9s %8.0f %6.2f %-8s %6.1f%% %4d  %s\n", static_cast<long long>(j.id), jobs::job_state_name(j.state),
-                  j.params.depth_setpoint_mm, j.params.speed_setpoint_mps, j.params.preset.c_str(), 100 * j.progress,
-                  j.attempts, !j.error.empty() ? j.error.c_str() : j.worker.c_str());
+    std::printf("%4s  %-11s %-9s %8s %6s %-24s %3s %7s %4s  %s\n", "id", "kind", "state", "depth_mm", "speed", "preset / soil model",
+                "rep", "percent", "try", "worker / error");
+    for (const auto& j : all) {
+      // A soil model's preset is a long path: its model's name says the same.
+      const std::string preset = !j.params.soil_model.empty() ? j.params.soil_model : j.params.preset;
+      std::printf("%4lld  %-11s %-9s %8.0f %6.2f %-24s %3d %6.1f%% %4d  %s\n", static_cast<long long>(j.id),
+                  j.params.kind.c_str(), jobs::job_state_name(j.state), j.params.depth_setpoint_mm, j.params.speed_setpoint_mps,
+                  preset.c_str(), j.params.replicas, 100 * j.progress, j.attempts,
+                  !j.error.empty() ? j.error.c_str() : j.worker.c_str());
+    }
   });
 }
 

@@ -19,7 +19,7 @@ namespace furrow::app {
 void register_serve(CLI::App& app) {
   auto* cmd = app.add_subcommand("serve", "Run the field-logging daemon with its HTTP API");
   struct Args {
-    std::string config, source, db, journal_dir, address, token, layout, calibration, geometry;
+    std::string config, source, db, journal_dir, address, token, layout, calibration, geometry, soil_calibration;
     int port = -1;
     bool no_worker = false, integrity_check = false;
   };
@@ -34,6 +34,8 @@ void register_serve(CLI::App& app) {
   cmd->add_option("--layout", a->layout, "Frame layout JSON");
   cmd->add_option("--calibration", a->calibration, "Calibration JSON");
   cmd->add_option("--geometry", a->geometry, "Hitch geometry JSON");
+  cmd->add_option("--soil-calibration", a->soil_calibration,
+                  "auto (calibrate the soil once two depths have runs, then simulate with it) or off (the preset as printed)");
   cmd->add_flag("--no-worker", a->no_worker, "Do not run queued simulations here (run `furrow worker` instead)");
   cmd->add_flag("--integrity-check", a->integrity_check,
                 "Check the database with PRAGMA integrity_check at start (slower) instead of quick_check");
@@ -49,6 +51,10 @@ void register_serve(CLI::App& app) {
     if (!a->calibration.empty()) cfg.calibration = a->calibration;
     if (!a->geometry.empty()) cfg.geometry = a->geometry;
     if (a->no_worker) cfg.run_worker = false;
+    if (!a->soil_calibration.empty()) {
+      if (a->soil_calibration != "auto" && a->soil_calibration != "off") throw Error("--soil-calibration: must be auto or off");
+      cfg.soil_calibration.mode = a->soil_calibration;
+    }
     if (a->integrity_check) cfg.integrity_check = true;
     cfg.validate(a->config.empty() ? "command line" : a->config);
 

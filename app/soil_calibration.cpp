@@ -81,7 +81,10 @@ std::filesystem::path replica_file(const std::filesystem::path& out, int k) {
 
 simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
   simlink::SimRequest r = base;
-  r.preset.bed.seed = base.preset.bed.seed + std::uint64_t(k);  // another bed: an independent sample
+  // Replica k: the bed of seed + k / 2, mirrored along the travel for odd k. Two replicas share
+  // one settled bed (met from either end); more need more beds.
+  r.preset.bed.seed = base.preset.bed.seed + std::uint64_t(k / 2);
+  r.preset.mirror_bed_along_travel = base.preset.mirror_bed_along_travel != (k % 2 == 1);
   r.out = replica_file(base.out, k);
   if (!base.checkpoint.empty()) r.checkpoint = replica_file(base.checkpoint, k);
   if (!base.resume_from.empty()) r.resume_from = replica_file(base.resume_from, k);
@@ -93,7 +96,6 @@ nlohmann::json ReplicaSet::to_json() const {
   for (std::size_t k = 0; k < passes.size(); ++k) {
     auto j = passes[k].to_json();
     j["file"] = files[k].string();
-    j["bed_seed"] = passes[k].bed.to_json().value("seed", nlohmann::json());
     p.push_back(j);
   }
   return {{"replicas", p}, {"mean_n", mean_n}, {"spread_n", spread_n}, {"levels_off", levels_off}};

@@ -34,7 +34,7 @@ struct SoilCalibration {
   double depth_mm = 220;
   std::optional<double> speed_mps;
   std::string base_preset = "quick";  // a name or a preset JSON file
-  int replicas = 1;                   // passes per strength tried, on beds of seed, seed + 1, ...
+  int replicas = 1;                   // passes per strength tried (run_replicas: the beds they use)
   simlink::CalibrationSettings settings;  // target_n is filled in from the field
   // Where the trial passes and the soil preset go (default: <db>.soils beside the database).
   std::filesystem::path out_dir;
@@ -54,8 +54,9 @@ std::filesystem::path default_soil_dir(const std::filesystem::path& db);
 // (naming the depths that have them), a target out of reach (simlink::UnreachableTarget).
 store::SoilModel calibrate_soil(const SoilCalibration& c);
 
-// The simulation replicas of one pass request: `replicas` passes on beds of seed, seed + 1, ...
-// written to out, out-r2, ..., and what they give together.
+// The simulation replicas of one pass request: `replicas` passes, replica k on the bed of
+// seed + k / 2, mirrored along the travel for odd k, written to out, out-r2, ..., and what they
+// give together.
 struct ReplicaSet {
   std::vector<simlink::SimSummary> passes;
   std::vector<std::filesystem::path> files;

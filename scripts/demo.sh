@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The main job (README): installs what is missing, builds, starts the furrow daemon on a fresh
-# database, logs the study's six field runs through it (180, 220 and 260 mm, two repeats each,
-# streamed by the collector simulator over TCP with radio faults), lets the daemon's worker
-# simulate the three depths with the `quick` preset (progress shown), and ends with the
-# report's address. The daemon keeps serving; the script says how to stop it.
+# database, logs the study's six field runs through it (220, 180 and 260 mm, two repeats each,
+# streamed by the collector simulator over TCP with radio faults). Once two depths have runs the
+# daemon calibrates the cemented soil on the `quick` preset at 220 mm (one fitted number, the
+# bond strength: docs/calibration.md), then simulates every depth with it (two replicas each);
+# the script shows the jobs' progress and ends with the summary table (training and held-out
+# errors) and the report's address. The daemon keeps serving; the script says how to stop it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS="${JOBS:-$(nproc)}"
@@ -23,7 +25,10 @@ fi
 rm -rf "$out" && mkdir -p "$out"
 db="$out/furrow.db"
 
-"$F" serve --db "$db" --journal-dir "$out/journal" --port "$PORT" \
+cat > "$out/serve.json" <<JSON
+{"soil_calibration": {"mode": "auto", "calibrate_at_depth_mm": 220, "replicas": 1, "sim_replicas": 2}}
+JSON
+"$F" serve --config "$out/serve.json" --db "$db" --journal-dir "$out/journal" --port "$PORT" \
   --source "tcp-listen://127.0.0.1:$SRC_PORT" > "$out/serve.log" 2>&1 &
 echo $! > "$out/serve.pid"
 for _ in $(seq 100); do
@@ -35,7 +40,9 @@ grep -q "listening on" "$out/serve.log" || { cat "$out/serve.log"; echo "demo: t
 echo "daemon up at $URL (pid $(cat "$out/serve.pid"), log $out/serve.log); live view: $URL/report/live"
 
 seed=1
-for depth in 180 220 260; do
+# The training depth first: both its repeats are in before the calibration is queued (when a
+# second depth has a run), so its target is their mean.
+for depth in 220 180 260; do
   for repeat in 1 2; do
     id=$("$F" run --url "$URL" start --depth-mm "$depth" --speed-mps 1 --repeat "$repeat" --tare-s 2 \
       --moisture-pct 19 --porosity 0.40 --texture "wheat stubble")
@@ -50,13 +57,14 @@ done
 echo
 "$F" runs --db "$db"
 echo
-echo "the daemon's worker now simulates each depth with the quick preset (the first builds the soil bed):"
+echo "the daemon's worker calibrates the soil at 220 mm, then simulates every depth with it (the first job builds the soil bed):"
 while :; do
   line=$("$F" jobs --db "$db" --json | python3 -c '
 import json, sys
 jobs = json.load(sys.stdin)
 left = [j for j in jobs if j["state"] in ("queued", "running")]
-print(len(left), " ".join("%s:%.0fmm:%s:%.0f%%" % (j["id"], j["params"]["depth_setpoint_mm"], j["state"], 100 * j["progress"]) for j in jobs))')
+print(len(left), " ".join("%s:%s%.0fmm:%s:%.0f%%" % (j["id"], "calibrate@" if j["params"].get("kind") == "calibration" else "",
+      j["params"]["depth_setpoint_mm"], j["state"], 100 * j["progress"]) for j in jobs))')
   echo "  $(date +%H:%M:%S) ${line#* }"
   [ "${line%% *}" = 0 ] && break
   kill -0 "$(cat "$out/serve.pid")" 2>/dev/null || { tail "$out/serve.log"; echo "demo: the daemon stopped" >&2; exit 1; }
@@ -64,6 +72,8 @@ print(len(left), " ".join("%s:%.0fmm:%s:%.0f%%" % (j["id"], j["params"]["depth_s
 done
 echo
 "$F" jobs --db "$db"
+echo
+"$F" soils --db "$db"
 echo
 python3 - "$URL/api/summary?format=csv" <<'PY' || true
 import csv, io, sys, urllib.request
@@ -74,7 +84,6 @@ for r in rows:
 PY
 "$F" report --db "$db" --out "$out/report.html" >/dev/null && echo "self-contained report: $out/report.html"
 echo
-echo "note: with the study's Table 1 as printed the simulated draft rises through the whole pass (its bonds"
-echo "cannot break), so the simulated column is the mean of a rising curve: docs/subsoiler.md says why."
+echo "the soil was fitted at 220 mm only (training); 180 and 260 mm are predictions (held out): docs/calibration.md."
 echo "report: $URL/"
 echo "(the daemon keeps serving; stop it with: kill $(cat "$out/serve.pid"))"

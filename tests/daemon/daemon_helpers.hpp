@@ -132,7 +132,10 @@ inline boost::asio::ip::tcp::socket connect_collector(boost::asio::io_context& i
 
 inline std::vector<std::string> base_args(const TempDir& dir, const std::string& source) {
   // The simulation worker is tested in tests/jobs; here it would only compete for the cores.
-  return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0", "--no-worker"};
+  // The soil calibration off: a finished run queues the printed preset's simulation at its
+  // depth at once, which these tests check (the calibration's own tests are in tests/jobs).
+  return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0", "--no-worker",
+          "--soil-calibration", "off"};
 }
 
 }  // namespace furrow::testing::daemon_helpers

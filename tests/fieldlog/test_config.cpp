@@ -13,6 +13,25 @@ TEST(ServeConfig, DocumentedExampleLoads) {
   EXPECT_EQ(c.commit_interval_ms, 500);
   EXPECT_EQ(c.reconnect.max.count(), 5000);
   EXPECT_EQ(c.calibration, "/etc/furrow/calibration-2026-04.json");
+  EXPECT_TRUE(c.soil_calibration.automatic());
+  EXPECT_EQ(c.soil_calibration.calibrate_at_depth_mm, 220);
+  EXPECT_EQ(c.soil_calibration.sim_replicas, 2);
+}
+
+TEST(ServeConfig, SoilCalibrationIsAutoByDefaultAndItsKeysAreChecked) {
+  EXPECT_TRUE(ServeConfig{}.soil_calibration.automatic());
+  const auto off = ServeConfig::from_json(json::parse(R"({"soil_calibration": {"mode": "off"}})"), "s");
+  EXPECT_FALSE(off.soil_calibration.automatic());
+  EXPECT_EQ(off.to_json()["soil_calibration"]["mode"], "off");
+  for (const char* bad : {R"({"soil_calibration": {"mode": "manual"}})", R"({"soil_calibration": {"replicas": 0}})",
+                          R"({"soil_calibration": {"calibrate_at_depth_mm": -1}})", R"({"soil_calibration": {"depth": 220}})"}) {
+    try {
+      ServeConfig::from_json(json::parse(bad), "serve.json");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const furrow::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("serve.json"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(ServeConfig, UnknownKeyIsNamed) {

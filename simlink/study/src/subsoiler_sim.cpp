@@ -96,7 +96,7 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   pw.bin = add_soil_bin(w, "bin", {0, 0, 0}, {bin.x, bin.y, std::max(bin.z, bed.info.surface_height_m + 0.01)}, wall, true);
   for (std::size_t i = 0; i < bed.x.size(); ++i) {
     SphereSpec s;
-    s.position = {bed.x[i], bed.y[i], bed.z[i]};
+    s.position = {p.mirror_bed_along_travel ? bin.x - bed.x[i] : bed.x[i], bed.y[i], bed.z[i]};
     s.radius = bed.radius[i];
     s.material = soil;
     w.add_sphere(s);
@@ -187,13 +187,15 @@ nlohmann::json SimPreset::to_json() const {
           {"boundary_skin_m", boundary_skin_m}};
   // Written only when set, so the printed presets' requests and files are what they were.
   if (rest_before_bonding_s > 0) j["rest_before_bonding_s"] = rest_before_bonding_s;
+  if (mirror_bed_along_travel) j["mirror_bed_along_travel"] = true;
   return j;
 }
 
 SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base) {
   const JsonObject o(j, where);
   o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "time_step_safety", "record_interval_s",
-          "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m", "rest_before_bonding_s"});
+          "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m", "rest_before_bonding_s",
+          "mirror_bed_along_travel"});
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
@@ -219,6 +221,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   if (p.skin_m < 0) o.fail("skin_m", "must be >= 0 (0 = 0.2 x the smallest radius)");
   p.boundary_skin_m = o.number_or("boundary_skin_m", 0);
   if (p.boundary_skin_m < 0) o.fail("boundary_skin_m", "must be >= 0 (0 = skin_m)");
+  p.mirror_bed_along_travel = o.boolean_or("mirror_bed_along_travel", false);
   p.rest_before_bonding_s = o.number_or("rest_before_bonding_s", 0);
   if (!(p.rest_before_bonding_s >= 0 && p.rest_before_bonding_s <= 1))
     o.fail("rest_before_bonding_s", "must be in [0, 1] s (0 = bonds at once)");

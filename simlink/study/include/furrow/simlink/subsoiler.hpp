@@ -150,6 +150,10 @@ struct SimPreset {
   // and bonds as stiff as the contacts break under it. 0 (Table 1's presets, as documented):
   // bonds at once.
   double rest_before_bonding_s = 0;
+  // The bed mirrored along the travel (x -> bin length - x): the tool meets the same settled
+  // bed from its other end, another arrangement of the same statistics, without a new bed to
+  // settle. The replicas of a simulation use it (docs/calibration.md, "Replicas").
+  bool mirror_bed_along_travel = false;
 
   nlohmann::json to_json() const;
   static SimPreset from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
