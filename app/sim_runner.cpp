@@ -127,6 +127,7 @@ jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, con
     if (std::filesystem::is_regular_file(rk.out)) {
       try {
         passes.push_back(nlohmann::json::parse(simlink::PassResult::read(rk.out).summary_json));
+        passes.back()["file"] = rk.out.string();
         continue;
       } catch (const std::exception&) {
         // unreadable: run it again

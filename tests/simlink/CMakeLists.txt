@@ -12,7 +12,7 @@ target_link_libraries(furrow_simlink_tests PRIVATE furrow_simlink furrow_h5 GTes
 # The bond lane kernels are internal (simlink/engine/src); their test reads the header from there.
 target_include_directories(furrow_simlink_tests PRIVATE ${PROJECT_SOURCE_DIR}/simlink/engine/src)
 target_compile_definitions(furrow_simlink_tests PRIVATE
-  FURROW_SIMLINK_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/../../simlink/scenes")
+  FURROW_SIMLINK_SCENES="${CMAKE_CURRENT_SOURCE_DIR}/../../simlink/scenes" FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(furrow_simlink_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # The study's simulation with the `test` preset: every test of one run shares one bed cache, so

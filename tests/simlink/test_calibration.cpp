@@ -6,6 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include "../support/doc_blocks.hpp"
+#include "furrow/common/json_file.hpp"
 #include "furrow/simlink/calibration.hpp"
 
 using namespace furrow::simlink;
@@ -119,4 +121,12 @@ TEST(Calibration, TheCementedPresetKeepsEverythingButTheBond) {
   EXPECT_EQ(p.name, "quick-cemented-2.5e+05");
   // The bed (its hash leaves the bond out) is the base's: no new bed per strength tried.
   EXPECT_EQ(p.bed.hash(), base.bed.hash());
+}
+
+TEST(Calibration, TheDocumentedCementedBondReadsAsTheRule) {
+  const auto j = nlohmann::json::parse(furrow::testing::doc_block("docs/calibration.md", "cemented-bond-example"));
+  const auto b = ParallelBondModel::from_json(furrow::JsonObject(j, "docs/calibration.md"));
+  EXPECT_TRUE(b.stiffness_from_contact);
+  EXPECT_EQ(b.normal_strength_pa, 6e5);
+  EXPECT_EQ(b.shear_strength_pa, b.normal_strength_pa);
 }

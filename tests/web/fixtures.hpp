@@ -1,7 +1,8 @@
 #pragma once
 // A study made up for the report tests: field runs with a known draft curve stored directly in
-// the run store, and done simulation jobs whose result files are written here in the layout
-// run_subsoiler writes (so nothing depends on the DEM running).
+// the run store, done simulation jobs whose result files are written here in the layout
+// run_subsoiler writes (so nothing depends on the DEM running), and a calibrated soil model with
+// jobs of several replicas run on it.
 #include <cmath>
 #include <random>
 #include <string>
@@ -12,6 +13,7 @@
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/h5.hpp"
 #include "furrow/store/run_store.hpp"
+#include "furrow/store/soil_models.hpp"
 
 namespace furrow::testing {
 
@@ -124,6 +126,98 @@ inline std::int64_t add_done_job(store::RunStore& st, const SimCurveSpec& s, con
                                   {"steady_start_s", s.steady_start_s}};
   if (!q.complete(id, "test-worker", result_path, summary)) throw std::runtime_error("test: could not complete job");
   return id;
+}
+
+// A done job of several replicas (passes on independent beds) run with the soil model `soil_model`:
+// one result file per replica, replica k's steady mean `replica_means[k]`, and the summary
+// app/sim_runner.cpp writes (the first replica's figures, then `replicas`, `replica_mean_n`,
+// `replica_spread_n`, `replica_levels_off` and `soil_model`). Returns the job's id.
+inline std::int64_t add_done_replica_job(store::RunStore& st, SimCurveSpec s, const std::vector<double>& replica_means,
+                                         const std::string& dir, const std::string& soil_model) {
+  const std::string base = dir + "/job-" + std::to_string(int(s.depth_mm));
+  s.preset = soil_model;  // a calibrated preset is named after its model
+  nlohmann::json passes = nlohmann::json::array();
+  double sum = 0;
+  for (std::size_t k = 0; k < replica_means.size(); ++k) {
+    SimCurveSpec r = s;
+    r.mean_n = replica_means[k];
+    const std::string file = base + (k == 0 ? std::string() : "-r" + std::to_string(k + 1)) + ".h5";
+    write_sim_result(file, r);
+    passes.push_back({{"steady_mean_n", r.mean_n}, {"peak_to_peak_n", r.peak_to_peak_n}, {"steady_start_s", r.steady_start_s},
+                      {"levels_off", true}, {"file", file}});
+    sum += r.mean_n;
+  }
+  const double n = double(replica_means.size()), mean = sum / n;
+  double ss = 0;
+  for (double m : replica_means) ss += (m - mean) * (m - mean);
+  nlohmann::json summary = passes.front();
+  summary["soil_model"] = soil_model;
+  if (replica_means.size() > 1) {
+    summary["replicas"] = passes;
+    summary["replica_mean_n"] = mean;
+    summary["replica_spread_n"] = std::sqrt(ss / (n - 1));
+    summary["replica_levels_off"] = true;
+  }
+  jobs::JobQueue q(st.db());
+  jobs::SimParams p;
+  p.depth_setpoint_mm = s.depth_mm;
+  p.speed_setpoint_mps = s.speed_mps;
+  p.preset = dir + "/" + soil_model + ".json";
+  p.soil_model = soil_model;
+  p.replicas = static_cast<int>(replica_means.size());
+  const auto [id, added] = q.enqueue(p);
+  const auto claimed = q.claim("test-worker");
+  if (!claimed || claimed->id != id) throw std::runtime_error("test: could not claim job " + std::to_string(id));
+  if (!q.complete(id, "test-worker", base + ".h5", summary)) throw std::runtime_error("test: could not complete job");
+  return id;
+}
+
+// A soil model as `furrow calibrate` stores it (app/soil_calibration.cpp): the quick preset's
+// soil with the cemented bond of 2.1e5 Pa, trained at `depth_mm` on `target_n`, found in three
+// trials of two replicas (the second of them does not level off). The name holds a '+', as
+// calibrated names do ("%.4g" of the strength), so links must encode it.
+inline store::SoilModel make_soil_model(double depth_mm, double target_n, const std::vector<std::int64_t>& run_ids) {
+  store::SoilModel m;
+  m.name = "quick-cemented-2.1e+05-5eed0001";
+  m.base_preset = "quick";
+  m.preset_hash = "5eed0001";
+  m.preset_path = "/tmp/furrow-test.soils/" + m.name + ".json";
+  const nlohmann::json contact = {{"normal_stiffness_n_per_m", 400000.0}, {"shear_stiffness_n_per_m", 350000.0},
+                                  {"friction", 0.93}, {"damping_ratio_normal", 0.8}, {"damping_ratio_shear", 0.6}};
+  m.preset = {{"name", m.name},
+              {"rest_before_bonding_s", 0.03},
+              {"bed",
+               {{"radius_min_m", 0.006},
+                {"radius_ratio", 3},
+                {"soil_contact", contact},
+                {"wall_contact", contact},
+                {"bond",
+                 {{"radius_multiplier", 1.0}, {"stiffness_rule", "contact"}, {"normal_strength_pa", 2.1e5},
+                  {"shear_strength_pa", 2.1e5}}}}}};
+  m.depth_setpoint_mm = depth_mm;
+  m.speed_setpoint_mps = 1.0;
+  m.target_n = target_n;
+  m.run_ids = run_ids;
+  m.strength_pa = 2.1e5;
+  m.converged = true;
+  auto trial = [](double strength, double a, double b, bool level) {
+    const double mean = (a + b) / 2, spread = std::abs(a - b) / std::sqrt(2.0);
+    return nlohmann::json{{"strength_pa", strength}, {"replica_means_n", {a, b}}, {"replica_levels_off", {true, level}},
+                          {"replica_sems_n", {40.0, 45.0}}, {"mean_n", mean}, {"spread_n", spread},
+                          {"sem_n", std::max(spread, 42.6) / std::sqrt(2.0)}, {"levels_off", level},
+                          {"wall_time_s", 610.0}, {"result_files", nlohmann::json::array()}};
+  };
+  m.calibration = {{"strength_pa", 2.1e5},
+                   {"converged", true},
+                   {"stop_reason", "within 2 standard errors of the target"},
+                   {"trials", {trial(3e5, 4650, 4770, true), trial(1e5, 3350, 3430, false), trial(2.1e5, 4240, 4310, true)}},
+                   {"settings",
+                    {{"target_n", target_n}, {"first_strength_pa", 3e5}, {"strength_min_pa", 1e3}, {"strength_max_pa", 1e7},
+                     {"bracket_factor", 3}, {"relative_tolerance", 0.03}, {"max_trials", 8}}},
+                   {"replicas", 2},
+                   {"field_sd_n", 85.0}};
+  m.created_at = "2026-12-15T10:00:00Z";
+  return m;
 }
 
 // The study's three depths, two repeats each, and the simulated value at each depth (Table 2).

@@ -1,6 +1,7 @@
 // A real browser against a running daemon: Debian's chromium, headless, opens the depth report
-// (the chart drawn, a window handle dragged and stored) and the live page fed by
-// `furrow collector-sim` through a TCP source (the value moving), with no console error.
+// (the chart drawn, a window handle dragged and stored), the summary, the soil model's page and
+// the live page fed by `furrow collector-sim` through a TCP source (the value moving), with no
+// console error.
 // Screenshots go to <build>/test-artifacts/web/browser/.
 #include <gtest/gtest.h>
 
@@ -76,6 +77,8 @@ TEST(Browser, DepthReportAndLivePageInHeadlessChromium) {
   {
     store::RunStore st(dir.file("b.db"));
     study = add_study(st, dir.path().string());
+    // A soil model calibrated at 220 mm whose passes have not run: the summary is Table 1's.
+    store::SoilModels(st.db()).add(make_soil_model(220, 4268, {study.runs[2], study.runs[3]}));
   }
   const auto port = free_tcp_port();
   Daemon d(furrow_exe(), {"--source", "tcp-listen://127.0.0.1:" + std::to_string(port), "--db", dir.file("b.db"),
@@ -136,6 +139,15 @@ TEST(Browser, DepthReportAndLivePageInHeadlessChromium) {
   EXPECT_EQ(b.eval("document.querySelectorAll('#summary-chart path.area').length"), 1);
   EXPECT_EQ(b.eval("document.querySelectorAll('table.summary tr').length"), 4);
   b.screenshot(artifacts() / "summary.png");
+
+  // ---- the soil model
+  b.navigate(d.url() + "/report/soil");
+  EXPECT_EQ(b.eval("document.title"), "Soil model quick-cemented-2.1e+05-5eed0001 - furrow");
+  EXPECT_EQ(b.eval("document.querySelectorAll('#soil-chart .point').length"), 3);  // a point per trial
+  EXPECT_EQ(b.eval("document.querySelectorAll('table.trials tr.trial').length"), 3);
+  EXPECT_EQ(b.eval("document.querySelectorAll('table.soil-params tr').length"), 8);
+  EXPECT_GT(b.eval("document.getElementById('soil-chart').getBoundingClientRect().width").get<double>(), 300);
+  b.screenshot(artifacts() / "soil.png");
 
   // ---- the live page
   b.navigate(d.url() + "/report/live");

@@ -2,6 +2,9 @@
 // jobs routes on a study made up in the run store (fixtures.hpp).
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <thread>
 
 #include <boost/asio/io_context.hpp>
@@ -88,6 +91,31 @@ std::string raw_get(unsigned short port, const std::string& target, const std::s
 }
 
 double run_mean(store::RunStore& st, std::int64_t id) { return *st.get_run(id)->summary.mean_draft_n; }
+
+// The CSV's cells of one row, by the header's column names.
+std::map<std::string, std::string> csv_row(const std::string& csv, std::size_t row) {
+  std::vector<std::vector<std::string>> lines;
+  std::size_t at = 0;
+  while (at < csv.size()) {
+    const auto nl = csv.find('\n', at);
+    const std::string line = csv.substr(at, nl - at);
+    std::vector<std::string> cells;
+    std::size_t c = 0;
+    for (;;) {
+      const auto comma = line.find(',', c);
+      cells.push_back(line.substr(c, comma - c));
+      if (comma == std::string::npos) break;
+      c = comma + 1;
+    }
+    lines.push_back(cells);
+    at = nl == std::string::npos ? csv.size() : nl + 1;
+  }
+  std::map<std::string, std::string> out;
+  if (row + 1 >= lines.size()) return out;
+  EXPECT_EQ(lines[row + 1].size(), lines[0].size()) << "row " << row;
+  for (std::size_t i = 0; i < lines[0].size() && i < lines[row + 1].size(); ++i) out[lines[0][i]] = lines[row + 1][i];
+  return out;
+}
 
 }  // namespace
 
@@ -417,8 +445,8 @@ TEST(ReportHttp, ASimulatedCurveThatDoesNotLevelOffIsMarked) {
   EXPECT_NE(page.find("simulated, does not level off"), std::string::npos);
   EXPECT_NE(page.find("The simulated curve does not level off"), std::string::npos);
   const auto csv = s.get("/api/summary?format=csv").body;
-  EXPECT_NE(csv.find(",1\n220.0,"), std::string::npos) << csv;  // 180 mm levels off, and 220 mm's row follows
-  EXPECT_EQ(csv.substr(csv.size() - 3), ",0\n") << csv;
+  EXPECT_EQ(csv_row(csv, 0)["sim_levels_off"], "1") << csv;  // 180 mm levels off
+  EXPECT_EQ(csv_row(csv, 1)["sim_levels_off"], "0") << csv;  // 220 mm does not
   // The depth page's window table says it per curve: the field run's window (two sines and
   // noise about a level) levels off, the rising simulation does not.
   const auto depth = s.get("/report/depth/220").body;
@@ -438,4 +466,240 @@ TEST(ReportHttp, EmptyStoreStillAnswers) {
   EXPECT_EQ(s.get("/report/summary").status, 200);
   EXPECT_EQ(s.get("/report/runs").status, 200);
   EXPECT_EQ(s.get("/report/depth/220").status, 404);
+}
+
+namespace {
+
+// A study with a calibrated soil: two runs at each of 180, 220 and 260 mm, a soil model trained
+// at 220 mm on the field mean there, and at each depth a done job of two replicas run with it.
+// The replicas' means differ from their first replica's, so a report that compared the field
+// with the first bed alone would show.
+struct SoilStudy {
+  std::vector<std::int64_t> runs, jobs;
+  store::SoilModel model;
+  std::vector<std::vector<double>> replica_means = {{2790, 2870}, {4240, 4300}, {5150, 5290}};
+};
+SoilStudy add_soil_study(store::RunStore& st, const std::string& dir) {
+  SoilStudy s;
+  const double depth[] = {180, 220, 260}, field[] = {2834, 4268, 5428};
+  for (int k = 0; k < 3; ++k)
+    for (int rep = 1; rep <= 2; ++rep) {
+      FieldCurveSpec f;
+      f.depth_mm = depth[k];
+      f.repeat = rep;
+      f.mean_n = field[k] + (rep == 1 ? -60 : 60);
+      f.duration_s = 12;
+      f.seed = static_cast<unsigned>(10 * k + rep);
+      s.runs.push_back(add_field_run(st, f));
+    }
+  const double target = (run_mean(st, s.runs[2]) + run_mean(st, s.runs[3])) / 2;
+  s.model = make_soil_model(220, target, {s.runs[2], s.runs[3]});
+  s.model.id = store::SoilModels(st.db()).add(s.model);
+  for (int k = 0; k < 3; ++k) {
+    SimCurveSpec sc;
+    sc.depth_mm = depth[k];
+    s.jobs.push_back(add_done_replica_job(st, sc, s.replica_means[k], dir, s.model.name));
+  }
+  return s;
+}
+
+double mean_of(const std::vector<double>& v) { return (v[0] + v[1]) / 2; }
+double sd_of(const std::vector<double>& v) { return std::abs(v[0] - v[1]) / std::sqrt(2.0); }
+
+}  // namespace
+
+TEST(ReportHttp, SummaryGivesTheSoilModelsRolesAndTheReplicasMean) {
+  ReportServer s(false);
+  const auto soil = add_soil_study(*s.setup, s.dir.path().string());
+  const auto sum = s.api("/api/summary", 200);
+  expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
+  ASSERT_EQ(sum["depths"].size(), 3u);
+  const char* roles[] = {"held-out", "training", "held-out"};
+  for (int k = 0; k < 3; ++k) {
+    const auto& e = sum["depths"][k];
+    const auto& reps = soil.replica_means[k];
+    EXPECT_EQ(e["role"], roles[k]) << k;
+    EXPECT_EQ(e["simulation"]["soil_model"], soil.model.name);
+    EXPECT_EQ(e["simulation"]["replicas"], 2);
+    EXPECT_EQ(e["simulation"]["replica_means_n"], json(reps));
+    // The simulated mean is the replicas' mean, not the first bed's, and so is the error.
+    EXPECT_NEAR(e["simulation"]["mean_draft_n"].get<double>(), mean_of(reps), 1e-9);
+    EXPECT_NEAR(e["simulation"]["spread_n"].get<double>(), sd_of(reps), 1e-9);
+    const double f = e["field"]["mean_draft_n"];
+    EXPECT_NEAR(e["relative_error_pct"].get<double>(), 100 * std::abs(f - mean_of(reps)) / f, 1e-9);
+    // ... which the first bed's error would not pass (the check above is to 1e-9).
+    EXPECT_GT(std::abs(e["relative_error_pct"].get<double>() - 100 * std::abs(f - reps[0]) / f), 0.05) << k;
+  }
+  const auto& m = sum["soil_model"];
+  EXPECT_EQ(m["name"], soil.model.name);
+  EXPECT_EQ(m["base_preset"], "quick");
+  EXPECT_EQ(m["strength_pa"], 2.1e5);
+  EXPECT_EQ(m["training_depth_mm"], 220.0);
+  EXPECT_NEAR(m["target_n"].get<double>(), sum["depths"][1]["field"]["mean_draft_n"].get<double>(), 1e-9);
+  EXPECT_EQ(m["converged"], true);
+  ASSERT_EQ(m["trials"].size(), 3u);
+  EXPECT_EQ(m["trials"][1]["strength_pa"], 1e5);
+  EXPECT_EQ(m["trials"][1]["mean_n"], 3390.0);
+  EXPECT_EQ(m["trials"][1]["levels_off"], false);
+
+  // The CSV: the older columns where they were, the new ones at the end.
+  const auto csv = s.get("/api/summary?format=csv").body;
+  const std::string header = csv.substr(0, csv.find('\n'));
+  EXPECT_EQ(header + "\n", doc_block("docs/api.md", "summary-csv-example").substr(0, header.size() + 1));
+  EXPECT_EQ(header.rfind(",sim_levels_off,sim_replicas,sim_spread_n,soil_model,role"),
+            header.size() - std::string(",sim_levels_off,sim_replicas,sim_spread_n,soil_model,role").size());
+  for (int k = 0; k < 3; ++k) {
+    auto row = csv_row(csv, k);
+    EXPECT_EQ(row["sim_replicas"], "2");
+    EXPECT_EQ(row["sim_spread_n"], web::fmt(sd_of(soil.replica_means[k]), 1));
+    EXPECT_EQ(row["sim_mean_n"], web::fmt(mean_of(soil.replica_means[k]), 1));
+    EXPECT_EQ(row["soil_model"], soil.model.name);
+    EXPECT_EQ(row["role"], roles[k]);
+    EXPECT_EQ(row["sim_levels_off"], "1");
+  }
+  // A study on Table 1 as printed: one replica, no spread, no model.
+  ReportServer plain;
+  const auto p = plain.api("/api/summary", 200);
+  EXPECT_TRUE(p["soil_model"].is_null());
+  EXPECT_EQ(p["depths"][0]["role"], "as printed");
+  EXPECT_EQ(p["depths"][0]["simulation"]["replicas"], 1);
+  EXPECT_TRUE(p["depths"][0]["simulation"]["spread_n"].is_null());
+  EXPECT_TRUE(p["depths"][0]["simulation"]["soil_model"].is_null());
+  auto prow = csv_row(plain.get("/api/summary?format=csv").body, 0);
+  EXPECT_EQ(prow["sim_replicas"], "1");
+  EXPECT_EQ(prow["sim_spread_n"], "");
+  EXPECT_EQ(prow["role"], "as printed");
+}
+
+TEST(ReportHttp, SummaryPageMarksTrainingAndHeldOutApart) {
+  ReportServer s(false);
+  const auto soil = add_soil_study(*s.setup, s.dir.path().string());
+  const auto page = s.get("/report/summary");
+  ASSERT_EQ(page.status, 200);
+  const auto& b = page.body;
+  EXPECT_EQ(count_of(b, "<a href=\"/report/soil\">held-out prediction</a>"), 2u);
+  EXPECT_EQ(count_of(b, "<a href=\"/report/soil\">training</a>"), 1u);
+  EXPECT_NE(b.find(web::fmt(mean_of(soil.replica_means[1]), 0) + " &plusmn; " + web::fmt(sd_of(soil.replica_means[1]), 0) +
+                   " (2 replicas)"),
+            std::string::npos);
+  EXPECT_NE(b.find("href=\"/report/soil\""), std::string::npos);  // the summary's line, the table and the nav
+  // On the chart: the training point filled, the two held-out points hollow, each with the
+  // replicas' sd as a bar beside the field's three; the ASABE band kept.
+  const auto chart = b.substr(b.find("<svg class=\"chart\" id=\"summary-chart\""));
+  EXPECT_EQ(count_of(chart, "<rect class=\"point\""), 1u);
+  EXPECT_EQ(count_of(chart, "<rect class=\"point hollow\""), 2u);
+  EXPECT_EQ(count_of(chart, "class=\"errorbar\""), 6u);
+  EXPECT_EQ(count_of(chart, "<path class=\"area\""), 1u);
+  EXPECT_NE(chart.find("simulated, calibrated soil at its training depth"), std::string::npos);
+  EXPECT_NE(chart.find("simulated, calibrated soil: held-out prediction"), std::string::npos);
+}
+
+TEST(ReportHttp, DepthPageDrawsEveryReplica) {
+  ReportServer s(false);
+  const auto soil = add_soil_study(*s.setup, s.dir.path().string());
+  const auto r = s.get("/report/depth/220");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const auto& b = r.body;
+  EXPECT_EQ(count_of(b, "<path class=\"curve\""), 5u);  // two runs, their average, two replicas
+  EXPECT_NE(b.find("stroke=\"#e6a3a3\""), std::string::npos);  // the second replica, pale
+  EXPECT_NE(b.find("Simulated: 2 replicas, mean <b>" + web::fmt(mean_of(soil.replica_means[1]), 0) + " N</b>, sd " +
+                   web::fmt(sd_of(soil.replica_means[1]), 0) + " N"),
+            std::string::npos);
+  EXPECT_NE(b.find("replica 2 of 2"), std::string::npos);
+  EXPECT_NE(b.find("mean of the 2 replicas (dashed)"), std::string::npos);
+  // Each replica's own window mean in the table.
+  for (double m : soil.replica_means[1]) EXPECT_NE(b.find("<td>" + web::fmt(m, 0) + "</td>"), std::string::npos) << m;
+  EXPECT_NE(b.find("this is its training depth"), std::string::npos);
+  EXPECT_NE(s.get("/report/depth/260").body.find("a held-out prediction"), std::string::npos);
+  // A replica whose file is gone is named, and the rest is drawn.
+  std::filesystem::remove(s.dir.file("job-180-r2.h5"));
+  const auto d180 = s.get("/report/depth/180");
+  ASSERT_EQ(d180.status, 200);
+  EXPECT_NE(d180.body.find("Not drawn: replica 2 of 2:"), std::string::npos);
+  EXPECT_EQ(count_of(d180.body, "<path class=\"curve\""), 4u);
+}
+
+TEST(ReportHttp, SoilPageShowsTheModelItsTrialsAndTable1) {
+  ReportServer s(false);
+  const auto soil = add_soil_study(*s.setup, s.dir.path().string());
+  const auto r = s.get("/report/soil");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.content_type, "text/html; charset=utf-8");
+  const auto& b = r.body;
+  EXPECT_NE(b.find("<h1>Soil model " + soil.model.name + "</h1>"), std::string::npos);
+  EXPECT_NE(b.find("<b class=\"strength\">2.10 &times; 10<sup>5</sup> Pa</b>"), std::string::npos);
+  EXPECT_NE(b.find("as stiff as the pair's contact"), std::string::npos);
+  // Table 1's bond beside it: both stiffnesses and both strengths 1e6.
+  EXPECT_EQ(count_of(b, "<td>1.00 &times; 10<sup>6</sup></td>"), 4u);
+  // k / A over the bed: 4e5 N/m on bonds of radius 18 mm (largest spheres) to 6 mm (smallest).
+  const double pi = 3.14159265358979323846;
+  EXPECT_NE(b.find("k / A:<br>3.93 &times; 10<sup>8</sup> &ndash; 3.54 &times; 10<sup>9</sup>"),
+            std::string::npos)
+      << 4e5 / (pi * 0.018 * 0.018) << " " << 4e5 / (pi * 0.006 * 0.006);
+  EXPECT_NE(b.find("<td>0.93</td>"), std::string::npos);  // the contact's friction
+  // The trials, the chosen one marked; provenance.
+  EXPECT_EQ(count_of(b, "<table class=\"trials\">"), 1u);
+  EXPECT_EQ(count_of(b, "<tr class=\"trial"), 3u);
+  EXPECT_EQ(count_of(b, "<tr class=\"trial chosen\">"), 1u);
+  EXPECT_NE(b.find("<td>" + web::fmt(3390, 0) + " &plusmn; "), std::string::npos);
+  EXPECT_NE(b.find("within 2 standard errors of the target"), std::string::npos);
+  EXPECT_NE(b.find(std::to_string(soil.runs[2]) + ", " + std::to_string(soil.runs[3])), std::string::npos);
+  // The chart: strength on a log axis, the target as a dashed line, a point per trial.
+  const auto chart = b.substr(b.find("<svg class=\"chart\" id=\"soil-chart\""));
+  EXPECT_EQ(count_of(chart, "<circle class=\"point\""), 2u);  // the two trials not chosen
+  EXPECT_EQ(count_of(chart, "<rect class=\"point\""), 1u);    // the strength chosen
+  EXPECT_NE(chart.find("2\u00d710\u2075"), std::string::npos);  // a tick at 2e5 Pa
+  EXPECT_NE(chart.find("target: the field mean at 220 mm"), std::string::npos);
+  // Where it was used: the training depth and two held-out predictions.
+  EXPECT_EQ(count_of(b, "<td class=\"l\">held-out prediction</td>"), 2u);
+  EXPECT_EQ(count_of(b, "<td class=\"l\">training</td>"), 1u);
+  EXPECT_EQ(b.find("http://"), std::string::npos);
+  // By name (its '+' percent-encoded), and the errors.
+  EXPECT_EQ(s.get("/report/soil?name=quick-cemented-2.1e%2B05-5eed0001").status, 200);
+  const auto unknown = s.get("/report/soil?name=nope");
+  EXPECT_EQ(unknown.status, 404);
+  EXPECT_NE(unknown.body.find("no soil model named"), std::string::npos);
+  EXPECT_EQ(s.get("/report/soil?strength=1").status, 400);
+  EXPECT_NE(s.get("/report/runs").body.find(">Soil model</a>"), std::string::npos);  // in the nav
+}
+
+TEST(ReportHttp, SoilPageIs404WithoutAModel) {
+  ReportServer s;  // Table 1 as printed: no soil model
+  const auto r = s.get("/report/soil");
+  EXPECT_EQ(r.status, 404);
+  EXPECT_EQ(r.content_type, "text/html; charset=utf-8");
+  EXPECT_NE(r.body.find("no calibrated soil model in this store"), std::string::npos) << r.body;
+  EXPECT_EQ(s.get("/report/summary").body.find("/report/soil"), std::string::npos);
+  ReportServer empty(false);
+  EXPECT_EQ(empty.get("/report/soil").status, 404);
+}
+
+TEST(ReportHttp, Table1BondIsThePrintedPresets) {
+  // The soil page prints Table 1's bond from constants (the report does not read presets).
+  std::ifstream in(source_path("simlink/presets/paper.json"));
+  ASSERT_TRUE(in) << "simlink/presets/paper.json";
+  const auto paper = json::parse(in);
+  const auto& bond = paper["bed"]["bond"];
+  EXPECT_EQ(bond["normal_stiffness_pa_per_m"].get<double>(), web::Table1Bond::normal_stiffness_pa_per_m);
+  EXPECT_EQ(bond["shear_stiffness_pa_per_m"].get<double>(), web::Table1Bond::shear_stiffness_pa_per_m);
+  EXPECT_EQ(bond["normal_strength_pa"].get<double>(), web::Table1Bond::normal_strength_pa);
+  EXPECT_EQ(bond["shear_strength_pa"].get<double>(), web::Table1Bond::shear_strength_pa);
+}
+
+TEST(ReportHttp, ReportDocumentHoldsTheSoilModelAfterTheSummary) {
+  ReportServer s(false);
+  add_soil_study(*s.setup, s.dir.path().string());
+  const auto html = web::report_document(*s.setup, web::AsabeParams{}, web::XAxis::time);
+  const auto summary = html.find("<h2 id=\"summary\">"), soil = html.find("<h2 id=\"soil\">"),
+             first_depth = html.find("<h2 id=\"depth-");
+  ASSERT_NE(soil, std::string::npos);
+  EXPECT_LT(summary, soil);
+  EXPECT_LT(soil, first_depth);
+  EXPECT_NE(html.find("<a href=\"#soil\">soil model</a>"), std::string::npos);
+  EXPECT_EQ(count_of(html, "<tr class=\"trial"), 3u);
+  EXPECT_NE(html.find("id=\"soil-chart-doc\""), std::string::npos);
+  // Self-contained: every link inside the file.
+  for (auto p = html.find("href=\""); p != std::string::npos; p = html.find("href=\"", p + 6))
+    EXPECT_EQ(html[p + 6], '#') << html.substr(p, 60);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
 }

@@ -90,3 +90,31 @@ TEST(Svg, ChartHasAxesLegendCurvesAndNoUrl) {
   // Tick labels are round numbers of the data's range, with 0 ... 40 s on x.
   EXPECT_NE(svg.find(">40</text>"), std::string::npos);
 }
+
+TEST(Svg, LogAxisSpacesDecadesEvenlyAndLabelsPowersOfTen) {
+  EXPECT_EQ(log_ticks(1e3, 1e6), (std::vector<double>{1e3, 1e4, 1e5, 1e6}));
+  // Within three decades, 2 and 5 times the powers too.
+  EXPECT_EQ(log_ticks(1e5, 1e6), (std::vector<double>{1e5, 2e5, 5e5, 1e6}));
+  EXPECT_TRUE(log_ticks(0, 10).empty());
+  EXPECT_EQ(power_of_ten_label(1e5), "10\u2075");
+  EXPECT_EQ(power_of_ten_label(2e5), "2\u00d710\u2075");
+  EXPECT_EQ(power_of_ten_label(1e-3), "10\u207b\u00b3");
+  SvgChart ch(800, 400);
+  ch.x_log(true);
+  ch.x_range(1e3, 1e6);
+  ch.points("trials", "#7b3294", {1e3, 1e4, 1e5, -1}, {1, 2, 3, 4});  // -1 has no place on a log axis
+  ch.points("held out", "#7b3294", {3e4}, {2}, {}, {}, true, true);
+  const auto svg = ch.render();
+  std::vector<double> cx;
+  const std::regex circle(R"re(<circle class="point" cx="([0-9.]+)")re");
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), circle); it != std::sregex_iterator(); ++it)
+    cx.push_back(std::stod((*it)[1].str()));
+  ASSERT_EQ(cx.size(), 3u);
+  EXPECT_NEAR(cx[1] - cx[0], cx[2] - cx[1], 0.15);
+  EXPECT_NEAR(cx[0], 74, 0.05);  // 1e3 on the plot's left edge
+  for (const char* t : {">10\u00b3</text>", ">10\u2074</text>", ">10\u2075</text>", ">10\u2076</text>"})
+    EXPECT_NE(svg.find(t), std::string::npos) << t;
+  // The hollow marker: its colour as the outline, nothing inside.
+  EXPECT_EQ(count_of(svg, "<rect class=\"point hollow\""), 1u);
+  EXPECT_NE(svg.find("height=\"10\" fill=\"none\" stroke=\"#7b3294\" stroke-width=\"2\"/>"), std::string::npos);
+}

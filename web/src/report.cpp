@@ -24,18 +24,24 @@ namespace {
 
 
 
-std::string href(const std::string& path, const PageOptions& o) {
-  if (o.token.empty()) return html_escape(path);
-  std::string tok;
-  for (unsigned char c : o.token) {
-    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') tok += static_cast<char>(c);
+// A value for a query string: everything but the unreserved characters percent-encoded (a
+// soil model's "2.1e+05" would otherwise arrive as a space).
+std::string query_value(const std::string& v) {
+  std::string out;
+  for (unsigned char c : v) {
+    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') out += static_cast<char>(c);
     else {
       char b[4];
       std::snprintf(b, sizeof b, "%%%02X", c);
-      tok += b;
+      out += b;
     }
   }
-  return html_escape(path + (path.find('?') == std::string::npos ? "?" : "&") + "token=" + tok);
+  return out;
+}
+
+std::string href(const std::string& path, const PageOptions& o) {
+  if (o.token.empty()) return html_escape(path);
+  return html_escape(path + (path.find('?') == std::string::npos ? "?" : "&") + "token=" + query_value(o.token));
 }
 
 
@@ -44,6 +50,7 @@ std::string nav(store::RunStore& st, const PageOptions& o) {
   jobs::JobQueue q(st.db());
   std::string s = "<nav><a href=\"" + href("/report/summary", o) + "\">Study summary</a><a href=\"" +
                   href("/report/runs", o) + "\">Runs</a><a href=\"" + href("/report/live", o) + "\">Live</a>";
+  if (!store::SoilModels(st.db()).list().empty()) s += "<a href=\"" + href("/report/soil", o) + "\">Soil model</a>";
   for (double d : study_depths(runs, q.list()))
     s += "<a href=\"" + href("/report/depth/" + depth_label(d), o) + "\">" + depth_label(d) + " mm</a>";
   return s + "</nav>\n";
@@ -68,6 +75,40 @@ std::string sim_state_text(const std::optional<jobs::Job>& j) {
   return s;
 }
 
+// A value of a wide range (strengths, stiffnesses) as m &times; 10<sup>e</sup>.
+std::string sci_html(double v, int decimals = 2) {
+  if (!(v != 0) || !std::isfinite(v)) return fmt(v, decimals);
+  int e = static_cast<int>(std::floor(std::log10(std::abs(v))));
+  double m = v / std::pow(10.0, e);
+  if (std::abs(m) >= 10 - 0.5 * std::pow(10.0, -decimals)) m /= 10, ++e;  // 9.996 rounds up to the next power
+  return fmt(m, decimals) + " &times; 10<sup>" + std::to_string(e) + "</sup>";
+}
+
+std::string mean_pm(double mean, const std::optional<double>& pm, int dec = 0) {
+  return fmt(mean, dec) + (pm ? " &plusmn; " + fmt(*pm, dec) : std::string());
+}
+
+// Where a soil model's page is: the served page, or its section of the report document.
+std::string soil_href(const store::SoilModel& m, const PageOptions& o, bool in_document, bool only_model) {
+  if (in_document) return "#soil";
+  return href(only_model ? "/report/soil" : "/report/soil?name=" + query_value(m.name), o);
+}
+
+// The role of a row's simulation, in the table: what its agreement with the field means.
+std::string role_html(SimRole role, const std::string& model_name) {
+  switch (role) {
+    case SimRole::training:
+      return "training";
+    case SimRole::held_out:
+      return "held-out prediction";
+    case SimRole::as_printed:
+      return "Table 1 as printed";
+    case SimRole::none:
+      break;
+  }
+  return model_name.empty() ? "&ndash;" : "soil model " + html_escape(model_name) + " (not in the store)";
+}
+
 // ---- depth report ----------------------------------------------------------------------------
 // ---- depth report ----------------------------------------------------------------------------
 
@@ -75,7 +116,9 @@ std::string sim_state_text(const std::optional<jobs::Job>& j) {
 std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool interactive, const std::string& id) {
   SvgChart ch(960, 460);
   ch.id(id);
-  ch.caption("Draft at " + depth_label(depth) + " mm: field runs, their average and the simulation");
+  const auto nrep = v.sim_info.replicas.size();
+  ch.caption("Draft at " + depth_label(depth) + " mm: field runs, their average and the simulation" +
+             (nrep > 1 ? " (" + std::to_string(nrep) + " replicas)" : ""));
   ch.x_label(axis == XAxis::time ? "time since the tool entered the soil / s" : "distance travelled since entry / m");
   ch.y_label("draft / N");
   ch.y_from_zero(true);
@@ -88,6 +131,12 @@ std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool i
     xs.push_back(c.x());
     ys.push_back(&c.y);
     ch.line(c.label, c.colour, xs.back(), c.y, 1.0);
+  }
+  // The other replicas pale and thin under the first, so the beds' scatter shows without
+  // hiding the curve whose window is shaded.
+  for (std::size_t r = 0; r < v.sim_replicas.size(); ++r) {
+    const auto& c = v.sim_replicas[r];
+    ch.line(r == 0 ? "other replicas (" + std::to_string(v.sim_replicas.size()) + " more beds)" : "", c.colour, c.x(), c.y, 1.0);
   }
   if (v.sim) ch.line(v.sim->label, v.sim->colour, v.sim->x(), v.sim->y, 1.6);
   if (v.field.size() >= 2) {
@@ -104,6 +153,11 @@ std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool i
   }
   for (const auto& c : all) ch.h_segment(c.ax(c.win_start), c.ax(c.win_end), c.mean, c.colour, 3.0);
   ch.legend_note("steady window (shaded) and its mean (thick line)", "#777777", true);
+  if (v.sim && nrep > 1 && v.sim_info.mean) {
+    ch.h_segment(v.sim->ax(v.sim->win_start), v.sim->ax(v.sim->win_end), *v.sim_info.mean, kSimColour, 2.0, true);
+    // A line with no points: only its legend entry, dashed like the segment.
+    ch.line("mean of the " + std::to_string(nrep) + " replicas (dashed)", kSimColour, {}, {}, 2.0, true);
+  }
   if (interactive)
     for (const auto& c : v.field) {
       const std::string common = "data-run=\"" + std::to_string(c.run->id) + "\" data-offset=\"" + fmt(c.entry, 6) +
@@ -142,6 +196,7 @@ std::string depth_tables(const DepthView& v, bool interactive) {
     row(c, c.run->summary.steady_manual ? "set by hand" : "MSER-5", form);
   }
   if (v.sim) row(*v.sim, "simulation (MSER-5 from its start)", "");
+  for (const auto& c : v.sim_replicas) row(c, "another bed (MSER-5 from its start)", "");
   s += "</table>\n";
   if (interactive)
     s += "<p class=\"note noprint\">Drag a run's dashed handles on the chart, or type the window in the run's own time, "
@@ -152,6 +207,7 @@ std::string depth_tables(const DepthView& v, bool interactive) {
 
 std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis axis, const PageOptions& o,
                        bool in_document) {
+  const auto& si = v.sim_info;
   const std::string d = depth_label(depth);
   std::string s;
   if (!in_document) {
@@ -168,16 +224,33 @@ std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis
          fmt(v.stats->sd, 0) + " N, " + fmt(v.stats->min, 0) + " to " + fmt(v.stats->max, 0) + " N). ";
   else
     s += "No complete field run at this depth. ";
-  if (v.sim_info.mean) {
-    s += "Simulated: <b>" + fmt(*v.sim_info.mean, 0) + " N</b>";
+  if (si.mean) {
+    // Several replicas: the value compared is their mean, with the beds' scatter beside it.
+    if (si.replicas.size() > 1)
+      s += "Simulated: " + std::to_string(si.replicas.size()) + " replicas, mean <b>" + fmt(*si.mean, 0) + " N</b>, sd " +
+           (si.spread_n ? fmt(*si.spread_n, 0) : std::string("&ndash;")) + " N";
+    else
+      s += "Simulated: <b>" + fmt(*si.mean, 0) + " N</b>";
     if (v.stats && v.stats->mean != 0)
-      s += ", relative error " + fmt(100.0 * std::abs(v.stats->mean - *v.sim_info.mean) / v.stats->mean, 1) + " %";
+      s += ", relative error " + fmt(100.0 * std::abs(v.stats->mean - *si.mean) / v.stats->mean, 1) + " %";
     s += ". ";
   } else {
-    s += "Simulation: " + html_escape(sim_state_text(v.sim_info.job)) + ". ";
+    s += "Simulation: " + html_escape(sim_state_text(si.job)) + ". ";
+  }
+  if (v.soil_model) {
+    const auto& m = *v.soil_model;
+    s += "Soil: the calibrated model <a href=\"" + soil_href(m, o, in_document, false) + "\">" + html_escape(m.name) +
+         "</a> (bond strength " + sci_html(m.strength_pa) + " Pa, trained at " + depth_label(m.depth_setpoint_mm) + " mm): " +
+         (v.role == SimRole::training ? "this is its training depth, where the strength was fitted to the field."
+                                      : "a held-out prediction, at a depth the model was not fitted to.");
+  } else if (!si.soil_model.empty()) {
+    s += "Soil: model " + html_escape(si.soil_model) + ", which is no longer in the store.";
+  } else if (si.job) {
+    s += "Soil: preset " + html_escape(si.job->params.preset) + " (Table 1 as printed).";
   }
   s += "</p>\n";
-  if (!v.sim_info.error.empty()) s += "<p class=\"err\">Simulated curve not shown: " + html_escape(v.sim_info.error) + "</p>\n";
+  if (!si.error.empty()) s += "<p class=\"err\">Simulated curve not shown: " + html_escape(si.error) + "</p>\n";
+  for (const auto& e : v.replica_errors) s += "<p class=\"err\">Not drawn: " + html_escape(e) + "</p>\n";
   if (v.field.empty() && !v.sim) s += "<p>No curve to draw yet.</p>\n";
   else s += depth_chart_svg(v, depth, axis, o.interactive && !in_document, in_document ? "depth-chart-" + d : "depth-chart");
   s += "<p class=\"note\">Curves are aligned at the tool's entry (the first sample reaching 10 % of the curve's steady "
@@ -201,13 +274,13 @@ std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis
 
 std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links) {
   const auto& ap = sum.asabe;
-  std::string s = "<table class=\"summary\"><tr><th>depth / mm</th><th>field runs</th><th>field mean / N</th>"
-                  "<th>field std. dev. / N</th><th>field range of run means / N</th><th>simulated mean / N</th>"
-                  "<th>relative error / %</th><th>field fluctuation, peak-to-peak / N</th>"
+  std::string s = "<table class=\"summary\"><tr><th>depth / mm</th><th>field runs</th><th>field mean &plusmn; std. dev. / N</th>"
+                  "<th>field range of run means / N</th><th>simulated mean &plusmn; spread / N (replicas)</th>"
+                  "<th>relative error / %</th><th class=\"l\">simulation's soil</th><th>field fluctuation, peak-to-peak / N</th>"
                   "<th>simulated fluctuation, peak-to-peak / N</th><th>ASABE D497 (" +
                   html_escape(ap.texture) + ") / N</th></tr>\n";
   auto n = [](const std::optional<double>& v, int dec) { return v ? fmt(*v, dec) : std::string("&ndash;"); };
-  bool any_rising = false;
+  bool any_rising = false, any_soil = false, any_replicas = false;
   for (const auto& e : sum.depths) {
     const double d = e.depth_setpoint_mm;
     const auto& f = e.field;
@@ -216,33 +289,54 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
                              : "<a href=\"#depth-" + depth_label(d) + "\">" + depth_label(d) + "</a>") +
          "</td>";
     s += "<td>" + (f ? std::to_string(f->runs) : std::string("0")) + "</td>";
-    s += "<td>" + n(f ? std::optional(f->mean) : std::nullopt, 0) + "</td>";
-    s += "<td>" + n(f ? std::optional(f->sd) : std::nullopt, 0) + "</td>";
+    s += "<td>" + (f ? mean_pm(f->mean, f->sd) : std::string("&ndash;")) + "</td>";
     s += "<td>" + (f ? fmt(f->min, 0) + " &ndash; " + fmt(f->max, 0) : std::string("&ndash;")) + "</td>";
     // levels_off is null until the job is done, so only a done curve that rises is marked.
     const bool rising = sim.job && sim.rising();
     any_rising = any_rising || rising;
+    const int reps = sim.replica_count();
+    any_replicas = any_replicas || (sim.job && reps > 1);
     std::string simtxt;
     if (!sim.job) simtxt = "no job";
     else if (sim.mean) {
-      simtxt = fmt(*sim.mean, 0);
+      simtxt = mean_pm(*sim.mean, sim.spread_n);
+      if (reps > 1) simtxt += " (" + std::to_string(reps) + " replicas)";
       if (rising) {
-        simtxt += " <span class=\"rising\">&dagger; does not level off: rises " + n(sim.trend_n, 0) +
-                  " N across its window</span>";
+        // With replicas the trend is the first bed's; the mark is that some bed still rises.
+        simtxt += reps > 1 ? std::string(" <span class=\"rising\">&dagger; not every replica levels off</span>")
+                           : " <span class=\"rising\">&dagger; does not level off: rises " + n(sim.trend_n, 0) +
+                                 " N across its window</span>";
       }
     }
     else simtxt = html_escape(jobs::job_state_name(sim.job->state)) +
-                  (sim.job->state == jobs::JobState::running ? " (" + fmt(100.0 * sim.job->progress, 0) + " %)" : std::string());
+                  (sim.job->state == jobs::JobState::running ? " (" + fmt(100.0 * sim.job->progress, 0) + " %)" : std::string()) +
+                  (reps > 1 ? ", " + std::to_string(reps) + " replicas" : std::string());
     s += "<td>" + simtxt + "</td>";
     s += "<td>" + n(e.relative_error_pct, 2) + (rising ? " &dagger;" : "") + "</td>";
+    const store::SoilModel* m = sum.model_named(sim.soil_model);
+    any_soil = any_soil || !sim.soil_model.empty();
+    std::string role = role_html(e.role, sim.soil_model);
+    // The report document holds the study's model only.
+    if (m && (links || m == sum.soil_model()))
+      role = "<a href=\"" + soil_href(*m, o, !links, m == sum.soil_model()) + "\">" + role + "</a>";
+    s += "<td class=\"l\">" + role + "</td>";
     s += "<td>" + n(f ? std::optional(f->p2p) : std::nullopt, 0) + "</td>";
     s += "<td>" + n(sim.job ? sim.p2p : std::nullopt, 0) + "</td>";
     s += "<td>" + fmt(e.asabe_n, 0) + " (" + fmt(e.asabe_low_n, 0) + " &ndash; " + fmt(e.asabe_high_n, 0) + ")</td></tr>\n";
   }
   s += "</table>\n";
   s += "<p class=\"note\">Field mean: the mean of the complete runs' steady-state means (each over its steady window, "
-       "MSER-5 or set by hand); std. dev. and range are over those run means. Relative error = |field &minus; simulated| "
-       "/ field. " +
+       "MSER-5 or set by hand); std. dev. and range are over those run means. " +
+       std::string(any_replicas ? "Simulated with replicas: the same pass on independent beds; the mean of their steady "
+                                  "means &plusmn; their sample standard deviation, and the relative error is of that mean "
+                                  "(the fluctuation is the first replica's). "
+                                : "") +
+       "Relative error = |field &minus; simulated| / field. " +
+       std::string(any_soil ? "Soil: at the <i>training</i> depth the calibrated bond strength was chosen so that the "
+                              "simulated draft meets the field mean there, so its agreement is by construction; a "
+                              "<i>held-out prediction</i> is a depth the model was not fitted to, and tests it. "
+                              "&ldquo;Table 1 as printed&rdquo;: a printed preset, no calibration. "
+                            : "") +
        std::string(any_rising ? "&dagger; The simulated curve does not level off: a straight-line rise makes a quarter "
                                 "or more of the variance of its MSER-5 window, so its mean is that of a curve still "
                                 "rising, not a steady value, and the relative error compares the field with a point on "
@@ -264,7 +358,18 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
   ch.x_label("depth set-point / mm");
   ch.y_label("draft / N");
   ch.y_from_zero(true);
-  std::vector<double> fx, fy, flo, fhi, sx, sy, rx, ry, depths;
+  // One series per kind of simulated value: Table 1 as printed, the calibrated soil at its
+  // training depth and at held-out depths (filled and hollow), and curves that do not level off.
+  struct Series {
+    std::vector<double> x, y, lo, hi;
+    bool bars = false;  // some point has a replicas' spread
+    void add(double d, double m, const std::optional<double>& sd) {
+      x.push_back(d), y.push_back(m);
+      lo.push_back(sd ? m - *sd : m), hi.push_back(sd ? m + *sd : m);
+      bars = bars || sd.has_value();
+    }
+  } printed, training, held_out, rising;
+  std::vector<double> fx, fy, flo, fhi, depths;
   double speed_sum = 0;
   for (const auto& e : sum.depths) {
     const double d = e.depth_setpoint_mm;
@@ -278,9 +383,11 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
     }
     if (e.sim.job && e.sim.mean) {
       // A curve that does not level off has no steady value: its window mean is drawn apart.
-      const bool rising = e.sim.rising();
-      (rising ? rx : sx).push_back(d);
-      (rising ? ry : sy).push_back(*e.sim.mean);
+      Series& to = e.sim.rising()                 ? rising
+                   : e.role == SimRole::training ? training
+                   : e.role == SimRole::held_out ? held_out
+                                                 : printed;
+      to.add(d, *e.sim.mean, e.sim.spread_n);
     }
   }
   const double lo = depths.empty() ? 150 : std::max(1.0, depths.front() - 30);
@@ -299,10 +406,19 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
               " % at " + fmt(speed, 2) + " m/s",
           "#2ca02c", ax, alo, ahi, 0.16);
   ch.line("ASABE D497 nominal", "#2ca02c", ax, anom, 1.5, true);
+  auto draw = [&](const Series& se, const std::string& legend, const char* colour, bool hollow) {
+    const std::string bars = se.bars ? ", bars: sd of the replicas" : "";
+    ch.points(legend + bars, colour, se.x, se.y, se.bars ? se.lo : std::vector<double>{},
+              se.bars ? se.hi : std::vector<double>{}, true, hollow);
+  };
+  const bool soil = !training.x.empty() || !held_out.x.empty();
+  if (!printed.x.empty() || (rising.x.empty() && !soil))
+    draw(printed, soil ? "simulated mean, Table 1 as printed" : "simulated mean", kSimColour, false);
+  if (!training.x.empty()) draw(training, "simulated, calibrated soil at its training depth", kSoilColour, false);
+  if (!held_out.x.empty()) draw(held_out, "simulated, calibrated soil: held-out prediction", kSoilColour, true);
+  if (!rising.x.empty()) draw(rising, "simulated, does not level off: the mean of its MSER-5 window", kRisingSimColour, false);
+  // The field last, on top: a simulated square close to it must not hide it.
   ch.points("field mean, bars: range of the run means", "#1f77b4", fx, fy, flo, fhi, false);
-  if (!sx.empty() || rx.empty()) ch.points("simulated mean", kSimColour, sx, sy, {}, {}, true);
-  if (!rx.empty())
-    ch.points("simulated, does not level off: the mean of its MSER-5 window", kRisingSimColour, rx, ry, {}, {}, true);
   return ch.render();
 }
 
@@ -319,6 +435,233 @@ std::string asabe_form(const AsabeParams& a, const PageOptions& o) {
   if (!o.token.empty()) s += "<input type=\"hidden\" name=\"token\" value=\"" + html_escape(o.token) + "\">";
   s += " <button type=\"submit\">draw</button></form>\n";
   return s;
+}
+
+// ---- soil model ------------------------------------------------------------------------------
+
+// A number at a path in a preset's JSON (bed.bond.normal_strength_pa), if it is there.
+std::optional<double> preset_number(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  const nlohmann::json* at = &j;
+  for (const char* k : path) {
+    if (!at->is_object() || !at->contains(k)) return std::nullopt;
+    at = &(*at)[k];
+  }
+  if (!at->is_number()) return std::nullopt;
+  return at->get<double>();
+}
+
+std::string sci_or_dash(const std::optional<double>& v) { return v ? sci_html(*v) : std::string("&ndash;"); }
+
+std::string soil_chart(const SoilView& v, const std::string& id) {
+  const auto& m = v.model;
+  SvgChart ch(440, 400);
+  ch.id(id);
+  ch.caption("Simulated steady draft at " + depth_label(m.depth_setpoint_mm) + " mm against the bond strength tried");
+  ch.x_label("bond strength, normal = shear / Pa (log scale)");
+  ch.y_label("simulated draft / N");
+  ch.x_log(true);  // the search steps on a log scale, and the draft is near a power law in it
+  double smin = m.strength_pa, smax = m.strength_pa;
+  for (const auto& t : v.trials) smin = std::min(smin, t.strength_pa), smax = std::max(smax, t.strength_pa);
+  if (!(smin > 0)) smin = smax = 1e5;
+  const double xlo = smin / 2, xhi = smax * 2;
+  ch.x_range(xlo, xhi);
+  if (const auto tol = preset_number(m.calibration, {"settings", "relative_tolerance"}); tol && *tol > 0)
+    ch.area("within " + fmt(100 * *tol, 0) + " % of the target", kSoilColour, {xlo, xhi},
+            {m.target_n * (1 - *tol), m.target_n * (1 - *tol)}, {m.target_n * (1 + *tol), m.target_n * (1 + *tol)}, 0.10);
+  ch.line("target: the field mean at " + depth_label(m.depth_setpoint_mm) + " mm, " + fmt(m.target_n, 0) + " N", kAverageColour,
+          {xlo, xhi}, {m.target_n, m.target_n}, 1.5, true);
+  // The trials in order of strength, joined, so the draft's rise with the strength shows.
+  auto sorted = v.trials;
+  std::sort(sorted.begin(), sorted.end(), [](const SoilTrial& a, const SoilTrial& b) { return a.strength_pa < b.strength_pa; });
+  std::vector<double> lx, ly;
+  for (const auto& t : sorted) lx.push_back(t.strength_pa), ly.push_back(t.mean_n);
+  ch.line("", kSoilColour, lx, ly, 1.0);
+  std::vector<double> px, py, plo, phi, rx, ry, cx, cy, clo, chi;
+  for (const auto& t : v.trials) {
+    const double e = t.sem_n.value_or(0);
+    const bool chosen = t.strength_pa == m.strength_pa;
+    auto& x = chosen ? cx : t.levels_off.value_or(true) ? px : rx;
+    auto& y = chosen ? cy : t.levels_off.value_or(true) ? py : ry;
+    x.push_back(t.strength_pa), y.push_back(t.mean_n);
+    if (chosen) clo.push_back(t.mean_n - e), chi.push_back(t.mean_n + e);
+    else if (&x == &px) plo.push_back(t.mean_n - e), phi.push_back(t.mean_n + e);
+  }
+  if (!px.empty()) ch.points("trial, bars: standard error of its mean", kSoilColour, px, py, plo, phi);
+  if (!rx.empty()) ch.points("trial that does not level off", kRisingSimColour, rx, ry);
+  if (!cx.empty()) ch.points("the strength chosen", kSimColour, cx, cy, clo, chi, true);
+  return ch.render();
+}
+
+// The bond this model has beside Table 1's, and the contact it keeps from its base preset.
+std::string soil_parameters(const store::SoilModel& m) {
+  const auto& bed = m.preset.is_object() && m.preset.contains("bed") ? m.preset["bed"] : nlohmann::json::object();
+  const auto bond = [&](const char* k) { return preset_number(bed, {"bond", k}); };
+  const auto contact = [&](const char* k) { return preset_number(bed, {"soil_contact", k}); };
+  const bool by_contact = bed.contains("bond") && bed["bond"].is_object() && bed["bond"].value("stiffness_rule", "") == "contact";
+  std::string stiff_n = sci_or_dash(bond("normal_stiffness_pa_per_m")), stiff_s = sci_or_dash(bond("shear_stiffness_pa_per_m"));
+  if (by_contact) {
+    // k-bar = k / A over the bed's bond areas: A = pi (lambda min(R1, R2))^2, from pairs of the
+    // largest spheres to pairs with a smallest one.
+    const auto r_min = preset_number(bed, {"radius_min_m"}), ratio = preset_number(bed, {"radius_ratio"});
+    const double lambda = bond("radius_multiplier").value_or(1.0);
+    auto per_area = [&](const std::optional<double>& k) {
+      std::string t = "k / A";
+      if (!k || !r_min || !ratio || !(*r_min > 0)) return t;
+      constexpr double pi = 3.14159265358979323846;
+      const double a_small = pi * std::pow(lambda * *r_min, 2), a_large = pi * std::pow(lambda * *r_min * *ratio, 2);
+      return t + ":<br>" + sci_html(*k / a_large) + " &ndash; " + sci_html(*k / a_small);
+    };
+    stiff_n = per_area(contact("normal_stiffness_n_per_m"));
+    stiff_s = per_area(contact("shear_stiffness_n_per_m"));
+  }
+  using T1 = Table1Bond;
+  std::string s = "<table class=\"soil-params\"><tr><th class=\"l\">the bed's bond</th><th>this model</th>"
+                  "<th>Table 1 as printed</th></tr>\n";
+  s += "<tr><td class=\"l\">stiffness rule</td><td class=\"l\">" +
+       std::string(by_contact ? "as stiff as the pair's contact:<br>k&#772;<sub>n</sub> = k<sub>n</sub> / A, "
+                                "k&#772;<sub>s</sub> = k<sub>s</sub> / A"
+                              : "given") +
+       "</td><td class=\"l\">given</td></tr>\n";
+  s += "<tr><td class=\"l\">normal stiffness k&#772;<sub>n</sub> / (Pa/m)</td><td>" + stiff_n + "</td><td>" +
+       sci_html(T1::normal_stiffness_pa_per_m) + "</td></tr>\n";
+  s += "<tr><td class=\"l\">shear stiffness k&#772;<sub>s</sub> / (Pa/m)</td><td>" + stiff_s + "</td><td>" +
+       sci_html(T1::shear_stiffness_pa_per_m) + "</td></tr>\n";
+  s += "<tr><td class=\"l\">normal strength &sigma;<sub>c</sub> / Pa</td><td><b>" + sci_or_dash(bond("normal_strength_pa")) +
+       "</b></td><td>" + sci_html(T1::normal_strength_pa) + "</td></tr>\n";
+  s += "<tr><td class=\"l\">shear strength &tau;<sub>c</sub> / Pa</td><td><b>" + sci_or_dash(bond("shear_strength_pa")) +
+       "</b></td><td>" + sci_html(T1::shear_strength_pa) + "</td></tr>\n";
+  s += "<tr><td class=\"l\">bond radius multiplier &lambda;</td><td>" + num_or_dash(bond("radius_multiplier"), 2) +
+       "</td><td>&ndash;</td></tr>\n";
+  s += "<tr><td class=\"l\">rest before bonding / s</td><td>" + num_or_dash(preset_number(m.preset, {"rest_before_bonding_s"}), 3) +
+       "</td><td>&ndash;</td></tr>\n</table>\n";
+  s += "<table class=\"soil-contact\"><tr><th class=\"l\">the soil's contact</th><th>preset " + html_escape(m.base_preset) +
+       "'s</th></tr>\n";
+  s += "<tr><td class=\"l\">normal stiffness k<sub>n</sub> / (N/m)</td><td>" + sci_or_dash(contact("normal_stiffness_n_per_m")) +
+       "</td></tr>\n";
+  s += "<tr><td class=\"l\">shear stiffness k<sub>s</sub> / (N/m)</td><td>" + sci_or_dash(contact("shear_stiffness_n_per_m")) +
+       "</td></tr>\n";
+  s += "<tr><td class=\"l\">friction</td><td>" + num_or_dash(contact("friction"), 2) + "</td></tr>\n";
+  s += "<tr><td class=\"l\">damping ratio, normal / shear</td><td>" + num_or_dash(contact("damping_ratio_normal"), 2) + " / " +
+       num_or_dash(contact("damping_ratio_shear"), 2) + "</td></tr>\n</table>\n";
+  s += "<p class=\"note\">The calibration changes only the bond; the contact is the base preset's (Table 1's for the "
+       "printed presets).</p>\n";
+  return s;
+}
+
+std::string soil_body(const SoilView& v, const PageOptions& o, bool in_document) {
+  const auto& m = v.model;
+  const std::string h = in_document ? "h3" : "h2";
+  const std::string train = depth_label(m.depth_setpoint_mm);
+  auto depth_link = [&](double d) {
+    const std::string l = depth_label(d);
+    return "<a href=\"" + (in_document ? "#depth-" + l : href("/report/depth/" + l, o)) + "\">" + l + " mm</a>";
+  };
+  const std::string stop = m.calibration.is_object() ? m.calibration.value("stop_reason", "") : "";
+  std::string s;
+  if (!in_document) s += "<h1>Soil model " + html_escape(m.name) + "</h1>\n";
+  s += "<p>The cemented soil calibrated on preset <b>" + html_escape(m.base_preset) + "</b> against the field at " +
+       depth_link(m.depth_setpoint_mm) + ": bond strength (normal = shear) <b class=\"strength\">" + sci_html(m.strength_pa) +
+       " Pa</b>, the one unknown; everything else is the preset's. " +
+       (m.converged ? std::string("The search converged")
+                    : std::string("<span class=\"err\">The search did not converge</span>: the model holds the closest trial")) +
+       (stop.empty() ? "." : " (" + html_escape(stop) + ").") + "</p>\n";
+
+  s += "<div class=\"side\">" + soil_chart(v, in_document ? "soil-chart-doc" : "soil-chart") + "<div>" + soil_parameters(m) +
+       "</div></div>\n";
+
+  s += "<" + h + ">Where it came from</" + h + ">\n<table class=\"provenance\">";
+  auto prow = [&](const std::string& k, const std::string& val) {
+    s += "<tr><th class=\"l\">" + k + "</th><td class=\"l\">" + val + "</td></tr>\n";
+  };
+  prow("training depth", depth_link(m.depth_setpoint_mm) + " at " + fmt(m.speed_setpoint_mps, 2) + " m/s");
+  const auto field_sd = preset_number(m.calibration, {"field_sd_n"});
+  prow("target", fmt(m.target_n, 0) + " N, the field mean there" +
+                     (field_sd ? " (std. dev. of the run means " + fmt(*field_sd, 0) + " N)" : std::string()));
+  std::string ids;
+  for (auto id : m.run_ids) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+  if (!in_document && !ids.empty()) ids = "<a href=\"" + href("/report/runs?depth_mm=" + train, o) + "\">" + ids + "</a>";
+  prow("field runs", ids.empty() ? "&ndash;" : ids);
+  if (const auto r = preset_number(m.calibration, {"replicas"})) prow("replicas per trial", fmt(*r, 0) + " (independent beds)");
+  const auto first = preset_number(m.calibration, {"settings", "first_strength_pa"});
+  const auto lo = preset_number(m.calibration, {"settings", "strength_min_pa"});
+  const auto hi = preset_number(m.calibration, {"settings", "strength_max_pa"});
+  const auto tol = preset_number(m.calibration, {"settings", "relative_tolerance"});
+  const auto most = preset_number(m.calibration, {"settings", "max_trials"});
+  if (first || lo || hi)
+    prow("search", "from " + sci_or_dash(first) + " Pa within " + sci_or_dash(lo) + " &ndash; " + sci_or_dash(hi) +
+                       " Pa, at most " + num_or_dash(most, 0) + " trials; done within max(2 s.e.m., " +
+                       (tol ? fmt(100 * *tol, 0) : std::string("&ndash;")) + " % of the target)");
+  prow("converged", m.converged ? "yes" : "no");
+  prow("stop reason", stop.empty() ? "&ndash;" : html_escape(stop));
+  prow("created", html_escape(m.created_at));
+  prow("preset file", html_escape(m.preset_path));
+  s += "</table>\n";
+
+  s += "<" + h + ">Trials</" + h + ">\n<table class=\"trials\"><tr><th>trial</th><th>bond strength / Pa</th>"
+       "<th>simulated mean &plusmn; s.e.m. / N</th><th>std. dev. of the replicas / N (replicas)</th>"
+       "<th>off the target / %</th><th>levels off?</th><th>wall time / s</th></tr>\n";
+  for (std::size_t k = 0; k < v.trials.size(); ++k) {
+    const auto& t = v.trials[k];
+    const bool chosen = t.strength_pa == m.strength_pa;
+    s += std::string("<tr class=\"trial") + (chosen ? " chosen" : "") + "\"><td>" + std::to_string(k + 1) +
+         (chosen ? " (chosen)" : "") + "</td><td>" + sci_html(t.strength_pa) + "</td><td>" + mean_pm(t.mean_n, t.sem_n) +
+         "</td><td>" + (t.replicas > 1 && t.spread_n ? fmt(*t.spread_n, 0) : std::string("&ndash;")) + " (" +
+         std::to_string(t.replicas) + ")</td><td>" +
+         (m.target_n != 0 ? fmt(100.0 * (t.mean_n - m.target_n) / m.target_n, 1) : std::string("&ndash;")) + "</td><td>" +
+         (t.levels_off ? (*t.levels_off ? "yes" : "<b>no</b>") : "&ndash;") + "</td><td>" + num_or_dash(t.wall_time_s, 0) +
+         "</td></tr>\n";
+  }
+  s += "</table>\n";
+  if (v.trials.empty()) s += "<p>The model's record holds no trials.</p>\n";
+
+  // The study's rows this model was simulated at: the training depth, and the predictions.
+  std::string used;
+  for (const auto& e : v.summary.depths) {
+    if (e.sim.soil_model != m.name) continue;
+    const auto& f = e.field;
+    used += "<tr><td>" + depth_link(e.depth_setpoint_mm) + "</td><td class=\"l\">" +
+            (e.role == SimRole::training ? "training" : "held-out prediction") + "</td><td>" +
+            (f ? mean_pm(f->mean, f->sd) : std::string("&ndash;")) + "</td><td>" +
+            (e.sim.mean ? mean_pm(*e.sim.mean, e.sim.spread_n) + " (" + std::to_string(e.sim.replica_count()) + ")"
+                        : html_escape(sim_state_text(e.sim.job))) +
+            "</td><td>" + num_or_dash(e.relative_error_pct, 2) + "</td></tr>\n";
+  }
+  s += "<" + h + ">Simulated with it</" + h + ">\n";
+  if (used.empty()) {
+    s += "<p>No depth shown in the study summary has been simulated with this model yet.</p>\n";
+  } else {
+    s += "<table class=\"used\"><tr><th>depth</th><th class=\"l\">role</th><th>field mean &plusmn; std. dev. / N</th>"
+         "<th>simulated mean &plusmn; spread / N (replicas)</th><th>relative error / %</th></tr>\n" +
+         used + "</table>\n<p class=\"note\">At the training depth the agreement is by construction; the held-out depths "
+                "test the model.</p>\n";
+  }
+  if (!in_document && v.all.size() > 1) {
+    s += "<p class=\"note\">Soil models in this store:";
+    for (const auto& other : v.all)
+      s += " " + (other.name == m.name ? "<b>" + html_escape(other.name) + "</b>"
+                                       : "<a href=\"" + href("/report/soil?name=" + query_value(other.name), o) + "\">" +
+                                             html_escape(other.name) + "</a>") +
+           " (" + depth_label(other.depth_setpoint_mm) + " mm, " + html_escape(other.created_at) + ")";
+    s += ".</p>\n";
+  }
+  return s;
+}
+
+// The summary's line on the soil: the model its simulations ran (else the newest calibrated),
+// with a link to its page; nothing without a model.
+std::string soil_line(store::RunStore& st, const StudySummary& sum, const PageOptions& o, bool in_document) {
+  std::optional<store::SoilModel> newest;
+  const store::SoilModel* m = sum.soil_model();
+  if (!m) {
+    auto all = store::SoilModels(st.db()).list();
+    if (all.empty()) return "";
+    newest = std::move(all.back());
+    m = &*newest;
+  }
+  return std::string("<p class=\"soil\">") + (sum.soil_model() ? "Soil: the calibrated model " : "Calibrated, not yet simulated: ") +
+         "<a href=\"" + (in_document ? std::string("#soil") : href("/report/soil", o)) + "\">" + html_escape(m->name) +
+         "</a>, bond strength " + sci_html(m->strength_pa) + " Pa, trained at " + depth_label(m->depth_setpoint_mm) +
+         " mm on " + fmt(m->target_n, 0) + " N" + (m->converged ? "" : " (the search did not converge)") + ".</p>\n";
 }
 
 // ---- live ------------------------------------------------------------------------------------
@@ -374,12 +717,18 @@ std::string summary_page(store::RunStore& st, const AsabeParams& asabe, const Pa
   const auto sum = study_summary(st, asabe);
   std::string s = "<h1>Study summary: field draft against the DEM simulation</h1>\n";
   if (sum.depths.empty()) s += "<p>No runs or simulations yet.</p>\n";
+  s += soil_line(st, sum, o, false);
   s += summary_table(sum, o, true);
   s += summary_chart(sum, "summary-chart");
   s += asabe_form(asabe, o);
   s += "<p class=\"noprint\">The table as <a href=\"" + href("/api/summary?format=csv", o) + "\">CSV</a> or <a href=\"" +
        href("/api/summary", o) + "\">JSON</a>.</p>\n";
   return page("Study summary", nav(st, o), s);
+}
+
+std::string soil_page(store::RunStore& st, const std::optional<std::string>& name, const PageOptions& o) {
+  const auto v = load_soil(st, name);
+  return page("Soil model " + v.model.name, nav(st, o), soil_body(v, o, false));
 }
 
 std::string live_page(const PageOptions& o) {
@@ -422,10 +771,17 @@ std::string report_document(store::RunStore& st, const AsabeParams& asabe, XAxis
     const std::string d = depth_label(e.depth_setpoint_mm);
     s += ", <a href=\"#depth-" + d + "\">" + d + " mm</a>";
   }
+  // The soil model follows the summary: the study's (the newest its jobs ran), else the newest
+  // calibrated, as on /report/soil.
+  std::optional<SoilView> soil;
+  if (!store::SoilModels(st.db()).list().empty()) soil = load_soil(st, std::nullopt);
+  if (soil) s += ", <a href=\"#soil\">soil model</a>";
   s += ".</p>\n<h2 id=\"summary\">Study summary</h2>\n";
   if (sum.depths.empty()) s += "<p>No runs or simulations.</p>\n";
+  s += soil_line(st, sum, o, true);
   s += summary_table(sum, o, false);
   s += summary_chart(sum, "summary-chart");
+  if (soil) s += "<h2 id=\"soil\">Soil model " + html_escape(soil->model.name) + "</h2>\n" + soil_body(*soil, o, true);
   for (const auto& e : sum.depths) {
     const double d = e.depth_setpoint_mm;
     s += "<h2 id=\"depth-" + depth_label(d) + "\">Depth " + depth_label(d) + " mm</h2>\n";

@@ -1,5 +1,5 @@
-// The report's routes: HTML pages under /report (and / for the summary), /api/summary as JSON
-// or CSV, and the steady windows set by hand (docs/api.md).
+// The report's routes: HTML pages under /report (and / for the summary; the soil model at
+// /report/soil), /api/summary as JSON or CSV, and the steady windows set by hand (docs/api.md).
 #include <set>
 
 #include "furrow/web/logger_api.hpp"
@@ -91,6 +91,13 @@ void add_report_routes(Router& router, store::RunStore& st) {
                const double d = parse_depth_mm(req.params.at("mm"), "path parameter 'mm'");
                const auto it = req.query.find("axis");
                return depth_page(st, d, it == req.query.end() ? XAxis::time : parse_axis(it->second), options_for(req));
+             }));
+
+  router.add(http::verb::get, "/report/soil", page_handler([&st](const Request& req) {
+               only_params(req, {"name"});
+               std::optional<std::string> name;
+               if (auto it = req.query.find("name"); it != req.query.end()) name = it->second;
+               return soil_page(st, name, options_for(req));
              }));
 
   router.add(http::verb::get, "/report/live", page_handler([](const Request& req) {

@@ -9,6 +9,7 @@
 #include <map>
 
 #include "furrow/analysis/steady_state.hpp"
+#include "furrow/common/error.hpp"
 #include "furrow/jobs/job_queue.hpp"
 
 namespace furrow::web {
@@ -71,6 +72,8 @@ const char* const kRunColours[8] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", 
 const char* const kSimColour = "#d62728";
 const char* const kRisingSimColour = "#ff9896";
 const char* const kAverageColour = "#111111";
+const char* const kReplicaColour = "#e6a3a3";
+const char* const kSoilColour = "#7b3294";
 
 bool same_depth(double a, double b) { return std::abs(a - b) < kSameDepthMm; }
 
@@ -120,12 +123,56 @@ std::optional<double> json_number(const nlohmann::json& j, const char* key) {
   if (j.is_object() && j.contains(key) && j[key].is_number()) return j[key].get<double>();
   return std::nullopt;
 }
+std::optional<bool> json_bool(const nlohmann::json& j, const char* key) {
+  if (j.is_object() && j.contains(key) && j[key].is_boolean()) return j[key].get<bool>();
+  return std::nullopt;
+}
+std::string json_string(const nlohmann::json& j, const char* key) {
+  if (j.is_object() && j.contains(key) && j[key].is_string()) return j[key].get<std::string>();
+  return {};
+}
+
+// A done job of several replicas (app/sim_runner.cpp writes the summary): each replica's mean,
+// whether it levels off and its file, then their mean, spread and levels_off in place of the
+// first replica's. The field is compared with the mean of the beds, not with one bed.
+void take_replicas(SimAtDepth& s) {
+  const auto& j = s.job->summary;
+  if (!j.is_object() || !j.contains("replicas") || !j["replicas"].is_array()) return;
+  for (const auto& r : j["replicas"]) {
+    const auto m = json_number(r, "steady_mean_n");
+    if (!m) continue;
+    SimAtDepth::Replica k;
+    k.mean_n = *m;
+    k.levels_off = json_bool(r, "levels_off").value_or(false);
+    k.file = json_string(r, "file");
+    s.replicas.push_back(std::move(k));
+  }
+  if (s.replicas.size() < 2) {
+    s.replicas.clear();  // one pass: the job's own figures are its replica's
+    return;
+  }
+  // The first replica is the job's result file (a replica read back on a resume carries no
+  // `file` of its own).
+  if (s.replicas.front().file.empty()) s.replicas.front().file = s.job->result_path;
+  const double n = double(s.replicas.size());
+  double sum = 0, ss = 0;
+  bool all_level = true;
+  for (const auto& r : s.replicas) sum += r.mean_n, all_level = all_level && r.levels_off;
+  const double mean = sum / n;
+  for (const auto& r : s.replicas) ss += (r.mean_n - mean) * (r.mean_n - mean);
+  s.mean = json_number(j, "replica_mean_n").value_or(mean);
+  s.spread_n = json_number(j, "replica_spread_n").value_or(std::sqrt(ss / (n - 1)));
+  s.levels_off = json_bool(j, "replica_levels_off").value_or(all_level);
+}
 }  // namespace
 
 SimAtDepth sim_at(jobs::JobQueue& q, double depth, bool curve) {
   SimAtDepth s;
   s.job = q.for_depth(depth);
-  if (!s.job || s.job->state != jobs::JobState::done) return s;
+  if (!s.job) return s;
+  s.soil_model = s.job->params.soil_model;
+  if (s.job->state != jobs::JobState::done) return s;
+  if (s.soil_model.empty()) s.soil_model = json_string(s.job->summary, "soil_model");
   if (!s.job->result_path.empty()) {
     try {
       s.result = read_sim_curve(s.job->result_path, curve);
@@ -135,6 +182,7 @@ SimAtDepth sim_at(jobs::JobQueue& q, double depth, bool curve) {
       s.levels_off = s.result->levels_off;
       s.trend_n = s.result->steady_trend_n;
       s.trend_share = s.result->steady_trend_share;
+      take_replicas(s);
       return s;
     } catch (const std::exception& e) {
       s.error = e.what();
@@ -148,9 +196,55 @@ SimAtDepth sim_at(jobs::JobQueue& q, double depth, bool curve) {
   s.steady_start = json_number(s.job->summary, "steady_start_s");
   s.trend_n = json_number(s.job->summary, "steady_trend_n");
   s.trend_share = json_number(s.job->summary, "steady_trend_share");
-  if (s.job->summary.is_object() && s.job->summary.contains("levels_off") && s.job->summary["levels_off"].is_boolean())
-    s.levels_off = s.job->summary["levels_off"].get<bool>();
+  s.levels_off = json_bool(s.job->summary, "levels_off");
+  take_replicas(s);
   return s;
+}
+
+const char* sim_role_name(SimRole r) {
+  switch (r) {
+    case SimRole::as_printed: return "as printed";
+    case SimRole::training: return "training";
+    case SimRole::held_out: return "held-out";
+    case SimRole::none: break;
+  }
+  return "";
+}
+
+SimRole sim_role(const SimAtDepth& s, double depth, const store::SoilModel* model) {
+  if (!s.job) return SimRole::none;
+  if (s.soil_model.empty()) return SimRole::as_printed;
+  if (!model) return SimRole::none;  // its model is gone from the store: where it was trained is not known
+  return same_depth(model->depth_setpoint_mm, depth) ? SimRole::training : SimRole::held_out;
+}
+
+const store::SoilModel* find_model(const std::vector<store::SoilModel>& models, const std::string& name) {
+  if (name.empty()) return nullptr;
+  for (const auto& m : models)
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
+const store::SoilModel* StudySummary::model_named(const std::string& name) const { return find_model(soil_models, name); }
+
+std::vector<SoilTrial> soil_trials(const store::SoilModel& m) {
+  std::vector<SoilTrial> out;
+  if (!m.calibration.is_object() || !m.calibration.contains("trials") || !m.calibration["trials"].is_array()) return out;
+  for (const auto& t : m.calibration["trials"]) {
+    const auto strength = json_number(t, "strength_pa"), mean = json_number(t, "mean_n");
+    if (!strength || !mean) continue;
+    SoilTrial r;
+    r.strength_pa = *strength;
+    r.mean_n = *mean;
+    r.sem_n = json_number(t, "sem_n");
+    r.spread_n = json_number(t, "spread_n");
+    r.wall_time_s = json_number(t, "wall_time_s");
+    r.levels_off = json_bool(t, "levels_off");
+    if (t.contains("replica_means_n") && t["replica_means_n"].is_array())
+      r.replicas = static_cast<int>(t["replica_means_n"].size());
+    out.push_back(r);
+  }
+  return out;
 }
 
 namespace {
@@ -161,6 +255,7 @@ nlohmann::json opt_json(const std::optional<double>& v) { return v ? nlohmann::j
 StudySummary study_summary(store::RunStore& st, const AsabeParams& asabe) {
   const auto runs = st.list_runs();
   jobs::JobQueue q(st.db());
+  const auto models = store::SoilModels(st.db()).list();
   StudySummary sum;
   sum.asabe = asabe;
   for (double d : study_depths(runs, q.list())) {
@@ -174,8 +269,13 @@ StudySummary study_summary(store::RunStore& st, const AsabeParams& asabe) {
     e.asabe_n = asabe.draft_n(d, e.speed_mps);
     e.asabe_low_n = asabe.low_n(d, e.speed_mps);
     e.asabe_high_n = asabe.high_n(d, e.speed_mps);
+    const store::SoilModel* m = find_model(models, e.sim.soil_model);
+    e.role = sim_role(e.sim, d, m);
+    if (m && !sum.model_named(m->name)) sum.soil_models.push_back(*m);
     sum.depths.push_back(std::move(e));
   }
+  // Oldest first, so the last is the newest (the store's ids grow).
+  std::sort(sum.soil_models.begin(), sum.soil_models.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
   return sum;
 }
 
@@ -197,14 +297,37 @@ nlohmann::json StudySummary::to_json() const {
                          {"levels_off", s.levels_off ? nlohmann::json(*s.levels_off) : nlohmann::json(nullptr)},
                          {"steady_trend_n", opt_json(s.trend_n)}, {"steady_trend_share", opt_json(s.trend_share)},
                          {"error", s.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.error)}};
+      nlohmann::json means = nlohmann::json::array();
+      for (const auto& r : s.replicas) means.push_back(r.mean_n);
+      if (s.replicas.empty() && s.mean) means.push_back(*s.mean);
+      j["simulation"]["replicas"] = s.replica_count();
+      j["simulation"]["replica_means_n"] = means;
+      j["simulation"]["spread_n"] = opt_json(s.spread_n);
+      j["simulation"]["soil_model"] = s.soil_model.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.soil_model);
     } else {
       j["simulation"] = nullptr;
     }
+    j["role"] = e.role == SimRole::none ? nlohmann::json(nullptr) : nlohmann::json(sim_role_name(e.role));
     j["relative_error_pct"] = opt_json(e.relative_error_pct);
     j["asabe_d497"] = {{"draft_n", e.asabe_n}, {"low_n", e.asabe_low_n}, {"high_n", e.asabe_high_n}};
     rows.push_back(j);
   }
-  return {{"asabe_d497", asabe.to_json()}, {"depths", rows}};
+  nlohmann::json model = nullptr;
+  if (const auto* m = soil_model()) {
+    nlohmann::json trials = nlohmann::json::array();
+    for (const auto& t : soil_trials(*m))
+      trials.push_back({{"strength_pa", t.strength_pa}, {"mean_n", t.mean_n}, {"sem_n", opt_json(t.sem_n)},
+                        {"levels_off", t.levels_off ? nlohmann::json(*t.levels_off) : nlohmann::json(nullptr)}});
+    model = {{"name", m->name},
+             {"base_preset", m->base_preset},
+             {"strength_pa", m->strength_pa},
+             {"training_depth_mm", m->depth_setpoint_mm},
+             {"target_n", m->target_n},
+             {"converged", m->converged},
+             {"stop_reason", json_string(m->calibration, "stop_reason")},
+             {"trials", trials}};
+  }
+  return {{"asabe_d497", asabe.to_json()}, {"soil_model", model}, {"depths", rows}};
 }
 
 namespace {
@@ -222,7 +345,9 @@ std::string cell(const std::optional<double>& v, int dec) { return v ? fmt(*v, d
 std::string StudySummary::to_csv() const {
   std::string o =
       "depth_mm,speed_mps,field_runs,field_mean_n,field_stddev_n,field_min_n,field_max_n,field_peak_to_peak_n,"
-      "sim_job,sim_state,sim_preset,sim_mean_n,sim_peak_to_peak_n,relative_error_pct,asabe_n,asabe_low_n,asabe_high_n,sim_levels_off\n";
+      "sim_job,sim_state,sim_preset,sim_mean_n,sim_peak_to_peak_n,relative_error_pct,asabe_n,asabe_low_n,asabe_high_n,sim_levels_off,"
+      // Columns added later go at the end, so a reader of the older columns keeps its places.
+      "sim_replicas,sim_spread_n,soil_model,role\n";
   for (const auto& e : depths) {
     const auto& f = e.field;
     const auto& s = e.sim;
@@ -237,7 +362,9 @@ std::string StudySummary::to_csv() const {
     o += (s.job ? cell(s.mean, 1) : "") + "," + (s.job ? cell(s.p2p, 1) : "") + ",";
     o += cell(e.relative_error_pct, 2) + ",";
     o += fmt(e.asabe_n, 1) + "," + fmt(e.asabe_low_n, 1) + "," + fmt(e.asabe_high_n, 1) + ",";
-    o += std::string(!s.job || !s.levels_off ? "" : *s.levels_off ? "1" : "0") + "\n";
+    o += std::string(!s.job || !s.levels_off ? "" : *s.levels_off ? "1" : "0") + ",";
+    o += (s.job ? std::to_string(s.replica_count()) : "") + "," + cell(s.spread_n, 1) + ",";
+    o += csv_field(s.soil_model) + "," + csv_field(sim_role_name(e.role)) + "\n";
   }
   return o;
 }
@@ -304,6 +431,27 @@ void average_curve(const std::vector<std::vector<double>>& xs, const std::vector
 
 
 
+namespace {
+// A simulated pass's curve from its result file, its window from MSER-5 to the end.
+Curve sim_curve(const SimCurve& res, std::string label, std::string colour, XAxis axis) {
+  Curve c;
+  c.colour = std::move(colour);
+  c.label = std::move(label);
+  c.t = res.time_s;
+  c.y = res.draft_n;
+  c.mean = res.steady_mean_n;
+  c.entry = entry_time(c.t, c.y, c.mean);
+  c.scale = axis == XAxis::distance && res.speed_mps > 0 ? res.speed_mps : 1.0;
+  c.win_start = res.steady_start_s;
+  c.win_end = c.t.back();
+  c.win_samples = count_in(c.t, c.win_start, c.win_end);
+  c.sd = res.steady_std_n;
+  c.p2p = res.peak_to_peak_n;
+  c.trend_share = res.steady_trend_share;
+  return c;
+}
+}  // namespace
+
 DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
   DepthView v;
   for (auto& r : st.list_runs())
@@ -312,6 +460,8 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
   v.sim_info = sim_at(q, depth, true);
   if (v.runs.empty() && !v.sim_info.job) throw HttpError(404, "no runs or simulation at " + depth_label(depth) + " mm");
   v.stats = field_stats(v.runs, depth);
+  if (!v.sim_info.soil_model.empty()) v.soil_model = store::SoilModels(st.db()).by_name(v.sim_info.soil_model);
+  v.role = sim_role(v.sim_info, depth, v.soil_model ? &*v.soil_model : nullptr);
   std::size_t k = 0;
   for (const auto& r : v.runs) {
     if (r.state != store::RunState::complete || !r.summary.mean_draft_n || !r.summary.steady_start_s) continue;
@@ -333,25 +483,55 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
     if (r.summary.steady_manual) c.label += ", window set by hand";
     v.field.push_back(std::move(c));
   }
+  const auto& reps = v.sim_info.replicas;
   if (v.sim_info.result && !v.sim_info.result->time_s.empty()) {
     const auto& res = *v.sim_info.result;
-    Curve c;
-    c.colour = kSimColour;
-    c.label = "simulation (job " + std::to_string(v.sim_info.job->id) + ", " + res.preset + " preset" +
-              (res.levels_off ? ")" : "; it does not level off)");
-    c.t = res.time_s;
-    c.y = res.draft_n;
-    c.mean = res.steady_mean_n;
-    c.entry = entry_time(c.t, c.y, c.mean);
-    c.scale = axis == XAxis::distance && res.speed_mps > 0 ? res.speed_mps : 1.0;
-    c.win_start = res.steady_start_s;
-    c.win_end = c.t.back();
-    c.win_samples = count_in(c.t, c.win_start, c.win_end);
-    c.sd = res.steady_std_n;
-    c.p2p = res.peak_to_peak_n;
-    c.trend_share = res.steady_trend_share;
-    v.sim = std::move(c);
+    const std::string which = reps.empty() ? "simulation" : "simulation, replica 1 of " + std::to_string(reps.size());
+    v.sim = sim_curve(res,
+                      which + " (job " + std::to_string(v.sim_info.job->id) + ", " + res.preset + " preset" +
+                          (res.levels_off ? ")" : "; it does not level off)"),
+                      kSimColour, axis);
   }
+  // The other beds: the same pass on independent samples of the soil, each from its own file.
+  for (std::size_t r = 1; r < reps.size(); ++r) {
+    const std::string name = "replica " + std::to_string(r + 1) + " of " + std::to_string(reps.size());
+    if (reps[r].file.empty()) {
+      v.replica_errors.push_back(name + ": the job's summary names no result file");
+      continue;
+    }
+    try {
+      const auto res = read_sim_curve(reps[r].file, true);
+      if (res.time_s.empty()) throw Error(reps[r].file + ": no draft series");
+      v.sim_replicas.push_back(
+          sim_curve(res, name + (res.levels_off ? "" : " (it does not level off)"), kReplicaColour, axis));
+    } catch (const std::exception& e) {
+      v.replica_errors.push_back(name + ": " + e.what());
+    }
+  }
+  return v;
+}
+
+// ---- the soil model --------------------------------------------------------------------------
+
+SoilView load_soil(store::RunStore& st, const std::optional<std::string>& name) {
+  SoilView v;
+  store::SoilModels models(st.db());
+  v.all = models.list();
+  v.summary = study_summary(st, AsabeParams{});
+  std::optional<store::SoilModel> m;
+  if (name) {
+    m = models.by_name(*name);
+    if (!m) throw HttpError(404, "no soil model named '" + *name + "'");
+  } else if (const auto* used = v.summary.soil_model()) {
+    m = *used;
+  } else if (!v.all.empty()) {
+    m = v.all.back();  // calibrated, its passes not run yet
+  } else {
+    throw HttpError(404, "no calibrated soil model in this store yet: `furrow calibrate --depth-mm D` makes one "
+                         "from the field runs at a depth");
+  }
+  v.model = std::move(*m);
+  v.trials = soil_trials(v.model);
   return v;
 }
 

@@ -1,5 +1,6 @@
 #pragma once
-// The report's model, inside web: the depth view and what the summary and the views share.
+// The report's model, inside web: the depth view, the soil model's view, and what the summary
+// and the views share.
 // The study summary itself is public (furrow/web/report.hpp: StudySummary).
 #include <optional>
 #include <string>
@@ -7,6 +8,7 @@
 
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
+#include "furrow/store/soil_models.hpp"
 #include "furrow/web/report.hpp"
 #include "furrow/web/svg_chart.hpp"
 
@@ -22,11 +24,27 @@ std::optional<FieldStats> field_stats(const std::vector<store::RunRow>& runs, do
 SimAtDepth sim_at(jobs::JobQueue& q, double depth, bool curve);
 // "220" or "220.5": a depth set-point in links, labels and messages.
 std::string depth_label(double depth_mm);
+// The role of a depth's simulation to `model`, the soil model the job ran (null when it ran
+// none, or it is not in the store).
+SimRole sim_role(const SimAtDepth& s, double depth, const store::SoilModel* model);
+// The model of that name in `models`, or null (also for an empty name).
+const store::SoilModel* find_model(const std::vector<store::SoilModel>& models, const std::string& name);
+
+// One strength the calibration tried (the model's calibration JSON, `trials`), in the order tried.
+struct SoilTrial {
+  double strength_pa = 0, mean_n = 0;
+  std::optional<double> sem_n, spread_n, wall_time_s;
+  std::optional<bool> levels_off;  // every replica of the trial
+  int replicas = 1;
+};
+std::vector<SoilTrial> soil_trials(const store::SoilModel& m);
 
 extern const char* const kRunColours[8];
 extern const char* const kSimColour;
 extern const char* const kRisingSimColour;  // the simulation's colour, pale: not a steady value
 extern const char* const kAverageColour;
+extern const char* const kReplicaColour;  // a job's other replicas, pale beside its first
+extern const char* const kSoilColour;     // simulations with a calibrated soil, on the summary chart
 
 // A curve on the depth chart, in the chosen axis: x = (t - entry) * scale.
 struct Curve {
@@ -55,15 +73,32 @@ std::size_t count_in(const std::vector<double>& t, double a, double b);
 void average_curve(const std::vector<std::vector<double>>& xs, const std::vector<const std::vector<double>*>& ys,
                    std::vector<double>& gx, std::vector<double>& gy);
 
-// One depth set-point: its runs, their curves, and the simulated curve.
+// One depth set-point: its runs, their curves, and the simulated curve (the first replica's,
+// and the other replicas' beside it).
 struct DepthView {
   std::vector<Curve> field;
   std::optional<Curve> sim;
+  std::vector<Curve> sim_replicas;          // replicas 2.. of the job, each from its own file
+  std::vector<std::string> replica_errors;  // replicas not drawn, and why
   SimAtDepth sim_info;
+  std::optional<store::SoilModel> soil_model;  // the model the job ran, when it is in the store
+  SimRole role = SimRole::none;
   std::vector<store::RunRow> runs;  // every run at the depth
   std::optional<FieldStats> stats;
 };
 // Throws HttpError(404) when there are neither runs nor a simulation at that depth.
 DepthView load_depth(store::RunStore& st, double depth, XAxis axis);
+
+// The soil model's page: the model, every model in the store, its trials, and the study's rows
+// (with the default ASABE band) to find where it was used.
+struct SoilView {
+  store::SoilModel model;
+  std::vector<store::SoilModel> all;  // oldest first
+  std::vector<SoilTrial> trials;
+  StudySummary summary;
+};
+// `name`, else the study's model (the newest its jobs ran), else the newest in the store;
+// throws HttpError(404) when there is none or no model of that name.
+SoilView load_soil(store::RunStore& st, const std::optional<std::string>& name);
 
 }  // namespace furrow::web

@@ -64,6 +64,33 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
   return out;
 }
 
+std::vector<double> log_ticks(double lo, double hi) {
+  std::vector<double> out;
+  if (!(lo > 0) || !(hi > lo) || !std::isfinite(hi)) return out;
+  const int e0 = static_cast<int>(std::floor(std::log10(lo))), e1 = static_cast<int>(std::ceil(std::log10(hi)));
+  // Within three decades the powers alone would leave one or two ticks.
+  const bool fine = std::log10(hi / lo) < 3;
+  for (int e = e0; e <= e1 && out.size() < 100; ++e)
+    for (double m : {1.0, 2.0, 5.0}) {
+      if (!fine && m != 1.0) continue;
+      const double v = m * std::pow(10.0, e);
+      if (v >= lo * (1 - 1e-9) && v <= hi * (1 + 1e-9)) out.push_back(v);
+    }
+  return out;
+}
+
+std::string power_of_ten_label(double v) {
+  if (!(v > 0) || !std::isfinite(v)) return fmt(v, 0);
+  int e = static_cast<int>(std::floor(std::log10(v) + 1e-9));
+  double m = std::round(v / std::pow(10.0, e) * 10) / 10;
+  if (m >= 10) m /= 10, ++e;
+  static const char* const digits[10] = {"\u2070", "\u00b9", "\u00b2", "\u00b3", "\u2074",
+                                         "\u2075", "\u2076", "\u2077", "\u2078", "\u2079"};
+  std::string exp = e < 0 ? "\u207b" : "";
+  for (char c : std::to_string(std::abs(e))) exp += digits[c - '0'];
+  return (m == 1 ? std::string() : fmt(m, m == std::floor(m) ? 0 : 1) + "\u00d7") + "10" + exp;
+}
+
 void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y, double x_lo, double x_hi, int columns,
                       std::vector<std::size_t>& out) {
   const std::size_t n = std::min(x.size(), y.size());
@@ -127,8 +154,9 @@ void SvgChart::h_segment(double x0, double x1, double y, std::string colour, dou
   segs_.push_back({x0, x1, y, std::move(colour), width, dashed});
 }
 void SvgChart::points(std::string legend, std::string colour, std::vector<double> x, std::vector<double> y,
-                      std::vector<double> lo, std::vector<double> hi, bool square) {
-  points_.push_back({std::move(legend), std::move(colour), std::move(x), std::move(y), std::move(lo), std::move(hi), square});
+                      std::vector<double> lo, std::vector<double> hi, bool square, bool hollow) {
+  points_.push_back(
+      {std::move(legend), std::move(colour), std::move(x), std::move(y), std::move(lo), std::move(hi), square, hollow});
 }
 void SvgChart::area(std::string legend, std::string colour, std::vector<double> x, std::vector<double> lo,
                     std::vector<double> hi, double opacity) {
@@ -154,7 +182,7 @@ struct Range {
 
 // Legend entries: what they look like and their text.
 struct LegendItem {
-  enum Kind { line, dashed, point, square, swatch } kind;
+  enum Kind { line, dashed, point, square, hollow_point, hollow_square, swatch } kind;
   std::string colour, text;
 };
 double text_width(const std::string& s) { return 6.6 * static_cast<double>(s.size()); }
@@ -168,7 +196,10 @@ std::string SvgChart::render() const {
   for (const auto& l : lines_)
     if (!l.legend.empty()) items.push_back({l.dashed ? LegendItem::dashed : LegendItem::line, l.colour, l.legend});
   for (const auto& p : points_)
-    if (!p.legend.empty()) items.push_back({p.square ? LegendItem::square : LegendItem::point, p.colour, p.legend});
+    if (!p.legend.empty())
+      items.push_back({p.square ? (p.hollow ? LegendItem::hollow_square : LegendItem::square)
+                                : (p.hollow ? LegendItem::hollow_point : LegendItem::point),
+                       p.colour, p.legend});
   for (const auto& n : notes_) items.push_back({n.swatch ? LegendItem::swatch : LegendItem::line, n.colour, n.legend});
   const double left = 74, right = width_ - 16.0, top = 14;
   std::vector<std::pair<double, int>> pos;  // x, row
@@ -190,28 +221,37 @@ std::string SvgChart::render() const {
   const double pw = std::max(10.0, right - left), ph = std::max(10.0, bottom - top);
 
   Range xr, yr;
+  // On a log axis only positive x has a place.
+  auto add_x = [&](double v) {
+    if (!x_log_ || v > 0) xr.add(v);
+  };
   for (const auto& l : lines_) {
-    for (double v : l.x) xr.add(v);
+    for (double v : l.x) add_x(v);
     for (double v : l.y) yr.add(v);
   }
-  for (const auto& b : bands_) xr.add(b.x0), xr.add(b.x1);
-  for (const auto& s : segs_) xr.add(s.x0), xr.add(s.x1), yr.add(s.y);
+  for (const auto& b : bands_) add_x(b.x0), add_x(b.x1);
+  for (const auto& s : segs_) add_x(s.x0), add_x(s.x1), yr.add(s.y);
   for (const auto& p : points_) {
-    for (double v : p.x) xr.add(v);
+    for (double v : p.x) add_x(v);
     for (double v : p.y) yr.add(v);
     for (double v : p.lo) yr.add(v);
     for (double v : p.hi) yr.add(v);
   }
   for (const auto& a : areas_) {
-    for (double v : a.x) xr.add(v);
+    for (double v : a.x) add_x(v);
     for (double v : a.lo) yr.add(v);
     for (double v : a.hi) yr.add(v);
   }
-  for (const auto& h : handles_) xr.add(h.x);
-  if (xr.empty()) xr.lo = 0, xr.hi = 1;
+  for (const auto& h : handles_) add_x(h.x);
+  if (xr.empty()) xr.lo = x_log_ ? 1 : 0, xr.hi = x_log_ ? 10 : 1;
   if (yr.empty()) yr.lo = 0, yr.hi = 1;
   double xlo = x_lo_.value_or(xr.lo), xhi = x_hi_.value_or(xr.hi);
-  if (!(xhi > xlo)) xlo -= 0.5, xhi += 0.5;
+  if (x_log_) {
+    if (!(xlo > 0)) xlo = xr.lo > 0 ? xr.lo : 1;
+    if (!(xhi > xlo)) xlo /= 2, xhi = 4 * xlo;
+  } else if (!(xhi > xlo)) {
+    xlo -= 0.5, xhi += 0.5;
+  }
   double ylo = y_lo_.value_or(yr.lo), yhi = y_hi_.value_or(yr.hi);
   if (y_zero_ && !y_lo_) ylo = std::min(0.0, ylo);
   if (!(yhi > ylo)) ylo -= 1, yhi += 1;
@@ -226,7 +266,10 @@ std::string SvgChart::render() const {
       if (!y_hi_) yhi = std::ceil(yhi / step - 1e-9) * step;
     }
   }
-  auto px = [&](double x) { return left + (x - xlo) / (xhi - xlo) * pw; };
+  // Positions are linear in tx(x): x itself, or its log10.
+  auto tx = [&](double x) { return x_log_ ? (x > 0 ? std::log10(x) : -std::numeric_limits<double>::infinity()) : x; };
+  const double txlo = tx(xlo), txhi = tx(xhi);
+  auto px = [&](double x) { return left + (tx(x) - txlo) / (txhi - txlo) * pw; };
   auto py = [&](double y) { return bottom - (y - ylo) / (yhi - ylo) * ph; };
   const std::string cid = "clip-" + (id_.empty() ? std::string("chart") : id_);
 
@@ -248,7 +291,7 @@ std::string SvgChart::render() const {
 
   // Grid and ticks.
   o += "<g class=\"axes\" font-size=\"12\" fill=\"#222\">\n";
-  for (double t : nice_ticks(xlo, xhi, 8)) {
+  for (double t : x_log_ ? log_ticks(xlo, xhi) : nice_ticks(xlo, xhi, 8)) {
     const double x = px(t);
     o += "<line x1=\"" + fmt(x, 1) + "\" y1=\"" + fmt(top, 1) + "\" x2=\"" + fmt(x, 1) + "\" y2=\"" + fmt(bottom, 1) +
          "\" stroke=\"#e4e4e4\"/>";
@@ -256,7 +299,7 @@ std::string SvgChart::render() const {
          fmt(bottom + 5, 1) + "\" stroke=\"#444\"/>";
     const double span = xhi - xlo;
     o += "<text x=\"" + fmt(x, 1) + "\" y=\"" + fmt(bottom + 18, 1) + "\" text-anchor=\"middle\">" +
-         fmt(t, span < 2 ? 2 : span < 20 ? 1 : 0) + "</text>\n";
+         (x_log_ ? power_of_ten_label(t) : fmt(t, span < 2 ? 2 : span < 20 ? 1 : 0)) + "</text>\n";
   }
   for (double t : nice_ticks(ylo, yhi, 6)) {
     const double y = py(t);
@@ -297,9 +340,15 @@ std::string SvgChart::render() const {
          "\"/>\n";
   }
   std::vector<std::size_t> keep;
+  std::vector<double> lx;
   for (const auto& l : lines_) {
     keep.clear();
-    decimate_min_max(l.x, l.y, xlo, xhi, static_cast<int>(pw), keep);
+    // Pixel columns are even in tx(x), so a log axis decimates the logs.
+    if (x_log_) {
+      lx.resize(l.x.size());
+      std::transform(l.x.begin(), l.x.end(), lx.begin(), tx);
+    }
+    decimate_min_max(x_log_ ? lx : l.x, l.y, txlo, txhi, static_cast<int>(pw), keep);
     if (keep.empty()) continue;
     o += "<path class=\"curve\" fill=\"none\" stroke=\"" + html_escape(l.colour) + "\" stroke-width=\"" +
          fmt(l.width, 1) + "\" stroke-linejoin=\"round\"";
@@ -324,20 +373,25 @@ std::string SvgChart::render() const {
   for (const auto& p : points_) {
     const std::size_t n = std::min(p.x.size(), p.y.size());
     for (std::size_t i = 0; i < n; ++i) {
+      if (x_log_ && !(p.x[i] > 0)) continue;
       const double x = px(p.x[i]), y = py(p.y[i]);
-      if (i < p.lo.size() && i < p.hi.size()) {
+      // A bar of no length (a point without a spread in a series with some) is not drawn.
+      if (i < p.lo.size() && i < p.hi.size() && p.lo[i] != p.hi[i]) {
         const double y0 = py(p.lo[i]), y1 = py(p.hi[i]);
         o += "<path class=\"errorbar\" stroke=\"" + html_escape(p.colour) + "\" stroke-width=\"1.5\" fill=\"none\" d=\"M" +
              fmt(x, 1) + "," + fmt(y0, 1) + "L" + fmt(x, 1) + "," + fmt(y1, 1) + "M" + fmt(x - 6, 1) + "," + fmt(y0, 1) +
              "L" + fmt(x + 6, 1) + "," + fmt(y0, 1) + "M" + fmt(x - 6, 1) + "," + fmt(y1, 1) + "L" + fmt(x + 6, 1) + "," +
              fmt(y1, 1) + "\"/>";
       }
+      // A hollow marker: its outline only, so what lies under it still shows.
+      const std::string cls = p.hollow ? "point hollow" : "point";
+      const std::string paint = p.hollow ? " fill=\"none\" stroke=\"" + html_escape(p.colour) + "\" stroke-width=\"2\""
+                                         : " fill=\"" + html_escape(p.colour) + "\"";
       if (p.square)
-        o += "<rect class=\"point\" x=\"" + fmt(x - 5, 1) + "\" y=\"" + fmt(y - 5, 1) + "\" width=\"10\" height=\"10\" fill=\"" +
-             html_escape(p.colour) + "\"/>\n";
+        o += "<rect class=\"" + cls + "\" x=\"" + fmt(x - 5, 1) + "\" y=\"" + fmt(y - 5, 1) + "\" width=\"10\" height=\"10\"" +
+             paint + "/>\n";
       else
-        o += "<circle class=\"point\" cx=\"" + fmt(x, 1) + "\" cy=\"" + fmt(y, 1) + "\" r=\"5\" fill=\"" +
-             html_escape(p.colour) + "\"/>\n";
+        o += "<circle class=\"" + cls + "\" cx=\"" + fmt(x, 1) + "\" cy=\"" + fmt(y, 1) + "\" r=\"5\"" + paint + "/>\n";
     }
   }
   for (const auto& h : handles_) {
@@ -369,6 +423,14 @@ std::string SvgChart::render() const {
         break;
       case LegendItem::square:
         o += "<rect x=\"" + fmt(x + 7, 1) + "\" y=\"" + fmt(y - 9, 1) + "\" width=\"10\" height=\"10\" fill=\"" + c + "\"/>";
+        break;
+      case LegendItem::hollow_point:
+        o += "<circle cx=\"" + fmt(x + 12, 1) + "\" cy=\"" + fmt(y - 4, 1) + "\" r=\"5\" fill=\"#fff\" stroke=\"" + c +
+             "\" stroke-width=\"2\"/>";
+        break;
+      case LegendItem::hollow_square:
+        o += "<rect x=\"" + fmt(x + 7, 1) + "\" y=\"" + fmt(y - 9, 1) + "\" width=\"10\" height=\"10\" fill=\"#fff\" stroke=\"" +
+             c + "\" stroke-width=\"2\"/>";
         break;
       case LegendItem::swatch:
         o += "<rect x=\"" + fmt(x, 1) + "\" y=\"" + fmt(y - 10, 1) + "\" width=\"24\" height=\"12\" fill=\"" + c +

@@ -1,8 +1,9 @@
 #pragma once
 // The web report: the runs, one page per depth set-point (field curves, their average and
 // the simulated curve on one chart with the steady windows), the study's comparison table
-// with the ASABE D497 band, and the live view. Every chart is SVG drawn here; the pages hold
-// no external reference (docs/api.md, "Report pages").
+// with the ASABE D497 band, the calibrated soil model, and the live view. Every chart is SVG
+// drawn here; the pages hold no external reference (docs/api.md, "Report pages").
+#include <algorithm>
 #include <map>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 #include "furrow/analysis/asabe.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
+#include "furrow/store/soil_models.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/sim_result.hpp"
 
@@ -41,14 +43,47 @@ struct FieldStats {
 
 // The simulation at one depth: the newest done job (else the newest job), and its figures
 // from the result file (or the job's summary when the file cannot be read, with `error` why).
+// A job of several replicas (passes on independent beds) is judged by the replicas' mean: the
+// field is compared with that, not with whichever bed came first.
 struct SimAtDepth {
+  struct Replica {
+    double mean_n = 0;
+    bool levels_off = false;
+    std::string file;  // its result file (the first replica's is the job's result_path)
+  };
   std::optional<jobs::Job> job;
-  std::optional<SimCurve> result;
+  std::optional<SimCurve> result;  // the first replica's file
   std::string error;
+  // mean: the replicas' mean when the job ran several; p2p and steady_start: the first
+  // replica's (the curve drawn).
   std::optional<double> mean, p2p, steady_start;
-  std::optional<bool> levels_off;  // null until the job is done
-  std::optional<double> trend_n, trend_share;
+  std::optional<bool> levels_off;  // every replica's; null until the job is done
+  std::optional<double> trend_n, trend_share;  // the first replica's
+  std::vector<Replica> replicas;  // from the job's summary; empty for a job of one pass
+  std::optional<double> spread_n;  // the replicas' sample standard deviation (none for one pass)
+  std::string soil_model;  // the calibrated soil model the job ran; empty: a printed preset
   bool rising() const { return levels_off && !*levels_off; }
+  // Passes the job ran (or, not done yet, will run).
+  int replica_count() const {
+    if (!replicas.empty()) return static_cast<int>(replicas.size());
+    if (job && job->state != jobs::JobState::done) return std::max(1, job->params.replicas);
+    return 1;
+  }
+};
+
+// What a depth's simulated value is to the calibrated soil: the depth its strength was fitted
+// at (agreement there is by construction), a depth it was not fitted to (a prediction), or no
+// calibrated soil at all (Table 1 as printed). `none`: no job, or its model is not in the store.
+enum class SimRole { none, as_printed, training, held_out };
+// "as printed", "training", "held-out"; "" for none.
+const char* sim_role_name(SimRole r);
+
+// Table 1's bond as printed (simlink/presets/paper.json), shown beside a calibrated soil's. The
+// report does not link the study library that reads presets, so the row is spelled here; a test
+// holds it to that file.
+struct Table1Bond {
+  static constexpr double normal_stiffness_pa_per_m = 1e6, shear_stiffness_pa_per_m = 1e6;
+  static constexpr double normal_strength_pa = 1e6, shear_strength_pa = 1e6;
 };
 
 // The study's comparison, built from the store once per request: one row per depth set-point
@@ -61,9 +96,15 @@ struct StudySummary {
     SimAtDepth sim;
     std::optional<double> relative_error_pct;  // |field - simulated| / field, when both exist
     double asabe_n = 0, asabe_low_n = 0, asabe_high_n = 0;
+    SimRole role = SimRole::none;
   };
   AsabeParams asabe;
   std::vector<Row> depths;
+  // The calibrated soil models the rows' jobs ran, oldest first.
+  std::vector<store::SoilModel> soil_models;
+  // The newest of them (the study's soil model), or null.
+  const store::SoilModel* soil_model() const { return soil_models.empty() ? nullptr : &soil_models.back(); }
+  const store::SoilModel* model_named(const std::string& name) const;
   nlohmann::json to_json() const;  // GET /api/summary (docs/api.md)
   std::string to_csv() const;      // ?format=csv
 };
@@ -73,8 +114,13 @@ std::string runs_page(store::RunStore& st, std::optional<double> depth_mm, const
 // Throws HttpError(404) when there are neither runs nor a simulation at that depth.
 std::string depth_page(store::RunStore& st, double depth_mm, XAxis axis, const PageOptions& o);
 std::string summary_page(store::RunStore& st, const AsabeParams& asabe, const PageOptions& o);
+// The calibrated soil model `name`, or without one the study's (the newest model its jobs ran,
+// else the newest in the store): its parameters beside Table 1's bond, where it came from, its
+// trials and where it was used. Throws HttpError(404) when there is no such model.
+std::string soil_page(store::RunStore& st, const std::optional<std::string>& name, const PageOptions& o);
 std::string live_page(const PageOptions& o);
-// The study summary and every depth report as one HTML file with no external reference.
+// The study summary, the soil model (when there is one) and every depth report as one HTML
+// file with no external reference.
 std::string report_document(store::RunStore& st, const AsabeParams& asabe, XAxis axis);
 
 // A depth set-point in a path: a number of mm in (0, 2000); throws HttpError(400).

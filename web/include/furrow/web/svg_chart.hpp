@@ -2,8 +2,9 @@
 // Charts drawn on the server as inline SVG (no xmlns, so the pages hold no URL at all): axes
 // with ticks, labels and units, a legend, lines decimated to the first/min/max/last point of
 // each pixel column (drawing only; the numbers are always computed from the full data),
-// shaded x-ranges, horizontal segments, points with error bars, filled bands, and optional
-// draggable handles for the depth report's steady windows.
+// shaded x-ranges, horizontal segments, points with error bars (filled or hollow), filled
+// bands, an optional logarithmic x axis, and optional draggable handles for the depth report's
+// steady windows.
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +18,11 @@ std::string fmt(double v, int decimals);
 
 // Tick positions for [lo, hi]: 1, 2 or 5 times a power of ten, about `target` of them.
 std::vector<double> nice_ticks(double lo, double hi, int target = 6);
+// Tick positions for a logarithmic axis over [lo, hi] (lo > 0): the powers of ten, with 2 and
+// 5 times them when the range spans fewer than three decades.
+std::vector<double> log_ticks(double lo, double hi);
+// A tick label of a logarithmic axis: "10⁵", "2×10⁵" (UTF-8 superscripts).
+std::string power_of_ten_label(double v);
 
 // Appends to `out` the indices of the points of (x, y) kept for drawing: for each pixel
 // column of `columns` spanning [x_lo, x_hi], the first, lowest, highest and last point, in
@@ -34,6 +40,8 @@ class SvgChart {
   void x_range(double lo, double hi) { x_lo_ = lo, x_hi_ = hi; }  // else from the data
   void y_range(double lo, double hi) { y_lo_ = lo, y_hi_ = hi; }
   void y_from_zero(bool b) { y_zero_ = b; }
+  // A log10 x axis (e.g. a strength searched on a log scale); x <= 0 is not drawn.
+  void x_log(bool b) { x_log_ = b; }
   void id(std::string s) { id_ = std::move(s); }
   void caption(std::string s) { caption_ = std::move(s); }
 
@@ -44,9 +52,9 @@ class SvgChart {
   void x_band(double x0, double x1, std::string colour, double opacity = 0.12);
   // A horizontal segment at y from x0 to x1 (e.g. a window's mean).
   void h_segment(double x0, double x1, double y, std::string colour, double width = 2.5, bool dashed = false);
-  // Points with optional error bars [lo, hi].
+  // Points with optional error bars [lo, hi]; a hollow marker is drawn as its outline.
   void points(std::string legend, std::string colour, std::vector<double> x, std::vector<double> y,
-              std::vector<double> lo = {}, std::vector<double> hi = {}, bool square = false);
+              std::vector<double> lo = {}, std::vector<double> hi = {}, bool square = false, bool hollow = false);
   // A filled band between lo(x) and hi(x), drawn under everything else.
   void area(std::string legend, std::string colour, std::vector<double> x, std::vector<double> lo,
             std::vector<double> hi, double opacity = 0.18);
@@ -79,7 +87,7 @@ class SvgChart {
   struct Points {
     std::string legend, colour;
     std::vector<double> x, y, lo, hi;
-    bool square;
+    bool square, hollow;
   };
   struct Area {
     std::string legend, colour;
@@ -97,7 +105,7 @@ class SvgChart {
   int width_, height_;
   std::string x_label_, y_label_, id_, caption_;
   std::optional<double> x_lo_, x_hi_, y_lo_, y_hi_;
-  bool y_zero_ = false;
+  bool y_zero_ = false, x_log_ = false;
   std::vector<Line> lines_;
   std::vector<Band> bands_;
   std::vector<Seg> segs_;
