@@ -9,6 +9,7 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/simlink/pass_result.hpp"
 
@@ -139,14 +140,13 @@ jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, con
   nlohmann::json summary = passes.front();
   if (!job.params.soil_model.empty()) summary["soil_model"] = job.params.soil_model;
   if (n > 1) {
-    double s = 0, ss = 0;
+    std::vector<double> means;
     bool levels = true;
-    for (const auto& p : passes) s += p.at("steady_mean_n").get<double>(), levels = levels && p.at("levels_off").get<bool>();
-    const double mean = s / n;
-    for (const auto& p : passes) ss += std::pow(p.at("steady_mean_n").get<double>() - mean, 2);
+    for (const auto& p : passes) means.push_back(p.at("steady_mean_n").get<double>()), levels = levels && p.at("levels_off").get<bool>();
+    const auto ms = analysis::mean_and_sd(means);
     summary["replicas"] = passes;
-    summary["replica_mean_n"] = mean;
-    summary["replica_spread_n"] = std::sqrt(ss / (n - 1));
+    summary["replica_mean_n"] = ms.mean;
+    summary["replica_spread_n"] = ms.sd;
     summary["replica_levels_off"] = levels;
   }
   return {base.out.string(), summary};

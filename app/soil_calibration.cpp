@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "furrow/common/error.hpp"
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/hash.hpp"
 
 namespace furrow::app {
@@ -57,12 +58,9 @@ FieldTarget field_target(store::RunStore& st, double depth_mm, std::optional<dou
                 (speed_mps ? " and " + mm(*speed_mps) + " m/s" : "") + " to calibrate against (" +
                 (have.empty() ? "no depth has complete runs" : "depths with complete runs: " + have) + ")");
   }
-  double s = 0;
-  for (double m : means) s += m;
-  t.mean_n = s / double(means.size());
-  double ss = 0;
-  for (double m : means) ss += (m - t.mean_n) * (m - t.mean_n);
-  t.sd_n = means.size() > 1 ? std::sqrt(ss / double(means.size() - 1)) : 0;
+  const auto ms = analysis::mean_and_sd(means);
+  t.mean_n = ms.mean;
+  t.sd_n = ms.sd;
   t.speed_mps = speed / double(means.size());
   return t;
 }
@@ -113,12 +111,11 @@ ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas) {
     set.passes.push_back(simlink::run_subsoiler(r));
     set.files.push_back(r.out);
   }
-  double s = 0;
-  for (const auto& p : set.passes) s += p.steady_mean_n, set.levels_off = set.levels_off && p.levels_off;
-  set.mean_n = s / double(replicas);
-  double ss = 0;
-  for (const auto& p : set.passes) ss += (p.steady_mean_n - set.mean_n) * (p.steady_mean_n - set.mean_n);
-  set.spread_n = replicas > 1 ? std::sqrt(ss / double(replicas - 1)) : 0;
+  std::vector<double> means;
+  for (const auto& p : set.passes) means.push_back(p.steady_mean_n), set.levels_off = set.levels_off && p.levels_off;
+  const auto ms = analysis::mean_and_sd(means);
+  set.mean_n = ms.mean;
+  set.spread_n = ms.sd;
   return set;
 }
 

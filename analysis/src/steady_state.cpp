@@ -72,6 +72,17 @@ std::size_t mser5_start(std::span<const double> means) {
   return best * b;
 }
 
+MeanSd mean_and_sd(std::span<const double> v) {
+  MeanSd r;
+  if (v.empty()) return r;
+  for (double x : v) r.mean += x;
+  r.mean /= double(v.size());
+  double ss = 0;
+  for (double x : v) ss += (x - r.mean) * (x - r.mean);
+  r.sd = v.size() > 1 ? std::sqrt(ss / double(v.size() - 1)) : 0.0;
+  return r;
+}
+
 double batch_means_sem(std::span<const double> v, std::size_t first, int batches) {
   if (batches < 2 || first >= v.size()) return 0;
   const std::size_t n = v.size() - first, per = n / std::size_t(batches);

@@ -17,11 +17,13 @@
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"
+#include "bed_cache.hpp"
 #include "support/child_process.hpp"
 #include "support/run_command.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace std::chrono_literals;
+using furrow::testing::bed_cache;
 using furrow::testing::ChildProcess;
 using furrow::testing::run_command;
 using furrow::testing::slurp;
@@ -30,13 +32,6 @@ using nlohmann::json;
 namespace {
 
 const std::string F = FURROW_EXE;
-
-std::string bed_cache() {
-  const char* env = std::getenv("FURROW_BED_CACHE");
-  const std::string dir = env && *env ? env : FURROW_TEST_BED_CACHE;
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 // A field run stored as complete with the given steady mean (the calibration reads only that).
 std::int64_t field_run(const std::string& db, double depth_mm, double mean_n) {

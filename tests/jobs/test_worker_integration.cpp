@@ -21,12 +21,14 @@
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
+#include "bed_cache.hpp"
 #include "support/child_process.hpp"
 #include "support/daemon.hpp"
 #include "support/run_command.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace std::chrono_literals;
+using furrow::testing::bed_cache;
 using furrow::testing::ChildProcess;
 using furrow::testing::run_command;
 using furrow::testing::slurp;
@@ -37,13 +39,6 @@ namespace {
 const std::string F = FURROW_EXE;
 // Long enough for a first job that has to settle the bed on a busy machine.
 constexpr auto kFirstJob = 600s;
-
-std::string bed_cache() {
-  const char* env = std::getenv("FURROW_BED_CACHE");
-  const std::string dir = env && *env ? env : FURROW_TEST_BED_CACHE;
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 template <class Pred>
 bool wait_for(Pred&& pred, std::chrono::milliseconds limit, std::chrono::milliseconds every = 100ms) {

@@ -102,12 +102,9 @@ std::optional<FieldStats> field_stats(const std::vector<store::RunRow>& runs, do
   }
   if (means.empty()) return std::nullopt;
   f.runs = static_cast<int>(means.size());
-  double sum = 0;
-  for (double m : means) sum += m;
-  f.mean = sum / double(means.size());
-  double ss = 0;
-  for (double m : means) ss += (m - f.mean) * (m - f.mean);
-  f.sd = means.size() > 1 ? std::sqrt(ss / double(means.size() - 1)) : 0.0;
+  const auto ms = analysis::mean_and_sd(means);
+  f.mean = ms.mean;
+  f.sd = ms.sd;
   f.min = *std::min_element(means.begin(), means.end());
   f.max = *std::max_element(means.begin(), means.end());
   double ps = 0;
@@ -154,14 +151,12 @@ void take_replicas(SimAtDepth& s) {
   // The first replica is the job's result file (a replica read back on a resume carries no
   // `file` of its own).
   if (s.replicas.front().file.empty()) s.replicas.front().file = s.job->result_path;
-  const double n = double(s.replicas.size());
-  double sum = 0, ss = 0;
+  std::vector<double> means;
   bool all_level = true;
-  for (const auto& r : s.replicas) sum += r.mean_n, all_level = all_level && r.levels_off;
-  const double mean = sum / n;
-  for (const auto& r : s.replicas) ss += (r.mean_n - mean) * (r.mean_n - mean);
-  s.mean = json_number(j, "replica_mean_n").value_or(mean);
-  s.spread_n = json_number(j, "replica_spread_n").value_or(std::sqrt(ss / (n - 1)));
+  for (const auto& r : s.replicas) means.push_back(r.mean_n), all_level = all_level && r.levels_off;
+  const auto ms = analysis::mean_and_sd(means);
+  s.mean = json_number(j, "replica_mean_n").value_or(ms.mean);
+  s.spread_n = json_number(j, "replica_spread_n").value_or(ms.sd);
   s.levels_off = json_bool(j, "replica_levels_off").value_or(all_level);
 }
 }  // namespace

@@ -387,6 +387,17 @@ double World::elastic_energy() const {
   return e;
 }
 
+double World::unbalanced_force_ratio() const {
+  double f = 0, mg = 0;
+  const double g = norm(gravity_);
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (p_.fixed[i]) continue;
+    f += std::sqrt(p_.fx[i] * p_.fx[i] + p_.fy[i] * p_.fy[i] + p_.fz[i] * p_.fz[i]);
+    mg += p_.mass[i] * g;
+  }
+  return mg > 0 ? f / mg : 0;
+}
+
 Vec3 World::momentum() const {
   Vec3 p{};
   for (std::size_t i = 0; i < p_.size(); ++i)

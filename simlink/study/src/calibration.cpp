@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/error.hpp"
 
 namespace furrow::simlink {
@@ -35,12 +36,9 @@ bool StrengthTrial::levels_off() const {
 void StrengthTrial::summarise() {
   const double n = double(replica_means_n.size());
   if (n == 0) throw Error("calibration: a trial without passes");
-  double s = 0;
-  for (double m : replica_means_n) s += m;
-  mean_n = s / n;
-  double ss = 0;
-  for (double m : replica_means_n) ss += (m - mean_n) * (m - mean_n);
-  spread_n = n > 1 ? std::sqrt(ss / (n - 1)) : 0;
+  const auto ms = analysis::mean_and_sd(replica_means_n);
+  mean_n = ms.mean;
+  spread_n = ms.sd;
   double within2 = 0;
   for (double e : replica_sems_n) within2 += e * e;
   const double within = replica_sems_n.empty() ? 0 : std::sqrt(within2 / double(replica_sems_n.size()));

@@ -76,19 +76,6 @@ Spheres take(const World& w) {
   return s;
 }
 
-// Mean unbalanced force over mean weight: the settling criterion (1 = free fall, 0 = at rest).
-double force_ratio(const World& w) {
-  const auto& p = w.particles();
-  double f = 0, mg = 0;
-  const double g = norm(w.gravity());
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.fixed[i]) continue;
-    f += std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]);
-    mg += p.mass[i] * g;
-  }
-  return mg > 0 ? f / mg : 0;
-}
-
 // Steps until the force ratio stays under the limit (checked every `chunk` steps).
 std::int64_t settle(World& w, const BedSpec& s, double ratio_limit, std::int64_t max_steps, double& ratio,
                     const std::function<void(double)>& tick) {
@@ -98,7 +85,7 @@ std::int64_t settle(World& w, const BedSpec& s, double ratio_limit, std::int64_t
   while (done < max_steps) {
     w.step(chunk);
     done += chunk;
-    ratio = force_ratio(w);
+    ratio = w.unbalanced_force_ratio();
     if (tick) tick(std::min(1.0, double(done) / double(max_steps)));
     if (ratio < ratio_limit) {
       if (std::getenv("FURROW_BED_VERBOSE")) std::fprintf(stderr, "bed: settled in %lld steps (ratio %.4f)\n", (long long)done, ratio);
@@ -507,7 +494,7 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     for (std::int64_t done = 0; done < cap; done += 500) {
       st.world.step(500);
       steps += 500;
-      ratio = force_ratio(st.world);
+      ratio = st.world.unbalanced_force_ratio();
       report(0.2 + 0.2 * double(done) / double(cap), "deposit");
       if (ratio < 5 * spec.settle_force_ratio) break;
     }

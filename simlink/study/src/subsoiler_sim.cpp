@@ -46,19 +46,6 @@ struct PassWorld {
   std::int64_t last_step() const { return first_step + steps; }
 };
 
-// Mean unbalanced force over mean weight of the free spheres (1 = free fall, 0 = at rest).
-double unbalanced_force_ratio(const World& w) {
-  const auto& p = w.particles();
-  double f = 0, mg = 0;
-  const double g = norm(w.gravity());
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.fixed[i]) continue;
-    f += std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]);
-    mg += p.mass[i] * g;
-  }
-  return mg > 0 ? f / mg : 0;
-}
-
 // The rest before bonding (SimPreset::rest_before_bonding_s), then the bonds and the tool's
 // speed. Deterministic, so a resume repeats it exactly before loading its checkpoint.
 void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
@@ -68,7 +55,7 @@ void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     w.set_local_damping(0.7);
     w.step(std::max<std::int64_t>(1, std::llround(checked_count(rest_s / pw.dt, kMaxSteps, "sim: rest", "steps"))));
     w.set_local_damping(0);
-    pw.rest_force_ratio = unbalanced_force_ratio(w);
+    pw.rest_force_ratio = w.unbalanced_force_ratio();
     w.add_bonds(bed.bond_i, bed.bond_j);
     w.set_mesh_velocity(pw.tool, {rq.speed_mps, 0, 0});
   }

@@ -31,6 +31,12 @@ SteadyState mser5(std::span<const double> values);
 // the window in `batches` equal batches, sd of their means / sqrt(batches). 0 with fewer than
 // two samples per batch.
 double batch_means_sem(std::span<const double> values, std::size_t first, int batches = 10);
+// Mean and sample standard deviation (n - 1; 0 for fewer than two values) of a set of values,
+// e.g. the repeats at a depth or the replicas of a simulation.
+struct MeanSd {
+  double mean = 0, sd = 0;
+};
+MeanSd mean_and_sd(std::span<const double> values);
 // MSER-5's truncation alone, from the batch means of 5 (the part a long series can keep in
 // memory a fifth of): the index of the first value of the steady part. With fewer than four
 // batches, 0.

@@ -155,6 +155,9 @@ class World {
   // Gravitational potential energy, -sum m g.x.
   double potential_energy() const;
   Vec3 momentum() const;
+  // Mean unbalanced force over mean weight of the free spheres, at the last force evaluation:
+  // the settling criterion (1 = free fall, 0 = at rest).
+  double unbalanced_force_ratio() const;
 
   // ---- checkpoint: every array the next step reads, so that load + step == step
   void save_checkpoint(const h5::Group& g) const;
