@@ -31,10 +31,14 @@ struct LogState {
 };
 
 std::string describe(const jobs::Job& j) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "%.0f mm, %.2f m/s, preset %s", j.params.depth_setpoint_mm,
-                j.params.speed_setpoint_mps, j.params.preset.c_str());
+  char buf[320];
+  // A soil model's preset is a file path; its name says which soil it is.
+  const bool model = !j.params.soil_model.empty();
+  std::snprintf(buf, sizeof buf, "%s%.0f mm, %.2f m/s, %s %s", j.params.is_calibration() ? "calibration at " : "",
+                j.params.depth_setpoint_mm, j.params.speed_setpoint_mps, model ? "soil model" : "preset",
+                (model ? j.params.soil_model : j.params.preset).c_str());
   std::string s = buf;
+  if (j.params.replicas > 1) s += ", " + std::to_string(j.params.replicas) + " replicas";
   if (!j.params.tool.empty()) s += ", tool " + j.params.tool;
   if (j.params.overrides.is_object() && !j.params.overrides.empty()) s += ", overrides " + j.params.overrides.dump();
   return s;

@@ -144,7 +144,10 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
     const std::string stage_name = stage;
     if (c.progress) {
       c.progress(double(k) / budget, stage_name);
-      rq.progress = [&c, k, budget, stage_name](double f, const std::string&) { c.progress((double(k) + f) / budget, stage_name); };
+      // The bed's stages are worth naming (the first trial may settle a bed for minutes).
+      rq.progress = [&c, k, budget, stage_name](double f, const std::string& stage) {
+        c.progress((double(k) + f) / budget, stage.rfind("bed:", 0) == 0 ? stage_name + ", " + stage : stage_name);
+      };
     }
     if (c.progress_bar) std::fprintf(stderr, "calibration %s (target %.0f N)\n", stage, target.mean_n);
     const ReplicaSet set = run_replicas(rq, c.replicas);
