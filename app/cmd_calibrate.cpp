@@ -23,7 +23,7 @@ void register_calibrate(CLI::App& app) {
   cmd->add_option("--depth-mm", a->depth_mm, "the training depth set-point, mm")->required();
   cmd->add_option("--speed-mps", a->speed_mps, "only runs at this speed (default: all at the depth)");
   cmd->add_option("--preset", a->preset, "the base preset (quick, paper, test, or a JSON file)")->capture_default_str();
-  cmd->add_option("--replicas", a->replicas, "passes per strength tried, on independent beds")->capture_default_str();
+  cmd->add_option("--replicas", a->replicas, "passes per strength tried (the bed of seed + k/2, mirrored for odd k)")->capture_default_str();
   cmd->add_option("--max-trials", a->max_trials, "strengths tried at most")->capture_default_str();
   cmd->add_option("--tolerance", a->tolerance, "relative tolerance on the draft (with 2 standard errors of the replicas)")
       ->capture_default_str();

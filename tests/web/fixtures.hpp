@@ -128,7 +128,7 @@ inline std::int64_t add_done_job(store::RunStore& st, const SimCurveSpec& s, con
   return id;
 }
 
-// A done job of several replicas (passes on independent beds) run with the soil model `soil_model`:
+// A done job of several replicas (passes on other arrangements of the bed) run with the soil model `soil_model`:
 // one result file per replica, replica k's steady mean `replica_means[k]`, and the summary
 // app/sim_runner.cpp writes (the first replica's figures, then `replicas`, `replica_mean_n`,
 // `replica_spread_n`, `replica_levels_off` and `soil_model`). Returns the job's id.

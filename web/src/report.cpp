@@ -327,7 +327,7 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
   s += "</table>\n";
   s += "<p class=\"note\">Field mean: the mean of the complete runs' steady-state means (each over its steady window, "
        "MSER-5 or set by hand); std. dev. and range are over those run means. " +
-       std::string(any_replicas ? "Simulated with replicas: the same pass on independent beds; the mean of their steady "
+       std::string(any_replicas ? "Simulated with replicas: the same pass on other arrangements of the bed; the mean of their steady "
                                   "means &plusmn; their sample standard deviation, and the relative error is of that mean "
                                   "(the fluctuation is the first replica's). "
                                 : "") +
@@ -581,7 +581,7 @@ std::string soil_body(const SoilView& v, const PageOptions& o, bool in_document)
   for (auto id : m.run_ids) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
   if (!in_document && !ids.empty()) ids = "<a href=\"" + href("/report/runs?depth_mm=" + train, o) + "\">" + ids + "</a>";
   prow("field runs", ids.empty() ? "&ndash;" : ids);
-  if (const auto r = preset_number(m.calibration, {"replicas"})) prow("replicas per trial", fmt(*r, 0) + " (independent beds)");
+  if (const auto r = preset_number(m.calibration, {"replicas"})) prow("replicas per trial", fmt(*r, 0) + " (bed arrangements: seed + k/2, mirrored for odd k)");
   const auto first = preset_number(m.calibration, {"settings", "first_strength_pa"});
   const auto lo = preset_number(m.calibration, {"settings", "strength_min_pa"});
   const auto hi = preset_number(m.calibration, {"settings", "strength_max_pa"});

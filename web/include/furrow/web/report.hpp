@@ -43,7 +43,7 @@ struct FieldStats {
 
 // The simulation at one depth: the newest done job (else the newest job), and its figures
 // from the result file (or the job's summary when the file cannot be read, with `error` why).
-// A job of several replicas (passes on independent beds) is judged by the replicas' mean: the
+// A job of several replicas (passes on other arrangements of the bed) is judged by the replicas' mean: the
 // field is compared with that, not with whichever bed came first.
 struct SimAtDepth {
   struct Replica {

@@ -22,7 +22,8 @@ namespace furrow::simlink {
 SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::string& name = "");
 constexpr double kCementedRestS = 0.03;  // the rest before bonding of a cemented preset (s)
 
-// One strength tried: the steady draft of each replica (independent beds) and their statistics.
+// One strength tried: the steady draft of each replica (run_replicas: the bed of seed + k/2,
+// mirrored along the travel for odd k) and their statistics.
 struct StrengthTrial {
   double strength_pa = 0;
   std::vector<double> replica_means_n;
