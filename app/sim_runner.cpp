@@ -1,6 +1,5 @@
 #include "sim_runner.hpp"
 
-#include <cmath>
 #include <fstream>
 #include <memory>
 #include <system_error>
@@ -9,7 +8,6 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
-#include "furrow/analysis/steady_state.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/simlink/pass_result.hpp"
 
@@ -121,34 +119,19 @@ jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, con
   if (!ctx.resume_from().empty() && !std::filesystem::is_regular_file(ctx.resume_from()) && opts.on_note)
     opts.on_note(job, "checkpoint " + ctx.resume_from() + " is gone; starting afresh");
   const int n = job.params.replicas;
-  std::vector<nlohmann::json> passes;
-  for (int k = 0; k < n; ++k) {
-    const simlink::SimRequest rk = replica_request(base, k);
+  const ReplicaSet set = run_replicas(base, n, [&](const simlink::SimRequest& rk, int k) {
     // A replica an earlier attempt finished is read back, not run again.
     if (std::filesystem::is_regular_file(rk.out)) {
       try {
-        passes.push_back(nlohmann::json::parse(simlink::PassResult::read(rk.out).summary_json));
-        passes.back()["file"] = rk.out.string();
-        continue;
+        return nlohmann::json::parse(simlink::PassResult::read(rk.out).summary_json);
       } catch (const std::exception&) {
         // unreadable: run it again
       }
     }
-    passes.push_back(run_one_replica(job, ctx, opts, rk, double(k) / n, 1.0 / n));
-    passes.back()["file"] = rk.out.string();
-  }
-  nlohmann::json summary = passes.front();
+    return run_one_replica(job, ctx, opts, rk, double(k) / n, 1.0 / n);
+  });
+  nlohmann::json summary = set.job_summary();
   if (!job.params.soil_model.empty()) summary["soil_model"] = job.params.soil_model;
-  if (n > 1) {
-    std::vector<double> means;
-    bool levels = true;
-    for (const auto& p : passes) means.push_back(p.at("steady_mean_n").get<double>()), levels = levels && p.at("levels_off").get<bool>();
-    const auto ms = analysis::mean_and_sd(means);
-    summary["replicas"] = passes;
-    summary["replica_mean_n"] = ms.mean;
-    summary["replica_spread_n"] = ms.sd;
-    summary["replica_levels_off"] = levels;
-  }
   return {base.out.string(), summary};
 }
 

@@ -89,30 +89,36 @@ simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
   return r;
 }
 
-nlohmann::json ReplicaSet::to_json() const {
-  nlohmann::json p = nlohmann::json::array();
-  for (std::size_t k = 0; k < passes.size(); ++k) {
-    auto j = passes[k].to_json();
-    j["file"] = files[k].string();
-    p.push_back(j);
+nlohmann::json ReplicaSet::job_summary() const {
+  nlohmann::json summary = passes.front();
+  if (passes.size() > 1) {
+    summary["replicas"] = passes;
+    summary["replica_mean_n"] = mean_n;
+    summary["replica_spread_n"] = spread_n;
+    summary["replica_levels_off"] = levels_off;
   }
-  return {{"replicas", p}, {"mean_n", mean_n}, {"spread_n", spread_n}, {"levels_off", levels_off}};
+  return summary;
 }
 
-ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas) {
+ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one) {
   if (replicas < 1) throw Error("replicas: must be >= 1");
   ReplicaSet set;
   for (int k = 0; k < replicas; ++k) {
     simlink::SimRequest r = replica_request(base, k);
-    if (base.progress)
-      r.progress = [&base, k, replicas](double f, const std::string& stage) {
-        base.progress((double(k) + f) / double(replicas), stage);
-      };
-    set.passes.push_back(simlink::run_subsoiler(r));
-    set.files.push_back(r.out);
+    if (run_one) {
+      set.passes.push_back(run_one(r, k));
+    } else {
+      if (base.progress)
+        r.progress = [&base, k, replicas](double f, const std::string& stage) {
+          base.progress((double(k) + f) / double(replicas), stage);
+        };
+      set.passes.push_back(simlink::run_subsoiler(r).to_json());
+    }
+    set.passes.back()["file"] = r.out.string();
   }
   std::vector<double> means;
-  for (const auto& p : set.passes) means.push_back(p.steady_mean_n), set.levels_off = set.levels_off && p.levels_off;
+  for (const auto& p : set.passes)
+    means.push_back(p.at("steady_mean_n").get<double>()), set.levels_off = set.levels_off && p.at("levels_off").get<bool>();
   const auto ms = analysis::mean_and_sd(means);
   set.mean_n = ms.mean;
   set.spread_n = ms.sd;
@@ -153,12 +159,12 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
     const ReplicaSet set = run_replicas(rq, c.replicas);
     simlink::StrengthTrial t;
     t.strength_pa = strength;
-    for (std::size_t q = 0; q < set.passes.size(); ++q) {
-      t.replica_means_n.push_back(set.passes[q].steady_mean_n);
-      t.replica_levels_off.push_back(set.passes[q].levels_off);
-      t.replica_sems_n.push_back(set.passes[q].steady_sem_n);
-      t.wall_time_s += set.passes[q].wall_time_s;
-      t.result_files.push_back(set.files[q].string());
+    for (const auto& p : set.passes) {
+      t.replica_means_n.push_back(p.at("steady_mean_n").get<double>());
+      t.replica_levels_off.push_back(p.at("levels_off").get<bool>());
+      t.replica_sems_n.push_back(p.at("steady_sem_n").get<double>());
+      t.wall_time_s += p.at("wall_time_s").get<double>();
+      t.result_files.push_back(p.at("file").get<std::string>());
     }
     t.summarise();
     if (c.progress_bar)

@@ -56,16 +56,20 @@ store::SoilModel calibrate_soil(const SoilCalibration& c);
 
 // The simulation replicas of one pass request: `replicas` passes, replica k on the bed of
 // seed + k / 2, mirrored along the travel for odd k, written to out, out-r2, ..., and what they
-// give together.
+// give together. Used by the calibration's trials and by simulation jobs alike.
 struct ReplicaSet {
-  std::vector<simlink::SimSummary> passes;
-  std::vector<std::filesystem::path> files;
+  std::vector<nlohmann::json> passes;  // each replica's summary (SimSummary::to_json) with its "file"
   double mean_n = 0, spread_n = 0;
-  bool levels_off = true;
-  nlohmann::json to_json() const;
+  bool levels_off = true;  // every replica levels off
+  // A simulation job's summary: the first replica's, plus (more than one) `replicas`,
+  // `replica_mean_n`, `replica_spread_n` and `replica_levels_off` (docs/api.md).
+  nlohmann::json job_summary() const;
 };
 std::filesystem::path replica_file(const std::filesystem::path& out, int k);  // k = 0: out itself
 simlink::SimRequest replica_request(const simlink::SimRequest& base, int k);
-ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas);
+// Runs replica k's request, giving its summary as JSON; the default runs the pass with the
+// base request's progress scaled to the replica's share.
+using ReplicaRunner = std::function<nlohmann::json(const simlink::SimRequest& replica, int k)>;
+ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one = {});
 
 }  // namespace furrow::app

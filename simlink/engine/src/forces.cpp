@@ -259,7 +259,7 @@ void World::particle_forces_and_kick(double dt, double kick_h, ForceTally& tally
                         p_.radius[i],
                         p_.fixed[i] ? p_.mass[i] : 1.0 / inv_mass_[i],
                         p_.material[i]};
-      if (wall_start_[i] < wall_start_[i + 1]) boundary_contacts += add_wall_contacts<ContactLaw>(i, sp, dt, f, t);
+      boundary_contacts += add_wall_contacts<ContactLaw>(i, sp, dt, f, t);
       for (std::int32_t e = mp_start_[i]; e < mp_start_[i + 1]; ++e)
         boundary_contacts += add_mesh_contacts<ContactLaw>(e, sp, dt, f, t);
       p_.fx[i] = f.x; p_.fy[i] = f.y; p_.fz[i] = f.z;

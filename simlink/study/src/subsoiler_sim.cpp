@@ -41,13 +41,13 @@ struct PassWorld {
   std::int64_t first_step = 0;
   double start_time_s = 0;
   double rest_force_ratio = 0;
-  std::size_t bonds_broken_before_tool = 0;
-  bool tool_in_soil = false;
   std::int64_t last_step() const { return first_step + steps; }
 };
 
-// The rest before bonding (SimPreset::rest_before_bonding_s), then the bonds and the tool's
-// speed. Deterministic, so a resume repeats it exactly before loading its checkpoint.
+// The rest before bonding (SimPreset::rest_before_bonding_s; none in Table 1's presets), then
+// the bonds and the tool's speed. Deterministic, so a resume repeats it exactly before loading
+// its checkpoint. Without a rest nothing has stepped yet, so the world is what it would be with
+// the bonds and speed given at set-up.
 void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   World& w = pw.world;
   const double rest_s = rq.preset.rest_before_bonding_s;
@@ -56,9 +56,9 @@ void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     w.step(std::max<std::int64_t>(1, std::llround(checked_count(rest_s / pw.dt, kMaxSteps, "sim: rest", "steps"))));
     w.set_local_damping(0);
     pw.rest_force_ratio = w.unbalanced_force_ratio();
-    w.add_bonds(bed.bond_i, bed.bond_j);
-    w.set_mesh_velocity(pw.tool, {rq.speed_mps, 0, 0});
   }
+  w.add_bonds(bed.bond_i, bed.bond_j);
+  w.set_mesh_velocity(pw.tool, {rq.speed_mps, 0, 0});
   pw.first_step = w.steps_done();
   pw.start_time_s = w.time();
 }
@@ -88,7 +88,6 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     s.material = soil;
     w.add_sphere(s);
   }
-  if (!(p.rest_before_bonding_s > 0)) w.add_bonds(bed.bond_i, bed.bond_j);
   // The tool: working point at the depth below the levelled surface, centred across the bin,
   // its front `start_clearance_m` behind the x_min wall.
   TriangleMesh m;
@@ -107,8 +106,8 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     t.c += pw.tool_start;
   }
   m.reference_point = pw.tool_start;
-  // Held still through a rest (rest_then_bond sets the speed then).
-  m.velocity = p.rest_before_bonding_s > 0 ? Vec3{} : Vec3{rq.speed_mps, 0, 0};
+  // Held still until rest_then_bond gives it its speed (after the rest, if any).
+  m.velocity = {};
   m.material = steel;
   pw.tool = w.add_mesh(m);
   w.set_gravity({0, 0, -9.81});
