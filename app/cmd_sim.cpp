@@ -39,6 +39,8 @@ void register_sim(CLI::App& app) {
     std::string preset = "quick", tool, out, bed_cache, db = "furrow.db";
     int threads = 0;
     bool json = false, enqueue = false, no_progress = false;
+    std::string resting;
+    double rest_distance = 0, rest_time = 0, rest_wake = -1;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--depth-mm", a->depth_mm, "working depth of the point below the surface, mm")->required();
@@ -50,6 +52,12 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--out", a->out, "result HDF5 (default sim-<depth>mm-<preset>.h5)");
   cmd->add_option("--bed-cache", a->bed_cache, "where settled beds are cached (default $FURROW_BED_CACHE or ~/.cache/furrow/beds)");
   cmd->add_option("--threads", a->threads, "OpenMP threads (default: all cores)");
+  cmd->add_option("--resting", a->resting, "resting regions on or off (default: the preset's)")
+      ->check(CLI::IsMember({"on", "off"}));
+  cmd->add_option("--rest-distance-m", a->rest_distance, "resting regions: the rest distance (default: the preset's, else 1e-4)");
+  cmd->add_option("--rest-time-s", a->rest_time, "resting regions: how long quiet before rest (default: the preset's, else 0.01)");
+  cmd->add_option("--rest-wake-distance-m", a->rest_wake,
+                  "resting regions: a neighbour this far from its anchor wakes (default: a quarter of the rest distance)");
   cmd->add_flag("--json", a->json, "print the summary as JSON");
   cmd->add_flag("--no-progress", a->no_progress, "no progress bar");
   cmd->add_flag("--enqueue", a->enqueue, "queue the simulation in --db for a worker instead of running it");
@@ -61,6 +69,22 @@ void register_sim(CLI::App& app) {
     simlink::SimRequest rq;
     rq.preset = simlink::SimPreset::load(a->preset);
     if (!a->tool.empty()) rq.preset.tool = tool_from_file(a->tool, a->tool_scale, a->tool_yaw);
+    if (!a->resting.empty()) rq.preset.resting.enabled = a->resting == "on";
+    if (a->rest_distance != 0) {
+      if (!(a->rest_distance > 0)) throw Error("--rest-distance-m: must be > 0");
+      rq.preset.resting.distance_m = a->rest_distance;
+    }
+    if (a->rest_time != 0) {
+      if (!(a->rest_time > 0 && a->rest_time <= 1)) throw Error("--rest-time-s: must be in (0, 1]");
+      rq.preset.resting.time_s = a->rest_time;
+    }
+    if (a->rest_wake != -1) {
+      if (!(a->rest_wake >= 0 && a->rest_wake <= rq.preset.resting.distance_m))
+        throw Error("--rest-wake-distance-m: must be in [0, the rest distance]");
+      rq.preset.resting.wake_distance_m = a->rest_wake;
+    }
+    if (a->enqueue && (!a->resting.empty() || a->rest_distance != 0 || a->rest_time != 0 || a->rest_wake != -1))
+      throw Error("--resting, --rest-distance-m, --rest-time-s, --rest-wake-distance-m: not with --enqueue (put \"resting\" in a preset file)");
     if (a->enqueue) {
       store::RunStore st(a->db);
       jobs::JobQueue q(st.db());

@@ -1,5 +1,6 @@
 // World checkpoint: every array the next step reads, written verbatim, so that
 // load_checkpoint + step(n) gives bit-for-bit the same state as the run that wrote it.
+#include <algorithm>
 #include <cstring>
 #include <numeric>
 #include <type_traits>
@@ -66,6 +67,11 @@ void World::save_checkpoint(const h5::Group& g) const {
   for (const auto& [name, v] : cols) P.write(name, *v);
   P.write("material", p_.material);
   P.write("fixed", p_.fixed);
+  P.write("resting", rest_);  // resting regions: the next step reads who rests and for how long
+  P.write("quiet_steps", rest_count_);
+  P.write("anchor_x", anchor_x_);
+  P.write("anchor_y", anchor_y_);
+  P.write("anchor_z", anchor_z_);
 
   const auto N = g.create_group("neighbours");
   N.write("start", nbr_start_);
@@ -165,6 +171,21 @@ void World::load_particles(const h5::Group& g) {
   p_.material = P.read_int32("material");
   p_.fixed = P.read_uint8("fixed");
   if (p_.material.size() != n || p_.fixed.size() != n) throw Error(where + "/particles: wrong length");
+  // Checkpoints written before resting regions existed have no such arrays: nothing rested.
+  rest_ = P.exists("resting") ? P.read_uint8("resting") : std::vector<std::uint8_t>(n, 0);
+  rest_count_ = P.exists("quiet_steps") ? P.read_int32("quiet_steps") : std::vector<std::int32_t>(n, 0);
+  if (P.exists("anchor_x")) {
+    anchor_x_ = P.read_doubles("anchor_x");
+    anchor_y_ = P.read_doubles("anchor_y");
+    anchor_z_ = P.read_doubles("anchor_z");
+  } else {
+    anchor_x_ = p_.x; anchor_y_ = p_.y; anchor_z_ = p_.z;
+  }
+  if (rest_.size() != n || rest_count_.size() != n || anchor_x_.size() != n || anchor_y_.size() != n ||
+      anchor_z_.size() != n)
+    throw Error(where + "/particles/resting: wrong length");
+  n_resting_ = std::size_t(std::count_if(rest_.begin(), rest_.end(), [](std::uint8_t r) { return r != 0; }));
+  rest_dirty_ = true;
   inv_mass_.resize(n);
   inv_inertia_.resize(n);
   index_of_id_.assign(n, -1);

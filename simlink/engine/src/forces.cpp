@@ -33,14 +33,27 @@ struct PairRows {
   int table_size;
   double dt;
 
+  // Resting regions: per particle, at rest or not; null when none rests.
+  const std::uint8_t* rest;
+
   // Adds the contacts of particle i into fi, ti (i's) and into the partners' accumulators;
-  // returns how many push (positive normal force).
+  // returns how many push (positive normal force). A resting i skips its resting partners (the
+  // pair's force is held: two frozen spheres would give the same one).
   std::size_t add_row(std::int32_t i, Vec3& fi, Vec3& ti) const {
+    return rest && rest[i] ? add_row_of<true>(i, fi, ti) : add_row_of<false>(i, fi, ti);
+  }
+
+  template <bool kSkipResting>
+  std::size_t add_row_of(std::int32_t i, Vec3& fi, Vec3& ti) const {
     constexpr std::size_t kPrefetchAhead = 8;
     const Vec3 xi{P[i].x, P[i].y, P[i].z}, vi = V[i].v, wi = V[i].w;
     const double ri = P[i].r;
     std::size_t pushing = 0;
     for (std::int32_t k = start[i]; k < start[i + 1]; ++k) {
+      const std::int32_t j = partner[k];
+      if constexpr (kSkipResting) {
+        if (rest[j]) continue;
+      }
       // The partners are scattered in memory where the hardware cannot guess them; ask for the
       // one eight entries ahead now (position, velocity, accumulator), so it is in cache when
       // it is needed. A hint only: nothing computed changes.
@@ -50,7 +63,6 @@ struct PairRows {
         __builtin_prefetch(&V[ahead]);
         __builtin_prefetch(&A[ahead], 1);
       }
-      const std::int32_t j = partner[k];
       const Vec3 d{P[j].x - xi.x, P[j].y - xi.y, P[j].z - xi.z};
       const double d2 = norm2(d), rs = ri + P[j].r;
       const int pair = material[i] * table_size + material[j];
@@ -110,11 +122,13 @@ struct OwnedBonds {
 template <class Law>
 void slab_forces(int sl, const std::int32_t* slab_start, const std::int32_t* slab_rows, const std::int32_t* slab_bond_start,
                  const bond_lanes::Batch& bonds, bond_lanes::StepFn bond_step, const PairRows<Law>& pairs,
-                 const OwnedBonds& owned, std::size_t& contacts, std::size_t& broke_t, std::size_t& broke_s) {
+                 const OwnedBonds& owned, const std::uint8_t* row_quiet, std::size_t& contacts, std::size_t& broke_t,
+                 std::size_t& broke_s) {
   if (slab_bond_start[sl] < slab_bond_start[sl + 1])
     bond_step(bonds, std::size_t(slab_bond_start[sl]), std::size_t(slab_bond_start[sl + 1]));
   for (std::int32_t r = slab_start[sl]; r < slab_start[sl + 1]; ++r) {
     const std::int32_t i = slab_rows[r];
+    if (row_quiet && row_quiet[i]) continue;  // resting, and so is everything it lists
     Vec3 fi{}, ti{};
     contacts += pairs.add_row(i, fi, ti);
     owned.add_row(i, fi, ti, broke_t, broke_s);
@@ -126,6 +140,7 @@ void slab_forces(int sl, const std::int32_t* slab_start, const std::int32_t* sla
 }  // namespace
 
 void World::compute_forces(double dt, double kick_h) {
+  if (rest_rule_.enabled && n_resting_ > 0) wake_resting();
   ForceTally tally;
   pair_and_slab_bond_forces(dt, tally);
   leftover_bond_forces(tally);
@@ -173,11 +188,16 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
   batch.push = s.bond_push.data();
   batch.outcome = s.bond_outcome.data();
   s.bond_batch = batch;  // pass 2 steps the leftovers with the same
-  batch.order = slab_bonds_.data();
+  // With spheres at rest, the rows and bonds between two of them are left out (wake_resting
+  // made the lists this step).
+  const bool resting = n_resting_ > 0;
+  batch.order = resting ? s.rest_slab_bonds.data() : slab_bonds_.data();
+  const std::int32_t* slab_bond_start = resting ? s.rest_slab_bond_start.data() : slab_bond_start_.data();
+  const std::uint8_t* row_quiet = resting ? s.row_quiet.data() : nullptr;
   const bond_lanes::StepFn bond_step = bond_lanes::chosen_step();
   const PairRows<ContactLaw> pairs{P, V, A, nbr_start_.data(), nbr_j_.data(), nbr_j_.empty() ? 0 : nbr_j_.size() - 1,
                                    pair_shear_.data(), pair_damp_.data(), contact_table_.data(), has_contact_.data(),
-                                   p_.material.data(), table_size_, dt};
+                                   p_.material.data(), table_size_, dt, resting ? rest_.data() : nullptr};
   const OwnedBonds owned{bond_own_start_.data(), bond_own_.data(), s.bond_outcome.data(), s.bond_push.data(),
                          bonds_.j.data(), A};
   // Each thread keeps the same run of slabs in every loop of the step (thread_slabs), so the
@@ -210,8 +230,8 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
         const int m = first < run.last ? (run.last - first + 2) / 3 : 0;
         std::atomic<int>& claim = s.slab_claims[std::size_t(colour * nt + u)].next;
         for (int k = claim.fetch_add(1, std::memory_order_relaxed); k < m; k = claim.fetch_add(1, std::memory_order_relaxed))
-          slab_forces(first + 3 * k, slab_start_.data(), slab_rows_.data(), slab_bond_start_.data(), batch, bond_step,
-                      pairs, owned, contacts, broke_t, broke_s);
+          slab_forces(first + 3 * k, slab_start_.data(), slab_rows_.data(), slab_bond_start, batch, bond_step, pairs,
+                      owned, row_quiet, contacts, broke_t, broke_s);
       }
     }
   }
@@ -223,10 +243,11 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
 void World::leftover_bond_forces(ForceTally& tally) {
   Scratch& s = *scratch_;
   bond_lanes::Batch batch = s.bond_batch;  // pass 1's, over the leftovers
-  batch.order = bond_leftover_.data();
-  bond_lanes::chosen_step()(batch, 0, bond_leftover_.size());
+  const std::vector<std::int32_t>& leftover = n_resting_ > 0 ? s.rest_leftover : bond_leftover_;
+  batch.order = leftover.data();
+  bond_lanes::chosen_step()(batch, 0, leftover.size());
   HotAcc* A = s.hot_acc.data();
-  for (const std::int32_t b : bond_leftover_) {
+  for (const std::int32_t b : leftover) {
     const int r = s.bond_outcome[b];
     if (r == bond_lanes::kBrokeTensile) ++tally.broke_tensile;
     if (r == bond_lanes::kBrokeShear) ++tally.broke_shear;
@@ -244,12 +265,23 @@ void World::particle_forces_and_kick(double dt, double kick_h, ForceTally& tally
   const std::size_t n = p_.size();
   const HotAcc* A = scratch_->hot_acc.data();
   const Vec3 g = gravity_;
-  std::size_t boundary_contacts = 0;
-#pragma omp parallel if (n >= kParallelMin) reduction(+ : boundary_contacts)
+  // Resting regions: quiet while within the rest distance of its anchor; quiet for the rest
+  // time: at rest. A sphere that leaves the distance starts again from where it is, with a
+  // count of 0, which is what wakes its resting neighbours in the next step (wake_resting).
+  const bool resting_on = rest_rule_.enabled && kick_h > 0;
+  const double d2 = rest_rule_.distance_m * rest_rule_.distance_m;
+  const std::int32_t quiet_steps = std::int32_t(std::ceil(rest_rule_.time_s / dt_));
+  bool boundary_moves = false;
+  for (const Wall& w : walls_) boundary_moves = boundary_moves || norm2(w.velocity) > 0;
+  for (const TriangleMesh& m : meshes_) boundary_moves = boundary_moves || norm2(m.velocity) > 0;
+  std::size_t boundary_contacts = 0, fell_asleep = 0;
+#pragma omp parallel if (n >= kParallelMin) reduction(+ : boundary_contacts, fell_asleep)
   {
     const SlabRun own = thread_slabs(omp_get_thread_num(), omp_get_num_threads());
     for (std::int32_t row = slab_start_[own.first]; row < slab_start_[own.last]; ++row) {
       const std::size_t i = std::size_t(slab_rows_[row]);
+      // A resting sphere keeps its force, moment and boundary contacts as they were.
+      if (rest_[i]) continue;
       Vec3 f = A[i].f;
       if (!p_.fixed[i]) f += p_.mass[i] * g;
       Vec3 t = A[i].t;
@@ -274,9 +306,144 @@ void World::particle_forces_and_kick(double dt, double kick_h, ForceTally& tally
         p_.wy[i] += kick_h * ii * damped(t.y, p_.wy[i], alpha);
         p_.wz[i] += kick_h * ii * damped(t.z, p_.wz[i], alpha);
       }
+      if (!resting_on || p_.fixed[i]) continue;
+      const double ex = p_.x[i] - anchor_x_[i], ey = p_.y[i] - anchor_y_[i], ez = p_.z[i] - anchor_z_[i];
+      bool quiet = ex * ex + ey * ey + ez * ez < d2;
+      // Next to a moving wall or tool nothing rests (wake_resting would wake it at once).
+      if (quiet && boundary_moves) {
+        for (std::int32_t e = wall_start_[i]; e < wall_start_[i + 1] && quiet; ++e)
+          quiet = !(norm2(walls_[wall_idx_[e]].velocity) > 0);
+        for (std::int32_t e = mp_start_[i]; e < mp_start_[i + 1] && quiet; ++e)
+          quiet = !(norm2(meshes_[mp_mesh_[e]].velocity) > 0);
+      }
+      if (!quiet) {
+        rest_count_[i] = 0;
+        anchor_x_[i] = p_.x[i];
+        anchor_y_[i] = p_.y[i];
+        anchor_z_[i] = p_.z[i];
+      } else if (++rest_count_[i] >= quiet_steps) {
+        rest_[i] = 1;
+        p_.vx[i] = p_.vy[i] = p_.vz[i] = 0;
+        p_.wx[i] = p_.wy[i] = p_.wz[i] = 0;
+        ++fell_asleep;
+      }
     }
   }
   tally.boundary_contacts += boundary_contacts;
+  if (fell_asleep > 0) {
+    n_resting_ += fell_asleep;
+    rest_events_ += fell_asleep;
+    rest_dirty_ = true;
+  }
+}
+
+// ---------------------------------------------------------------- resting regions
+
+void World::wake_resting() {
+  const std::size_t n = p_.size();
+  Scratch& s = *scratch_;
+  s.wake.assign(n, 0);
+  if (s.row_quiet.size() != n || !s.rest_rows_made) rest_dirty_ = true;
+  // Moving: awake, and either it has just travelled the rest distance or it is the wake
+  // distance from its anchor (or it is kinematic and moves). By default a quarter of the rest
+  // distance: a resting sphere is rigid, so a neighbour pressing into it overlaps it by up to
+  // that much more than the soft contact would let it, and the rest distance itself (0.1 mm)
+  // is as large as a loaded contact's overlap (docs/subsoiler.md, "Resting regions").
+  const double wd = rest_rule_.wake_distance_m > 0 ? rest_rule_.wake_distance_m : 0.25 * rest_rule_.distance_m;
+  const double wake2 = wd * wd;
+  const auto moving = [&](std::size_t i) {
+    if (rest_[i]) return false;
+    if (p_.fixed[i]) return p_.vx[i] != 0 || p_.vy[i] != 0 || p_.vz[i] != 0;
+    if (rest_count_[i] == 0) return true;
+    const double ex = p_.x[i] - anchor_x_[i], ey = p_.y[i] - anchor_y_[i], ez = p_.z[i] - anchor_z_[i];
+    return ex * ex + ey * ey + ez * ez > wake2;
+  };
+  // Marks are only ever set to 1, from any thread (relaxed atomic stores): the outcome does not
+  // depend on the order, so not on the thread count.
+  std::uint8_t* wake = s.wake.data();
+  const auto mark = [wake](std::size_t i) { __atomic_store_n(&wake[i], std::uint8_t(1), __ATOMIC_RELAXED); };
+  const bool quiet_known = !rest_dirty_;
+  const std::uint8_t* quiet = s.row_quiet.data();
+#pragma omp parallel if (n >= kParallelMin)
+  {
+    const SlabRun own = thread_slabs(omp_get_thread_num(), omp_get_num_threads());
+    for (std::int32_t row = slab_start_[own.first]; row < slab_start_[own.last]; ++row) {
+      const std::size_t i = std::size_t(slab_rows_[row]);
+      if (rest_[i]) {
+        for (std::int32_t e = wall_start_[i]; e < wall_start_[i + 1]; ++e)
+          if (norm2(walls_[wall_idx_[e]].velocity) > 0) mark(i);
+        for (std::int32_t e = mp_start_[i]; e < mp_start_[i + 1]; ++e)
+          if (norm2(meshes_[mp_mesh_[e]].velocity) > 0) mark(i);
+        // A quiet row's partners were all at rest when it was marked, and nothing has woken
+        // since (only wake_resting wakes), so none of them moves.
+        if (quiet_known && quiet[i]) continue;
+        for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
+          if (moving(std::size_t(nbr_j_[k]))) {
+            mark(i);
+            break;
+          }
+      } else if (moving(i)) {
+        for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
+          if (rest_[nbr_j_[k]]) mark(std::size_t(nbr_j_[k]));
+      }
+    }
+  }
+  // Bonded partners, which a stretched bond can hold beyond the listed pairs.
+  for (std::size_t b = 0; b < bonds_.i.size(); ++b) {
+    if (bonds_.state[b]) continue;
+    const std::size_t i = std::size_t(bonds_.i[b]), j = std::size_t(bonds_.j[b]);
+    if (rest_[i] == rest_[j]) continue;
+    if (rest_[i] && moving(j)) wake[i] = 1;
+    if (rest_[j] && moving(i)) wake[j] = 1;
+  }
+  std::size_t woke = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (wake[i] && rest_[i]) {
+      rest_[i] = 0;
+      rest_count_[i] = 1;  // awake where it rested: not "just travelled" (no cascade)
+      ++woke;
+    }
+  if (woke > 0) {
+    n_resting_ -= woke;
+    wake_events_ += woke;
+    rest_dirty_ = true;
+  }
+  if (rest_dirty_) refresh_resting_rows();
+}
+
+void World::refresh_resting_rows() {
+  const std::size_t n = p_.size();
+  Scratch& s = *scratch_;
+  s.row_quiet.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!rest_[i]) continue;
+    bool q = true;
+    for (std::int32_t k = nbr_start_[i]; k < nbr_start_[i + 1] && q; ++k) q = rest_[nbr_j_[k]] != 0;
+    for (std::int32_t k = bond_own_start_[i]; k < bond_own_start_[i + 1] && q; ++k) q = rest_[bonds_.j[bond_own_[k]]] != 0;
+    s.row_quiet[i] = q ? 1 : 0;
+  }
+  // The bonds of the step: those with a sphere awake. The others are marked inactive, so the
+  // pair loop adds nothing for them and counts no break.
+  const std::size_t nb = bonds_.i.size();
+  s.bond_outcome.resize(nb);
+  s.bond_push.resize(nb);
+  const auto awake_bond = [&](std::int32_t b) {
+    if (!rest_[bonds_.i[b]] || !rest_[bonds_.j[b]]) return true;
+    s.bond_outcome[b] = bond_lanes::kInactive;
+    return false;
+  };
+  s.rest_slab_bond_start.assign(slab_bond_start_.size(), 0);
+  s.rest_slab_bonds.clear();
+  for (std::size_t q = 0; q + 1 < slab_bond_start_.size(); ++q) {
+    for (std::int32_t k = slab_bond_start_[q]; k < slab_bond_start_[q + 1]; ++k)
+      if (awake_bond(slab_bonds_[k])) s.rest_slab_bonds.push_back(slab_bonds_[k]);
+    s.rest_slab_bond_start[q + 1] = std::int32_t(s.rest_slab_bonds.size());
+  }
+  s.rest_leftover.clear();
+  for (const std::int32_t b : bond_leftover_)
+    if (awake_bond(b)) s.rest_leftover.push_back(b);
+  s.rest_rows_made = true;
+  rest_dirty_ = false;
 }
 
 template <class Law>

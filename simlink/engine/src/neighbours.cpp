@@ -94,6 +94,7 @@ std::int32_t search_partners(const CellGrid& g, const HotPos* S, std::int32_t se
 void World::rebuild() {
   const std::size_t n = p_.size();
   ++rebuilds_;
+  rest_dirty_ = true;  // new rows: which of them have nothing to evaluate is made anew
   xr_ = p_.x; yr_ = p_.y; zr_ = p_.z;
   double rmax = 0;
   for (double r : p_.radius) rmax = std::max(rmax, r);
@@ -422,6 +423,7 @@ BondStiffness World::bond_constants(std::size_t b) const {
 
 void World::rebuild_bond_rows() {
   const std::size_t n = p_.size();
+  rest_dirty_ = true;  // the resting bond filter follows the slabs' bonds
   // Bonds are only ever added, so a size change means the list (and each sphere's share of its
   // water) changed; broken bonds keep their share, so a restart sees the same gaps.
   if (bonds_.rupture_gap.size() != bonds_.i.size()) {

@@ -104,6 +104,9 @@ std::int64_t World::add_sphere(const SphereSpec& s) {
   p_.fixed.push_back(s.fixed ? 1 : 0);
   inv_mass_.push_back(s.fixed ? 0.0 : 1.0 / m);
   inv_inertia_.push_back(s.fixed ? 0.0 : 1.0 / inertia);
+  rest_.push_back(0);
+  rest_count_.push_back(0);
+  anchor_x_.push_back(s.position.x); anchor_y_.push_back(s.position.y); anchor_z_.push_back(s.position.z);
   xr_.push_back(s.position.x); yr_.push_back(s.position.y); zr_.push_back(s.position.z);
   prepared_ = false;  // new particles need a fresh neighbour list
   return id;
@@ -246,11 +249,21 @@ double World::radius(std::int64_t id) const { return p_.radius[index_of(id)]; }
 double World::mass(std::int64_t id) const { return p_.mass[index_of(id)]; }
 void World::set_velocity(std::int64_t id, Vec3 v) {
   auto i = index_of(id);
+  wake(i);  // a resting sphere given a velocity moves
   p_.vx[i] = v.x; p_.vy[i] = v.y; p_.vz[i] = v.z;
 }
 void World::set_angular_velocity(std::int64_t id, Vec3 w) {
   auto i = index_of(id);
+  wake(i);
   p_.wx[i] = w.x; p_.wy[i] = w.y; p_.wz[i] = w.z;
+}
+void World::wake(std::size_t i) {
+  if (!rest_[i]) return;
+  rest_[i] = 0;
+  rest_count_[i] = 1;  // awake, anchored where it rested: not "just travelled"
+  --n_resting_;
+  ++wake_events_;
+  rest_dirty_ = true;
 }
 
 // ---------------------------------------------------------------- neighbour lists
@@ -265,6 +278,12 @@ void World::apply_permutation(const std::vector<std::int32_t>& order) {
   permute(p_.id, order);
   permute(p_.material, order);
   permute(p_.fixed, order);
+  permute(rest_, order);
+  permute(rest_count_, order);
+  permute(anchor_x_, order);
+  permute(anchor_y_, order);
+  permute(anchor_z_, order);
+  rest_dirty_ = true;
   std::vector<std::int32_t> inverse(order.size());
   for (std::size_t k = 0; k < order.size(); ++k) inverse[order[k]] = std::int32_t(k);
   for (std::size_t k = 0; k < p_.size(); ++k) index_of_id_[p_.id[k]] = std::int64_t(k);
@@ -311,7 +330,7 @@ void World::step(std::int64_t count) {
       const SlabRun own = thread_slabs(omp_get_thread_num(), omp_get_num_threads());
       for (std::int32_t row = slab_start_[own.first]; row < slab_start_[own.last]; ++row) {
         const std::size_t i = std::size_t(slab_rows_[row]);
-        if (!p_.fixed[i]) {
+        if (!p_.fixed[i] && !rest_[i]) {  // a resting sphere's velocities are zero and stay so
           const double im = inv_mass_[i], ii = inv_inertia_[i];
           p_.vx[i] += h * im * damped(p_.fx[i], p_.vx[i], alpha);
           p_.vy[i] += h * im * damped(p_.fy[i], p_.vy[i], alpha);
@@ -337,6 +356,27 @@ void World::step(std::int64_t count) {
     if (2 * moved >= skin_ || moved + boundary_displacement() >= boundary_skin_) rebuild();
     compute_forces(dt, h);
   }
+}
+
+void World::set_resting(const RestingRule& rule) {
+  if (rule.enabled && !(rule.distance_m > 0 && rule.time_s > 0))
+    throw Error("resting regions: distance_m and time_s must be > 0");
+  if (rule.enabled && !(rule.wake_distance_m >= 0 && rule.wake_distance_m <= rule.distance_m))
+    throw Error("resting regions: wake_distance_m must be in [0, distance_m] (0 = a quarter of it)");
+  if (rule.enabled && !rest_rule_.enabled) {  // quiet counts start here, from where each sphere is
+    std::fill(rest_count_.begin(), rest_count_.end(), 0);
+    anchor_x_ = p_.x; anchor_y_ = p_.y; anchor_z_ = p_.z;
+  }
+  rest_rule_ = rule;
+  if (!rule.enabled) {  // everything awake again: the step is the plain one
+    for (std::size_t i = 0; i < rest_.size(); ++i)
+      if (rest_[i]) ++wake_events_;
+    std::fill(rest_.begin(), rest_.end(), std::uint8_t(0));
+    std::fill(rest_count_.begin(), rest_count_.end(), 0);
+    anchor_x_ = p_.x; anchor_y_ = p_.y; anchor_z_ = p_.z;
+    n_resting_ = 0;
+  }
+  rest_dirty_ = true;
 }
 
 // ---------------------------------------------------------------- diagnostics

@@ -88,6 +88,12 @@ struct World::Scratch {
   std::vector<BondPush> bond_push;
   std::vector<std::uint8_t> bond_outcome;
   bond_lanes::Batch bond_batch;  // the step's bond arrays, as pass 1 set them
+  // Resting regions: spheres to wake this step; rows whose sphere and listed partners all rest
+  // (nothing to evaluate); the slabs' bonds and the leftovers without those between two resting
+  // spheres. Remade when World::rest_dirty_ says so (a fresh copy starts dirty).
+  std::vector<std::uint8_t> wake, row_quiet;
+  std::vector<std::int32_t> rest_slab_bond_start, rest_slab_bonds, rest_leftover;
+  bool rest_rows_made = false;
 };
 
 }  // namespace furrow::simlink

@@ -41,6 +41,8 @@ struct PassWorld {
   std::int64_t first_step = 0;
   double start_time_s = 0;
   double rest_force_ratio = 0;
+  double resting_sum = 0;  // share of the spheres at rest, summed over the records
+  std::int64_t resting_records = 0;
   std::int64_t last_step() const { return first_step + steps; }
 };
 
@@ -59,6 +61,9 @@ void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   }
   w.add_bonds(bed.bond_i, bed.bond_j);
   w.set_mesh_velocity(pw.tool, {rq.speed_mps, 0, 0});
+  // Resting regions only from here: the rest above is the bed rebuilding its shear springs,
+  // which freezing would cut short.
+  w.set_resting(rq.preset.resting);
   pw.first_step = w.steps_done();
   pw.start_time_s = w.time();
 }
@@ -174,6 +179,7 @@ nlohmann::json SimPreset::to_json() const {
   // Written only when set, so the printed presets' requests and files are what they were.
   if (rest_before_bonding_s > 0) j["rest_before_bonding_s"] = rest_before_bonding_s;
   if (mirror_bed_along_travel) j["mirror_bed_along_travel"] = true;
+  if (resting.enabled) j["resting"] = {{"distance_m", resting.distance_m}, {"time_s", resting.time_s}, {"wake_distance_m", resting.wake_distance_m}};
   return j;
 }
 
@@ -181,7 +187,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   const JsonObject o(j, where);
   o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "time_step_safety", "record_interval_s",
           "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m", "rest_before_bonding_s",
-          "mirror_bed_along_travel"});
+          "mirror_bed_along_travel", "resting"});
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
@@ -211,12 +217,31 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.rest_before_bonding_s = o.number_or("rest_before_bonding_s", 0);
   if (!(p.rest_before_bonding_s >= 0 && p.rest_before_bonding_s <= 1))
     o.fail("rest_before_bonding_s", "must be in [0, 1] s (0 = bonds at once)");
+  if (o.has("resting")) {
+    const JsonObject r = o.object("resting");
+    r.only({"enabled", "distance_m", "time_s", "wake_distance_m"});
+    p.resting.enabled = r.boolean_or("enabled", true);
+    p.resting.distance_m = r.number_or("distance_m", p.resting.distance_m);
+    if (!(p.resting.distance_m > 0 && p.resting.distance_m < 0.01)) r.fail("distance_m", "must be in (0, 0.01) m");
+    p.resting.time_s = r.number_or("time_s", p.resting.time_s);
+    if (!(p.resting.time_s > 0 && p.resting.time_s <= 1)) r.fail("time_s", "must be in (0, 1] s");
+    p.resting.wake_distance_m = r.number_or("wake_distance_m", 0);
+    if (!(p.resting.wake_distance_m >= 0 && p.resting.wake_distance_m <= p.resting.distance_m))
+      r.fail("wake_distance_m", "must be in [0, distance_m] (0 = a quarter of distance_m)");
+  }
   return p;
 }
 
 std::filesystem::path preset_dir() {
   if (const char* e = std::getenv("FURROW_PRESET_DIR"); e && *e) return e;
-  return FURROW_PRESET_DIR;
+  // Installed (cmake --install, the .deb): <prefix>/bin/furrow next to <prefix>/share/furrow.
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share" / "furrow" / "presets";
+    if (std::filesystem::is_directory(installed, ec)) return installed;
+  }
+  return FURROW_PRESET_DIR;  // the source tree's, for a binary in its build folder
 }
 
 SimPreset SimPreset::load(const std::string& name_or_file) {
@@ -255,6 +280,9 @@ nlohmann::json SimSummary::to_json() const {
           {"bonds_broken", bonds_broken},
           {"bonds_broken_before_tool", bonds_broken_before_tool},
           {"rest_force_ratio", rest_force_ratio},
+          {"resting_share", resting_share},
+          {"rest_events", rest_events},
+          {"wake_events", wake_events},
           {"bed", bed.to_json()},
           {"wall_time_s", wall_time_s},
           {"neighbour_rebuilds", neighbour_rebuilds},
@@ -327,6 +355,8 @@ void drive(PassWorld& pw, const SimRequest& rq, DraftSeries& s, bool resumed) {
   while (pw.world.steps_done() < pw.last_step()) {
     pw.world.step(std::min(pw.record_every, pw.last_step() - pw.world.steps_done()));
     record(pw, s);
+    pw.resting_sum += double(pw.world.num_resting()) / double(std::max<std::size_t>(1, pw.world.num_particles()));
+    ++pw.resting_records;
     snaps.after_step(pw.world);
     const auto now = std::chrono::steady_clock::now();
     if (now - last_report > std::chrono::milliseconds(250) || pw.world.steps_done() == pw.last_step()) {
@@ -377,6 +407,9 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   out.rest_force_ratio = pw.rest_force_ratio;
   out.bed = bed.info;
   out.neighbour_rebuilds = std::int64_t(pw.world.neighbour_rebuilds());
+  out.resting_share = pw.resting_records > 0 ? pw.resting_sum / double(pw.resting_records) : 0;
+  out.rest_events = pw.world.rest_events();
+  out.wake_events = pw.world.wake_events();
   return out;
 }
 

@@ -59,6 +59,23 @@ struct BondCounts {
   std::size_t intact = 0, broken_tensile = 0, broken_shear = 0;
 };
 
+// Resting regions (docs/dem-model.md, "Resting regions"): a sphere that stays within
+// distance_m of one place for time_s is put to rest: velocities zeroed, position frozen, no
+// integration, and no contact or bond evaluated between two resting spheres (their forces are
+// held: frozen spheres would give the same ones). A displacement, not a speed: in a bonded bed
+// every sphere rings at a few cm/s with micrometre amplitudes (each broken bond sends a wave),
+// so no speed threshold separates the soil at rest from the soil that flows. A sphere wakes,
+// with all of its contacts evaluated in that same step, when a listed or bonded neighbour is
+// awake and wake_distance_m from its anchor (0: a quarter of distance_m), or when it has an
+// entry with a moving wall or mesh (so it is awake before a moving tool can touch it). Off by
+// default; with it off, nothing in the step changes.
+struct RestingRule {
+  bool enabled = false;
+  double distance_m = 1e-4;
+  double time_s = 0.01;
+  double wake_distance_m = 0;
+};
+
 class World {
  public:
   // The contact law the pair, wall and mesh loops are instantiated with (linear_contact.hpp).
@@ -144,7 +161,17 @@ class World {
   BondState bond_state(std::size_t b) const { return BondState(bonds_.state[bond_slot_[b]]); }
   const BondForces& bond_forces(std::size_t b) const { return bonds_.forces[bond_slot_[b]]; }
 
-  // Contacts with a positive normal force at the last force evaluation.
+  // Resting regions (RestingRule): the rule applies from the next step on.
+  void set_resting(const RestingRule& rule);
+  const RestingRule& resting_rule() const { return rest_rule_; }
+  std::size_t num_resting() const { return n_resting_; }
+  bool is_resting(std::int64_t id) const { return rest_[index_of(id)] != 0; }
+  // How many times spheres were put to rest and woken, since the world was made.
+  std::size_t rest_events() const { return rest_events_; }
+  std::size_t wake_events() const { return wake_events_; }
+
+  // Contacts with a positive normal force at the last force evaluation (resting pairs not
+  // evaluated are not counted).
   std::size_t num_sphere_contacts() const { return n_pair_contacts_; }
   std::size_t num_boundary_contacts() const { return n_boundary_contacts_; }
   std::size_t neighbour_rebuilds() const { return rebuilds_; }
@@ -192,6 +219,12 @@ class World {
     std::size_t pair_contacts = 0, boundary_contacts = 0, broke_tensile = 0, broke_shear = 0;
   };
   void compute_forces(double dt, double kick_h);
+  // Resting regions, before the forces of a step: wakes the resting spheres next to anything
+  // moving, then (when the resting set changed) marks the rows with nothing to evaluate and
+  // filters the bonds between two resting spheres out of the step (forces.cpp).
+  void wake_resting();
+  void wake(std::size_t index);  // one sphere, by index
+  void refresh_resting_rows();
   void pair_and_slab_bond_forces(double dt, ForceTally& tally);   // pass 1, in slab colours
   void leftover_bond_forces(ForceTally& tally);  // pass 2, serially, with pass 1's bond batch
   void particle_forces_and_kick(double dt, double kick_h, ForceTally& tally);  // pass 3
@@ -225,6 +258,16 @@ class World {
 
   Particles p_;
   std::vector<double> inv_mass_, inv_inertia_;
+  // Resting regions: per particle, at rest (1) or not, its count of quiet steps (0: it has just
+  // travelled distance_m from its anchor, the place its count started from) and the anchor.
+  std::vector<std::uint8_t> rest_;
+  std::vector<std::int32_t> rest_count_;
+  std::vector<double> anchor_x_, anchor_y_, anchor_z_;
+  RestingRule rest_rule_;
+  std::size_t n_resting_ = 0, rest_events_ = 0, wake_events_ = 0;
+  // The rows with nothing to evaluate and the bond filter (in Scratch) are out of date: the
+  // resting set, the lists or the bond rows changed since they were made.
+  bool rest_dirty_ = true;
   std::vector<double> xr_, yr_, zr_;  // positions at the last neighbour build
   std::vector<std::int64_t> index_of_id_;
 

@@ -18,6 +18,7 @@
 #include "furrow/simlink/geometry.hpp"
 #include "furrow/simlink/pass_result.hpp"
 #include "furrow/simlink/vec3.hpp"
+#include "furrow/simlink/world.hpp"
 
 namespace furrow {
 class JsonObject;  // furrow/common/json_file.hpp
@@ -154,6 +155,11 @@ struct SimPreset {
   // bed from its other end, another arrangement of the same statistics, without a new bed to
   // settle. The replicas of a simulation use it (docs/calibration.md, "Replicas").
   bool mirror_bed_along_travel = false;
+  // Resting regions in the pass (world.hpp RestingRule; docs/subsoiler.md, "Resting regions"):
+  // from the moment the tool starts, spheres that stay quiet are put to rest and cost nothing
+  // until something moving comes near. JSON "resting": {"distance_m": .., "time_s": ..}; absent
+  // or "enabled": false: off.
+  RestingRule resting;
 
   nlohmann::json to_json() const;
   static SimPreset from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
@@ -199,6 +205,11 @@ struct SimSummary {
   BedInfo bed;
   double wall_time_s = 0;
   std::int64_t neighbour_rebuilds = 0;
+  // Resting regions (SimPreset::resting): the mean share of the spheres at rest over the
+  // recorded pass (from the resume on, for a resumed pass), and the spheres put to rest and
+  // woken in it.
+  double resting_share = 0;
+  std::size_t rest_events = 0, wake_events = 0;
   bool resumed = false;
   nlohmann::json to_json() const;
 };
