@@ -26,7 +26,9 @@ endif()
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(SQLite3 REQUIRED)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# No Eigen: its two candidate uses are a 3x3 solve (the hitch statics, Cramer's rule with a
+# coplanarity check, decoder/src/hitch.cpp) and two-parameter least squares (the Mohr-Coulomb
+# and steady-state fits), each a few lines in closed form, so it would only add a dependency.
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -57,3 +59,28 @@ if(FURROW_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# ---- install and package: `cmake --install BUILD [--prefix P]`, `cpack -G DEB` in BUILD.
+# The binary finds its presets in <prefix>/share/furrow/presets (simlink preset_dir()); web
+# assets and the default calibration are compiled in.
+include(GNUInstallDirs)
+install(TARGETS furrow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY simlink/presets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furrow/presets FILES_MATCHING PATTERN "*.json")
+install(DIRECTORY simlink/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furrow/scenes)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} PATTERN "furrow.1" EXCLUDE)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES docs/furrow.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME furrow)
+set(CPACK_PACKAGE_VENDOR "furrow")
+set(CPACK_PACKAGE_CONTACT "furrow developers <furrow@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "field draft of tillage tools, logged from the hitch and checked against DEM simulation")
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+# The shared libraries the binary links (HDF5, SQLite, OpenMP, ...) become Depends, as
+# dpkg-shlibdeps finds them: no hand-kept list.
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_PACKAGE_INSTALL_DIRECTORY furrow)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+include(CPack)

@@ -2,11 +2,13 @@
 #include <exception>
 
 #include "commands.hpp"
+#include "furrow_version.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/text.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"furrow: field draft of tillage tools, logged and checked against DEM simulation"};
+  app.set_version_flag("--version", std::string("furrow ") + FURROW_VERSION + " (commit " + FURROW_COMMIT + ")");
   app.require_subcommand(1);
   furrow::app::register_collector_sim(app);
   furrow::app::register_decode(app);

@@ -5,10 +5,11 @@ set -euo pipefail
 
 packages=(
   g++ cmake ninja-build pkg-config git
-  libboost-dev libsqlite3-dev sqlite3 nlohmann-json3-dev libeigen3-dev libhdf5-dev
+  libboost-dev libsqlite3-dev sqlite3 nlohmann-json3-dev libhdf5-dev
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev libomp-dev  # libFuzzer targets (OpenMP for clang: the engine)
   socat procps                    # serial (pty) and process tests
+  dpkg-dev file                   # the .deb (cpack: dpkg-shlibdeps finds its Depends)
 )
 # Extra groups, asked for by name: `setup.sh browser`, `setup.sh liggghts`.
 for extra in "$@"; do

@@ -1,6 +1,6 @@
 # Tests: one executable per area, discovered by gtest_discover_tests and labelled
 # `unit` (fast, in-process) or `integration` (runs the furrow binary, sockets, ptys).
-foreach(sub common analysis decoder store daq fieldlog jobs app daemon simlink web)
+foreach(sub common analysis decoder store daq fieldlog jobs app daemon simlink web install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()
