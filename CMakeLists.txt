@@ -70,6 +70,8 @@ install(DIRECTORY simlink/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furrow/sc
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} PATTERN "furrow.1" EXCLUDE)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES docs/furrow.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+# The systemd unit (lib/systemd/system is where Debian's packages put theirs).
+install(FILES packaging/furrow.service DESTINATION lib/systemd/system)
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME furrow)

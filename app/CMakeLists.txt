@@ -1,5 +1,9 @@
 file(GLOB FURROW_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(furrow ${FURROW_APP_SOURCES})
+# systemd's notify protocol for `furrow serve` as a service (service_notify.cpp).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+target_link_libraries(furrow PRIVATE PkgConfig::LIBSYSTEMD)
 target_link_libraries(furrow PRIVATE furrow_simlink furrow_web furrow_jobs furrow_fieldlog furrow_store furrow_daq furrow_decoder furrow_h5 furrow_common CLI11::CLI11 furrow_warnings)
 
 # `furrow --version`: the version and the commit, refreshed at every build (cmake/write_version.cmake).

@@ -5,6 +5,7 @@
 #include <boost/asio/signal_set.hpp>
 
 #include "commands.hpp"
+#include "service_notify.hpp"
 #include "run_events.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
@@ -74,15 +75,18 @@ void register_serve(CLI::App& app) {
     web::add_jobs_routes(router, logger.store());
     web::add_report_routes(router, logger.store());
     web::HttpServer server(io, cfg.http_address, static_cast<unsigned short>(cfg.http_port), router, cfg.token);
-    std::printf("furrow serve: listening on %s (source %s, database %s)\n", server.url().c_str(),
+    std::printf("%sfurrow serve: listening on %s (source %s, database %s)\n", journal_prefix(6), server.url().c_str(),
                 cfg.source.empty() ? "none" : cfg.source.c_str(), cfg.database.c_str());
     std::fflush(stdout);
+    ServiceNotifier service(io);
+    service.ready_when_serving("listening on " + server.url());
     // The simulation worker on its own thread; the io thread above keeps serving meanwhile.
     std::unique_ptr<BackgroundWorker> worker;
     if (cfg.run_worker) worker = std::make_unique<BackgroundWorker>(serve_worker_setup(cfg));
     boost::asio::signal_set signals(io, SIGINT, SIGTERM);
     signals.async_wait([&](const boost::system::error_code&, int) {
-      std::fprintf(stderr, "furrow serve: stopping\n");
+      std::fprintf(stderr, "%sfurrow serve: stopping\n", journal_prefix(5));
+      service.stopping();
       server.stop();
       logger.stop();
       io.stop();
@@ -94,10 +98,10 @@ void register_serve(CLI::App& app) {
         io.run();
         break;
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "furrow serve: error: an event handler failed and was skipped: %s\n",
+        std::fprintf(stderr, "%sfurrow serve: error: an event handler failed and was skipped: %s\n", journal_prefix(3),
                      to_valid_utf8(e.what()).c_str());
       } catch (...) {
-        std::fprintf(stderr, "furrow serve: error: an event handler failed and was skipped\n");
+        std::fprintf(stderr, "%sfurrow serve: error: an event handler failed and was skipped\n", journal_prefix(3));
       }
     }
     if (worker) worker->stop();  // the running job goes back to the queue

@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "furrow_version.hpp"
+#include "service_notify.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/text.hpp"
 
@@ -46,10 +47,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const furrow::Error& e) {
-    std::fprintf(stderr, "furrow: error: %s\n", furrow::to_valid_utf8(e.what()).c_str());
+    std::fprintf(stderr, "%sfurrow: error: %s\n", furrow::app::journal_prefix(3), furrow::to_valid_utf8(e.what()).c_str());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "furrow: internal error: %s\n", furrow::to_valid_utf8(e.what()).c_str());
+    std::fprintf(stderr, "%sfurrow: internal error: %s\n", furrow::app::journal_prefix(3), furrow::to_valid_utf8(e.what()).c_str());
     return 70;
   }
   return 0;

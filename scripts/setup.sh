@@ -10,6 +10,7 @@ packages=(
   clang libclang-rt-14-dev libomp-dev  # libFuzzer targets (OpenMP for clang: the engine)
   socat procps                    # serial (pty) and process tests
   dpkg-dev file                   # the .deb (cpack: dpkg-shlibdeps finds its Depends)
+  libsystemd-dev python3          # sd_notify for the service; python3 for the scripts and demo
 )
 # Extra groups, asked for by name: `setup.sh browser`, `setup.sh liggghts`.
 for extra in "$@"; do

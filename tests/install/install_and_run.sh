@@ -16,7 +16,7 @@ check_copy() {  # check_copy ROOT: the tree holding usr/bin/furrow
   [ -x "$exe" ] || fail "$exe missing"
   for f in usr/share/furrow/presets/test.json usr/share/furrow/presets/quick.json usr/share/furrow/presets/paper.json \
            usr/share/furrow/scenes/two_spheres_impact.json usr/share/man/man1/furrow.1 usr/share/doc/furrow/README.md \
-           usr/share/doc/furrow/wire-format.md; do
+           usr/share/doc/furrow/wire-format.md usr/lib/systemd/system/furrow.service; do
     [ -f "$root/$f" ] || fail "$root/$f missing"
   done
   run=$(mktemp -d "$WORK/run.XXXXXX")
@@ -48,7 +48,7 @@ DEB=$(ls "$WORK"/pkg/furrow_*.deb)
 dpkg-deb -I "$DEB" | tee "$WORK/deb-info.txt" | sed -n '/Package:/,$p'
 grep -q "Version: $VERSION" "$WORK/deb-info.txt" || fail "deb version"
 # dpkg-shlibdeps put the libraries it links into Depends (a clean machine gets them with apt).
-for lib in libhdf5 libsqlite3 libgomp; do
+for lib in libhdf5 libsqlite3 libgomp libsystemd0; do
   grep -i "Depends:.*$lib" "$WORK/deb-info.txt" > /dev/null || fail "Depends has no $lib"
 done
 dpkg-deb -x "$DEB" "$WORK/debroot"
