@@ -1,12 +1,14 @@
 // `furrow sim --depth-mm D --speed-mps V --preset NAME [--tool FILE] [--out FILE.h5] [--json]`:
 // one pass of the subsoiler through the preset's bonded bed; `--enqueue --db FILE` queues it
 // for a worker instead. `furrow tool export --out tool.stl [--svg FILE]` writes the tool.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 
 #include "commands.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/common/progress.hpp"
 #include "furrow/common/json_file.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/simlink/subsoiler.hpp"
@@ -114,11 +116,21 @@ void register_sim(CLI::App& app) {
     rq.threads = a->threads;
     rq.progress_bar = !a->no_progress;
     if (rq.progress_bar) {
+      // The bed build (the first 30 % of a pass's progress when the bed is not cached) gets a
+      // bar of its own with an ETA; its stages move within themselves (settle_progress).
       auto last = std::make_shared<std::string>();
-      rq.progress = [last](double, const std::string& stage) {
-        if (stage.rfind("bed:", 0) == 0 && stage != *last) {
-          std::fprintf(stderr, "building the soil bed: %s\n", stage.c_str() + 4);
-          *last = stage;
+      auto bar = std::make_shared<std::unique_ptr<ProgressBar>>();
+      rq.progress = [last, bar](double f, const std::string& stage) {
+        if (stage.rfind("bed:", 0) == 0) {
+          if (stage != *last) {
+            if (!*bar) std::fprintf(stderr, "building the soil bed (once; cached for the next passes)\n");
+            *last = stage;
+          }
+          if (!*bar) *bar = std::make_unique<ProgressBar>("soil bed", 1.0);
+          (*bar)->update(std::clamp(f / 0.3, 0.0, 1.0));
+        } else if (*bar) {
+          (*bar)->finish();
+          bar->reset();
         }
       };
     }

@@ -8,7 +8,8 @@ add_executable(furrow_simlink_tests
   test_scene.cpp
   test_limits.cpp
   test_calibration.cpp
-  test_resting.cpp)
+  test_resting.cpp
+  test_settle_progress.cpp)
 target_link_libraries(furrow_simlink_tests PRIVATE furrow_simlink furrow_h5 GTest::gtest_main furrow_warnings)
 # The bond lane kernels are internal (simlink/engine/src); their test reads the header from there.
 target_include_directories(furrow_simlink_tests PRIVATE ${PROJECT_SOURCE_DIR}/simlink/engine/src)

@@ -64,11 +64,14 @@ std::int64_t settle(World& w, const BedSpec& s, double ratio_limit, std::int64_t
   const std::int64_t chunk = 500;
   std::int64_t done = 0;
   ratio = 1;
+  double first = 0, shown = 0;
   while (done < max_steps) {
     w.step(chunk);
     done += chunk;
     ratio = w.unbalanced_force_ratio();
-    if (tick) tick(std::min(1.0, double(done) / double(max_steps)));
+    if (first == 0) first = ratio;
+    shown = settle_progress(first, ratio, ratio_limit, done, max_steps, shown);
+    if (tick) tick(shown);
     if (ratio < ratio_limit) {
       if (std::getenv("FURROW_BED_VERBOSE")) std::fprintf(stderr, "bed: settled in %lld steps (ratio %.4f)\n", (long long)done, ratio);
       return done;
@@ -351,6 +354,15 @@ Bed read_bed(const std::filesystem::path& file) {
   return b;
 }
 
+double settle_progress(double first_ratio, double ratio, double limit, std::int64_t done, std::int64_t max_steps,
+                       double so_far) {
+  double f = max_steps > 0 ? double(done) / double(max_steps) : 0;
+  if (first_ratio > limit && limit > 0 && ratio > 0)
+    f = std::max(f, std::log(first_ratio / ratio) / std::log(first_ratio / limit));
+  if (ratio <= limit) f = 1;
+  return std::clamp(std::max(f, so_far), 0.0, 1.0);
+}
+
 Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int threads, const ProgressFn& progress) {
   const auto file = cache_dir / (spec.hash() + ".h5");
   if (std::filesystem::exists(file)) {
@@ -441,11 +453,14 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     // The frictionless pour only has to be dense, not at rest (it is re-settled with friction
     // next): stop at a loose criterion or after as many steps again as the fall took.
     const std::int64_t cap = std::max<std::int64_t>(20000, std::int64_t(fall_s / dt));
+    double first = 0, shown = 0;
     for (std::int64_t done = 0; done < cap; done += 500) {
       st.world.step(500);
       steps += 500;
       ratio = st.world.unbalanced_force_ratio();
-      report(0.2 + 0.2 * double(done) / double(cap), "deposit");
+      if (first == 0) first = ratio;
+      shown = settle_progress(first, ratio, 5 * spec.settle_force_ratio, done + 500, cap, shown);
+      report(0.2 + 0.2 * shown, "deposit");
       if (ratio < 5 * spec.settle_force_ratio) break;
     }
     if (std::getenv("FURROW_BED_VERBOSE")) std::fprintf(stderr, "bed: poured, force ratio %.4f after %lld steps\n", ratio, (long long)steps);

@@ -80,6 +80,13 @@ struct Bed {
 
 using ProgressFn = std::function<void(double fraction, const std::string& stage)>;
 
+// How far a settle is, in [0, 1]: the larger of the steps' share of the step limit and the
+// unbalanced-force ratio's way from its first value down to the limit on a log scale (it falls
+// roughly exponentially), so a bar moves while the bed settles instead of standing at the steps'
+// share of a limit it will not reach. Never below `so_far` (a bar does not go back).
+double settle_progress(double first_ratio, double ratio, double limit, std::int64_t done, std::int64_t max_steps,
+                       double so_far = 0);
+
 // Builds the bed, or loads it from cache_dir/<hash>.h5 when it is there.
 Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int threads = 0,
               const ProgressFn& progress = {});
