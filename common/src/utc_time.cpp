@@ -32,3 +32,31 @@ std::string utc_iso8601(std::chrono::system_clock::time_point t, TimeFormat f) {
 }
 
 }  // namespace furrow
+
+namespace furrow {
+
+std::int64_t utc_iso8601_to_unix_us(const std::string& text) {
+  int y = 0, mo = 0, d = 0, h = 0, mi = 0, s = 0, n = 0;
+  if (std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d%n", &y, &mo, &d, &h, &mi, &s, &n) != 6) return -1;
+  std::int64_t us = 0;
+  std::size_t at = std::size_t(n);
+  if (at < text.size() && text[at] == '.') {  // fraction: up to microseconds
+    std::int64_t scale = 100000;
+    for (++at; at < text.size() && text[at] >= '0' && text[at] <= '9'; ++at) {
+      us += scale * (text[at] - '0');
+      scale /= 10;
+    }
+  }
+  if (at + 1 != text.size() || text[at] != 'Z') return -1;
+  std::tm tm{};
+  tm.tm_year = y - 1900;
+  tm.tm_mon = mo - 1;
+  tm.tm_mday = d;
+  tm.tm_hour = h;
+  tm.tm_min = mi;
+  tm.tm_sec = s;
+  const std::time_t t = timegm(&tm);
+  return std::int64_t(t) * 1000000 + us;
+}
+
+}  // namespace furrow

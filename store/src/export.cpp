@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "furrow/common/utc_time.hpp"
 #include "furrow/store/h5.hpp"
 
 namespace furrow::store {
@@ -57,11 +58,15 @@ void export_h5(RunStore& store, std::int64_t run_id, const std::filesystem::path
   g.set_attr("counters_json", run.summary.counters.to_json().dump());
   const auto sg = g.create_group("samples");
   const std::size_t n = samples.size();
-  std::vector<std::int64_t> seq(n);
+  // Absolute time beside the run-relative one: the run's start (to the millisecond since schema
+  // v7's runs; whole seconds before) plus t_s, in microseconds since the Unix epoch, UTC.
+  const std::int64_t start_us = utc_iso8601_to_unix_us(run.started_at);
+  std::vector<std::int64_t> seq(n), t_utc(n);
   std::vector<double> t(n), draft(n), vert(n), counts(3 * n), forces(3 * n);
   for (std::size_t i = 0; i < n; ++i) {
     seq[i] = static_cast<std::int64_t>(samples[i].seq);
     t[i] = samples[i].t_s;
+    t_utc[i] = start_us < 0 ? 0 : start_us + std::llround(samples[i].t_s * 1e6);
     draft[i] = samples[i].draft_n;
     vert[i] = samples[i].vertical_n;
     for (std::size_t k = 0; k < 3; ++k) {
@@ -71,10 +76,13 @@ void export_h5(RunStore& store, std::int64_t run_id, const std::filesystem::path
   }
   sg.write("seq", seq);
   sg.write("t_s", t);
+  sg.write("t_utc_us", t_utc);
   sg.write("counts", counts, {n, 3});
   sg.write("force_n", forces, {n, 3});
   sg.write("draft_n", draft);
   sg.write("vertical_n", vert);
+  sg.set_units({{"seq", "1"}, {"t_s", "s"}, {"t_utc_us", "us since 1970-01-01T00:00:00Z"}, {"counts", "1"},
+                {"force_n", "N"}, {"draft_n", "N"}, {"vertical_n", "N"}});
   file.flush();
 }
 

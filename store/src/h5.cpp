@@ -146,33 +146,52 @@ std::vector<hsize_t> Group::dims(const std::string& name) const {
 
 void Group::set_attr(const std::string& n, double v) const { write_attr(*this, n, v); }
 void Group::set_attr(const std::string& n, std::int64_t v) const { write_attr(*this, n, v); }
-void Group::set_attr(const std::string& name, const std::string& v) const {
-  if (H5Aexists(h_.get(), name.c_str()) > 0) H5Adelete(h_.get(), name.c_str());
+namespace {
+
+void write_string_attr(hid_t obj, const std::string& where, const std::string& name, const std::string& v) {
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(type.get(), std::max<std::size_t>(1, v.size()));
   H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle a(H5Acreate2(h_.get(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
-           H5Aclose);
+  Handle a(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   std::string padded = v.empty() ? std::string(1, '\0') : v;
-  if (!a || H5Awrite(a.get(), type.get(), padded.data()) < 0)
-    fail(where_ + "@" + name, "cannot write attribute");
+  if (!a || H5Awrite(a.get(), type.get(), padded.data()) < 0) fail(where + "@" + name, "cannot write attribute");
 }
-double Group::attr_double(const std::string& n) const { return read_attr<double>(*this, n); }
-std::int64_t Group::attr_int(const std::string& n) const { return read_attr<std::int64_t>(*this, n); }
-std::string Group::attr_string(const std::string& name) const {
-  Handle a(H5Aopen(h_.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
-  if (!a) fail(where_ + "@" + name, "no such attribute");
+
+std::string read_string_attr(hid_t obj, const std::string& where, const std::string& name) {
+  Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
+  if (!a) fail(where + "@" + name, "no such attribute");
   Handle type(H5Aget_type(a.get()), H5Tclose);
   const std::size_t size = H5Tget_size(type.get());
   std::string s(size, '\0');
-  if (H5Tis_variable_str(type.get()) > 0) fail(where_ + "@" + name, "variable-length strings are not supported");
+  if (H5Tis_variable_str(type.get()) > 0) fail(where + "@" + name, "variable-length strings are not supported");
   // Read in the file's own string type: converting between character sets is refused.
-  if (H5Aread(a.get(), type.get(), s.data()) < 0) fail(where_ + "@" + name, "read failed");
+  if (H5Aread(a.get(), type.get(), s.data()) < 0) fail(where + "@" + name, "read failed");
   while (!s.empty() && s.back() == '\0') s.pop_back();
   return s;
 }
+
+}  // namespace
+
+void Group::set_attr(const std::string& name, const std::string& v) const { write_string_attr(h_.get(), where_, name, v); }
+
+void Group::set_units(const std::string& dataset, const std::string& units) const {
+  Handle ds(H5Dopen2(h_.get(), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds) fail(where_ + dataset, "no such dataset");
+  write_string_attr(ds.get(), where_ + dataset, "units", units);
+}
+
+std::string Group::units(const std::string& dataset) const {
+  Handle ds(H5Dopen2(h_.get(), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds) fail(where_ + dataset, "no such dataset");
+  return read_string_attr(ds.get(), where_ + dataset, "units");
+}
+
+double Group::attr_double(const std::string& n) const { return read_attr<double>(*this, n); }
+std::int64_t Group::attr_int(const std::string& n) const { return read_attr<std::int64_t>(*this, n); }
+std::string Group::attr_string(const std::string& name) const { return read_string_attr(h_.get(), where_, name); }
 bool Group::has_attr(const std::string& name) const { return H5Aexists(h_.get(), name.c_str()) > 0; }
 
 }  // namespace furrow::h5

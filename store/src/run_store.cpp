@@ -212,7 +212,7 @@ std::int64_t RunStore::create_run(const RunInfo& info, RunState state) {
       "repeat_no, soil_moisture_pct, soil_porosity, soil_texture, notes, layout_json, "
       "calibration_json, geometry_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
   st.bind(1, std::string_view(info.name)).bind(2, std::string_view(run_state_name(state)))
-      .bind(3, std::string_view(utc_now_iso8601())).bind(4, std::string_view(info.source))
+      .bind(3, std::string_view(utc_now_iso8601(TimeFormat::millis))).bind(4, std::string_view(info.source))
       .bind(5, info.depth_setpoint_mm).bind(6, info.speed_setpoint_mps).bind(7, info.repeat)
       .bind(8, info.soil.moisture_pct).bind(9, info.soil.porosity).bind(10, info.soil.texture)
       .bind(11, info.soil.notes).bind(12, std::string_view(info.layout.dump()))

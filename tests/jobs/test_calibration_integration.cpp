@@ -262,6 +262,9 @@ TEST(SoilTestJob, QueuedFromTheTerminalRunByAWorkerAndRecordedUnderItsSoil) {
       const auto n = f.root().open_group(name.substr(0, slash)).dims(name.substr(slash + 1)).at(0);
       if (length == 0) length = n;
       EXPECT_EQ(n, length) << name;
+      // Every curve carries its unit: kPa for stresses, "1" for strains and counts.
+      const std::string units = f.root().open_group(name.substr(0, slash)).units(name.substr(slash + 1));
+      EXPECT_EQ(units, name.find("_kpa") != std::string::npos ? "kPa" : "1") << name;
     }
     EXPECT_GT(length, 5u);
   }

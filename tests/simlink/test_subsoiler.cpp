@@ -553,6 +553,13 @@ TEST(SubsoilerPreset, TheAutomaticStepIsTheSafetyTimesTheStableLimit) {
     {
       h5::File f(rq.out, h5::File::Mode::read_only);
       dt = f.root().attr_double("time_step_s");
+      // Every curve carries its unit (docs/subsoiler.md, the result file).
+      const auto draft = f.root().open_group("draft");
+      EXPECT_EQ(draft.units("time_s"), "s");
+      EXPECT_EQ(draft.units("draft_n"), "N");
+      EXPECT_EQ(draft.units("tool_x_m"), "m");
+      EXPECT_EQ(draft.units("bonds_broken"), "1");
+      EXPECT_EQ(f.root().open_group("tool").units("triangles_m"), "m");
     }
     std::filesystem::remove(rq.out);
     return dt;

@@ -6,6 +6,7 @@
 
 #include "furrow/daq/collector_sim.hpp"
 #include "furrow/store/export.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/store/h5.hpp"
 #include "furrow/fieldlog/replay.hpp"
 #include "support/doc_blocks.hpp"
@@ -171,6 +172,13 @@ TEST(RunStore, ExportCsvAndH5RoundTrip) {
     words >> w;
     if (w.rfind("/run/samples/", 0) == 0) {
       EXPECT_TRUE(sg.exists(w.substr(13))) << w;
+      // units "X": the dataset's units attribute says X.
+      const auto at = line.find("units \"");
+      EXPECT_NE(at, std::string::npos) << w << ": the doc gives no units";
+      if (at != std::string::npos) {
+        const auto open = at + 7, close = line.find('"', open);
+        EXPECT_EQ(sg.units(w.substr(13)), line.substr(open, close - open)) << w;
+      }
       ++datasets;
       continue;
     }
@@ -184,7 +192,15 @@ TEST(RunStore, ExportCsvAndH5RoundTrip) {
       ++attrs;
     }
   }
-  EXPECT_EQ(datasets, 6);
+  EXPECT_EQ(datasets, 7);
+  // Absolute time: the start to the millisecond, plus each sample's t_s.
+  const std::string started = run.attr_string("started_at");
+  EXPECT_EQ(started.size(), std::string("2026-12-21T15:20:07.123Z").size()) << started;
+  const std::int64_t start_us = furrow::utc_iso8601_to_unix_us(started);
+  EXPECT_GT(start_us, 1'700'000'000'000'000);
+  const auto t_utc = sg.read_int64("t_utc_us");
+  ASSERT_EQ(t_utc.size(), samples.size());
+  EXPECT_EQ(t_utc[123], start_us + std::llround(samples[123].t_s * 1e6));
   EXPECT_GE(attrs, 16);
 }
 
@@ -331,4 +347,16 @@ TEST(RunStore, TheStreamedSummaryIsSummariseToTheLastBit) {
     EXPECT_EQ(streamed.draft_peak_to_peak_n, whole.draft_peak_to_peak_n) << n;
     EXPECT_EQ(st.samples(id).size(), n);
   }
+}
+
+TEST(UtcTime, IsoTextBackToMicrosecondsSinceTheEpoch) {
+  EXPECT_EQ(furrow::utc_iso8601_to_unix_us("1970-01-01T00:00:00Z"), 0);
+  EXPECT_EQ(furrow::utc_iso8601_to_unix_us("2026-12-21T15:20:07Z"), 1'797'866'407'000'000);
+  EXPECT_EQ(furrow::utc_iso8601_to_unix_us("2026-12-21T15:20:07.123Z"), 1'797'866'407'123'000);
+  // What the writer writes comes back to the millisecond.
+  const auto now = std::chrono::system_clock::now();
+  const auto us = std::chrono::duration_cast<std::chrono::microseconds>(now.time_since_epoch()).count();
+  EXPECT_EQ(furrow::utc_iso8601_to_unix_us(furrow::utc_iso8601(now, furrow::TimeFormat::millis)), us / 1000 * 1000);
+  for (const char* bad : {"", "2026-12-21", "2026-12-21T15:20:07", "2026-12-21T15:20:07.1Zx", "yesterday"})
+    EXPECT_EQ(furrow::utc_iso8601_to_unix_us(bad), -1) << bad;
 }

@@ -197,6 +197,7 @@ void write_snapshot(const h5::Group& snaps, std::size_t index, const World& w) {
   g.write("velocity", vel, {hsize_t(n), 3});
   g.write("radius", p.radius);
   g.write("id", p.id);
+  g.set_units({{"position", "m"}, {"velocity", "m s-1"}, {"radius", "m"}, {"id", "1"}});
   g.set_attr("time_s", w.time());
   g.set_attr("step", std::int64_t(w.steps_done()));
 }

@@ -17,6 +17,8 @@ void DraftSeries::write(const h5::Group& g) const {
   g.write("bonds_broken", bonds_broken);
   g.write("far_wall_n", far_wall_n);
   g.write("bin_drag_n", bin_drag_n);
+  g.set_units({{"time_s", "s"}, {"tool_x_m", "m"}, {"draft_n", "N"}, {"vertical_n", "N"}, {"lateral_n", "N"},
+               {"bonds_broken", "1"}, {"far_wall_n", "N"}, {"bin_drag_n", "N"}});
 }
 
 DraftSeries DraftSeries::read(const h5::Group& g) {
@@ -56,7 +58,9 @@ void PassResult::write(const std::filesystem::path& file) const {
     root.set_attr("preset_json", preset_json);
     root.set_attr("summary_json", summary_json);
     DraftSeries::write(root.create_group("draft"));
-    root.create_group("tool").write("triangles_m", tool_triangles_m, {hsize_t(tool_triangles_m.size() / 9), 3, 3});
+    const auto tool = root.create_group("tool");
+    tool.write("triangles_m", tool_triangles_m, {hsize_t(tool_triangles_m.size() / 9), 3, 3});
+    tool.set_units("triangles_m", "m");
   }
   std::filesystem::rename(tmp, file);
 }

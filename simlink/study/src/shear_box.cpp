@@ -245,6 +245,8 @@ void ShearResult::write_h5(const std::filesystem::path& file) const {
     t.write("normal_kpa", c.normal_measured_kpa);
     t.write("dilation_m", c.dilation_m);
     t.write("bonds_broken", c.bonds_broken);
+    t.set_units({{"displacement_m", "m"}, {"shear_kpa", "kPa"}, {"normal_kpa", "kPa"}, {"dilation_m", "m"},
+                 {"bonds_broken", "1"}});
   });
 }
 

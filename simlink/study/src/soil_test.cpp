@@ -467,6 +467,8 @@ void TriaxialResult::write_h5(const std::filesystem::path& file) const {
     t.write("sigma1_kpa", c.sigma1_kpa);
     t.write("sigma3_kpa", c.sigma3_kpa);
     t.write("bonds_broken", c.bonds_broken);
+    t.set_units({{"axial_strain", "1"}, {"volumetric_strain", "1"}, {"deviator_kpa", "kPa"}, {"sigma1_kpa", "kPa"},
+                 {"sigma3_kpa", "kPa"}, {"bonds_broken", "1"}});
   });
 }
 

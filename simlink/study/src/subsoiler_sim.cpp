@@ -179,7 +179,9 @@ nlohmann::json SimPreset::to_json() const {
   // Written only when set, so the printed presets' requests and files are what they were.
   if (rest_before_bonding_s > 0) j["rest_before_bonding_s"] = rest_before_bonding_s;
   if (mirror_bed_along_travel) j["mirror_bed_along_travel"] = true;
-  if (resting.enabled) j["resting"] = {{"distance_m", resting.distance_m}, {"time_s", resting.time_s}, {"wake_distance_m", resting.wake_distance_m}};
+  if (resting.enabled)
+    j["resting"] = {
+        {"distance_m", resting.distance_m}, {"time_s", resting.time_s}, {"wake_distance_m", resting.wake_distance_m}};
   return j;
 }
 

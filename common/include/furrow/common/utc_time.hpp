@@ -2,6 +2,7 @@
 // The one UTC time formatter: every time furrow writes (runs, gaps, jobs, the link's state,
 // journal file names) is ISO 8601 in UTC, from here.
 #include <chrono>
+#include <cstdint>
 #include <string>
 
 namespace furrow {
@@ -16,5 +17,8 @@ std::string utc_iso8601(std::chrono::system_clock::time_point t, TimeFormat f = 
 inline std::string utc_now_iso8601(TimeFormat f = TimeFormat::seconds) {
   return utc_iso8601(std::chrono::system_clock::now(), f);
 }
+// Microseconds since 1970-01-01T00:00:00Z of a time this file writes ("...:07Z" or
+// "...:07.498Z"); -1 if the text is not one.
+std::int64_t utc_iso8601_to_unix_us(const std::string& text);
 
 }  // namespace furrow

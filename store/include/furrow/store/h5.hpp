@@ -5,7 +5,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "furrow/common/error.hpp"
@@ -71,6 +73,14 @@ class Group {
   std::int64_t attr_int(const std::string& name) const;
   std::string attr_string(const std::string& name) const;
   bool has_attr(const std::string& name) const;
+  // The "units" attribute of a dataset of this group: SI text as UDUNITS writes it ("N", "s",
+  // "m", "m s-1", "kPa"), "1" for counts, strains and ratios (docs/export-format.md).
+  void set_units(const std::string& dataset, const std::string& units) const;
+  std::string units(const std::string& dataset) const;
+  // Several at once: {{"time_s", "s"}, {"draft_n", "N"}}.
+  void set_units(std::initializer_list<std::pair<const char*, const char*>> dataset_units) const {
+    for (const auto& [d, u] : dataset_units) set_units(d, u);
+  }
 
  private:
   Handle h_;
