@@ -107,52 +107,25 @@ int export_scene(const std::map<std::string, std::string>& o) {
 
   const Bed bed = build_bed(p.bed, default_bed_cache_dir());
   const Vec3 bin = p.bed.bin_size_m;
-  std::vector<double> x = bed.x;
-  if (p.mirror_bed_along_travel)
-    for (double& v : x) v = bin.x - v;
-
-  // The pass's time step, found as build_pass finds it: the world's stable step over the same
-  // materials, contacts, bond model and spheres (walls and meshes do not enter it).
+  // The pass's own scene (subsoiler.hpp): the same spheres (mirrored if the preset says so),
+  // the same time step, the tool where build_pass puts it.
   World w;
-  const int soil = w.add_material({"soil", p.bed.density_kg_per_m3});
-  const int wall = w.add_material({"wall", 7850});
-  const int steel = w.add_material({"tool", 7850});
-  w.set_contact(soil, soil, p.bed.soil);
-  w.set_contact(soil, wall, p.bed.wall);
-  w.set_contact(soil, steel, p.tool_contact);
-  w.set_bond_model(soil, soil, p.bed.bond);
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    SphereSpec s;
-    s.position = {x[i], bed.y[i], bed.z[i]};
-    s.radius = bed.radius[i];
-    s.material = soil;
-    w.add_sphere(s);
-  }
-  const double dt = p.time_step_s > 0 ? p.time_step_s
-                                      : (p.bed.time_step_s > 0 ? p.bed.time_step_s
-                                                               : p.time_step_safety * w.stable_time_step(!bed.bond_i.empty()));
+  add_pass_soil(w, p, bed);
+  std::vector<double> x(w.num_particles());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = w.position(std::int64_t(i)).x;
+  const double dt = pass_time_step(p, w, bed);
   const auto steps = std::int64_t(std::ceil(p.travel_m / speed / dt));
   const auto record_every = std::max<std::int64_t>(1, std::llround(p.record_interval_s / dt));
-
-  // The tool as build_pass places it: working point at the depth below the levelled surface,
-  // centred across the bin, its front start_clearance_m behind the x_min wall.
-  std::vector<Triangle> tris = p.tool.placed_triangles();
-  double front = -1e300;
-  for (const auto& t : tris) front = std::max({front, t.a.x, t.b.x, t.c.x});
-  const double depth_m = depth_mm / 1000.0;
   const double surface = bed.info.surface_height_m;
-  if (!(depth_m > 0) || depth_m >= surface - 2 * bed.info.radius_max_m)
-    throw Error("depth " + std::to_string(depth_mm) + " mm does not fit the bed (surface at " + std::to_string(surface * 1000) +
-                " mm above the floor)");
-  const Vec3 start{-p.start_clearance_m - front, 0.5 * bin.y, surface - depth_m};
+  PlacedTool placed = place_tool(p, bed, depth_mm);
+  std::vector<Triangle>& tris = placed.triangles;
+  const Vec3 start = placed.start;
   Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-  for (auto& t : tris) {
-    for (Vec3* v : {&t.a, &t.b, &t.c}) {
-      *v += start;
+  for (const auto& t : tris)
+    for (const Vec3* v : {&t.a, &t.b, &t.c}) {
       lo = {std::min(lo.x, v->x), std::min(lo.y, v->y), std::min(lo.z, v->z)};
       hi = {std::max(hi.x, v->x), std::max(hi.y, v->y), std::max(hi.z, v->z)};
     }
-  }
   write_ascii_stl(out / "tool.stl", tris);
 
   // The domain holds the bin, the bed and the tool over its whole travel (LIGGGHTS stops when a
@@ -204,7 +177,7 @@ int export_scene(const std::map<std::string, std::string>& o) {
       << "variable ly equal " << bin.y << '\n'
       << "variable lz equal " << bin.z << '\n'
       << "variable surface equal " << surface << '\n'
-      << "variable depth equal " << depth_m << '\n'
+      << "variable depth equal " << depth_mm / 1000.0 << '\n'
       << "variable skin equal " << (p.skin_m > 0 ? p.skin_m : 0.2 * bed.info.radius_min_m) << '\n'
       << "variable density equal " << p.bed.density_kg_per_m3 << '\n'
       << "variable m_ref equal " << m_ref << '\n'

@@ -77,50 +77,23 @@ std::int64_t pass_steps(const SimPreset& p, double speed_mps, double dt) {
 void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   const SimPreset& p = rq.preset;
   World& w = pw.world;
-  const int soil = w.add_material({"soil", p.bed.density_kg_per_m3});
-  const int wall = w.add_material({"wall", 7850});
-  const int steel = w.add_material({"tool", 7850});
-  w.set_contact(soil, soil, p.bed.soil);
-  w.set_contact(soil, wall, p.bed.wall);
-  w.set_contact(soil, steel, p.tool_contact);
-  w.set_bond_model(soil, soil, p.bed.bond);
+  const PassMaterials mat = add_pass_soil(w, p, bed);
   const Vec3 bin = p.bed.bin_size_m;
-  pw.bin = add_soil_bin(w, "bin", {0, 0, 0}, {bin.x, bin.y, std::max(bin.z, bed.info.surface_height_m + 0.01)}, wall, true);
-  for (std::size_t i = 0; i < bed.x.size(); ++i) {
-    SphereSpec s;
-    s.position = {p.mirror_bed_along_travel ? bin.x - bed.x[i] : bed.x[i], bed.y[i], bed.z[i]};
-    s.radius = bed.radius[i];
-    s.material = soil;
-    w.add_sphere(s);
-  }
-  // The tool: working point at the depth below the levelled surface, centred across the bin,
-  // its front `start_clearance_m` behind the x_min wall.
+  pw.bin = add_soil_bin(w, "bin", {0, 0, 0}, {bin.x, bin.y, std::max(bin.z, bed.info.surface_height_m + 0.01)}, mat.wall, true);
+  PlacedTool placed = place_tool(p, bed, rq.depth_mm);
   TriangleMesh m;
   m.name = "tool";
-  m.triangles = p.tool.placed_triangles();
-  double front = -1e300;
-  for (const auto& t : m.triangles) front = std::max({front, t.a.x, t.b.x, t.c.x});
-  const double depth_m = rq.depth_mm / 1000.0;
-  if (!(depth_m > 0) || depth_m >= bed.info.surface_height_m - 2 * bed.info.radius_max_m)
-    throw Error("sim: depth " + std::to_string(rq.depth_mm) + " mm does not fit the bed (surface at " +
-                std::to_string(bed.info.surface_height_m * 1000) + " mm above the floor)");
-  pw.tool_start = {-p.start_clearance_m - front, 0.5 * bin.y, bed.info.surface_height_m - depth_m};
-  for (auto& t : m.triangles) {
-    t.a += pw.tool_start;
-    t.b += pw.tool_start;
-    t.c += pw.tool_start;
-  }
+  m.triangles = std::move(placed.triangles);
+  pw.tool_start = placed.start;
   m.reference_point = pw.tool_start;
   // Held still until rest_then_bond gives it its speed (after the rest, if any).
   m.velocity = {};
-  m.material = steel;
+  m.material = mat.tool;
   pw.tool = w.add_mesh(m);
   w.set_gravity({0, 0, -9.81});
   w.set_skin(p.skin_m);
   w.set_boundary_skin(p.boundary_skin_m);
-  pw.dt = p.time_step_s > 0 ? p.time_step_s
-                            : (p.bed.time_step_s > 0 ? p.bed.time_step_s
-                                                     : p.time_step_safety * w.stable_time_step(!bed.bond_i.empty()));
+  pw.dt = pass_time_step(p, w, bed);
   w.set_time_step(pw.dt);
   pw.steps = pass_steps(p, rq.speed_mps, pw.dt);
   pw.record_every = std::max<std::int64_t>(
@@ -437,6 +410,50 @@ void write_result(const PassWorld& pw, const SimRequest& rq, const SimSummary& o
 }
 
 }  // namespace
+
+PassMaterials add_pass_soil(World& w, const SimPreset& p, const Bed& bed) {
+  PassMaterials mat;
+  mat.soil = w.add_material({"soil", p.bed.density_kg_per_m3});
+  mat.wall = w.add_material({"wall", 7850});
+  mat.tool = w.add_material({"tool", 7850});
+  w.set_contact(mat.soil, mat.soil, p.bed.soil);
+  w.set_contact(mat.soil, mat.wall, p.bed.wall);
+  w.set_contact(mat.soil, mat.tool, p.tool_contact);
+  w.set_bond_model(mat.soil, mat.soil, p.bed.bond);
+  const double length = p.bed.bin_size_m.x;
+  for (std::size_t i = 0; i < bed.x.size(); ++i) {
+    SphereSpec s;
+    s.position = {p.mirror_bed_along_travel ? length - bed.x[i] : bed.x[i], bed.y[i], bed.z[i]};
+    s.radius = bed.radius[i];
+    s.material = mat.soil;
+    w.add_sphere(s);
+  }
+  return mat;
+}
+
+PlacedTool place_tool(const SimPreset& p, const Bed& bed, double depth_mm) {
+  PlacedTool out;
+  out.triangles = p.tool.placed_triangles();
+  double front = -1e300;
+  for (const auto& t : out.triangles) front = std::max({front, t.a.x, t.b.x, t.c.x});
+  const double depth_m = depth_mm / 1000.0;
+  if (!(depth_m > 0) || depth_m >= bed.info.surface_height_m - 2 * bed.info.radius_max_m)
+    throw Error("sim: depth " + std::to_string(depth_mm) + " mm does not fit the bed (surface at " +
+                std::to_string(bed.info.surface_height_m * 1000) + " mm above the floor)");
+  out.start = {-p.start_clearance_m - front, 0.5 * p.bed.bin_size_m.y, bed.info.surface_height_m - depth_m};
+  for (auto& t : out.triangles) {
+    t.a += out.start;
+    t.b += out.start;
+    t.c += out.start;
+  }
+  return out;
+}
+
+double pass_time_step(const SimPreset& p, const World& w, const Bed& bed) {
+  if (p.time_step_s > 0) return p.time_step_s;
+  if (p.bed.time_step_s > 0) return p.bed.time_step_s;
+  return p.time_step_safety * w.stable_time_step(!bed.bond_i.empty());
+}
 
 SimSummary run_subsoiler(const SimRequest& rq) {
   if (!(rq.speed_mps > 0)) throw Error("sim: speed must be > 0 m/s");

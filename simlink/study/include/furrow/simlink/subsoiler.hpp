@@ -223,6 +223,23 @@ struct SimSummary {
 
 SimSummary run_subsoiler(const SimRequest& request);
 
+// The pass's scene as run_subsoiler sets it up, for whoever must see the same one (the LIGGGHTS
+// yardstick, bench/sim/liggghts_scene.cpp): the soil's materials, contacts, bond model and
+// spheres added to `w` (the bed mirrored if the preset says so); the tool's triangles at t = 0,
+// working point at the depth below the bed's surface, centred across the bin, its front
+// start_clearance_m behind the entry wall; the time step (the preset's, the bed's, or
+// time_step_safety x the world's stable limit with the bed's bonds to come).
+struct PassMaterials {
+  int soil = -1, wall = -1, tool = -1;
+};
+PassMaterials add_pass_soil(World& w, const SimPreset& p, const Bed& bed);
+struct PlacedTool {
+  std::vector<Triangle> triangles;
+  Vec3 start;  // the working point at t = 0
+};
+PlacedTool place_tool(const SimPreset& p, const Bed& bed, double depth_mm);
+double pass_time_step(const SimPreset& p, const World& w_with_soil, const Bed& bed);
+
 // The recorded curve of a result file, with its summary figures (furrow/simlink/pass_result.hpp).
 using DraftCurve = PassResult;
 DraftCurve read_draft_curve(const std::filesystem::path& result_h5);
