@@ -9,6 +9,7 @@
 #include "run_events.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
+#include "furrow/outputs/mqtt_sink.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/logger_api.hpp"
@@ -60,6 +61,12 @@ void register_serve(CLI::App& app) {
     cfg.validate(a->config.empty() ? "command line" : a->config);
 
     boost::asio::io_context io;
+    // Outputs: each sink queues what was committed and sends it on its own thread. Made before
+    // the logger, so that it outlives every commit the logger makes (down to its destructor).
+    std::unique_ptr<outputs::MqttSink> mqtt;
+    if (cfg.mqtt.enabled())
+      mqtt = std::make_unique<outputs::MqttSink>(outputs::MqttSinkConfig{
+          cfg.mqtt.host, cfg.mqtt.port, cfg.mqtt.topic, std::size_t(cfg.mqtt.queue_limit), cfg.mqtt.client_id});
     fieldlog::FieldLogger logger(io, cfg);
     // A finished run queues the simulation at its depth (the daemon's wiring, not the logger's).
     if (cfg.queue_simulations)
@@ -69,6 +76,11 @@ void register_serve(CLI::App& app) {
         else
           queue_simulation_for(logger.store(), run, cfg.sim_preset);
       });
+    if (mqtt) {
+      logger.on_samples_committed(
+          [&mqtt](std::int64_t run, const std::vector<decoder::Sample>& samples) { mqtt->push(run, samples); });
+      logger.add_status_part("mqtt", [&mqtt] { return mqtt->status(); });
+    }
     logger.start();
     web::Router router;
     web::add_logger_routes(router, logger);

@@ -11,6 +11,7 @@ packages=(
   socat procps                    # serial (pty) and process tests
   dpkg-dev file                   # the .deb (cpack: dpkg-shlibdeps finds its Depends)
   libsystemd-dev python3          # sd_notify for the service; python3 for the scripts and demo
+  libmosquitto-dev mosquitto      # the MQTT output and the broker its test runs
 )
 # Extra groups, asked for by name: `setup.sh browser`, `setup.sh liggghts`.
 for extra in "$@"; do

@@ -13,7 +13,7 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
           "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
           "queue_simulations", "sim_preset", "run_worker", "result_dir", "bed_cache_dir", "worker_threads",
-          "worker_stale_after_s", "checkpoint_every_s", "integrity_check", "soil_calibration"});
+          "worker_stale_after_s", "checkpoint_every_s", "integrity_check", "soil_calibration", "mqtt"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -53,6 +53,18 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
     k.sim_replicas = static_cast<int>(sc->integer_in("sim_replicas", k.sim_replicas, 1, 16));
     k.soil_test_spheres = static_cast<int>(sc->integer_in("soil_test_spheres", k.soil_test_spheres, 0, 200000));
     if (k.soil_test_spheres > 0 && k.soil_test_spheres < 50) sc->fail("soil_test_spheres", "must be 0 (none) or at least 50");
+  }
+  if (auto m = o.optional_object("mqtt")) {
+    m->only({"host", "port", "topic", "queue_limit", "client_id"});
+    auto& q = c.mqtt;
+    q.host = m->string("host");
+    if (q.host.empty()) m->fail("host", "must not be empty (leave out \"mqtt\" for no broker)");
+    q.port = static_cast<int>(m->integer_in("port", q.port, 1, 65535));
+    q.topic = m->string_or("topic", q.topic);
+    if (q.topic.empty() || q.topic.find_first_of("#+") != std::string::npos)
+      m->fail("topic", "must be a topic name without the wildcards # and +");
+    q.queue_limit = static_cast<int>(m->integer_in("queue_limit", q.queue_limit, 1, 1'000'000));
+    q.client_id = m->string_or("client_id", q.client_id);
   }
   if (auto r = o.optional_object("reconnect")) {
     r->only({"initial_ms", "max_ms", "factor"});
@@ -104,7 +116,10 @@ nlohmann::json ServeConfig::to_json() const {
                                 {"replicas", soil_calibration.replicas}, {"sim_replicas", soil_calibration.sim_replicas},
                                 {"soil_test_spheres", soil_calibration.soil_test_spheres}}},
           {"reconnect", {{"initial_ms", reconnect.initial.count()}, {"max_ms", reconnect.max.count()},
-                         {"factor", reconnect.factor}}}};
+                         {"factor", reconnect.factor}}},
+          {"mqtt", mqtt.enabled() ? nlohmann::json{{"host", mqtt.host}, {"port", mqtt.port}, {"topic", mqtt.topic},
+                                                   {"queue_limit", mqtt.queue_limit}, {"client_id", mqtt.client_id}}
+                                  : nlohmann::json(nullptr)}};
 }
 
 }  // namespace furrow::fieldlog

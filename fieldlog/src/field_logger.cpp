@@ -236,6 +236,7 @@ void FieldLogger::commit_pending() {
                            run_->committed + static_cast<std::int64_t>(run_->pending.size()));
     tx.commit();
     run_->committed += static_cast<std::int64_t>(run_->pending.size());
+    for (const auto& h : on_committed_) h(run_->id, run_->pending);
     run_->pending.clear();
     store_error_.clear();
   } catch (const Error& e) {
@@ -435,7 +436,10 @@ nlohmann::json FieldLogger::status() const {
   nlohmann::json link = source_ ? source_->status().to_json() : nlohmann::json{{"uri", nullptr}, {"state", "none"}};
   double silent = -1;
   if (last_byte_at_) silent = std::chrono::duration<double>(daq::Clock::now() - *last_byte_at_).count();
+  nlohmann::json outputs = nlohmann::json::object();
+  for (const auto& [name, part] : status_parts_) outputs[name] = part();
   return {{"link", link},
+          {"outputs", outputs},
           {"bytes_per_s", bytes_per_s_},
           {"frames_per_s", frames_per_s_},
           {"silent_for_s", last_byte_at_ ? nlohmann::json(silent) : nlohmann::json(nullptr)},

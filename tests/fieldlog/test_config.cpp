@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "furrow/common/error.hpp"
 #include "furrow/fieldlog/config.hpp"
 #include "support/doc_blocks.hpp"
 
@@ -17,6 +18,19 @@ TEST(ServeConfig, DocumentedExampleLoads) {
   EXPECT_EQ(c.soil_calibration.calibrate_at_depth_mm, 220);
   EXPECT_EQ(c.soil_calibration.sim_replicas, 2);
   EXPECT_EQ(c.soil_calibration.soil_test_spheres, 3000);
+  EXPECT_TRUE(c.mqtt.enabled());
+  EXPECT_EQ(c.mqtt.port, 1883);
+  EXPECT_EQ(c.mqtt.queue_limit, 1000);
+  EXPECT_FALSE(ServeConfig{}.mqtt.enabled());
+  for (const char* bad : {R"({"mqtt": {"port": 1883}})", R"({"mqtt": {"host": "h", "topic": "a/#"}})",
+                          R"({"mqtt": {"host": "h", "queue_limit": 0}})", R"({"mqtt": {"host": "h", "qos": 2}})"}) {
+    try {
+      ServeConfig::from_json(json::parse(bad), "c.json");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const furrow::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("c.json"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(ServeConfig, SoilCalibrationIsAutoByDefaultAndItsKeysAreChecked) {

@@ -51,6 +51,17 @@ struct ServeConfig {
     int soil_test_spheres = 3000;
     bool automatic() const { return mode == "auto"; }
   } soil_calibration;
+  // Committed samples published to an MQTT broker (outputs/mqtt_sink.hpp, docs/config.md);
+  // no host: none. The sink has its own bounded queue: a slow or absent broker never holds up
+  // logging, and what it cannot take is counted as dropped in /api/status.
+  struct MqttOutputConfig {
+    std::string host;
+    int port = 1883;
+    std::string topic = "furrow";  // messages go to <topic>/runs/<run id>/samples
+    int queue_limit = 1000;        // batches (one per commit, 0.5 s by default) held while the broker is away
+    std::string client_id = "furrow";
+    bool enabled() const { return !host.empty(); }
+  } mqtt;
 
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path);

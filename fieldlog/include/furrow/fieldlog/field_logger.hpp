@@ -74,6 +74,15 @@ class FieldLogger {
   using RunFinishedHandler = std::function<void(const store::RunRow&)>;
   void on_run_finished(RunFinishedHandler h) { on_run_finished_ = std::move(h); }
 
+  // Called on the io thread right after samples of a run are committed to SQLite, with them
+  // (every one, not decimated like the live view): the outputs' sinks queue them from here.
+  using CommittedHandler = std::function<void(std::int64_t run_id, const std::vector<decoder::Sample>&)>;
+  void on_samples_committed(CommittedHandler h) { on_committed_.push_back(std::move(h)); }
+  // A part of /api/status's "outputs" object (a sink's queue, drops, connection).
+  void add_status_part(const std::string& name, std::function<nlohmann::json()> part) {
+    status_parts_.emplace_back(name, std::move(part));
+  }
+
   using LiveHandler = std::function<void(const LiveSample&)>;
   int subscribe(LiveHandler h);
   void unsubscribe(int id);
@@ -141,6 +150,8 @@ class FieldLogger {
   std::vector<std::string> recovered_;
 
   RunFinishedHandler on_run_finished_;
+  std::vector<CommittedHandler> on_committed_;
+  std::vector<std::pair<std::string, std::function<nlohmann::json()>>> status_parts_;
   std::map<int, LiveHandler> subscribers_;
   int next_subscriber_ = 1;
   double last_live_t_ = -1e300;

@@ -1,0 +1,149 @@
+#include "furrow/outputs/mqtt_sink.hpp"
+
+#include <mosquitto.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "furrow/common/error.hpp"
+
+namespace furrow::outputs {
+
+namespace {
+
+// libmosquitto's global set-up, once per process (it is reference counted in 2.0, but a
+// function-local static keeps the pairing obvious).
+struct MosquittoLibrary {
+  MosquittoLibrary() { mosquitto_lib_init(); }
+  ~MosquittoLibrary() { mosquitto_lib_cleanup(); }
+};
+
+void number(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += "null";  // JSON has no NaN; an unknown channel is null
+    return;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  out += buf;
+}
+
+}  // namespace
+
+std::string MqttSink::payload(std::int64_t run_id, const std::vector<decoder::Sample>& samples) {
+  std::string out = "{\"run_id\":" + std::to_string(run_id) + ",\"samples\":[";
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const auto& s = samples[k];
+    if (k) out += ',';
+    out += "{\"seq\":" + std::to_string(s.seq) + ",\"t_s\":";
+    number(out, s.t_s);
+    out += ",\"draft_n\":";
+    number(out, s.draft_n);
+    out += ",\"vertical_n\":";
+    number(out, s.vertical_n);
+    out += ",\"force_n\":[";
+    for (int c = 0; c < 3; ++c) {
+      if (c) out += ',';
+      number(out, s.force_n[std::size_t(c)]);
+    }
+    out += "]}";
+  }
+  out += "]}";
+  return out;
+}
+
+MqttSink::MqttSink(MqttSinkConfig cfg) : cfg_(std::move(cfg)) {
+  static MosquittoLibrary library;
+  client_ = mosquitto_new(cfg_.client_id.c_str(), true, this);
+  if (!client_) throw Error("mqtt: cannot create a client");
+  mosquitto_connect_callback_set(client_, &MqttSink::on_connect);
+  mosquitto_disconnect_callback_set(client_, &MqttSink::on_disconnect);
+  mosquitto_reconnect_delay_set(client_, 1, 30, true);
+  // Asynchronous: a broker that is not there yet is retried by the loop thread, not an error.
+  const int rc = mosquitto_connect_async(client_, cfg_.host.c_str(), cfg_.port, 30);
+  if (rc != MOSQ_ERR_SUCCESS) last_error_ = mosquitto_strerror(rc);
+  if (mosquitto_loop_start(client_) != MOSQ_ERR_SUCCESS) {
+    mosquitto_destroy(client_);
+    throw Error("mqtt: cannot start the network thread");
+  }
+  sender_ = std::thread([this] { send_loop(); });
+}
+
+MqttSink::~MqttSink() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  if (sender_.joinable()) sender_.join();
+  mosquitto_disconnect(client_);
+  mosquitto_loop_stop(client_, true);
+  mosquitto_destroy(client_);
+}
+
+void MqttSink::on_connect(mosquitto*, void* self, int rc) {
+  auto* s = static_cast<MqttSink*>(self);
+  {
+    std::lock_guard<std::mutex> lock(s->mutex_);
+    s->connected_ = rc == 0;
+    if (rc != 0) s->last_error_ = mosquitto_connack_string(rc);
+  }
+  s->wake_.notify_all();
+}
+
+void MqttSink::on_disconnect(mosquitto*, void* self, int rc) {
+  auto* s = static_cast<MqttSink*>(self);
+  std::lock_guard<std::mutex> lock(s->mutex_);
+  s->connected_ = false;
+  if (rc != 0) s->last_error_ = "disconnected: " + std::string(mosquitto_strerror(rc));
+}
+
+void MqttSink::push(std::int64_t run_id, const std::vector<decoder::Sample>& samples) {
+  if (samples.empty()) return;
+  Message m{cfg_.topic + "/runs/" + std::to_string(run_id) + "/samples", payload(run_id, samples)};
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(m));
+    while (queue_.size() > cfg_.queue_limit) {  // the oldest goes: the database keeps it
+      queue_.pop_front();
+      ++dropped_;
+    }
+  }
+  wake_.notify_all();
+}
+
+void MqttSink::send_loop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!stopping_) {
+    wake_.wait_for(lock, std::chrono::milliseconds(500), [this] { return stopping_ || (connected_ && !queue_.empty()); });
+    while (!stopping_ && connected_ && !queue_.empty()) {
+      Message m = std::move(queue_.front());
+      queue_.pop_front();
+      lock.unlock();
+      const int rc = mosquitto_publish(client_, nullptr, m.topic.c_str(), int(m.payload.size()), m.payload.data(), 1, false);
+      lock.lock();
+      if (rc == MOSQ_ERR_SUCCESS) {
+        ++published_;
+      } else {  // not connected after all: back to the front, to go when it is
+        queue_.push_front(std::move(m));
+        last_error_ = mosquitto_strerror(rc);
+        if (rc == MOSQ_ERR_NO_CONN || rc == MOSQ_ERR_CONN_LOST) connected_ = false;
+        break;
+      }
+    }
+  }
+}
+
+nlohmann::json MqttSink::status() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return {{"host", cfg_.host},
+          {"port", cfg_.port},
+          {"topic", cfg_.topic},
+          {"connected", connected_.load()},
+          {"queued", queue_.size()},
+          {"published", published_},
+          {"dropped", dropped_},
+          {"last_error", last_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_error_)}};
+}
+
+}  // namespace furrow::outputs

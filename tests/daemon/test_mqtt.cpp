@@ -1,0 +1,163 @@
+// The MQTT output against a real broker (Debian's mosquitto, started here on a free loopback
+// port): every committed sample of a run reaches a subscriber, batch by batch, in order; with
+// no broker the daemon logs on, commits every sample, and /api/status shows the queue and the
+// drops.
+#include <mosquitto.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <fstream>
+#include <mutex>
+
+#include "daemon_helpers.hpp"
+
+namespace furrow::testing {
+namespace {
+
+using namespace daemon_helpers;
+
+// mosquitto -c CONF on 127.0.0.1:PORT, anonymous, no persistence; killed at the end.
+struct Broker {
+  unsigned short port = free_tcp_port();
+  pid_t pid = -1;
+  explicit Broker(const TempDir& dir) {
+    const std::string conf = dir.file("mosquitto.conf");
+    std::ofstream(conf) << "listener " << port << " 127.0.0.1\nallow_anonymous true\npersistence false\n";
+    pid = fork();
+    if (pid == 0) {
+      const int null = open("/dev/null", O_WRONLY);
+      dup2(null, 1);
+      dup2(null, 2);
+      execlp("mosquitto", "mosquitto", "-c", conf.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    boost::asio::io_context io;
+    for (int i = 0; i < 100; ++i) {  // up to 5 s for it to listen
+      boost::system::error_code ec;
+      boost::asio::ip::tcp::socket s(io);
+      s.connect({boost::asio::ip::make_address("127.0.0.1"), port}, ec);
+      if (!ec) return;
+      std::this_thread::sleep_for(50ms);
+    }
+    throw std::runtime_error("mosquitto did not start (is the mosquitto package installed?)");
+  }
+  ~Broker() {
+    kill(pid, SIGTERM);
+    waitpid(pid, nullptr, 0);
+  }
+};
+
+// A subscriber on TOPIC/#, collecting payloads.
+struct Subscriber {
+  mosquitto* m = nullptr;
+  std::mutex mutex;
+  std::vector<std::string> payloads, topics;
+  Subscriber(unsigned short port, const std::string& topic) {
+    mosquitto_lib_init();
+    m = mosquitto_new("furrow-test-subscriber", true, this);
+    mosquitto_message_callback_set(m, [](mosquitto*, void* self, const mosquitto_message* msg) {
+      auto* s = static_cast<Subscriber*>(self);
+      std::lock_guard<std::mutex> lock(s->mutex);
+      s->payloads.emplace_back(static_cast<const char*>(msg->payload), std::size_t(msg->payloadlen));
+      s->topics.emplace_back(msg->topic);
+    });
+    if (mosquitto_connect(m, "127.0.0.1", port, 30) != MOSQ_ERR_SUCCESS) throw std::runtime_error("subscriber connect");
+    mosquitto_subscribe(m, nullptr, (topic + "/#").c_str(), 1);
+    mosquitto_loop_start(m);
+  }
+  ~Subscriber() {
+    mosquitto_disconnect(m);
+    mosquitto_loop_stop(m, true);
+    mosquitto_destroy(m);
+  }
+  std::size_t samples() {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::size_t n = 0;
+    for (const auto& p : payloads) n += json::parse(p)["samples"].size();
+    return n;
+  }
+};
+
+std::string mqtt_config(const TempDir& dir, unsigned short port, int queue_limit) {
+  const std::string path = dir.file("serve.json");
+  std::ofstream(path) << json{{"mqtt", {{"host", "127.0.0.1"}, {"port", port}, {"topic", "furrow-test"},
+                                        {"queue_limit", queue_limit}}}}.dump();
+  return path;
+}
+
+// Sends a 3 s run from the collector simulator over UDP; returns the run id and its stored
+// sample count once stopped.
+std::pair<std::int64_t, std::size_t> log_a_run(const Daemon& d, unsigned short udp, const TempDir& dir) {
+  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
+  Collector c(220, 3.0, 5);
+  boost::asio::io_context io;
+  boost::asio::ip::udp::socket sock(io, boost::asio::ip::udp::v4());
+  const boost::asio::ip::udp::endpoint to(boost::asio::ip::make_address("127.0.0.1"), udp);
+  std::this_thread::sleep_for(300ms);
+  c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { sock.send_to(boost::asio::buffer(b), to); },
+         [](std::size_t) { return false; });
+  wait_committed(d, c.sim->truth()["samples_delivered"].get<std::int64_t>());
+  api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  store::RunStore st(dir.file("f.db"));
+  return {id, st.samples(id).size()};
+}
+
+TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
+  TempDir dir;
+  Broker broker(dir);
+  Subscriber sub(broker.port, "furrow-test");
+  const auto udp = free_udp_port();
+  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
+  args.insert(args.end(), {"--config", mqtt_config(dir, broker.port, 1000)});
+  std::int64_t id = 0;
+  std::size_t stored = 0;
+  {
+    Daemon d(F, args, dir.file("serve.log"));
+    std::tie(id, stored) = log_a_run(d, udp, dir);
+    ASSERT_GT(stored, 100u);
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (sub.samples() < stored && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(50ms);
+    const auto status = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"];
+    EXPECT_EQ(status["connected"], true) << status.dump();
+    EXPECT_EQ(status["dropped"], 0) << status.dump();
+    EXPECT_EQ(status["queued"], 0) << status.dump();
+  }
+  EXPECT_EQ(sub.samples(), stored);
+  // In order, each seq once, and the draft as stored.
+  store::RunStore st(dir.file("f.db"));
+  const auto samples = st.samples(id);
+  std::lock_guard<std::mutex> lock(sub.mutex);
+  std::size_t k = 0;
+  for (std::size_t m = 0; m < sub.payloads.size(); ++m) {
+    EXPECT_EQ(sub.topics[m], "furrow-test/runs/" + std::to_string(id) + "/samples");
+    const json batch = json::parse(sub.payloads[m]);  // kept: a range-for over a temporary's member dangles
+    for (const auto& s : batch["samples"]) {
+      ASSERT_LT(k, samples.size());
+      EXPECT_EQ(s["seq"].get<std::uint64_t>(), samples[k].seq);
+      EXPECT_NEAR(s["draft_n"].get<double>(), samples[k].draft_n, 1e-5 * std::abs(samples[k].draft_n) + 1e-3);
+      ++k;
+    }
+  }
+  EXPECT_EQ(k, samples.size());
+}
+
+TEST(MqttOutput, WithoutABrokerLoggingGoesOnAndTheDropsAreCounted) {
+  TempDir dir;
+  const unsigned short nobody = free_tcp_port();  // nothing listens there
+  const auto udp = free_udp_port();
+  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
+  args.insert(args.end(), {"--config", mqtt_config(dir, nobody, 2)});
+  Daemon d(F, args, dir.file("serve.log"));
+  const auto [id, stored] = log_a_run(d, udp, dir);
+  // Every sample is in the database, though nothing could be sent.
+  EXPECT_GT(stored, 100u);
+  const auto status = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"];
+  EXPECT_EQ(status["connected"], false) << status.dump();
+  EXPECT_EQ(status["published"], 0) << status.dump();
+  EXPECT_EQ(status["queued"], 2) << status.dump();  // the queue's limit, full
+  EXPECT_GT(status["dropped"].get<int>(), 0) << status.dump();
+  (void)id;
+}
+
+}  // namespace
+}  // namespace furrow::testing
