@@ -272,8 +272,10 @@ void World::particle_forces_and_kick(double dt, double kick_h, ForceTally& tally
   const double d2 = rest_rule_.distance_m * rest_rule_.distance_m;
   const std::int32_t quiet_steps = std::int32_t(std::ceil(rest_rule_.time_s / dt_));
   bool boundary_moves = false;
-  for (const Wall& w : walls_) boundary_moves = boundary_moves || norm2(w.velocity) > 0;
-  for (const TriangleMesh& m : meshes_) boundary_moves = boundary_moves || norm2(m.velocity) > 0;
+  if (resting_on) {
+    for (const Wall& w : walls_) boundary_moves = boundary_moves || norm2(w.velocity) > 0;
+    for (const TriangleMesh& m : meshes_) boundary_moves = boundary_moves || norm2(m.velocity) > 0;
+  }
   std::size_t boundary_contacts = 0, fell_asleep = 0;
 #pragma omp parallel if (n >= kParallelMin) reduction(+ : boundary_contacts, fell_asleep)
   {
@@ -360,8 +362,8 @@ void World::wake_resting() {
   };
   // Marks are only ever set to 1, from any thread (relaxed atomic stores): the outcome does not
   // depend on the order, so not on the thread count.
-  std::uint8_t* wake = s.wake.data();
-  const auto mark = [wake](std::size_t i) { __atomic_store_n(&wake[i], std::uint8_t(1), __ATOMIC_RELAXED); };
+  std::uint8_t* marks = s.wake.data();
+  const auto mark = [marks](std::size_t i) { __atomic_store_n(&marks[i], std::uint8_t(1), __ATOMIC_RELAXED); };
   const bool quiet_known = !rest_dirty_;
   const std::uint8_t* quiet = s.row_quiet.data();
 #pragma omp parallel if (n >= kParallelMin)
@@ -393,21 +395,11 @@ void World::wake_resting() {
     if (bonds_.state[b]) continue;
     const std::size_t i = std::size_t(bonds_.i[b]), j = std::size_t(bonds_.j[b]);
     if (rest_[i] == rest_[j]) continue;
-    if (rest_[i] && moving(j)) wake[i] = 1;
-    if (rest_[j] && moving(i)) wake[j] = 1;
+    if (rest_[i] && moving(j)) marks[i] = 1;
+    if (rest_[j] && moving(i)) marks[j] = 1;
   }
-  std::size_t woke = 0;
   for (std::size_t i = 0; i < n; ++i)
-    if (wake[i] && rest_[i]) {
-      rest_[i] = 0;
-      rest_count_[i] = 1;  // awake where it rested: not "just travelled" (no cascade)
-      ++woke;
-    }
-  if (woke > 0) {
-    n_resting_ -= woke;
-    wake_events_ += woke;
-    rest_dirty_ = true;
-  }
+    if (marks[i]) wake(i);
   if (rest_dirty_) refresh_resting_rows();
 }
 
