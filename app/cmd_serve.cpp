@@ -9,6 +9,7 @@
 #include "run_events.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
+#include "furrow/outputs/influx_sink.hpp"
 #include "furrow/outputs/mqtt_sink.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
@@ -67,6 +68,8 @@ void register_serve(CLI::App& app) {
     if (cfg.mqtt.enabled())
       mqtt = std::make_unique<outputs::MqttSink>(outputs::MqttSinkConfig{
           cfg.mqtt.host, cfg.mqtt.port, cfg.mqtt.topic, std::size_t(cfg.mqtt.queue_limit), cfg.mqtt.client_id});
+    std::unique_ptr<outputs::InfluxSink> influx;
+    if (cfg.influxdb.enabled()) influx = std::make_unique<outputs::InfluxSink>(cfg.influxdb.sink_config());
     fieldlog::FieldLogger logger(io, cfg);
     // A finished run queues the simulation at its depth (the daemon's wiring, not the logger's).
     if (cfg.queue_simulations)
@@ -76,11 +79,8 @@ void register_serve(CLI::App& app) {
         else
           queue_simulation_for(logger.store(), run, cfg.sim_preset);
       });
-    if (mqtt) {
-      logger.on_samples_committed(
-          [&mqtt](std::int64_t run, const std::vector<decoder::Sample>& samples) { mqtt->push(run, samples); });
-      logger.add_status_part("mqtt", [&mqtt] { return mqtt->status(); });
-    }
+    if (mqtt) logger.add_output("mqtt", *mqtt);
+    if (influx) logger.add_output("influxdb", *influx);
     logger.start();
     web::Router router;
     web::add_logger_routes(router, logger);

@@ -3,4 +3,4 @@
 add_library(furrow_fieldlog STATIC src/config.cpp src/field_logger.cpp src/rebuild.cpp src/replay.cpp)
 add_library(furrow::fieldlog ALIAS furrow_fieldlog)
 target_include_directories(furrow_fieldlog PUBLIC include)
-target_link_libraries(furrow_fieldlog PUBLIC furrow_daq furrow_store furrow_decoder PRIVATE furrow_warnings)
+target_link_libraries(furrow_fieldlog PUBLIC furrow_daq furrow_store furrow_decoder furrow_outputs PRIVATE furrow_warnings)

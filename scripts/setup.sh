@@ -12,6 +12,7 @@ packages=(
   dpkg-dev file                   # the .deb (cpack: dpkg-shlibdeps finds its Depends)
   libsystemd-dev python3          # sd_notify for the service; python3 for the scripts and demo
   libmosquitto-dev mosquitto      # the MQTT output and the broker its test runs
+  influxdb                        # InfluxDB 1.6, the real server the influxdb output is tested against
 )
 # Extra groups, asked for by name: `setup.sh browser`, `setup.sh liggghts`.
 for extra in "$@"; do

@@ -1,5 +1,9 @@
 #include "furrow/fieldlog/config.hpp"
 
+#include <cstdlib>
+#include <fstream>
+#include <tuple>
+
 #include "furrow/common/json_file.hpp"
 
 namespace furrow::fieldlog {
@@ -8,12 +12,54 @@ bool is_loopback_address(const std::string& a) {
   return a == "localhost" || a == "::1" || a.rfind("127.", 0) == 0;
 }
 
+namespace {
+// "http://HOST:PORT" -> host and port; `fail` is called with what is wrong.
+template <class Fail>
+std::pair<std::string, int> parse_http_url(const std::string& url, Fail fail) {
+  if (url.rfind("https://", 0) == 0) fail("https is not supported: point it at an http listener (a local proxy for TLS)");
+  if (url.rfind("http://", 0) != 0) fail("expected http://HOST:PORT, got '" + url + "'");
+  std::string rest = url.substr(7);
+  while (!rest.empty() && rest.back() == '/') rest.pop_back();
+  const auto colon = rest.rfind(':');
+  if (colon == std::string::npos || colon == 0 || rest.find('/') != std::string::npos)
+    fail("expected http://HOST:PORT, got '" + url + "'");
+  int port = 0;
+  try {
+    port = std::stoi(rest.substr(colon + 1));
+  } catch (const std::exception&) {
+  }
+  if (port <= 0 || port > 65535) fail("bad port in '" + url + "'");
+  return {rest.substr(0, colon), port};
+}
+}  // namespace
+
+outputs::InfluxSinkConfig ServeConfig::InfluxOutputConfig::sink_config() const {
+  outputs::InfluxSinkConfig s;
+  std::tie(s.host, s.port) = parse_http_url(url, [&](const std::string& what) -> void { throw Error("influxdb url: " + what); });
+  s.api = api;
+  s.org = org;
+  s.bucket = bucket;
+  s.db = db;
+  s.queue_limit = std::size_t(queue_limit);
+  s.batch_lines = std::size_t(batch_lines);
+  if (!token_file.empty()) {
+    std::ifstream in(token_file);
+    if (!in) throw Error(token_file + ": cannot read the InfluxDB token (influxdb.token_file)");
+    std::getline(in, s.token);
+    while (!s.token.empty() && (s.token.back() == '\r' || s.token.back() == ' ')) s.token.pop_back();
+    if (s.token.empty()) throw Error(token_file + ": the InfluxDB token file's first line is empty");
+  } else if (const char* env = std::getenv("FURROW_INFLUX_TOKEN")) {
+    s.token = env;
+  }
+  return s;
+}
+
 ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& where) {
   const JsonObject o(j, where);
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
           "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
           "queue_simulations", "sim_preset", "run_worker", "result_dir", "bed_cache_dir", "worker_threads",
-          "worker_stale_after_s", "checkpoint_every_s", "integrity_check", "soil_calibration", "mqtt"});
+          "worker_stale_after_s", "checkpoint_every_s", "integrity_check", "soil_calibration", "mqtt", "influxdb"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -65,6 +111,22 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
       m->fail("topic", "must be a topic name without the wildcards # and +");
     q.queue_limit = static_cast<int>(m->integer_in("queue_limit", q.queue_limit, 1, 1'000'000));
     q.client_id = m->string_or("client_id", q.client_id);
+  }
+  if (auto x = o.optional_object("influxdb")) {
+    x->only({"url", "api", "org", "bucket", "db", "token_file", "queue_limit", "batch_lines"});
+    auto& q = c.influxdb;
+    q.url = x->string("url");
+    parse_http_url(q.url, [&](const std::string& what) { x->fail("url", what); });
+    q.api = x->string_or("api", q.api);
+    if (q.api != "v1" && q.api != "v2") x->fail("api", "must be \"v2\" (org, bucket) or \"v1\" (db)");
+    q.org = x->string_or("org", "");
+    q.bucket = x->string_or("bucket", "");
+    q.db = x->string_or("db", "");
+    if (q.api == "v2" && (q.org.empty() || q.bucket.empty())) x->fail(q.org.empty() ? "org" : "bucket", "is needed by the v2 write API");
+    if (q.api == "v1" && q.db.empty()) x->fail("db", "is needed by the v1 write API");
+    q.token_file = x->string_or("token_file", "");
+    q.queue_limit = static_cast<int>(x->integer_in("queue_limit", q.queue_limit, 1, 100'000'000));
+    q.batch_lines = static_cast<int>(x->integer_in("batch_lines", q.batch_lines, 1, 1'000'000));
   }
   if (auto r = o.optional_object("reconnect")) {
     r->only({"initial_ms", "max_ms", "factor"});
@@ -119,7 +181,13 @@ nlohmann::json ServeConfig::to_json() const {
                          {"factor", reconnect.factor}}},
           {"mqtt", mqtt.enabled() ? nlohmann::json{{"host", mqtt.host}, {"port", mqtt.port}, {"topic", mqtt.topic},
                                                    {"queue_limit", mqtt.queue_limit}, {"client_id", mqtt.client_id}}
-                                  : nlohmann::json(nullptr)}};
+                                  : nlohmann::json(nullptr)},
+          {"influxdb", influxdb.enabled() ? nlohmann::json{{"url", influxdb.url}, {"api", influxdb.api}, {"org", influxdb.org},
+                                                           {"bucket", influxdb.bucket}, {"db", influxdb.db},
+                                                           {"token_file", influxdb.token_file},
+                                                           {"queue_limit", influxdb.queue_limit},
+                                                           {"batch_lines", influxdb.batch_lines}}
+                                          : nlohmann::json(nullptr)}};
 }
 
 }  // namespace furrow::fieldlog

@@ -108,6 +108,17 @@ void FieldLogger::note_error(const std::string& where, const std::string& what) 
   std::fprintf(stderr, "furrow serve: %s: %s\n", where.c_str(), what.c_str());
 }
 
+void FieldLogger::emit(const outputs::RunEvent& e) {
+  for (const auto& [name, out] : outputs_) out->event(e);
+}
+
+namespace {
+outputs::RunEvent gap_event(std::int64_t run_id, const store::Gap& g, daq::Clock::time_point at) {
+  return {"gap", run_id, unix_us(at),
+          {{"duration_s", g.duration_s}, {"frames_lost", g.frames_lost}, {"reason", g.reason}, {"started_at", g.started_at}}};
+}
+}  // namespace
+
 void FieldLogger::recover_interrupted_runs() {
   for (const auto id : store_.runs_in_state(store::RunState::open)) {
     try {
@@ -156,8 +167,14 @@ void FieldLogger::stop() {
 }
 
 void FieldLogger::on_status(const daq::SourceStatus& s) {
-  const bool was_up = source_status_.state == daq::LinkState::up;
+  const auto was_state = source_status_.state;
+  const bool was_up = was_state == daq::LinkState::up;
   source_status_ = s;
+  if (s.state != was_state)
+    emit({"link", run_ ? std::optional(run_->id) : std::nullopt, unix_us(daq::Clock::now()),
+          {{"state", daq::link_state_name(s.state)},
+           {"uri", s.uri},
+           {"error", s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error)}}});
   if (s.state != daq::LinkState::up && was_up) {
     note_error(s.uri, std::string("link ") + daq::link_state_name(s.state) + (s.last_error.empty() ? "" : ": " + s.last_error));
     if (run_) run_->link_dropped = true;
@@ -197,6 +214,7 @@ void FieldLogger::on_chunk(std::span<const std::uint8_t> bytes, daq::Clock::time
     } catch (const Error& e) {
       store_error_ = e.what();
     }
+    emit(gap_event(r.id, g, arrival));
     r.link_dropped = false;
   }
   r.last_chunk_at = arrival;
@@ -236,7 +254,7 @@ void FieldLogger::commit_pending() {
                            run_->committed + static_cast<std::int64_t>(run_->pending.size()));
     tx.commit();
     run_->committed += static_cast<std::int64_t>(run_->pending.size());
-    for (const auto& h : on_committed_) h(run_->id, run_->pending);
+    for (const auto& [name, out] : outputs_) out->samples(run_->context, run_->pending);
     run_->pending.clear();
     store_error_.clear();
   } catch (const Error& e) {
@@ -344,6 +362,12 @@ void FieldLogger::schedule_rates() {
     frames_per_s_ = static_cast<double>(c.good_frames - frames_at_tick_);
     bytes_at_tick_ = c.bytes_in;
     frames_at_tick_ = c.good_frames;
+    if (!outputs_.empty()) {
+      const outputs::DecodeTick tick{unix_us(daq::Clock::now()), open_run(),
+                                     source_ ? daq::link_state_name(source_->status().state) : "none", bytes_per_s_,
+                                     frames_per_s_, c};
+      for (const auto& [name, out] : outputs_) out->decode_tick(tick);
+    }
     schedule_rates();
   });
 }
@@ -375,9 +399,18 @@ store::RunRow FieldLogger::start_run(const StartRunRequest& req) {
     if (req.tare_window_s) store_.set_tare_window(id, *req.tare_window_s);
     tx.commit();
   }
-  run_.emplace(OpenRun{id, decoder::Pipeline(layout_, cal, geometry_.links_at(req.depth_setpoint_mm)), {}, 0,
+  auto row = *store_.get_run(id);
+  const outputs::RunContext context{id, utc_iso8601_to_unix_us(row.started_at), req.depth_setpoint_mm,
+                                    req.speed_setpoint_mps, req.repeat};
+  run_.emplace(OpenRun{id, context, decoder::Pipeline(layout_, cal, geometry_.links_at(req.depth_setpoint_mm)), {}, 0,
                        std::nullopt, false});
-  return *store_.get_run(id);
+  emit({"run_started", id, context.started_unix_us,
+        {{"name", row.info.name},
+         {"depth_mm", req.depth_setpoint_mm},
+         {"speed_mps", req.speed_setpoint_mps},
+         {"repeat", req.repeat},
+         {"tare_window_s", req.tare_window_s ? nlohmann::json(*req.tare_window_s) : nlohmann::json(nullptr)}}});
+  return row;
 }
 
 store::RunRow FieldLogger::stop_run(std::int64_t id) {
@@ -394,6 +427,7 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
     g.duration_s = std::chrono::duration<double>(daq::Clock::now() - *r.last_chunk_at).count();
     g.reason = "link down at stop: " + source_status_.last_error;
     store_.add_gap(id, g);
+    emit(gap_event(id, g, daq::Clock::now()));
   }
   commit_pending();
   if (!r.pending.empty()) throw RequestError(503, "run " + std::to_string(id) + ": cannot store samples: " + store_error_);
@@ -411,6 +445,15 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   }
   run_.reset();
   auto row = *store_.get_run(id);
+  auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  emit({"run_stopped", id, unix_us(daq::Clock::now()),
+        {{"state", store::run_state_name(row.state)},
+         {"samples", summary.sample_count},
+         {"duration_s", summary.duration_s},
+         {"mean_draft_n", opt(summary.mean_draft_n)},
+         {"draft_stddev_n", opt(summary.draft_stddev_n)},
+         {"frames_lost", summary.counters.frames_lost},
+         {"crc_failures", summary.counters.crc_failures}}});
   if (summary.sample_count == 0)
     note_error("run " + std::to_string(id), "stopped with no samples (no sample frame arrived)");
   // What follows a finished run (a simulation queued at its depth) is the daemon's wiring, not
@@ -437,7 +480,7 @@ nlohmann::json FieldLogger::status() const {
   double silent = -1;
   if (last_byte_at_) silent = std::chrono::duration<double>(daq::Clock::now() - *last_byte_at_).count();
   nlohmann::json outputs = nlohmann::json::object();
-  for (const auto& [name, part] : status_parts_) outputs[name] = part();
+  for (const auto& [name, out] : outputs_) outputs[name] = out->status();
   return {{"link", link},
           {"outputs", outputs},
           {"bytes_per_s", bytes_per_s_},

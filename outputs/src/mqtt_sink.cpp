@@ -31,6 +31,7 @@ void number(std::string& out, double v) {
 }  // namespace
 
 std::string MqttSink::payload(std::int64_t run_id, const std::vector<decoder::Sample>& samples) {
+  // Written by hand: this runs for every committed sample, nlohmann's tree would triple the cost.
   std::string out = "{\"run_id\":" + std::to_string(run_id) + ",\"samples\":[";
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const auto& s = samples[k];
@@ -52,7 +53,25 @@ std::string MqttSink::payload(std::int64_t run_id, const std::vector<decoder::Sa
   return out;
 }
 
-MqttSink::MqttSink(MqttSinkConfig cfg) : cfg_(std::move(cfg)) {
+std::string MqttSink::payload(const RunEvent& e) {
+  nlohmann::json j = e.fields;
+  j["kind"] = e.kind;
+  j["run_id"] = e.run_id ? nlohmann::json(*e.run_id) : nlohmann::json(nullptr);
+  j["unix_us"] = e.unix_us;
+  return j.dump();
+}
+
+std::string MqttSink::payload(const DecodeTick& t) {
+  return nlohmann::json{{"unix_us", t.unix_us},
+                        {"open_run", t.open_run ? nlohmann::json(*t.open_run) : nlohmann::json(nullptr)},
+                        {"link", t.link_state},
+                        {"bytes_per_s", t.bytes_per_s},
+                        {"frames_per_s", t.frames_per_s},
+                        {"counters", t.counters.to_json()}}
+      .dump();
+}
+
+MqttSink::MqttSink(MqttSinkConfig cfg) : cfg_(std::move(cfg)), queue_(cfg_.queue_limit) {
   static MosquittoLibrary library;
   client_ = mosquitto_new(cfg_.client_id.c_str(), true, this);
   if (!client_) throw Error("mqtt: cannot create a client");
@@ -70,11 +89,7 @@ MqttSink::MqttSink(MqttSinkConfig cfg) : cfg_(std::move(cfg)) {
 }
 
 MqttSink::~MqttSink() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stopping_ = true;
-  }
-  wake_.notify_all();
+  queue_.stop();
   if (sender_.joinable()) sender_.join();
   mosquitto_disconnect(client_);
   mosquitto_loop_stop(client_, true);
@@ -88,7 +103,7 @@ void MqttSink::on_connect(mosquitto*, void* self, int rc) {
     s->connected_ = rc == 0;
     if (rc != 0) s->last_error_ = mosquitto_connack_string(rc);
   }
-  s->wake_.notify_all();
+  s->queue_.notify();
 }
 
 void MqttSink::on_disconnect(mosquitto*, void* self, int rc) {
@@ -98,38 +113,36 @@ void MqttSink::on_disconnect(mosquitto*, void* self, int rc) {
   if (rc != 0) s->last_error_ = "disconnected: " + std::string(mosquitto_strerror(rc));
 }
 
-void MqttSink::push(std::int64_t run_id, const std::vector<decoder::Sample>& samples) {
+void MqttSink::samples(const RunContext& run, const std::vector<decoder::Sample>& samples) {
   if (samples.empty()) return;
-  Message m{cfg_.topic + "/runs/" + std::to_string(run_id) + "/samples", payload(run_id, samples)};
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    queue_.push_back(std::move(m));
-    while (queue_.size() > cfg_.queue_limit) {  // the oldest goes: the database keeps it
-      queue_.pop_front();
-      ++dropped_;
-    }
-  }
-  wake_.notify_all();
+  queue_.push({cfg_.topic + "/runs/" + std::to_string(run.id) + "/samples", payload(run.id, samples)});
+}
+
+void MqttSink::event(const RunEvent& e) {
+  queue_.push({e.run_id ? cfg_.topic + "/runs/" + std::to_string(*e.run_id) + "/events" : cfg_.topic + "/events", payload(e)});
+}
+
+void MqttSink::decode_tick(const DecodeTick& t) {
+  // Retained: a dashboard that subscribes later sees the last counters at once.
+  queue_.push({cfg_.topic + "/status/decode", payload(t), true});
 }
 
 void MqttSink::send_loop() {
-  std::unique_lock<std::mutex> lock(mutex_);
-  while (!stopping_) {
-    wake_.wait_for(lock, std::chrono::milliseconds(500), [this] { return stopping_ || (connected_ && !queue_.empty()); });
-    while (!stopping_ && connected_ && !queue_.empty()) {
-      Message m = std::move(queue_.front());
-      queue_.pop_front();
-      lock.unlock();
-      const int rc = mosquitto_publish(client_, nullptr, m.topic.c_str(), int(m.payload.size()), m.payload.data(), 1, false);
-      lock.lock();
+  while (!queue_.stopping()) {
+    auto batch = queue_.take(64, std::chrono::milliseconds(500), [this] { return connected_.load(); });
+    for (std::size_t k = 0; k < batch.size(); ++k) {
+      const auto& m = batch[k];
+      const int rc = mosquitto_publish(client_, nullptr, m.topic.c_str(), int(m.payload.size()), m.payload.data(), 1, m.retain);
+      std::lock_guard<std::mutex> lock(mutex_);
       if (rc == MOSQ_ERR_SUCCESS) {
         ++published_;
-      } else {  // not connected after all: back to the front, to go when it is
-        queue_.push_front(std::move(m));
-        last_error_ = mosquitto_strerror(rc);
-        if (rc == MOSQ_ERR_NO_CONN || rc == MOSQ_ERR_CONN_LOST) connected_ = false;
-        break;
+        continue;
       }
+      // Not connected after all: the rest goes back to the front, to go when it is.
+      last_error_ = mosquitto_strerror(rc);
+      if (rc == MOSQ_ERR_NO_CONN || rc == MOSQ_ERR_CONN_LOST) connected_ = false;
+      queue_.put_back({std::make_move_iterator(batch.begin() + std::ptrdiff_t(k)), std::make_move_iterator(batch.end())});
+      break;
     }
   }
 }
@@ -142,7 +155,7 @@ nlohmann::json MqttSink::status() const {
           {"connected", connected_.load()},
           {"queued", queue_.size()},
           {"published", published_},
-          {"dropped", dropped_},
+          {"dropped", queue_.dropped()},
           {"last_error", last_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_error_)}};
 }
 

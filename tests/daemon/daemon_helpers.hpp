@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ip/udp.hpp>
 #include <nlohmann/json.hpp>
 
 #include "furrow/daq/collector_sim.hpp"
@@ -136,6 +137,23 @@ inline std::vector<std::string> base_args(const TempDir& dir, const std::string&
   // depth at once, which these tests check (the calibration's own tests are in tests/jobs).
   return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0", "--no-worker",
           "--soil-calibration", "off"};
+}
+
+// Sends a 3 s run from the collector simulator over UDP; returns the run id and its stored
+// sample count once stopped.
+inline std::pair<std::int64_t, std::size_t> log_a_run(const Daemon& d, unsigned short udp, const TempDir& dir) {
+  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
+  Collector c(220, 3.0, 5);
+  boost::asio::io_context io;
+  boost::asio::ip::udp::socket sock(io, boost::asio::ip::udp::v4());
+  const boost::asio::ip::udp::endpoint to(boost::asio::ip::make_address("127.0.0.1"), udp);
+  std::this_thread::sleep_for(300ms);
+  c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { sock.send_to(boost::asio::buffer(b), to); },
+         [](std::size_t) { return false; });
+  wait_committed(d, c.sim->truth()["samples_delivered"].get<std::int64_t>());
+  api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  store::RunStore st(dir.file("f.db"));
+  return {id, st.samples(id).size()};
 }
 
 }  // namespace furrow::testing::daemon_helpers

@@ -73,7 +73,8 @@ struct Subscriber {
   std::size_t samples() {
     std::lock_guard<std::mutex> lock(mutex);
     std::size_t n = 0;
-    for (const auto& p : payloads) n += json::parse(p)["samples"].size();
+    for (std::size_t k = 0; k < payloads.size(); ++k)
+      if (topics[k].ends_with("/samples")) n += json::parse(payloads[k])["samples"].size();
     return n;
   }
 };
@@ -83,23 +84,6 @@ std::string mqtt_config(const TempDir& dir, unsigned short port, int queue_limit
   std::ofstream(path) << json{{"mqtt", {{"host", "127.0.0.1"}, {"port", port}, {"topic", "furrow-test"},
                                         {"queue_limit", queue_limit}}}}.dump();
   return path;
-}
-
-// Sends a 3 s run from the collector simulator over UDP; returns the run id and its stored
-// sample count once stopped.
-std::pair<std::int64_t, std::size_t> log_a_run(const Daemon& d, unsigned short udp, const TempDir& dir) {
-  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
-  Collector c(220, 3.0, 5);
-  boost::asio::io_context io;
-  boost::asio::ip::udp::socket sock(io, boost::asio::ip::udp::v4());
-  const boost::asio::ip::udp::endpoint to(boost::asio::ip::make_address("127.0.0.1"), udp);
-  std::this_thread::sleep_for(300ms);
-  c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { sock.send_to(boost::asio::buffer(b), to); },
-         [](std::size_t) { return false; });
-  wait_committed(d, c.sim->truth()["samples_delivered"].get<std::int64_t>());
-  api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
-  store::RunStore st(dir.file("f.db"));
-  return {id, st.samples(id).size()};
 }
 
 TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
@@ -128,8 +112,12 @@ TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
   const auto samples = st.samples(id);
   std::lock_guard<std::mutex> lock(sub.mutex);
   std::size_t k = 0;
+  std::vector<json> events, ticks;
+  const std::string run_topic = "furrow-test/runs/" + std::to_string(id);
   for (std::size_t m = 0; m < sub.payloads.size(); ++m) {
-    EXPECT_EQ(sub.topics[m], "furrow-test/runs/" + std::to_string(id) + "/samples");
+    if (sub.topics[m] == run_topic + "/events") events.push_back(json::parse(sub.payloads[m]));
+    if (sub.topics[m] == "furrow-test/status/decode") ticks.push_back(json::parse(sub.payloads[m]));
+    if (sub.topics[m] != run_topic + "/samples") continue;
     const json batch = json::parse(sub.payloads[m]);  // kept: a range-for over a temporary's member dangles
     for (const auto& s : batch["samples"]) {
       ASSERT_LT(k, samples.size());
@@ -139,6 +127,16 @@ TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
     }
   }
   EXPECT_EQ(k, samples.size());
+  // The run's events, first and last, with what the store says of it; the decode counters
+  // once a second, counting the frames that came.
+  ASSERT_GE(events.size(), 2u);
+  EXPECT_EQ(events.front()["kind"], "run_started");
+  EXPECT_EQ(events.front()["depth_mm"], 220.0);
+  EXPECT_EQ(events.back()["kind"], "run_stopped");
+  EXPECT_EQ(events.back()["samples"].get<std::size_t>(), stored);
+  EXPECT_EQ(events.back()["state"], "complete");
+  ASSERT_GE(ticks.size(), 2u);  // a 3 s run
+  EXPECT_GT(ticks.back()["counters"]["good_frames"].get<std::uint64_t>(), 100u) << ticks.back().dump();
 }
 
 TEST(MqttOutput, WithoutABrokerLoggingGoesOnAndTheDropsAreCounted) {

@@ -22,6 +22,28 @@ TEST(ServeConfig, DocumentedExampleLoads) {
   EXPECT_EQ(c.mqtt.port, 1883);
   EXPECT_EQ(c.mqtt.queue_limit, 1000);
   EXPECT_FALSE(ServeConfig{}.mqtt.enabled());
+  EXPECT_TRUE(c.influxdb.enabled());
+  EXPECT_EQ(c.influxdb.bucket, "field-2026");
+  EXPECT_EQ(c.influxdb.token_file, "/etc/furrow/influxdb.token");
+  EXPECT_FALSE(ServeConfig{}.influxdb.enabled());
+  // The token file is read when the daemon starts: a missing one is named.
+  try {
+    (void)c.influxdb.sink_config();
+    ADD_FAILURE() << "no token file, and no error";
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/etc/furrow/influxdb.token"), std::string::npos) << e.what();
+  }
+  for (const char* bad : {R"({"influxdb": {"api": "v2"}})", R"({"influxdb": {"url": "https://h:8086", "org": "o", "bucket": "b"}})",
+                          R"({"influxdb": {"url": "http://h:8086", "org": "o"}})", R"({"influxdb": {"url": "http://h:8086", "api": "v1"}})",
+                          R"({"influxdb": {"url": "http://h", "org": "o", "bucket": "b"}})",
+                          R"({"influxdb": {"url": "http://h:8086", "org": "o", "bucket": "b", "token": "t"}})"}) {
+    try {
+      ServeConfig::from_json(json::parse(bad), "c.json");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const furrow::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("c.json"), std::string::npos) << e.what();
+    }
+  }
   for (const char* bad : {R"({"mqtt": {"port": 1883}})", R"({"mqtt": {"host": "h", "topic": "a/#"}})",
                           R"({"mqtt": {"host": "h", "queue_limit": 0}})", R"({"mqtt": {"host": "h", "qos": 2}})"}) {
     try {

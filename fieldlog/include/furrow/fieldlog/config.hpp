@@ -8,6 +8,7 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/daq/source.hpp"
+#include "furrow/outputs/influx_sink.hpp"
 
 namespace furrow::fieldlog {
 
@@ -62,6 +63,20 @@ struct ServeConfig {
     std::string client_id = "furrow";
     bool enabled() const { return !host.empty(); }
   } mqtt;
+  // Committed samples, run events and decode counters to InfluxDB in line protocol
+  // (outputs/influx_sink.hpp, docs/config.md); no url: none. The token is read from
+  // token_file, else the environment's FURROW_INFLUX_TOKEN, when the daemon starts.
+  struct InfluxOutputConfig {
+    std::string url;               // http://HOST:PORT
+    std::string api = "v2";        // "v2": org + bucket; "v1": db
+    std::string org, bucket, db;
+    std::string token_file;
+    int queue_limit = 100000;      // lines held while the server is away (about 15 min at 100 Hz)
+    int batch_lines = 5000;
+    bool enabled() const { return !url.empty(); }
+    // Reads the token; throws furrow::Error naming the token file when it cannot.
+    outputs::InfluxSinkConfig sink_config() const;
+  } influxdb;
 
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path);

@@ -20,6 +20,7 @@
 #include "furrow/decoder/pipeline.hpp"
 #include "furrow/decoder/sample.hpp"
 #include "furrow/fieldlog/config.hpp"
+#include "furrow/outputs/output.hpp"
 #include "furrow/store/run_store.hpp"
 
 namespace furrow::fieldlog {
@@ -74,14 +75,10 @@ class FieldLogger {
   using RunFinishedHandler = std::function<void(const store::RunRow&)>;
   void on_run_finished(RunFinishedHandler h) { on_run_finished_ = std::move(h); }
 
-  // Called on the io thread right after samples of a run are committed to SQLite, with them
-  // (every one, not decimated like the live view): the outputs' sinks queue them from here.
-  using CommittedHandler = std::function<void(std::int64_t run_id, const std::vector<decoder::Sample>&)>;
-  void on_samples_committed(CommittedHandler h) { on_committed_.push_back(std::move(h)); }
-  // A part of /api/status's "outputs" object (a sink's queue, drops, connection).
-  void add_status_part(const std::string& name, std::function<nlohmann::json()> part) {
-    status_parts_.emplace_back(name, std::move(part));
-  }
+  // An output (outputs/output.hpp): called on the io thread with every sample right after it
+  // is committed to SQLite (not decimated like the live view), the run events and the decode
+  // counters once a second; its status is /api/status "outputs".NAME. It must outlive the logger.
+  void add_output(const std::string& name, outputs::Output& out) { outputs_.emplace_back(name, &out); }
 
   using LiveHandler = std::function<void(const LiveSample&)>;
   int subscribe(LiveHandler h);
@@ -93,6 +90,7 @@ class FieldLogger {
  private:
   struct OpenRun {
     std::int64_t id;
+    outputs::RunContext context;            // what the outputs are told of it
     decoder::Pipeline pipeline;             // the run's own decoder and tare
     std::vector<decoder::Sample> pending;   // decoded, not yet committed
     std::int64_t committed = 0;
@@ -121,6 +119,7 @@ class FieldLogger {
   void schedule_rates();
   void recover_interrupted_runs();
   void note_error(const std::string& where, const std::string& what);
+  void emit(const outputs::RunEvent& e);
 
   boost::asio::io_context& io_;
   ServeConfig cfg_;
@@ -150,8 +149,7 @@ class FieldLogger {
   std::vector<std::string> recovered_;
 
   RunFinishedHandler on_run_finished_;
-  std::vector<CommittedHandler> on_committed_;
-  std::vector<std::pair<std::string, std::function<nlohmann::json()>>> status_parts_;
+  std::vector<std::pair<std::string, outputs::Output*>> outputs_;
   std::map<int, LiveHandler> subscribers_;
   int next_subscriber_ = 1;
   double last_live_t_ = -1e300;

@@ -1,23 +1,22 @@
 #pragma once
-// Committed samples to an MQTT broker (libmosquitto). One message per commit batch on
-// <topic>/runs/<run id>/samples, QoS 1, payload JSON (docs/config.md, "mqtt"):
-//   {"run_id": 3, "samples": [{"seq": 17, "t_s": 0.034, "draft_n": 4211.5, "vertical_n": -812.0,
-//                              "force_n": [1020.1, 2110.7, 2102.2]}, ...]}
-// push() only queues (the io thread never waits for the network); a thread of the sink's own
-// hands the queue to libmosquitto while connected, and libmosquitto's loop thread reconnects.
-// The queue is bounded: when it is full the oldest batch is dropped and counted.
+// The logger's output to an MQTT broker (libmosquitto), QoS 1, JSON payloads (docs/config.md,
+// "mqtt"):
+//   <topic>/runs/<run id>/samples  one message per commit batch:
+//     {"run_id": 3, "samples": [{"seq": 17, "t_s": 0.034, "draft_n": 4211.5, "vertical_n": -812.0,
+//                                "force_n": [1020.1, 2110.7, 2102.2]}, ...]}
+//   <topic>/runs/<run id>/events   run_started, run_stopped, gap: {"kind": ..., "run_id": ..., "unix_us": ..., ...}
+//   <topic>/events                 link changes (no run)
+//   <topic>/status/decode          once a second, retained: the decode counters and rates
+// The calls only queue (the io thread never waits for the network); a thread of the sink's
+// own hands the queue to libmosquitto while connected, and libmosquitto's loop thread
+// reconnects with backoff.
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "furrow/decoder/sample.hpp"
+#include "furrow/outputs/output.hpp"
 
 struct mosquitto;
 
@@ -27,25 +26,31 @@ struct MqttSinkConfig {
   std::string host = "127.0.0.1";
   int port = 1883;
   std::string topic = "furrow";
-  std::size_t queue_limit = 1000;  // batches
+  std::size_t queue_limit = 1000;  // messages
   std::string client_id = "furrow";
 };
 
-class MqttSink {
+class MqttSink final : public Output {
  public:
   explicit MqttSink(MqttSinkConfig cfg);
-  ~MqttSink();
+  ~MqttSink() override;
   MqttSink(const MqttSink&) = delete;
   MqttSink& operator=(const MqttSink&) = delete;
 
-  void push(std::int64_t run_id, const std::vector<decoder::Sample>& samples);
-  nlohmann::json status() const;
-  // The payload of one batch (also what a test compares against).
+  void samples(const RunContext& run, const std::vector<decoder::Sample>& samples) override;
+  void event(const RunEvent& e) override;
+  void decode_tick(const DecodeTick& t) override;
+  nlohmann::json status() const override;
+
+  // The payloads (also what a test compares against).
   static std::string payload(std::int64_t run_id, const std::vector<decoder::Sample>& samples);
+  static std::string payload(const RunEvent& e);
+  static std::string payload(const DecodeTick& t);
 
  private:
   struct Message {
     std::string topic, payload;
+    bool retain = false;
   };
   void send_loop();
   static void on_connect(mosquitto*, void* self, int rc);
@@ -53,11 +58,10 @@ class MqttSink {
 
   MqttSinkConfig cfg_;
   mosquitto* client_ = nullptr;
-  mutable std::mutex mutex_;
-  std::condition_variable wake_;
-  std::deque<Message> queue_;
-  std::atomic<bool> connected_{false}, stopping_{false};
-  std::uint64_t published_ = 0, dropped_ = 0;
+  SendQueue<Message> queue_;
+  std::atomic<bool> connected_{false};
+  mutable std::mutex mutex_;  // the counters and error below
+  std::uint64_t published_ = 0;
   std::string last_error_;
   std::thread sender_;
 };

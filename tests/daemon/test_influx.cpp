@@ -1,0 +1,272 @@
+// The InfluxDB output. Against a real server: Debian 12 packages InfluxDB 1.6, which has the
+// v1 write API only, so the v1 path runs end to end into it (started here on free loopback
+// ports, queried back). The v2 API (/api/v2/write, org, bucket, token) has no packaged server:
+// it is checked by a recording HTTP server on loopback that refuses the first posts (503), so
+// the retry is seen to lose and repeat nothing.
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include <atomic>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "daemon_helpers.hpp"
+#include "furrow/common/utc_time.hpp"
+#include "furrow/outputs/influx_sink.hpp"
+
+namespace furrow::testing {
+namespace {
+
+using namespace daemon_helpers;
+namespace http = boost::beast::http;
+
+std::string url_encoded(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (std::isalnum(c)) {
+      out += char(c);
+    } else {
+      char buf[4];
+      std::snprintf(buf, sizeof buf, "%%%02X", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
+// influxd -config CONF with its HTTP API on 127.0.0.1:PORT and its data in the test's folder.
+struct InfluxServer {
+  unsigned short port = free_tcp_port(), rpc_port = free_tcp_port();
+  pid_t pid = -1;
+  web::Endpoint ep;
+  explicit InfluxServer(const TempDir& dir) {
+    const std::string conf = dir.file("influxdb.conf");
+    std::ofstream(conf) << "reporting-disabled = true\nbind-address = \"127.0.0.1:" << rpc_port << "\"\n"
+                        << "[meta]\n  dir = \"" << dir.file("influx/meta") << "\"\n"
+                        << "[data]\n  dir = \"" << dir.file("influx/data") << "\"\n  wal-dir = \"" << dir.file("influx/wal")
+                        << "\"\n  query-log-enabled = false\n"
+                        << "[http]\n  bind-address = \"127.0.0.1:" << port << "\"\n  log-enabled = false\n"
+                        << "[monitor]\n  store-enabled = false\n[continuous_queries]\n  enabled = false\n";
+    pid = fork();
+    if (pid == 0) {
+      const int null = open("/dev/null", O_WRONLY);
+      dup2(null, 1);
+      dup2(null, 2);
+      execlp("influxd", "influxd", "-config", conf.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    ep.host = "127.0.0.1";
+    ep.port = port;
+    for (int i = 0; i < 200; ++i) {  // up to 10 s for it to answer /ping
+      try {
+        if (web::http_request(ep, "GET", "/ping").status == 204) return;
+      } catch (const Error&) {
+      }
+      std::this_thread::sleep_for(50ms);
+    }
+    throw std::runtime_error("influxd did not start (is the influxdb package installed?)");
+  }
+  ~InfluxServer() {
+    kill(pid, SIGTERM);
+    waitpid(pid, nullptr, 0);
+  }
+  // InfluxQL; the series' values, times in microseconds.
+  json query(const std::string& q, const std::string& method = "GET") const {
+    const auto r = web::http_request(ep, method, "/query?db=furrow&epoch=u&q=" + url_encoded(q));
+    EXPECT_EQ(r.status, 200) << q << ": " << r.body;
+    return json::parse(r.body)["results"][0];
+  }
+};
+
+// Columns by name of a query's single series: rows of {column: value}.
+std::vector<std::map<std::string, json>> rows(const json& result) {
+  std::vector<std::map<std::string, json>> out;
+  if (!result.contains("series")) return out;
+  const json series = result["series"][0];
+  for (const auto& v : series["values"]) {
+    std::map<std::string, json> row;
+    for (std::size_t c = 0; c < series["columns"].size(); ++c) row[series["columns"][c]] = v[c];
+    out.push_back(row);
+  }
+  return out;
+}
+
+json wait_written(const Daemon& d, std::size_t lines, std::chrono::seconds timeout = 15s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  json st;
+  while (std::chrono::steady_clock::now() < deadline) {
+    st = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["influxdb"];
+    if (st["written"].get<std::size_t>() >= lines && st["queued"] == 0) break;
+    std::this_thread::sleep_for(100ms);
+  }
+  return st;
+}
+
+TEST(InfluxOutput, EverySampleAndTheRunEventsReachARealInfluxDb) {
+  TempDir dir;
+  InfluxServer influx(dir);
+  influx.query("CREATE DATABASE furrow", "POST");
+  const std::string config = dir.file("serve.json");
+  std::ofstream(config) << json{{"influxdb", {{"url", "http://127.0.0.1:" + std::to_string(influx.port)}, {"api", "v1"},
+                                              {"db", "furrow"}}}}
+                               .dump();
+  const auto udp = free_udp_port();
+  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
+  args.insert(args.end(), {"--config", config});
+  Daemon d(F, args, dir.file("serve.log"));
+  const auto [id, stored] = log_a_run(d, udp, dir);
+  ASSERT_GT(stored, 100u);
+  const auto status = wait_written(d, stored + 2);  // the samples and the two run events at least
+  EXPECT_EQ(status["connected"], true) << status.dump();
+  EXPECT_EQ(status["rejected"], 0) << status.dump();
+  EXPECT_EQ(status["dropped"], 0) << status.dump();
+
+  store::RunStore st(dir.file("f.db"));
+  const auto run = *st.get_run(id);
+  const auto samples = st.samples(id);
+  const std::int64_t started_us = utc_iso8601_to_unix_us(run.started_at);
+  // Every sample once, at the run's start plus its run time, with the stored draft.
+  const auto points = rows(influx.query("SELECT seq, t_s, draft_n, top_link_n FROM furrow_sample WHERE run = '" +
+                                        std::to_string(id) + "' ORDER BY time"));
+  ASSERT_EQ(points.size(), samples.size());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    EXPECT_EQ(points[k].at("seq").get<std::uint64_t>(), samples[k].seq) << k;
+    EXPECT_EQ(points[k].at("time").get<std::int64_t>(), started_us + std::llround(samples[k].t_s * 1e6)) << k;
+    EXPECT_NEAR(points[k].at("draft_n").get<double>(), samples[k].draft_n, 1e-6 * std::abs(samples[k].draft_n) + 1e-6) << k;
+    EXPECT_NEAR(points[k].at("top_link_n").get<double>(), samples[k].force_n[0], 1e-6 * std::abs(samples[k].force_n[0]) + 1e-6);
+  }
+  // The run's events, with what the store says of it.
+  const auto events = rows(influx.query("SELECT * FROM furrow_event WHERE run = '" + std::to_string(id) + "' ORDER BY time"));
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].at("kind"), "run_started");
+  EXPECT_EQ(events[0].at("time").get<std::int64_t>(), started_us);
+  EXPECT_EQ(events[0].at("depth_mm").get<double>(), 220.0);
+  EXPECT_EQ(events[1].at("kind"), "run_stopped");
+  EXPECT_EQ(events[1].at("samples").get<std::size_t>(), stored);
+  EXPECT_NEAR(events[1].at("mean_draft_n").get<double>(), *run.summary.mean_draft_n, 1e-6 * *run.summary.mean_draft_n);
+  // The decode counters, once a second: within a few ticks of the stop they count every frame.
+  std::uint64_t good_frames = 0;
+  for (int i = 0; i < 50 && good_frames < stored; ++i) {
+    std::this_thread::sleep_for(100ms);
+    const auto decode = rows(influx.query("SELECT last(good_frames) FROM furrow_decode"));
+    ASSERT_EQ(decode.size(), 1u);
+    good_frames = decode[0].at("last").get<std::uint64_t>();
+  }
+  EXPECT_GE(good_frames, stored);
+}
+
+// A loopback HTTP server that records every request and answers the first `refuse` of them 503.
+struct RecordingServer {
+  struct Request {
+    std::string target, authorization, content_type, body;
+    int answered = 0;
+  };
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::acceptor acceptor{io, {boost::asio::ip::make_address("127.0.0.1"), 0}};
+  std::mutex mutex;
+  std::vector<Request> requests;
+  int refuse;
+  std::atomic<bool> stopping{false};
+  std::thread thread;
+  explicit RecordingServer(int refuse_first) : refuse(refuse_first) {
+    thread = std::thread([this] {
+      while (!stopping) {
+        boost::system::error_code ec;
+        boost::asio::ip::tcp::socket s(io);
+        acceptor.accept(s, ec);
+        if (ec || stopping) return;
+        boost::beast::flat_buffer buf;
+        http::request<http::string_body> req;
+        http::read(s, buf, req, ec);
+        if (ec) continue;
+        Request r{std::string(req.target()), std::string(req[http::field::authorization]),
+                  std::string(req[http::field::content_type]), req.body()};
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          r.answered = int(requests.size()) < refuse ? 503 : 204;
+          requests.push_back(r);
+        }
+        http::response<http::string_body> res{static_cast<http::status>(r.answered), 11};
+        if (r.answered == 503) res.body() = "{\"code\":\"unavailable\",\"message\":\"test says not yet\"}";
+        res.prepare_payload();
+        http::write(s, res, ec);
+      }
+    });
+  }
+  unsigned short port() const { return acceptor.local_endpoint().port(); }
+  ~RecordingServer() {
+    stopping = true;
+    boost::system::error_code ec;
+    boost::asio::ip::tcp::socket poke(io);
+    poke.connect(acceptor.local_endpoint(), ec);  // wakes the blocking accept
+    thread.join();
+  }
+};
+
+TEST(InfluxOutput, V2WritesCarryOrgBucketAndTokenAndARetryLosesAndRepeatsNothing) {
+  TempDir dir;
+  RecordingServer server(2);
+  std::ofstream(dir.file("influx.token")) << "s3cret-token\n";
+  const std::string config = dir.file("serve.json");
+  std::ofstream(config) << json{{"influxdb", {{"url", "http://127.0.0.1:" + std::to_string(server.port())},
+                                              {"org", "soil lab"}, {"bucket", "field-2026"},
+                                              {"token_file", dir.file("influx.token")}}}}
+                               .dump();
+  const auto udp = free_udp_port();
+  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
+  args.insert(args.end(), {"--config", config});
+  Daemon d(F, args, dir.file("serve.log"));
+  const auto [id, stored] = log_a_run(d, udp, dir);
+  const auto status = wait_written(d, stored + 2, 30s);  // two refusals: 1 s and 2 s of backoff
+  EXPECT_EQ(status["retries"], 2) << status.dump();
+  EXPECT_EQ(status["dropped"], 0) << status.dump();
+  EXPECT_EQ(status.dump().find("s3cret"), std::string::npos) << "the token shows in /api/status";
+
+  store::RunStore st(dir.file("f.db"));
+  const auto samples = st.samples(id);
+  std::map<std::uint64_t, int> seen;  // seq -> how many accepted posts carried it
+  std::lock_guard<std::mutex> lock(server.mutex);
+  ASSERT_GE(server.requests.size(), 3u);
+  for (const auto& r : server.requests) {
+    EXPECT_EQ(r.target, "/api/v2/write?org=soil%20lab&bucket=field-2026&precision=us");
+    EXPECT_EQ(r.authorization, "Token s3cret-token");
+    EXPECT_EQ(r.content_type, "text/plain; charset=utf-8");
+    if (r.answered != 204) continue;
+    std::istringstream lines(r.body);
+    for (std::string line; std::getline(lines, line);) {
+      const std::string prefix = "furrow_sample,run=" + std::to_string(id) + ",depth_mm=220 seq=";
+      if (line.rfind(prefix, 0) != 0) continue;
+      ++seen[std::stoull(line.substr(prefix.size()))];
+    }
+  }
+  // The refused posts' lines went again, once: every stored sample accepted exactly once.
+  ASSERT_EQ(seen.size(), samples.size());
+  for (const auto& s : samples) EXPECT_EQ(seen[s.seq], 1) << "seq " << s.seq;
+}
+
+TEST(InfluxOutput, LineProtocolEscapesWhatWouldBreakALine) {
+  outputs::RunEvent e{"gap", 7, 1766336400000000,
+                      {{"reason", "link down: \"tty\" \\ gone\nagain"}, {"frames_lost", 12}, {"duration_s", 1.5},
+                       {"skipped", nullptr}}};
+  EXPECT_EQ(outputs::InfluxSink::event_line(e),
+            "furrow_event,kind=gap,run=7 duration_s=1.5,frames_lost=12i,reason=\"link down: \\\"tty\\\" \\\\ gone again\" "
+            "1766336400000000");
+  EXPECT_EQ(outputs::influx_escape_key("a b,c=d"), "a\\ b\\,c\\=d");
+  decoder::Sample s;
+  s.seq = 3;
+  s.t_s = 0.25;
+  s.draft_n = 4211.5;
+  s.force_n = {1, NAN, 2};  // an unknown channel is left out, not written as NaN
+  const outputs::RunContext run{5, 1766336400000000, 220, 1, 1};
+  EXPECT_EQ(outputs::InfluxSink::sample_line(run, s),
+            "furrow_sample,run=5,depth_mm=220 seq=3i,t_s=0.25,draft_n=4211.5,vertical_n=0,lateral_n=0,top_link_n=1,"
+            "right_pin_n=2 1766336400250000");
+}
+
+}  // namespace
+}  // namespace furrow::testing
