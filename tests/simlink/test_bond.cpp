@@ -7,7 +7,9 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/common/json_file.hpp"
+#include "furrow/simlink/snapshots.hpp"
 #include "helpers.hpp"
+#include "xdmf_check.hpp"
 
 using namespace furrow::simlink;
 using namespace furrow::simlink::test;
@@ -297,4 +299,63 @@ TEST(CementedBond, TheRuleIsReadFromJsonAndAGivenStiffnessBesideItIsAnErrorNamin
   auto bad = j;
   bad["stiffness_rule"] = "pfc";
   EXPECT_THROW(ParallelBondModel::from_json(JsonObject(bad, "bond")), std::exception);
+}
+
+TEST(Snapshot, ShowsWhichBondBrokeWhereAndTheToolWhereItIs) {
+  // Pair A (ids 0, 1; bond 0) is pulled apart until its bond breaks; pair B (ids 2, 3; bond 1)
+  // rests at x = 0, so the sort puts it first in memory: the snapshot's bond ends must follow
+  // the particles to their new places. A one-triangle "tool" moves at a known velocity.
+  World w = one_material_world(contact(kn, 8e4, 0.5, 0, 0));
+  w.set_bond_model(0, 0, bond_model(2e4, 1e12));
+  w.add_sphere({{1.0, 0, 0}, {}, {}, R, 0, true});
+  w.add_sphere({{1.0 + 2 * R, 0, 0}, {0.05, 0, 0}, {}, R, 0, true});
+  w.add_sphere({{0, 0, 0}, {}, {}, R, 0, true});
+  w.add_sphere({{2 * R, 0, 0}, {}, {}, R, 0, true});
+  w.add_bond(0, 1);
+  w.add_bond(2, 3);
+  const Vec3 tool_v{0.5, 0, -0.1};
+  w.add_mesh({"tool", {{{0, 1, 0}, {0.1, 1, 0}, {0, 1, 0.1}}}, tool_v, {0, 1, 0}, 0});
+  w.set_sort_interval(1);
+  w.set_time_step(1e-6);
+  while (w.bond_counts().broken_tensile == 0 && w.steps_done() < 200000) w.step();
+  w.step(10);
+  ASSERT_EQ(w.bond_counts().broken_tensile, 1u);
+  ASSERT_LT(w.index_of(2), w.index_of(0));  // the sort did move pair B ahead
+
+  const auto h5path = temp_path("snapshot_bonds.h5");
+  std::vector<SnapshotEntry> index;
+  {
+    furrow::h5::File f(h5path, furrow::h5::File::Mode::create_truncate);
+    index.push_back(write_snapshot(f.root().create_group("snapshots"), 0, w));
+  }
+  auto xdmf = h5path;
+  xdmf.replace_extension(".xdmf");
+  write_xdmf(xdmf, h5path.filename().string(), index);
+  // Particles: position, radius, velocity, id, bonds_broken; bonds: the positions again, their
+  // ends and state; the tool: vertices and triangles.
+  EXPECT_EQ(expect_xdmf_matches_h5(xdmf), 10u);
+
+  furrow::h5::File f(h5path, furrow::h5::File::Mode::read_only);
+  const auto g = f.root().open_group("snapshots").open_group("000000");
+  const auto id = g.read_int64("id");
+  const auto ends = g.open_group("bonds").read_int32("particles");
+  const auto state = g.open_group("bonds").read_uint8("state");
+  ASSERT_EQ(ends.size(), 4u);
+  EXPECT_EQ(id[std::size_t(ends[0])], 0);  // bond 0 joins ids 0 and 1, wherever they are now
+  EXPECT_EQ(id[std::size_t(ends[1])], 1);
+  EXPECT_EQ(id[std::size_t(ends[2])], 2);
+  EXPECT_EQ(id[std::size_t(ends[3])], 3);
+  EXPECT_EQ(state, (std::vector<std::uint8_t>{1, 0}));  // 1: broken in tension; 0: intact
+  const auto broken = g.read_int32("bonds_broken");
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(broken[i], id[i] < 2 ? 1 : 0) << "id " << id[i];
+  // The tool where it is: its triangle at time 0 moved by v t (to rounding).
+  const auto v = g.open_group("mesh_0").read_doubles("vertices");
+  const double t = w.time();
+  const double at0[9] = {0, 1, 0, 0.1, 1, 0, 0, 1, 0.1};
+  const double shift[3] = {tool_v.x * t, tool_v.y * t, tool_v.z * t};
+  ASSERT_EQ(v.size(), 9u);
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(v[std::size_t(k)], at0[k] + shift[k % 3], 1e-12) << k;
+  EXPECT_EQ(g.open_group("mesh_0").attr_string("name"), "tool");
+  std::filesystem::remove(h5path);
+  std::filesystem::remove(xdmf);
 }

@@ -17,6 +17,7 @@
 #include "furrow/store/h5.hpp"
 #include "furrow/simlink/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
+#include "xdmf_check.hpp"
 #include "furrow/simlink/world.hpp"
 
 namespace furrow::simlink {
@@ -496,6 +497,33 @@ TEST(SubsoilerPass, SnapshotsComeWithAnXdmfIndex) {
   EXPECT_LE(grids, 6u);
   EXPECT_NE(xdmf.find("s.snapshots.h5:/snapshots/000004/position"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "s.snapshots.h5"));
+  // Each snapshot: particles (5 items), bonds (3: the positions again), the tool (2); each names
+  // a dataset of the stated shape.
+  EXPECT_EQ(furrow::simlink::test::expect_xdmf_matches_h5(dir / "s.xdmf"), 10 * grids);
+  {
+    furrow::h5::File f(dir / "s.snapshots.h5", furrow::h5::File::Mode::read_only);
+    const auto snaps = f.root().open_group("snapshots");
+    const auto first = snaps.open_group("000000"), last = snaps.open_group("000004");
+    // The tool moves at the pass's speed along x, and only along x.
+    const auto v0 = first.open_group("mesh_0").read_doubles("vertices"), v4 = last.open_group("mesh_0").read_doubles("vertices");
+    ASSERT_EQ(v0.size(), v4.size());
+    const double dt = last.attr_double("time_s") - first.attr_double("time_s");
+    for (std::size_t k = 0; k < v0.size(); ++k)
+      EXPECT_NEAR(v4[k] - v0[k], k % 3 == 0 ? rq.speed_mps * dt : 0.0, 1e-9) << "vertex coordinate " << k;
+    // Intact bonds join spheres that touch (within the bonding gap): the ends follow the
+    // particles through the cell sort. Wrong indices would join spheres far apart.
+    const auto pos = first.read_doubles("position"), rad = first.read_doubles("radius");
+    const auto ends = first.open_group("bonds").read_int32("particles");
+    const auto state = first.open_group("bonds").read_uint8("state");
+    ASSERT_GT(state.size(), 1000u);
+    std::size_t apart = 0;
+    for (std::size_t b = 0; b < state.size(); ++b) {
+      const auto i = std::size_t(ends[2 * b]), j = std::size_t(ends[2 * b + 1]);
+      const double d = std::hypot(pos[3 * i] - pos[3 * j], pos[3 * i + 1] - pos[3 * j + 1], pos[3 * i + 2] - pos[3 * j + 2]);
+      if (state[b] == 0 && d > 1.1 * (rad[i] + rad[j])) ++apart;
+    }
+    EXPECT_EQ(apart, 0u) << "intact bonds between spheres apart";
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -182,12 +182,13 @@ void write_checkpoint_file(const std::filesystem::path& file, const World& w, co
 
 }  // namespace
 
-void write_snapshot(const h5::Group& snaps, std::size_t index, const World& w) {
+SnapshotEntry write_snapshot(const h5::Group& snaps, std::size_t index, const World& w) {
   char name[32];
   std::snprintf(name, sizeof name, "%06zu", index);
   const auto g = snaps.create_group(name);
   const auto& p = w.particles();
   const std::size_t n = p.size();
+  SnapshotEntry e{w.time(), n, w.num_bonds(), {}};
   std::vector<double> pos(3 * n), vel(3 * n);
   for (std::size_t i = 0; i < n; ++i) {
     pos[3 * i] = p.x[i]; pos[3 * i + 1] = p.y[i]; pos[3 * i + 2] = p.z[i];
@@ -197,38 +198,121 @@ void write_snapshot(const h5::Group& snaps, std::size_t index, const World& w) {
   g.write("velocity", vel, {hsize_t(n), 3});
   g.write("radius", p.radius);
   g.write("id", p.id);
-  g.set_units({{"position", "m"}, {"velocity", "m s-1"}, {"radius", "m"}, {"id", "1"}});
+  // Bonds, in the order they were added: a broken one stays, as a line between its spheres
+  // coloured by how it broke, and counts on both of them.
+  std::vector<std::int32_t> ends(2 * e.bonds), broken(n, 0);
+  std::vector<std::uint8_t> state(e.bonds);
+  for (std::size_t b = 0; b < e.bonds; ++b) {
+    const auto [i, j] = w.bond_particles(b);
+    ends[2 * b] = i;
+    ends[2 * b + 1] = j;
+    state[b] = static_cast<std::uint8_t>(w.bond_state(b));
+    if (state[b] != 0) {
+      ++broken[std::size_t(i)];
+      ++broken[std::size_t(j)];
+    }
+  }
+  g.write("bonds_broken", broken);
+  const auto bg = g.create_group("bonds");
+  bg.write("particles", ends, {hsize_t(e.bonds), 2});
+  bg.write("state", state);
+  bg.set_units({{"particles", "1"}, {"state", "1"}});
+  // Meshes where they are now: their triangles at time 0 moved by the mesh's offset.
+  for (std::size_t m = 0; m < w.num_meshes(); ++m) {
+    const auto& mesh = w.mesh(int(m));
+    const Vec3 off = w.mesh_offset(int(m));
+    const std::size_t t = mesh.triangles.size();
+    std::vector<double> v(9 * t);
+    std::vector<std::int32_t> tri(3 * t);
+    for (std::size_t k = 0; k < t; ++k) {
+      const Vec3* corners[3] = {&mesh.triangles[k].a, &mesh.triangles[k].b, &mesh.triangles[k].c};
+      for (int c = 0; c < 3; ++c) {
+        v[9 * k + 3 * c] = corners[c]->x + off.x;
+        v[9 * k + 3 * c + 1] = corners[c]->y + off.y;
+        v[9 * k + 3 * c + 2] = corners[c]->z + off.z;
+        tri[3 * k + c] = static_cast<std::int32_t>(3 * k + std::size_t(c));
+      }
+    }
+    const auto mg = g.create_group("mesh_" + std::to_string(m));
+    mg.write("vertices", v, {hsize_t(3 * t), 3});
+    mg.write("triangles", tri, {hsize_t(t), 3});
+    mg.set_units({{"vertices", "m"}, {"triangles", "1"}});
+    mg.set_attr("name", mesh.name);
+    e.meshes.emplace_back(mesh.name.empty() ? "mesh " + std::to_string(m) : mesh.name, t);
+  }
+  g.set_units({{"position", "m"}, {"velocity", "m s-1"}, {"radius", "m"}, {"id", "1"}, {"bonds_broken", "1"}});
   g.set_attr("time_s", w.time());
   g.set_attr("step", std::int64_t(w.steps_done()));
+  return e;
 }
 
-void write_xdmf(const std::filesystem::path& xdmf, const std::string& h5name, const std::vector<double>& times,
-                std::size_t n) {
+namespace {
+// One HDF5 DataItem of the XDMF.
+std::string data_item(const std::string& dims, const char* type, int precision, const std::string& path) {
+  return "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + type + "\" Precision=\"" + std::to_string(precision) +
+         "\" Format=\"HDF\">" + path + "</DataItem>";
+}
+std::string xml_escaped(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '&') out += "&amp;";
+    else if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '"') out += "&quot;";
+    else out += c;
+  }
+  return out;
+}
+}  // namespace
+
+void write_xdmf(const std::filesystem::path& xdmf, const std::string& h5name, const std::vector<SnapshotEntry>& snaps) {
   std::ofstream f(xdmf);
   if (!f) throw Error(xdmf.string() + ": cannot open for writing");
   f << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
-       "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+       "  <Grid Name=\"pass\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   f.precision(17);
-  for (std::size_t k = 0; k < times.size(); ++k) {
+  for (std::size_t k = 0; k < snaps.size(); ++k) {
+    const auto& e = snaps[k];
     char name[32];
     std::snprintf(name, sizeof name, "%06zu", k);
     const std::string path = h5name + ":/snapshots/" + name;
-    f << "   <Grid Name=\"s" << name << "\" GridType=\"Uniform\">\n"
-      << "    <Time Value=\"" << times[k] << "\"/>\n"
-      << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\"/>\n"
-      << "    <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"" << n
-      << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << path << "/position</DataItem></Geometry>\n"
-      << "    <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
-      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << path << "/radius</DataItem></Attribute>\n"
-      << "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"" << n
-      << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << path << "/velocity</DataItem></Attribute>\n"
-      << "    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << n
-      << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">" << path << "/id</DataItem></Attribute>\n"
-      << "   </Grid>\n";
+    const std::string n = std::to_string(e.particles), m = std::to_string(e.bonds);
+    const std::string positions = data_item(n + " 3", "Float", 8, path + "/position");
+    f << "   <Grid Name=\"s" << name << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+      << "    <Time Value=\"" << e.time_s << "\"/>\n"
+      << "    <Grid Name=\"particles\" GridType=\"Uniform\">\n"
+      << "     <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\"/>\n"
+      << "     <Geometry GeometryType=\"XYZ\">" << positions << "</Geometry>\n"
+      << "     <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">"
+      << data_item(n, "Float", 8, path + "/radius") << "</Attribute>\n"
+      << "     <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">"
+      << data_item(n + " 3", "Float", 8, path + "/velocity") << "</Attribute>\n"
+      << "     <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">" << data_item(n, "Int", 8, path + "/id")
+      << "</Attribute>\n"
+      << "     <Attribute Name=\"bonds_broken\" AttributeType=\"Scalar\" Center=\"Node\">"
+      << data_item(n, "Int", 4, path + "/bonds_broken") << "</Attribute>\n"
+      << "    </Grid>\n";
+    if (e.bonds > 0)
+      f << "    <Grid Name=\"bonds\" GridType=\"Uniform\">\n"
+        << "     <Topology TopologyType=\"Polyline\" NumberOfElements=\"" << m << "\" NodesPerElement=\"2\">"
+        << data_item(m + " 2", "Int", 4, path + "/bonds/particles") << "</Topology>\n"
+        << "     <Geometry GeometryType=\"XYZ\">" << positions << "</Geometry>\n"
+        << "     <Attribute Name=\"bond_state\" AttributeType=\"Scalar\" Center=\"Cell\">"
+        << data_item(m, "UChar", 1, path + "/bonds/state") << "</Attribute>\n"
+        << "    </Grid>\n";
+    for (std::size_t q = 0; q < e.meshes.size(); ++q) {
+      const std::string t = std::to_string(e.meshes[q].second), mp = path + "/mesh_" + std::to_string(q);
+      f << "    <Grid Name=\"" << xml_escaped(e.meshes[q].first) << "\" GridType=\"Uniform\">\n"
+        << "     <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << t << "\">"
+        << data_item(t + " 3", "Int", 4, mp + "/triangles") << "</Topology>\n"
+        << "     <Geometry GeometryType=\"XYZ\">"
+        << data_item(std::to_string(3 * e.meshes[q].second) + " 3", "Float", 8, mp + "/vertices") << "</Geometry>\n"
+        << "    </Grid>\n";
+    }
+    f << "   </Grid>\n";
   }
   f << "  </Grid>\n </Domain>\n</Xdmf>\n";
 }
-
 
 RunSummary run_scene(Scene& sc, const RunOptions& opt) {
   World& w = sc.world;
@@ -262,15 +346,14 @@ RunSummary run_scene(Scene& sc, const RunOptions& opt) {
   root.set_attr("time_step_s", dt);
   root.set_attr("stable_time_step_s", sc.stable_time_step_s);
   std::optional<h5::Group> snaps;
-  std::vector<double> snap_times;
+  std::vector<SnapshotEntry> snap_index;
   if (snap_every > 0) snaps.emplace(root.create_group("snapshots"));
 
   Series series;
   w.step(0);  // sets up neighbour lists and the first forces
   if (first % rec_every == 0) series.sample(w, sc.record);
   if (snaps && first % snap_every == 0) {
-    write_snapshot(*snaps, snap_times.size(), w);
-    snap_times.push_back(w.time());
+    snap_index.push_back(write_snapshot(*snaps, snap_index.size(), w));
   }
   std::optional<ProgressBar> bar;
   if (opt.progress && total > first) bar.emplace("dem " + sc.name, double(total - first));
@@ -279,8 +362,7 @@ RunSummary run_scene(Scene& sc, const RunOptions& opt) {
     w.step(1);
     if (s % rec_every == 0) series.sample(w, sc.record);
     if (snaps && s % snap_every == 0) {
-      write_snapshot(*snaps, snap_times.size(), w);
-      snap_times.push_back(w.time());
+      snap_index.push_back(write_snapshot(*snaps, snap_index.size(), w));
     }
     if (ckpt_every > 0 && s % ckpt_every == 0) write_checkpoint_file(sc.checkpoint.file, w, sc.name);
     if (bar && (s & 63) == 0) bar->update(double(s - first));
@@ -298,7 +380,7 @@ RunSummary run_scene(Scene& sc, const RunOptions& opt) {
   if (snaps) {
     auto xdmf = opt.out;
     xdmf.replace_extension(".xdmf");
-    write_xdmf(xdmf, opt.out.filename().string(), snap_times, w.num_particles());
+    write_xdmf(xdmf, opt.out.filename().string(), snap_index);
   }
 
   RunSummary r;

@@ -285,7 +285,7 @@ struct Snapshots {
   std::filesystem::path path;
   std::optional<h5::File> file;
   std::optional<h5::Group> group;
-  std::vector<double> times;
+  std::vector<SnapshotEntry> index;
 
   Snapshots(const SimRequest& rq, const PassWorld& pw) {
     if (!(rq.preset.snapshot_interval_s > 0)) return;
@@ -299,21 +299,20 @@ struct Snapshots {
     take(pw.world);
   }
   void take(const World& w) {
-    write_snapshot(*group, times.size(), w);
-    times.push_back(w.time());
+    index.push_back(write_snapshot(*group, index.size(), w));
   }
   void after_step(const World& w) {
     if (every <= 0 || w.steps_done() < next) return;
     take(w);
     next = (w.steps_done() / every + 1) * every;
   }
-  void finish(const SimRequest& rq, std::size_t particles) {
+  void finish(const SimRequest& rq) {
     if (every <= 0) return;
     group.reset();
     file.reset();
     auto xdmf = rq.out;
     xdmf.replace_extension(".xdmf");
-    write_xdmf(xdmf, path.filename().string(), times, particles);
+    write_xdmf(xdmf, path.filename().string(), index);
   }
 };
 
@@ -346,7 +345,7 @@ void drive(PassWorld& pw, const SimRequest& rq, DraftSeries& s, bool resumed) {
     }
   }
   if (bar) bar->finish();
-  snaps.finish(rq, pw.world.num_particles());
+  snaps.finish(rq);
 }
 
 SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSeries& s, const Bed& bed) {

@@ -160,6 +160,11 @@ class World {
   // b is the bond's number in the order bonds were added (storage order follows the particles).
   BondState bond_state(std::size_t b) const { return BondState(bonds_.state[bond_slot_[b]]); }
   const BondForces& bond_forces(std::size_t b) const { return bonds_.forces[bond_slot_[b]]; }
+  // The two spheres of bond b, as indices into the particle arrays in their order now.
+  std::pair<std::int32_t, std::int32_t> bond_particles(std::size_t b) const {
+    const auto s = std::size_t(bond_slot_[b]);
+    return {bonds_.i[s], bonds_.j[s]};
+  }
 
   // Resting regions (RestingRule): the rule applies from the next step on.
   void set_resting(const RestingRule& rule);
