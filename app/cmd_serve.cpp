@@ -85,6 +85,8 @@ void register_serve(CLI::App& app) {
     web::Router router;
     web::add_logger_routes(router, logger);
     web::add_jobs_routes(router, logger.store());
+    web::add_worker_routes(router, logger.store(),
+                           {cfg.result_dir, std::size_t(cfg.worker_upload_limit_mb) << 20, std::chrono::seconds(cfg.worker_stale_after_s)});
     web::add_report_routes(router, logger.store());
     web::HttpServer server(io, cfg.http_address, static_cast<unsigned short>(cfg.http_port), router, cfg.token);
     std::printf("%sfurrow serve: listening on %s (source %s, database %s)\n", journal_prefix(6), server.url().c_str(),

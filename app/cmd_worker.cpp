@@ -9,10 +9,13 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 
 #include "commands.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/store/run_store.hpp"
+#include "furrow/web/http_client.hpp"
 #include "sim_worker.hpp"
 
 namespace furrow::app {
@@ -33,13 +36,16 @@ extern "C" void on_stop_signal(int sig) {
 void register_worker(CLI::App& app) {
   auto* cmd = app.add_subcommand("worker", "Run queued simulation jobs until SIGINT/SIGTERM");
   struct Args {
-    std::string db = "furrow.db", result_dir = "results", bed_cache, name;
+    std::string db = "furrow.db", result_dir = "results", bed_cache, name, url, token_file;
     int threads = 0, stale_after_s = 15, soil_test_spheres = 3000;
     double checkpoint_every_s = 30, progress_every_s = 5;
     bool once = false;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("--db", a->db, "SQLite database")->capture_default_str();
+  cmd->add_option("--db", a->db, "SQLite database (on this machine)")->capture_default_str();
+  cmd->add_option("--url", a->url, "A daemon's URL (http://HOST:PORT): take its jobs over HTTP instead of from --db");
+  cmd->add_option("--token-file", a->token_file,
+                  "File whose first line is the daemon's API token (else $FURROW_TOKEN; never on the command line)");
   cmd->add_option("--result-dir", a->result_dir, "Where results go (job-ID.h5) and checkpoints (job-ID.ckpt.h5)")
       ->capture_default_str();
   cmd->add_option("--bed-cache", a->bed_cache, "Soil bed cache (default $FURROW_BED_CACHE, else ~/.cache/furrow/beds)");
@@ -56,8 +62,22 @@ void register_worker(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(0, 200000));
   cmd->add_flag("--once", a->once, "Exit when no job is left to claim instead of waiting for more");
   cmd->callback([a] {
-    { store::RunStore st(a->db); }  // creates or migrates the store, as every command does
     SimWorkerSetup s;
+    if (a->url.empty()) {
+      store::RunStore st(a->db);  // creates or migrates the store, as every command does
+    } else {
+      s.url = a->url;
+      (void)web::Endpoint::parse(a->url);  // a bad URL is an error now, not at the first claim
+      if (!a->token_file.empty()) {
+        std::ifstream in(a->token_file);
+        std::string token;
+        if (!in || !std::getline(in, token) || token.empty()) throw Error(a->token_file + ": cannot read a token from its first line");
+        while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
+        s.token = token;
+      } else if (const char* env = std::getenv("FURROW_TOKEN"); env && *env) {
+        s.token = env;
+      }
+    }
     s.db = a->db;
     s.name = a->name;
     s.runner.result_dir = a->result_dir;
@@ -76,7 +96,8 @@ void register_worker(CLI::App& app) {
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
 
-    std::printf("furrow worker %s: database %s, results in %s%s\n", w.name().c_str(), a->db.c_str(),
+    std::printf("furrow worker %s: %s %s, results in %s%s\n", w.name().c_str(), a->url.empty() ? "database" : "daemon",
+                a->url.empty() ? a->db.c_str() : a->url.c_str(),
                 a->result_dir.c_str(), a->once ? ", until the queue is empty" : "");
     std::fflush(stdout);
     w.run(g_stop, a->once);

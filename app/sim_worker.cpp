@@ -8,6 +8,8 @@
 #include <memory>
 #include <mutex>
 
+#include "furrow/web/job_client.hpp"
+
 namespace furrow::app {
 namespace {
 
@@ -135,7 +137,14 @@ jobs::Worker make_sim_worker(SimWorkerSetup setup) {
     }
     log->line(s);
   };
-  return jobs::Worker(setup.db, setup.name.empty() ? jobs::default_worker_name() : setup.name, std::move(runner), wo);
+  const std::string name = setup.name.empty() ? jobs::default_worker_name() : setup.name;
+  if (!setup.url.empty()) {
+    auto ep = web::Endpoint::parse(setup.url);
+    ep.token = setup.token;
+    return jobs::Worker([ep, name, dir = ro.result_dir] { return std::make_unique<web::HttpJobSource>(ep, name, dir); }, name,
+                        std::move(runner), wo);
+  }
+  return jobs::Worker(setup.db, name, std::move(runner), wo);
 }
 
 SimWorkerSetup serve_worker_setup(const fieldlog::ServeConfig& cfg) {

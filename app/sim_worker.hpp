@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -16,6 +17,9 @@ namespace furrow::app {
 
 struct SimWorkerSetup {
   std::filesystem::path db;
+  // A daemon's URL: the jobs come over HTTP (web/job_client.hpp) instead of from `db`.
+  std::string url;
+  std::optional<std::string> token;
   std::string name;                    // empty: jobs::default_worker_name()
   SimRunnerOptions runner;             // its on_progress and on_note are set here
   std::chrono::seconds stale_after{15};

@@ -59,7 +59,7 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
           "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
           "queue_simulations", "sim_preset", "run_worker", "result_dir", "bed_cache_dir", "worker_threads",
-          "worker_stale_after_s", "checkpoint_every_s", "integrity_check", "soil_calibration", "mqtt", "influxdb"});
+          "worker_stale_after_s", "worker_upload_limit_mb", "checkpoint_every_s", "integrity_check", "soil_calibration", "mqtt", "influxdb"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -85,6 +85,7 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   c.bed_cache_dir = o.string_or("bed_cache_dir", c.bed_cache_dir);
   c.worker_threads = static_cast<int>(o.integer_in("worker_threads", c.worker_threads, 0, 1024));
   c.worker_stale_after_s = static_cast<int>(o.integer_in("worker_stale_after_s", c.worker_stale_after_s, 1, 86400));
+  c.worker_upload_limit_mb = static_cast<int>(o.integer_in("worker_upload_limit_mb", c.worker_upload_limit_mb, 1, 65536));
   c.checkpoint_every_s = o.number_or("checkpoint_every_s", c.checkpoint_every_s);
   c.integrity_check = o.boolean_or("integrity_check", c.integrity_check);
   if (auto sc = o.optional_object("soil_calibration")) {
@@ -172,7 +173,7 @@ nlohmann::json ServeConfig::to_json() const {
           {"journal_flush_interval_ms", journal_flush_interval_ms}, {"live_max_rate_hz", live_max_rate_hz},
           {"gap_threshold_s", gap_threshold_s}, {"queue_simulations", queue_simulations}, {"sim_preset", sim_preset},
           {"run_worker", run_worker}, {"result_dir", result_dir}, {"bed_cache_dir", bed_cache_dir},
-          {"worker_threads", worker_threads}, {"worker_stale_after_s", worker_stale_after_s},
+          {"worker_threads", worker_threads}, {"worker_stale_after_s", worker_stale_after_s}, {"worker_upload_limit_mb", worker_upload_limit_mb},
           {"checkpoint_every_s", checkpoint_every_s}, {"integrity_check", integrity_check},
           {"soil_calibration", {{"mode", soil_calibration.mode}, {"calibrate_at_depth_mm", soil_calibration.calibrate_at_depth_mm},
                                 {"replicas", soil_calibration.replicas}, {"sim_replicas", soil_calibration.sim_replicas},

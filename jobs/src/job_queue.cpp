@@ -156,15 +156,16 @@ std::optional<Job> JobQueue::for_depth(double depth, std::optional<double> speed
   return read_job(st);
 }
 
-std::optional<Job> JobQueue::claim(const std::string& worker) {
+std::optional<Job> JobQueue::claim(const std::string& worker, const std::string& only_kind) {
   // BEGIN IMMEDIATE takes SQLite's write lock before reading: no other worker can pick the
   // same row between our SELECT and UPDATE.
   sql::Transaction tx(db_);
   const double now = now_unix_s();
   auto pick = db_.prepare(
       "SELECT id FROM jobs WHERE cancel_requested = 0 AND (state = 'queued' OR (state = 'running' AND "
-      "(heartbeat_unix_s IS NULL OR heartbeat_unix_s < ?1))) ORDER BY id LIMIT 1");
-  pick.bind(1, now - static_cast<double>(stale_after_.count()));
+      "(heartbeat_unix_s IS NULL OR heartbeat_unix_s < ?1))) "
+      "AND (?2 = '' OR ifnull(json_extract(params_json, '$.kind'), 'pass') = ?2) ORDER BY id LIMIT 1");
+  pick.bind(1, now - static_cast<double>(stale_after_.count())).bind(2, std::string_view(only_kind));
   if (!pick.step()) {
     tx.commit();
     return std::nullopt;

@@ -34,13 +34,36 @@ std::string default_worker_name() {
   return std::string(host) + ":" + std::to_string(getpid()) + ":" + std::to_string(++n);
 }
 
+SqliteJobSource::SqliteJobSource(const std::filesystem::path& db_path, std::string worker, std::chrono::seconds stale_after)
+    : path_(db_path.string()), worker_(std::move(worker)), db_(db_path), queue_(db_, stale_after) {}
+
+std::optional<Job> SqliteJobSource::claim() { return queue_.claim(worker_); }
+bool SqliteJobSource::heartbeat(const Job& job, double progress, const std::string& checkpoint_path) {
+  return queue_.heartbeat(job.id, job.worker, progress, checkpoint_path);
+}
+bool SqliteJobSource::complete(const Job& job, const RunnerResult& r) {
+  return queue_.complete(job.id, job.worker, r.result_path, r.summary);
+}
+bool SqliteJobSource::fail(const Job& job, const std::string& error) { return queue_.fail(job.id, job.worker, error); }
+bool SqliteJobSource::release(const Job& job) { return queue_.release(job.id, job.worker); }
+std::optional<JobState> SqliteJobSource::state(const Job& job) {
+  const auto j = queue_.get(job.id);
+  return j ? std::optional(j->state) : std::nullopt;
+}
+
 Worker::Worker(std::filesystem::path db_path, std::string name, JobRunner runner, WorkerOptions opts)
-    : db_path_(std::move(db_path)), name_(std::move(name)), runner_(std::move(runner)), opts_(std::move(opts)) {}
+    : name_(std::move(name)), runner_(std::move(runner)), opts_(std::move(opts)) {
+  source_ = [db = std::move(db_path), worker = name_, stale = opts_.stale_after] {
+    return std::make_unique<SqliteJobSource>(db, worker, stale);
+  };
+}
+
+Worker::Worker(JobSourceFactory source, std::string name, JobRunner runner, WorkerOptions opts)
+    : source_(std::move(source)), name_(std::move(name)), runner_(std::move(runner)), opts_(std::move(opts)) {}
 
 bool Worker::run_one(const std::atomic<bool>* shutdown) {
-  sql::Database db(db_path_);
-  JobQueue q(db, opts_.stale_after);
-  const auto job = q.claim(name_);
+  const auto q = source_();
+  const auto job = q->claim();
   if (!job) return false;
   if (opts_.events.started) opts_.events.started(*job);
 
@@ -57,13 +80,12 @@ bool Worker::run_one(const std::atomic<bool>* shutdown) {
   std::string beat_error;  // the heartbeat could not run at all (guarded by m)
   std::thread beat([&] {
     try {
-      sql::Database hdb(db_path_);
-      JobQueue hq(hdb, opts_.stale_after);
+      const auto hq = source_();
       std::unique_lock lk(m);
       while (!cv.wait_for(lk, opts_.heartbeat_interval, [&] { return finished; })) {
         const std::string cp = ctx.take_checkpoint();
         try {
-          if (!hq.heartbeat(job->id, name_, ctx.progress_.load(), cp)) ctx.stop_ = true;
+          if (!hq->heartbeat(*job, ctx.progress_.load(), cp)) ctx.stop_ = true;
         } catch (const Error&) {
           // A busy database is not a lost job; the next beat tries again.
           if (!cp.empty()) {
@@ -95,8 +117,12 @@ bool Worker::run_one(const std::atomic<bool>* shutdown) {
   } join_at_exit{stop_beat};
   // Why a job this worker stopped holding ended: cancelled by a user, or taken back.
   auto gone = [&] {
-    const auto now = q.get(job->id);
-    return now && now->state == JobState::cancelled ? std::string("cancelled") : std::string("lost");
+    std::optional<JobState> now;
+    try {
+      now = q->state(*job);
+    } catch (const Error&) {
+    }
+    return now == JobState::cancelled ? std::string("cancelled") : std::string("lost");
   };
 
   std::string outcome, detail;
@@ -105,31 +131,37 @@ bool Worker::run_one(const std::atomic<bool>* shutdown) {
     std::filesystem::create_directories(ctx.result_dir_);
     const RunnerResult r = runner_(*job, ctx);
     stop_beat();
-    if (!ctx.stop_ && q.complete(job->id, name_, r.result_path, r.summary)) {
+    if (!ctx.stop_ && q->complete(*job, r)) {
       outcome = "done";
       detail = r.result_path;
     } else {
-      q.fail(job->id, name_, "stopped");  // cancelled (or no longer ours: then this changes nothing)
+      q->fail(*job, "stopped");  // cancelled (or no longer ours: then this changes nothing)
       outcome = gone();
     }
   } catch (const JobStopped&) {
     stop_beat();
     if ((!ctx.stop_ && ctx.shutting_down()) || !beat_error.empty()) {
       detail = beat_error;
-      if (q.release(job->id, name_)) {
+      if (q->release(*job)) {
         outcome = "released";
       } else {
-        q.fail(job->id, name_, "cancelled");  // cancelled meanwhile (or no longer ours: no change)
+        q->fail(*job, "cancelled");  // cancelled meanwhile (or no longer ours: no change)
         outcome = gone();
       }
     } else {
-      q.fail(job->id, name_, "cancelled");
+      q->fail(*job, "cancelled");
       outcome = gone();
     }
   } catch (const std::exception& e) {
     stop_beat();
     detail = e.what();
-    outcome = q.fail(job->id, name_, e.what()) ? job_state_name(q.get(job->id)->state) : gone();
+    bool failed = false;
+    try {
+      failed = q->fail(*job, e.what());
+    } catch (const Error&) {
+    }
+    const auto now = failed ? q->state(*job) : std::nullopt;
+    outcome = failed && now ? job_state_name(*now) : gone();
   }
   if (opts_.events.finished) opts_.events.finished(*job, outcome, detail);
   return true;

@@ -41,3 +41,14 @@ target_link_libraries(furrow_calibration_integration_tests PRIVATE furrow_jobs f
 add_dependencies(furrow_calibration_integration_tests furrow)
 gtest_discover_tests(furrow_calibration_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
   RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
+
+# Workers over HTTP: the daemon's worker API (fencing, bad uploads, cancel) and real
+# `furrow worker --url` processes with the DEM (the same short test preset and bed cache).
+add_executable(furrow_http_worker_tests test_http_worker.cpp)
+target_include_directories(furrow_http_worker_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(furrow_http_worker_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
+target_link_libraries(furrow_http_worker_tests PRIVATE furrow_web furrow_jobs furrow_store furrow_h5 GTest::gtest_main)
+add_dependencies(furrow_http_worker_tests furrow)
+gtest_discover_tests(furrow_http_worker_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
+  RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")

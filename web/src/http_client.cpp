@@ -48,13 +48,13 @@ beast::tcp_stream connect(net::io_context& io, const Endpoint& ep, std::chrono::
 }
 
 http::request<http::string_body> make_request(const Endpoint& ep, const std::string& method, const std::string& target,
-                                              const std::string& body) {
+                                              const std::string& body, const std::string& content_type = "application/json") {
   http::request<http::string_body> req{http::string_to_verb(method), target, 11};
   req.set(http::field::host, ep.host);
   req.set(http::field::user_agent, "furrow-cli");
   if (ep.token) req.set(http::field::authorization, "Bearer " + *ep.token);
   if (!body.empty()) {
-    req.set(http::field::content_type, "application/json");
+    req.set(http::field::content_type, content_type);
     req.body() = body;
   }
   req.prepare_payload();
@@ -63,17 +63,20 @@ http::request<http::string_body> make_request(const Endpoint& ep, const std::str
 }  // namespace
 
 ClientResponse http_request(const Endpoint& ep, const std::string& method, const std::string& target,
-                            const std::string& body, std::chrono::seconds timeout) {
+                            const std::string& body, std::chrono::seconds timeout, const std::string& content_type) {
   net::io_context io;
   auto stream = connect(io, ep, timeout);
-  auto req = make_request(ep, method, target, body);
+  auto req = make_request(ep, method, target, body, content_type);
   beast::error_code ec;
   http::write(stream, req, ec);
   if (ec) throw Error("http://" + ep.host + ":" + std::to_string(ep.port) + target + ": write: " + ec.message());
   beast::flat_buffer buf;
-  http::response<http::string_body> res;
-  http::read(stream, buf, res, ec);
+  // Beast's default response limit is 8 MB; a checkpoint a worker downloads can be more.
+  http::response_parser<http::string_body> parser;
+  parser.body_limit(std::uint64_t(4) << 30);
+  http::read(stream, buf, parser, ec);
   if (ec) throw Error("http://" + ep.host + ":" + std::to_string(ep.port) + target + ": read: " + ec.message());
+  auto res = parser.release();
   stream.socket().shutdown(tcp::socket::shutdown_both, ec);
   return {static_cast<int>(res.result_int()), std::string(res[http::field::content_type]), res.body()};
 }

@@ -92,6 +92,17 @@ std::vector<std::string> split_path(const std::string& p) {
 void Router::add(http::verb method, const std::string& pattern, Handler h) {
   routes_.push_back({method, split_path(pattern), std::move(h), {}});
 }
+void Router::add(http::verb method, const std::string& pattern, Handler h, std::size_t body_limit) {
+  routes_.push_back({method, split_path(pattern), std::move(h), {}, body_limit});
+}
+std::size_t Router::body_limit_for(http::verb method, std::string_view target) const {
+  const auto segs = split_path(url_decode(std::string(target.substr(0, target.find('?'))), false));
+  for (const auto& r : routes_) {
+    std::map<std::string, std::string> params;
+    if (r.method == method && match_route(r, segs, params)) return r.body_limit;
+  }
+  return 0;
+}
 void Router::add_stream(const std::string& pattern, StreamHandler h) {
   routes_.push_back({http::verb::get, split_path(pattern), {}, std::move(h)});
 }
@@ -289,6 +300,18 @@ class Session : public std::enable_shared_from_this<Session> {
     parser_->body_limit(limits_.max_body_bytes);
     parser_->header_limit(static_cast<std::uint32_t>(limits_.max_header_bytes));
     stream_.expires_after(limits_.request_timeout);
+    // The header first: an upload route allows a larger body, and longer to send it.
+    http::async_read_header(stream_, buffer_, *parser_, beast::bind_front_handler(&Session::on_header, shared_from_this()));
+  }
+
+  void on_header(beast::error_code ec, std::size_t n) {
+    if (ec) return on_read(ec, n);
+    const auto& h = parser_->get();
+    const auto target = h.target();
+    if (const std::size_t limit = router_.body_limit_for(h.method(), std::string_view(target.data(), target.size()))) {
+      parser_->body_limit(limit);
+      stream_.expires_after(limits_.upload_timeout);
+    }
     http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&Session::on_read, shared_from_this()));
   }
 

@@ -34,6 +34,7 @@ struct ServeConfig {
   std::string bed_cache_dir;           // empty: simlink's default ($FURROW_BED_CACHE, ~/.cache/furrow/beds)
   int worker_threads = 0;              // 0: every core
   int worker_stale_after_s = 15;       // a running job without a heartbeat this long is taken back
+  int worker_upload_limit_mb = 1024;   // largest checkpoint or result a worker over HTTP may upload
   double checkpoint_every_s = 30;      // wall time between a running job's checkpoints
   bool integrity_check = false;        // at start, PRAGMA integrity_check instead of quick_check
   // The soil calibration (docs/calibration.md). "auto": once complete runs exist at two or more

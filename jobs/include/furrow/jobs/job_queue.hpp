@@ -81,8 +81,9 @@ class JobQueue {
   // speed, any preset.
   std::optional<Job> for_depth(double depth_setpoint_mm, std::optional<double> speed_mps = std::nullopt);
 
-  // Takes the oldest queued job, or a running one whose heartbeat is older than stale_after.
-  std::optional<Job> claim(const std::string& worker);
+  // Takes the oldest queued job, or a running one whose heartbeat is older than stale_after;
+  // only of kind `only_kind` when it is not empty (workers over HTTP take "pass" jobs only).
+  std::optional<Job> claim(const std::string& worker, const std::string& only_kind = "");
   // Returns false if this worker no longer holds the job (taken back, or cancelled).
   bool heartbeat(std::int64_t id, const std::string& worker, double progress, const std::string& checkpoint_path = "");
   bool complete(std::int64_t id, const std::string& worker, const std::string& result_path, const nlohmann::json& summary);

@@ -9,6 +9,8 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <mutex>
 #include <string>
 
@@ -60,6 +62,45 @@ struct WorkerEvents {
   std::function<void(const Job&, const std::string& outcome, const std::string& detail)> finished;
 };
 
+// Where a worker's jobs come from and where it reports: the SQLite queue on this machine
+// (SqliteJobSource), or the daemon over HTTP (web/job_client.hpp). A claimed job's `worker` is
+// its fencing token: every later call names the job by it, and fails once the job is no
+// longer held by it (taken back, cancelled). The worker makes two sources, one for its own
+// thread and one for the heartbeat's.
+class JobSource {
+ public:
+  virtual ~JobSource() = default;
+  // Claims the next job; its files (a checkpoint to resume from) are in place when it returns.
+  virtual std::optional<Job> claim() = 0;
+  // False when the job is no longer held (taken back or cancelled); throws furrow::Error when
+  // the queue cannot be reached (the next beat tries again).
+  virtual bool heartbeat(const Job& job, double progress, const std::string& checkpoint_path) = 0;
+  virtual bool complete(const Job& job, const RunnerResult& result) = 0;
+  virtual bool fail(const Job& job, const std::string& error) = 0;
+  virtual bool release(const Job& job) = 0;
+  virtual std::optional<JobState> state(const Job& job) = 0;  // for the log: cancelled, or lost
+  virtual std::string where() const = 0;                      // the database or the URL
+};
+using JobSourceFactory = std::function<std::unique_ptr<JobSource>()>;
+
+// The SQLite queue: a connection of its own per source.
+class SqliteJobSource final : public JobSource {
+ public:
+  SqliteJobSource(const std::filesystem::path& db_path, std::string worker, std::chrono::seconds stale_after);
+  std::optional<Job> claim() override;
+  bool heartbeat(const Job& job, double progress, const std::string& checkpoint_path) override;
+  bool complete(const Job& job, const RunnerResult& result) override;
+  bool fail(const Job& job, const std::string& error) override;
+  bool release(const Job& job) override;
+  std::optional<JobState> state(const Job& job) override;
+  std::string where() const override { return path_; }
+
+ private:
+  std::string path_, worker_;
+  sql::Database db_;
+  JobQueue queue_;
+};
+
 struct WorkerOptions {
   std::chrono::milliseconds heartbeat_interval{1000};
   std::chrono::milliseconds poll_interval{500};
@@ -71,6 +112,7 @@ struct WorkerOptions {
 class Worker {
  public:
   Worker(std::filesystem::path db_path, std::string name, JobRunner runner, WorkerOptions opts = {});
+  Worker(JobSourceFactory source, std::string name, JobRunner runner, WorkerOptions opts = {});
   // Claims and runs one job; false when the queue had none. When `shutdown` becomes true the
   // runner is stopped at its next report and the job goes back to the queue.
   bool run_one(const std::atomic<bool>* shutdown = nullptr);
@@ -80,7 +122,7 @@ class Worker {
   const std::string& name() const { return name_; }
 
  private:
-  std::filesystem::path db_path_;
+  JobSourceFactory source_;
   std::string name_;
   JobRunner runner_;
   WorkerOptions opts_;

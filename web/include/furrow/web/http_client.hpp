@@ -23,7 +23,8 @@ struct Endpoint {
 
 // Throws furrow::Error naming the address when it cannot connect.
 ClientResponse http_request(const Endpoint& ep, const std::string& method, const std::string& target,
-                            const std::string& body = "", std::chrono::seconds timeout = std::chrono::seconds(10));
+                            const std::string& body = "", std::chrono::seconds timeout = std::chrono::seconds(10),
+                            const std::string& content_type = "application/json");
 
 // Reads a Server-Sent Events stream, calling on_event(event, data) for each event until it
 // returns false, the server closes, or `max_duration` passes.

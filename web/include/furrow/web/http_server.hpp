@@ -65,6 +65,10 @@ using StreamHandler = std::function<void(const Request&, std::shared_ptr<EventSt
 class Router {
  public:
   void add(http::verb method, const std::string& pattern, Handler h);
+  // A route that takes bodies up to `body_limit` bytes (uploads), read with a longer deadline.
+  void add(http::verb method, const std::string& pattern, Handler h, std::size_t body_limit);
+  // The body limit of the route a request line names, or 0 for the server's default.
+  std::size_t body_limit_for(http::verb method, std::string_view target) const;
   void add_stream(const std::string& pattern, StreamHandler h);  // GET only
   struct Match {
     const Handler* handler = nullptr;
@@ -79,6 +83,7 @@ class Router {
     std::vector<std::string> segments;
     Handler handler;
     StreamHandler stream;
+    std::size_t body_limit = 0;
   };
   static bool match_route(const Route& r, const std::vector<std::string>& segs, std::map<std::string, std::string>& params);
   std::vector<Route> routes_;
@@ -88,6 +93,7 @@ struct ServerLimits {
   std::size_t max_body_bytes = 1 << 20;
   std::size_t max_header_bytes = 16 << 10;
   std::chrono::seconds request_timeout{10};  // a request must arrive whole within this
+  std::chrono::seconds upload_timeout{600};  // ... or, on a route with a body limit of its own, this
 };
 
 // What the router makes of one request: an answer, or the event stream to start.

@@ -1,0 +1,161 @@
+#include "furrow/web/job_client.hpp"
+
+#include <cctype>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+
+#include "furrow/common/error.hpp"
+
+namespace furrow::web {
+
+namespace fs = std::filesystem;
+
+jobs::Job job_from_json(const nlohmann::json& j) {
+  auto text = [&](const char* k) { return j.contains(k) && j[k].is_string() ? j[k].get<std::string>() : std::string(); };
+  jobs::Job job;
+  job.id = j.at("id").get<std::int64_t>();
+  job.params = jobs::SimParams::from_json(j.at("params"));
+  job.params_hash = text("params_hash");
+  job.state = jobs::job_state_from_name(j.at("state").get<std::string>());
+  job.progress = j.value("progress", 0.0);
+  job.created_at = text("created_at");
+  job.started_at = text("started_at");
+  job.finished_at = text("finished_at");
+  job.attempts = j.value("attempts", 0);
+  job.completions = j.value("completions", 0);
+  job.worker = text("worker");
+  job.cancel_requested = j.value("cancel_requested", false);
+  job.checkpoint_path = text("checkpoint_path");
+  job.result_path = text("result_path");
+  job.summary = j.contains("summary") ? j["summary"] : nlohmann::json(nullptr);
+  job.error = text("error");
+  return job;
+}
+
+HttpJobSource::HttpJobSource(Endpoint daemon, std::string worker, fs::path local_dir)
+    : daemon_(std::move(daemon)), worker_(std::move(worker)), local_dir_(fs::absolute(local_dir)) {}
+
+std::string HttpJobSource::where() const { return "http://" + daemon_.host + ":" + std::to_string(daemon_.port); }
+
+ClientResponse HttpJobSource::call(const std::string& method, const std::string& target, const nlohmann::json& body) {
+  auto r = http_request(daemon_, method, target, body.is_null() ? "" : body.dump(), std::chrono::seconds(60));
+  if (r.status == 401 || r.status == 403) throw Error(where() + target + ": HTTP " + std::to_string(r.status) + " (token?): " + r.body);
+  return r;
+}
+
+namespace {
+// The lease in a query (it holds '#', which would start a fragment).
+std::string query_value(const std::string& v) {
+  std::string out;
+  for (unsigned char c : v) {
+    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
+      out += char(c);
+    } else {
+      char buf[4];
+      std::snprintf(buf, sizeof buf, "%%%02X", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+std::string error_of(const ClientResponse& r) {
+  const auto j = nlohmann::json::parse(r.body, nullptr, false);
+  return j.is_object() && j.contains("error") ? j["error"].get<std::string>() : r.body.substr(0, 200);
+}
+// Writes beside and renames, as the daemon does: the runner never reads half a checkpoint.
+void write_atomically(const fs::path& path, const std::string& bytes) {
+  const fs::path tmp = path.string() + ".download";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), std::streamsize(bytes.size()));
+    if (!out) throw Error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+}  // namespace
+
+std::optional<jobs::Job> HttpJobSource::claim() {
+  const nlohmann::json body{{"worker", worker_}};
+  const auto r = call("POST", "/api/jobs/claim", body);
+  if (r.status == 204) return std::nullopt;
+  if (r.status != 200) throw Error(where() + "/api/jobs/claim: HTTP " + std::to_string(r.status) + ": " + error_of(r));
+  const auto j = nlohmann::json::parse(r.body);
+  jobs::Job job = job_from_json(j.at("job"));
+  job.worker = j.at("lease").get<std::string>();
+  fs::create_directories(local_dir_);
+  // What an earlier attempt left on the daemon (a checkpoint, finished replicas) is put where
+  // the runner looks for it, so it resumes as it would on the daemon's own disk.
+  job.checkpoint_path.clear();
+  for (const auto& name : j.at("files")) {
+    const std::string n = name.get<std::string>();
+    const auto f = call("GET", "/api/jobs/" + std::to_string(job.id) + "/files/" + n + "?lease=" + query_value(job.worker), nullptr);
+    if (f.status != 200) throw Error(where() + ": job " + std::to_string(job.id) + ": cannot download " + n + ": " + error_of(f));
+    write_atomically(local_dir_ / n, f.body);
+    if (n == "job-" + std::to_string(job.id) + ".ckpt.h5") job.checkpoint_path = (local_dir_ / n).string();
+  }
+  // A preset that is a file on the daemon's machine (a calibrated soil model) comes along.
+  if (j.contains("preset_json") && j["preset_json"].is_object()) {
+    const fs::path preset = local_dir_ / ("job-" + std::to_string(job.id) + ".preset.json");
+    write_atomically(preset, j["preset_json"].dump(2));
+    job.params.preset = preset.string();
+  }
+  return job;
+}
+
+bool HttpJobSource::upload(const jobs::Job& job, const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw Error(file.string() + ": cannot read for upload");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string target = "/api/jobs/" + std::to_string(job.id) + "/files/" + file.filename().string() + "?lease=" + query_value(job.worker);
+  const auto r = http_request(daemon_, "PUT", target, bytes, std::chrono::seconds(600), "application/x-hdf5");
+  if (r.status == 409) return false;
+  if (r.status != 201) throw Error(where() + ": upload of " + file.filename().string() + ": HTTP " + std::to_string(r.status) + ": " + error_of(r));
+  return true;
+}
+
+bool HttpJobSource::heartbeat(const jobs::Job& job, double progress, const std::string& checkpoint_path) {
+  nlohmann::json body{{"lease", job.worker}, {"progress", progress}};
+  if (!checkpoint_path.empty()) {
+    if (!upload(job, checkpoint_path)) return false;
+    body["checkpoint"] = fs::path(checkpoint_path).filename().string();
+  }
+  const auto r = call("POST", "/api/jobs/" + std::to_string(job.id) + "/heartbeat", body);
+  if (r.status == 409) return false;
+  if (r.status != 200) throw Error(where() + ": heartbeat of job " + std::to_string(job.id) + ": HTTP " + std::to_string(r.status));
+  return true;
+}
+
+bool HttpJobSource::complete(const jobs::Job& job, const jobs::RunnerResult& result) {
+  // The result and every replica's file, then the completion naming them.
+  if (!upload(job, result.result_path)) return false;
+  if (result.summary.is_object() && result.summary.contains("replicas"))
+    for (const auto& rep : result.summary["replicas"])
+      if (rep.is_object() && rep.contains("file") && rep["file"].is_string()) {
+        const fs::path f = rep["file"].get<std::string>();
+        if (f != fs::path(result.result_path) && fs::is_regular_file(f) && !upload(job, f)) return false;
+      }
+  const auto r = call("POST", "/api/jobs/" + std::to_string(job.id) + "/complete",
+                      {{"lease", job.worker}, {"result", fs::path(result.result_path).filename().string()}, {"summary", result.summary}});
+  if (r.status == 409) return false;
+  if (r.status != 200) throw Error(where() + ": completing job " + std::to_string(job.id) + ": HTTP " + std::to_string(r.status) + ": " + error_of(r));
+  return true;
+}
+
+bool HttpJobSource::fail(const jobs::Job& job, const std::string& error) {
+  const auto r = call("POST", "/api/jobs/" + std::to_string(job.id) + "/fail", {{"lease", job.worker}, {"error", error}});
+  return r.status == 200;
+}
+
+bool HttpJobSource::release(const jobs::Job& job) {
+  const auto r = call("POST", "/api/jobs/" + std::to_string(job.id) + "/release", {{"lease", job.worker}});
+  return r.status == 200;
+}
+
+std::optional<jobs::JobState> HttpJobSource::state(const jobs::Job& job) {
+  const auto r = call("GET", "/api/jobs/" + std::to_string(job.id), nullptr);
+  if (r.status != 200) return std::nullopt;
+  return jobs::job_state_from_name(nlohmann::json::parse(r.body).at("state").get<std::string>());
+}
+
+}  // namespace furrow::web
