@@ -10,7 +10,7 @@ namespace furrow::app {
 namespace {
 
 struct RunArgs {
-  std::string input, db = "furrow.db", layout, calibration, geometry, name, texture, notes;
+  std::string input, db = "furrow.db", layout, calibration, geometry, name, texture, notes, mapping;
   double depth = -1, speed = -1, moisture = -1, porosity = -1;
   int repeat = 1;
   bool json = false;
@@ -82,13 +82,18 @@ void register_replay(CLI::App& app) {
 }
 
 void register_import_csv(CLI::App& app) {
-  auto* cmd = app.add_subcommand("import-csv", "Store a CSV of t_s and three link forces (N) as a run");
+  auto* cmd = app.add_subcommand("import-csv", "Store a CSV of the time and three link forces as a run (furrow's own "
+                                                "columns, or catman's, Dewesoft's... with --mapping); prints the run id");
   auto a = std::make_shared<RunArgs>();
   add_run_options(cmd, *a, false);
+  cmd->add_option("--mapping", a->mapping,
+                  "Column mapping JSON: the columns, units, delimiter, decimal separator and encoding of another "
+                  "logger's export (docs/csv-import.md)");
   cmd->callback([a] {
     auto opts = to_options(*a, false);
+    const auto mapping = a->mapping.empty() ? fieldlog::CsvMapping{} : fieldlog::CsvMapping::load(a->mapping);
     store::RunStore st(a->db);
-    const auto r = fieldlog::import_csv(st, a->input, std::move(opts));
+    const auto r = fieldlog::import_csv(st, a->input, std::move(opts), mapping);
     queue_simulation(st, r, *a);
     print_result(st, r, a->json);
   });

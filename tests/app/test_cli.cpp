@@ -252,3 +252,30 @@ TEST(Cli, TineTheoryPrintsBothModelsFitsCohesionAndNamesBadOptions) {
     EXPECT_NE(r.err.find("furrow: error: " + option), std::string::npos) << args << ": " << r.err;
   }
 }
+
+TEST(Cli, ImportCsvReadsACatmanExportThroughAMappingAndABadMappingStoresNothing) {
+  TempDir dir;
+  const std::string db = dir.file("f.db");
+  {
+    std::ofstream f(dir.file("drive.csv"));
+    f << "\"catman Export\"\n\"Time\";\"Top link\";\"Pin left\";\"Pin right\"\n\"s\";\"kN\";\"kN\";\"kN\"\n";
+    for (int i = 0; i < 50; ++i) f << "12," << 50 + i << ";-1,5;3,1;2,9\n";
+  }
+  std::ofstream(dir.file("map.json")) << R"({"time": {"column": "Time"}, "top_link": {"column": "Top link"},
+                                             "left_pin": {"column": "Pin left"}, "right_pin": {"column": "Pin right"}})";
+  std::ofstream(dir.file("bad.json")) << R"({"time": {"column": "Time"}, "top_link": {"column": "Top link", "scael": -1},
+                                             "left_pin": {"column": "Pin left"}, "right_pin": {"column": "Pin right"}})";
+  const std::string args = " --depth-mm 220 --speed-mps 1 --no-queue --db " + db;
+  auto r = run_command(F + " import-csv " + dir.file("drive.csv") + " --mapping " + dir.file("bad.json") + args, dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("bad.json.top_link: unknown key 'scael'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(db)) << "a bad mapping is refused before the database is opened";
+  r = run_command(F + " import-csv " + dir.file("drive.csv") + args, dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("no line names all of 't_s'"), std::string::npos) << r.err;
+  r = run_command(F + " import-csv " + dir.file("drive.csv") + " --mapping " + dir.file("map.json") + args + " --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto run = json::parse(r.out);
+  EXPECT_EQ(run["sample_count"], 50);
+  EXPECT_NEAR(run["mean_draft_n"].get<double>(), 4294.32, 0.01);  // docs/hitch.md's worked example
+}

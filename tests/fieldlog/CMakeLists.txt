@@ -1,4 +1,4 @@
-add_executable(furrow_fieldlog_tests test_config.cpp test_http.cpp test_hostile_http.cpp test_replay.cpp)
+add_executable(furrow_fieldlog_tests test_config.cpp test_http.cpp test_hostile_http.cpp test_import_csv.cpp test_replay.cpp)
 target_include_directories(furrow_fieldlog_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_definitions(furrow_fieldlog_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(furrow_fieldlog_tests PRIVATE furrow_web furrow_fieldlog GTest::gtest_main)

@@ -10,6 +10,7 @@
 #include "furrow/decoder/calibration.hpp"
 #include "furrow/decoder/frame_layout.hpp"
 #include "furrow/decoder/hitch.hpp"
+#include "furrow/fieldlog/csv_mapping.hpp"
 #include "furrow/store/run_store.hpp"
 
 namespace furrow::fieldlog {
@@ -33,10 +34,14 @@ struct ReplayResult {
 // yields no sample.
 ReplayResult replay_recording(store::RunStore& store, const std::string& input, ReplayOptions opts);
 
-// CSV with a header naming t_s and the three link forces in newtons (docs/wire-format.md).
-// Errors name the file and the line; a file with no data rows is one.
-ReplayResult import_csv(store::RunStore& store, const std::filesystem::path& csv, ReplayOptions opts);
+// A CSV of the time and the three link forces. By default its header names t_s, top_link_n,
+// left_pin_n, right_pin_n (docs/wire-format.md); a mapping names another logger's columns,
+// units and text (catman, Dewesoft: docs/csv-import.md). Errors name the file and the line (and
+// the column); a file with no data rows is one.
+ReplayResult import_csv(store::RunStore& store, const std::filesystem::path& csv, ReplayOptions opts,
+                        const CsvMapping& mapping = {});
 // The same from a stream; `where` names it in errors.
-ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::string& where, ReplayOptions opts);
+ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::string& where, ReplayOptions opts,
+                        const CsvMapping& mapping = {});
 
 }  // namespace furrow::fieldlog
