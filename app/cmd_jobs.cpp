@@ -41,7 +41,7 @@ void register_jobs(CLI::App& app) {
       std::printf("%4lld  %-11s %-9s %8.0f %6.2f %-24s %3d %6.1f%% %4d  %s\n", static_cast<long long>(j.id),
                   j.params.kind.c_str(), jobs::job_state_name(j.state), j.params.depth_setpoint_mm, j.params.speed_setpoint_mps,
                   preset.c_str(), j.params.replicas, 100 * j.progress, j.attempts,
-                  !j.error.empty() ? j.error.c_str() : j.worker.c_str());
+                  (!j.error.empty() ? j.error : j.worker + (j.executor_job.empty() ? "" : " (" + j.executor_job + ")")).c_str());
     }
   });
 }

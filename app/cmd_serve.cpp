@@ -10,6 +10,7 @@
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
 #include "furrow/outputs/influx_sink.hpp"
+#include "slurm_executor.hpp"
 #include "furrow/outputs/mqtt_sink.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
@@ -85,6 +86,11 @@ void register_serve(CLI::App& app) {
     web::Router router;
     web::add_logger_routes(router, logger);
     web::add_jobs_routes(router, logger.store());
+    // The executor: the daemon's own worker, or Slurm (made once the server's address is known).
+    std::unique_ptr<SlurmExecutor> slurm;
+    router.add(web::http::verb::get, "/api/executor", [&slurm](const web::Request&) {
+      return web::Response::json(slurm ? slurm->status() : nlohmann::json{{"type", "local"}});
+    });
     web::add_worker_routes(router, logger.store(),
                            {cfg.result_dir, std::size_t(cfg.worker_upload_limit_mb) << 20, std::chrono::seconds(cfg.worker_stale_after_s)});
     web::add_report_routes(router, logger.store());
@@ -97,6 +103,7 @@ void register_serve(CLI::App& app) {
     // The simulation worker on its own thread; the io thread above keeps serving meanwhile.
     std::unique_ptr<BackgroundWorker> worker;
     if (cfg.run_worker) worker = std::make_unique<BackgroundWorker>(serve_worker_setup(cfg));
+    if (cfg.executor.slurm()) slurm = std::make_unique<SlurmExecutor>(cfg, server.url());
     boost::asio::signal_set signals(io, SIGINT, SIGTERM);
     signals.async_wait([&](const boost::system::error_code&, int) {
       std::fprintf(stderr, "%sfurrow serve: stopping\n", journal_prefix(5));

@@ -37,6 +37,7 @@ void register_worker(CLI::App& app) {
   auto* cmd = app.add_subcommand("worker", "Run queued simulation jobs until SIGINT/SIGTERM");
   struct Args {
     std::string db = "furrow.db", result_dir = "results", bed_cache, name, url, token_file;
+    std::int64_t job = 0;
     int threads = 0, stale_after_s = 15, soil_test_spheres = 3000;
     double checkpoint_every_s = 30, progress_every_s = 5;
     bool once = false;
@@ -60,6 +61,7 @@ void register_worker(CLI::App& app) {
   cmd->add_option("--soil-test-spheres", a->soil_test_spheres,
                   "Spheres of the triaxial test a calibration job queues of its model (0: none)")
       ->capture_default_str()->check(CLI::Range(0, 200000));
+  cmd->add_option("--job", a->job, "Claim this job only (a batch system's job runs one furrow job)")->check(CLI::PositiveNumber);
   cmd->add_flag("--once", a->once, "Exit when no job is left to claim instead of waiting for more");
   cmd->callback([a] {
     SimWorkerSetup s;
@@ -79,6 +81,7 @@ void register_worker(CLI::App& app) {
       }
     }
     s.db = a->db;
+    s.only_job = a->job;
     s.name = a->name;
     s.runner.result_dir = a->result_dir;
     s.runner.bed_cache_dir = a->bed_cache;

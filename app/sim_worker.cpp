@@ -100,6 +100,8 @@ jobs::Worker make_sim_worker(SimWorkerSetup setup) {
   wo.heartbeat_interval = std::min<std::chrono::milliseconds>(std::chrono::milliseconds(1000), setup.stale_after / 3);
   wo.poll_interval = std::chrono::milliseconds(500);
   wo.result_dir = ro.result_dir;
+  wo.only_kind = setup.only_kind;
+  wo.only_job = setup.only_job;
   wo.events.started = [log](const jobs::Job& j) {
     {
       std::lock_guard lk(log->m);
@@ -141,7 +143,9 @@ jobs::Worker make_sim_worker(SimWorkerSetup setup) {
   if (!setup.url.empty()) {
     auto ep = web::Endpoint::parse(setup.url);
     ep.token = setup.token;
-    return jobs::Worker([ep, name, dir = ro.result_dir] { return std::make_unique<web::HttpJobSource>(ep, name, dir); }, name,
+    return jobs::Worker([ep, name, dir = ro.result_dir, only = setup.only_job] {
+      return std::make_unique<web::HttpJobSource>(ep, name, dir, only);
+    }, name,
                         std::move(runner), wo);
   }
   return jobs::Worker(setup.db, name, std::move(runner), wo);
@@ -158,6 +162,7 @@ SimWorkerSetup serve_worker_setup(const fieldlog::ServeConfig& cfg) {
   s.runner.sim_replicas = cfg.soil_calibration.sim_replicas;
   s.runner.soil_test_spheres = cfg.soil_calibration.soil_test_spheres;
   s.stale_after = std::chrono::seconds(cfg.worker_stale_after_s);
+  if (cfg.executor.slurm()) s.only_kind = "!pass";  // the passes go to Slurm
   s.log = stderr;
   s.prefix = "furrow serve: worker: ";
   return s;

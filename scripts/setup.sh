@@ -13,6 +13,7 @@ packages=(
   libsystemd-dev python3          # sd_notify for the service; python3 for the scripts and demo
   libmosquitto-dev mosquitto      # the MQTT output and the broker its test runs
   influxdb                        # InfluxDB 1.6, the real server the influxdb output is tested against
+  slurmctld slurmd slurm-client munge  # the Slurm executor's test starts a one-node cluster of its own
 )
 # Extra groups, asked for by name: `setup.sh browser`, `setup.sh liggghts`.
 for extra in "$@"; do

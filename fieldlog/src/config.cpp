@@ -59,7 +59,7 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   o.only({"source", "database", "journal_dir", "http", "layout", "calibration", "geometry", "default_depth_mm",
           "commit_interval_ms", "journal_flush_interval_ms", "live_max_rate_hz", "gap_threshold_s", "reconnect",
           "queue_simulations", "sim_preset", "run_worker", "result_dir", "bed_cache_dir", "worker_threads",
-          "worker_stale_after_s", "worker_upload_limit_mb", "checkpoint_every_s", "integrity_check", "soil_calibration", "mqtt", "influxdb"});
+          "worker_stale_after_s", "worker_upload_limit_mb", "checkpoint_every_s", "integrity_check", "soil_calibration", "mqtt", "influxdb", "executor"});
   ServeConfig c;
   c.source = o.string_or("source", "");
   c.database = o.string_or("database", c.database);
@@ -129,6 +129,33 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
     q.queue_limit = static_cast<int>(x->integer_in("queue_limit", q.queue_limit, 1, 100'000'000));
     q.batch_lines = static_cast<int>(x->integer_in("batch_lines", q.batch_lines, 1, 1'000'000));
   }
+  if (auto x = o.optional_object("executor")) {
+    x->only({"type", "max_jobs", "sbatch_args", "furrow_path", "url", "token_file", "worker_args", "poll_interval_s"});
+    auto& e = c.executor;
+    e.type = x->string_or("type", e.type);
+    if (e.type != "local" && e.type != "slurm") x->fail("type", "must be \"local\" or \"slurm\"");
+    e.max_jobs = static_cast<int>(x->integer_in("max_jobs", e.max_jobs, 1, 100000));
+    auto strings = [&](const char* key) {
+      std::vector<std::string> out;
+      if (!x->raw().contains(key)) return out;
+      const auto& arr = x->raw().at(key);
+      if (!arr.is_array()) x->fail(key, "must be an array of strings");
+      for (const auto& v : arr) {
+        if (!v.is_string()) x->fail(key, "must be an array of strings");
+        out.push_back(v.get<std::string>());
+      }
+      return out;
+    };
+    e.sbatch_args = strings("sbatch_args");
+    e.worker_args = strings("worker_args");
+    e.furrow_path = x->string_or("furrow_path", e.furrow_path);
+    if (e.furrow_path.empty()) x->fail("furrow_path", "must not be empty");
+    e.url = x->string_or("url", "");
+    if (!e.url.empty() && e.url.rfind("http://", 0) != 0) x->fail("url", "expected http://HOST:PORT");
+    e.token_file = x->string_or("token_file", "");
+    e.poll_interval_s = x->number_or("poll_interval_s", e.poll_interval_s);
+    if (!(e.poll_interval_s >= 0.1 && e.poll_interval_s <= 3600)) x->fail("poll_interval_s", "must be 0.1..3600");
+  }
   if (auto r = o.optional_object("reconnect")) {
     r->only({"initial_ms", "max_ms", "factor"});
     c.reconnect.initial = std::chrono::milliseconds(r->integer_in("initial_ms", c.reconnect.initial.count(), 1, 3'600'000));
@@ -183,6 +210,9 @@ nlohmann::json ServeConfig::to_json() const {
           {"mqtt", mqtt.enabled() ? nlohmann::json{{"host", mqtt.host}, {"port", mqtt.port}, {"topic", mqtt.topic},
                                                    {"queue_limit", mqtt.queue_limit}, {"client_id", mqtt.client_id}}
                                   : nlohmann::json(nullptr)},
+          {"executor", {{"type", executor.type}, {"max_jobs", executor.max_jobs}, {"sbatch_args", executor.sbatch_args},
+                        {"furrow_path", executor.furrow_path}, {"url", executor.url}, {"token_file", executor.token_file},
+                        {"worker_args", executor.worker_args}, {"poll_interval_s", executor.poll_interval_s}}},
           {"influxdb", influxdb.enabled() ? nlohmann::json{{"url", influxdb.url}, {"api", influxdb.api}, {"org", influxdb.org},
                                                            {"bucket", influxdb.bucket}, {"db", influxdb.db},
                                                            {"token_file", influxdb.token_file},

@@ -37,7 +37,7 @@ double now_unix_s() {
 constexpr const char* kColumns =
     "id, params_json, params_hash, state, progress, created_at, ifnull(started_at, ''), ifnull(finished_at, ''), "
     "attempts, completions, ifnull(worker, ''), heartbeat_unix_s, cancel_requested, ifnull(checkpoint_path, ''), "
-    "ifnull(result_path, ''), ifnull(summary_json, 'null'), ifnull(error, '')";
+    "ifnull(result_path, ''), ifnull(summary_json, 'null'), ifnull(error, ''), ifnull(executor_job, '')";
 
 Job read_job(sql::Statement& st) {
   Job j;
@@ -58,6 +58,7 @@ Job read_job(sql::Statement& st) {
   j.result_path = st.column_text(14);
   j.summary = nlohmann::json::parse(st.column_text(15));
   j.error = st.column_text(16);
+  j.executor_job = st.column_text(17);
   return j;
 }
 
@@ -103,7 +104,8 @@ nlohmann::json Job::to_json() const {
           {"completions", completions}, {"worker", opt(worker)},
           {"heartbeat_unix_s", heartbeat_unix_s ? nlohmann::json(*heartbeat_unix_s) : nlohmann::json(nullptr)},
           {"cancel_requested", cancel_requested}, {"checkpoint_path", opt(checkpoint_path)},
-          {"result_path", opt(result_path)}, {"summary", summary}, {"error", opt(error)}};
+          {"result_path", opt(result_path)}, {"summary", summary}, {"error", opt(error)},
+          {"executor_job", opt(executor_job)}};
 }
 
 JobQueue::JobQueue(sql::Database& db, std::chrono::seconds stale_after) : db_(db), stale_after_(stale_after) {
@@ -156,7 +158,7 @@ std::optional<Job> JobQueue::for_depth(double depth, std::optional<double> speed
   return read_job(st);
 }
 
-std::optional<Job> JobQueue::claim(const std::string& worker, const std::string& only_kind) {
+std::optional<Job> JobQueue::claim(const std::string& worker, const std::string& only_kind, std::int64_t only_id) {
   // BEGIN IMMEDIATE takes SQLite's write lock before reading: no other worker can pick the
   // same row between our SELECT and UPDATE.
   sql::Transaction tx(db_);
@@ -164,8 +166,11 @@ std::optional<Job> JobQueue::claim(const std::string& worker, const std::string&
   auto pick = db_.prepare(
       "SELECT id FROM jobs WHERE cancel_requested = 0 AND (state = 'queued' OR (state = 'running' AND "
       "(heartbeat_unix_s IS NULL OR heartbeat_unix_s < ?1))) "
-      "AND (?2 = '' OR ifnull(json_extract(params_json, '$.kind'), 'pass') = ?2) ORDER BY id LIMIT 1");
-  pick.bind(1, now - static_cast<double>(stale_after_.count())).bind(2, std::string_view(only_kind));
+      "AND (?2 = '' OR ifnull(json_extract(params_json, '$.kind'), 'pass') = ?2 OR "
+      "     (substr(?2, 1, 1) = '!' AND ifnull(json_extract(params_json, '$.kind'), 'pass') <> substr(?2, 2))) "
+      "AND (?3 = 0 OR id = ?3) "
+      "ORDER BY id LIMIT 1");
+  pick.bind(1, now - static_cast<double>(stale_after_.count())).bind(2, std::string_view(only_kind)).bind(3, only_id);
   if (!pick.step()) {
     tx.commit();
     return std::nullopt;
@@ -178,6 +183,22 @@ std::optional<Job> JobQueue::claim(const std::string& worker, const std::string&
   upd.bind(1, id).bind(2, std::string_view(worker)).bind(3, now).bind(4, std::string_view(utc_now_iso8601())).run();
   tx.commit();
   return get(id);
+}
+
+void JobQueue::set_executor_job(std::int64_t id, const std::string& executor_job) {
+  auto st = db_.prepare("UPDATE jobs SET executor_job = nullif(?2, '') WHERE id = ?1");
+  st.bind(1, id).bind(2, std::string_view(executor_job)).run();
+}
+
+std::vector<std::int64_t> JobQueue::claimable(const std::string& only_kind) {
+  auto st = db_.prepare(
+      "SELECT id FROM jobs WHERE cancel_requested = 0 AND (state = 'queued' OR (state = 'running' AND "
+      "(heartbeat_unix_s IS NULL OR heartbeat_unix_s < ?1))) "
+      "AND (?2 = '' OR ifnull(json_extract(params_json, '$.kind'), 'pass') = ?2) ORDER BY id");
+  st.bind(1, now_unix_s() - static_cast<double>(stale_after_.count())).bind(2, std::string_view(only_kind));
+  std::vector<std::int64_t> ids;
+  while (st.step()) ids.push_back(st.column_int(0));
+  return ids;
 }
 
 bool JobQueue::heartbeat(std::int64_t id, const std::string& worker, double progress, const std::string& checkpoint) {

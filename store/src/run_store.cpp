@@ -161,6 +161,10 @@ CREATE TABLE soil_tests (
 );
 CREATE INDEX soil_tests_by_soil ON soil_tests (soil, kind, id);
 )sql",
+      // v8: the batch system's job that runs a simulation job (docs/store.md), e.g. "slurm:1234".
+      R"sql(
+ALTER TABLE jobs ADD COLUMN executor_job TEXT;
+)sql",
   };
   return m;
 }

@@ -52,3 +52,14 @@ target_link_libraries(furrow_http_worker_tests PRIVATE furrow_web furrow_jobs fu
 add_dependencies(furrow_http_worker_tests furrow)
 gtest_discover_tests(furrow_http_worker_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
   RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
+
+# The Slurm executor on a real single-node Slurm cluster that the test starts (slurmctld,
+# slurmd, munge from Debian's packages) and stops.
+add_executable(furrow_slurm_tests test_slurm.cpp)
+target_include_directories(furrow_slurm_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(furrow_slurm_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
+target_link_libraries(furrow_slurm_tests PRIVATE furrow_web furrow_jobs furrow_store GTest::gtest_main)
+add_dependencies(furrow_slurm_tests furrow)
+gtest_discover_tests(furrow_slurm_tests PROPERTIES LABELS integration TIMEOUT 600 FIXTURES_REQUIRED test_bed
+  RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")

@@ -176,7 +176,6 @@ TEST(SoilTests, MigrationFromVersion6KeepsTheRows) {
     EXPECT_NE(msg.find("the run store has no soil tests (schema older than v7)"), std::string::npos) << msg;
   }
   RunStore st(dir.file("v6.db"));
-  EXPECT_EQ(st.db().user_version(), 7);
   EXPECT_EQ(st.db().user_version(), static_cast<int>(migrations().size()));
   ASSERT_TRUE(st.get_run(1));
   EXPECT_EQ(st.get_run(1)->info.name, "220 mm #1");

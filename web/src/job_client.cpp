@@ -33,8 +33,8 @@ jobs::Job job_from_json(const nlohmann::json& j) {
   return job;
 }
 
-HttpJobSource::HttpJobSource(Endpoint daemon, std::string worker, fs::path local_dir)
-    : daemon_(std::move(daemon)), worker_(std::move(worker)), local_dir_(fs::absolute(local_dir)) {}
+HttpJobSource::HttpJobSource(Endpoint daemon, std::string worker, fs::path local_dir, std::int64_t only_job)
+    : daemon_(std::move(daemon)), worker_(std::move(worker)), local_dir_(fs::absolute(local_dir)), only_job_(only_job) {}
 
 std::string HttpJobSource::where() const { return "http://" + daemon_.host + ":" + std::to_string(daemon_.port); }
 
@@ -76,7 +76,8 @@ void write_atomically(const fs::path& path, const std::string& bytes) {
 }  // namespace
 
 std::optional<jobs::Job> HttpJobSource::claim() {
-  const nlohmann::json body{{"worker", worker_}};
+  nlohmann::json body{{"worker", worker_}};
+  if (only_job_) body["job"] = only_job_;
   const auto r = call("POST", "/api/jobs/claim", body);
   if (r.status == 204) return std::nullopt;
   if (r.status != 200) throw Error(where() + "/api/jobs/claim: HTTP " + std::to_string(r.status) + ": " + error_of(r));

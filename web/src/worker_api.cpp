@@ -132,11 +132,18 @@ double number_or(const nlohmann::json& j, const char* key, double fallback) {
 void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptions& opt) {
   const fs::path dir = fs::absolute(opt.result_dir);
   router.add(http::verb::post, "/api/jobs/claim", [&st, dir, opt](const Request& req) {
-    const std::string lease = new_lease(checked_worker_name(req.json_body()));
+    const auto body = req.json_body();
+    const std::string lease = new_lease(checked_worker_name(body));
+    std::int64_t only = 0;
+    if (body.contains("job")) {
+      if (!body["job"].is_number_integer() || body["job"].get<std::int64_t>() <= 0)
+        throw HttpError(400, "body: field 'job': a job id (a positive integer)");
+      only = body["job"].get<std::int64_t>();
+    }
     jobs::JobQueue q(st.db(), opt.stale_after);
     // Calibrations and soil tests read and write the run store: they stay with the daemon's
     // own worker (or one on its database); a worker over HTTP takes passes.
-    const auto job = q.claim(lease, "pass");
+    const auto job = q.claim(lease, "pass", only);
     if (!job) return Response::text("", "application/json", 204);
     fs::create_directories(dir);
     nlohmann::json preset = nullptr;

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -78,6 +79,23 @@ struct ServeConfig {
     // Reads the token; throws furrow::Error naming the token file when it cannot.
     outputs::InfluxSinkConfig sink_config() const;
   } influxdb;
+
+  // Who runs the queued pass jobs (docs/config.md, "executor"): "local", the daemon's own
+  // worker (run_worker) and any `furrow worker`; or "slurm", one `sbatch` job per queued pass job
+  // running `furrow worker --url ... --once --job ID`, at most max_jobs at a time, tracked with
+  // squeue and cancelled with scancel. With slurm the daemon's own worker takes only the other
+  // kinds (calibrations, soil tests: they need the database).
+  struct ExecutorConfig {
+    std::string type = "local";
+    int max_jobs = 4;
+    std::vector<std::string> sbatch_args;   // e.g. ["--partition=dem", "--time=02:00:00", "--cpus-per-task=8"]
+    std::string furrow_path = "furrow";     // the furrow the compute nodes run
+    std::string url;                        // where the nodes reach this daemon; empty: its own address
+    std::string token_file;                 // the API token file the nodes read (a shared path)
+    std::vector<std::string> worker_args;   // more `furrow worker` arguments (--threads, --bed-cache)
+    double poll_interval_s = 2;
+    bool slurm() const { return type == "slurm"; }
+  } executor;
 
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path);

@@ -63,6 +63,7 @@ struct Job {
   std::optional<double> heartbeat_unix_s;
   bool cancel_requested = false;
   std::string checkpoint_path, result_path, error;
+  std::string executor_job;               // "slurm:1234" when a batch system runs it (schema v8)
   nlohmann::json summary;
   nlohmann::json to_json() const;
 };
@@ -82,8 +83,13 @@ class JobQueue {
   std::optional<Job> for_depth(double depth_setpoint_mm, std::optional<double> speed_mps = std::nullopt);
 
   // Takes the oldest queued job, or a running one whose heartbeat is older than stale_after;
-  // only of kind `only_kind` when it is not empty (workers over HTTP take "pass" jobs only).
-  std::optional<Job> claim(const std::string& worker, const std::string& only_kind = "");
+  // only of kind `only_kind` when it is not empty (workers over HTTP take "pass" jobs only;
+  // "!pass": any other kind), only job `only_id` when it is not 0.
+  std::optional<Job> claim(const std::string& worker, const std::string& only_kind = "", std::int64_t only_id = 0);
+  // Records the batch system job that runs `id` (empty: none).
+  void set_executor_job(std::int64_t id, const std::string& executor_job);
+  // Ids of the pass jobs a claim could take now (queued, or running with a stale heartbeat), oldest first.
+  std::vector<std::int64_t> claimable(const std::string& only_kind = "pass");
   // Returns false if this worker no longer holds the job (taken back, or cancelled).
   bool heartbeat(std::int64_t id, const std::string& worker, double progress, const std::string& checkpoint_path = "");
   bool complete(std::int64_t id, const std::string& worker, const std::string& result_path, const nlohmann::json& summary);

@@ -16,7 +16,8 @@ namespace furrow::web {
 class HttpJobSource final : public jobs::JobSource {
  public:
   // `local_dir`: where the runner writes (the worker's --result-dir); downloads land there.
-  HttpJobSource(Endpoint daemon, std::string worker, std::filesystem::path local_dir);
+  // `only_job` (not 0): claim that job only (a batch system's job runs one furrow job).
+  HttpJobSource(Endpoint daemon, std::string worker, std::filesystem::path local_dir, std::int64_t only_job = 0);
   std::optional<jobs::Job> claim() override;
   bool heartbeat(const jobs::Job& job, double progress, const std::string& checkpoint_path) override;
   bool complete(const jobs::Job& job, const jobs::RunnerResult& result) override;
@@ -33,6 +34,7 @@ class HttpJobSource final : public jobs::JobSource {
   Endpoint daemon_;
   std::string worker_;
   std::filesystem::path local_dir_;
+  std::int64_t only_job_ = 0;
 };
 
 // The job a daemon's JSON describes (GET /api/jobs/{id}, a claim).

@@ -1,0 +1,57 @@
+#pragma once
+// The daemon's Slurm executor (docs/config.md, "executor"): each claimable pass job (queued, or
+// running with a stale heartbeat) gets one `sbatch` job that runs
+// `furrow worker --url DAEMON --once --job ID` on a compute node, at most max_jobs at a time.
+// A loop of its own polls `squeue`: a Slurm job that is gone (done, node failure, scancel, time
+// limit) frees its slot, and a furrow job it left running is taken back by the heartbeat rule
+// and submitted again; a furrow job cancelled through the API has its Slurm job scancel'ed.
+// The Slurm job id is the job's `executor_job` (`slurm:ID`, schema v8).
+#include <atomic>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "furrow/fieldlog/config.hpp"
+
+namespace furrow::app {
+
+class SlurmExecutor {
+ public:
+  // `daemon_url`: the daemon's own address, used when the config names no url.
+  SlurmExecutor(const fieldlog::ServeConfig& cfg, std::string daemon_url);
+  ~SlurmExecutor();
+  SlurmExecutor(const SlurmExecutor&) = delete;
+  SlurmExecutor& operator=(const SlurmExecutor&) = delete;
+  nlohmann::json status() const;
+
+  // One round: look at Slurm, cancel, submit (public for tests and for the loop).
+  void poll_once();
+  // The `sbatch` command line for one job (shell words, quoted), as submitted.
+  std::string sbatch_command(std::int64_t job_id) const;
+
+ private:
+  void loop();
+  // squeue's view of our jobs: Slurm id -> state (PENDING, RUNNING, ...).
+  std::map<std::string, std::string> slurm_jobs(std::string& error) const;
+
+  fieldlog::ServeConfig cfg_;
+  std::string url_;
+  std::filesystem::path log_dir_;
+  mutable std::mutex mutex_;
+  std::uint64_t submitted_ = 0, cancelled_ = 0;
+  std::map<std::string, std::string> alive_;  // last poll's, for the status
+  std::string last_error_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// Runs a shell command line; its standard output, and its exit status in `status`.
+std::string run_shell(const std::string& command, int& status);
+// One word for sh: 'like this', with any ' inside made safe.
+std::string shell_quoted(const std::string& word);
+
+}  // namespace furrow::app
