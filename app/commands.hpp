@@ -24,4 +24,5 @@ void register_calibrate(CLI::App& app);  // the soil calibration (cmd_calibrate.
 void register_soils(CLI::App& app);      // the calibrated soil models (cmd_calibrate.cpp)
 void register_soiltest(CLI::App& app);   // the virtual soil laboratory (cmd_soiltest.cpp)
 void register_tine(CLI::App& app);       // narrow-tine draft theory (cmd_tine.cpp)
+void register_sweep(CLI::App& app);      // grids of depths x speeds (cmd_sweep.cpp)
 }  // namespace furrow::app

@@ -201,6 +201,13 @@ std::vector<std::int64_t> JobQueue::claimable(const std::string& only_kind) {
   return ids;
 }
 
+std::optional<Job> JobQueue::newest_with(const SimParams& p) {
+  auto st = db_.prepare(std::string("SELECT ") + kColumns + " FROM jobs WHERE params_hash = ?1 ORDER BY id DESC LIMIT 1");
+  st.bind(1, std::string_view(p.hash()));
+  if (!st.step()) return std::nullopt;
+  return read_job(st);
+}
+
 bool JobQueue::heartbeat(std::int64_t id, const std::string& worker, double progress, const std::string& checkpoint) {
   auto st = db_.prepare(
       "UPDATE jobs SET heartbeat_unix_s = ?3, progress = ?4, checkpoint_path = CASE WHEN ?5 = '' THEN checkpoint_path ELSE ?5 END "

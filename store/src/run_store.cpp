@@ -165,6 +165,15 @@ CREATE INDEX soil_tests_by_soil ON soil_tests (soil, kind, id);
       R"sql(
 ALTER TABLE jobs ADD COLUMN executor_job TEXT;
 )sql",
+      // v9: sweeps, grids of depths x speeds queued as jobs (docs/store.md).
+      R"sql(
+CREATE TABLE sweeps (
+  id          INTEGER PRIMARY KEY,
+  name        TEXT NOT NULL,
+  spec_json   TEXT NOT NULL,
+  created_at  TEXT NOT NULL
+);
+)sql",
   };
   return m;
 }

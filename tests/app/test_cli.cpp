@@ -279,3 +279,22 @@ TEST(Cli, ImportCsvReadsACatmanExportThroughAMappingAndABadMappingStoresNothing)
   EXPECT_EQ(run["sample_count"], 50);
   EXPECT_NEAR(run["mean_draft_n"].get<double>(), 4294.32, 0.01);  // docs/hitch.md's worked example
 }
+
+TEST(Cli, SweepQueuesTheGridOnceAndNamesABadOption) {
+  TempDir dir;
+  const std::string db = dir.file("s.db");
+  auto r = run_command(F + " sweep --db " + db + " --depths 150:300:30 --speeds 0.8,1.0,1.2 --preset test", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("sweep 1 (sweep 1): 18 points, 18 new jobs queued, 0 already in the queue"), std::string::npos) << r.out;
+  r = run_command(F + " sweep --db " + db + " --depths 180,210 --speeds 1.0 --preset test --name again --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["name"], "again");
+  r = run_command(F + " jobs --db " + db + " --json", dir);
+  EXPECT_EQ(json::parse(r.out).size(), 18u) << "the second sweep's points were all queued already";
+  r = run_command(F + " sweep --db " + db + " --depths 300:150:30", dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("--depths: '300:150:30': TO is below FROM"), std::string::npos) << r.err;
+  r = run_command(F + " sweep --db " + db + " --depths 220 --soil clay-2026", dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("--soil: no soil model named 'clay-2026'"), std::string::npos) << r.err;
+}

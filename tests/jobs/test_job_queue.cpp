@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "furrow/jobs/job_queue.hpp"
+#include "furrow/jobs/sweep.hpp"
 #include "furrow/jobs/worker.hpp"
 #include "furrow/store/run_store.hpp"
 #include "support/temp_dir.hpp"
@@ -159,4 +160,63 @@ TEST(Worker, RunsAJobWithProgressAndStopsWhenCancelled) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
   EXPECT_EQ(q.get(long_id)->state, "cancelled");
   EXPECT_GT(q.get(long_id)->progress, 0.0);
+}
+
+TEST(Sweep, GridValuesFromRangesAndListsAndTheirErrors) {
+  EXPECT_EQ(parse_grid_values("150:300:30", "--depths"), (std::vector<double>{150, 180, 210, 240, 270, 300}));
+  EXPECT_EQ(parse_grid_values("0.8,1.0,1.2", "--speeds"), (std::vector<double>{0.8, 1.0, 1.2}));
+  EXPECT_EQ(parse_grid_values("220", "--depths"), (std::vector<double>{220}));
+  // 0.1 steps land on TO despite rounding (0.8 + 4 x 0.1 is 1.2000000000000002).
+  EXPECT_EQ(parse_grid_values("0.8:1.2:0.1", "--speeds").size(), 5u);
+  for (const char* bad : {"300:150:30", "150:300:0", "150:300", "1:2:3:4", "x", "150,,180", "1:100000:1"}) {
+    try {
+      parse_grid_values(bad, "--depths");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const furrow::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--depths"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Sweep, QueuesEveryPointOnceAndFindsEachPointsNewestJob) {
+  furrow::testing::TempDir dir;
+  store::RunStore st(fresh_db(dir));
+  JobQueue q(st.db());
+  // A point the study already queued is not queued again.
+  SimParams existing;
+  existing.depth_setpoint_mm = 220;
+  existing.speed_setpoint_mps = 1.0;
+  existing.preset = "test";
+  const auto [existing_id, fresh] = q.enqueue(existing);
+  ASSERT_TRUE(fresh);
+  SweepSpec spec;
+  spec.depths_mm = {180, 220, 260};
+  spec.speeds_mps = {0.8, 1.0};
+  spec.preset = "test";
+  Sweeps sweeps(st.db());
+  const auto [s1, added1] = sweeps.add(spec, "");
+  EXPECT_EQ(added1, 5);
+  EXPECT_EQ(s1.name, "sweep " + std::to_string(s1.id));
+  EXPECT_EQ(q.list().size(), 6u);
+  const auto [s2, added2] = sweeps.add(spec, "again");
+  EXPECT_EQ(added2, 0) << "the same grid queues nothing new";
+  EXPECT_EQ(q.list().size(), 6u);
+  EXPECT_EQ(sweeps.list().size(), 2u);
+  EXPECT_EQ(sweeps.get(s2.id)->name, "again");
+  EXPECT_EQ(sweeps.get(s2.id)->spec.speeds_mps, spec.speeds_mps);
+  EXPECT_EQ(q.newest_with(spec.point(220, 1.0))->id, existing_id);
+  // A point run again after a failure is found as its newest job.
+  const auto c = q.claim("w");
+  ASSERT_TRUE(c);
+  q.fail(c->id, "w", "boom");
+  const auto [again, fresh_again] = q.enqueue(c->params);
+  ASSERT_TRUE(fresh_again);
+  EXPECT_EQ(q.newest_with(c->params)->id, again);
+  // Bad grids are refused before anything is queued.
+  spec.replicas = 0;
+  EXPECT_THROW(sweeps.add(spec, ""), furrow::Error);
+  spec.replicas = 1;
+  spec.depths_mm = {0};
+  EXPECT_THROW(sweeps.add(spec, ""), furrow::Error);
+  EXPECT_EQ(q.list().size(), 7u);
 }

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/analysis/tine_theory.hpp"
+#include "furrow/jobs/sweep.hpp"
 #include "furrow/store/soil_tests.hpp"
 #include "furrow/web/http_client.hpp"
 #include "furrow/web/jobs_api.hpp"
@@ -942,4 +943,60 @@ TEST(ReportHttp, ATriaxialRecordOfOnePressureShowsItsPeaksButNoFit) {
   // No c and phi: no tine theory (and no older or other record is used instead).
   EXPECT_TRUE(s.api("/api/summary", 200)["tine_theory"].is_null());
   EXPECT_EQ(s.get("/report/summary").body.find("tine theory"), std::string::npos);
+}
+
+TEST(ReportHttp, SweepGridJsonCsvAndPage) {
+  ReportServer s;
+  // The study's three depths at 1.0 m/s (done, with field runs) and at 1.3 m/s (queued here).
+  jobs::SweepSpec spec;
+  spec.depths_mm = {180, 220, 260};
+  spec.speeds_mps = {1.0, 1.3};
+  spec.preset = "quick";
+  const auto [sweep, added] = jobs::Sweeps(s.setup->db()).add(spec, "depth and speed");
+  EXPECT_EQ(added, 3);
+  const json list = s.api("/api/sweeps", 200);
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0]["points"], 6);
+  const json g = s.api("/api/sweeps/" + std::to_string(sweep.id), 200);
+  expect_same_shape(json::parse(doc_block("docs/api.md", "sweep-example")), g, "sweep");
+  ASSERT_EQ(g["points"].size(), 6u);
+  EXPECT_EQ(g["done"], 3);
+  const double sim[] = {2750, 3630, 5040};
+  for (int k = 0; k < 3; ++k) {
+    const json at1 = g["points"][2 * k], at13 = g["points"][2 * k + 1];
+    EXPECT_EQ(at1["depth_mm"], spec.depths_mm[std::size_t(k)]);
+    EXPECT_EQ(at1["speed_mps"], 1.0);
+    EXPECT_EQ(at1["job_id"], s.study.jobs[std::size_t(k)]) << "the study's job is the point's";
+    EXPECT_EQ(at1["state"], "done");
+    EXPECT_DOUBLE_EQ(at1["sim_mean_n"].get<double>(), sim[k]);
+    // The field: the two runs' steady means at that depth and speed.
+    EXPECT_EQ(at1["field_runs"], 2);
+    const double want = (run_mean(*s.setup, s.study.runs[std::size_t(2 * k)]) + run_mean(*s.setup, s.study.runs[std::size_t(2 * k + 1)])) / 2;
+    EXPECT_NEAR(at1["field_mean_n"].get<double>(), want, 1e-9);
+    EXPECT_EQ(at13["state"], "queued");
+    EXPECT_TRUE(at13["sim_mean_n"].is_null());
+    EXPECT_EQ(at13["field_runs"], 0) << "no field run at 1.3 m/s";
+    // ASABE D497 at each point's own depth and speed.
+    const analysis::AsabeD497 asabe;
+    EXPECT_NEAR(at13["asabe_n"].get<double>(), asabe.draft_n(spec.depths_mm[std::size_t(k)], 1.3), 1e-9);
+  }
+  const auto csv = s.get("/api/sweeps/" + std::to_string(sweep.id) + "?format=csv");
+  EXPECT_EQ(csv.status, 200);
+  EXPECT_EQ(csv.content_type, "text/csv; charset=utf-8");
+  EXPECT_EQ(csv_row(csv.body, 2)["depth_mm"], "220");
+  EXPECT_EQ(csv_row(csv.body, 2)["sim_mean_n"], "3630.0");
+  EXPECT_EQ(csv_row(csv.body, 3)["state"], "queued");
+  EXPECT_TRUE(csv_row(csv.body, 6).empty()) << "six rows only";
+  const auto page = s.get("/report/sweep/" + std::to_string(sweep.id));
+  ASSERT_EQ(page.status, 200);
+  EXPECT_NE(page.body.find("depth and speed"), std::string::npos);
+  EXPECT_NE(page.body.find("3 of 6 grid points simulated"), std::string::npos);
+  EXPECT_NE(page.body.find("simulated at 1.00 m/s"), std::string::npos);
+  EXPECT_NE(page.body.find("simulated at 1.30 m/s"), std::string::npos);
+  EXPECT_NE(page.body.find("field at 1.00 m/s"), std::string::npos);
+  EXPECT_EQ(page.body.find("field at 1.30 m/s"), std::string::npos) << "no field points where there are no runs";
+  EXPECT_NE(page.body.find("href=\"/report/sweep/" + std::to_string(sweep.id) + "\""), std::string::npos) << "in the nav";
+  EXPECT_EQ(s.get("/report/sweep/99").status, 404);
+  EXPECT_EQ(s.get("/api/sweeps/99").status, 404);
+  EXPECT_EQ(s.get("/api/sweeps/" + std::to_string(sweep.id) + "?format=xml").status, 400);
 }

@@ -5,6 +5,7 @@
 
 #include "report_model.hpp"
 
+#include "furrow/jobs/sweep.hpp"
 #include "furrow/web/logger_api.hpp"
 #include "furrow/web/report.hpp"
 #include "furrow/web/svg_chart.hpp"
@@ -125,6 +126,31 @@ void add_report_routes(Router& router, store::RunStore& st) {
       return r;
     }
     return Response::json(sum.to_json());
+  });
+
+  router.add(http::verb::get, "/report/sweep/{id}", page_handler([&st](const Request& req) {
+               only_params(req, kAsabeParams);
+               return sweep_page(st, parse_id(req, "id"), asabe_from_query(req.query), options_for(req));
+             }));
+  router.add(http::verb::get, "/api/sweeps", [&st](const Request& req) {
+    only_params(req, {});
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& s : jobs::Sweeps(st.db()).list()) arr.push_back(s.to_json());
+    return Response::json(arr);
+  });
+  router.add(http::verb::get, "/api/sweeps/{id}", [&st](const Request& req) {
+    only_params(req, {"texture", "a", "b", "c", "f_i", "range_pct", "tools", "format"});
+    const auto id = parse_id(req, "id");
+    const auto it = req.query.find("format");
+    const std::string format = it == req.query.end() ? "json" : it->second;
+    if (format != "json" && format != "csv") throw HttpError(400, "query parameter 'format': '" + format + "' is not json or csv");
+    const auto g = sweep_grid(st, id, asabe_from_query(req.query));
+    if (format == "csv") {
+      auto r = Response::text(g.to_csv(), "text/csv; charset=utf-8");
+      r.headers.emplace_back("Content-Disposition", "inline; filename=\"furrow-sweep-" + std::to_string(id) + ".csv\"");
+      return r;
+    }
+    return Response::json(g.to_json());
   });
 
   router.add(http::verb::post, "/api/runs/{id}/steady", [&st](const Request& req) {

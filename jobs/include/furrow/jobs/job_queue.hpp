@@ -77,6 +77,8 @@ class JobQueue {
   // the id of the new job, or of the existing one (and whether it was new).
   std::pair<std::int64_t, bool> enqueue(const SimParams& p);
   std::optional<Job> get(std::int64_t id);
+  // The newest job with these parameters, any state (a sweep's grid point).
+  std::optional<Job> newest_with(const SimParams& p);
   std::vector<Job> list();
   // The newest done (or else the newest) simulation job (not a calibration) for a depth and
   // speed, any preset.

@@ -21,6 +21,24 @@
 
 namespace furrow::web {
 
+// One point of a sweep's grid: its job (the newest with the point's parameters), the simulated
+// steady draft when done, the field runs at that depth and speed, and ASABE D497 there.
+struct SweepPoint {
+  double depth_mm = 0, speed_mps = 0;
+  std::optional<jobs::Job> job;
+  std::optional<double> sim_mean_n;
+  int field_runs = 0;
+  std::optional<double> field_mean_n, field_sd_n;
+  double asabe_n = 0, asabe_low_n = 0, asabe_high_n = 0;
+};
+struct SweepGrid {
+  nlohmann::json sweep;            // jobs::Sweep::to_json()
+  std::vector<SweepPoint> points;  // depth by depth, each speed in turn
+  int done = 0;
+  nlohmann::json to_json() const;
+  std::string to_csv() const;
+};
+
 // The ASABE D497 band's parameters (furrow/analysis/asabe.hpp), as the pages take them.
 using AsabeParams = analysis::AsabeD497;
 // From the query parameters texture, a, b, c, f_i, range_pct, tools (others ignored); throws
@@ -147,6 +165,10 @@ std::string summary_page(store::RunStore& st, const AsabeParams& asabe, const Pa
 // trials and where it was used. Throws HttpError(404) when there is no such model.
 std::string soil_page(store::RunStore& st, const std::optional<std::string>& name, const PageOptions& o);
 std::string live_page(const PageOptions& o);
+// A sweep's grid; throws HttpError(404) for an unknown sweep.
+SweepGrid sweep_grid(store::RunStore& st, std::int64_t sweep_id, const AsabeParams& asabe);
+// Draft against depth, one line per speed, the field points on the grid and the ASABE band.
+std::string sweep_page(store::RunStore& st, std::int64_t sweep_id, const AsabeParams& asabe, const PageOptions& o);
 // The study summary, the soil model (when there is one) and every depth report as one HTML
 // file with no external reference.
 std::string report_document(store::RunStore& st, const AsabeParams& asabe, XAxis axis);
