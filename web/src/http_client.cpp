@@ -67,14 +67,16 @@ ClientResponse http_request(const Endpoint& ep, const std::string& method, const
   net::io_context io;
   auto stream = connect(io, ep, timeout);
   auto req = make_request(ep, method, target, body, content_type);
-  beast::error_code ec;
-  http::write(stream, req, ec);
-  if (ec) throw Error("http://" + ep.host + ":" + std::to_string(ep.port) + target + ": write: " + ec.message());
+  beast::error_code ec, write_ec;
+  http::write(stream, req, write_ec);
+  // A server may answer before the body is all sent (413 after the header) and close: its
+  // answer is still worth reading, and says more than the broken pipe does.
   beast::flat_buffer buf;
   // Beast's default response limit is 8 MB; a checkpoint a worker downloads can be more.
   http::response_parser<http::string_body> parser;
   parser.body_limit(std::uint64_t(4) << 30);
   http::read(stream, buf, parser, ec);
+  if (ec && write_ec) throw Error("http://" + ep.host + ":" + std::to_string(ep.port) + target + ": write: " + write_ec.message());
   if (ec) throw Error("http://" + ep.host + ":" + std::to_string(ep.port) + target + ": read: " + ec.message());
   auto res = parser.release();
   stream.socket().shutdown(tcp::socket::shutdown_both, ec);

@@ -1,5 +1,8 @@
 #include "furrow/web/http_server.hpp"
 
+#include <array>
+#include <limits>
+
 #include <cctype>
 #include <cstdio>
 #include <deque>
@@ -297,10 +300,13 @@ class Session : public std::enable_shared_from_this<Session> {
  private:
   void do_read() {
     parser_.emplace();
-    parser_->body_limit(limits_.max_body_bytes);
+    // The header first: an upload route allows a larger body, and longer to send it. Beast
+    // checks a Content-Length against the limit as the header ends, so the limit is set, and
+    // checked, once the route is known.
+    // (Not boost::none: Beast 1.74 compares the length with the optional, and none loses.)
+    parser_->body_limit(std::numeric_limits<std::uint64_t>::max());
     parser_->header_limit(static_cast<std::uint32_t>(limits_.max_header_bytes));
     stream_.expires_after(limits_.request_timeout);
-    // The header first: an upload route allows a larger body, and longer to send it.
     http::async_read_header(stream_, buffer_, *parser_, beast::bind_front_handler(&Session::on_header, shared_from_this()));
   }
 
@@ -308,10 +314,12 @@ class Session : public std::enable_shared_from_this<Session> {
     if (ec) return on_read(ec, n);
     const auto& h = parser_->get();
     const auto target = h.target();
-    if (const std::size_t limit = router_.body_limit_for(h.method(), std::string_view(target.data(), target.size()))) {
-      parser_->body_limit(limit);
-      stream_.expires_after(limits_.upload_timeout);
-    }
+    std::size_t limit = router_.body_limit_for(h.method(), std::string_view(target.data(), target.size()));
+    if (limit) stream_.expires_after(limits_.upload_timeout);
+    else limit = limits_.max_body_bytes;
+    if (const auto length = parser_->content_length(); length && *length > limit)
+      return refuse_body(Response::error(413, "request body too large"));
+    parser_->body_limit(limit);  // a chunked body is counted as it comes
     http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&Session::on_read, shared_from_this()));
   }
 
@@ -407,6 +415,32 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
  private:
+  // An answer sent before the body was read (413): then the body still on its way is read and
+  // dropped for a while before the socket closes. Closing at once would make the kernel reset
+  // the connection, and a client still sending would lose the answer with it.
+  void refuse_body(Response r) {
+    auto res = std::make_shared<http::response<http::string_body>>(static_cast<http::status>(r.status), 11);
+    res->set(http::field::server, "furrow");
+    res->set(http::field::content_type, r.content_type);
+    res->keep_alive(false);
+    res->body() = std::move(r.body);
+    res->prepare_payload();
+    http::async_write(stream_, *res, [self = shared_from_this(), res](beast::error_code ec, std::size_t) {
+      if (ec) return self->close();
+      beast::error_code ignored;
+      self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+      self->stream_.expires_after(std::chrono::seconds(10));
+      self->drain();
+    });
+  }
+  void drain() {
+    auto scratch = std::make_shared<std::array<char, 65536>>();
+    stream_.async_read_some(net::buffer(*scratch), [self = shared_from_this(), scratch](beast::error_code ec, std::size_t) {
+      if (ec) return self->close();  // the client is done, or the time is up
+      self->drain();
+    });
+  }
+
   void close() {
     beast::error_code ec;
     stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
