@@ -6,6 +6,8 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "furrow/common/text.hpp"
+
 #include <cmath>
 #include <cctype>
 #include <cstdio>
@@ -29,20 +31,6 @@ std::string escaped(const std::string& s, const char* specials) {
     }
     if (std::strchr(specials, c)) out += '\\';
     out += c;
-  }
-  return out;
-}
-
-std::string url_encoded(const std::string& s) {
-  std::string out;
-  for (unsigned char c : s) {
-    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
-      out += char(c);
-    } else {
-      char buf[4];
-      std::snprintf(buf, sizeof buf, "%%%02X", c);
-      out += buf;
-    }
   }
   return out;
 }
@@ -84,8 +72,8 @@ std::string influx_escape_key(const std::string& s) { return escaped(s, ", ="); 
 std::string influx_string_field(const std::string& s) { return "\"" + escaped(s, "\"\\") + "\""; }
 
 std::string InfluxSinkConfig::write_target() const {
-  if (api == "v1") return "/write?db=" + url_encoded(db) + "&precision=u";
-  return "/api/v2/write?org=" + url_encoded(org) + "&bucket=" + url_encoded(bucket) + "&precision=us";
+  if (api == "v1") return "/write?db=" + percent_encoded(db) + "&precision=u";
+  return "/api/v2/write?org=" + percent_encoded(org) + "&bucket=" + percent_encoded(bucket) + "&precision=us";
 }
 
 std::string InfluxSink::sample_line(const RunContext& run, const decoder::Sample& s) {

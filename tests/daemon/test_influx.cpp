@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "daemon_helpers.hpp"
+#include "furrow/common/text.hpp"
 #include "furrow/common/utc_time.hpp"
 #include "furrow/outputs/influx_sink.hpp"
 
@@ -24,20 +25,6 @@ namespace {
 
 using namespace daemon_helpers;
 namespace http = boost::beast::http;
-
-std::string url_encoded(const std::string& s) {
-  std::string out;
-  for (unsigned char c : s) {
-    if (std::isalnum(c)) {
-      out += char(c);
-    } else {
-      char buf[4];
-      std::snprintf(buf, sizeof buf, "%%%02X", c);
-      out += buf;
-    }
-  }
-  return out;
-}
 
 // influxd -config CONF with its HTTP API on 127.0.0.1:PORT and its data in the test's folder.
 struct InfluxServer {
@@ -77,7 +64,7 @@ struct InfluxServer {
   }
   // InfluxQL; the series' values, times in microseconds.
   json query(const std::string& q, const std::string& method = "GET") const {
-    const auto r = web::http_request(ep, method, "/query?db=furrow&epoch=u&q=" + url_encoded(q));
+    const auto r = web::http_request(ep, method, "/query?db=furrow&epoch=u&q=" + percent_encoded(q));
     EXPECT_EQ(r.status, 200) << q << ": " << r.body;
     return json::parse(r.body)["results"][0];
   }

@@ -15,6 +15,7 @@
 #include "furrow/fieldlog/replay.hpp"
 #include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"
+#include "fieldlog/replay_helpers.hpp"
 
 using namespace furrow;
 using namespace furrow::fieldlog;
@@ -22,15 +23,7 @@ using furrow::testing::TempDir;
 
 namespace {
 
-ReplayOptions defaults() {
-  ReplayOptions o{.info = {}, .layout = decoder::FrameLayout::builtin_default(),
-                  .calibration = decoder::Calibration::builtin_default(),
-                  .geometry = decoder::HitchGeometry::builtin_default()};
-  o.info.name = "test";
-  o.info.depth_setpoint_mm = 220;
-  o.info.speed_setpoint_mps = 1.0;
-  return o;
-}
+ReplayOptions defaults() { return furrow::testing::replay_defaults(); }
 
 CsvMapping mapping(const std::string& json_text) {
   return CsvMapping::from_json(parse_json_text(json_text, "map.json"), "map.json");

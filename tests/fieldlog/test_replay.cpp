@@ -14,6 +14,7 @@
 #include "furrow/fieldlog/replay.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "support/temp_dir.hpp"
+#include "fieldlog/replay_helpers.hpp"
 
 using namespace furrow;
 using namespace furrow::fieldlog;
@@ -21,15 +22,7 @@ using furrow::testing::TempDir;
 
 namespace {
 
-ReplayOptions defaults() {
-  ReplayOptions o{.info = {}, .layout = decoder::FrameLayout::builtin_default(),
-                  .calibration = decoder::Calibration::builtin_default(),
-                  .geometry = decoder::HitchGeometry::builtin_default()};
-  o.info.name = "test";
-  o.info.depth_setpoint_mm = 220;
-  o.info.speed_setpoint_mps = 1.0;
-  return o;
-}
+ReplayOptions defaults() { return furrow::testing::replay_defaults(); }
 
 std::vector<std::uint8_t> collector_bytes(double duration_s, nlohmann::json* truth = nullptr) {
   daq::CollectorSimOptions so;

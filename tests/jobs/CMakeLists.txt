@@ -31,35 +31,23 @@ file(WRITE "${CMAKE_BINARY_DIR}/test-presets/test.json" "${furrow_test_preset}")
 gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
   RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
 
-# The soil calibration with the real binary and DEM (the same short test preset and bed cache).
-add_executable(furrow_calibration_integration_tests test_calibration_integration.cpp)
-target_include_directories(furrow_calibration_integration_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_compile_definitions(furrow_calibration_integration_tests PRIVATE FURROW_EXE="$<TARGET_FILE:furrow>"
-  FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
-target_link_libraries(furrow_calibration_integration_tests PRIVATE furrow_jobs furrow_store furrow_h5 GTest::gtest_main)
-add_dependencies(furrow_calibration_integration_tests furrow)
-gtest_discover_tests(furrow_calibration_integration_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
-  RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
-
+# The queue's integration tests that drive the real binary and DEM on the same short test
+# preset and bed cache (RESOURCE_LOCK dem, as above).
+function(furrow_dem_integration_test name source)
+  add_executable(${name} ${source})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  target_compile_definitions(${name} PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
+  target_link_libraries(${name} PRIVATE furrow_web furrow_jobs furrow_store furrow_h5 GTest::gtest_main)
+  add_dependencies(${name} furrow)
+  gtest_discover_tests(${name} PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
+    RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
+endfunction()
+# The soil calibration.
+furrow_dem_integration_test(furrow_calibration_integration_tests test_calibration_integration.cpp)
 # Workers over HTTP: the daemon's worker API (fencing, bad uploads, cancel) and real
-# `furrow worker --url` processes with the DEM (the same short test preset and bed cache).
-add_executable(furrow_http_worker_tests test_http_worker.cpp)
-target_include_directories(furrow_http_worker_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_compile_definitions(furrow_http_worker_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
-target_link_libraries(furrow_http_worker_tests PRIVATE furrow_web furrow_jobs furrow_store furrow_h5 GTest::gtest_main)
-add_dependencies(furrow_http_worker_tests furrow)
-gtest_discover_tests(furrow_http_worker_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
-  RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
-
+# `furrow worker --url` processes.
+furrow_dem_integration_test(furrow_http_worker_tests test_http_worker.cpp)
 # The Slurm executor on a real single-node Slurm cluster that the test starts (slurmctld,
 # slurmd, munge from Debian's packages) and stops.
-add_executable(furrow_slurm_tests test_slurm.cpp)
-target_include_directories(furrow_slurm_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_compile_definitions(furrow_slurm_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
-target_link_libraries(furrow_slurm_tests PRIVATE furrow_web furrow_jobs furrow_store GTest::gtest_main)
-add_dependencies(furrow_slurm_tests furrow)
-gtest_discover_tests(furrow_slurm_tests PROPERTIES LABELS integration TIMEOUT 600 FIXTURES_REQUIRED test_bed
-  RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
+furrow_dem_integration_test(furrow_slurm_tests test_slurm.cpp)

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bed_cache.hpp"
+#include "queue_helpers.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/h5.hpp"
 #include "furrow/store/run_store.hpp"
@@ -32,36 +33,13 @@ using namespace std::chrono_literals;
 using furrow::testing::ChildProcess;
 using furrow::testing::slurp;
 using nlohmann::json;
+using furrow::testing::job_in;
+using furrow::testing::wait_for;
 
 namespace {
 
 const std::string F = FURROW_EXE;
 const std::string kToken = "worker-test-token";
-
-template <class Pred>
-bool wait_for(Pred&& pred, std::chrono::milliseconds limit, std::chrono::milliseconds every = 100ms) {
-  const auto until = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < until) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(every);
-  }
-  return pred();
-}
-
-furrow::jobs::Job job_in(const std::string& db, std::int64_t id) {
-  furrow::sql::Database d(db);
-  return *furrow::jobs::JobQueue(d).get(id);
-}
-
-std::int64_t enqueue(const std::string& db, double depth, const json& overrides = json::object(), double speed = 1.0) {
-  furrow::store::RunStore st(db);
-  furrow::jobs::SimParams p;
-  p.depth_setpoint_mm = depth;
-  p.speed_setpoint_mps = speed;
-  p.preset = "test";
-  p.overrides = overrides;
-  return furrow::jobs::JobQueue(st.db()).enqueue(p).first;
-}
 
 // The daemon with its own result folder, no worker of its own, a short stale limit, a 1 MiB
 // upload limit and a token (so that every call must carry it).
@@ -123,7 +101,7 @@ std::string file_bytes(const std::string& path) {
 
 TEST(HttpWorkerApi, TheLeaseFencesATakenBackWorkerAndBadUploadsChangeNothing) {
   Daemonside s(1);
-  const auto id = enqueue(s.db, 220);
+  const auto id = furrow::testing::enqueue_pass(s.db, 220, 1.0);
   // No token, no claim.
   {
     auto anonymous = s.ep;
@@ -215,7 +193,7 @@ TEST(HttpWorkerApi, TheLeaseFencesATakenBackWorkerAndBadUploadsChangeNothing) {
   EXPECT_EQ(file_bytes(done.result_path), final_bytes);
 
   // A cancel reaches the holder at its next heartbeat; its fail makes the job cancelled.
-  const auto id2 = enqueue(s.db, 260);
+  const auto id2 = furrow::testing::enqueue_pass(s.db, 260, 1.0);
   r = s.call("POST", "/api/jobs/claim", {{"worker", "C"}});
   ASSERT_EQ(r.status, 200) << r.body;
   const std::string lease_c = json::parse(r.body)["lease"];
@@ -251,7 +229,7 @@ TEST(HttpWorkers, TwoRacingOverTwentyShortJobsClaimNoneTwiceAndDoEachOnce) {
   Daemonside s(15, 64);
   std::set<std::int64_t> all;
   // Twenty passes of 2 cm on the test bed (the bed from the cache; each job takes a second or two).
-  for (int k = 0; k < 20; ++k) all.insert(enqueue(s.db, 150 + 5 * k, {{"travel_m", 0.02}}));
+  for (int k = 0; k < 20; ++k) all.insert(furrow::testing::enqueue_pass(s.db, 150 + 5 * k, 1.0, {{"travel_m", 0.02}}));
   ASSERT_EQ(all.size(), 20u);
   ChildProcess a(F, http_worker_args(s, s.dir.file("a"), {"--threads", "1", "--name", "A", "--once"}), s.dir.file("a.log"));
   ChildProcess b(F, http_worker_args(s, s.dir.file("b"), {"--threads", "1", "--name", "B", "--once"}), s.dir.file("b.log"));
@@ -280,7 +258,7 @@ TEST(HttpWorkers, TwoRacingOverTwentyShortJobsClaimNoneTwiceAndDoEachOnce) {
 TEST(HttpWorkers, KillNineMidJobThenAnotherWorkerElsewhereFinishesItOnceFromTheUploadedCheckpoint) {
   Daemonside s(3, 64);
   // The test preset's short pass (FURROW_PRESET_DIR) slowly: long enough to be killed mid-way.
-  const auto id = enqueue(s.db, 220, json::object(), 0.25);
+  const auto id = furrow::testing::enqueue_pass(s.db, 220, 0.25);
   furrow::jobs::Job at_kill;
   {
     ChildProcess a(F, http_worker_args(s, s.dir.file("a"), {"--threads", "1", "--name", "A", "--checkpoint-every-s", "0.5"}),

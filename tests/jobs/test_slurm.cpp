@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bed_cache.hpp"
+#include "queue_helpers.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
@@ -29,35 +30,12 @@ using furrow::testing::ChildProcess;
 using furrow::testing::run_command;
 using furrow::testing::slurp;
 using nlohmann::json;
+using furrow::testing::job_in;
+using furrow::testing::wait_for;
 
 namespace {
 
 const std::string F = FURROW_EXE;
-
-template <class Pred>
-bool wait_for(Pred&& pred, std::chrono::milliseconds limit, std::chrono::milliseconds every = 100ms) {
-  const auto until = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < until) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(every);
-  }
-  return pred();
-}
-
-furrow::jobs::Job job_in(const std::string& db, std::int64_t id) {
-  furrow::sql::Database d(db);
-  return *furrow::jobs::JobQueue(d).get(id);
-}
-
-std::int64_t enqueue(const std::string& db, double depth, double speed, const json& overrides = json::object()) {
-  furrow::store::RunStore st(db);
-  furrow::jobs::SimParams p;
-  p.depth_setpoint_mm = depth;
-  p.speed_setpoint_mps = speed;
-  p.preset = "test";
-  p.overrides = overrides;
-  return furrow::jobs::JobQueue(st.db()).enqueue(p).first;
-}
 
 // munged, slurmctld and slurmd in the foreground, on their own socket, ports and folders.
 struct SlurmCluster {
@@ -149,7 +127,7 @@ TEST(SlurmExecutor, JobsRunThroughSlurmAKilledOneIsTakenBackAndFinishedOnceAndAC
   furrow::testing::Daemon d(F, {"--config", dir.file("serve.json"), "--no-worker", "--soil-calibration", "off"}, dir.file("serve.log"));
 
   // A slow pass (long enough to be killed mid-way) and a short one after it.
-  const auto slow = enqueue(db, 220, 0.25), quick = enqueue(db, 180, 1.0, {{"travel_m", 0.02}});
+  const auto slow = furrow::testing::enqueue_pass(db, 220, 0.25), quick = furrow::testing::enqueue_pass(db, 180, 1.0, {{"travel_m", 0.02}});
   std::string first_slurm;
   ASSERT_TRUE(wait_for([&] {
     const auto j = job_in(db, slow);
@@ -177,7 +155,7 @@ TEST(SlurmExecutor, JobsRunThroughSlurmAKilledOneIsTakenBackAndFinishedOnceAndAC
   EXPECT_NE(listing.find("(slurm:" + slurm_id(done) + ")"), std::string::npos) << listing;
 
   // A cancel through the API: the Slurm job goes too.
-  const auto third = enqueue(db, 260, 0.25);
+  const auto third = furrow::testing::enqueue_pass(db, 260, 0.25);
   std::string sid;
   ASSERT_TRUE(wait_for([&] {
     const auto j = job_in(db, third);

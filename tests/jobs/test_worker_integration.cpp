@@ -22,6 +22,7 @@
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
 #include "bed_cache.hpp"
+#include "queue_helpers.hpp"
 #include "support/child_process.hpp"
 #include "support/daemon.hpp"
 #include "support/run_command.hpp"
@@ -33,6 +34,8 @@ using furrow::testing::ChildProcess;
 using furrow::testing::run_command;
 using furrow::testing::slurp;
 using nlohmann::json;
+using furrow::testing::job_in;
+using furrow::testing::wait_for;
 
 namespace {
 
@@ -40,27 +43,11 @@ const std::string F = FURROW_EXE;
 // Long enough for a first job that has to settle the bed on a busy machine.
 constexpr auto kFirstJob = 600s;
 
-template <class Pred>
-bool wait_for(Pred&& pred, std::chrono::milliseconds limit, std::chrono::milliseconds every = 100ms) {
-  const auto until = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < until) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(every);
-  }
-  return pred();
-}
-
 std::vector<furrow::jobs::Job> jobs_in(const std::string& db) {
   furrow::sql::Database d(db);
   return furrow::jobs::JobQueue(d).list();
 }
 
-furrow::jobs::Job job_in(const std::string& db, std::int64_t id) {
-  furrow::sql::Database d(db);
-  auto j = furrow::jobs::JobQueue(d).get(id);
-  if (!j) throw std::runtime_error("no job " + std::to_string(id));
-  return *j;
-}
 
 // A recording made by the collector simulator and stored by `furrow replay` (which queues
 // the simulation at its depth with the `test` preset).

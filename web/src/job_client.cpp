@@ -6,6 +6,7 @@
 #include <iterator>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/text.hpp"
 
 namespace furrow::web {
 
@@ -45,20 +46,6 @@ ClientResponse HttpJobSource::call(const std::string& method, const std::string&
 }
 
 namespace {
-// The lease in a query (it holds '#', which would start a fragment).
-std::string query_value(const std::string& v) {
-  std::string out;
-  for (unsigned char c : v) {
-    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
-      out += char(c);
-    } else {
-      char buf[4];
-      std::snprintf(buf, sizeof buf, "%%%02X", c);
-      out += buf;
-    }
-  }
-  return out;
-}
 std::string error_of(const ClientResponse& r) {
   const auto j = nlohmann::json::parse(r.body, nullptr, false);
   return j.is_object() && j.contains("error") ? j["error"].get<std::string>() : r.body.substr(0, 200);
@@ -85,12 +72,13 @@ std::optional<jobs::Job> HttpJobSource::claim() {
   jobs::Job job = job_from_json(j.at("job"));
   job.worker = j.at("lease").get<std::string>();
   fs::create_directories(local_dir_);
+  // (The lease goes into queries percent-encoded: it holds '#'.)
   // What an earlier attempt left on the daemon (a checkpoint, finished replicas) is put where
   // the runner looks for it, so it resumes as it would on the daemon's own disk.
   job.checkpoint_path.clear();
   for (const auto& name : j.at("files")) {
     const std::string n = name.get<std::string>();
-    const auto f = call("GET", "/api/jobs/" + std::to_string(job.id) + "/files/" + n + "?lease=" + query_value(job.worker), nullptr);
+    const auto f = call("GET", "/api/jobs/" + std::to_string(job.id) + "/files/" + n + "?lease=" + percent_encoded(job.worker), nullptr);
     if (f.status != 200) throw Error(where() + ": job " + std::to_string(job.id) + ": cannot download " + n + ": " + error_of(f));
     write_atomically(local_dir_ / n, f.body);
     if (n == "job-" + std::to_string(job.id) + ".ckpt.h5") job.checkpoint_path = (local_dir_ / n).string();
@@ -108,7 +96,7 @@ bool HttpJobSource::upload(const jobs::Job& job, const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw Error(file.string() + ": cannot read for upload");
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string target = "/api/jobs/" + std::to_string(job.id) + "/files/" + file.filename().string() + "?lease=" + query_value(job.worker);
+  const std::string target = "/api/jobs/" + std::to_string(job.id) + "/files/" + file.filename().string() + "?lease=" + percent_encoded(job.worker);
   const auto r = http_request(daemon_, "PUT", target, bytes, std::chrono::seconds(600), "application/x-hdf5");
   if (r.status == 409) return false;
   if (r.status != 201) throw Error(where() + ": upload of " + file.filename().string() + ": HTTP " + std::to_string(r.status) + ": " + error_of(r));

@@ -11,6 +11,7 @@
 #include <map>
 
 #include "furrow/analysis/steady_state.hpp"
+#include "furrow/common/text.hpp"
 #include "furrow/common/utc_time.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/jobs/sweep.hpp"
@@ -25,20 +26,8 @@ namespace {
 
 
 
-// A value for a query string: everything but the unreserved characters percent-encoded (a
-// soil model's "2.1e+05" would otherwise arrive as a space).
-std::string query_value(const std::string& v) {
-  std::string out;
-  for (unsigned char c : v) {
-    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') out += static_cast<char>(c);
-    else {
-      char b[4];
-      std::snprintf(b, sizeof b, "%%%02X", c);
-      out += b;
-    }
-  }
-  return out;
-}
+// A value for a query string (a soil model's "2.1e+05" would otherwise arrive as a space).
+std::string query_value(const std::string& v) { return percent_encoded(v); }
 
 std::string href(const std::string& path, const PageOptions& o) {
   if (o.token.empty()) return html_escape(path);

@@ -18,6 +18,10 @@ inline bool is_valid_utf8(std::string_view s) { return !first_invalid_utf8(s); }
 // written as JSON; valid text comes back unchanged.
 std::string to_valid_utf8(std::string_view s);
 
+// For a URL's query value or path segment: every byte but the unreserved ones (letters, digits,
+// "-", "_", ".", "~") as %XX (RFC 3986), so that "#", "&", "+" and spaces arrive as written.
+std::string percent_encoded(std::string_view s);
+
 // Throws furrow::Error "<where>: not valid UTF-8 (byte 0xFF at offset 3)" unless `s` is.
 void require_utf8(std::string_view s, const std::string& where);
 
