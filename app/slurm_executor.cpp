@@ -63,11 +63,15 @@ std::string SlurmExecutor::sbatch_command(std::int64_t id) const {
   const auto& e = cfg_.executor;
   const std::string n = std::to_string(id);
   // Appended piece by piece (GCC 12 warns falsely about chains of operator+ here).
-  std::string worker = shell_quoted(e.furrow_path);
+  // The worker writes in a folder of its own on the node, removed when it ends: everything it
+  // keeps is uploaded to the daemon, and Slurm job ids start again with a new cluster.
+  std::string worker = "d=$(mktemp -d \"${TMPDIR:-/tmp}/furrow-slurm-$SLURM_JOB_ID.XXXXXX\") || exit 1; ";
+  worker.append(shell_quoted(e.furrow_path));
   worker.append(" worker --url ").append(shell_quoted(url_)).append(" --once --job ").append(n);
-  worker.append(" --name \"slurm-$SLURM_JOB_ID\" --result-dir \"${TMPDIR:-/tmp}/furrow-slurm-$SLURM_JOB_ID\"");
+  worker.append(" --name \"slurm-$SLURM_JOB_ID\" --result-dir \"$d\"");
   if (!e.token_file.empty()) worker.append(" --token-file ").append(shell_quoted(e.token_file));
   for (const auto& a : e.worker_args) worker.append(" ").append(shell_quoted(a));
+  worker.append("; s=$?; rm -rf \"$d\"; exit $s");
   std::string cmd = "sbatch --parsable --job-name=furrow-";
   cmd.append(n).append(" --output=").append(shell_quoted((log_dir_ / ("job-" + n + "-%j.out")).string()));
   for (const auto& a : e.sbatch_args) cmd.append(" ").append(shell_quoted(a));
@@ -107,11 +111,13 @@ void SlurmExecutor::poll_once() {
     if (jobs::finished(j.state)) continue;  // its worker is on its way out
     if (j.cancel_requested) {
       // Cancelled through the API: the node's worker would stop at its next heartbeat anyway;
-      // scancel frees the node now.
-      int status = 0;
-      run_shell("scancel " + shell_quoted(sid), status);
-      std::lock_guard lk(mutex_);
-      ++cancelled_;
+      // scancel frees the node now (once: Slurm takes a moment to let the job go).
+      if (scancelled_.insert(sid).second) {
+        int status = 0;
+        run_shell("scancel " + shell_quoted(sid), status);
+        std::lock_guard lk(mutex_);
+        ++cancelled_;
+      }
       continue;
     }
     covered.insert(j.id);

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -44,6 +45,7 @@ class SlurmExecutor {
   mutable std::mutex mutex_;
   std::uint64_t submitted_ = 0, cancelled_ = 0;
   std::map<std::string, std::string> alive_;  // last poll's, for the status
+  std::set<std::string> scancelled_;          // Slurm jobs already told to go (the loop's own)
   std::string last_error_;
   std::atomic<bool> stop_{false};
   std::thread thread_;

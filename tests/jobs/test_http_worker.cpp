@@ -23,6 +23,7 @@
 #include "furrow/store/h5.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
+#include "furrow/web/job_client.hpp"
 #include "support/child_process.hpp"
 #include "support/daemon.hpp"
 #include "support/doc_blocks.hpp"
@@ -203,7 +204,26 @@ TEST(HttpWorkerApi, TheLeaseFencesATakenBackWorkerAndBadUploadsChangeNothing) {
   EXPECT_NE(r.body.find("cancelled"), std::string::npos) << r.body;
   ASSERT_EQ(s.call("POST", "/api/jobs/" + std::to_string(id2) + "/fail", {{"lease", lease_c}, {"error", "cancelled"}}).status, 200);
   EXPECT_EQ(job_in(s.db, id2).state, "cancelled");
-  // Nothing left: 204.
+  // A worker's folder may hold files of another daemon's job of the same number (or of an
+  // attempt since taken back): the runner would read a finished replica back as the result.
+  // A claim leaves there only what the daemon offers.
+  const auto id3 = furrow::testing::enqueue_pass(s.db, 300, 1.0);
+  const std::string local = s.dir.file("worker-folder");
+  std::filesystem::create_directories(local);
+  const std::string n3 = std::to_string(id3);
+  for (const std::string f : {"job-" + n3 + ".h5", "job-" + n3 + "-r2.h5", "job-" + n3 + ".ckpt.h5", "job-" + n3 + "0.h5"})
+    std::ofstream(local + "/" + f) << "stale";
+  furrow::web::HttpJobSource source(s.ep, "E", local);
+  const auto claimed = source.claim();
+  ASSERT_TRUE(claimed);
+  EXPECT_EQ(claimed->id, id3);
+  EXPECT_FALSE(std::filesystem::exists(local + "/job-" + n3 + ".h5"));
+  EXPECT_FALSE(std::filesystem::exists(local + "/job-" + n3 + "-r2.h5"));
+  EXPECT_FALSE(std::filesystem::exists(local + "/job-" + n3 + ".ckpt.h5"));
+  EXPECT_TRUE(std::filesystem::exists(local + "/job-" + n3 + "0.h5")) << "another job's file stays";
+  EXPECT_TRUE(source.release(*claimed));
+  // Nothing left for a claim now but job 3, released: and then nothing.
+  ASSERT_EQ(s.call("POST", "/api/jobs/claim", {{"worker", "D"}}).status, 200);
   EXPECT_EQ(s.call("POST", "/api/jobs/claim", {{"worker", "D"}}).status, 204);
 }
 

@@ -134,7 +134,8 @@ TEST(SlurmExecutor, JobsRunThroughSlurmAKilledOneIsTakenBackAndFinishedOnceAndAC
     first_slurm = slurm_id(j);
     return j.state != "queued" && (j.state != "running" || (!j.checkpoint_path.empty() && j.progress > 0.3));
   }, 300s, 50ms)) << slurp(dir.file("serve.log"));
-  ASSERT_EQ(job_in(db, slow).state, "running") << "the pass ended before it could be killed";
+  ASSERT_EQ(job_in(db, slow).state, "running") << "the pass ended before it could be killed: " << job_in(db, slow).to_json().dump()
+                                               << run_command("cat " + results + "/slurm/*.out", dir).out;
   ASSERT_FALSE(first_slurm.empty());
   EXPECT_EQ(job_in(db, quick).state, "queued") << "max_jobs 1: the second waits";
   // As a node failure would: the worker is killed, nobody tells the daemon.
@@ -169,5 +170,6 @@ TEST(SlurmExecutor, JobsRunThroughSlurmAKilledOneIsTakenBackAndFinishedOnceAndAC
   const auto status = json::parse(furrow::web::http_request(d.endpoint(), "GET", "/api/executor", "").body);
   EXPECT_EQ(status["type"], "slurm");
   EXPECT_GE(status["submitted"].get<int>(), 4) << status.dump();
+  EXPECT_EQ(status["cancelled"], 1) << "one scancel for one cancelled job: " << status.dump();
   EXPECT_EQ(status["last_error"], nullptr) << status.dump();
 }

@@ -72,6 +72,16 @@ std::optional<jobs::Job> HttpJobSource::claim() {
   jobs::Job job = job_from_json(j.at("job"));
   job.worker = j.at("lease").get<std::string>();
   fs::create_directories(local_dir_);
+  // What this folder holds of a job with that id is not to be trusted: it may be another
+  // daemon's job of the same number, or an attempt the daemon has since taken back. The runner
+  // reads back finished replicas and resumes from checkpoints it finds, so only what the daemon
+  // offers may be there.
+  const std::string prefix = "job-" + std::to_string(job.id);
+  for (const auto& e : fs::directory_iterator(local_dir_)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(prefix, 0) == 0 && (n.size() == prefix.size() || n[prefix.size()] == '.' || n[prefix.size()] == '-'))
+      fs::remove_all(e.path());
+  }
   // (The lease goes into queries percent-encoded: it holds '#'.)
   // What an earlier attempt left on the daemon (a checkpoint, finished replicas) is put where
   // the runner looks for it, so it resumes as it would on the daemon's own disk.
