@@ -6,6 +6,7 @@
 // it back to the executor: submitted again, finished exactly once from its checkpoint; a job
 // cancelled through the API has its Slurm job scancel'ed.
 #include <gtest/gtest.h>
+#include <pwd.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -41,6 +42,7 @@ const std::string F = FURROW_EXE;
 struct SlurmCluster {
   const furrow::testing::TempDir& dir;
   std::unique_ptr<ChildProcess> munged, ctld, slurmd;
+  std::string user;
   explicit SlurmCluster(const furrow::testing::TempDir& d) : dir(d) {
     const std::string root = dir.file("slurm");
     for (const char* sub : {"munge", "state", "spool", "log"}) std::filesystem::create_directories(root + "/" + sub);
@@ -66,10 +68,13 @@ struct SlurmCluster {
     const std::string node = std::string(host).substr(0, std::string(host).find('.'));
     const auto ctld_port = furrow::testing::free_tcp_port(), slurmd_port = furrow::testing::free_tcp_port();
     const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    // The daemons run as whoever runs the test (root on CI; a user's own cluster otherwise).
+    const passwd* pw = getpwuid(getuid());
+    user = pw ? pw->pw_name : "root";
     std::ofstream(root + "/slurm.conf")
         << "ClusterName=furrowtest\nSlurmctldHost=" << node << "(127.0.0.1)\nSlurmctldPort=" << ctld_port
         << "\nSlurmdPort=" << slurmd_port << "\nAuthType=auth/munge\nAuthInfo=socket=" << sock
-        << "\nCredType=cred/munge\nSlurmUser=root\nSlurmdUser=root\nStateSaveLocation=" << root
+        << "\nCredType=cred/munge\nSlurmUser=" << user << "\nSlurmdUser=" << user << "\nStateSaveLocation=" << root
         << "/state\nSlurmdSpoolDir=" << root << "/spool\nSlurmctldPidFile=" << root << "/slurmctld.pid\nSlurmdPidFile=" << root
         << "/slurmd.pid\nSlurmctldLogFile=" << root << "/log/slurmctld.log\nSlurmdLogFile=" << root
         << "/log/slurmd.log\nProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSelectType=select/cons_tres\n"
@@ -86,7 +91,7 @@ struct SlurmCluster {
     EXPECT_TRUE(idle) << slurp(root + "/log/slurmctld.log") << slurp(root + "/log/slurmd.log");
   }
   ~SlurmCluster() {
-    run_command("scancel --full -u root", dir);
+    run_command("scancel --full -u " + user, dir);
     slurmd->stop(SIGTERM);
     ctld->stop(SIGTERM);
     munged->stop(SIGTERM);
