@@ -78,14 +78,11 @@ std::string SlurmExecutor::sbatch_command(std::int64_t id) const {
   return cmd.append(" --wrap ").append(shell_quoted(worker));
 }
 
-std::map<std::string, std::string> SlurmExecutor::slurm_jobs(std::string& error) const {
+std::map<std::string, std::string> SlurmExecutor::slurm_jobs() const {
   int status = 0;
   const std::string out = run_shell("squeue -h -o '%i|%j|%T'", status);
   std::map<std::string, std::string> jobs;
-  if (status != 0) {
-    error = "squeue: " + trimmed(out);
-    throw Error(error);
-  }
+  if (status != 0) throw Error("squeue: " + trimmed(out));
   std::istringstream in(out);
   for (std::string line; std::getline(in, line);) {
     const auto a = line.find('|'), b = line.rfind('|');
@@ -97,8 +94,8 @@ std::map<std::string, std::string> SlurmExecutor::slurm_jobs(std::string& error)
 }
 
 void SlurmExecutor::poll_once() {
-  std::string error;
-  const auto alive = slurm_jobs(error);
+  const auto alive = slurm_jobs();
+  std::string error;  // of this round's submissions
   sql::Database db(cfg_.database);
   jobs::JobQueue q(db, std::chrono::seconds(cfg_.worker_stale_after_s));
   auto slurm_id = [](const jobs::Job& j) {

@@ -37,7 +37,8 @@ class SlurmExecutor {
  private:
   void loop();
   // squeue's view of our jobs: Slurm id -> state (PENDING, RUNNING, ...).
-  std::map<std::string, std::string> slurm_jobs(std::string& error) const;
+  // Throws furrow::Error when squeue fails (the loop records it as last_error).
+  std::map<std::string, std::string> slurm_jobs() const;
 
   fieldlog::ServeConfig cfg_;
   std::string url_;

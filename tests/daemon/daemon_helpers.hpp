@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
 #include <memory>
 #include <set>
 #include <string>
@@ -137,6 +138,15 @@ inline std::vector<std::string> base_args(const TempDir& dir, const std::string&
   // depth at once, which these tests check (the calibration's own tests are in tests/jobs).
   return {"--source", source, "--db", dir.file("f.db"), "--journal-dir", dir.file("journal"), "--port", "0", "--no-worker",
           "--soil-calibration", "off"};
+}
+
+// base_args on a UDP source at `udp`, with `config` written as the daemon's --config file.
+inline std::vector<std::string> args_with_config(const TempDir& dir, unsigned short udp, const json& config) {
+  const std::string path = dir.file("serve.json");
+  std::ofstream(path) << config.dump();
+  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
+  args.insert(args.end(), {"--config", path});
+  return args;
 }
 
 // Sends a 3 s run from the collector simulator over UDP; returns the run id and its stored

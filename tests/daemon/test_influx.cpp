@@ -98,14 +98,11 @@ TEST(InfluxOutput, EverySampleAndTheRunEventsReachARealInfluxDb) {
   TempDir dir;
   InfluxServer influx(dir);
   influx.query("CREATE DATABASE furrow", "POST");
-  const std::string config = dir.file("serve.json");
-  std::ofstream(config) << json{{"influxdb", {{"url", "http://127.0.0.1:" + std::to_string(influx.port)}, {"api", "v1"},
-                                              {"db", "furrow"}}}}
-                               .dump();
   const auto udp = free_udp_port();
-  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
-  args.insert(args.end(), {"--config", config});
-  Daemon d(F, args, dir.file("serve.log"));
+  Daemon d(F,
+           args_with_config(dir, udp, {{"influxdb", {{"url", "http://127.0.0.1:" + std::to_string(influx.port)}, {"api", "v1"},
+                                                     {"db", "furrow"}}}}),
+           dir.file("serve.log"));
   const auto [id, stored] = log_a_run(d, udp, dir);
   ASSERT_GT(stored, 100u);
   const auto status = wait_written(d, stored + 2);  // the samples and the two run events at least
@@ -199,15 +196,12 @@ TEST(InfluxOutput, V2WritesCarryOrgBucketAndTokenAndARetryLosesAndRepeatsNothing
   TempDir dir;
   RecordingServer server(2);
   std::ofstream(dir.file("influx.token")) << "s3cret-token\n";
-  const std::string config = dir.file("serve.json");
-  std::ofstream(config) << json{{"influxdb", {{"url", "http://127.0.0.1:" + std::to_string(server.port())},
-                                              {"org", "soil lab"}, {"bucket", "field-2026"},
-                                              {"token_file", dir.file("influx.token")}}}}
-                               .dump();
   const auto udp = free_udp_port();
-  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
-  args.insert(args.end(), {"--config", config});
-  Daemon d(F, args, dir.file("serve.log"));
+  Daemon d(F,
+           args_with_config(dir, udp, {{"influxdb", {{"url", "http://127.0.0.1:" + std::to_string(server.port())},
+                                                     {"org", "soil lab"}, {"bucket", "field-2026"},
+                                                     {"token_file", dir.file("influx.token")}}}}),
+           dir.file("serve.log"));
   const auto [id, stored] = log_a_run(d, udp, dir);
   const auto status = wait_written(d, stored + 2, 30s);  // two refusals: 1 s and 2 s of backoff
   EXPECT_EQ(status["retries"], 2) << status.dump();

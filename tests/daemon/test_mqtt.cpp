@@ -79,11 +79,8 @@ struct Subscriber {
   }
 };
 
-std::string mqtt_config(const TempDir& dir, unsigned short port, int queue_limit) {
-  const std::string path = dir.file("serve.json");
-  std::ofstream(path) << json{{"mqtt", {{"host", "127.0.0.1"}, {"port", port}, {"topic", "furrow-test"},
-                                        {"queue_limit", queue_limit}}}}.dump();
-  return path;
+json mqtt_config(unsigned short port, int queue_limit) {
+  return {{"mqtt", {{"host", "127.0.0.1"}, {"port", port}, {"topic", "furrow-test"}, {"queue_limit", queue_limit}}}};
 }
 
 TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
@@ -91,8 +88,7 @@ TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
   Broker broker(dir);
   Subscriber sub(broker.port, "furrow-test");
   const auto udp = free_udp_port();
-  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
-  args.insert(args.end(), {"--config", mqtt_config(dir, broker.port, 1000)});
+  const auto args = args_with_config(dir, udp, mqtt_config(broker.port, 1000));
   std::int64_t id = 0;
   std::size_t stored = 0;
   {
@@ -143,8 +139,7 @@ TEST(MqttOutput, WithoutABrokerLoggingGoesOnAndTheDropsAreCounted) {
   TempDir dir;
   const unsigned short nobody = free_tcp_port();  // nothing listens there
   const auto udp = free_udp_port();
-  auto args = base_args(dir, "udp://127.0.0.1:" + std::to_string(udp));
-  args.insert(args.end(), {"--config", mqtt_config(dir, nobody, 2)});
+  const auto args = args_with_config(dir, udp, mqtt_config(nobody, 2));
   Daemon d(F, args, dir.file("serve.log"));
   const auto [id, stored] = log_a_run(d, udp, dir);
   // Every sample is in the database, though nothing could be sent.
