@@ -5,14 +5,20 @@
 
 #include "commands.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/common/secret.hpp"
 #include "furrow/web/http_client.hpp"
 
 namespace furrow::app {
 namespace {
 
-web::Endpoint endpoint(const std::string& url, const std::string& token) {
+// `token` is what --token was given: refused, as every secret on a command line is; the token
+// comes from --token-file or $FURROW_TOKEN.
+web::Endpoint endpoint(const std::string& url, const std::string& token, const std::string& token_file) {
+  if (!token.empty())
+    throw Error("--token: a token on the command line shows in ps to every user of the machine; use --token-file FILE "
+                "or $FURROW_TOKEN");
   auto ep = web::Endpoint::parse(url);
-  if (!token.empty()) ep.token = token;
+  ep.token = read_secret(token_file, "FURROW_TOKEN", "the daemon's API token (--token-file)");
   return ep;
 }
 
@@ -33,9 +39,10 @@ void register_run(CLI::App& app) {
   auto* run = app.add_subcommand("run", "Start, stop or look at runs on the daemon");
   run->require_subcommand(1);
   auto url = std::make_shared<std::string>("http://127.0.0.1:8080");
-  auto token = std::make_shared<std::string>();
+  auto token = std::make_shared<std::string>(), token_file = std::make_shared<std::string>();
   run->add_option("--url", *url, "The daemon")->capture_default_str();
-  run->add_option("--token", *token, "Bearer token");
+  run->add_option("--token", *token, "Refused: use --token-file or $FURROW_TOKEN");
+  run->add_option("--token-file", *token_file, "File whose first line is the daemon's API token (else $FURROW_TOKEN)");
 
   auto* start = run->add_subcommand("start", "Start a run; prints its id");
   struct StartArgs {
@@ -61,7 +68,7 @@ void register_run(CLI::App& app) {
     if (s->moisture >= 0) body["moisture_pct"] = s->moisture;
     if (s->porosity >= 0) body["porosity"] = s->porosity;
     if (!s->texture.empty()) body["texture"] = s->texture;
-    const auto r = call(endpoint(*url, *token), "POST", "/api/runs", body.dump());
+    const auto r = call(endpoint(*url, *token, *token_file), "POST", "/api/runs", body.dump());
     std::printf("%lld\n", r["id"].get<long long>());
   });
 
@@ -69,7 +76,7 @@ void register_run(CLI::App& app) {
   auto id = std::make_shared<long long>(0);
   stop->add_option("RUN", *id, "Run id (default: the open run)");
   stop->callback([=] {
-    const auto ep = endpoint(*url, *token);
+    const auto ep = endpoint(*url, *token, *token_file);
     long long run_id = *id;
     if (run_id == 0) {
       const auto st = call(ep, "GET", "/api/status");
@@ -81,18 +88,19 @@ void register_run(CLI::App& app) {
   });
 
   auto* status = run->add_subcommand("status", "The daemon's status: link, rates, counters, open run");
-  status->callback([=] { std::printf("%s\n", call(endpoint(*url, *token), "GET", "/api/status").dump(2).c_str()); });
+  status->callback([=] { std::printf("%s\n", call(endpoint(*url, *token, *token_file), "GET", "/api/status").dump(2).c_str()); });
 }
 
 void register_tail(CLI::App& app) {
   auto* cmd = app.add_subcommand("tail", "Print the live draft from the daemon");
   auto url = std::make_shared<std::string>("http://127.0.0.1:8080");
-  auto token = std::make_shared<std::string>();
+  auto token = std::make_shared<std::string>(), token_file = std::make_shared<std::string>();
   auto count = std::make_shared<long long>(0);
   auto duration = std::make_shared<double>(0);
   auto json = std::make_shared<bool>(false);
   cmd->add_option("--url", *url, "The daemon")->capture_default_str();
-  cmd->add_option("--token", *token, "Bearer token");
+  cmd->add_option("--token", *token, "Refused: use --token-file or $FURROW_TOKEN");
+  cmd->add_option("--token-file", *token_file, "File whose first line is the daemon's API token (else $FURROW_TOKEN)");
   cmd->add_option("--count,-n", *count, "Stop after this many samples");
   cmd->add_option("--duration-s", *duration, "Stop after this long");
   cmd->add_flag("--json", *json, "Print each event's JSON");
@@ -102,7 +110,7 @@ void register_tail(CLI::App& app) {
                                      : std::chrono::milliseconds(std::chrono::hours(24 * 365));
     if (!*json) std::printf("%8s %10s %10s %8s\n", "t_s", "draft_N", "vertical_N", "run");
     web::read_event_stream(
-        endpoint(*url, *token), "/api/live",
+        endpoint(*url, *token, *token_file), "/api/live",
         [&](const std::string&, const std::string& data) {
           if (*json) {
             std::printf("%s\n", data.c_str());

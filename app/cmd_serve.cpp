@@ -1,4 +1,6 @@
 // furrow serve: the field-logging daemon (source, journal, decoder, store, HTTP API).
+#include <sys/resource.h>
+
 #include <cstdio>
 
 #include <boost/asio/io_context.hpp>
@@ -7,6 +9,7 @@
 #include "commands.hpp"
 #include "service_notify.hpp"
 #include "run_events.hpp"
+#include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
 #include "furrow/outputs/influx_sink.hpp"
@@ -19,11 +22,22 @@
 #include "sim_worker.hpp"
 
 namespace furrow::app {
+namespace {
+// The soft file limit up to the hard one (systemd gives services 1024 soft): connections are
+// capped below whatever it ends as (http.max_connections), so it bounds, never breaks, them.
+void raise_file_limit() {
+  rlimit r{};
+  if (::getrlimit(RLIMIT_NOFILE, &r) == 0 && r.rlim_cur < r.rlim_max) {
+    r.rlim_cur = r.rlim_max;
+    ::setrlimit(RLIMIT_NOFILE, &r);
+  }
+}
+}  // namespace
 
 void register_serve(CLI::App& app) {
   auto* cmd = app.add_subcommand("serve", "Run the field-logging daemon with its HTTP API");
   struct Args {
-    std::string config, source, db, journal_dir, address, token, layout, calibration, geometry, soil_calibration;
+    std::string config, source, db, journal_dir, address, token, token_file, layout, calibration, geometry, soil_calibration;
     int port = -1;
     bool no_worker = false, integrity_check = false;
   };
@@ -34,7 +48,9 @@ void register_serve(CLI::App& app) {
   cmd->add_option("--journal-dir", a->journal_dir, "Where raw journals go");
   cmd->add_option("--address", a->address, "HTTP address (default 127.0.0.1)");
   cmd->add_option("--port", a->port, "HTTP port (default 8080; 0 picks a free one)");
-  cmd->add_option("--token", a->token, "Bearer token, required when not on loopback");
+  cmd->add_option("--token", a->token, "Refused: a token on the command line shows in ps (use --token-file or $FURROW_TOKEN)");
+  cmd->add_option("--token-file", a->token_file,
+                  "File whose first line is the API's bearer token, required when not on loopback (else http.token_file, $FURROW_TOKEN)");
   cmd->add_option("--layout", a->layout, "Frame layout JSON");
   cmd->add_option("--calibration", a->calibration, "Calibration JSON");
   cmd->add_option("--geometry", a->geometry, "Hitch geometry JSON");
@@ -50,7 +66,11 @@ void register_serve(CLI::App& app) {
     if (!a->journal_dir.empty()) cfg.journal_dir = a->journal_dir;
     if (!a->address.empty()) cfg.http_address = a->address;
     if (a->port >= 0) cfg.http_port = a->port;
-    if (!a->token.empty()) cfg.token = a->token;
+    if (!a->token.empty())
+      throw Error("--token: a token on the command line shows in ps to every user of the machine; put it in a file "
+                  "(--token-file FILE, or http.token_file in the config) or in the environment ($FURROW_TOKEN)");
+    if (!a->token_file.empty()) cfg.token = read_secret(a->token_file, nullptr, "the API token (--token-file)");
+    if (!cfg.token) cfg.token = read_secret("", "FURROW_TOKEN", "the API token");
     if (!a->layout.empty()) cfg.layout = a->layout;
     if (!a->calibration.empty()) cfg.calibration = a->calibration;
     if (!a->geometry.empty()) cfg.geometry = a->geometry;
@@ -84,7 +104,10 @@ void register_serve(CLI::App& app) {
     if (influx) logger.add_output("influxdb", *influx);
     logger.start();
     web::Router router;
-    web::add_logger_routes(router, logger);
+    const web::HttpServer* http_server = nullptr;  // made once the routes are
+    web::add_logger_routes(router, logger, [&http_server] {
+      return http_server ? nlohmann::json{{"http", http_server->status()}} : nlohmann::json::object();
+    });
     web::add_jobs_routes(router, logger.store());
     // The executor: the daemon's own worker, or Slurm (made once the server's address is known).
     std::unique_ptr<SlurmExecutor> slurm;
@@ -94,7 +117,12 @@ void register_serve(CLI::App& app) {
     web::add_worker_routes(router, logger.store(),
                            {cfg.result_dir, std::size_t(cfg.worker_upload_limit_mb) << 20, std::chrono::seconds(cfg.worker_stale_after_s)});
     web::add_report_routes(router, logger.store());
-    web::HttpServer server(io, cfg.http_address, static_cast<unsigned short>(cfg.http_port), router, cfg.token);
+    raise_file_limit();
+    web::ServerLimits limits;
+    limits.max_connections = std::size_t(cfg.http_max_connections);
+    limits.max_event_streams = std::size_t(cfg.http_max_event_streams);
+    web::HttpServer server(io, cfg.http_address, static_cast<unsigned short>(cfg.http_port), router, cfg.token, limits);
+    http_server = &server;
     std::printf("%sfurrow serve: listening on %s (source %s, database %s)\n", journal_prefix(6), server.url().c_str(),
                 cfg.source.empty() ? "none" : cfg.source.c_str(), cfg.database.c_str());
     std::fflush(stdout);

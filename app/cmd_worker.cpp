@@ -13,6 +13,7 @@
 #include <fstream>
 
 #include "commands.hpp"
+#include "furrow/common/secret.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
@@ -70,15 +71,7 @@ void register_worker(CLI::App& app) {
     } else {
       s.url = a->url;
       (void)web::Endpoint::parse(a->url);  // a bad URL is an error now, not at the first claim
-      if (!a->token_file.empty()) {
-        std::ifstream in(a->token_file);
-        std::string token;
-        if (!in || !std::getline(in, token) || token.empty()) throw Error(a->token_file + ": cannot read a token from its first line");
-        while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
-        s.token = token;
-      } else if (const char* env = std::getenv("FURROW_TOKEN"); env && *env) {
-        s.token = env;
-      }
+      s.token = read_secret(a->token_file, "FURROW_TOKEN", "the daemon's API token (--token-file)");
     }
     s.db = a->db;
     s.only_job = a->job;

@@ -11,6 +11,7 @@
 #include "furrow/common/json_file.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/simlink/pass_result.hpp"
+#include "furrow/simlink/result_check.hpp"
 
 namespace furrow::app {
 namespace {
@@ -33,14 +34,6 @@ bool is_file_name(const std::string& preset) {
 }
 
 }  // namespace
-
-std::filesystem::path result_file(const std::filesystem::path& dir, std::int64_t id) {
-  return dir / ("job-" + std::to_string(id) + ".h5");
-}
-
-std::filesystem::path checkpoint_file(const std::filesystem::path& dir, std::int64_t id) {
-  return dir / ("job-" + std::to_string(id) + ".ckpt.h5");
-}
 
 simlink::SimPreset job_preset(const jobs::Job& job) {
   const auto& p = job.params;
@@ -110,6 +103,8 @@ nlohmann::json run_one_replica(const jobs::Job& job, jobs::JobContext& ctx, cons
     req.resume_from.clear();
     summary = simlink::run_subsoiler(req);
   }
+  // The same check as a result uploaded by a worker over HTTP, before the queue believes it.
+  simlink::check_pass_result(req.out, {req.depth_mm, req.speed_mps});
   std::error_code ec;
   std::filesystem::remove(req.checkpoint, ec);  // the result has everything now
   return summary.to_json();
@@ -124,9 +119,9 @@ jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, con
     // A replica an earlier attempt finished is read back, not run again.
     if (std::filesystem::is_regular_file(rk.out)) {
       try {
-        return nlohmann::json::parse(simlink::PassResult::read(rk.out).summary_json);
+        return nlohmann::json::parse(simlink::check_pass_result(rk.out, {rk.depth_mm, rk.speed_mps}).summary_json);
       } catch (const std::exception&) {
-        // unreadable: run it again
+        // unreadable, or not a valid result of this pass: run it again
       }
     }
     return run_one_replica(job, ctx, opts, rk, double(k) / n, 1.0 / n);

@@ -21,6 +21,7 @@
 #include <functional>
 #include <string>
 
+#include "furrow/jobs/job_files.hpp"
 #include "furrow/jobs/worker.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 
@@ -51,8 +52,8 @@ simlink::SimPreset job_preset(const jobs::Job& job);
 // The request for a job, without its progress callback.
 simlink::SimRequest make_sim_request(const jobs::Job& job, const SimRunnerOptions& opts);
 
-std::filesystem::path result_file(const std::filesystem::path& result_dir, std::int64_t job_id);
-std::filesystem::path checkpoint_file(const std::filesystem::path& result_dir, std::int64_t job_id);
+using jobs::checkpoint_file;  // jobs/job_files.hpp
+using jobs::result_file;
 
 jobs::JobRunner make_sim_runner(SimRunnerOptions opts);
 

@@ -8,6 +8,7 @@
 #include "furrow/common/error.hpp"
 #include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/hash.hpp"
+#include "furrow/simlink/result_check.hpp"
 
 namespace furrow::app {
 namespace {
@@ -72,8 +73,14 @@ std::filesystem::path default_soil_dir(const std::filesystem::path& db) {
 
 std::filesystem::path replica_file(const std::filesystem::path& out, int k) {
   if (k == 0) return out;
+  // job-5.h5 -> job-5-r2.h5 and job-5.ckpt.h5 -> job-5-r2.ckpt.h5 (jobs/job_files.hpp): the
+  // replica's number goes before the whole suffix, so a checkpoint keeps its name's kind.
+  const std::string name = out.filename().string();
+  const std::size_t cut = name.size() >= 8 && name.compare(name.size() - 8, 8, ".ckpt.h5") == 0
+                              ? name.size() - 8
+                              : name.size() - out.extension().string().size();
   auto p = out;
-  p.replace_filename(out.stem().string() + "-r" + std::to_string(k + 1) + out.extension().string());
+  p.replace_filename(name.substr(0, cut) + "-r" + std::to_string(k + 1) + name.substr(cut));
   return p;
 }
 
@@ -89,16 +96,7 @@ simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
   return r;
 }
 
-nlohmann::json ReplicaSet::job_summary() const {
-  nlohmann::json summary = passes.front();
-  if (passes.size() > 1) {
-    summary["replicas"] = passes;
-    summary["replica_mean_n"] = mean_n;
-    summary["replica_spread_n"] = spread_n;
-    summary["replica_levels_off"] = levels_off;
-  }
-  return summary;
-}
+nlohmann::json ReplicaSet::job_summary() const { return simlink::replica_job_summary(passes); }
 
 ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one) {
   if (replicas < 1) throw Error("replicas: must be >= 1");

@@ -1,6 +1,6 @@
 # libFuzzer targets (clang only), one per reader of outside input: the decoder on arbitrary
 # bytes, the layout, config, preset and scene readers on arbitrary text, the CSV import, and
-# the daemon's HTTP router on arbitrary requests. Built in the `asan` preset (FURROW_FUZZ), on
+# the daemon's HTTP router on arbitrary requests, and the pass-result validator on arbitrary files. Built in the `asan` preset (FURROW_FUZZ), on
 # the same sanitized libraries as the unit tests run there; scripts/test.sh runs each for
 # FUZZ_SECONDS.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT FURROW_SANITIZE)
@@ -13,7 +13,8 @@ set(FURROW_FUZZ_TARGETS
   fuzz_csv:furrow_fieldlog
   fuzz_preset:furrow_simlink
   fuzz_scene:furrow_dem
-  fuzz_http:furrow_web)
+  fuzz_http:furrow_web
+  fuzz_result:furrow_sim_result)
 foreach(entry ${FURROW_FUZZ_TARGETS})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 target)

@@ -36,7 +36,10 @@ fuzz_one() {
   local target=$1 name=${1#fuzz_}
   mkdir -p "$work/$name"
   cp fuzz/corpus/"$name"/* "$work/$name/"
-  if ./build/asan/fuzz/"$target" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
+  # The result validator runs under a 64 MiB budget: an allocation past 256 MiB is a finding.
+  local extra=()
+  [ "$target" = fuzz_result ] && extra=(-malloc_limit_mb=256)
+  if ./build/asan/fuzz/"$target" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 "${extra[@]}" \
        -artifact_prefix="$work/$target-" "$work/$name" >"$work/$target.log" 2>&1; then
     echo ok >"$work/$target.status"
   else

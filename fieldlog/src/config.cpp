@@ -1,15 +1,24 @@
 #include "furrow/fieldlog/config.hpp"
 
+#include <arpa/inet.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <tuple>
 
 #include "furrow/common/json_file.hpp"
+#include "furrow/common/secret.hpp"
+#include "furrow/common/text.hpp"
 
 namespace furrow::fieldlog {
 
 bool is_loopback_address(const std::string& a) {
   return a == "localhost" || a == "::1" || a.rfind("127.", 0) == 0;
+}
+
+bool is_ip_address(const std::string& a) {
+  unsigned char buf[sizeof(in6_addr)];
+  return a == "localhost" || ::inet_pton(AF_INET, a.c_str(), buf) == 1 || ::inet_pton(AF_INET6, a.c_str(), buf) == 1;
 }
 
 namespace {
@@ -42,15 +51,7 @@ outputs::InfluxSinkConfig ServeConfig::InfluxOutputConfig::sink_config() const {
   s.db = db;
   s.queue_limit = std::size_t(queue_limit);
   s.batch_lines = std::size_t(batch_lines);
-  if (!token_file.empty()) {
-    std::ifstream in(token_file);
-    if (!in) throw Error(token_file + ": cannot read the InfluxDB token (influxdb.token_file)");
-    std::getline(in, s.token);
-    while (!s.token.empty() && (s.token.back() == '\r' || s.token.back() == ' ')) s.token.pop_back();
-    if (s.token.empty()) throw Error(token_file + ": the InfluxDB token file's first line is empty");
-  } else if (const char* env = std::getenv("FURROW_INFLUX_TOKEN")) {
-    s.token = env;
-  }
+  s.token = read_secret(token_file, "FURROW_INFLUX_TOKEN", "the InfluxDB token (influxdb.token_file)").value_or("");
   return s;
 }
 
@@ -65,10 +66,14 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
   c.database = o.string_or("database", c.database);
   c.journal_dir = o.string_or("journal_dir", c.journal_dir);
   if (auto h = o.optional_object("http")) {
-    h->only({"address", "port", "token"});
+    h->only({"address", "port", "token", "token_file", "max_connections", "max_event_streams"});
     c.http_address = h->string_or("address", c.http_address);
     c.http_port = static_cast<int>(h->integer_in("port", c.http_port, 0, 65535));
+    if (h->has("token") && h->has("token_file")) throw Error(where + ": field 'http': give token or token_file, not both");
     if (h->has("token")) c.token = h->string("token");
+    if (h->has("token_file")) c.token = read_secret(h->string("token_file"), nullptr, "the API token (http.token_file)");
+    c.http_max_connections = static_cast<int>(h->integer_in("max_connections", 0, 0, 100000));
+    c.http_max_event_streams = static_cast<int>(h->integer_in("max_event_streams", 0, 0, 100000));
   }
   c.layout = o.string_or("layout", "");
   c.calibration = o.string_or("calibration", "");
@@ -169,6 +174,10 @@ ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& w
 void ServeConfig::validate(const std::string& where) const {
   auto bad = [&](const char* key, const std::string& what) { throw Error(where + ": field '" + key + "': " + what); };
   if (http_port < 0 || http_port > 65535) bad("http.port", "must be 0..65535");
+  if (!is_ip_address(http_address))
+    bad("http.address", "'" + to_valid_utf8(http_address.substr(0, 80)) + "' is not an IP address (say 127.0.0.1, ::1 or 0.0.0.0) or localhost");
+  if (http_max_event_streams > 0 && http_max_connections > 0 && http_max_event_streams >= http_max_connections)
+    bad("http.max_event_streams", "must be below http.max_connections, so that the API stays reachable");
   if (!is_loopback_address(http_address) && (!token || token->size() < 16))
     bad("http.token", "binding to " + http_address +
                           " (not loopback) needs a token of at least 16 characters, checked on every request");
@@ -194,6 +203,8 @@ ServeConfig ServeConfig::load(const std::filesystem::path& path) {
 nlohmann::json ServeConfig::to_json() const {
   nlohmann::json http = {{"address", http_address}, {"port", http_port}};
   if (token) http["token"] = "(set)";
+  http["max_connections"] = http_max_connections;
+  http["max_event_streams"] = http_max_event_streams;
   return {{"source", source}, {"database", database}, {"journal_dir", journal_dir}, {"http", http},
           {"layout", layout}, {"calibration", calibration}, {"geometry", geometry},
           {"default_depth_mm", default_depth_mm}, {"commit_interval_ms", commit_interval_ms},

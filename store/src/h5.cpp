@@ -1,6 +1,10 @@
 #include "furrow/store/h5.hpp"
 
+#include <sys/stat.h>
+
 #include <numeric>
+
+#include "furrow/common/budget.hpp"
 
 namespace furrow::h5 {
 namespace {
@@ -45,12 +49,53 @@ void write_dataset(const Group& g, const std::string& name, const std::vector<T>
     fail(g.where() + "/" + name, "write failed");
 }
 
+const char* link_kind(H5L_type_t t) {
+  switch (t) {
+    case H5L_TYPE_SOFT: return "a soft link";
+    case H5L_TYPE_EXTERNAL: return "an external link (to another file)";
+    case H5L_TYPE_HARD: return "a hard link";
+    default: return "a user-defined link";
+  }
+}
+
+// Why a dataset's data would not come from this file's own bytes, or "" when it does.
+std::string foreign_storage(hid_t dataset) {
+  Handle dcpl(H5Dget_create_plist(dataset), H5Pclose);
+  if (!dcpl) return "its creation properties cannot be read";
+  if (H5Pget_layout(dcpl.get()) == H5D_VIRTUAL) return "a virtual dataset (its data is other datasets')";
+  if (H5Pget_external_count(dcpl.get()) > 0) return "external storage (its data is in other files)";
+  return "";
+}
+
+// Elements x element size of a dataset's or attribute's declared extent; variable-length
+// types are refused (furrow writes none, and their real size is not declared anywhere).
+double declared_bytes(hid_t space, hid_t type, const std::string& where) {
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  if (n < 0) fail(where, "cannot read its extent");
+  if (H5Tis_variable_str(type) > 0 || H5Tdetect_class(type, H5T_VLEN) > 0)
+    fail(where, "variable-length data is not read");
+  return double(n) * double(H5Tget_size(type));
+}
+
+// A dataset of `g` by name, through a hard link only, with its data in this file.
+Handle open_own_dataset(const Group& g, const std::string& name) {
+  const std::string where = g.where() + "/" + name;
+  H5L_info_t info;
+  if (H5Lget_info(g.id(), name.c_str(), &info, H5P_DEFAULT) < 0) fail(where, "no such dataset");
+  if (info.type != H5L_TYPE_HARD) fail(where, std::string("is ") + link_kind(info.type) + "; only hard links are read");
+  Handle ds(H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds) fail(where, "no such dataset");
+  if (const std::string why = foreign_storage(ds.get()); !why.empty()) fail(where, "is " + why + "; not read");
+  return ds;
+}
+
 template <class T>
 std::vector<T> read_dataset(const Group& g, const std::string& name) {
-  Handle ds(H5Dopen2(g.id(), name.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!ds) fail(g.where() + "/" + name, "no such dataset");
+  Handle ds = open_own_dataset(g, name);
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n < 0) fail(g.where() + "/" + name, "cannot read its extent");
+  check_allocation(g.where() + "/" + name, "values", double(n), double(sizeof(T)));
   std::vector<T> out(static_cast<std::size_t>(n));
   if (n > 0 &&
       H5Dread(ds.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
@@ -69,19 +114,122 @@ void write_attr(const Group& g, const std::string& name, const T& v) {
     fail(g.where() + "@" + name, "cannot write attribute");
 }
 
+// An attribute read into one value must hold one value: H5Aread writes its whole extent.
+void check_single_value(hid_t attr, const std::string& where) {
+  Handle space(H5Aget_space(attr), H5Sclose);
+  if (H5Sget_simple_extent_npoints(space.get()) != 1) fail(where, "holds more than one value");
+}
+
 template <class T>
 T read_attr(const Group& g, const std::string& name) {
   Handle a(H5Aopen(g.id(), name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!a) fail(g.where() + "@" + name, "no such attribute");
+  check_single_value(a.get(), g.where() + "@" + name);
   T v{};
   if (H5Aread(a.get(), native_type<T>(), &v) < 0) fail(g.where() + "@" + name, "read failed");
   return v;
 }
 
+// The walk of check_structure: what it has counted, and the first thing found wrong.
+struct StructureWalk {
+  const std::string& path;
+  ReadLimits limits;
+  std::uint64_t objects = 0;
+  double total_bytes = 0;
+  std::string error;
+
+  bool count_object(const std::string& where) {
+    if (++objects <= limits.max_objects) return true;
+    error = path + ":" + where + ": more than " + std::to_string(limits.max_objects) + " objects and attributes";
+    return false;
+  }
+  bool add_bytes(double bytes, const std::string& where) {
+    total_bytes += bytes;
+    if (bytes > double(limits.max_object_bytes)) {
+      error = path + ":" + where + ": declares " + format_bytes(bytes) + ", more than the " +
+              format_bytes(double(limits.max_object_bytes)) + " one object may hold";
+      return false;
+    }
+    if (total_bytes > double(limits.max_total_bytes)) {
+      error = path + ":" + where + ": the file declares more than " + format_bytes(double(limits.max_total_bytes)) +
+              " of data in all";
+      return false;
+    }
+    return true;
+  }
+};
+
+herr_t check_attribute(hid_t obj, const char* name, const H5A_info_t*, void* data) {
+  auto& w = *static_cast<StructureWalk*>(data);
+  std::string where;
+  {
+    char objname[512] = "";
+    H5Iget_name(obj, objname, sizeof objname);
+    where = std::string(objname) + "@" + name;
+  }
+  if (!w.count_object(where)) return -1;
+  Handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
+  if (!a) return w.error = w.path + ":" + where + ": cannot open the attribute", -1;
+  Handle space(H5Aget_space(a.get()), H5Sclose), type(H5Aget_type(a.get()), H5Tclose);
+  try {
+    if (!w.add_bytes(declared_bytes(space.get(), type.get(), w.path + ":" + where), where)) return -1;
+  } catch (const Error& e) {
+    return w.error = e.what(), -1;
+  }
+  return 0;
+}
+
+herr_t check_link(hid_t group, const char* name, const H5L_info_t* info, void* data) {
+  auto& w = *static_cast<StructureWalk*>(data);
+  const std::string where = std::string("/") + name;
+  if (!w.count_object(where)) return -1;
+  if (info->type != H5L_TYPE_HARD) {
+    w.error = w.path + ":" + where + ": is " + link_kind(info->type) + "; only hard links are read";
+    return -1;
+  }
+  Handle obj(H5Oopen(group, name, H5P_DEFAULT), H5Oclose);
+  if (!obj) return w.error = w.path + ":" + where + ": cannot open the object", -1;
+  if (H5Iget_type(obj.get()) == H5I_DATASET) {
+    if (const std::string why = foreign_storage(obj.get()); !why.empty())
+      return w.error = w.path + ":" + where + ": is " + why + "; not read", -1;
+    Handle space(H5Dget_space(obj.get()), H5Sclose), type(H5Dget_type(obj.get()), H5Tclose);
+    try {
+      if (!w.add_bytes(declared_bytes(space.get(), type.get(), w.path + ":" + where), where)) return -1;
+    } catch (const Error& e) {
+      return w.error = e.what(), -1;
+    }
+  }
+  hsize_t at = 0;
+  if (H5Aiterate2(obj.get(), H5_INDEX_NAME, H5_ITER_NATIVE, &at, check_attribute, &w) < 0) {
+    if (w.error.empty()) w.error = w.path + ":" + where + ": cannot read its attributes";
+    return -1;
+  }
+  return 0;
+}
+
 }  // namespace
 
-File::File(const std::filesystem::path& path, Mode mode) : path_(path.string()) {
+void check_structure(hid_t file, const std::string& path, const ReadLimits& given) {
+  ReadLimits limits = given;
+  const auto budget = memory_budget_bytes();
+  if (!limits.max_total_bytes) limits.max_total_bytes = budget;
+  if (!limits.max_object_bytes) limits.max_object_bytes = budget / 4;
+  StructureWalk w{path, limits};
+  Handle root(H5Gopen2(file, "/", H5P_DEFAULT), H5Gclose);
+  if (!root) fail(path, "cannot open root group");
+  hsize_t at = 0;
+  if (H5Aiterate2(root.get(), H5_INDEX_NAME, H5_ITER_NATIVE, &at, check_attribute, &w) < 0 ||
+      H5Lvisit(root.get(), H5_INDEX_NAME, H5_ITER_NATIVE, check_link, &w) < 0)
+    throw Error(w.error.empty() ? path + ": HDF5: cannot walk the file's objects" : w.error);
+}
+
+File::File(const std::filesystem::path& path, Mode mode, const ReadLimits& limits) : path_(path.string()) {
   hid_t id = H5I_INVALID_HID;
+  if (mode != Mode::create_truncate) {
+    // HDF5 would block on a FIFO until a writer comes, and read a device for ever.
+    struct stat st {};
+    if (::stat(path_.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) fail(path_, "not a regular file");
+  }
   switch (mode) {
     case Mode::create_truncate:
       id = H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -91,6 +239,7 @@ File::File(const std::filesystem::path& path, Mode mode) : path_(path.string()) 
   }
   if (id < 0) fail(path_, mode == Mode::create_truncate ? "cannot create file" : "cannot open file");
   h_ = Handle(id, H5Fclose);
+  if (mode != Mode::create_truncate) check_structure(h_.get(), path_, limits);
 }
 
 Group File::root() const {
@@ -135,8 +284,7 @@ std::vector<std::int32_t> Group::read_int32(const std::string& n) const { return
 std::vector<std::uint8_t> Group::read_uint8(const std::string& n) const { return read_dataset<std::uint8_t>(*this, n); }
 
 std::vector<hsize_t> Group::dims(const std::string& name) const {
-  Handle ds(H5Dopen2(h_.get(), name.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!ds) fail(where_ + name, "no such dataset");
+  Handle ds = open_own_dataset(*this, name);
   Handle space(H5Dget_space(ds.get()), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space.get());
   std::vector<hsize_t> d(static_cast<std::size_t>(std::max(rank, 0)));
@@ -164,9 +312,12 @@ std::string read_string_attr(hid_t obj, const std::string& where, const std::str
   Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!a) fail(where + "@" + name, "no such attribute");
   Handle type(H5Aget_type(a.get()), H5Tclose);
-  const std::size_t size = H5Tget_size(type.get());
-  std::string s(size, '\0');
+  if (H5Tget_class(type.get()) != H5T_STRING) fail(where + "@" + name, "is not text");
   if (H5Tis_variable_str(type.get()) > 0) fail(where + "@" + name, "variable-length strings are not supported");
+  check_single_value(a.get(), where + "@" + name);
+  const std::size_t size = H5Tget_size(type.get());
+  check_allocation(where + "@" + name, "characters", double(size), 1);
+  std::string s(size, '\0');
   // Read in the file's own string type: converting between character sets is refused.
   if (H5Aread(a.get(), type.get(), s.data()) < 0) fail(where + "@" + name, "read failed");
   while (!s.empty() && s.back() == '\0') s.pop_back();

@@ -38,7 +38,7 @@ function(furrow_dem_integration_test name source)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
   target_compile_definitions(${name} PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     FURROW_EXE="$<TARGET_FILE:furrow>" FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
-  target_link_libraries(${name} PRIVATE furrow_web furrow_jobs furrow_store furrow_h5 GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE furrow_web furrow_jobs furrow_store furrow_h5 furrow_sim_result furrow_analysis GTest::gtest_main)
   add_dependencies(${name} furrow)
   gtest_discover_tests(${name} PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
     RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")

@@ -27,6 +27,7 @@
 #include "support/child_process.hpp"
 #include "support/daemon.hpp"
 #include "support/doc_blocks.hpp"
+#include "support/pass_files.hpp"
 #include "support/run_command.hpp"
 #include "support/temp_dir.hpp"
 
@@ -82,15 +83,18 @@ struct Daemonside {
   }
 };
 
-// A small real HDF5 file's bytes.
+// A small pass checkpoint's bytes (the shape the daemon checks an upload for).
 std::string hdf5_bytes(const furrow::testing::TempDir& dir, const std::string& name, double value) {
   const std::string path = dir.file(name);
-  {
-    furrow::h5::File f(path, furrow::h5::File::Mode::create_truncate);
-    f.root().write("x", std::vector<double>(1000, value));
-  }
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  furrow::testing::write_valid_checkpoint(path, value);
+  return furrow::testing::file_bytes(path);
+}
+
+// A valid pass result's bytes for the test's jobs (220 mm, 1 m/s).
+std::string result_bytes(const furrow::testing::TempDir& dir, const std::string& name, double mean_n) {
+  const std::string path = dir.file(name);
+  furrow::testing::valid_pass_result(220, 1.0, mean_n).write(path);
+  return furrow::testing::file_bytes(path);
 }
 
 std::string file_bytes(const std::string& path) {
@@ -169,7 +173,7 @@ TEST(HttpWorkerApi, TheLeaseFencesATakenBackWorkerAndBadUploadsChangeNothing) {
   r = s.call("POST", "/api/jobs/" + std::to_string(id) + "/heartbeat", {{"lease", lease_a}, {"progress", 0.5}});
   EXPECT_EQ(r.status, 409) << r.body;
   EXPECT_NE(r.body.find("taken back"), std::string::npos) << r.body;
-  r = s.put(id, result, lease_a, hdf5_bytes(s.dir, "late.h5", 3.0));
+  r = s.put(id, result, lease_a, result_bytes(s.dir, "late.h5", 3000.0));
   EXPECT_EQ(r.status, 409) << r.body;
   EXPECT_FALSE(std::filesystem::exists(s.results + "/" + result)) << "a fenced upload was written";
   r = s.call("GET", "/api/jobs/" + std::to_string(id) + "/files/" + ckpt + "?lease=" + lease_b.substr(0, lease_b.find('#')) + "%23" +
@@ -177,7 +181,7 @@ TEST(HttpWorkerApi, TheLeaseFencesATakenBackWorkerAndBadUploadsChangeNothing) {
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.body, good) << "B downloads the checkpoint A uploaded";
   // B finishes.
-  const std::string final_bytes = hdf5_bytes(s.dir, "final.h5", 4.0);
+  const std::string final_bytes = result_bytes(s.dir, "final.h5", 4000.0);
   ASSERT_EQ(s.put(id, result, lease_b, final_bytes).status, 201);
   r = s.call("POST", "/api/jobs/" + std::to_string(id) + "/complete", {{"lease", lease_a}, {"result", result}, {"summary", {{"x", 1}}}});
   EXPECT_EQ(r.status, 409) << "A completes a job it lost: " << r.body;
@@ -189,7 +193,7 @@ TEST(HttpWorkerApi, TheLeaseFencesATakenBackWorkerAndBadUploadsChangeNothing) {
   EXPECT_EQ(done.result_path, s.results + "/" + result);
   EXPECT_FALSE(std::filesystem::exists(s.results + "/" + ckpt)) << "the checkpoint outlived the result";
   // A's late result after the end: refused, the result untouched.
-  r = s.put(id, result, lease_a, hdf5_bytes(s.dir, "later.h5", 5.0));
+  r = s.put(id, result, lease_a, result_bytes(s.dir, "later.h5", 5000.0));
   EXPECT_EQ(r.status, 409) << r.body;
   EXPECT_EQ(file_bytes(done.result_path), final_bytes);
 

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -32,11 +33,16 @@ inline unsigned short free_udp_port() {
 
 class Daemon {
  public:
-  Daemon(const std::string& exe, std::vector<std::string> args, const std::string& log_path) {
+  // `max_open_files` > 0: the daemon runs under that RLIMIT_NOFILE, soft and hard (`ulimit -n`).
+  Daemon(const std::string& exe, std::vector<std::string> args, const std::string& log_path, int max_open_files = 0) {
     int fds[2];
     if (pipe(fds) != 0) throw std::runtime_error("pipe");
     pid_ = fork();
     if (pid_ == 0) {
+      if (max_open_files > 0) {
+        const rlimit r{rlim_t(max_open_files), rlim_t(max_open_files)};
+        setrlimit(RLIMIT_NOFILE, &r);
+      }
       dup2(fds[1], 1);
       const int err = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       if (err >= 0) dup2(err, 2);

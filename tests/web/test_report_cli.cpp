@@ -1,6 +1,8 @@
 // `furrow report` writes one self-contained HTML file; `furrow serve` serves the report pages.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <filesystem>
 #include <regex>
 
@@ -168,7 +170,8 @@ TEST(ReportServe, TheDaemonServesTheReportAndKeepsItsToken) {
     store::RunStore st(dir.file("s.db"));
     add_study(st, dir.path().string());
   }
-  Daemon d(furrow_exe(), {"--db", dir.file("s.db"), "--journal-dir", dir.file("j"), "--port", "0", "--token", "sesame"},
+  std::ofstream(dir.file("token")) << "sesame\n";
+  Daemon d(furrow_exe(), {"--db", dir.file("s.db"), "--journal-dir", dir.file("j"), "--port", "0", "--token-file", dir.file("token")},
            dir.file("serve.log"));
   auto ep = d.endpoint();
   // Without the token: 401, pages included.
@@ -178,11 +181,17 @@ TEST(ReportServe, TheDaemonServesTheReportAndKeepsItsToken) {
   const auto page = web::http_request(ep, "GET", "/report/depth/220");
   ASSERT_EQ(page.status, 200) << page.body;
   EXPECT_EQ(count_of(page.body, "<path class=\"curve\""), 4u);
-  // With ?token= (what a browser sends), links on the page carry it on.
+  // With ?token= (what a browser sends first): a cookie, and the page again without the token;
+  // links on the page never carry it.
   ep.token.reset();
   const auto q = web::http_request(ep, "GET", "/report/runs?token=sesame");
-  ASSERT_EQ(q.status, 200);
-  EXPECT_NE(q.body.find("href=\"/report/depth/220?token=sesame\""), std::string::npos);
+  ASSERT_EQ(q.status, 303);
+  EXPECT_EQ(q.headers.at("location"), "/report/runs");
+  const std::vector<std::pair<std::string, std::string>> cookie = {{"Cookie", "furrow_token=sesame"}};
+  const auto runs = web::http_request(ep, "GET", "/report/runs", "", std::chrono::seconds(10), "", cookie);
+  ASSERT_EQ(runs.status, 200);
+  EXPECT_NE(runs.body.find("href=\"/report/depth/220\""), std::string::npos);
+  EXPECT_EQ(runs.body.find("sesame"), std::string::npos);
   EXPECT_EQ(nlohmann::json::parse(web::http_request(ep, "GET", "/api/summary?token=sesame").body)["depths"].size(), 3u);
-  EXPECT_EQ(web::http_request(ep, "GET", "/report/depth/999?token=sesame").status, 404);
+  EXPECT_EQ(web::http_request(ep, "GET", "/report/depth/999", "", std::chrono::seconds(10), "", cookie).status, 404);
 }

@@ -1,5 +1,4 @@
-// The daemon's API from a page: every call carries the page's token, when the server wants one.
-var furrowApi = (function () {
-  var tok = new URLSearchParams(location.search).get('token');
-  return function (p) { return tok ? p + (p.indexOf('?') < 0 ? '?' : '&') + 'token=' + encodeURIComponent(tok) : p; };
-})();
+// The daemon's API from a page. A daemon with a token keeps it in an HttpOnly cookie that the
+// browser sends with every same-origin call (docs/api.md, "Token"), so a page never holds it
+// and no URL carries it.
+var furrowApi = function (p) { return p; };

@@ -1,5 +1,7 @@
 #include "furrow/web/http_client.hpp"
 
+#include <cctype>
+
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
@@ -63,10 +65,12 @@ http::request<http::string_body> make_request(const Endpoint& ep, const std::str
 }  // namespace
 
 ClientResponse http_request(const Endpoint& ep, const std::string& method, const std::string& target,
-                            const std::string& body, std::chrono::seconds timeout, const std::string& content_type) {
+                            const std::string& body, std::chrono::seconds timeout, const std::string& content_type,
+                            const std::vector<std::pair<std::string, std::string>>& extra_headers) {
   net::io_context io;
   auto stream = connect(io, ep, timeout);
   auto req = make_request(ep, method, target, body, content_type);
+  for (const auto& [k, v] : extra_headers) req.set(k, v);
   beast::error_code ec, write_ec;
   http::write(stream, req, write_ec);
   // A server may answer before the body is all sent (413 after the header) and close: its
@@ -80,7 +84,13 @@ ClientResponse http_request(const Endpoint& ep, const std::string& method, const
   if (ec) throw Error("http://" + ep.host + ":" + std::to_string(ep.port) + target + ": read: " + ec.message());
   auto res = parser.release();
   stream.socket().shutdown(tcp::socket::shutdown_both, ec);
-  return {static_cast<int>(res.result_int()), std::string(res[http::field::content_type]), res.body()};
+  ClientResponse out{static_cast<int>(res.result_int()), std::string(res[http::field::content_type]), res.body(), {}};
+  for (const auto& f : res) {
+    std::string k(f.name_string());
+    for (auto& c : k) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    out.headers[k] = std::string(f.value());
+  }
+  return out;
 }
 
 void read_event_stream(const Endpoint& ep, const std::string& target,

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <deque>
 
+#include <sys/resource.h>
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
@@ -15,6 +17,7 @@
 #include <boost/beast/http.hpp>
 
 #include "furrow/common/json_file.hpp"
+#include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
 
 namespace furrow::web {
@@ -92,22 +95,42 @@ std::vector<std::string> split_path(const std::string& p) {
 }
 }  // namespace
 
-void Router::add(http::verb method, const std::string& pattern, Handler h) {
-  routes_.push_back({method, split_path(pattern), std::move(h), {}});
+namespace {
+std::size_t literal_segments(const std::vector<std::string>& segs) {
+  std::size_t n = 0;
+  for (const auto& s : segs) n += !(s.size() > 2 && s.front() == '{' && s.back() == '}');
+  return n;
 }
-void Router::add(http::verb method, const std::string& pattern, Handler h, std::size_t body_limit) {
-  routes_.push_back({method, split_path(pattern), std::move(h), {}, body_limit});
-}
-std::size_t Router::body_limit_for(http::verb method, std::string_view target) const {
-  const auto segs = split_path(url_decode(std::string(target.substr(0, target.find('?'))), false));
-  for (const auto& r : routes_) {
-    std::map<std::string, std::string> params;
-    if (r.method == method && match_route(r, segs, params)) return r.body_limit;
-  }
-  return 0;
+}  // namespace
+
+void Router::add(http::verb method, const std::string& pattern, Handler h) { add(method, pattern, std::move(h), 0); }
+void Router::add(http::verb method, const std::string& pattern, Handler h, std::size_t body_limit, HeaderCheck check) {
+  auto segs = split_path(pattern);
+  const std::size_t literals = literal_segments(segs);
+  routes_.push_back({method, std::move(segs), std::move(h), {}, body_limit, std::move(check), literals});
 }
 void Router::add_stream(const std::string& pattern, StreamHandler h) {
-  routes_.push_back({http::verb::get, split_path(pattern), {}, std::move(h)});
+  auto segs = split_path(pattern);
+  const std::size_t literals = literal_segments(segs);
+  routes_.push_back({http::verb::get, std::move(segs), {}, std::move(h), 0, {}, literals});
+}
+
+std::vector<const Router::Route*> Router::matching(const std::vector<std::string>& segs) const {
+  std::vector<const Route*> out;
+  std::size_t best = 0;
+  for (const auto& r : routes_) {
+    std::map<std::string, std::string> params;
+    if (!match_route(r, segs, params)) continue;
+    if (out.empty() || r.literals > best) out.clear(), best = r.literals;
+    if (r.literals == best) out.push_back(&r);
+  }
+  return out;
+}
+
+Router::BodyRule Router::body_rule(const Request& req) const {
+  for (const Route* r : matching(split_path(req.path)))
+    if (r->method == req.method) return {r->body_limit, r->check ? &r->check : nullptr};
+  return {};
 }
 
 bool Router::match_route(const Route& r, const std::vector<std::string>& segs, std::map<std::string, std::string>& params) {
@@ -125,16 +148,16 @@ bool Router::match_route(const Route& r, const std::vector<std::string>& segs, s
 Router::Match Router::match(Request& req) const {
   Match m;
   const auto segs = split_path(req.path);
-  for (const auto& r : routes_) {
-    std::map<std::string, std::string> params;
-    if (!match_route(r, segs, params)) continue;
-    if (r.method != req.method) {
+  for (const Route* r : matching(segs)) {
+    if (r->method != req.method) {
       m.path_known = true;
       continue;
     }
+    std::map<std::string, std::string> params;
+    match_route(*r, segs, params);
     req.params = std::move(params);
-    if (r.stream) m.stream = &r.stream;
-    else m.handler = &r.handler;
+    if (r->stream) m.stream = &r->stream;
+    else m.handler = &r->handler;
     return m;
   }
   return m;
@@ -178,16 +201,68 @@ Request request_from_message(http::request<http::string_body>& msg) {
 }
 }  // namespace
 
+namespace {
+constexpr std::string_view kTokenCookie = "furrow_token";
+
+// A path for a Location header: each segment encoded, empty ones dropped, so that it names a
+// page of this server and nothing else ("//host" would be another site).
+std::string percent_encoded_path(const std::string& path) {
+  std::string out;
+  for (const auto& seg : split_path(path)) out += "/" + percent_encoded(seg);
+  return out.empty() ? "/" : out;
+}
+
+// The value of cookie `name` in a Cookie header ("a=1; furrow_token=x"), percent-decoded.
+std::optional<std::string> cookie(const Request& req, std::string_view name) {
+  const std::string all = req.header("cookie");
+  std::size_t p = 0;
+  while (p < all.size()) {
+    const auto end = std::min(all.find(';', p), all.size());
+    std::string_view kv(all.data() + p, end - p);
+    while (!kv.empty() && kv.front() == ' ') kv.remove_prefix(1);
+    if (kv.size() > name.size() && kv.substr(0, name.size()) == name && kv[name.size()] == '=')
+      return url_decode(std::string(kv.substr(name.size() + 1)), false);
+    p = end + 1;
+  }
+  return std::nullopt;
+}
+
+// A page asked for with ?token=: the token goes into a cookie and the browser to the same page
+// without it, so that no link, history entry or Referer carries it on.
+std::optional<Response> token_to_cookie(const Request& req, const std::string& token) {
+  const auto qt = req.query.find("token");
+  if (req.method != http::verb::get || qt == req.query.end() || req.path.rfind("/api/", 0) == 0) return std::nullopt;
+  std::string location = percent_encoded_path(req.path);
+  char sep = '?';
+  for (const auto& [k, v] : req.query)
+    if (k != "token") location += sep + percent_encoded(k) + "=" + percent_encoded(v), sep = '&';
+  Response r = Response::text("", "text/plain", 303);
+  r.headers.emplace_back("Location", location);
+  r.headers.emplace_back("Set-Cookie", std::string(kTokenCookie) + "=" + percent_encoded(token) +
+                                           "; Path=/; HttpOnly; SameSite=Strict");
+  r.headers.emplace_back("Cache-Control", "no-store");
+  return r;
+}
+}  // namespace
+
+bool has_token(const Request& req, const std::string& token) {
+  bool ok = equal_in_constant_time(req.header("authorization"), "Bearer " + token);
+  if (const auto c = cookie(req, kTokenCookie)) ok = equal_in_constant_time(*c, token) || ok;
+  if (const auto qt = req.query.find("token"); qt != req.query.end()) ok = equal_in_constant_time(qt->second, token) || ok;
+  return ok;
+}
+
 Routed route_request(const Router& router, const std::optional<std::string>& token, Request& req) {
   Routed out;
   try {
     if (token) {
-      const std::string auth = req.header("authorization");
-      const auto qt = req.query.find("token");
-      const bool ok = auth == "Bearer " + *token || (qt != req.query.end() && qt->second == *token);
-      if (!ok) {
+      if (!has_token(req, *token)) {
         out.response = Response::error(401, "missing or wrong token");
         out.keep_alive = false;
+        return out;
+      }
+      if (auto r = token_to_cookie(req, *token)) {
+        out.response = std::move(*r);
         return out;
       }
     }
@@ -254,6 +329,12 @@ Response respond_to_bytes(const Router& router, std::string_view bytes, const st
 
 namespace {
 
+// What the server holds and has refused, shared by its sessions (all on the io thread).
+struct Counters {
+  std::size_t connections = 0, streams = 0;
+  std::uint64_t refused_connections = 0, refused_streams = 0, accept_errors = 0;
+};
+
 class Session;
 
 class SseStream : public EventStream, public std::enable_shared_from_this<SseStream> {
@@ -279,9 +360,13 @@ class SseStream : public EventStream, public std::enable_shared_from_this<SseStr
 
 class Session : public std::enable_shared_from_this<Session> {
  public:
-  Session(tcp::socket socket, const Router& router, const std::optional<std::string>& token, ServerLimits limits)
+  Session(tcp::socket socket, const Router& router, const std::optional<std::string>& token, ServerLimits limits,
+          std::shared_ptr<Counters> counters)
       : stream_(std::move(socket)), router_(router), token_(token), limits_(limits),
-        ping_(stream_.get_executor()) {}
+        ping_(stream_.get_executor()), counters_(std::move(counters)) {
+    ++counters_->connections;
+  }
+  ~Session() { --counters_->connections; }
 
   void run() { net::dispatch(stream_.get_executor(), beast::bind_front_handler(&Session::do_read, shared_from_this())); }
 
@@ -312,9 +397,21 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void on_header(beast::error_code ec, std::size_t n) {
     if (ec) return on_read(ec, n);
-    const auto& h = parser_->get();
-    const auto target = h.target();
-    std::size_t limit = router_.body_limit_for(h.method(), std::string_view(target.data(), target.size()));
+    // Who asks, and whether the route takes this body, are settled on the header: a body is
+    // read only for a request that may send it (the token, then the route's own check, such as
+    // an upload's lease), and only the upload routes allow a large one.
+    std::size_t limit = 0;
+    try {
+      Request head = request_from_message(parser_->get());
+      if (token_ && !has_token(head, *token_)) return refuse_body(Response::error(401, "missing or wrong token"));
+      const auto rule = router_.body_rule(head);
+      if (rule.check) (*rule.check)(head);
+      limit = rule.limit;
+    } catch (const HttpError& e) {
+      return refuse_body(Response::error(e.status(), e.what()));
+    } catch (const std::exception& e) {
+      return refuse_body(Response::error(500, std::string("internal error: ") + e.what()));
+    }
     if (limit) stream_.expires_after(limits_.upload_timeout);
     else limit = limits_.max_body_bytes;
     if (const auto length = parser_->content_length(); length && *length > limit)
@@ -364,6 +461,14 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void start_stream(const Request& req, const StreamHandler& h) {
+    if (counters_->streams >= limits_.max_event_streams) {
+      ++counters_->refused_streams;
+      return send(Response::error(503, "too many live streams open (" + std::to_string(limits_.max_event_streams) +
+                                           "); close one, or raise http.max_event_streams"),
+                  false);
+    }
+    ++counters_->streams;
+    counted_stream_ = true;
     stream_.expires_never();
     sse_ = std::make_shared<SseStream>(shared_from_this());
     queue_write(
@@ -392,8 +497,11 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void write_next() {
-    // The string being written stays at the front of the queue until its write completes.
-    net::async_write(stream_.socket(), net::buffer(queue_.front()), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    // The string being written stays at the front of the queue until its write completes. A
+    // client that takes nothing for the write timeout is gone, whatever its socket says.
+    stream_.expires_after(limits_.stream_write_timeout);
+    net::async_write(stream_, net::buffer(queue_.front()), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      self->stream_.expires_never();
       self->queue_.pop_front();
       if (ec || !self->sse_) {
         self->queue_.clear();
@@ -408,6 +516,7 @@ class Session : public std::enable_shared_from_this<Session> {
     if (!sse_) return;
     auto s = sse_;
     sse_.reset();  // breaks the Session <-> SseStream cycle
+    if (counted_stream_) --counters_->streams, counted_stream_ = false;
     ping_.cancel();
     // A write in flight still owns the queue's front; its completion empties the queue.
     s->closed();
@@ -456,8 +565,26 @@ class Session : public std::enable_shared_from_this<Session> {
   std::shared_ptr<SseStream> sse_;
   std::deque<std::string> queue_;
   net::steady_timer ping_;
+  std::shared_ptr<Counters> counters_;
+  bool counted_stream_ = false;
   char scratch_[64];
 };
+
+// A connection over the cap: one short answer, then closed. It holds its descriptor only for
+// that write.
+void refuse_connection(tcp::socket socket, std::size_t cap) {
+  auto sock = std::make_shared<tcp::socket>(std::move(socket));
+  auto text = std::make_shared<std::string>(
+      "HTTP/1.1 503 Service Unavailable\r\nServer: furrow\r\nContent-Type: application/json\r\nConnection: close\r\n"
+      "Retry-After: 1\r\nContent-Length: ");
+  const std::string body = "{\"error\": \"too many connections (" + std::to_string(cap) + ")\", \"status\": 503}\n";
+  *text += std::to_string(body.size()) + "\r\n\r\n" + body;
+  net::async_write(*sock, net::buffer(*text), [sock, text](beast::error_code, std::size_t) {
+    beast::error_code ignored;
+    sock->shutdown(tcp::socket::shutdown_both, ignored);
+    sock->close(ignored);
+  });
+}
 
 void SseStream::send(const std::string& data, const std::string& event) {
   if (!open_) return;
@@ -469,17 +596,47 @@ void SseStream::send(const std::string& data, const std::string& event) {
 
 }  // namespace
 
+ServerLimits resolved_limits(ServerLimits l) {
+  if (!l.max_connections) {
+    rlimit r{};
+    const std::size_t files = ::getrlimit(RLIMIT_NOFILE, &r) == 0 && r.rlim_cur != RLIM_INFINITY ? std::size_t(r.rlim_cur) : 1024;
+    // The database (with its WAL and shared memory), the journal, result files, the outputs'
+    // sockets and the worker's files keep the first 64.
+    l.max_connections = files > 64 + 16 ? files - 64 : 16;
+  }
+  if (!l.max_event_streams) l.max_event_streams = std::max<std::size_t>(1, l.max_connections / 2);
+  l.max_event_streams = std::min(l.max_event_streams, l.max_connections > 1 ? l.max_connections - 1 : 1);
+  return l;
+}
+
 struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   Impl(net::io_context& io, const Router& r, std::optional<std::string> t, ServerLimits l)
-      : io(io), acceptor(io), router(r), token(std::move(t)), limits(l) {}
+      : io(io), acceptor(io), router(r), token(std::move(t)), limits(resolved_limits(l)), retry(io),
+        counters(std::make_shared<Counters>()) {}
   void accept() {
     acceptor.async_accept(net::make_strand(io), [self = shared_from_this()](beast::error_code ec, tcp::socket s) {
+      if (ec == net::error::operation_aborted || !self->acceptor.is_open()) return;
       if (ec) {
-        if (ec == net::error::operation_aborted) return;
-      } else {
-        std::make_shared<Session>(std::move(s), self->router, self->token, self->limits)->run();
+        // Out of descriptors (EMFILE, ENFILE) or buffers: the pending connection stays in the
+        // backlog, and accepting again at once would spin a core. Wait, then try again.
+        ++self->counters->accept_errors;
+        if (!self->accept_failing)
+          std::fprintf(stderr, "furrow serve: cannot accept connections (%s); trying again every 0.25 s\n", ec.message().c_str());
+        self->accept_failing = true;
+        self->retry.expires_after(std::chrono::milliseconds(250));
+        self->retry.async_wait([self](beast::error_code e) {
+          if (!e) self->accept();
+        });
+        return;
       }
-      if (self->acceptor.is_open()) self->accept();
+      self->accept_failing = false;
+      if (self->counters->connections >= self->limits.max_connections) {
+        ++self->counters->refused_connections;
+        refuse_connection(std::move(s), self->limits.max_connections);
+      } else {
+        std::make_shared<Session>(std::move(s), self->router, self->token, self->limits, self->counters)->run();
+      }
+      self->accept();
     });
   }
   net::io_context& io;
@@ -487,6 +644,9 @@ struct HttpServer::Impl : std::enable_shared_from_this<HttpServer::Impl> {
   const Router& router;
   std::optional<std::string> token;
   ServerLimits limits;
+  net::steady_timer retry;
+  std::shared_ptr<Counters> counters;
+  bool accept_failing = false;
   std::string address;
 };
 
@@ -511,6 +671,15 @@ HttpServer::~HttpServer() { stop(); }
 void HttpServer::stop() {
   beast::error_code ec;
   impl_->acceptor.close(ec);
+  impl_->retry.cancel();
+}
+
+nlohmann::json HttpServer::status() const {
+  const auto& c = *impl_->counters;
+  return {{"connections", c.connections}, {"max_connections", impl_->limits.max_connections},
+          {"event_streams", c.streams}, {"max_event_streams", impl_->limits.max_event_streams},
+          {"refused_connections", c.refused_connections}, {"refused_event_streams", c.refused_streams},
+          {"accept_errors", c.accept_errors}};
 }
 
 unsigned short HttpServer::port() const { return impl_->acceptor.local_endpoint().port(); }

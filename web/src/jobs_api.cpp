@@ -7,6 +7,12 @@
 
 namespace furrow::web {
 
+nlohmann::json public_job_json(const jobs::Job& job) {
+  nlohmann::json j = job.to_json();
+  if (const auto hash = job.worker.find('#'); hash != std::string::npos) j["worker"] = job.worker.substr(0, hash);
+  return j;
+}
+
 nlohmann::json depth_summary(store::RunStore& st, double depth) {
   nlohmann::json runs = nlohmann::json::array();
   std::vector<double> means;
@@ -33,14 +39,14 @@ nlohmann::json depth_summary(store::RunStore& st, double depth) {
   jobs::JobQueue q(st.db());
   const auto job = q.for_depth(depth);
   return {{"depth_setpoint_mm", depth}, {"runs", runs}, {"field", field},
-          {"simulation", job ? job->to_json() : nlohmann::json(nullptr)}};
+          {"simulation", job ? public_job_json(*job) : nlohmann::json(nullptr)}};
 }
 
 void add_jobs_routes(Router& router, store::RunStore& st) {
   router.add(http::verb::get, "/api/jobs", [&st](const Request&) {
     jobs::JobQueue q(st.db());
     nlohmann::json arr = nlohmann::json::array();
-    for (const auto& j : q.list()) arr.push_back(j.to_json());
+    for (const auto& j : q.list()) arr.push_back(public_job_json(j));
     return Response::json(arr);
   });
   router.add(http::verb::get, "/api/jobs/{id}", [&st](const Request& req) {
@@ -48,14 +54,14 @@ void add_jobs_routes(Router& router, store::RunStore& st) {
     jobs::JobQueue q(st.db());
     const auto j = q.get(id);
     if (!j) throw HttpError(404, "no job with id " + std::to_string(id));
-    return Response::json(j->to_json());
+    return Response::json(public_job_json(*j));
   });
   router.add(http::verb::post, "/api/jobs/{id}/cancel", [&st](const Request& req) {
     const auto id = parse_id(req, "id");
     jobs::JobQueue q(st.db());
     if (!q.get(id)) throw HttpError(404, "no job with id " + std::to_string(id));
     try {
-      return Response::json(q.cancel(id).to_json());
+      return Response::json(public_job_json(q.cancel(id)));
     } catch (const Error& e) {
       throw HttpError(409, e.what());
     }

@@ -38,8 +38,15 @@ nlohmann::json run_detail_json(store::RunStore& st, const store::RunRow& r) {
   return j;
 }
 
-void add_logger_routes(Router& router, fieldlog::FieldLogger& logger) {
-  router.add(http::verb::get, "/api/status", [&logger](const Request&) { return Response::json(logger.status()); });
+void add_logger_routes(Router& router, fieldlog::FieldLogger& logger, std::function<nlohmann::json()> extra_status) {
+  router.add(http::verb::get, "/api/status", [&logger, extra_status](const Request&) {
+    nlohmann::json st = logger.status();
+    if (extra_status) {
+      const nlohmann::json extra = extra_status();  // kept alive through the loop
+      for (const auto& [k, v] : extra.items()) st[k] = v;
+    }
+    return Response::json(st);
+  });
 
   router.add(http::verb::get, "/api/runs", [&logger](const Request& req) {
     std::optional<double> depth;

@@ -29,10 +29,8 @@ namespace {
 // A value for a query string (a soil model's "2.1e+05" would otherwise arrive as a space).
 std::string query_value(const std::string& v) { return percent_encoded(v); }
 
-std::string href(const std::string& path, const PageOptions& o) {
-  if (o.token.empty()) return html_escape(path);
-  return html_escape(path + (path.find('?') == std::string::npos ? "?" : "&") + "token=" + query_value(o.token));
-}
+// Links never carry the token: the server keeps it in a cookie (docs/api.md, "Token").
+std::string href(const std::string& path, const PageOptions&) { return html_escape(path); }
 
 
 std::string nav(store::RunStore& st, const PageOptions& o) {
@@ -460,7 +458,6 @@ std::string asabe_form(const AsabeParams& a, const PageOptions& o) {
        "size=\"3\" value=\"" + fmt(a.range_pct, 0) + "\"> % F<sub>i</sub> <input name=\"f_i\" size=\"4\" placeholder=\"texture\" value=\"" +
        (a.f_i ? fmt(*a.f_i, 3) : std::string()) + "\"> tools <input name=\"tools\" size=\"2\" value=\"" +
        std::to_string(a.tools) + "\">";
-  if (!o.token.empty()) s += "<input type=\"hidden\" name=\"token\" value=\"" + html_escape(o.token) + "\">";
   s += " <button type=\"submit\">draw</button></form>\n";
   return s;
 }

@@ -43,11 +43,7 @@ void only_params(const Request& req, std::initializer_list<const char*> allowed)
     if (k != "token" && !ok.count(k)) throw HttpError(400, "unknown query parameter '" + k + "'");
 }
 
-PageOptions options_for(const Request& req) {
-  PageOptions o;
-  if (auto it = req.query.find("token"); it != req.query.end()) o.token = it->second;
-  return o;
-}
+PageOptions options_for(const Request&) { return PageOptions{}; }
 
 // A page handler: client errors become a plain error page, not JSON.
 template <class F>

@@ -13,11 +13,14 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <regex>
 
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/common/json_file.hpp"
+#include "furrow/common/text.hpp"
+#include "furrow/jobs/job_files.hpp"
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/simlink/result_check.hpp"
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/logger_api.hpp"
 
@@ -54,27 +57,56 @@ jobs::Job held(jobs::JobQueue& q, std::int64_t id, const std::string& lease) {
   const auto j = q.get(id);
   if (!j) throw HttpError(404, "no job with id " + std::to_string(id));
   if (j->state != jobs::JobState::running || j->worker != lease || j->cancel_requested) {
-    const std::string why = j->cancel_requested || j->state == jobs::JobState::cancelled ? "cancelled"
-                            : j->state == jobs::JobState::running                        ? "taken back by another worker"
-                                                                                         : std::string(job_state_name(j->state));
+    // A lease that is not the holder's may be one taken back or one never given: the daemon
+    // keeps only the current one, so it says no more than that.
+    const std::string why = j->cancel_requested || j->state == jobs::JobState::cancelled ? "it was cancelled"
+                            : j->state == jobs::JobState::running ? "it runs under another lease (this one was taken back, or is wrong)"
+                                                                  : "it is " + std::string(job_state_name(j->state));
     throw HttpError(409, "job " + std::to_string(id) + " is not held by this lease: " + why);
   }
   return *j;
 }
 
-// A job's files: job-ID.h5 (the result), job-ID-rK.h5 (replicas), and their .ckpt.h5 checkpoints.
-bool is_job_file(std::int64_t id, const std::string& name) {
-  static const std::regex re(R"(job-(\d+)(-r\d{1,3})?(\.ckpt)?\.h5)");
-  std::smatch m;
-  return std::regex_match(name, m, re) && m[1] == std::to_string(id);
+using jobs::is_job_file;
+
+// A job's files: job-ID.h5 (the result), job-ID-rK.h5 (replicas), and their .ckpt.h5
+// checkpoints (jobs/job_files.hpp), and only replicas the job has.
+std::string checked_file_name(const Request& req, std::int64_t id, const jobs::Job* job = nullptr) {
+  const std::string name = req.params.at("name");
+  jobs::JobFileName f;
+  if (!jobs::parse_job_file_name(name, f) || f.job_id != id)
+    throw HttpError(400, "file '" + to_valid_utf8(name.substr(0, 80)) + "': not a file of job " + std::to_string(id) +
+                             " (job-ID.h5, job-ID-rK.h5, or their .ckpt.h5)");
+  if (job && f.replica >= job->params.replicas)
+    throw HttpError(400, "file '" + name + "': job " + std::to_string(id) + " has " + std::to_string(job->params.replicas) +
+                             " replica(s)");
+  return name;
 }
 
-std::string checked_file_name(const Request& req, std::int64_t id) {
-  const std::string name = req.params.at("name");
-  if (!is_job_file(id, name))
-    throw HttpError(400, "file '" + name.substr(0, 80) + "': not a file of job " + std::to_string(id) +
-                             " (job-ID.h5, job-ID-rK.h5, or their .ckpt.h5)");
-  return name;
+// The upload's header, before its body is read: its name one of the job's, and its lease the
+// job's holder. Anyone else's body is refused unread.
+void check_upload_header(store::RunStore& st, const WorkerApiOptions& opt, const Request& req) {
+  Request r = req;
+  // The header check runs before routing fills the path parameters.
+  const auto segs = [&] {
+    std::vector<std::string> out;
+    std::string cur;
+    for (char c : r.path + "/")
+      if (c == '/') {
+        if (!cur.empty()) out.push_back(cur);
+        cur.clear();
+      } else {
+        cur += c;
+      }
+    return out;
+  }();
+  if (segs.size() != 5) throw HttpError(404, "not found: " + r.path);
+  r.params["id"] = segs[2];
+  r.params["name"] = segs[4];
+  const auto id = parse_id(r, "id");
+  jobs::JobQueue q(st.db(), opt.stale_after);
+  const auto job = held(q, id, lease_of(r, nullptr));
+  checked_file_name(r, id, &job);
 }
 
 std::vector<std::string> files_of(const fs::path& dir, std::int64_t id) {
@@ -86,9 +118,27 @@ std::vector<std::string> files_of(const fs::path& dir, std::int64_t id) {
   return out;
 }
 
-// Writes the bytes beside their place, checks they are a readable HDF5 file, syncs, and renames
-// them into place: a reader sees the old file or the whole new one, never a part.
-void write_hdf5_atomically(const fs::path& path, const std::string& bytes) {
+// What an uploaded file must be before it is kept: a pass result of the job's depth and speed
+// (simlink::check_pass_result), or a pass checkpoint. The message names the upload, not the
+// temporary file it was checked in.
+void check_upload(const fs::path& tmp, const std::string& name, const jobs::Job& job) {
+  jobs::JobFileName f;
+  jobs::parse_job_file_name(name, f);
+  try {
+    if (f.checkpoint) simlink::check_pass_checkpoint(tmp);
+    else simlink::check_pass_result(tmp, {job.params.depth_setpoint_mm, job.params.speed_setpoint_mps});
+  } catch (const Error& e) {
+    std::string msg = e.what();
+    for (auto at = msg.find(tmp.string()); at != std::string::npos; at = msg.find(tmp.string()))
+      msg.replace(at, tmp.string().size(), name);
+    throw HttpError(422, to_valid_utf8(msg));
+  }
+}
+
+// Writes the bytes beside their place, checks them (check_upload), syncs, and renames them into
+// place: a reader sees the old file or the whole new one, never a part, and never one that
+// failed its check.
+void write_hdf5_atomically(const fs::path& path, const std::string& bytes, const jobs::Job& job) {
   static const char signature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
   if (bytes.size() < 8 || std::memcmp(bytes.data(), signature, 8) != 0)
     throw HttpError(422, path.filename().string() + ": not an HDF5 file (no HDF5 signature at its start)");
@@ -115,16 +165,39 @@ void write_hdf5_atomically(const fs::path& path, const std::string& bytes) {
     }
   }
   try {
-    h5::File check(tmp, h5::File::Mode::read_only);  // a truncated file does not open
-  } catch (const Error& e) {
+    check_upload(tmp, path.filename().string(), job);
+  } catch (...) {
     fs::remove(tmp);
-    throw HttpError(422, path.filename().string() + ": not a readable HDF5 file (truncated?)");
+    throw;
   }
   fs::rename(tmp, path);
 }
 
 double number_or(const nlohmann::json& j, const char* key, double fallback) {
   return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : fallback;
+}
+
+// The job's summary made from its files, as a local worker makes it (each replica's own
+// summary with its file, then their mean and spread): every file the job has must have been
+// uploaded and pass its check again, and no figure the worker posted is taken.
+nlohmann::json summary_from_files(const fs::path& dir, const jobs::Job& job) {
+  std::vector<nlohmann::json> passes;
+  for (int k = 0; k < job.params.replicas; ++k) {
+    const std::string name = jobs::replica_file_name(job.id, k);
+    if (!fs::is_regular_file(dir / name))
+      throw HttpError(422, "job " + std::to_string(job.id) + ": replica " + std::to_string(k + 1) + " of " +
+                               std::to_string(job.params.replicas) + " (" + name + ") has not been uploaded");
+    simlink::PassResult r;
+    try {
+      r = simlink::check_pass_result(dir / name, {job.params.depth_setpoint_mm, job.params.speed_setpoint_mps});
+    } catch (const Error& e) {
+      throw HttpError(422, to_valid_utf8(e.what()));
+    }
+    nlohmann::json p = parse_json_text(r.summary_json, name + "@summary_json");
+    p["file"] = (dir / name).string();
+    passes.push_back(std::move(p));
+  }
+  return simlink::replica_job_summary(passes);
 }
 
 }  // namespace
@@ -153,7 +226,7 @@ void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptio
       preset = nlohmann::json::parse(in, nullptr, false);
       if (preset.is_discarded()) preset = nullptr;
     }
-    return Response::json({{"job", job->to_json()}, {"lease", lease}, {"files", files_of(dir, job->id)}, {"preset_json", preset}});
+    return Response::json({{"job", public_job_json(*job)}, {"lease", lease}, {"files", files_of(dir, job->id)}, {"preset_json", preset}});
   });
   router.add(http::verb::post, "/api/jobs/{id}/heartbeat", [&st, dir, opt](const Request& req) {
     const auto id = parse_id(req, "id");
@@ -176,14 +249,14 @@ void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptio
       http::verb::put, "/api/jobs/{id}/files/{name}",
       [&st, dir, opt](const Request& req) {
         const auto id = parse_id(req, "id");
-        const std::string name = checked_file_name(req, id);
         jobs::JobQueue q(st.db(), opt.stale_after);
-        held(q, id, lease_of(req, nullptr));  // fenced before a byte is written
+        const auto job = held(q, id, lease_of(req, nullptr));  // fenced before a byte is written
+        const std::string name = checked_file_name(req, id, &job);
         fs::create_directories(dir);
-        write_hdf5_atomically(dir / name, req.body);
+        write_hdf5_atomically(dir / name, req.body, job);
         return Response::json({{"name", name}, {"bytes", req.body.size()}}, 201);
       },
-      opt.upload_limit_bytes);
+      opt.upload_limit_bytes, [&st, opt](const Request& req) { check_upload_header(st, opt, req); });
   router.add(http::verb::get, "/api/jobs/{id}/files/{name}", [&st, dir, opt](const Request& req) {
     const auto id = parse_id(req, "id");
     const std::string name = checked_file_name(req, id);
@@ -199,22 +272,17 @@ void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptio
     const auto body = req.json_body();
     const std::string lease = lease_of(req, &body);
     jobs::JobQueue q(st.db(), opt.stale_after);
-    held(q, id, lease);
-    const std::string result = body.value("result", std::string());
-    if (!is_job_file(id, result) || result.find(".ckpt") != std::string::npos || !fs::is_regular_file(dir / result))
-      throw HttpError(422, "result '" + result.substr(0, 80) + "' has not been uploaded for job " + std::to_string(id));
-    nlohmann::json summary = body.contains("summary") ? body["summary"] : nlohmann::json::object();
-    // The replicas' files as the daemon has them (the worker named its own paths).
-    if (summary.is_object() && summary.contains("replicas") && summary["replicas"].is_array())
-      for (auto& r : summary["replicas"])
-        if (r.is_object() && r.contains("file") && r["file"].is_string()) {
-          const std::string name = fs::path(r["file"].get<std::string>()).filename().string();
-          r["file"] = is_job_file(id, name) && fs::is_regular_file(dir / name) ? (dir / name).string() : "";
-        }
+    const auto job = held(q, id, lease);
+    const std::string result = body.is_object() && body.contains("result") && body["result"].is_string() ? body["result"].get<std::string>() : "";
+    if (result != jobs::replica_file_name(id))
+      throw HttpError(422, "result '" + to_valid_utf8(result.substr(0, 80)) + "': a job's result is " + jobs::replica_file_name(id));
+    // Every figure of the summary comes from the files the daemon holds and has checked.
+    nlohmann::json summary = summary_from_files(dir, job);
+    if (!job.params.soil_model.empty()) summary["soil_model"] = job.params.soil_model;
     if (!q.complete(id, lease, (dir / result).string(), summary)) held(q, id, lease);
     for (const auto& f : files_of(dir, id))  // the result has everything now
       if (f.find(".ckpt.") != std::string::npos) fs::remove(dir / f);
-    return Response::json(q.get(id)->to_json());
+    return Response::json(public_job_json(*q.get(id)));
   });
   router.add(http::verb::post, "/api/jobs/{id}/fail", [&st, opt](const Request& req) {
     const auto id = parse_id(req, "id");
@@ -224,7 +292,7 @@ void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptio
     // Not fenced on the cancel flag: a cancelled job's worker stops and fails it, which is what
     // makes it cancelled.
     if (!q.fail(id, lease, body.value("error", std::string("failed on a worker")))) held(q, id, lease);
-    return Response::json(q.get(id)->to_json());
+    return Response::json(public_job_json(*q.get(id)));
   });
   router.add(http::verb::post, "/api/jobs/{id}/release", [&st, opt](const Request& req) {
     const auto id = parse_id(req, "id");
@@ -233,7 +301,7 @@ void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptio
     jobs::JobQueue q(st.db(), opt.stale_after);
     held(q, id, lease);
     if (!q.release(id, lease)) held(q, id, lease);
-    return Response::json(q.get(id)->to_json());
+    return Response::json(public_job_json(*q.get(id)));
   });
 }
 

@@ -20,6 +20,10 @@ struct ServeConfig {
   std::string http_address = "127.0.0.1";
   int http_port = 8080;
   std::optional<std::string> token;    // required when http_address is not loopback
+  // Connections the HTTP server holds at once, and of them event streams (/api/live); 0: from
+  // the process's file limit (RLIMIT_NOFILE), leaving room for the database, journal and worker.
+  int http_max_connections = 0;
+  int http_max_event_streams = 0;
   std::string layout, calibration, geometry;  // files; empty: built in
   double default_depth_mm = 220;       // geometry used for the live view between runs
   int commit_interval_ms = 500;        // samples reach SQLite at least this often
@@ -105,5 +109,7 @@ struct ServeConfig {
 };
 
 bool is_loopback_address(const std::string& address);
+// An address the HTTP server can bind: IPv4 or IPv6 text, or "localhost".
+bool is_ip_address(const std::string& address);
 
 }  // namespace furrow::fieldlog

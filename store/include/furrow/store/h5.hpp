@@ -87,11 +87,30 @@ class Group {
   std::string where_;
 };
 
+// What a file that came from elsewhere may hold before anything in it is read. Opening a file
+// for reading checks it whole against these (check_structure): HDF5 can make a read fetch
+// another file's bytes (external storage, external links, virtual datasets), and a few bytes
+// can declare arrays of any size, so neither is left to the caller to think of.
+struct ReadLimits {
+  std::uint64_t max_total_bytes = 0;    // all datasets and attributes together; 0: the memory budget
+  std::uint64_t max_object_bytes = 0;   // any one dataset or attribute; 0: a quarter of the budget
+  std::uint64_t max_objects = 100000;   // links, datasets, groups and attributes counted
+};
+
+// Throws furrow::Error naming the file and the object unless every link in the file is a hard
+// link, no dataset keeps its data outside the file (external storage) or in other datasets
+// (a virtual layout), and every dataset's and attribute's declared size (elements x element
+// size) is within `limits`. Reads no data.
+void check_structure(hid_t file, const std::string& path, const ReadLimits& limits = {});
+
 class File {
  public:
   enum class Mode { create_truncate, read_only, read_write };
-  File(const std::filesystem::path& path, Mode mode);
+  // A file opened to read must be a regular file (not a FIFO or a device) and pass
+  // check_structure.
+  File(const std::filesystem::path& path, Mode mode, const ReadLimits& limits = {});
   Group root() const;
+  hid_t id() const { return h_.get(); }
   const std::string& path() const { return path_; }
   void flush() const;
 

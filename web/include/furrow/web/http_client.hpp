@@ -2,6 +2,9 @@
 // A blocking HTTP/1.1 client for the command line (`furrow run`, `furrow tail`) and tests.
 #include <chrono>
 #include <functional>
+#include <map>
+#include <utility>
+#include <vector>
 #include <optional>
 #include <string>
 
@@ -11,6 +14,7 @@ struct ClientResponse {
   int status = 0;
   std::string content_type;
   std::string body;
+  std::map<std::string, std::string> headers;  // lower-case names (the last of a repeated one)
 };
 
 struct Endpoint {
@@ -24,7 +28,8 @@ struct Endpoint {
 // Throws furrow::Error naming the address when it cannot connect.
 ClientResponse http_request(const Endpoint& ep, const std::string& method, const std::string& target,
                             const std::string& body = "", std::chrono::seconds timeout = std::chrono::seconds(10),
-                            const std::string& content_type = "application/json");
+                            const std::string& content_type = "application/json",
+                            const std::vector<std::pair<std::string, std::string>>& extra_headers = {});
 
 // Reads a Server-Sent Events stream, calling on_event(event, data) for each event until it
 // returns false, the server closes, or `max_duration` passes.

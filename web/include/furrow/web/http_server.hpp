@@ -60,15 +60,24 @@ class EventStream {
 };
 
 using Handler = std::function<Response(const Request&)>;
+// Looks at a request's line and headers before a byte of its body is read (an upload's lease,
+// say), and throws HttpError to refuse it: what a route will not take is never received.
+using HeaderCheck = std::function<void(const Request&)>;
 using StreamHandler = std::function<void(const Request&, std::shared_ptr<EventStream>)>;
 
 class Router {
  public:
   void add(http::verb method, const std::string& pattern, Handler h);
-  // A route that takes bodies up to `body_limit` bytes (uploads), read with a longer deadline.
-  void add(http::verb method, const std::string& pattern, Handler h, std::size_t body_limit);
-  // The body limit of the route a request line names, or 0 for the server's default.
-  std::size_t body_limit_for(http::verb method, std::string_view target) const;
+  // A route that takes bodies up to `body_limit` bytes (uploads), read with a longer deadline,
+  // once `check` (if any) has passed on the request's header.
+  void add(http::verb method, const std::string& pattern, Handler h, std::size_t body_limit, HeaderCheck check = {});
+  // What the route a request names allows for its body: its limit (0: the server's default)
+  // and its header check.
+  struct BodyRule {
+    std::size_t limit = 0;
+    const HeaderCheck* check = nullptr;
+  };
+  BodyRule body_rule(const Request& header_only) const;
   void add_stream(const std::string& pattern, StreamHandler h);  // GET only
   struct Match {
     const Handler* handler = nullptr;
@@ -84,8 +93,13 @@ class Router {
     Handler handler;
     StreamHandler stream;
     std::size_t body_limit = 0;
+    HeaderCheck check;
+    std::size_t literals = 0;  // segments that are not {param}: the more, the more specific
   };
   static bool match_route(const Route& r, const std::vector<std::string>& segs, std::map<std::string, std::string>& params);
+  // The routes whose pattern matches the path, only the most specific kind of them: /api/jobs/claim
+  // is not /api/jobs/{id} with id "claim", whatever the method.
+  std::vector<const Route*> matching(const std::vector<std::string>& segs) const;
   std::vector<Route> routes_;
 };
 
@@ -94,7 +108,19 @@ struct ServerLimits {
   std::size_t max_header_bytes = 16 << 10;
   std::chrono::seconds request_timeout{10};  // a request must arrive whole within this
   std::chrono::seconds upload_timeout{600};  // ... or, on a route with a body limit of its own, this
+  // Connections held at once (more are answered 503 and closed), and of them event streams;
+  // 0: from the file limit (RLIMIT_NOFILE): all but 64 descriptors, and half of that.
+  std::size_t max_connections = 0;
+  std::size_t max_event_streams = 0;
+  // An event stream whose client has not taken a write for this long is closed.
+  std::chrono::seconds stream_write_timeout{30};
 };
+// The limits with their zeros replaced by what the file limit allows.
+ServerLimits resolved_limits(ServerLimits limits);
+
+// Whether a request carries the token: "Authorization: Bearer TOKEN", the cookie the server
+// set (furrow_token), or ?token= (a browser's first visit). Compared in constant time.
+bool has_token(const Request& req, const std::string& token);
 
 // What the router makes of one request: an answer, or the event stream to start.
 struct Routed {
@@ -121,6 +147,8 @@ class HttpServer {
   unsigned short port() const;
   std::string url() const;
   void stop();
+  // What the server holds now, and what it has refused (for /api/status).
+  nlohmann::json status() const;
 
  private:
   struct Impl;

@@ -6,9 +6,17 @@
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_server.hpp"
 
+namespace furrow::jobs {
+struct Job;
+}
+
 namespace furrow::web {
 
 void add_jobs_routes(Router& router, store::RunStore& store);
+
+// A job as the API shows it to any client: its `worker` is the holder's name, never the lease
+// (name#secret) that fences the holder's calls, so no other client can act as the holder.
+nlohmann::json public_job_json(const jobs::Job& job);
 
 // Workers over HTTP: claim, heartbeat, file upload and download, complete, fail, release
 // (docs/api.md, "Workers"); results and checkpoints are kept in result_dir.

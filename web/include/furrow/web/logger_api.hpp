@@ -5,7 +5,10 @@
 
 namespace furrow::web {
 
-void add_logger_routes(Router& router, fieldlog::FieldLogger& logger);
+// `extra_status`, when given, adds its object's keys to /api/status (the HTTP server's own
+// counters, made after the routes).
+void add_logger_routes(Router& router, fieldlog::FieldLogger& logger,
+                       std::function<nlohmann::json()> extra_status = {});
 
 // A run as `GET /api/runs/{id}` answers it: the row with its gaps and journal losses.
 nlohmann::json run_detail_json(store::RunStore& st, const store::RunRow& r);

@@ -51,7 +51,6 @@ XAxis parse_axis(const std::string& s);
 
 struct PageOptions {
   bool interactive = true;  // steady-window handles and forms, live script (served pages)
-  std::string token;        // carried on links and API calls when the server wants one
 };
 
 // The field side at one depth: the complete runs' steady means (each over its window).
