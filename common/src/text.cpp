@@ -65,6 +65,37 @@ void require_utf8(std::string_view s, const std::string& where) {
   }
 }
 
+std::string printable_text(std::string_view s) {
+  const std::string valid = to_valid_utf8(s);
+  std::string out;
+  out.reserve(valid.size());
+  char buf[8];
+  for (std::size_t i = 0; i < valid.size(); ++i) {
+    const auto c = static_cast<unsigned char>(valid[i]);
+    const auto next = i + 1 < valid.size() ? static_cast<unsigned char>(valid[i + 1]) : 0;
+    if (c == 0) {
+      out += "\\0";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c < 0x20 || c == 0x7F) {
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else if (c == 0xC2 && next >= 0x80 && next <= 0x9F) {
+      // U+0080..U+009F, the C1 controls (0x9B is a terminal's CSI).
+      std::snprintf(buf, sizeof buf, "\\u%04x", next);
+      out += buf;
+      ++i;
+    } else {
+      out += char(c);
+    }
+  }
+  return out;
+}
+
 std::string percent_encoded(std::string_view s) {
   static const char hex[] = "0123456789ABCDEF";
   std::string out;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "furrow/common/json_file.hpp"
+#include "furrow/common/text.hpp"
 
 namespace furrow::fieldlog {
 namespace {
@@ -79,7 +80,7 @@ CsvMapping CsvMapping::from_json(const nlohmann::json& j, const std::string& whe
     if (col.names[0].empty()) c.fail("column", "must name a header cell");
     col.unit = c.string_or("unit", "");
     if (!col.unit.empty() && !unit_factor(q, col.unit))
-      c.fail("unit", "unknown unit '" + col.unit + "' (known: " + known_units(q) + ")");
+      c.fail("unit", "unknown unit '" + printable_text(col.unit) + "' (known: " + known_units(q) + ")");
     if (q == Quantity::force) {
       col.scale = c.number_or("scale", 1.0);
       if (col.scale == 0) c.fail("scale", "must not be zero");
@@ -95,21 +96,21 @@ CsvMapping CsvMapping::from_json(const nlohmann::json& j, const std::string& whe
   for (std::size_t a = 0; a < 4; ++a)
     for (std::size_t b = a + 1; b < 4; ++b)
       if (cols[a].second->names[0] == cols[b].second->names[0])
-        o.fail(cols[b].first, "names the column '" + cols[b].second->names[0] + "' that " + cols[a].first + " names");
+        o.fail(cols[b].first, "names the column '" + printable_text(cols[b].second->names[0]) + "' that " + cols[a].first + " names");
 
   const auto delimiter = o.string_or("delimiter", "auto");
   if (delimiter == "auto") m.delimiter = 0;
   else if (delimiter == ";" || delimiter == ",") m.delimiter = delimiter[0];
   else if (delimiter == "tab" || delimiter == "\t") m.delimiter = '\t';
-  else o.fail("delimiter", "'" + delimiter + "' is not one of \"auto\", \";\", \",\", \"tab\"");
+  else o.fail("delimiter", "'" + printable_text(delimiter) + "' is not one of \"auto\", \";\", \",\", \"tab\"");
   const auto decimal = o.string_or("decimal", "auto");
   if (decimal == "auto") m.decimal = DecimalSeparator::automatic;
   else if (decimal == ".") m.decimal = DecimalSeparator::point;
   else if (decimal == ",") m.decimal = DecimalSeparator::comma;
-  else o.fail("decimal", "'" + decimal + "' is not one of \"auto\", \".\", \",\"");
+  else o.fail("decimal", "'" + printable_text(decimal) + "' is not one of \"auto\", \".\", \",\"");
   const auto encoding = o.string_or("encoding", "auto");
   if (const auto e = encoding_named(encoding)) m.encoding = *e;
-  else o.fail("encoding", "'" + encoding + "' is not one of \"auto\", \"utf-8\", \"utf-16le\", \"utf-16be\", \"latin-1\"");
+  else o.fail("encoding", "'" + printable_text(encoding) + "' is not one of \"auto\", \"utf-8\", \"utf-16le\", \"utf-16be\", \"latin-1\"");
   return m;
 }
 

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
+#include <utility>
 
 #include "furrow/common/text.hpp"
 #include "furrow/daq/recording.hpp"
@@ -25,6 +27,16 @@ std::string counters_text(const decoder::DecodeCounters& c) {
                 static_cast<unsigned long long>(c.bytes_in), static_cast<unsigned long long>(c.good_frames),
                 static_cast<unsigned long long>(c.crc_failures), static_cast<unsigned long long>(c.unknown_type));
   return buf;
+}
+
+// The drafts' statistics overflow where each draft does not (their squares): a summary that is
+// not finite would be stored as the run's mean and queue a simulation for it.
+void require_finite_summary(const store::RunSummary& s, const std::string& where) {
+  for (const auto& [what, value] : {std::pair<const char*, std::optional<double>>{"mean draft", s.mean_draft_n},
+                                    {"draft standard deviation", s.draft_stddev_n},
+                                    {"draft peak to peak", s.draft_peak_to_peak_n}})
+    if (value && !std::isfinite(*value))
+      throw Error(where + ": the run's " + what + " is out of range (the drafts are too large to add up); nothing stored");
 }
 
 }  // namespace
@@ -67,145 +79,180 @@ ReplayResult import_csv(store::RunStore& store, const std::filesystem::path& csv
   return import_csv(store, in, csv.string(), std::move(opts), mapping);
 }
 
-ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::string& where, ReplayOptions opts,
-                        const CsvMapping& mapping) {
-  fill_config_json(opts);
-  // Every line is decoded to UTF-8 on the way in: the messages below echo cells.
-  TextLines lines(in, where, mapping.encoding);
-  std::string line;
-  const auto is_comment = [](const std::string& l) { return l.empty() || l[0] == '#'; };
-  const std::array<const CsvColumn*, 4> columns{&mapping.time, &mapping.top_link, &mapping.left_pin, &mapping.right_pin};
-  const auto quoted_names = [&](auto&& which) {
-    std::string s;
-    for (std::size_t k = 0; k < 4; ++k)
-      if (which(k)) s += (s.empty() ? "'" : ", '") + columns[k]->names.front() + "'";
-    return s;
-  };
+namespace {
 
-  // Header: the first line naming all four columns, so that the columns may come in any order and
-  // the lines catman writes about the export before it are passed over.
+using CsvColumns = std::array<const CsvColumn*, 4>;
+
+bool is_comment(const std::string& line) { return line.empty() || line[0] == '#'; }
+
+// 'a', 'b' of the columns picked.
+std::string quoted_names(const CsvColumns& columns, const std::array<bool, 4>& which) {
+  std::string s;
+  for (std::size_t k = 0; k < 4; ++k)
+    if (which[k]) s += (s.empty() ? "'" : ", '") + columns[k]->names.front() + "'";
+  return s;
+}
+
+// Where the four columns are, and the units the file states for them.
+struct CsvHeader {
   std::array<std::size_t, 4> col{};
   std::array<std::string, 4> file_unit;  // as the header or the units row states it
   std::array<std::size_t, 4> unit_line{};
   char delimiter = 0;
-  bool header = false, any_line = false;
+};
+
+// The first line naming all four columns, so that the columns may come in any order and the
+// lines catman writes about the export before it are passed over.
+CsvHeader read_header(TextLines& lines, const std::string& where, const CsvMapping& mapping, const CsvColumns& columns) {
+  std::string line;
+  bool any_line = false;
   std::size_t closest_line = 0, closest_found = 0;
   std::array<bool, 4> closest_has{};
-  while (!header && lines.next(line)) {
+  while (lines.next(line)) {
     if (is_comment(line)) continue;
     any_line = true;
     const char d = mapping.delimiter ? mapping.delimiter : detect_delimiter(line);
     const auto cells = split_cells(line, d);
-    std::array<std::size_t, 4> c;
-    c.fill(cells.size());
-    std::array<std::string, 4> u;
+    CsvHeader h;
+    h.col.fill(cells.size());
+    h.delimiter = d;
+    const auto taken = [&](std::size_t i) { return std::find(h.col.begin(), h.col.end(), i) != h.col.end(); };
     std::size_t found = 0;
     for (std::size_t k = 0; k < 4; ++k)
-      for (std::size_t i = 0; i < cells.size() && c[k] == cells.size(); ++i)
-        if (std::find(c.begin(), c.begin() + k, i) == c.begin() + k && columns[k]->matches(cells[i], u[k])) {
-          c[k] = i;
+      for (std::size_t i = 0; i < cells.size() && h.col[k] == cells.size(); ++i)
+        if (!taken(i) && columns[k]->matches(cells[i], h.file_unit[k])) {
+          h.col[k] = i;
           ++found;
         }
     if (found == 4) {
-      header = true;
-      col = c;
-      file_unit = u;
-      delimiter = d;
-      unit_line.fill(lines.line_no());
-    } else if (found > closest_found) {
+      // A column named twice would be read from the first cell silently; which one the logger
+      // meant is not known.
+      std::string unit;
+      for (std::size_t k = 0; k < 4; ++k)
+        for (std::size_t i = 0; i < cells.size(); ++i)
+          if (!taken(i) && columns[k]->matches(cells[i], unit))
+            throw Error(where + ":" + std::to_string(lines.line_no()) + ": the header names '" + columns[k]->names.front() +
+                        "' twice, in columns " + std::to_string(h.col[k] + 1) + " ('" + printable_text(cells[h.col[k]].substr(0, 60)) +
+                        "') and " + std::to_string(i + 1) + " ('" + printable_text(cells[i].substr(0, 60)) + "')");
+      h.unit_line.fill(lines.line_no());
+      return h;
+    }
+    if (found > closest_found) {
       closest_found = found;
       closest_line = lines.line_no();
-      for (std::size_t k = 0; k < 4; ++k) closest_has[k] = c[k] < cells.size();
+      for (std::size_t k = 0; k < 4; ++k) closest_has[k] = h.col[k] < cells.size();
     }
   }
   if (!any_line) throw Error(where + ": empty file, expected a header line");
-  if (!header) {
-    std::string msg = where + ": no header line: no line names all of " + quoted_names([](std::size_t) { return true; }) +
-                      " (the columns of " + mapping.where +
-                      (mapping.is_default() ? "; --mapping names another logger's)" : ")");
-    if (closest_found > 0)
-      msg += "; the closest, line " + std::to_string(closest_line) + ", has no " +
-             quoted_names([&](std::size_t k) { return !closest_has[k]; });
-    throw Error(msg);
-  }
-  const auto decimal = resolve_decimal(mapping.decimal, delimiter);
-  const auto column_at = [&](std::size_t k, std::size_t line_no) {
-    return where + ":" + std::to_string(line_no) + ": column " + std::to_string(col[k] + 1) + " (" +
-           columns[k]->names.front() + ")";
-  };
+  std::string msg = where + ": no header line: no line names all of " + quoted_names(columns, {true, true, true, true}) +
+                    " (the columns of " + mapping.where + (mapping.is_default() ? "; --mapping names another logger's)" : ")");
+  if (closest_found > 0)
+    msg += "; the closest, line " + std::to_string(closest_line) + ", has no " +
+           quoted_names(columns, {!closest_has[0], !closest_has[1], !closest_has[2], !closest_has[3]});
+  throw Error(msg);
+}
 
-  // A units row may follow the header (catman's "s";"kN";...): no mapped cell of it is a number.
+// "FILE:LINE: column N (NAME)", for the messages about a cell.
+std::string column_at(const std::string& where, const CsvHeader& h, const CsvColumns& columns, std::size_t k, std::size_t line_no) {
+  return where + ":" + std::to_string(line_no) + ": column " + std::to_string(h.col[k] + 1) + " (" + columns[k]->names.front() + ")";
+}
+
+// A units row may follow the header (catman's "s";"kN";...): no mapped cell of it is a number.
+// Returns true when `line` is left holding the first data row.
+bool read_units_row(TextLines& lines, std::string& line, const std::string& where, CsvHeader& h, const CsvColumns& columns,
+                    DecimalSeparator decimal) {
   std::string why;
-  bool have_row = false;
   while (lines.next(line)) {
     if (is_comment(line)) continue;
-    const auto cells = split_cells(line, delimiter);
+    const auto cells = split_cells(line, h.delimiter);
     bool any = false, numbers = false;
     for (std::size_t k = 0; k < 4; ++k)
-      if (col[k] < cells.size() && !cells[col[k]].empty()) {
+      if (h.col[k] < cells.size() && !cells[h.col[k]].empty()) {
         any = true;
-        numbers = numbers || parse_number(cells[col[k]], decimal, why);
+        numbers = numbers || parse_number(cells[h.col[k]], decimal, why);
       }
-    if (!any || numbers) {
-      have_row = true;  // the first data row
-      break;
-    }
+    if (!any || numbers) return true;
     for (std::size_t k = 0; k < 4; ++k) {
-      if (col[k] >= cells.size()) continue;
-      std::string u = cells[col[k]];
+      if (h.col[k] >= cells.size()) continue;
+      std::string u = cells[h.col[k]];
       if (u.size() >= 2 && ((u.front() == '[' && u.back() == ']') || (u.front() == '(' && u.back() == ')')))
         u = trim_blanks(std::string_view(u).substr(1, u.size() - 2));
       if (u.empty()) continue;
-      if (!file_unit[k].empty() && file_unit[k] != u)
-        throw Error(column_at(k, lines.line_no()) + ": the units row says '" + to_valid_utf8(u.substr(0, 40)) +
-                    "', the header '" + file_unit[k] + "'");
-      file_unit[k] = u;
-      unit_line[k] = lines.line_no();
+      if (!h.file_unit[k].empty() && h.file_unit[k] != u)
+        throw Error(column_at(where, h, columns, k, lines.line_no()) + ": the units row says '" + printable_text(u.substr(0, 40)) +
+                    "', the header '" + printable_text(h.file_unit[k].substr(0, 40)) + "'");
+      h.file_unit[k] = u;
+      h.unit_line[k] = lines.line_no();
     }
-    break;
+    return false;
   }
+  return false;
+}
+
+// Each column's factor to seconds or newtons: the file's unit, else the mapping's, else s and N.
+std::array<double, 4> unit_factors(const std::string& where, const CsvHeader& h, const CsvColumns& columns, const CsvMapping& mapping) {
   std::array<double, 4> factor{};
   for (std::size_t k = 0; k < 4; ++k) {
     const auto& c = *columns[k];
-    std::string unit = file_unit[k];
+    std::string unit = h.file_unit[k];
     if (!unit.empty()) {
       if (!unit_factor(c.quantity, unit))
-        throw Error(column_at(k, unit_line[k]) + ": unknown unit '" + to_valid_utf8(unit.substr(0, 40)) + "' (" +
+        throw Error(column_at(where, h, columns, k, h.unit_line[k]) + ": unknown unit '" + printable_text(unit.substr(0, 40)) + "' (" +
                     (c.quantity == Quantity::time ? "time" : "force") + " units furrow knows: " + known_units(c.quantity) + ")");
       if (!c.unit.empty() && c.unit != unit)
-        throw Error(column_at(k, unit_line[k]) + ": the file says '" + unit + "', " + mapping.where + " says '" + c.unit + "'");
+        throw Error(column_at(where, h, columns, k, h.unit_line[k]) + ": the file says '" + unit + "', " + mapping.where + " says '" +
+                    c.unit + "'");
     } else {
       unit = c.unit.empty() ? (c.quantity == Quantity::time ? "s" : "N") : c.unit;
     }
     factor[k] = *unit_factor(c.quantity, unit) * c.scale;
   }
+  return factor;
+}
+
+}  // namespace
+
+ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::string& where, ReplayOptions opts,
+                        const CsvMapping& mapping) {
+  fill_config_json(opts);
+  // Every line is decoded to UTF-8 on the way in: the messages below echo cells.
+  TextLines lines(in, where, mapping.encoding);
+  const CsvColumns columns{&mapping.time, &mapping.top_link, &mapping.left_pin, &mapping.right_pin};
+  CsvHeader h = read_header(lines, where, mapping, columns);
+  const auto decimal = resolve_decimal(mapping.decimal, h.delimiter);
+  std::string line, why;
+  bool have_row = read_units_row(lines, line, where, h, columns, decimal);
+  const auto factor = unit_factors(where, h, columns, mapping);
+  const auto& col = h.col;
+  const auto at = [&](std::size_t k) { return column_at(where, h, columns, k, lines.line_no()); };
 
   const auto links = opts.geometry.links_at(opts.info.depth_setpoint_mm);
   if (opts.info.source.empty()) opts.info.source = "csv:" + where;
   ReplayResult r;
+  // One transaction: a file refused at any line leaves no run behind.
   sql::Transaction tx(store.db());
   r.run_id = store.create_run(opts.info, store::RunState::open);
   store::SampleAppender out(store, r.run_id);
   double first_t = NAN, last_t = -INFINITY;
   for (; have_row || lines.next(line); have_row = false) {
     if (is_comment(line)) continue;
-    const auto cells = split_cells(line, delimiter);
+    const auto cells = split_cells(line, h.delimiter);
     // A row with no value in any mapped cell is no sample: Dewesoft ends its exports with them.
     bool any = false;
     for (std::size_t k = 0; k < 4; ++k) any = any || (col[k] < cells.size() && !cells[col[k]].empty());
     if (!any) continue;
     std::array<double, 4> v{};
     for (std::size_t k = 0; k < 4; ++k) {
-      if (col[k] >= cells.size()) throw Error(column_at(k, lines.line_no()) + " missing");
+      if (col[k] >= cells.size()) throw Error(at(k) + " missing");
       const std::string& cell = cells[col[k]];
-      if (cell.empty()) throw Error(column_at(k, lines.line_no()) + ": empty, where the row's other columns are not");
+      if (cell.empty()) throw Error(at(k) + ": empty, where the row's other columns are not");
       const auto x = parse_number(cell, decimal, why);
-      if (!x) throw Error(column_at(k, lines.line_no()) + ": '" + to_valid_utf8(cell.substr(0, 40)) + "' " + why);
+      if (!x) throw Error(at(k) + ": '" + printable_text(cell.substr(0, 40)) + "' " + why);
       v[k] = *x * factor[k];
       if (!std::isfinite(v[k]) || (k == 0 && !std::isnan(first_t) && !std::isfinite(v[0] - first_t)))
-        throw Error(column_at(k, lines.line_no()) + ": '" + to_valid_utf8(cell.substr(0, 40)) + "' is out of range");
+        throw Error(at(k) + ": '" + printable_text(cell.substr(0, 40)) + "' is out of range");
       if (k == 0) {
-        if (v[0] <= last_t) throw Error(column_at(0, lines.line_no()) + ": time does not increase");
+        if (v[0] <= last_t) throw Error(at(0) + ": time does not increase");
         last_t = v[0];
         if (std::isnan(first_t)) first_t = v[0];
       }
@@ -219,6 +266,13 @@ ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::str
     s.draft_n = F.x;
     s.vertical_n = F.z;
     s.lateral_n = F.y;
+    // Each force may be finite and their sum through the hitch not (1.7e308 N a link).
+    for (const auto& [what, value] : {std::pair<const char*, double>{"draft", s.draft_n}, {"vertical force", s.vertical_n},
+                                      {"lateral force", s.lateral_n}})
+      if (!std::isfinite(value))
+        throw Error(where + ":" + std::to_string(lines.line_no()) + ": the " + what + " from this row's link forces (" +
+                    printable_text(cells[col[1]].substr(0, 40)) + ", " + printable_text(cells[col[2]].substr(0, 40)) + ", " +
+                    printable_text(cells[col[3]].substr(0, 40)) + ") is out of range");
     out.pending().push_back(s);
     out.flush_if_full();
   }
@@ -226,6 +280,7 @@ ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::str
   decoder::DecodeCounters counters;
   counters.samples = static_cast<std::uint64_t>(out.count());
   r.summary = out.summary(counters, {0, 0, 0});
+  require_finite_summary(r.summary, where);
   store.finish_run(r.run_id, r.summary, store::RunState::complete);
   tx.commit();
   return r;

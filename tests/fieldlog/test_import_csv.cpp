@@ -13,6 +13,7 @@
 #include "furrow/fieldlog/csv_mapping.hpp"
 #include "furrow/fieldlog/csv_text.hpp"
 #include "furrow/fieldlog/replay.hpp"
+#include "furrow/jobs/job_queue.hpp"
 #include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"
 #include "fieldlog/replay_helpers.hpp"
@@ -355,4 +356,64 @@ TEST(ImportCsv, TheDocumentedMappingAndExampleImport) {
   EXPECT_GE(catman.summary.sample_count, 3);
   expect_same_samples(st, plain.run_id, catman.run_id);
   EXPECT_NEAR(st.samples(catman.run_id)[0].draft_n, 4294.32, 0.01);  // docs/hitch.md's worked example
+}
+
+// A cell's bytes are quoted in the message as text: a NUL no longer ends the message before its
+// reason, and no control byte reaches the terminal.
+TEST(ImportCsv, ControlBytesInQuotedCellsAreWrittenOutAndTheWholeMessageSurvives) {
+  TempDir dir;
+  const std::string head = "t_s,top_link_n,left_pin_n,right_pin_n\n0,1,2,3\n";
+  auto e = import_error(dir, "nul.csv", head + std::string("0.01,1\0x,2,3\n", 13), CsvMapping{});
+  EXPECT_EQ(e.find('\0'), std::string::npos);
+  EXPECT_NE(e.find("nul.csv:3: column 2 (top_link_n): '1\\0x' is not a number"), std::string::npos) << e;
+  e = import_error(dir, "ctl.csv", "t_s,top_link_n [k\x01N],left_pin_n,right_pin_n\n0,1,2,3\n", CsvMapping{});
+  EXPECT_NE(e.find("ctl.csv:1: column 2 (top_link_n): unknown unit 'k\\x01N' (force units"), std::string::npos) << e;
+  // U+009B, the C1 control that a terminal may read as CSI.
+  e = import_error(dir, "c1.csv", head + "0.01,2,\xC2\x9B" "5;1m,3\n", CsvMapping{});
+  EXPECT_NE(e.find("c1.csv:3: column 3 (left_pin_n): '\\u009b5;1m' is not a number"), std::string::npos) << e;
+  for (const char c : e) EXPECT_FALSE(static_cast<unsigned char>(c) < 0x20) << "a raw control byte in: " << e;
+}
+
+// Forces that are each finite can give a draft that is not; such a run was stored complete with
+// a draft of inf, and its simulation queued.
+TEST(ImportCsv, LinkForcesWhoseDraftOverflowsAreAnErrorNamingTheLineAndNothingIsStored) {
+  // The signs that add up in the draft with the built-in hitch geometry.
+  const auto links = defaults().geometry.links_at(defaults().info.depth_setpoint_mm);
+  std::string forces;
+  for (int signs = 0; signs < 8 && forces.empty(); ++signs) {
+    const auto f = [&](int k) { return (signs >> k & 1) ? -1.7e308 : 1.7e308; };
+    if (!std::isfinite(links.implement_force(f(0), f(1), f(2)).x))
+      for (int k = 0; k < 3; ++k) forces += std::string(k ? ", " : "") + (f(k) < 0 ? "-" : "") + "1.7e308";
+  }
+  ASSERT_FALSE(forces.empty()) << "no link forces of 1.7e308 N overflow the draft";
+  std::string row = forces;
+  row.erase(std::remove(row.begin(), row.end(), ' '), row.end());
+  TempDir dir;
+  const std::string head = "t_s,top_link_n,left_pin_n,right_pin_n\n0,1,2,3\n";
+  auto e = import_error(dir, "inf.csv", head + "0.01," + row + "\n0.02,1,2,3\n", CsvMapping{});
+  EXPECT_NE(e.find("inf.csv:3: the draft from this row's link forces (" + forces + ") is out of range"), std::string::npos) << e;
+  // Each draft finite, their squares not: the run's statistics are refused too.
+  std::string rows = head;
+  for (int i = 1; i < 40; ++i) rows += std::to_string(i) + (i % 2 ? ",-1e200,1e200,1e200\n" : ",1e200,-1e200,-1e200\n");
+  e = import_error(dir, "big.csv", rows, CsvMapping{});
+  EXPECT_NE(e.find("big.csv: the run's draft standard deviation is out of range"), std::string::npos) << e;
+  // Nothing is queued either: the run was never stored.
+  store::RunStore st(dir.file("inf.csv.db"));
+  jobs::JobQueue q(st.db());
+  EXPECT_TRUE(q.list().empty());
+}
+
+TEST(ImportCsv, AHeaderNamingAMappedColumnTwiceIsAnErrorNamingBothColumns) {
+  TempDir dir;
+  auto e = import_error(dir, "dup.csv", "t_s,top_link_n,left_pin_n,top_link_n,right_pin_n\n0,1,2,3,4\n", CsvMapping{});
+  EXPECT_NE(e.find("dup.csv:1: the header names 'top_link_n' twice, in columns 2 ('top_link_n') and 4 ('top_link_n')"),
+            std::string::npos) << e;
+  e = import_error(dir, "dup-unit.csv", "# export\nt_s,top_link_n,left_pin_n,right_pin_n,t_s [ms]\n0,1,2,3,4\n", CsvMapping{});
+  EXPECT_NE(e.find("dup-unit.csv:2: the header names 't_s' twice, in columns 1 ('t_s') and 5 ('t_s [ms]')"), std::string::npos) << e;
+  // A name that only holds another's as its bracketed base is not the same column.
+  const auto m = mapping(R"j({"time": {"column": "t"}, "top_link": {"column": "Force (top)"}, "left_pin": {"column": "Force"},
+                              "right_pin": {"column": "R"}})j");
+  store::RunStore st(dir.file("ok.db"));
+  write_bytes(dir.file("ok.csv"), "t,Force (top),Force,R\n0,1,2,3\n0.01,1,2,3\n");
+  EXPECT_EQ(import_csv(st, dir.file("ok.csv"), defaults(), m).summary.sample_count, 2);
 }

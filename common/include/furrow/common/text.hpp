@@ -18,6 +18,12 @@ inline bool is_valid_utf8(std::string_view s) { return !first_invalid_utf8(s); }
 // written as JSON; valid text comes back unchanged.
 std::string to_valid_utf8(std::string_view s);
 
+// For quoting text from outside (a file's cell, a server's reply) in a message: `s` as valid
+// UTF-8 (as to_valid_utf8) with every control character written out (NUL as \0, tab as \t,
+// others as \x01 or \u0085), so that a NUL does not cut the message short and no byte of it
+// moves a terminal's cursor. Backslashes are left as they are.
+std::string printable_text(std::string_view s);
+
 // For a URL's query value or path segment: every byte but the unreserved ones (letters, digits,
 // "-", "_", ".", "~") as %XX (RFC 3986), so that "#", "&", "+" and spaces arrive as written.
 std::string percent_encoded(std::string_view s);
