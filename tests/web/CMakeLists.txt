@@ -1,6 +1,6 @@
 # The web report: in-process HTTP tests over loopback (unit), and the furrow binary, the
 # daemon and a headless chromium (integration).
-add_executable(furrow_web_tests test_svg.cpp test_report_http.cpp)
+add_executable(furrow_web_tests test_svg.cpp test_report_http.cpp test_job_client.cpp)
 target_include_directories(furrow_web_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_definitions(furrow_web_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(furrow_web_tests PRIVATE furrow_web furrow_jobs furrow_store furrow_h5 GTest::gtest_main furrow_warnings)

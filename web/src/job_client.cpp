@@ -7,6 +7,7 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/common/text.hpp"
+#include "furrow/jobs/job_files.hpp"
 
 namespace furrow::web {
 
@@ -48,7 +49,8 @@ ClientResponse HttpJobSource::call(const std::string& method, const std::string&
 namespace {
 std::string error_of(const ClientResponse& r) {
   const auto j = nlohmann::json::parse(r.body, nullptr, false);
-  return j.is_object() && j.contains("error") ? j["error"].get<std::string>() : r.body.substr(0, 200);
+  // The daemon's text, quoted in a message: its control bytes written out.
+  return printable_text(j.is_object() && j.contains("error") && j["error"].is_string() ? j["error"].get<std::string>() : r.body.substr(0, 200));
 }
 // Writes beside and renames, as the daemon does: the runner never reads half a checkpoint.
 void write_atomically(const fs::path& path, const std::string& bytes) {
@@ -62,6 +64,29 @@ void write_atomically(const fs::path& path, const std::string& bytes) {
 }
 }  // namespace
 
+namespace {
+// "job-ID": what every file of the job is named from (the result's name without ".h5").
+std::string job_stem(std::int64_t id) {
+  const std::string result = jobs::replica_file_name(id);
+  return result.substr(0, result.size() - 3);
+}
+// What is wrong with a claim's `files` and `preset_json` for job `id` (empty: nothing). Every
+// name must be one of the job's own: the worker writes each under its folder, so "../x" or
+// "/etc/x" would land outside it and another job's name would be read back as this one's.
+std::string claim_fault(const nlohmann::json& j, std::int64_t id) {
+  if (!j.contains("files") || !j["files"].is_array()) return "'files' is not a list";
+  for (const auto& f : j["files"]) {
+    if (!f.is_string()) return "'files' holds " + printable_text(f.dump().substr(0, 80)) + ", not a file name";
+    const std::string n = f.get<std::string>();
+    if (!jobs::is_job_file(id, n))
+      return "'files' names '" + printable_text(n.substr(0, 200)) + "', which is not a file of job " + std::to_string(id);
+  }
+  if (j.contains("preset_json") && !j["preset_json"].is_null() && !j["preset_json"].is_object())
+    return "'preset_json' is " + std::string(j["preset_json"].type_name()) + ", not an object";
+  return "";
+}
+}  // namespace
+
 std::optional<jobs::Job> HttpJobSource::claim() {
   nlohmann::json body{{"worker", worker_}};
   if (only_job_) body["job"] = only_job_;
@@ -71,31 +96,43 @@ std::optional<jobs::Job> HttpJobSource::claim() {
   const auto j = nlohmann::json::parse(r.body);
   jobs::Job job = job_from_json(j.at("job"));
   job.worker = j.at("lease").get<std::string>();
+  if (const std::string fault = claim_fault(j, job.id); !fault.empty()) {
+    // Nothing is written or removed; the job goes back to the daemon at once rather than when
+    // its heartbeat goes stale.
+    std::string released = "released";
+    try {
+      if (!release(job)) released = "its release refused";
+    } catch (const std::exception& e) {
+      released = "its release failed: " + printable_text(e.what());
+    }
+    throw Error(where() + "/api/jobs/claim: job " + std::to_string(job.id) + ": " + fault + "; nothing written, the job " +
+                released);
+  }
   fs::create_directories(local_dir_);
   // What this folder holds of a job with that id is not to be trusted: it may be another
   // daemon's job of the same number, or an attempt the daemon has since taken back. The runner
   // reads back finished replicas and resumes from checkpoints it finds, so only what the daemon
   // offers may be there.
-  const std::string prefix = "job-" + std::to_string(job.id);
+  const std::string stem = job_stem(job.id);
   for (const auto& e : fs::directory_iterator(local_dir_)) {
     const std::string n = e.path().filename().string();
-    if (n.rfind(prefix, 0) == 0 && (n.size() == prefix.size() || n[prefix.size()] == '.' || n[prefix.size()] == '-'))
+    if (n.rfind(stem, 0) == 0 && (n.size() == stem.size() || n[stem.size()] == '.' || n[stem.size()] == '-'))
       fs::remove_all(e.path());
   }
   // (The lease goes into queries percent-encoded: it holds '#'.)
   // What an earlier attempt left on the daemon (a checkpoint, finished replicas) is put where
   // the runner looks for it, so it resumes as it would on the daemon's own disk.
   job.checkpoint_path.clear();
-  for (const auto& name : j.at("files")) {
+  for (const auto& name : j["files"]) {
     const std::string n = name.get<std::string>();
     const auto f = call("GET", "/api/jobs/" + std::to_string(job.id) + "/files/" + n + "?lease=" + percent_encoded(job.worker), nullptr);
     if (f.status != 200) throw Error(where() + ": job " + std::to_string(job.id) + ": cannot download " + n + ": " + error_of(f));
     write_atomically(local_dir_ / n, f.body);
-    if (n == "job-" + std::to_string(job.id) + ".ckpt.h5") job.checkpoint_path = (local_dir_ / n).string();
+    if (n == jobs::checkpoint_file_name(job.id)) job.checkpoint_path = (local_dir_ / n).string();
   }
   // A preset that is a file on the daemon's machine (a calibrated soil model) comes along.
   if (j.contains("preset_json") && j["preset_json"].is_object()) {
-    const fs::path preset = local_dir_ / ("job-" + std::to_string(job.id) + ".preset.json");
+    const fs::path preset = local_dir_ / (stem + ".preset.json");
     write_atomically(preset, j["preset_json"].dump(2));
     job.params.preset = preset.string();
   }
