@@ -1,13 +1,17 @@
 #include "slurm_executor.hpp"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <set>
 #include <sstream>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/text.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/sqlite.hpp"
 
@@ -25,18 +29,33 @@ std::string shell_quoted(const std::string& word) {
   return out;
 }
 
-std::string run_shell(const std::string& command, int& status) {
-  std::FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (!p) {
-    status = -1;
-    return "cannot run: " + command;
+ShellResult run_shell(const std::string& command) {
+  ShellResult r;
+  // Standard error into a file of its own: a warning must never become part of what the
+  // command answers on standard output (an sbatch warning became the recorded job id).
+  char err_path[] = "/tmp/furrow-shell-stderr.XXXXXX";
+  const int fd = mkstemp(err_path);
+  if (fd < 0) {
+    r.err = "cannot make a file for the standard error of: " + command;
+    return r;
   }
-  std::string out;
+  close(fd);
+  std::FILE* p = popen(("( " + command + " ) 2>" + shell_quoted(err_path)).c_str(), "r");
+  if (!p) {
+    unlink(err_path);
+    r.err = "cannot run: " + command;
+    return r;
+  }
   char buf[4096];
-  while (const std::size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  while (const std::size_t n = std::fread(buf, 1, sizeof buf, p)) r.out.append(buf, n);
   const int w = pclose(p);
-  status = WIFEXITED(w) ? WEXITSTATUS(w) : -1;
-  return out;
+  r.status = WIFEXITED(w) ? WEXITSTATUS(w) : -1;
+  if (std::FILE* e = std::fopen(err_path, "r")) {
+    while (const std::size_t n = std::fread(buf, 1, sizeof buf, e)) r.err.append(buf, n);
+    std::fclose(e);
+  }
+  unlink(err_path);
+  return r;
 }
 
 namespace {
@@ -45,7 +64,28 @@ std::string trimmed(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
   return s;
 }
+// Each line of a command's standard error, for the daemon's log.
+void log_stderr(const std::string& what, const std::string& err) {
+  std::istringstream in(err);
+  for (std::string line; std::getline(in, line);)
+    if (!trimmed(line).empty()) std::fprintf(stderr, "furrow serve: slurm: %s said: %s\n", what.c_str(), printable_text(trimmed(line)).c_str());
+}
 }  // namespace
+
+std::optional<std::string> parsable_job_id(const std::string& stdout_text) {
+  const std::string s = trimmed(stdout_text);
+  const auto semi = s.find(';');
+  const std::string id = s.substr(0, semi), cluster = semi == std::string::npos ? "" : s.substr(semi + 1);
+  if (id.empty() || id.size() > 18) return std::nullopt;
+  for (const char c : id)
+    if (c < '0' || c > '9') return std::nullopt;
+  if (semi != std::string::npos) {
+    if (cluster.empty()) return std::nullopt;
+    for (const char c : cluster)
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) return std::nullopt;
+  }
+  return id;
+}
 
 SlurmExecutor::SlurmExecutor(const fieldlog::ServeConfig& cfg, std::string daemon_url)
     : cfg_(cfg), url_(cfg.executor.url.empty() ? std::move(daemon_url) : cfg.executor.url),
@@ -79,11 +119,10 @@ std::string SlurmExecutor::sbatch_command(std::int64_t id) const {
 }
 
 std::map<std::string, std::string> SlurmExecutor::slurm_jobs() const {
-  int status = 0;
-  const std::string out = run_shell("squeue -h -o '%i|%j|%T'", status);
+  const auto r = run_shell("squeue -h -o '%i|%j|%T'");
   std::map<std::string, std::string> jobs;
-  if (status != 0) throw Error("squeue: " + trimmed(out));
-  std::istringstream in(out);
+  if (r.status != 0) throw Error("squeue: exit status " + std::to_string(r.status) + ": " + printable_text(trimmed(r.err + r.out).substr(0, 500)));
+  std::istringstream in(r.out);
   for (std::string line; std::getline(in, line);) {
     const auto a = line.find('|'), b = line.rfind('|');
     if (a == std::string::npos || b == a) continue;
@@ -110,8 +149,7 @@ void SlurmExecutor::poll_once() {
       // Cancelled through the API: the node's worker would stop at its next heartbeat anyway;
       // scancel frees the node now (once: Slurm takes a moment to let the job go).
       if (scancelled_.insert(sid).second) {
-        int status = 0;
-        run_shell("scancel " + shell_quoted(sid), status);
+        log_stderr("scancel " + sid, run_shell("scancel " + shell_quoted(sid)).err);
         std::lock_guard lk(mutex_);
         ++cancelled_;
       }
@@ -120,26 +158,57 @@ void SlurmExecutor::poll_once() {
     covered.insert(j.id);
   }
   std::size_t running = covered.size();
+  const auto now = std::chrono::steady_clock::now();
   for (const auto id : q.claimable("pass")) {
     if (running >= std::size_t(cfg_.executor.max_jobs)) break;
     if (covered.count(id)) continue;  // its Slurm job is pending or running: not twice
-    int status = 0;
-    const std::string out = trimmed(run_shell(sbatch_command(id), status));
-    if (status != 0) {
-      error = "sbatch for job " + std::to_string(id) + ": " + out;
-      std::fprintf(stderr, "furrow serve: slurm: %s\n", error.c_str());
-      break;
-    }
-    const std::string sid = out.substr(0, out.find(';'));  // --parsable: ID or ID;CLUSTER
-    q.set_executor_job(id, std::string(kSlurmPrefix).append(sid));
-    std::fprintf(stderr, "furrow serve: slurm: job %lld submitted as Slurm job %s\n", static_cast<long long>(id), sid.c_str());
-    ++running;
-    std::lock_guard lk(mutex_);
-    ++submitted_;
+    if (now < sbatch_retry_at_) break;  // backing off after a failed sbatch
+    if (submit(q, id, error)) ++running;
+    else break;
   }
   std::lock_guard lk(mutex_);
   alive_ = alive;
-  last_error_ = error;
+  // A failed sbatch stays the error until one succeeds (the job it failed may be gone by now).
+  last_error_ = error.empty() ? sbatch_error_ : error;
+}
+
+bool SlurmExecutor::submit(jobs::JobQueue& q, std::int64_t id, std::string& error) {
+  const auto r = run_shell(sbatch_command(id));
+  const std::string what = "sbatch for job " + std::to_string(id);
+  log_stderr(what, r.err);
+  const auto sid = r.status == 0 ? parsable_job_id(r.out) : std::nullopt;
+  if (sid) {
+    q.set_executor_job(id, std::string(kSlurmPrefix).append(*sid));
+    std::fprintf(stderr, "furrow serve: slurm: job %lld submitted as Slurm job %s\n", static_cast<long long>(id), sid->c_str());
+    sbatch_backoff_s_ = 0;
+    sbatch_error_.clear();
+    std::lock_guard lk(mutex_);
+    ++submitted_;
+    return true;
+  }
+  {
+    std::lock_guard lk(mutex_);
+    ++submit_errors_;
+  }
+  if (r.status != 0) {
+    // sbatch refused (the controller down, a bad partition): nothing was submitted; tried
+    // again after 1 s, doubling to 5 min, so that a broken cluster is not asked at every poll.
+    error = what + ": exit status " + std::to_string(r.status) + ": " + printable_text(trimmed(r.err.empty() ? r.out : r.err).substr(0, 500));
+    sbatch_backoff_s_ = std::min(300.0, std::max(1.0, sbatch_backoff_s_ * 2));
+    sbatch_retry_at_ = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                              std::chrono::duration<double>(sbatch_backoff_s_));
+  } else {
+    // sbatch says it succeeded but its answer is no job id: a Slurm job may be queued that
+    // squeue cannot be matched with, and a second sbatch could run the pass twice. The job
+    // fails with the answer; `furrow jobs retry ID` queues it again.
+    error = what + ": its answer is not a Slurm job id (sbatch --parsable prints ID or ID;CLUSTER): '" +
+            printable_text(trimmed(r.out).substr(0, 200)) + "'; not submitted again (a Slurm job may be queued: check squeue)";
+    const std::string lease = "slurm-executor";
+    if (q.claim(lease, "pass", id)) q.fail(id, lease, error);
+  }
+  std::fprintf(stderr, "furrow serve: slurm: %s\n", error.c_str());
+  sbatch_error_ = error;
+  return false;
 }
 
 void SlurmExecutor::loop() {
@@ -166,6 +235,7 @@ nlohmann::json SlurmExecutor::status() const {
           {"max_jobs", cfg_.executor.max_jobs},
           {"submitted", submitted_},
           {"cancelled", cancelled_},
+          {"submit_errors", submit_errors_},
           {"slurm_jobs", alive},
           {"last_error", last_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_error_)}};
 }

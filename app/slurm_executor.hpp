@@ -5,11 +5,16 @@
 // A loop of its own polls `squeue`: a Slurm job that is gone (done, node failure, scancel, time
 // limit) frees its slot, and a furrow job it left running is taken back by the heartbeat rule
 // and submitted again; a furrow job cancelled through the API has its Slurm job scancel'ed.
-// The Slurm job id is the job's `executor_job` (`slurm:ID`, schema v8).
+// The Slurm job id is the job's `executor_job` (`slurm:ID`, schema v8): sbatch's standard output
+// alone, which must be `ID` or `ID;CLUSTER`; its standard error goes to the daemon's log. A
+// failed sbatch is tried again after 1 s, doubling to 5 min; one that succeeds with an answer
+// that is no id fails its furrow job (it may have queued a Slurm job we cannot follow).
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -17,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/fieldlog/config.hpp"
+#include "furrow/jobs/job_queue.hpp"
 
 namespace furrow::app {
 
@@ -39,12 +45,19 @@ class SlurmExecutor {
   // squeue's view of our jobs: Slurm id -> state (PENDING, RUNNING, ...).
   // Throws furrow::Error when squeue fails (the loop records it as last_error).
   std::map<std::string, std::string> slurm_jobs() const;
+  // sbatch for job `id`; true when submitted (its id recorded), else `error` says why, and the
+  // job is failed (an answer that is no job id) or sbatch backs off (a failed sbatch).
+  bool submit(jobs::JobQueue& q, std::int64_t id, std::string& error);
 
   fieldlog::ServeConfig cfg_;
   std::string url_;
   std::filesystem::path log_dir_;
   mutable std::mutex mutex_;
-  std::uint64_t submitted_ = 0, cancelled_ = 0;
+  std::uint64_t submitted_ = 0, cancelled_ = 0, submit_errors_ = 0;
+  // After a failed sbatch no other is run before this (the loop's own).
+  std::chrono::steady_clock::time_point sbatch_retry_at_{};
+  double sbatch_backoff_s_ = 0;
+  std::string sbatch_error_;
   std::map<std::string, std::string> alive_;  // last poll's, for the status
   std::set<std::string> scancelled_;          // Slurm jobs already told to go (the loop's own)
   std::string last_error_;
@@ -52,8 +65,16 @@ class SlurmExecutor {
   std::thread thread_;
 };
 
-// Runs a shell command line; its standard output, and its exit status in `status`.
-std::string run_shell(const std::string& command, int& status);
+// A shell command line's standard output and standard error (apart), and its exit status
+// (-1 when it could not be run or did not exit).
+struct ShellResult {
+  std::string out, err;
+  int status = -1;
+};
+ShellResult run_shell(const std::string& command);
+// The Slurm job id in `sbatch --parsable`'s standard output ("ID" or "ID;CLUSTER", one line),
+// or nullopt for anything else.
+std::optional<std::string> parsable_job_id(const std::string& stdout_text);
 // One word for sh: 'like this', with any ' inside made safe.
 std::string shell_quoted(const std::string& word);
 

@@ -10,6 +10,12 @@ target_include_directories(furrow_sim_runner_tests PRIVATE ${CMAKE_CURRENT_SOURC
 target_link_libraries(furrow_sim_runner_tests PRIVATE furrow_jobs furrow_simlink furrow_store furrow_web GTest::gtest_main)
 gtest_discover_tests(furrow_sim_runner_tests PROPERTIES LABELS unit)
 
+# The Slurm executor against fake sbatch, squeue and scancel scripts first on PATH (no cluster).
+add_executable(furrow_slurm_executor_tests test_slurm_executor.cpp ${PROJECT_SOURCE_DIR}/app/slurm_executor.cpp)
+target_include_directories(furrow_slurm_executor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/app)
+target_link_libraries(furrow_slurm_executor_tests PRIVATE furrow_fieldlog furrow_jobs furrow_store GTest::gtest_main Threads::Threads)
+gtest_discover_tests(furrow_slurm_executor_tests PROPERTIES LABELS unit)
+
 # The worker with the real binary and the real DEM (test preset). Beds are cached in
 # $FURROW_BED_CACHE, else in the build tree, so the bed is settled once.
 add_executable(furrow_worker_integration_tests test_worker_integration.cpp)
