@@ -1,6 +1,8 @@
 #include "furrow/jobs/sweep.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "furrow/common/error.hpp"
@@ -17,6 +19,11 @@ double number(const std::string& s, const std::string& what) {
   if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v)) throw Error(what + ": '" + s + "' is not a number");
   return v;
 }
+std::string shortest(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
 }  // namespace
 
 std::vector<double> parse_grid_values(const std::string& text, const std::string& what) {
@@ -30,8 +37,19 @@ std::vector<double> parse_grid_values(const std::string& text, const std::string
     if (!(step > 0)) throw Error(what + ": the step must be > 0");
     if (to < from) throw Error(what + ": '" + text + "': TO is below FROM");
     if ((to - from) / step > double(kMaxValues)) throw Error(what + ": more than 1000 values");
-    // Inclusive of TO when the steps land on it (to within rounding).
-    for (int k = 0; from + k * step <= to + 1e-9 * std::max(1.0, std::abs(to)); ++k) out.push_back(from + k * step);
+    // Inclusive of TO when the steps land on it (to within rounding, never as much as half a step).
+    const double slack = std::min(1e-9 * std::max(1.0, std::abs(to)), 0.5 * step);
+    for (std::size_t k = 0;; ++k) {
+      const double v = from + double(k) * step;
+      if (v > to + slack) break;
+      // A step below the values' resolution (150:150:1e-300) gives the same value for ever: the
+      // count check above lets it through, as (to - from) / step is 0.
+      if (!out.empty() && !(v > out.back()))
+        throw Error(what + ": '" + text + "': the step " + text.substr(b + 1) + " is too small to change the value " +
+                    shortest(out.back()));
+      out.push_back(v);
+      if (out.size() > kMaxValues) throw Error(what + ": more than 1000 values");
+    }
   } else {
     std::size_t at = 0;
     while (at <= text.size()) {

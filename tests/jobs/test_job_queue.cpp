@@ -1,6 +1,11 @@
 // The job queue on a real SQLite file, with real threads and connections.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <set>
 #include <thread>
 
@@ -176,6 +181,34 @@ TEST(Sweep, GridValuesFromRangesAndListsAndTheirErrors) {
       EXPECT_NE(std::string(e.what()).find("--depths"), std::string::npos) << e.what();
     }
   }
+}
+
+// A step too small to move the value: (TO - FROM) / STEP is 0, so the count check passes, and the
+// old loop pushed 150 until memory ran out. Run in a child with a time and memory limit, so the
+// old behaviour fails the test instead of taking the machine down.
+namespace {
+// In a child of a death test: at most 5 s and 1 GiB, then exit 3 with the error on stderr.
+[[noreturn]] void parse_depths_limited(const char* text) {
+  alarm(5);
+  rlimit mem{};
+  mem.rlim_cur = mem.rlim_max = rlim_t(1) << 30;
+  setrlimit(RLIMIT_AS, &mem);
+  try {
+    parse_grid_values(text, "--depths");
+  } catch (const furrow::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    std::exit(3);
+  }
+  std::exit(0);
+}
+}  // namespace
+
+TEST(Sweep, AStepThatDoesNotAdvanceTheValueIsAnErrorNamingTheOptionAndTheStep) {
+  for (const char* bad : {"150:150:1e-300", "1e17:1e17:1"})
+    EXPECT_EXIT(parse_depths_limited(bad), ::testing::ExitedWithCode(3), "error: --depths: .*the step 1(e-300)? ") << bad;
+  // A small step that does advance is still a range (or too many values, as before).
+  EXPECT_EQ(parse_grid_values("150:150:1e-10", "--depths"), (std::vector<double>{150}));
+  EXPECT_THROW(parse_grid_values("150:151:1e-10", "--depths"), furrow::Error);
 }
 
 TEST(Sweep, QueuesEveryPointOnceAndFindsEachPointsNewestJob) {
