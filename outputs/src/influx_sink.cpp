@@ -189,6 +189,7 @@ void InfluxSink::send_loop() {
       if (status >= 200 && status < 300) {
         written_ += lines.size();
         reachable_ = true;
+        last_error_.clear();  // the server takes the lines again: an earlier failure is past
         backoff_s = cfg_.retry_initial_s;
         continue;
       }

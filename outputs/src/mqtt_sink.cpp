@@ -2,8 +2,11 @@
 
 #include <mosquitto.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "furrow/common/error.hpp"
 
@@ -78,22 +81,44 @@ MqttSink::MqttSink(MqttSinkConfig cfg) : cfg_(std::move(cfg)), queue_(cfg_.queue
   mosquitto_connect_callback_set(client_, &MqttSink::on_connect);
   mosquitto_disconnect_callback_set(client_, &MqttSink::on_disconnect);
   mosquitto_reconnect_delay_set(client_, 1, 30, true);
-  // Asynchronous: a broker that is not there yet is retried by the loop thread, not an error.
-  const int rc = mosquitto_connect_async(client_, cfg_.host.c_str(), cfg_.port, 30);
-  if (rc != MOSQ_ERR_SUCCESS) last_error_ = mosquitto_strerror(rc);
-  if (mosquitto_loop_start(client_) != MOSQ_ERR_SUCCESS) {
-    mosquitto_destroy(client_);
-    throw Error("mqtt: cannot start the network thread");
-  }
+  // The first connection is made from the sender thread (try_first_connect), never here: the
+  // broker may not be up yet, and the daemon must start regardless.
   sender_ = std::thread([this] { send_loop(); });
 }
 
 MqttSink::~MqttSink() {
   queue_.stop();
   if (sender_.joinable()) sender_.join();
-  mosquitto_disconnect(client_);
-  mosquitto_loop_stop(client_, true);
+  if (loop_started_) {
+    mosquitto_disconnect(client_);
+    mosquitto_loop_stop(client_, true);
+  }
   mosquitto_destroy(client_);
+}
+
+void MqttSink::try_first_connect() {
+  const auto now = std::chrono::steady_clock::now();
+  if (loop_started_ || now < next_connect_) return;
+  // A connection refused at once leaves libmosquitto's loop thread waiting for a state that
+  // never comes (it reconnects only a connection it once had), so until the first connect is
+  // under way, this thread tries again itself: 1 s, doubling to 30 s.
+  const int rc = mosquitto_connect_async(client_, cfg_.host.c_str(), cfg_.port, 30);
+  const int err = errno;
+  if (rc == MOSQ_ERR_SUCCESS) {
+    // From here on libmosquitto's loop thread reconnects a lost connection (with its own backoff).
+    const int lrc = mosquitto_loop_start(client_);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (lrc == MOSQ_ERR_SUCCESS) loop_started_ = true;
+    else last_error_ = "cannot start the network thread: " + std::string(mosquitto_strerror(lrc));
+  } else {
+    std::lock_guard<std::mutex> lock(mutex_);
+    last_error_ = "connect to " + cfg_.host + ":" + std::to_string(cfg_.port) + ": " +
+                  (rc == MOSQ_ERR_ERRNO ? std::string(std::strerror(err)) : std::string(mosquitto_strerror(rc)));
+  }
+  if (!loop_started_) {
+    next_connect_ = now + connect_delay_;
+    connect_delay_ = std::min(connect_delay_ * 2, std::chrono::steady_clock::duration(std::chrono::seconds(30)));
+  }
 }
 
 void MqttSink::on_connect(mosquitto*, void* self, int rc) {
@@ -101,7 +126,9 @@ void MqttSink::on_connect(mosquitto*, void* self, int rc) {
   {
     std::lock_guard<std::mutex> lock(s->mutex_);
     s->connected_ = rc == 0;
-    if (rc != 0) s->last_error_ = mosquitto_connack_string(rc);
+    // What went wrong before is past once the broker has taken us: /api/status says now.
+    if (rc == 0) s->last_error_.clear();
+    else s->last_error_ = mosquitto_connack_string(rc);
   }
   s->queue_.notify();
 }
@@ -129,6 +156,7 @@ void MqttSink::decode_tick(const DecodeTick& t) {
 
 void MqttSink::send_loop() {
   while (!queue_.stopping()) {
+    try_first_connect();
     auto batch = queue_.take(64, std::chrono::milliseconds(500), [this] { return connected_.load(); });
     for (std::size_t k = 0; k < batch.size(); ++k) {
       const auto& m = batch[k];

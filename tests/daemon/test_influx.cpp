@@ -230,6 +230,31 @@ TEST(InfluxOutput, V2WritesCarryOrgBucketAndTokenAndARetryLosesAndRepeatsNothing
   for (const auto& s : samples) EXPECT_EQ(seen[s.seq], 1) << "seq " << s.seq;
 }
 
+// A refused post's reason is last_error while the server refuses; once a post is taken, it is
+// past, and /api/status says null (it said "HTTP 503" for ever after).
+TEST(InfluxOutput, LastErrorIsNullOnceTheServerTakesThePostsAgain) {
+  TempDir dir;
+  RecordingServer server(1);
+  const auto udp = free_udp_port();
+  Daemon d(F, args_with_config(dir, udp, {{"influxdb", {{"url", "http://127.0.0.1:" + std::to_string(server.port())},
+                                                        {"org", "o"}, {"bucket", "b"}}}}),
+           dir.file("serve.log"));
+  const auto [id, stored] = log_a_run(d, udp, dir);
+  json st;
+  for (const auto deadline = std::chrono::steady_clock::now() + 10s; std::chrono::steady_clock::now() < deadline;
+       std::this_thread::sleep_for(50ms)) {
+    st = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["influxdb"];
+    if (st["retries"].get<int>() >= 1) break;
+  }
+  // (The refusal is seen before the 1 s backoff ends, unless the machine is very slow.)
+  if (st["written"] == 0) EXPECT_NE(st["last_error"].dump().find("HTTP 503"), std::string::npos) << st.dump();
+  st = wait_written(d, stored + 2, 30s);
+  EXPECT_EQ(st["retries"], 1) << st.dump();
+  EXPECT_EQ(st["connected"], true) << st.dump();
+  EXPECT_EQ(st["last_error"], nullptr) << "an error from before the server came back: " << st.dump();
+  (void)id;
+}
+
 TEST(InfluxOutput, LineProtocolEscapesWhatWouldBreakALine) {
   outputs::RunEvent e{"gap", 7, 1766336400000000,
                       {{"reason", "link down: \"tty\" \\ gone\nagain"}, {"frames_lost", 12}, {"duration_s", 1.5},

@@ -1,7 +1,8 @@
 // The MQTT output against a real broker (Debian's mosquitto, started here on a free loopback
 // port): every committed sample of a run reaches a subscriber, batch by batch, in order; with
 // no broker the daemon logs on, commits every sample, and /api/status shows the queue and the
-// drops.
+// drops; a broker that comes up after the daemon, or is killed -9 and started again, is
+// connected and sent the later samples, with last_error null again.
 #include <mosquitto.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -18,9 +19,10 @@ using namespace daemon_helpers;
 
 // mosquitto -c CONF on 127.0.0.1:PORT, anonymous, no persistence; killed at the end.
 struct Broker {
-  unsigned short port = free_tcp_port();
+  unsigned short port;
   pid_t pid = -1;
-  explicit Broker(const TempDir& dir) {
+  // `at`: a port of the test's choosing (0: a free one).
+  explicit Broker(const TempDir& dir, unsigned short at = 0) : port(at ? at : free_tcp_port()) {
     const std::string conf = dir.file("mosquitto.conf");
     std::ofstream(conf) << "listener " << port << " 127.0.0.1\nallow_anonymous true\npersistence false\n";
     pid = fork();
@@ -41,7 +43,14 @@ struct Broker {
     }
     throw std::runtime_error("mosquitto did not start (is the mosquitto package installed?)");
   }
+  // As a crash or a power cut would: no goodbye to the clients.
+  void kill_nine() {
+    kill(pid, SIGKILL);
+    waitpid(pid, nullptr, 0);
+    pid = -1;
+  }
   ~Broker() {
+    if (pid <= 0) return;
     kill(pid, SIGTERM);
     waitpid(pid, nullptr, 0);
   }
@@ -70,14 +79,28 @@ struct Subscriber {
     mosquitto_loop_stop(m, true);
     mosquitto_destroy(m);
   }
-  std::size_t samples() {
+  // Of every run, or of the run whose samples go to `only_topic`.
+  std::size_t samples(const std::string& only_topic = "") {
     std::lock_guard<std::mutex> lock(mutex);
     std::size_t n = 0;
     for (std::size_t k = 0; k < payloads.size(); ++k)
-      if (topics[k].ends_with("/samples")) n += json::parse(payloads[k])["samples"].size();
+      if (only_topic.empty() ? topics[k].ends_with("/samples") : topics[k] == only_topic)
+        n += json::parse(payloads[k])["samples"].size();
     return n;
   }
 };
+
+// The sink's /api/status once `done` holds of it, or after `timeout`.
+template <typename Done>
+json mqtt_status_when(const Daemon& d, Done done, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  json st = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"];
+  while (!done(st) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(100ms);
+    st = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"];
+  }
+  return st;
+}
 
 json mqtt_config(unsigned short port, int queue_limit) {
   return {{"mqtt", {{"host", "127.0.0.1"}, {"port", port}, {"topic", "furrow-test"}, {"queue_limit", queue_limit}}}};
@@ -150,6 +173,53 @@ TEST(MqttOutput, WithoutABrokerLoggingGoesOnAndTheDropsAreCounted) {
   EXPECT_EQ(status["queued"], 2) << status.dump();  // the queue's limit, full
   EXPECT_GT(status["dropped"].get<int>(), 0) << status.dump();
   (void)id;
+}
+
+// The broker down when the daemon starts: the sink tries again (1 s doubling) until it comes up,
+// then sends; killed -9 and started again, it is reconnected, and last_error is null each time
+// the broker has taken the connection.
+TEST(MqttOutput, ABrokerThatComesUpLateIsConnectedAndOneKilledNineIsReconnected) {
+  TempDir dir;
+  const unsigned short port = free_tcp_port();
+  const auto udp = free_udp_port();
+  Daemon d(F, args_with_config(dir, udp, mqtt_config(port, 1000)), dir.file("serve.log"));
+  const auto connected = [](const json& st) { return st["connected"] == true; };
+  log_a_run(d, udp, dir);
+  auto st = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"];
+  EXPECT_EQ(st["connected"], false) << st.dump();
+  EXPECT_EQ(st["published"], 0) << st.dump();
+  ASSERT_TRUE(st["last_error"].is_string()) << st.dump();
+  EXPECT_NE(st["last_error"].get<std::string>().find("refused"), std::string::npos) << st.dump();
+
+  auto broker = std::make_unique<Broker>(dir, port);
+  st = mqtt_status_when(d, connected, 15s);
+  ASSERT_EQ(st["connected"], true) << "the broker is up, the sink not connected to it: " << st.dump();
+  EXPECT_EQ(st["last_error"], nullptr) << st.dump();
+  {
+    Subscriber sub(port, "furrow-test");
+    const auto [id, stored] = log_a_run(d, udp, dir);
+    const std::string topic = "furrow-test/runs/" + std::to_string(id) + "/samples";
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (sub.samples(topic) < stored && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(50ms);
+    EXPECT_EQ(sub.samples(topic), stored);
+    // What waited in the queue for the broker went too: the first run's samples and events.
+    EXPECT_GE(api(d, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"]["published"].get<int>(), 2) << st.dump();
+  }
+
+  broker->kill_nine();
+  st = mqtt_status_when(d, [](const json& s) { return s["connected"] == false; }, 10s);
+  EXPECT_EQ(st["connected"], false) << st.dump();
+  EXPECT_TRUE(st["last_error"].is_string()) << st.dump();
+  broker = std::make_unique<Broker>(dir, port);
+  st = mqtt_status_when(d, connected, 20s);
+  EXPECT_EQ(st["connected"], true) << st.dump();
+  EXPECT_EQ(st["last_error"], nullptr) << "an error from before the reconnect: " << st.dump();
+  Subscriber sub(port, "furrow-test");
+  const auto [id, stored] = log_a_run(d, udp, dir);
+  const std::string topic = "furrow-test/runs/" + std::to_string(id) + "/samples";
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (sub.samples(topic) < stored && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(sub.samples(topic), stored);
 }
 
 }  // namespace

@@ -8,9 +8,11 @@
 //   <topic>/events                 link changes (no run)
 //   <topic>/status/decode          once a second, retained: the decode counters and rates
 // The calls only queue (the io thread never waits for the network); a thread of the sink's
-// own hands the queue to libmosquitto while connected, and libmosquitto's loop thread
-// reconnects with backoff.
+// own hands the queue to libmosquitto while connected and makes the first connection (again
+// and again, 1 s doubling to 30 s, while no broker is there); once made, libmosquitto's loop
+// thread reconnects with backoff.
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <thread>
@@ -53,6 +55,7 @@ class MqttSink final : public Output {
     bool retain = false;
   };
   void send_loop();
+  void try_first_connect();  // the sender thread's, until libmosquitto's loop runs
   static void on_connect(mosquitto*, void* self, int rc);
   static void on_disconnect(mosquitto*, void* self, int rc);
 
@@ -63,6 +66,10 @@ class MqttSink final : public Output {
   mutable std::mutex mutex_;  // the counters and error below
   std::uint64_t published_ = 0;
   std::string last_error_;
+  // The sender thread's alone (and the destructor's, after it has ended).
+  bool loop_started_ = false;
+  std::chrono::steady_clock::time_point next_connect_{};
+  std::chrono::steady_clock::duration connect_delay_ = std::chrono::seconds(1);
   std::thread sender_;
 };
 
