@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "service_notify.hpp"
 #include "run_events.hpp"
+#include "furrow/common/sandbox.hpp"
 #include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
@@ -115,7 +116,8 @@ void register_serve(CLI::App& app) {
       return web::Response::json(slurm ? slurm->status() : nlohmann::json{{"type", "local"}});
     });
     web::add_worker_routes(router, logger.store(),
-                           {cfg.result_dir, std::size_t(cfg.worker_upload_limit_mb) << 20, std::chrono::seconds(cfg.worker_stale_after_s)});
+                           {cfg.result_dir, std::size_t(cfg.worker_upload_limit_mb) << 20, std::chrono::seconds(cfg.worker_stale_after_s),
+                            web::checker_in_child(self_executable())});
     web::add_report_routes(router, logger.store());
     raise_file_limit();
     web::ServerLimits limits;

@@ -25,4 +25,5 @@ void register_soils(CLI::App& app);      // the calibrated soil models (cmd_cali
 void register_soiltest(CLI::App& app);   // the virtual soil laboratory (cmd_soiltest.cpp)
 void register_tine(CLI::App& app);       // narrow-tine draft theory (cmd_tine.cpp)
 void register_sweep(CLI::App& app);      // grids of depths x speeds (cmd_sweep.cpp)
+void register_check_result(CLI::App& app);  // an uploaded result checked (cmd_check_result.cpp)
 }  // namespace furrow::app

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   furrow::app::register_soiltest(app);
   furrow::app::register_tine(app);
   furrow::app::register_sweep(app);
+  furrow::app::register_check_result(app);
   // Arguments end up in the database and in JSON answers (names, notes, paths): refuse text
   // that is not UTF-8 here, naming the argument, rather than store it.
   for (int i = 1; i < argc; ++i) {

@@ -67,7 +67,7 @@ struct Served {
     { store::RunStore st(db); }
     std::ofstream(dir.file("token")) << kToken << "\n";
     http["port"] = 0;
-    http["token_file"] = dir.file("token");
+    if (!http.contains("token_file")) http["token"] = kToken;
     std::ofstream(dir.file("serve.json")) << json{{"database", db}, {"journal_dir", dir.file("journal")}, {"result_dir", results},
                                                   {"http", http}}
                                                  .dump();
@@ -239,6 +239,15 @@ TEST(HostileResultUploads, TheDaemonStoresOnlyValidResultsAndCompletesOnlyWithEv
     EXPECT_NE(r.body.find(r1), std::string::npos) << "names the upload: " << r.body;
     EXPECT_FALSE(fs::exists(s.results + "/" + r1)) << file << " was stored";
   }
+  // A file on which HDF5 1.10 reads past its heap (found by libFuzzer; under ASan it aborts):
+  // checked in a child process, so whatever the library does there, the daemon answers 422 and
+  // logs on.
+  {
+    const auto r = s.put(id, r1, lease, file_bytes(std::string(FURROW_SOURCE_DIR) + "/tests/daemon/data/hdf5-attribute-overflow.h5"));
+    EXPECT_EQ(r.status, 422) << r.body;
+    EXPECT_FALSE(fs::exists(s.results + "/" + r1));
+    EXPECT_EQ(s.call("GET", "/api/status").status, 200);
+  }
   // A replica the job does not have is not a file of it.
   EXPECT_EQ(s.put(id, "job-" + n + "-r3.h5", lease, file_bytes(s.dir.file("ext.h5"))).status, 400);
   // The first replica alone: complete is 422 naming the missing one.
@@ -268,6 +277,22 @@ TEST(HostileResultUploads, TheDaemonStoresOnlyValidResultsAndCompletesOnlyWithEv
   // The summary the report shows is the files' too.
   const auto summary = json::parse(s.call("GET", "/api/summary").body);
   EXPECT_EQ(summary.dump().find("6500"), std::string::npos) << summary.dump();
+}
+
+// `furrow check-result`, the check the daemon runs in a child on every upload.
+TEST(HostileResultUploads, CheckResultPassesARealResultAndNamesWhatIsWrongWithOthers) {
+  TempDir dir;
+  valid_pass_result(220, 1.0, 4000).write(dir.file("ok.h5"));
+  write_result_with_external_draft(dir.file("ext.h5"), dir.file("ok.h5"));
+  auto r = run_command(F + " check-result " + dir.file("ok.h5") + " --depth-mm 220 --speed-mps 1", dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(json::parse(r.out)["valid"].get<bool>()) << r.out;
+  r = run_command(F + " check-result " + dir.file("ok.h5") + " --depth-mm 260", dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("the job's is at 260"), std::string::npos) << r.err;
+  r = run_command(F + " check-result " + dir.file("ext.h5"), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("external storage"), std::string::npos) << r.err;
 }
 
 TEST(HostileResultUploads, TheTokenAndTheLeaseAreCheckedBeforeABodyIsRead) {
@@ -322,17 +347,19 @@ TEST(HostileTokens, TheTokenIsNeverOnACommandLineNorInAPageLink) {
   // On the daemon's and the clients' command lines: refused, naming what to use.
   for (const std::string args : {"serve --db " + dir.file("d.db") + " --token sesame-sesame-sesame", std::string("run --token sesame status"),
                                   std::string("tail --token sesame")}) {
-    const auto r = run_command(F + " " + args, dir);
+    const auto r = run_command("timeout 10 " + F + " " + args, dir);  // a daemon that took the token would run on
     EXPECT_EQ(r.status, 1) << args << ": " << r.err;
     EXPECT_NE(r.err.find("--token-file"), std::string::npos) << args << ": " << r.err;
   }
   EXPECT_FALSE(fs::exists(dir.file("d.db"))) << "the refused daemon opened its database";
   // A bad address is an error naming the field, not an internal error.
-  const auto bad = run_command(F + " serve --db " + dir.file("d.db") + " --address 127.0.0.1x", dir);
+  const auto bad = run_command("timeout 10 " + F + " serve --db " + dir.file("d.db") + " --address 127.0.0.1x", dir);
   EXPECT_EQ(bad.status, 1) << bad.err;
   EXPECT_NE(bad.err.find("http.address"), std::string::npos) << bad.err;
   // A browser's first visit with ?token=: a cookie, and the page again without it; links plain.
-  Served s;
+  // (The token from http.token_file this time.)
+  std::ofstream(dir.file("token")) << kToken << "\n";
+  Served s(0, {{"token_file", dir.file("token")}});
   auto anonymous = s.ep;
   anonymous.token.reset();
   auto r = web::http_request(anonymous, "GET", "/report/runs?token=" + kToken);

@@ -16,7 +16,9 @@
 
 #include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/common/budget.hpp"
 #include "furrow/common/json_file.hpp"
+#include "furrow/common/sandbox.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/jobs/job_files.hpp"
 #include "furrow/jobs/job_queue.hpp"
@@ -121,11 +123,12 @@ std::vector<std::string> files_of(const fs::path& dir, std::int64_t id) {
 // What an uploaded file must be before it is kept: a pass result of the job's depth and speed
 // (simlink::check_pass_result), or a pass checkpoint. The message names the upload, not the
 // temporary file it was checked in.
-void check_upload(const fs::path& tmp, const std::string& name, const jobs::Job& job) {
+void check_upload(const fs::path& tmp, const std::string& name, const jobs::Job& job, const WorkerApiOptions& opt) {
   jobs::JobFileName f;
   jobs::parse_job_file_name(name, f);
   try {
-    if (f.checkpoint) simlink::check_pass_checkpoint(tmp);
+    if (opt.check_file) opt.check_file(tmp, job.params.depth_setpoint_mm, job.params.speed_setpoint_mps, f.checkpoint);
+    else if (f.checkpoint) simlink::check_pass_checkpoint(tmp);
     else simlink::check_pass_result(tmp, {job.params.depth_setpoint_mm, job.params.speed_setpoint_mps});
   } catch (const Error& e) {
     std::string msg = e.what();
@@ -138,7 +141,7 @@ void check_upload(const fs::path& tmp, const std::string& name, const jobs::Job&
 // Writes the bytes beside their place, checks them (check_upload), syncs, and renames them into
 // place: a reader sees the old file or the whole new one, never a part, and never one that
 // failed its check.
-void write_hdf5_atomically(const fs::path& path, const std::string& bytes, const jobs::Job& job) {
+void write_hdf5_atomically(const fs::path& path, const std::string& bytes, const jobs::Job& job, const WorkerApiOptions& opt) {
   static const char signature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
   if (bytes.size() < 8 || std::memcmp(bytes.data(), signature, 8) != 0)
     throw HttpError(422, path.filename().string() + ": not an HDF5 file (no HDF5 signature at its start)");
@@ -165,7 +168,7 @@ void write_hdf5_atomically(const fs::path& path, const std::string& bytes, const
     }
   }
   try {
-    check_upload(tmp, path.filename().string(), job);
+    check_upload(tmp, path.filename().string(), job, opt);
   } catch (...) {
     fs::remove(tmp);
     throw;
@@ -201,6 +204,32 @@ nlohmann::json summary_from_files(const fs::path& dir, const jobs::Job& job) {
 }
 
 }  // namespace
+
+std::function<void(const fs::path&, double, double, bool)> checker_in_child(fs::path exe) {
+  return [exe = std::move(exe)](const fs::path& file, double depth_mm, double speed_mps, bool checkpoint) {
+    auto number = [](double v) {
+      char b[40];
+      std::snprintf(b, sizeof b, "%.17g", v);
+      return std::string(b);
+    };
+    std::vector<std::string> argv{exe.string(), "check-result", file.string()};
+    if (checkpoint) argv.push_back("--checkpoint");
+    else argv.insert(argv.end(), {"--depth-mm", number(depth_mm), "--speed-mps", number(speed_mps)});
+    SandboxLimits limits;
+    // The child's own budget (what its checks refuse) below its address-space limit (4 GiB).
+    const std::uint64_t budget = std::min<std::uint64_t>(memory_budget_bytes(), std::uint64_t(2) << 30);
+    limits.environment = {{"FURROW_MEMORY_LIMIT", std::to_string(budget)}, {"JOURNAL_STREAM", ""}};
+    const SandboxOutcome o = run_sandboxed(argv, limits);
+    if (o.ok()) return;
+    if (o.exit_code == 1) {  // refused: its message, as furrow prints errors
+      std::string why = o.err;
+      if (const auto at = why.find("furrow: error: "); at != std::string::npos) why = why.substr(at + 15);
+      while (!why.empty() && (why.back() == '\n' || why.back() == '\r')) why.pop_back();
+      throw Error(why.empty() ? file.string() + ": refused by the check" : why);
+    }
+    throw Error(file.string() + ": not a file furrow can read: the check of it ended with " + o.how_it_ended());
+  };
+}
 
 void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptions& opt) {
   const fs::path dir = fs::absolute(opt.result_dir);
@@ -253,7 +282,7 @@ void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptio
         const auto job = held(q, id, lease_of(req, nullptr));  // fenced before a byte is written
         const std::string name = checked_file_name(req, id, &job);
         fs::create_directories(dir);
-        write_hdf5_atomically(dir / name, req.body, job);
+        write_hdf5_atomically(dir / name, req.body, job, opt);
         return Response::json({{"name", name}, {"bytes", req.body.size()}}, 201);
       },
       opt.upload_limit_bytes, [&st, opt](const Request& req) { check_upload_header(st, opt, req); });
