@@ -186,13 +186,23 @@ TEST(Sweep, GridValuesFromRangesAndListsAndTheirErrors) {
 // A step too small to move the value: (TO - FROM) / STEP is 0, so the count check passes, and the
 // old loop pushed 150 until memory ran out. Run in a child with a time and memory limit, so the
 // old behaviour fails the test instead of taking the machine down.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define FURROW_TEST_UNDER_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define FURROW_TEST_UNDER_ASAN 1
+#endif
 namespace {
 // In a child of a death test: at most 5 s and 1 GiB, then exit 3 with the error on stderr.
 [[noreturn]] void parse_depths_limited(const char* text) {
   alarm(5);
+#ifndef FURROW_TEST_UNDER_ASAN  // ASan reserves terabytes of shadow address space: the alarm alone then
   rlimit mem{};
   mem.rlim_cur = mem.rlim_max = rlim_t(1) << 30;
   setrlimit(RLIMIT_AS, &mem);
+#endif
   try {
     parse_grid_values(text, "--depths");
   } catch (const furrow::Error& e) {

@@ -216,6 +216,10 @@ std::function<void(const fs::path&, double, double, bool)> checker_in_child(fs::
     if (checkpoint) argv.push_back("--checkpoint");
     else argv.insert(argv.end(), {"--depth-mm", number(depth_mm), "--speed-mps", number(speed_mps)});
     SandboxLimits limits;
+    // A real result or checkpoint is checked in well under a second (the structure walk reads no
+    // data of a checkpoint); the request waits for the child, so its time is kept short.
+    limits.cpu_seconds = 10;
+    limits.wall = std::chrono::seconds(15);
     // The child's own budget (what its checks refuse) below its address-space limit (4 GiB).
     const std::uint64_t budget = std::min<std::uint64_t>(memory_budget_bytes(), std::uint64_t(2) << 30);
     limits.environment = {{"FURROW_MEMORY_LIMIT", std::to_string(budget)}, {"JOURNAL_STREAM", ""}};

@@ -112,6 +112,16 @@ void check_curve(const PassResult& r, const std::filesystem::path& file) {
   if (r.levels_off != st.levels_off()) invalid(file, "attribute 'levels_off' is not what the file's own curve gives");
 }
 
+// The file opened to read, which is where the HDF5 layer's structure and size rules are checked:
+// their refusal is this file's InvalidResult.
+h5::File open_checked(const std::filesystem::path& file) {
+  try {
+    return h5::File(file, h5::File::Mode::read_only);
+  } catch (const Error& e) {
+    throw InvalidResult(std::string(e.what()));
+  }
+}
+
 }  // namespace
 
 std::size_t max_pass_records(double travel_m, double speed_mps, double record_interval_s) {
@@ -123,13 +133,8 @@ std::size_t max_pass_records(double travel_m, double speed_mps, double record_in
 }
 
 PassResult check_pass_result(const std::filesystem::path& file, const PassExpectation& expect) {
-  std::optional<h5::File> f;
-  try {
-    f.emplace(file, h5::File::Mode::read_only);
-  } catch (const Error& e) {
-    throw InvalidResult(std::string(e.what()));
-  }
-  const auto root = f->root();
+  const h5::File f = open_checked(file);
+  const auto root = f.root();
   if (finite_attr(root, file, "format") != double(kPassResultFormat))
     invalid(file, "attribute 'format' is not " + std::to_string(kPassResultFormat));
   const double depth = finite_attr(root, file, "depth_mm"), speed = finite_attr(root, file, "speed_mps");
@@ -191,13 +196,8 @@ nlohmann::json replica_job_summary(const std::vector<nlohmann::json>& passes) {
 }
 
 void check_pass_checkpoint(const std::filesystem::path& file) {
-  std::optional<h5::File> f;
-  try {
-    f.emplace(file, h5::File::Mode::read_only);
-  } catch (const Error& e) {
-    throw InvalidResult(std::string(e.what()));
-  }
-  const auto root = f->root();
+  const h5::File f = open_checked(file);
+  const auto root = f.root();
   auto bad = [&](const std::string& what) { throw InvalidResult(file.string() + ": not a valid pass checkpoint: " + what); };
   try {
     if (!root.has_attr("request") || root.attr_string("request").empty()) bad("attribute 'request' is missing");

@@ -12,6 +12,7 @@
 #include "furrow/common/json_file.hpp"
 #include "furrow/common/progress.hpp"
 #include "furrow/analysis/steady_state.hpp"
+#include "furrow/simlink/result_check.hpp"
 #include "furrow/simlink/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 #include "furrow/simlink/world.hpp"
@@ -269,6 +270,8 @@ namespace {
 // Continues from the request's checkpoint when there is one (the world set up the same way).
 bool resume(PassWorld& pw, const SimRequest& rq, DraftSeries& s) {
   if (rq.resume_from.empty() || !std::filesystem::exists(rq.resume_from)) return false;
+  // The same check as a checkpoint uploaded to the daemon: it may have come from a worker.
+  check_pass_checkpoint(rq.resume_from);
   h5::File f(rq.resume_from, h5::File::Mode::read_only);
   const auto root = f.root();
   if (root.attr_string("request") != request_key(rq))
