@@ -4,7 +4,7 @@ add_executable(furrow ${FURROW_APP_SOURCES})
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 target_link_libraries(furrow PRIVATE PkgConfig::LIBSYSTEMD)
-target_link_libraries(furrow PRIVATE furrow_outputs furrow_simlink furrow_web furrow_jobs furrow_fieldlog furrow_store furrow_daq furrow_decoder furrow_h5 furrow_common CLI11::CLI11 furrow_warnings)
+target_link_libraries(furrow PRIVATE furrow_campaign furrow_outputs furrow_simlink furrow_web furrow_jobs furrow_fieldlog furrow_store furrow_daq furrow_decoder furrow_h5 furrow_common CLI11::CLI11 furrow_warnings)
 
 # `furrow --version`: the version and the commit, refreshed at every build (cmake/write_version.cmake).
 set(FURROW_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/furrow_version.hpp)

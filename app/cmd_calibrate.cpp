@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "soil_calibration.hpp"
+#include "furrow/campaign/soil_calibration.hpp"
 #include "furrow/common/error.hpp"
 
 namespace furrow::app {
@@ -39,7 +39,7 @@ void register_calibrate(CLI::App& app) {
     if (a->replicas < 1 || a->replicas > 16) throw Error("--replicas: must be in 1..16");
     if (a->max_trials < 2 || a->max_trials > 40) throw Error("--max-trials: must be in 2..40");
     if (!(a->tolerance >= 0 && a->tolerance < 1)) throw Error("--tolerance: must be in [0, 1)");
-    SoilCalibration c;
+    campaign::SoilCalibration c;
     c.db = a->db;
     c.depth_mm = a->depth_mm;
     if (a->speed_mps > 0) c.speed_mps = a->speed_mps;
@@ -52,7 +52,7 @@ void register_calibrate(CLI::App& app) {
     c.bed_cache_dir = a->bed_cache;
     c.threads = a->threads;
     c.progress_bar = !a->no_progress;
-    const store::SoilModel m = calibrate_soil(c);
+    const store::SoilModel m = campaign::calibrate_soil(c);
     if (a->json) {
       std::printf("%s\n", m.to_json().dump(2).c_str());
       return;

@@ -3,7 +3,7 @@
 
 #include "commands.hpp"
 #include "config_files.hpp"
-#include "run_events.hpp"
+#include "furrow/campaign/run_events.hpp"
 #include "furrow/fieldlog/replay.hpp"
 
 namespace furrow::app {
@@ -39,7 +39,7 @@ void add_run_options(CLI::App* cmd, RunArgs& a, bool with_layout) {
 
 // A stored run queues the simulation at its depth and speed, as a run the daemon logged does.
 void queue_simulation(store::RunStore& st, const fieldlog::ReplayResult& r, const RunArgs& a) {
-  if (!a.no_queue) queue_simulation_for(st, *st.get_run(r.run_id), a.preset);
+  if (!a.no_queue) campaign::queue_simulation_for(st, *st.get_run(r.run_id), a.preset);
 }
 
 fieldlog::ReplayOptions to_options(const RunArgs& a, bool with_layout) {

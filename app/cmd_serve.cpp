@@ -8,19 +8,19 @@
 
 #include "commands.hpp"
 #include "service_notify.hpp"
-#include "run_events.hpp"
+#include "furrow/campaign/run_events.hpp"
+#include "furrow/campaign/sim_worker.hpp"
+#include "furrow/campaign/slurm_executor.hpp"
 #include "furrow/common/sandbox.hpp"
 #include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
 #include "furrow/outputs/influx_sink.hpp"
-#include "slurm_executor.hpp"
 #include "furrow/outputs/mqtt_sink.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/logger_api.hpp"
 #include "furrow/web/report.hpp"
-#include "sim_worker.hpp"
 
 namespace furrow::app {
 namespace {
@@ -97,9 +97,9 @@ void register_serve(CLI::App& app) {
     if (cfg.queue_simulations)
       logger.on_run_finished([&logger, &cfg](const store::RunRow& run) {
         if (cfg.soil_calibration.automatic())
-          queue_calibrated_work_for(logger.store(), run, cfg.sim_preset, cfg.soil_calibration);
+          campaign::queue_calibrated_work_for(logger.store(), run, cfg.sim_preset, cfg.soil_calibration);
         else
-          queue_simulation_for(logger.store(), run, cfg.sim_preset);
+          campaign::queue_simulation_for(logger.store(), run, cfg.sim_preset);
       });
     if (mqtt) logger.add_output("mqtt", *mqtt);
     if (influx) logger.add_output("influxdb", *influx);
@@ -111,7 +111,7 @@ void register_serve(CLI::App& app) {
     });
     web::add_jobs_routes(router, logger.store());
     // The executor: the daemon's own worker, or Slurm (made once the server's address is known).
-    std::unique_ptr<SlurmExecutor> slurm;
+    std::unique_ptr<campaign::SlurmExecutor> slurm;
     router.add(web::http::verb::get, "/api/executor", [&slurm](const web::Request&) {
       return web::Response::json(slurm ? slurm->status() : nlohmann::json{{"type", "local"}});
     });
@@ -131,9 +131,9 @@ void register_serve(CLI::App& app) {
     ServiceNotifier service(io);
     service.ready_when_serving("listening on " + server.url());
     // The simulation worker on its own thread; the io thread above keeps serving meanwhile.
-    std::unique_ptr<BackgroundWorker> worker;
-    if (cfg.run_worker) worker = std::make_unique<BackgroundWorker>(serve_worker_setup(cfg));
-    if (cfg.executor.slurm()) slurm = std::make_unique<SlurmExecutor>(cfg, server.url());
+    std::unique_ptr<campaign::BackgroundWorker> worker;
+    if (cfg.run_worker) worker = std::make_unique<campaign::BackgroundWorker>(campaign::serve_worker_setup(cfg));
+    if (cfg.executor.slurm()) slurm = std::make_unique<campaign::SlurmExecutor>(cfg, server.url());
     boost::asio::signal_set signals(io, SIGINT, SIGTERM);
     signals.async_wait([&](const boost::system::error_code&, int) {
       std::fprintf(stderr, "%sfurrow serve: stopping\n", journal_prefix(5));

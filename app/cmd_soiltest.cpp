@@ -6,11 +6,11 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "furrow/campaign/soil_lab.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/progress.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
-#include "soil_lab.hpp"
 
 namespace furrow::app {
 
@@ -61,8 +61,8 @@ void add_options(CLI::App* cmd, Args& a, bool triaxial) {
   cmd->add_flag("--no-progress", a.no_progress, "no progress bar");
 }
 
-SoilLabRun run_of(const Args& a, const std::string& test) {
-  SoilLabRun r;
+campaign::SoilLabRun run_of(const Args& a, const std::string& test) {
+  campaign::SoilLabRun r;
   r.test = test;
   r.preset = a.preset;
   r.soil = a.soil;
@@ -92,11 +92,11 @@ SoilLabRun run_of(const Args& a, const std::string& test) {
 }
 
 void run(const Args& a, const std::string& test) {
-  SoilLabRun r = run_of(a, test);
+  campaign::SoilLabRun r = run_of(a, test);
   if (a.enqueue) {
     if (a.db.empty()) throw Error("--enqueue: needs --db (the run store whose queue the workers read)");
     if (!std::filesystem::exists(a.db)) throw Error("--db: " + a.db + ": no such file");
-    check_soil_lab(r);  // a bad field fails here, not in a worker later
+    campaign::check_soil_lab(r);  // a bad field fails here, not in a worker later
     jobs::SimParams p;
     p.kind = "soiltest";
     p.preset = std::filesystem::exists(a.preset) ? std::filesystem::absolute(a.preset).string() : a.preset;
@@ -112,13 +112,13 @@ void run(const Args& a, const std::string& test) {
   r.progress = [&](double f, const std::string&) {
     if (bar) bar->update(f);
   };
-  const SoilLabOutcome o = run_soil_lab(r);
+  const campaign::SoilLabOutcome o = campaign::run_soil_lab(r);
   if (bar) bar->finish();
   if (a.json) {
     std::printf("%s\n", o.summary.dump(2).c_str());
     return;
   }
-  print_soil_lab(o.summary);
+  campaign::print_soil_lab(o.summary);
   if (o.record_id) std::printf("recorded as soil test %lld in %s\n", static_cast<long long>(o.record_id), a.db.c_str());
 }
 

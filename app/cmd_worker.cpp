@@ -13,11 +13,11 @@
 #include <fstream>
 
 #include "commands.hpp"
+#include "furrow/campaign/sim_worker.hpp"
 #include "furrow/common/secret.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
-#include "sim_worker.hpp"
 
 namespace furrow::app {
 namespace {
@@ -65,7 +65,7 @@ void register_worker(CLI::App& app) {
   cmd->add_option("--job", a->job, "Claim this job only (a batch system's job runs one furrow job)")->check(CLI::PositiveNumber);
   cmd->add_flag("--once", a->once, "Exit when no job is left to claim instead of waiting for more");
   cmd->callback([a] {
-    SimWorkerSetup s;
+    campaign::SimWorkerSetup s;
     if (a->url.empty()) {
       store::RunStore st(a->db);  // creates or migrates the store, as every command does
     } else {
@@ -84,7 +84,7 @@ void register_worker(CLI::App& app) {
     s.runner.soil_test_spheres = a->soil_test_spheres;
     s.stale_after = std::chrono::seconds(a->stale_after_s);
     s.progress_every_s = a->progress_every_s;
-    jobs::Worker w = make_sim_worker(s);
+    jobs::Worker w = campaign::make_sim_worker(s);
 
     struct sigaction sa{};
     sa.sa_handler = on_stop_signal;

@@ -34,9 +34,10 @@ foreach(entry ${FURROW_FUZZ_TARGETS})
   add_dependencies(furrow_fuzz_targets ${target})
 endforeach()
 # The libraries the targets use get libFuzzer's coverage instrumentation too (the sanitizers
-# are on for everything in this build: FURROW_SANITIZE).
+# are on for everything in this build: FURROW_SANITIZE); furrow_campaign, which no target uses
+# yet, too, so that every library of this build is instrumented alike.
 foreach(lib furrow_common furrow_analysis furrow_decoder furrow_store furrow_h5 furrow_daq furrow_jobs furrow_fieldlog furrow_dem furrow_sim_result furrow_simlink
-            furrow_web)
+            furrow_web furrow_campaign)
   target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
 endforeach()
 # The target names, for scripts/test.sh.

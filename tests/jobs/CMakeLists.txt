@@ -4,16 +4,15 @@ target_link_libraries(furrow_jobs_tests PRIVATE furrow_jobs GTest::gtest_main Th
 gtest_discover_tests(furrow_jobs_tests PROPERTIES LABELS unit)
 
 # The job runner's mapping of a job to a simulation request (no simulation is run).
-add_executable(furrow_sim_runner_tests test_sim_runner.cpp ${PROJECT_SOURCE_DIR}/app/sim_runner.cpp
-  ${PROJECT_SOURCE_DIR}/app/soil_calibration.cpp ${PROJECT_SOURCE_DIR}/app/soil_lab.cpp)
-target_include_directories(furrow_sim_runner_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/app)
-target_link_libraries(furrow_sim_runner_tests PRIVATE furrow_jobs furrow_simlink furrow_store furrow_web GTest::gtest_main)
+add_executable(furrow_sim_runner_tests test_sim_runner.cpp)
+target_include_directories(furrow_sim_runner_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(furrow_sim_runner_tests PRIVATE furrow_campaign GTest::gtest_main)
 gtest_discover_tests(furrow_sim_runner_tests PROPERTIES LABELS unit)
 
 # The Slurm executor against fake sbatch, squeue and scancel scripts first on PATH (no cluster).
-add_executable(furrow_slurm_executor_tests test_slurm_executor.cpp ${PROJECT_SOURCE_DIR}/app/slurm_executor.cpp)
-target_include_directories(furrow_slurm_executor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/app)
-target_link_libraries(furrow_slurm_executor_tests PRIVATE furrow_fieldlog furrow_jobs furrow_store GTest::gtest_main Threads::Threads)
+add_executable(furrow_slurm_executor_tests test_slurm_executor.cpp)
+target_include_directories(furrow_slurm_executor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(furrow_slurm_executor_tests PRIVATE furrow_campaign GTest::gtest_main)
 gtest_discover_tests(furrow_slurm_executor_tests PROPERTIES LABELS unit)
 
 # The worker with the real binary and the real DEM (test preset). Beds are cached in

@@ -4,8 +4,8 @@
 
 #include <fstream>
 
+#include "furrow/campaign/sim_runner.hpp"
 #include "furrow/common/error.hpp"
-#include "sim_runner.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace furrow;
@@ -25,7 +25,7 @@ jobs::Job job(std::int64_t id, json overrides = json::object(), std::string tool
 
 std::string error_of(const jobs::Job& j) {
   try {
-    app::job_preset(j);
+    campaign::job_preset(j);
   } catch (const Error& e) {
     return e.what();
   }
@@ -34,12 +34,12 @@ std::string error_of(const jobs::Job& j) {
 }  // namespace
 
 TEST(SimRunner, TheRequestCarriesTheJobAndItsFiles) {
-  app::SimRunnerOptions o;
+  campaign::SimRunnerOptions o;
   o.result_dir = "/srv/results";
   o.bed_cache_dir = "/srv/beds";
   o.threads = 3;
   o.checkpoint_every_s = 7;
-  const auto req = app::make_sim_request(job(42), o);
+  const auto req = campaign::make_sim_request(job(42), o);
   EXPECT_DOUBLE_EQ(req.depth_mm, 260);
   EXPECT_DOUBLE_EQ(req.speed_mps, 0.8);
   EXPECT_EQ(req.preset.name, "test");
@@ -52,8 +52,8 @@ TEST(SimRunner, TheRequestCarriesTheJobAndItsFiles) {
 }
 
 TEST(SimRunner, OverridesArePatchedOntoThePreset) {
-  const auto plain = app::job_preset(job(1));
-  const auto patched = app::job_preset(job(1, {{"bed", {{"seed", 7}}}, {"travel_m", 0.25}}));
+  const auto plain = campaign::job_preset(job(1));
+  const auto patched = campaign::job_preset(job(1, {{"bed", {{"seed", 7}}}, {"travel_m", 0.25}}));
   EXPECT_EQ(patched.bed.seed, 7u);
   EXPECT_NE(plain.bed.seed, 7u);
   EXPECT_DOUBLE_EQ(patched.travel_m, 0.25);
@@ -64,8 +64,8 @@ TEST(SimRunner, OverridesArePatchedOntoThePreset) {
   EXPECT_EQ(patched.tool.to_json(), plain.tool.to_json());
   EXPECT_EQ(patched.name, "test");
   // An empty patch changes nothing.
-  EXPECT_EQ(app::job_preset(job(1, json::object())).to_json(), plain.to_json());
-  EXPECT_EQ(app::job_preset(job(1, nullptr)).to_json(), plain.to_json());
+  EXPECT_EQ(campaign::job_preset(job(1, json::object())).to_json(), plain.to_json());
+  EXPECT_EQ(campaign::job_preset(job(1, nullptr)).to_json(), plain.to_json());
 }
 
 TEST(SimRunner, AnOverrideThatIsNotASettingIsAnErrorNamingIt) {
@@ -76,7 +76,7 @@ TEST(SimRunner, AnOverrideThatIsNotASettingIsAnErrorNamingIt) {
             std::string::npos);
   EXPECT_NE(error_of(job(5, json::array({1, 2}))).find("must be an object"), std::string::npos);
   // A known key with a value of the wrong kind is refused by the preset's own reader.
-  EXPECT_THROW(app::job_preset(job(5, {{"travel_m", "far"}})), std::exception);
+  EXPECT_THROW(campaign::job_preset(job(5, {{"travel_m", "far"}})), std::exception);
 }
 
 TEST(SimRunner, AToolThatIsNotThereIsAnError) {
@@ -93,7 +93,7 @@ TEST(SimRunner, AnStlToolReplacesThePresetsAndItsSettingsCanBeOverridden) {
                         "facet normal -1 0 0\nouter loop\nvertex 0 0 0\nvertex 0 0 10\nvertex 0 10 0\nendloop\nendfacet\n"
                         "facet normal 1 1 1\nouter loop\nvertex 10 0 0\nvertex 0 10 0\nvertex 0 0 10\nendloop\nendfacet\n"
                         "endsolid t\n";
-  const auto p = app::job_preset(job(8, {{"tool", {{"stl_scale", 0.001}, {"stl_yaw_deg", 90}}}}, stl));
+  const auto p = campaign::job_preset(job(8, {{"tool", {{"stl_scale", 0.001}, {"stl_yaw_deg", 90}}}}, stl));
   ASSERT_TRUE(p.tool.stl);
   EXPECT_EQ(*p.tool.stl, std::filesystem::path(stl));
   EXPECT_DOUBLE_EQ(p.tool.stl_scale, 0.001);
@@ -105,5 +105,5 @@ TEST(SimRunner, AnStlToolReplacesThePresetsAndItsSettingsCanBeOverridden) {
   // A tool JSON is read as the tool.
   const std::string spec = dir.file("tool.json");
   std::ofstream(spec) << json{{"subsoiler", {{"arc_radius_m", 0.31}}}}.dump();
-  EXPECT_DOUBLE_EQ(app::job_preset(job(9, json::object(), spec)).tool.subsoiler.arc_radius_m, 0.31);
+  EXPECT_DOUBLE_EQ(campaign::job_preset(job(9, json::object(), spec)).tool.subsoiler.arc_radius_m, 0.31);
 }

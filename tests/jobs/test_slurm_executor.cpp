@@ -11,8 +11,8 @@
 #include <sstream>
 #include <thread>
 
+#include "furrow/campaign/slurm_executor.hpp"
 #include "queue_helpers.hpp"
-#include "slurm_executor.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace std::chrono_literals;
@@ -82,7 +82,7 @@ TEST(SlurmExecutorFake, AWarningOnStandardErrorIsLoggedNotRecordedAndTheJobIsSub
   const auto cfg = slurm_config(dir);
   const auto id = furrow::testing::enqueue_pass(cfg.database, 220, 1.0);
   ASSERT_EQ(id, 1);
-  furrow::app::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
+  furrow::campaign::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
   ASSERT_TRUE(wait_for([&] { return !job_in(cfg.database, id).executor_job.empty(); }, 5s)) << ex.status().dump();
   std::this_thread::sleep_for(2s);  // ten polls
   EXPECT_EQ(slurm.sbatch_calls(), 1) << "submitted again: " << ex.status().dump();
@@ -101,7 +101,7 @@ TEST(SlurmExecutorFake, AnAnswerThatIsNoJobIdIsCountedFailsTheJobAndIsNotSubmitt
   FakeSlurm slurm(dir, "echo \"Submitted batch job $((4100 + n))\"\n");
   const auto cfg = slurm_config(dir);
   const auto id = furrow::testing::enqueue_pass(cfg.database, 220, 1.0);
-  furrow::app::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
+  furrow::campaign::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
   std::this_thread::sleep_for(4s);  // twenty polls
   EXPECT_EQ(slurm.sbatch_calls(), 1) << ex.status().dump();
   const auto j = job_in(cfg.database, id);
@@ -120,7 +120,7 @@ TEST(SlurmExecutorFake, AFailingSbatchIsBackedOffAndItsStandardErrorIsTheError) 
   FakeSlurm slurm(dir, "echo 'sbatch: error: Batch job submission failed: Invalid partition name specified' >&2\nexit 1\n");
   const auto cfg = slurm_config(dir);
   const auto id = furrow::testing::enqueue_pass(cfg.database, 220, 1.0);
-  furrow::app::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
+  furrow::campaign::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
   std::this_thread::sleep_for(4s);
   // At 0, 1 and 3 s (1 s doubling), where the poll would have tried twenty times.
   EXPECT_GE(slurm.sbatch_calls(), 2);
@@ -142,7 +142,7 @@ TEST(SlurmExecutorFake, TheWrapScriptReachesSbatchAsWrittenQuotesDollarsAndBackt
   cfg.executor.furrow_path = "/opt/it's $(touch " + dir.file("pwned") + ") `touch " + dir.file("pwned2") + "`/furrow";
   cfg.executor.worker_args = {"--bed-cache", "/srv/beds/o'hara $HOME"};
   const auto id = furrow::testing::enqueue_pass(cfg.database, 220, 1.0);
-  furrow::app::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
+  furrow::campaign::SlurmExecutor ex(cfg, "http://127.0.0.1:1");
   ASSERT_TRUE(wait_for([&] { return slurm.sbatch_calls() >= 1; }, 5s));
   ASSERT_TRUE(wait_for([&] { return !job_in(cfg.database, id).executor_job.empty(); }, 5s));
   const std::string wrap = slurp(slurm.wrap);
@@ -154,7 +154,7 @@ TEST(SlurmExecutorFake, TheWrapScriptReachesSbatchAsWrittenQuotesDollarsAndBackt
 }
 
 TEST(SlurmExecutorFake, ParsableJobIds) {
-  using furrow::app::parsable_job_id;
+  using furrow::campaign::parsable_job_id;
   EXPECT_EQ(parsable_job_id("4101\n"), "4101");
   EXPECT_EQ(parsable_job_id("4101;furrowtest\n"), "4101");
   for (const char* bad : {"", "\n", "Submitted batch job 4101", "sbatch: warning: x\n4101", "4101;", "4101;a b", "-1", "41x"})

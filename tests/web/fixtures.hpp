@@ -131,7 +131,7 @@ inline std::int64_t add_done_job(store::RunStore& st, const SimCurveSpec& s, con
 
 // A done job of several replicas (passes on other arrangements of the bed) run with the soil model `soil_model`:
 // one result file per replica, replica k's steady mean `replica_means[k]`, and the summary
-// app/sim_runner.cpp writes (the first replica's figures, then `replicas`, `replica_mean_n`,
+// campaign/src/sim_runner.cpp writes (the first replica's figures, then `replicas`, `replica_mean_n`,
 // `replica_spread_n`, `replica_levels_off` and `soil_model`). Returns the job's id.
 inline std::int64_t add_done_replica_job(store::RunStore& st, SimCurveSpec s, const std::vector<double>& replica_means,
                                          const std::string& dir, const std::string& soil_model) {
@@ -173,7 +173,7 @@ inline std::int64_t add_done_replica_job(store::RunStore& st, SimCurveSpec s, co
   return id;
 }
 
-// A soil model as `furrow calibrate` stores it (app/soil_calibration.cpp): the quick preset's
+// A soil model as `furrow calibrate` stores it (campaign/src/soil_calibration.cpp): the quick preset's
 // soil with the cemented bond of 2.1e5 Pa, trained at `depth_mm` on `target_n`, found in three
 // trials of two replicas (the second of them does not level off). The name holds a '+', as
 // calibrated names do ("%.4g" of the strength), so links must encode it.

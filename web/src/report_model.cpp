@@ -132,7 +132,7 @@ std::string json_string(const nlohmann::json& j, const char* key) {
   return {};
 }
 
-// A done job of several replicas (app/sim_runner.cpp writes the summary): each replica's mean,
+// A done job of several replicas (campaign/src/sim_runner.cpp writes the summary): each replica's mean,
 // whether it levels off and its file, then their mean, spread and levels_off in place of the
 // first replica's. The field is compared with the mean of the beds, not with one bed.
 void take_replicas(SimAtDepth& s) {

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 struct SoilLabRun {
   std::string test = "triaxial";  // or "shear"
@@ -42,4 +42,4 @@ void check_soil_lab(const SoilLabRun& run);
 // The summary as the terminal prints it.
 void print_soil_lab(const nlohmann::json& summary);
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

@@ -1,4 +1,4 @@
-#include "soil_calibration.hpp"
+#include "furrow/campaign/soil_calibration.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include "furrow/common/hash.hpp"
 #include "furrow/simlink/result_check.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 namespace {
 
 constexpr double kSameDepthMm = 0.5;  // set-points this close are one depth (as the report)
@@ -203,4 +203,4 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
   return m;
 }
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

@@ -25,7 +25,7 @@
 #include "furrow/jobs/worker.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 struct SimRunnerOptions {
   std::filesystem::path result_dir = "results";  // made absolute when the runner is made
@@ -57,4 +57,4 @@ using jobs::result_file;
 
 jobs::JobRunner make_sim_runner(SimRunnerOptions opts);
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

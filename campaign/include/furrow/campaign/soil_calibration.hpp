@@ -14,7 +14,7 @@
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 // The field's mean steady draft at a depth set-point (and speed): the complete runs there.
 struct FieldTarget {
@@ -72,4 +72,4 @@ simlink::SimRequest replica_request(const simlink::SimRequest& base, int k);
 using ReplicaRunner = std::function<nlohmann::json(const simlink::SimRequest& replica, int k)>;
 ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one = {});
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

@@ -11,9 +11,9 @@
 
 #include "furrow/fieldlog/config.hpp"
 #include "furrow/jobs/worker.hpp"
-#include "sim_runner.hpp"
+#include "furrow/campaign/sim_runner.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 struct SimWorkerSetup {
   std::filesystem::path db;
@@ -53,4 +53,4 @@ class BackgroundWorker {
   std::thread thread_;
 };
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

@@ -1,11 +1,11 @@
-#include "sim_runner.hpp"
+#include "furrow/campaign/sim_runner.hpp"
 
 #include <fstream>
 #include <memory>
 #include <system_error>
 
-#include "soil_calibration.hpp"
-#include "soil_lab.hpp"
+#include "furrow/campaign/soil_calibration.hpp"
+#include "furrow/campaign/soil_lab.hpp"
 
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
@@ -13,7 +13,7 @@
 #include "furrow/simlink/pass_result.hpp"
 #include "furrow/simlink/result_check.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 namespace {
 
 // Every key in `patch` must name a key of `base` (recursively through objects that are in
@@ -241,4 +241,4 @@ jobs::JobRunner make_sim_runner(SimRunnerOptions opts) {
   };
 }
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

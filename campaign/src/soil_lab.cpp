@@ -1,5 +1,5 @@
 // The soil laboratory's runs (soil_lab.hpp): spec from JSON, the test, its outputs and record.
-#include "soil_lab.hpp"
+#include "furrow/campaign/soil_lab.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,7 @@
 #include "furrow/store/soil_tests.hpp"
 #include "furrow/web/svg_chart.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 namespace {
 
@@ -248,4 +248,4 @@ void print_soil_lab(const nlohmann::json& r) {
   std::printf("wall time %.0f s\n", r.at("wall_time_s").get<double>());
 }
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

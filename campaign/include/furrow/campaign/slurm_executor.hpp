@@ -24,7 +24,7 @@
 #include "furrow/fieldlog/config.hpp"
 #include "furrow/jobs/job_queue.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 class SlurmExecutor {
  public:
@@ -78,4 +78,4 @@ std::optional<std::string> parsable_job_id(const std::string& stdout_text);
 // One word for sh: 'like this', with any ' inside made safe.
 std::string shell_quoted(const std::string& word);
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

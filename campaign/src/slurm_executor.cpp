@@ -1,4 +1,4 @@
-#include "slurm_executor.hpp"
+#include "furrow/campaign/slurm_executor.hpp"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,7 +15,7 @@
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/sqlite.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 std::string shell_quoted(const std::string& word) {
   std::string out;
@@ -240,4 +240,4 @@ nlohmann::json SlurmExecutor::status() const {
           {"last_error", last_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_error_)}};
 }
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

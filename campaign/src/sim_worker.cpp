@@ -1,4 +1,4 @@
-#include "sim_worker.hpp"
+#include "furrow/campaign/sim_worker.hpp"
 
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -10,7 +10,7 @@
 
 #include "furrow/web/job_client.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -183,4 +183,4 @@ void BackgroundWorker::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign

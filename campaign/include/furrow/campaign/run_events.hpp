@@ -8,9 +8,9 @@
 #include "furrow/simlink/subsoiler.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"
-#include "soil_calibration.hpp"
+#include "furrow/campaign/soil_calibration.hpp"
 
-namespace furrow::app {
+namespace furrow::campaign {
 
 // Queues the simulation for `run` with `preset` (the queue keeps one live job per parameter
 // set, so six runs at three depths give three jobs). A run with no samples queues nothing.
@@ -57,4 +57,4 @@ inline std::int64_t queue_calibrated_work_for(store::RunStore& st, const store::
   return q.enqueue(p).first;
 }
 
-}  // namespace furrow::app
+}  // namespace furrow::campaign
