@@ -9,7 +9,7 @@ endforeach()
 # The unit-test executables as one target, so the sanitizer run builds only what it runs.
 add_custom_target(furrow_unit_tests)
 foreach(t furrow_common_tests furrow_analysis_tests furrow_decoder_tests furrow_store_tests furrow_daq_tests furrow_fieldlog_tests furrow_jobs_tests
-          furrow_simlink_tests furrow_web_tests furrow_sim_runner_tests)
+          furrow_simlink_tests furrow_web_tests furrow_sim_runner_tests furrow_slurm_executor_tests)
   if(TARGET ${t})
     add_dependencies(furrow_unit_tests ${t})
   endif()
