@@ -7,6 +7,8 @@
 #include <optional>
 
 #include "commands.hpp"
+#include <nlohmann/json.hpp>
+
 #include "furrow/simlink/result_check.hpp"
 
 namespace furrow::app {
@@ -33,8 +35,9 @@ void register_check_result(CLI::App& app) {
     if (a->depth_mm > 0) expect.depth_mm = a->depth_mm;
     if (a->speed_mps > 0) expect.speed_mps = a->speed_mps;
     const auto r = simlink::check_pass_result(a->file, expect);
-    std::printf("{\"valid\": true, \"kind\": \"result\", \"records\": %zu, \"steady_mean_n\": %.17g}\n", r.time_s.size(),
-                r.steady_mean_n);
+    const nlohmann::json out = {{"valid", true}, {"kind", "result"}, {"records", r.time_s.size()},
+                                {"summary", r.summary(a->file).to_json()}};
+    std::printf("%s\n", out.dump().c_str());
   });
 }
 

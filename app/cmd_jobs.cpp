@@ -39,7 +39,7 @@ void register_jobs(CLI::App& app) {
       // A soil model's preset is a long path: its model's name says the same.
       const std::string preset = !j.params.soil_model.empty() ? j.params.soil_model : j.params.preset;
       std::printf("%4lld  %-11s %-9s %8.0f %6.2f %-24s %3d %6.1f%% %4d  %s\n", static_cast<long long>(j.id),
-                  j.params.kind.c_str(), jobs::job_state_name(j.state), j.params.depth_setpoint_mm, j.params.speed_setpoint_mps,
+                  jobs::job_kind_name(j.params.kind), jobs::job_state_name(j.state), j.params.depth_setpoint_mm, j.params.speed_setpoint_mps,
                   preset.c_str(), j.params.replicas, 100 * j.progress, j.attempts,
                   (!j.error.empty() ? j.error : j.worker + (j.executor_job.empty() ? "" : " (" + j.executor_job + ")")).c_str());
     }

@@ -3,7 +3,7 @@
 
 #include "commands.hpp"
 #include "config_files.hpp"
-#include "furrow/campaign/run_events.hpp"
+#include "furrow/campaign/follow_ups.hpp"
 #include "furrow/fieldlog/replay.hpp"
 
 namespace furrow::app {

@@ -8,7 +8,7 @@
 
 #include "commands.hpp"
 #include "service_notify.hpp"
-#include "furrow/campaign/run_events.hpp"
+#include "furrow/campaign/follow_ups.hpp"
 #include "furrow/campaign/sim_worker.hpp"
 #include "furrow/campaign/slurm_executor.hpp"
 #include "furrow/common/sandbox.hpp"

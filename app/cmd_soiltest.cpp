@@ -98,7 +98,7 @@ void run(const Args& a, const std::string& test) {
     if (!std::filesystem::exists(a.db)) throw Error("--db: " + a.db + ": no such file");
     campaign::check_soil_lab(r);  // a bad field fails here, not in a worker later
     jobs::SimParams p;
-    p.kind = "soiltest";
+    p.kind = jobs::JobKind::soil_test;
     p.preset = std::filesystem::exists(a.preset) ? std::filesystem::absolute(a.preset).string() : a.preset;
     p.soil_model = a.soil;
     p.overrides = {{"test", test}, {"spec", r.spec}};

@@ -5,8 +5,8 @@ over a limit, and it says where. Usage: scripts/structure.py [--all] [paths...]
 
 Limits (issue 36): a non-test source file <= 700 lines, a function <= 120 lines, a class
 <= 60 members (data members and member functions; access labels, using-declarations,
-friends and nested types are not members). SQL text and tables are exempt where a
-function or file says so with a line `// structure: table` (counted, then listed apart).
+friends and nested types are not members). SQL text and tables are exempt where the comment
+just above a function says `structure: table` (listed, not counted).
 """
 import os
 import re
@@ -111,26 +111,31 @@ def scan(path, text):
 def main(argv):
     show_all = "--all" in argv
     paths = [a for a in argv if not a.startswith("--")]
-    root = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True,
-                          text=True).stdout.strip() or "."
-    files = paths or [f for f in subprocess.run(["git", "-C", root, "ls-files"], capture_output=True,
-                                                text=True).stdout.split()
-                      if SOURCE.search(f) and not f.startswith(("tests/", "fuzz/"))]
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    git = subprocess.run(["git", "-C", here, "ls-files"], capture_output=True, text=True)
+    root = here
+    if git.returncode == 0:
+        listed = git.stdout.split()
+    else:  # not a checkout (a source tarball): every file below the project
+        listed = [os.path.relpath(os.path.join(d, n), here) for d, _, names in os.walk(here)
+                  if "/build" not in d and "/." not in d for n in names]
+    files = paths or [f for f in listed if SOURCE.search(f) and not f.startswith(("tests/", "fuzz/", "build/"))]
     over = 0
     for f in files:
         full = os.path.join(root, f) if not os.path.isabs(f) else f
         if not os.path.exists(full):
             continue
         text = open(full, encoding="utf-8", errors="replace").read()
-        exempt = "// structure: table" in text
+        lines = text.split("\n")
         n = text.count("\n")
         if n > FILE_LIMIT or show_all and n > FILE_LIMIT * 0.8:
-            print(f"file     {n:5d} lines  {f}" + ("  (table)" if exempt else ""))
-            over += n > FILE_LIMIT and not exempt
+            print(f"file     {n:5d} lines  {f}")
+            over += n > FILE_LIMIT
         r = scan(f, text)
         for length, name, at in r["functions"]:
+            exempt = any("structure: table" in l for l in lines[max(0, at - 4):at])
             if length > FUNCTION_LIMIT or show_all and length > FUNCTION_LIMIT * 0.8:
-                print(f"function {length:5d} lines  {f}:{at} {name}" + ("  (table)" if exempt else ""))
+                print(f"function {length:5d} lines  {f}:{at} {name}" + ("  (table: exempt)" if exempt else ""))
                 over += length > FUNCTION_LIMIT and not exempt
         for members, name, at in r["classes"]:
             if members > MEMBER_LIMIT or show_all and members > MEMBER_LIMIT * 0.8:

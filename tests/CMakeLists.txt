@@ -14,3 +14,13 @@ foreach(t furrow_common_tests furrow_analysis_tests furrow_decoder_tests furrow_
     add_dependencies(furrow_unit_tests ${t})
   endif()
 endforeach()
+
+# The sizes ARCHITECTURE.md limits (issue 36): no source file over 700 lines, no function over
+# 120, no class over 60 members, outside tests (scripts/structure.py; SQL tables marked as such).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME Structure.NoFileFunctionOrClassPastItsLimit
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/structure.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Structure.NoFileFunctionOrClassPastItsLimit PROPERTIES LABELS unit)
+endif()

@@ -1,5 +1,7 @@
 #include "furrow/campaign/sim_runner.hpp"
 
+#include "furrow/campaign/follow_ups.hpp"
+
 #include <fstream>
 #include <memory>
 #include <system_error>
@@ -79,7 +81,7 @@ namespace {
 
 // One replica of a pass job: resumed from its checkpoint when one is there (a checkpoint that
 // cannot be read, or from another version of the job, starts it afresh).
-nlohmann::json run_one_replica(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts,
+simlink::PassSummary run_one_replica(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts,
                                simlink::SimRequest req, double share_begin, double share) {
   const std::string checkpoint = req.checkpoint.string();
   bool passing = false;  // the pass itself has reported (bed stages come before a resume)
@@ -107,7 +109,7 @@ nlohmann::json run_one_replica(const jobs::Job& job, jobs::JobContext& ctx, cons
   simlink::check_pass_result(req.out, {req.depth_mm, req.speed_mps});
   std::error_code ec;
   std::filesystem::remove(req.checkpoint, ec);  // the result has everything now
-  return summary.to_json();
+  return summary;
 }
 
 jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts) {
@@ -119,21 +121,18 @@ jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, con
     // A replica an earlier attempt finished is read back, not run again.
     if (std::filesystem::is_regular_file(rk.out)) {
       try {
-        return nlohmann::json::parse(simlink::check_pass_result(rk.out, {rk.depth_mm, rk.speed_mps}).summary_json);
+        return simlink::check_pass_result(rk.out, {rk.depth_mm, rk.speed_mps}).summary(rk.out.string());
       } catch (const std::exception&) {
         // unreadable, or not a valid result of this pass: run it again
       }
     }
     return run_one_replica(job, ctx, opts, rk, double(k) / n, 1.0 / n);
   });
-  nlohmann::json summary = set.job_summary();
-  if (!job.params.soil_model.empty()) summary["soil_model"] = job.params.soil_model;
-  return {base.out.string(), summary};
+  simlink::PassJobSummary summary = set.job_summary();
+  summary.soil_model = job.params.soil_model;
+  return {base.out.string(), summary.to_json()};
 }
 
-std::filesystem::path calibration_progress_file(const std::filesystem::path& dir, std::int64_t id) {
-  return dir / ("job-" + std::to_string(id) + ".calibration.json");
-}
 
 jobs::RunnerResult run_calibration_job(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts) {
   if (opts.db_path.empty()) throw Error("job " + std::to_string(job.id) + ": a calibration job needs the run store (no --db)");
@@ -143,10 +142,10 @@ jobs::RunnerResult run_calibration_job(const jobs::Job& job, jobs::JobContext& c
   if (job.params.speed_setpoint_mps > 0) c.speed_mps = job.params.speed_setpoint_mps;
   c.base_preset = job.params.preset;
   c.replicas = job.params.replicas;
-  c.out_dir = opts.result_dir / ("job-" + std::to_string(job.id) + "-calibration");
+  c.out_dir = jobs::calibration_dir(opts.result_dir, job.id);
   c.bed_cache_dir = opts.bed_cache_dir;
   c.threads = opts.threads;
-  const auto progress_file = calibration_progress_file(opts.result_dir, job.id);
+  const auto progress_file = jobs::calibration_progress_file(opts.result_dir, job.id);
   // The trials an earlier attempt finished: the search retraces them instead of running them.
   if (std::filesystem::is_regular_file(progress_file)) {
     try {
@@ -174,28 +173,6 @@ jobs::RunnerResult run_calibration_job(const jobs::Job& job, jobs::JobContext& c
     ctx.report(fraction, progress_file.string());
   };
   const store::SoilModel m = calibrate_soil(c);
-  // Every depth with field runs is simulated with the model (the training depth too: its
-  // replicas are the report's, beside the held-out depths').
-  store::RunStore st(opts.db_path);
-  jobs::JobQueue q(st.db());
-  for (double d : depths_with_runs(st)) {
-    jobs::SimParams p;
-    p.depth_setpoint_mm = d;
-    p.speed_setpoint_mps = m.speed_setpoint_mps;
-    p.preset = m.preset_path;
-    p.soil_model = m.name;
-    p.replicas = opts.sim_replicas;
-    q.enqueue(p);
-  }
-  // Then the model in the laboratory: its c and phi for the soil page and the tine theory.
-  if (opts.soil_test_spheres > 0) {
-    jobs::SimParams p;
-    p.kind = "soiltest";
-    p.preset = m.preset_path;
-    p.soil_model = m.name;
-    p.overrides = {{"test", "triaxial"}, {"spec", {{"spheres", opts.soil_test_spheres}}}};
-    q.enqueue(p);
-  }
   std::error_code ec;
   std::filesystem::remove(progress_file, ec);
   nlohmann::json summary = m.to_json();
@@ -214,7 +191,7 @@ jobs::RunnerResult run_soil_test_job(const jobs::Job& job, jobs::JobContext& ctx
   r.soil = job.params.soil_model;
   r.db = opts.db_path;
   r.threads = opts.threads;
-  const auto stem = opts.result_dir / ("job-" + std::to_string(job.id) + "." + r.test);
+  const auto stem = jobs::soil_test_stem(opts.result_dir, job.id, r.test);
   r.out_h5 = stem.string() + ".h5";
   r.svg = stem.string() + ".svg";
   r.progress = [&](double fraction, const std::string& stage) {
@@ -228,6 +205,30 @@ jobs::RunnerResult run_soil_test_job(const jobs::Job& job, jobs::JobContext& ctx
   return {r.out_h5.string(), summary};
 }
 
+// A calibration's follow-ups: the model's simulations at every depth and its laboratory test.
+void after_calibration(const jobs::Job& job, const jobs::RunnerResult& r, const SimRunnerOptions& opts) {
+  store::RunStore st(opts.db_path);
+  const std::string name = r.summary.value("name", "");
+  const auto m = store::SoilModels(st.db()).by_name(name);
+  if (!m) throw Error("job " + std::to_string(job.id) + ": the calibrated model '" + name + "' is not in the store");
+  queue_model_work(st, *m, opts.sim_replicas, opts.soil_test_spheres);
+}
+
+using KindRunFn = jobs::RunnerResult (*)(const jobs::Job&, jobs::JobContext&, const SimRunnerOptions&);
+using FollowUpFn = void (*)(const jobs::Job&, const jobs::RunnerResult&, const SimRunnerOptions&);
+// Every kind of job: what runs it and what it queues when it is done (follow_ups.hpp; a field
+// run's own follow-ups are there too). A new kind is one row here and its name in jobs::JobKind.
+struct KindWay {
+  jobs::JobKind kind;
+  KindRunFn run;
+  FollowUpFn follow_ups;  // null: none
+};
+constexpr KindWay kKindWays[] = {
+    {jobs::JobKind::pass, run_pass_job, nullptr},
+    {jobs::JobKind::calibration, run_calibration_job, after_calibration},
+    {jobs::JobKind::soil_test, run_soil_test_job, nullptr},
+};
+
 }  // namespace
 
 jobs::JobRunner make_sim_runner(SimRunnerOptions opts) {
@@ -236,8 +237,13 @@ jobs::JobRunner make_sim_runner(SimRunnerOptions opts) {
   if (!opts.db_path.empty()) opts.db_path = std::filesystem::absolute(opts.db_path);
   return [opts](const jobs::Job& job, jobs::JobContext& ctx) -> jobs::RunnerResult {
     std::filesystem::create_directories(opts.result_dir);
-    if (job.params.is_soil_test()) return run_soil_test_job(job, ctx, opts);
-    return job.params.is_calibration() ? run_calibration_job(job, ctx, opts) : run_pass_job(job, ctx, opts);
+    for (const auto& way : kKindWays)
+      if (way.kind == job.params.kind) {
+        jobs::RunnerResult r = way.run(job, ctx, opts);
+        if (way.follow_ups) way.follow_ups(job, r, opts);
+        return r;
+      }
+    throw Error("job " + std::to_string(job.id) + ": no runner for its kind '" + jobs::job_kind_name(job.params.kind) + "'");
   };
 }
 

@@ -1,3 +1,4 @@
+#include "furrow/simlink/pass_summary.hpp"
 #include "furrow/campaign/sim_worker.hpp"
 
 #include <sys/resource.h>
@@ -100,7 +101,7 @@ jobs::Worker make_sim_worker(SimWorkerSetup setup) {
   wo.heartbeat_interval = std::min<std::chrono::milliseconds>(std::chrono::milliseconds(1000), setup.stale_after / 3);
   wo.poll_interval = std::chrono::milliseconds(500);
   wo.result_dir = ro.result_dir;
-  wo.only_kind = setup.only_kind;
+  wo.kinds = setup.kinds;
   wo.only_job = setup.only_job;
   wo.events.started = [log](const jobs::Job& j) {
     {
@@ -124,9 +125,9 @@ jobs::Worker make_sim_worker(SimWorkerSetup setup) {
     }
     s += " after " + seconds_since(started);
     if (outcome == "done") {
-      if (summary.is_object() && summary.contains("steady_mean_n") && summary["steady_mean_n"].is_number()) {
+      if (const auto pass = simlink::PassJobSummary::try_from_json(summary)) {
         char buf[64];
-        std::snprintf(buf, sizeof buf, ": steady draft %.0f N", summary["steady_mean_n"].get<double>());
+        std::snprintf(buf, sizeof buf, ": steady draft %.0f N", pass->first.steady_mean_n);
         s += buf;
       }
       s += ", " + detail;
@@ -162,7 +163,7 @@ SimWorkerSetup serve_worker_setup(const fieldlog::ServeConfig& cfg) {
   s.runner.sim_replicas = cfg.soil_calibration.sim_replicas;
   s.runner.soil_test_spheres = cfg.soil_calibration.soil_test_spheres;
   s.stale_after = std::chrono::seconds(cfg.worker_stale_after_s);
-  if (cfg.executor.slurm()) s.only_kind = "!pass";  // the passes go to Slurm
+  if (cfg.executor.slurm()) s.kinds = jobs::KindFilter::all_but(jobs::JobKind::pass);  // the passes go to Slurm
   s.log = stderr;
   s.prefix = "furrow serve: worker: ";
   return s;

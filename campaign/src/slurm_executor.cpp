@@ -159,7 +159,7 @@ void SlurmExecutor::poll_once() {
   }
   std::size_t running = covered.size();
   const auto now = std::chrono::steady_clock::now();
-  for (const auto id : q.claimable("pass")) {
+  for (const auto id : q.claimable(jobs::JobKind::pass)) {
     if (running >= std::size_t(cfg_.executor.max_jobs)) break;
     if (covered.count(id)) continue;  // its Slurm job is pending or running: not twice
     if (now < sbatch_retry_at_) break;  // backing off after a failed sbatch
@@ -204,7 +204,7 @@ bool SlurmExecutor::submit(jobs::JobQueue& q, std::int64_t id, std::string& erro
     error = what + ": its answer is not a Slurm job id (sbatch --parsable prints ID or ID;CLUSTER): '" +
             printable_text(trimmed(r.out).substr(0, 200)) + "'; not submitted again (a Slurm job may be queued: check squeue)";
     const std::string lease = "slurm-executor";
-    if (q.claim(lease, "pass", id)) q.fail(id, lease, error);
+    if (q.claim(lease, jobs::JobKind::pass, id)) q.fail(id, lease, error);
   }
   std::fprintf(stderr, "furrow serve: slurm: %s\n", error.c_str());
   sbatch_error_ = error;

@@ -5,15 +5,15 @@
 #include <cstdio>
 #include <fstream>
 
-#include "furrow/common/error.hpp"
 #include "furrow/analysis/steady_state.hpp"
+#include "furrow/common/error.hpp"
+#include "furrow/comparison/field_runs.hpp"
+#include "furrow/jobs/job_files.hpp"
 #include "furrow/common/hash.hpp"
 #include "furrow/simlink/result_check.hpp"
 
 namespace furrow::campaign {
 namespace {
-
-constexpr double kSameDepthMm = 0.5;  // set-points this close are one depth (as the report)
 
 std::string mm(double d) {
   char buf[32];
@@ -23,16 +23,7 @@ std::string mm(double d) {
 
 }  // namespace
 
-std::vector<double> depths_with_runs(store::RunStore& st) {
-  std::vector<double> all;
-  for (const auto& r : st.list_runs())
-    if (r.state == store::RunState::complete && r.summary.mean_draft_n) all.push_back(r.info.depth_setpoint_mm);
-  std::sort(all.begin(), all.end());
-  std::vector<double> out;
-  for (double d : all)
-    if (out.empty() || std::abs(out.back() - d) > kSameDepthMm) out.push_back(d);
-  return out;
-}
+std::vector<double> depths_with_runs(store::RunStore& st) { return comparison::depths_with_runs(st.list_runs()); }
 
 std::optional<double> middle_depth(const std::vector<double>& depths) {
   if (depths.empty()) return std::nullopt;
@@ -40,29 +31,20 @@ std::optional<double> middle_depth(const std::vector<double>& depths) {
 }
 
 FieldTarget field_target(store::RunStore& st, double depth_mm, std::optional<double> speed_mps) {
-  FieldTarget t;
-  t.depth_mm = depth_mm;
-  std::vector<double> means;
-  double speed = 0;
-  for (const auto& r : st.list_runs()) {
-    if (r.state != store::RunState::complete || !r.summary.mean_draft_n) continue;
-    if (std::abs(r.info.depth_setpoint_mm - depth_mm) > kSameDepthMm) continue;
-    if (speed_mps && std::abs(r.info.speed_setpoint_mps - *speed_mps) > 0.005) continue;
-    means.push_back(*r.summary.mean_draft_n);
-    t.run_ids.push_back(r.id);
-    speed += r.info.speed_setpoint_mps;
-  }
-  if (means.empty()) {
+  const auto f = comparison::field_stats(st.list_runs(), comparison::FieldSelection{depth_mm, speed_mps});
+  if (!f) {
     std::string have;
     for (double d : depths_with_runs(st)) have += (have.empty() ? "" : ", ") + mm(d) + " mm";
     throw Error(st.db().path() + ": no complete field runs at " + mm(depth_mm) + " mm" +
                 (speed_mps ? " and " + mm(*speed_mps) + " m/s" : "") + " to calibrate against (" +
                 (have.empty() ? "no depth has complete runs" : "depths with complete runs: " + have) + ")");
   }
-  const auto ms = analysis::mean_and_sd(means);
-  t.mean_n = ms.mean;
-  t.sd_n = ms.sd;
-  t.speed_mps = speed / double(means.size());
+  FieldTarget t;
+  t.depth_mm = depth_mm;
+  t.mean_n = f->mean;
+  t.sd_n = f->sd;
+  t.speed_mps = f->speed;
+  t.run_ids = f->run_ids;
   return t;
 }
 
@@ -71,18 +53,7 @@ std::filesystem::path default_soil_dir(const std::filesystem::path& db) {
   return p.parent_path() / (p.filename().string() + ".soils");
 }
 
-std::filesystem::path replica_file(const std::filesystem::path& out, int k) {
-  if (k == 0) return out;
-  // job-5.h5 -> job-5-r2.h5 and job-5.ckpt.h5 -> job-5-r2.ckpt.h5 (jobs/job_files.hpp): the
-  // replica's number goes before the whole suffix, so a checkpoint keeps its name's kind.
-  const std::string name = out.filename().string();
-  const std::size_t cut = name.size() >= 8 && name.compare(name.size() - 8, 8, ".ckpt.h5") == 0
-                              ? name.size() - 8
-                              : name.size() - out.extension().string().size();
-  auto p = out;
-  p.replace_filename(name.substr(0, cut) + "-r" + std::to_string(k + 1) + name.substr(cut));
-  return p;
-}
+std::filesystem::path replica_file(const std::filesystem::path& out, int k) { return jobs::replica_path(out, k); }
 
 simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
   simlink::SimRequest r = base;
@@ -96,7 +67,7 @@ simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
   return r;
 }
 
-nlohmann::json ReplicaSet::job_summary() const { return simlink::replica_job_summary(passes); }
+simlink::PassJobSummary ReplicaSet::job_summary() const { return simlink::PassJobSummary::of_replicas(passes); }
 
 ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one) {
   if (replicas < 1) throw Error("replicas: must be >= 1");
@@ -110,13 +81,13 @@ ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const Rep
         r.progress = [&base, k, replicas](double f, const std::string& stage) {
           base.progress((double(k) + f) / double(replicas), stage);
         };
-      set.passes.push_back(simlink::run_subsoiler(r).to_json());
+      set.passes.push_back(simlink::run_subsoiler(r));
     }
-    set.passes.back()["file"] = r.out.string();
+    set.passes.back().file = r.out.string();
   }
   std::vector<double> means;
   for (const auto& p : set.passes)
-    means.push_back(p.at("steady_mean_n").get<double>()), set.levels_off = set.levels_off && p.at("levels_off").get<bool>();
+    means.push_back(p.steady_mean_n), set.levels_off = set.levels_off && p.levels_off;
   const auto ms = analysis::mean_and_sd(means);
   set.mean_n = ms.mean;
   set.spread_n = ms.sd;
@@ -158,11 +129,11 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
     simlink::StrengthTrial t;
     t.strength_pa = strength;
     for (const auto& p : set.passes) {
-      t.replica_means_n.push_back(p.at("steady_mean_n").get<double>());
-      t.replica_levels_off.push_back(p.at("levels_off").get<bool>());
-      t.replica_sems_n.push_back(p.at("steady_sem_n").get<double>());
-      t.wall_time_s += p.at("wall_time_s").get<double>();
-      t.result_files.push_back(p.at("file").get<std::string>());
+      t.replica_means_n.push_back(p.steady_mean_n);
+      t.replica_levels_off.push_back(p.levels_off);
+      t.replica_sems_n.push_back(p.steady_sem_n);
+      t.wall_time_s += p.wall_time_s;
+      t.result_files.push_back(p.file);
     }
     t.summarise();
     if (c.progress_bar)

@@ -33,7 +33,7 @@ std::string triaxial_svg(const simlink::TriaxialResult& r) {
   m.x_label("normal stress (kPa)");
   m.y_label("shear stress (kPa)");
   m.y_from_zero(true);
-  double s1_max = 0;
+  std::vector<web::MohrCircle> circles;
   for (std::size_t k = 0; k < r.tests.size(); ++k) {
     const auto& c = r.tests[k];
     const std::string col = kColours[k % 6];
@@ -43,25 +43,13 @@ std::string triaxial_svg(const simlink::TriaxialResult& r) {
     const std::string label = web::fmt(c.confining_kpa, 0) + " kPa: peak q " + web::fmt(c.peak_deviator_kpa, 1) + " kPa";
     q.line(label, col, ea, c.deviator_kpa, 1.4);
     v.line(web::fmt(c.confining_kpa, 0) + " kPa", col, ea, ev, 1.4);
-    const double centre = c.confining_kpa + 0.5 * c.peak_deviator_kpa, radius = 0.5 * c.peak_deviator_kpa;
-    std::vector<double> cx, cy;
-    for (int i = 0; i <= 90; ++i) {
-      const double a = 3.14159265358979323846 * i / 90.0;
-      cx.push_back(centre - radius * std::cos(a));
-      cy.push_back(radius * std::sin(a));
-    }
-    m.line(web::fmt(c.confining_kpa, 0) + " kPa", col, cx, cy, 1.2);
-    s1_max = std::max(s1_max, c.confining_kpa + c.peak_deviator_kpa);
+    circles.push_back({c.confining_kpa, c.peak_deviator_kpa, web::fmt(c.confining_kpa, 0) + " kPa", col});
   }
-  if (r.mohr_coulomb) {
-    const auto& f = *r.mohr_coulomb;
-    const double t = std::tan(f.friction_angle_deg * 3.14159265358979323846 / 180);
-    m.line("envelope: c " + web::fmt(f.cohesion_kpa, 1) + " kPa, phi " + web::fmt(f.friction_angle_deg, 1) + " deg", "#222222",
-           {0, s1_max}, {f.cohesion_kpa, f.cohesion_kpa + t * s1_max}, 1.6, true);
-  }
+  std::optional<web::MohrEnvelope> envelope;
+  if (r.mohr_coulomb) envelope = web::MohrEnvelope{r.mohr_coulomb->cohesion_kpa, r.mohr_coulomb->friction_angle_deg, "#222222"};
+  const double s1_max = draw_mohr(m, circles, envelope);
   // Circles drawn round: the shear axis spans what the normal axis does per pixel (the plot
   // area is about 720 x 350 px of the 820 x 440 chart).
-  m.x_range(0, s1_max * 1.05);
   m.y_range(0, s1_max * 1.05 * 350.0 / 720.0);
   auto at = [](std::string svg, int y) { return svg.replace(svg.find("<svg"), 4, "<svg y=\"" + std::to_string(y) + "\""); };
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"820\" height=\"1060\">\n" + at(q.render(), 0) + "\n" +

@@ -95,113 +95,102 @@ unsigned parse_width(const JsonObject& o, FieldType t) {
   return static_cast<unsigned>(w);
 }
 
-}  // namespace
+// One field's name, type, byte order and place: inside the frame, off the sync bytes, over no
+// field before it.
+FieldSpec read_field(const JsonObject& f, std::size_t i, const FrameLayout& L, bool default_big,
+                     const std::vector<FieldSpec>& all_fields) {
+  FieldSpec spec;
+  spec.name = f.string_or("name", "field" + std::to_string(i));
+  spec.type = parse_type(f);
+  spec.big_endian = parse_order(f, "byte_order", default_big);
+  const long long off = f.integer("offset");
+  if (off < 0 || static_cast<std::size_t>(off) + field_size(spec.type) > L.frame_length)
+    f.fail("offset", "field '" + spec.name + "' (" + field_type_name(spec.type) + " at " +
+                         std::to_string(off) + ") runs past the frame end (" +
+                         std::to_string(L.frame_length) + " bytes)");
+  if (static_cast<std::size_t>(off) < L.sync.size())
+    f.fail("offset", "field '" + spec.name + "' overlaps the sync bytes");
+  spec.offset = static_cast<std::uint16_t>(off);
+  for (std::size_t k = 0; k < all_fields.size(); ++k) {
+    const auto& o = all_fields[k];
+    if (spec.offset < o.offset + field_size(o.type) && o.offset < spec.offset + field_size(spec.type))
+      f.fail("offset", "field '" + spec.name + "' (bytes " + std::to_string(spec.offset) + ".." +
+                           std::to_string(spec.offset + field_size(spec.type) - 1) + ") overlaps fields[" +
+                           std::to_string(k) + "] '" + o.name + "' (bytes " + std::to_string(o.offset) + ".." +
+                           std::to_string(o.offset + field_size(o.type) - 1) + ")");
+  }
+  return spec;
+}
 
-FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& where) {
-  const JsonObject root(j, where);
-  root.only({"name", "description", "sync", "frame_length", "byte_order", "fields", "crc"});
-  FrameLayout L;
-  L.name = root.string_or("name", "unnamed");
-  L.sync = parse_sync(root);
-  const long long len = root.integer("frame_length");
-  if (len < 1 || len > 4096) root.fail("frame_length", "must be between 1 and 4096");
-  L.frame_length = static_cast<std::size_t>(len);
-  if (L.sync.size() >= L.frame_length) root.fail("sync", "longer than the frame");
-  const bool default_big = parse_order(root, "byte_order", false);
-
+// What the file's fields have given so far, for the checks that span fields.
+struct FieldRoles {
   bool have_seq = false, have_clock = false;
   std::set<long long> channel_ids;
-  std::vector<FieldSpec> all_fields;  // in file order, for the overlap check
   std::vector<std::pair<long long, FieldSpec>> channels;
-  const auto& fields = root.array("fields");
-  for (std::size_t i = 0; i < fields.size(); ++i) {
-    const JsonObject f = root.element("fields", i);
-    f.only({"name", "offset", "type", "byte_order", "role", "width_bits", "tick_us", "channel",
-            "sample_value", "sequence_shared_by"});
-    FieldSpec spec;
-    spec.name = f.string_or("name", "field" + std::to_string(i));
-    spec.type = parse_type(f);
-    spec.big_endian = parse_order(f, "byte_order", default_big);
-    const long long off = f.integer("offset");
-    if (off < 0 || static_cast<std::size_t>(off) + field_size(spec.type) > L.frame_length)
-      f.fail("offset", "field '" + spec.name + "' (" + field_type_name(spec.type) + " at " +
-                           std::to_string(off) + ") runs past the frame end (" +
-                           std::to_string(L.frame_length) + " bytes)");
-    if (static_cast<std::size_t>(off) < L.sync.size())
-      f.fail("offset", "field '" + spec.name + "' overlaps the sync bytes");
-    spec.offset = static_cast<std::uint16_t>(off);
-    for (std::size_t k = 0; k < all_fields.size(); ++k) {
-      const auto& o = all_fields[k];
-      if (spec.offset < o.offset + field_size(o.type) && o.offset < spec.offset + field_size(spec.type))
-        f.fail("offset", "field '" + spec.name + "' (bytes " + std::to_string(spec.offset) + ".." +
-                             std::to_string(spec.offset + field_size(spec.type) - 1) + ") overlaps fields[" +
-                             std::to_string(k) + "] '" + o.name + "' (bytes " + std::to_string(o.offset) + ".." +
-                             std::to_string(o.offset + field_size(o.type) - 1) + ")");
-    }
-    all_fields.push_back(spec);
-    const std::string role = f.string("role");
-    auto need_integer = [&] {
-      if (spec.type == FieldType::f32) f.fail("type", "a " + role + " field must be an integer type");
-    };
-    if (role == "frame_type") {
-      if (L.frame_type) f.fail("role", "a second frame_type field");
-      need_integer();
-      L.frame_type = spec;
-      const long long type_max = (1ll << (8 * field_size(spec.type))) - 1;
-      L.sample_type_value = static_cast<std::uint32_t>(f.integer_in("sample_value", 0, 0, type_max));
-      if (!f.has("sample_value")) f.fail("sample_value", "missing");
-      if (f.has("sequence_shared_by")) {
-        const auto& a = f.array("sequence_shared_by");
-        std::vector<std::uint32_t> types;
-        for (std::size_t k = 0; k < a.size(); ++k) {
-          if (!a[k].is_number_integer() || a[k].get<long long>() < 0 || a[k].get<long long>() > type_max)
-            f.fail("sequence_shared_by", "element " + std::to_string(k) + ": expected a frame type value 0.." +
-                                             std::to_string(type_max));
-          const auto v = static_cast<std::uint32_t>(a[k].get<long long>());
-          if (v == L.sample_type_value) f.fail("sequence_shared_by", "lists the sample type itself");
-          types.push_back(v);
-        }
-        L.sequence_shared_by = std::move(types);
-      }
-    } else if (f.has("sequence_shared_by")) {
-      f.fail("sequence_shared_by", "belongs on the field with role 'frame_type'");
-    } else if (role == "sequence") {
-      if (have_seq) f.fail("role", "a second sequence field");
-      need_integer();
-      L.sequence = spec;
-      L.sequence_bits = parse_width(f, spec.type);
-      have_seq = true;
-    } else if (role == "clock") {
-      if (have_clock) f.fail("role", "a second clock field");
-      need_integer();
-      L.clock = spec;
-      L.clock_bits = parse_width(f, spec.type);
-      L.clock_tick_us = f.number_or("tick_us", 1.0);
-      // A tick longer than a second is no sample clock; an absurd one would overflow the
-      // microsecond time axis (int64) within a few ticks.
-      if (!(L.clock_tick_us > 0 && L.clock_tick_us <= 1e6)) f.fail("tick_us", "must be in (0, 1000000] microseconds");
-      have_clock = true;
-    } else if (role == "load") {
-      const long long ch = f.integer("channel");
-      if (ch < 0 || ch >= static_cast<long long>(kMaxChannels))
-        f.fail("channel", "must be between 0 and " + std::to_string(kMaxChannels - 1));
-      if (!channel_ids.insert(ch).second) f.fail("channel", "channel " + std::to_string(ch) + " given twice");
-      channels.emplace_back(ch, spec);
-    } else {
-      f.fail("role", "unknown role '" + role + "' (expected frame_type, sequence, clock or load)");
-    }
-  }
-  if (!have_seq) root.fail("fields", "no field with role 'sequence'");
-  if (!have_clock) root.fail("fields", "no field with role 'clock'");
-  if (channels.empty()) root.fail("fields", "no field with role 'load'");
-  L.channels.resize(channels.size());
-  for (auto& [ch, spec] : channels) {
-    if (ch >= static_cast<long long>(channels.size()))
-      root.fail("fields", "load channels must be numbered 0.." + std::to_string(channels.size() - 1) +
-                              " without holes; found channel " + std::to_string(ch));
-    L.channels[static_cast<std::size_t>(ch)] = spec;
-  }
+};
 
+// A field's role: the frame type (with the types that share the sequence), the sequence
+// counter, the collector's clock, or a load channel.
+void take_role(const JsonObject& f, const FieldSpec& spec, FrameLayout& L, FieldRoles& roles) {
+  auto& have_seq = roles.have_seq;
+  auto& have_clock = roles.have_clock;
+  auto& channel_ids = roles.channel_ids;
+  auto& channels = roles.channels;
+  const std::string role = f.string("role");
+  auto need_integer = [&] {
+    if (spec.type == FieldType::f32) f.fail("type", "a " + role + " field must be an integer type");
+  };
+  if (role == "frame_type") {
+    if (L.frame_type) f.fail("role", "a second frame_type field");
+    need_integer();
+    L.frame_type = spec;
+    const long long type_max = (1ll << (8 * field_size(spec.type))) - 1;
+    L.sample_type_value = static_cast<std::uint32_t>(f.integer_in("sample_value", 0, 0, type_max));
+    if (!f.has("sample_value")) f.fail("sample_value", "missing");
+    if (f.has("sequence_shared_by")) {
+      const auto& a = f.array("sequence_shared_by");
+      std::vector<std::uint32_t> types;
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        if (!a[k].is_number_integer() || a[k].get<long long>() < 0 || a[k].get<long long>() > type_max)
+          f.fail("sequence_shared_by", "element " + std::to_string(k) + ": expected a frame type value 0.." +
+                                           std::to_string(type_max));
+        const auto v = static_cast<std::uint32_t>(a[k].get<long long>());
+        if (v == L.sample_type_value) f.fail("sequence_shared_by", "lists the sample type itself");
+        types.push_back(v);
+      }
+      L.sequence_shared_by = std::move(types);
+    }
+  } else if (f.has("sequence_shared_by")) {
+    f.fail("sequence_shared_by", "belongs on the field with role 'frame_type'");
+  } else if (role == "sequence") {
+    if (have_seq) f.fail("role", "a second sequence field");
+    need_integer();
+    L.sequence = spec;
+    L.sequence_bits = parse_width(f, spec.type);
+    have_seq = true;
+  } else if (role == "clock") {
+    if (have_clock) f.fail("role", "a second clock field");
+    need_integer();
+    L.clock = spec;
+    L.clock_bits = parse_width(f, spec.type);
+    L.clock_tick_us = f.number_or("tick_us", 1.0);
+    // A tick longer than a second is no sample clock; an absurd one would overflow the
+    // microsecond time axis (int64) within a few ticks.
+    if (!(L.clock_tick_us > 0 && L.clock_tick_us <= 1e6)) f.fail("tick_us", "must be in (0, 1000000] microseconds");
+    have_clock = true;
+  } else if (role == "load") {
+    const long long ch = f.integer("channel");
+    if (ch < 0 || ch >= static_cast<long long>(kMaxChannels))
+      f.fail("channel", "must be between 0 and " + std::to_string(kMaxChannels - 1));
+    if (!channel_ids.insert(ch).second) f.fail("channel", "channel " + std::to_string(ch) + " given twice");
+    channels.emplace_back(ch, spec);
+  } else {
+    f.fail("role", "unknown role '" + role + "' (expected frame_type, sequence, clock or load)");
+  }
+}
+
+// The CRC's kind and the bytes it covers; where it sits, off every field and the sync.
+void read_crc(const JsonObject& root, FrameLayout& L, bool default_big, const std::vector<FieldSpec>& all_fields) {
   const JsonObject crc = root.object("crc");
   crc.only({"kind", "first", "last", "offset", "byte_order"});
   try {
@@ -232,6 +221,44 @@ FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& w
     L.crc_offset = static_cast<std::uint16_t>(off);
     L.crc_big_endian = parse_order(crc, "byte_order", default_big);
   }
+}
+
+}  // namespace
+
+FrameLayout FrameLayout::from_json(const nlohmann::json& j, const std::string& where) {
+  const JsonObject root(j, where);
+  root.only({"name", "description", "sync", "frame_length", "byte_order", "fields", "crc"});
+  FrameLayout L;
+  L.name = root.string_or("name", "unnamed");
+  L.sync = parse_sync(root);
+  const long long len = root.integer("frame_length");
+  if (len < 1 || len > 4096) root.fail("frame_length", "must be between 1 and 4096");
+  L.frame_length = static_cast<std::size_t>(len);
+  if (L.sync.size() >= L.frame_length) root.fail("sync", "longer than the frame");
+  const bool default_big = parse_order(root, "byte_order", false);
+
+  FieldRoles roles;
+  std::vector<FieldSpec> all_fields;  // in file order, for the overlap check
+  const auto& fields = root.array("fields");
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const JsonObject f = root.element("fields", i);
+    f.only({"name", "offset", "type", "byte_order", "role", "width_bits", "tick_us", "channel",
+            "sample_value", "sequence_shared_by"});
+    const FieldSpec spec = read_field(f, i, L, default_big, all_fields);
+    all_fields.push_back(spec);
+    take_role(f, spec, L, roles);
+  }
+  if (!roles.have_seq) root.fail("fields", "no field with role 'sequence'");
+  if (!roles.have_clock) root.fail("fields", "no field with role 'clock'");
+  if (roles.channels.empty()) root.fail("fields", "no field with role 'load'");
+  L.channels.resize(roles.channels.size());
+  for (auto& [ch, spec] : roles.channels) {
+    if (ch >= static_cast<long long>(roles.channels.size()))
+      root.fail("fields", "load channels must be numbered 0.." + std::to_string(roles.channels.size() - 1) +
+                              " without holes; found channel " + std::to_string(ch));
+    L.channels[static_cast<std::size_t>(ch)] = spec;
+  }
+  read_crc(root, L, default_big, all_fields);
   return L;
 }
 

@@ -5,12 +5,39 @@
 
 namespace furrow::jobs {
 
+namespace {
+constexpr std::string_view kCheckpointSuffix = ".ckpt.h5";
+std::string job_stem(std::int64_t job_id) { return "job-" + std::to_string(job_id); }
+}  // namespace
+
 std::string replica_file_name(std::int64_t job_id, int k) {
-  return "job-" + std::to_string(job_id) + (k > 0 ? "-r" + std::to_string(k + 1) : "") + ".h5";
+  return replica_path(job_stem(job_id) + ".h5", k).string();
 }
 
 std::string checkpoint_file_name(std::int64_t job_id, int k) {
-  return "job-" + std::to_string(job_id) + (k > 0 ? "-r" + std::to_string(k + 1) : "") + ".ckpt.h5";
+  return replica_path(job_stem(job_id) + std::string(kCheckpointSuffix), k).string();
+}
+
+std::filesystem::path replica_path(const std::filesystem::path& file, int k) {
+  if (k == 0) return file;
+  // The replica's number goes before the whole suffix, so a checkpoint keeps its name's kind.
+  const std::string name = file.filename().string();
+  const bool checkpoint = name.size() >= kCheckpointSuffix.size() &&
+                          name.compare(name.size() - kCheckpointSuffix.size(), kCheckpointSuffix.size(), kCheckpointSuffix) == 0;
+  const std::size_t cut = checkpoint ? name.size() - kCheckpointSuffix.size() : name.size() - file.extension().string().size();
+  auto p = file;
+  p.replace_filename(name.substr(0, cut) + "-r" + std::to_string(k + 1) + name.substr(cut));
+  return p;
+}
+
+std::filesystem::path calibration_progress_file(const std::filesystem::path& dir, std::int64_t id) {
+  return dir / (job_stem(id) + ".calibration.json");
+}
+std::filesystem::path calibration_dir(const std::filesystem::path& dir, std::int64_t id) {
+  return dir / (job_stem(id) + "-calibration");
+}
+std::filesystem::path soil_test_stem(const std::filesystem::path& dir, std::int64_t id, const std::string& test) {
+  return dir / (job_stem(id) + "." + test);
 }
 
 namespace {

@@ -1,3 +1,4 @@
+#include "furrow/store/depth_setpoint.hpp"
 #include "furrow/jobs/job_queue.hpp"
 
 #include <cstdio>
@@ -64,11 +65,31 @@ Job read_job(sql::Statement& st) {
 
 }  // namespace
 
+const char* job_kind_name(JobKind k) {
+  switch (k) {
+    case JobKind::pass: return "pass";
+    case JobKind::calibration: return "calibration";
+    case JobKind::soil_test: return "soiltest";
+  }
+  return "pass";
+}
+
+std::optional<JobKind> job_kind_from_name(std::string_view name) {
+  for (JobKind k : {JobKind::pass, JobKind::calibration, JobKind::soil_test})
+    if (name == job_kind_name(k)) return k;
+  return std::nullopt;
+}
+
+namespace {
+// A job's kind in SQL: its parameters' "kind", or a pass (written only when not the default).
+constexpr const char* kKindSql = "ifnull(json_extract(params_json, '$.kind'), 'pass')";
+}  // namespace
+
 nlohmann::json SimParams::to_json() const {
   nlohmann::json j = {{"depth_setpoint_mm", depth_setpoint_mm}, {"speed_setpoint_mps", speed_setpoint_mps},
                       {"preset", preset}, {"tool", tool}, {"overrides", overrides}};
   // Written only when not the default, so jobs queued before these keys keep their hash.
-  if (kind != "pass") j["kind"] = kind;
+  if (kind != JobKind::pass) j["kind"] = job_kind_name(kind);
   if (replicas != 1) j["replicas"] = replicas;
   if (!soil_model.empty()) j["soil_model"] = soil_model;
   return j;
@@ -81,9 +102,10 @@ SimParams SimParams::from_json(const nlohmann::json& j) {
   p.preset = j.value("preset", "quick");
   p.tool = j.value("tool", "");
   p.overrides = j.value("overrides", nlohmann::json::object());
-  p.kind = j.value("kind", "pass");
-  if (p.kind != "pass" && p.kind != "calibration" && p.kind != "soiltest")
-    throw Error("job parameters: field 'kind': '" + p.kind + "' is not a job kind (pass, calibration or soiltest)");
+  const std::string kind = j.value("kind", job_kind_name(JobKind::pass));
+  const auto k = job_kind_from_name(kind);
+  if (!k) throw Error("job parameters: field 'kind': '" + kind + "' is not a job kind (pass, calibration or soiltest)");
+  p.kind = *k;
   p.replicas = j.value("replicas", 1);
   if (p.replicas < 1 || p.replicas > 16) throw Error("job parameters: field 'replicas': must be in 1..16");
   p.soil_model = j.value("soil_model", "");
@@ -149,16 +171,27 @@ std::vector<Job> JobQueue::list() {
 
 std::optional<Job> JobQueue::for_depth(double depth, std::optional<double> speed) {
   auto st = db_.prepare(std::string("SELECT ") + kColumns +
-                        " FROM jobs WHERE abs(depth_setpoint_mm - ?1) < 0.5 AND (?2 IS NULL OR abs(speed_setpoint_mps - ?2) < 1e-6) "
-                        "AND ifnull(json_extract(params_json, '$.kind'), 'pass') = 'pass' "
+                        " FROM jobs WHERE abs(depth_setpoint_mm - ?1) < ?3 AND (?2 IS NULL OR abs(speed_setpoint_mps - ?2) < 1e-6) "
+                        "AND " + kKindSql + " = ?4 "
                         "ORDER BY state = 'done' DESC, id DESC LIMIT 1");
   st.bind(1, depth);
   if (speed) st.bind(2, *speed); else st.bind(2, std::nullopt);
+  st.bind(3, store::kSameDepthMm).bind(4, std::string_view(job_kind_name(JobKind::pass)));
   if (!st.step()) return std::nullopt;
   return read_job(st);
 }
 
-std::optional<Job> JobQueue::claim(const std::string& worker, const std::string& only_kind, std::int64_t only_id) {
+namespace {
+// The filter as the claim's SQL takes it: '' any, "pass" that kind, "!pass" every other kind.
+std::string kind_filter_sql(const KindFilter& f) {
+  if (f.only) return job_kind_name(*f.only);
+  if (f.except) return std::string("!") + job_kind_name(*f.except);
+  return "";
+}
+}  // namespace
+
+std::optional<Job> JobQueue::claim(const std::string& worker, KindFilter kinds, std::int64_t only_id) {
+  const std::string only_kind = kind_filter_sql(kinds);
   // BEGIN IMMEDIATE takes SQLite's write lock before reading: no other worker can pick the
   // same row between our SELECT and UPDATE.
   sql::Transaction tx(db_);
@@ -166,8 +199,8 @@ std::optional<Job> JobQueue::claim(const std::string& worker, const std::string&
   auto pick = db_.prepare(
       "SELECT id FROM jobs WHERE cancel_requested = 0 AND (state = 'queued' OR (state = 'running' AND "
       "(heartbeat_unix_s IS NULL OR heartbeat_unix_s < ?1))) "
-      "AND (?2 = '' OR ifnull(json_extract(params_json, '$.kind'), 'pass') = ?2 OR "
-      "     (substr(?2, 1, 1) = '!' AND ifnull(json_extract(params_json, '$.kind'), 'pass') <> substr(?2, 2))) "
+      "AND (?2 = '' OR " + std::string(kKindSql) + " = ?2 OR "
+      "     (substr(?2, 1, 1) = '!' AND " + kKindSql + " <> substr(?2, 2))) "
       "AND (?3 = 0 OR id = ?3) "
       "ORDER BY id LIMIT 1");
   pick.bind(1, now - static_cast<double>(stale_after_.count())).bind(2, std::string_view(only_kind)).bind(3, only_id);
@@ -190,11 +223,13 @@ void JobQueue::set_executor_job(std::int64_t id, const std::string& executor_job
   st.bind(1, id).bind(2, std::string_view(executor_job)).run();
 }
 
-std::vector<std::int64_t> JobQueue::claimable(const std::string& only_kind) {
+std::vector<std::int64_t> JobQueue::claimable(KindFilter kinds) {
+  const std::string only_kind = kind_filter_sql(kinds);
   auto st = db_.prepare(
       "SELECT id FROM jobs WHERE cancel_requested = 0 AND (state = 'queued' OR (state = 'running' AND "
       "(heartbeat_unix_s IS NULL OR heartbeat_unix_s < ?1))) "
-      "AND (?2 = '' OR ifnull(json_extract(params_json, '$.kind'), 'pass') = ?2) ORDER BY id");
+      "AND (?2 = '' OR " + std::string(kKindSql) + " = ?2 OR "
+      "     (substr(?2, 1, 1) = '!' AND " + kKindSql + " <> substr(?2, 2))) ORDER BY id");
   st.bind(1, now_unix_s() - static_cast<double>(stale_after_.count())).bind(2, std::string_view(only_kind));
   std::vector<std::int64_t> ids;
   while (st.step()) ids.push_back(st.column_int(0));

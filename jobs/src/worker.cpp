@@ -35,11 +35,11 @@ std::string default_worker_name() {
 }
 
 SqliteJobSource::SqliteJobSource(const std::filesystem::path& db_path, std::string worker, std::chrono::seconds stale_after,
-                                 std::string only_kind, std::int64_t only_id)
-    : path_(db_path.string()), worker_(std::move(worker)), only_kind_(std::move(only_kind)), only_id_(only_id), db_(db_path),
+                                 KindFilter kinds, std::int64_t only_id)
+    : path_(db_path.string()), worker_(std::move(worker)), kinds_(kinds), only_id_(only_id), db_(db_path),
       queue_(db_, stale_after) {}
 
-std::optional<Job> SqliteJobSource::claim() { return queue_.claim(worker_, only_kind_, only_id_); }
+std::optional<Job> SqliteJobSource::claim() { return queue_.claim(worker_, kinds_, only_id_); }
 bool SqliteJobSource::heartbeat(const Job& job, double progress, const std::string& checkpoint_path) {
   return queue_.heartbeat(job.id, job.worker, progress, checkpoint_path);
 }
@@ -55,7 +55,7 @@ std::optional<JobState> SqliteJobSource::state(const Job& job) {
 
 Worker::Worker(std::filesystem::path db_path, std::string name, JobRunner runner, WorkerOptions opts)
     : name_(std::move(name)), runner_(std::move(runner)), opts_(std::move(opts)) {
-  source_ = [db = std::move(db_path), worker = name_, stale = opts_.stale_after, kind = opts_.only_kind, only = opts_.only_job] {
+  source_ = [db = std::move(db_path), worker = name_, stale = opts_.stale_after, kind = opts_.kinds, only = opts_.only_job] {
     return std::make_unique<SqliteJobSource>(db, worker, stale, kind, only);
   };
 }

@@ -12,6 +12,7 @@
 
 namespace furrow::store {
 
+// One migration per schema version, in order; the SQL text of each (structure: table).
 const std::vector<std::string_view>& migrations() {
   static const std::vector<std::string_view> m = {
       // v1: runs and samples.

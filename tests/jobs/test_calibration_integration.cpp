@@ -160,7 +160,7 @@ TEST(CalibrationIntegration, AJobKilledMidWayIsResumedAndCompletesOnceThenEveryD
     furrow::store::RunStore st(db);
     furrow::jobs::JobQueue q(st.db());
     furrow::jobs::SimParams p;
-    p.kind = "calibration";
+    p.kind = furrow::jobs::JobKind::calibration;
     p.depth_setpoint_mm = 150;
     p.speed_setpoint_mps = 1;
     p.preset = "test";
@@ -237,7 +237,7 @@ TEST(SoilTestJob, QueuedFromTheTerminalRunByAWorkerAndRecordedUnderItsSoil) {
   {
     furrow::store::RunStore st(db);
     furrow::jobs::SimParams p;
-    p.kind = "soiltest";
+    p.kind = furrow::jobs::JobKind::soil_test;
     p.preset = "test";
     p.overrides = json::parse(furrow::testing::doc_block("docs/soil-tests.md", "soiltest-job-example"));
     furrow::jobs::JobQueue(st.db()).enqueue(p);

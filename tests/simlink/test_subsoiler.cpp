@@ -405,7 +405,7 @@ TEST(SubsoilerPass, LiquidBridgesSnapAndTheNetStopsGathering) {
   const auto s = run_subsoiler(rq);
   const auto wet = read_draft_curve(rq.out);
   std::filesystem::remove(rq.out);
-  EXPECT_TRUE(s.bed.from_cache) << "the wet preset shares the test bed";
+  EXPECT_TRUE(s.bed_info.from_cache) << "the wet preset shares the test bed";
   EXPECT_GT(double(s.bonds_broken), 0.05 * double(s.bonds_total));
   const auto& dry = test_pass(220).curve;
   ASSERT_EQ(wet.draft_n.size(), dry.draft_n.size());

@@ -132,11 +132,11 @@ TEST(ReportCommand, CarriesTheSameTineTheoryAsTheApi) {
   // The summary itself, as the command builds it, gives the API's JSON and CSV.
   {
     store::RunStore st(dir.file("s.db"));
-    const auto own = web::study_summary(st, web::AsabeParams{});
+    const auto own = comparison::study_summary(st, analysis::AsabeD497{});
     ASSERT_TRUE(own.tine);
     EXPECT_EQ(own.tine->record_id, record);
-    EXPECT_EQ(own.to_json(), sum);
-    EXPECT_EQ(own.to_csv(), csv);
+    EXPECT_EQ(web::summary_json(own), sum);
+    EXPECT_EQ(web::summary_csv(own), csv);
   }
 
   // The CSV's last column and the report's table column: each row's tine_draft_n.

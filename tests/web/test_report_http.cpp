@@ -693,7 +693,7 @@ TEST(ReportHttp, Table1BondIsThePrintedPresets) {
 TEST(ReportHttp, ReportDocumentHoldsTheSoilModelAfterTheSummary) {
   ReportServer s(false);
   add_soil_study(*s.setup, s.dir.path().string());
-  const auto html = web::report_document(*s.setup, web::AsabeParams{}, web::XAxis::time);
+  const auto html = web::report_document(*s.setup, analysis::AsabeD497{}, web::XAxis::time);
   const auto summary = html.find("<h2 id=\"summary\">"), soil = html.find("<h2 id=\"soil\">"),
              first_depth = html.find("<h2 id=\"depth-");
   ASSERT_NE(soil, std::string::npos);
@@ -787,7 +787,7 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   EXPECT_EQ(b.find("No triaxial test of this soil"), std::string::npos);
   EXPECT_EQ(b.find("http://"), std::string::npos);
   // The report document holds the same section, its charts named apart.
-  const auto html = web::report_document(*s.setup, web::AsabeParams{}, web::XAxis::time);
+  const auto html = web::report_document(*s.setup, analysis::AsabeD497{}, web::XAxis::time);
   EXPECT_NE(html.find("id=\"lab-q-model-doc\""), std::string::npos);
   EXPECT_NE(html.find("id=\"lab-mohr-base-doc\""), std::string::npos);
   EXPECT_NE(html.find("c = <b class=\"lab-c\">24.6 kPa</b>"), std::string::npos);
@@ -865,7 +865,7 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   EXPECT_DOUBLE_EQ(t2["depths"][1]["draft_n"].get<double>(), tine_draft(20, 33, 2650, 0.41, 0.05, 30, 220, 1.0));
   // The soil test's job itself (depth 0, kind soiltest) is not a depth of the study.
   jobs::SimParams p;
-  p.kind = "soiltest";
+  p.kind = jobs::JobKind::soil_test;
   p.preset = "quick";
   p.soil_model = soil.model.name;
   p.overrides = {{"test", "triaxial"}, {"spec", json::object()}};

@@ -1,3 +1,4 @@
+#include "furrow/simlink/pass_summary.hpp"
 #include "furrow/web/job_client.hpp"
 
 #include <cctype>
@@ -165,10 +166,10 @@ bool HttpJobSource::heartbeat(const jobs::Job& job, double progress, const std::
 bool HttpJobSource::complete(const jobs::Job& job, const jobs::RunnerResult& result) {
   // The result and every replica's file, then the completion naming them.
   if (!upload(job, result.result_path)) return false;
-  if (result.summary.is_object() && result.summary.contains("replicas"))
-    for (const auto& rep : result.summary["replicas"])
-      if (rep.is_object() && rep.contains("file") && rep["file"].is_string()) {
-        const fs::path f = rep["file"].get<std::string>();
+  if (const auto pass = simlink::PassJobSummary::try_from_json(result.summary))
+    for (const auto& rep : pass->replicas)
+      if (!rep.file.empty()) {
+        const fs::path f = rep.file;
         if (f != fs::path(result.result_path) && fs::is_regular_file(f) && !upload(job, f)) return false;
       }
   const auto r = call("POST", "/api/jobs/" + std::to_string(job.id) + "/complete",

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "furrow/comparison/field_runs.hpp"
+#include "furrow/store/depth_setpoint.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/web/logger_api.hpp"
 
@@ -15,27 +17,12 @@ nlohmann::json public_job_json(const jobs::Job& job) {
 
 nlohmann::json depth_summary(store::RunStore& st, double depth) {
   nlohmann::json runs = nlohmann::json::array();
-  std::vector<double> means;
-  for (const auto& r : st.list_runs()) {
-    if (std::abs(r.info.depth_setpoint_mm - depth) >= 0.5) continue;
-    runs.push_back(r.to_json());
-    if (r.state == store::RunState::complete && r.summary.mean_draft_n) means.push_back(*r.summary.mean_draft_n);
-  }
+  const auto all = st.list_runs();
+  for (const auto& r : all)
+    if (store::same_depth(r.info.depth_setpoint_mm, depth)) runs.push_back(r.to_json());
   nlohmann::json field = nullptr;
-  if (!means.empty()) {
-    double sum = 0, lo = means[0], hi = means[0];
-    for (double m : means) {
-      sum += m;
-      lo = std::min(lo, m);
-      hi = std::max(hi, m);
-    }
-    const double mean = sum / double(means.size());
-    double ss = 0;
-    for (double m : means) ss += (m - mean) * (m - mean);
-    field = {{"runs", means.size()}, {"mean_draft_n", mean},
-             {"stddev_n", means.size() > 1 ? std::sqrt(ss / double(means.size() - 1)) : 0.0},
-             {"min_n", lo}, {"max_n", hi}};
-  }
+  if (const auto f = comparison::field_stats(all, depth))
+    field = {{"runs", f->runs}, {"mean_draft_n", f->mean}, {"stddev_n", f->sd}, {"min_n", f->min}, {"max_n", f->max}};
   jobs::JobQueue q(st.db());
   const auto job = q.for_depth(depth);
   return {{"depth_setpoint_mm", depth}, {"runs", runs}, {"field", field},

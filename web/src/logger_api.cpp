@@ -1,3 +1,4 @@
+#include "furrow/store/depth_setpoint.hpp"
 #include "furrow/web/logger_api.hpp"
 
 #include <charconv>
@@ -61,7 +62,7 @@ void add_logger_routes(Router& router, fieldlog::FieldLogger& logger, std::funct
     }
     nlohmann::json arr = nlohmann::json::array();
     for (const auto& r : logger.store().list_runs())
-      if (!depth || std::abs(r.info.depth_setpoint_mm - *depth) < 0.5) arr.push_back(r.to_json());
+      if (!depth || store::same_depth(r.info.depth_setpoint_mm, *depth)) arr.push_back(r.to_json());
     return Response::json(arr);
   });
 

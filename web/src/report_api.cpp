@@ -3,6 +3,7 @@
 // records), and the steady windows set by hand (docs/api.md).
 #include <set>
 
+#include "furrow/comparison/errors.hpp"
 #include "report_model.hpp"
 
 #include "furrow/jobs/sweep.hpp"
@@ -53,6 +54,20 @@ Handler page_handler(F f) {
       return html(f(req));
     } catch (const HttpError& e) {
       return error_page(e.status(), e.what());
+    } catch (const comparison::NotFound& e) {
+      return error_page(404, e.what());
+    }
+  };
+}
+
+// An API route over the comparison: its NotFound is a 404.
+template <class F>
+Handler api_handler(F f) {
+  return [f](const Request& req) -> Response {
+    try {
+      return f(req);
+    } catch (const comparison::NotFound& e) {
+      throw HttpError(404, e.what());
     }
   };
 }
@@ -115,13 +130,13 @@ void add_report_routes(Router& router, store::RunStore& st) {
       format = "csv";
     }
     // With the tine theory from the soil laboratory's c and phi, when the store has them.
-    const auto sum = study_summary(st, asabe_from_query(req.query));
+    const auto sum = comparison::study_summary(st, asabe_from_query(req.query));
     if (format == "csv") {
-      auto r = Response::text(sum.to_csv(), "text/csv; charset=utf-8");
+      auto r = Response::text(summary_csv(sum), "text/csv; charset=utf-8");
       r.headers.emplace_back("Content-Disposition", "inline; filename=\"furrow-summary.csv\"");
       return r;
     }
-    return Response::json(sum.to_json());
+    return Response::json(summary_json(sum));
   });
 
   router.add(http::verb::get, "/report/sweep/{id}", page_handler([&st](const Request& req) {
@@ -134,20 +149,20 @@ void add_report_routes(Router& router, store::RunStore& st) {
     for (const auto& s : jobs::Sweeps(st.db()).list()) arr.push_back(s.to_json());
     return Response::json(arr);
   });
-  router.add(http::verb::get, "/api/sweeps/{id}", [&st](const Request& req) {
+  router.add(http::verb::get, "/api/sweeps/{id}", api_handler([&st](const Request& req) {
     only_params(req, {"texture", "a", "b", "c", "f_i", "range_pct", "tools", "format"});
     const auto id = parse_id(req, "id");
     const auto it = req.query.find("format");
     const std::string format = it == req.query.end() ? "json" : it->second;
     if (format != "json" && format != "csv") throw HttpError(400, "query parameter 'format': '" + format + "' is not json or csv");
-    const auto g = sweep_grid(st, id, asabe_from_query(req.query));
+    const auto g = comparison::sweep_grid(st, id, asabe_from_query(req.query));
     if (format == "csv") {
-      auto r = Response::text(g.to_csv(), "text/csv; charset=utf-8");
+      auto r = Response::text(sweep_csv(g), "text/csv; charset=utf-8");
       r.headers.emplace_back("Content-Disposition", "inline; filename=\"furrow-sweep-" + std::to_string(id) + ".csv\"");
       return r;
     }
-    return Response::json(g.to_json());
-  });
+    return Response::json(sweep_json(g));
+  }));
 
   router.add(http::verb::post, "/api/runs/{id}/steady", [&st](const Request& req) {
     const auto run = finished_run(st, req);

@@ -1,10 +1,8 @@
 #pragma once
-// The report's model, inside web: the depth view, the soil model's view (with the soil
-// laboratory's records), and what the summary and the views share.
-// The study summary itself, with the tine theory beside it, is public (furrow/web/report.hpp:
-// StudySummary, TineTheory).
+// The pages' own models, inside web: the depth view (curves in the chart's axis), the soil
+// model's view, and what the views share. The comparison they show is furrow_comparison's
+// (furrow/comparison/: the study summary, the simulation at a depth, the soil's records).
 #include <cstdint>
-#include <initializer_list>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,39 +10,35 @@
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"
+#include "furrow/store/depth_setpoint.hpp"
 #include "furrow/store/soil_tests.hpp"
+#include "furrow/comparison/simulation.hpp"
+#include "furrow/comparison/soil_records.hpp"
+#include "furrow/comparison/study_summary.hpp"
 #include "furrow/web/report.hpp"
 #include "furrow/web/svg_chart.hpp"
 
 namespace furrow::web {
 
-// Runs and jobs whose depth set-points are this close are one depth.
-inline constexpr double kSameDepthMm = 0.5;
-bool same_depth(double a, double b);
-// The depth set-points that have runs or jobs, ascending.
-std::vector<double> study_depths(const std::vector<store::RunRow>& runs, const std::vector<jobs::Job>& jobs);
-std::optional<FieldStats> field_stats(const std::vector<store::RunRow>& runs, double depth);
-// With `curve`, the result's series are read too.
-SimAtDepth sim_at(jobs::JobQueue& q, double depth, bool curve);
+using comparison::FieldStats;
+using comparison::SimAtDepth;
+using comparison::SimRole;
+using comparison::StudySummary;
+using comparison::TineTheory;
+using comparison::TriaxialView;
+using comparison::field_stats;
+using comparison::find_model;
+using comparison::newest_triaxial;
+using comparison::number_at;
+using comparison::sim_at;
+using comparison::study_depths;
+using comparison::sim_role;
+using comparison::sim_role_name;
+using comparison::soil_trials;
+using store::same_depth;
+
 // "220" or "220.5": a depth set-point in links, labels and messages.
 std::string depth_label(double depth_mm);
-// A number at a path in a JSON object (a preset's bed.density_kg_per_m3), if it is there.
-std::optional<double> number_at(const nlohmann::json& j, std::initializer_list<const char*> path);
-// The role of a depth's simulation to `model`, the soil model the job ran (null when it ran
-// none, or it is not in the store).
-SimRole sim_role(const SimAtDepth& s, double depth, const store::SoilModel* model);
-// The model of that name in `models`, or null (also for an empty name).
-const store::SoilModel* find_model(const std::vector<store::SoilModel>& models, const std::string& name);
-
-// One strength the calibration tried (the model's calibration JSON, `trials`), in the order tried.
-struct SoilTrial {
-  double strength_pa = 0, mean_n = 0;
-  std::optional<double> sem_n, spread_n, wall_time_s;
-  std::optional<bool> levels_off;  // every replica of the trial
-  int replicas = 1;
-};
-std::vector<SoilTrial> soil_trials(const store::SoilModel& m);
-
 extern const char* const kRunColours[8];
 extern const char* const kSimColour;
 extern const char* const kRisingSimColour;  // the simulation's colour, pale: not a steady value
@@ -96,43 +90,13 @@ struct DepthView {
 // Throws HttpError(404) when there are neither runs nor a simulation at that depth.
 DepthView load_depth(store::RunStore& st, double depth, XAxis axis);
 
-// ---- the soil laboratory --------------------------------------------------------------------
-
-// A triaxial record (store::SoilTestRecord, `furrow soiltest triaxial`) as the pages read it:
-// the figures of its summary JSON and the curves of its curves JSON. A figure the record does
-// not hold is empty; a test without a confining pressure and a peak is left out.
-struct TriaxialView {
-  struct Test {
-    double confining_kpa = 0, peak_deviator_kpa = 0;
-    std::optional<double> axial_strain_at_peak, residual_deviator_kpa, final_volumetric_strain, bonds_broken,
-        servo_max_error;
-  };
-  struct StrainCurve {
-    double confining_kpa = 0;
-    std::vector<double> axial_strain, deviator_kpa;
-  };
-  struct Fit {
-    double cohesion_kpa = 0, friction_angle_deg = 0;
-    std::optional<double> residual_kpa, cohesion_se_kpa;
-    int points = 0;
-  };
-  store::SoilTestRecord record;
-  std::vector<Test> tests;          // in the record's order
-  std::vector<StrainCurve> curves;  // deviator against axial strain, per confining pressure
-  std::optional<Fit> fit;           // null: one confining pressure (one circle cannot separate c from phi)
-  std::optional<double> porosity, bulk_porosity, spheres, bonds;  // the specimen's
-};
-TriaxialView triaxial_view(store::SoilTestRecord record);
-// The newest triaxial record of `soil` (a soil model's name, or a preset's as printed), read.
-std::optional<TriaxialView> newest_triaxial(store::SoilTests& tests, const std::string& soil);
-
 // The soil model's page: the model, every model in the store, its trials, the study's rows
 // (with the default ASABE band) to find where it was used, and the soil laboratory's newest
 // triaxial record of the model and of its base preset as printed.
 struct SoilView {
   store::SoilModel model;
   std::vector<store::SoilModel> all;  // oldest first
-  std::vector<SoilTrial> trials;
+  std::vector<simlink::StrengthTrial> trials;
   StudySummary summary;
   std::optional<TriaxialView> lab_model, lab_base;
   std::string db_path;  // for the command that makes a record

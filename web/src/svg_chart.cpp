@@ -188,38 +188,57 @@ struct LegendItem {
 double text_width(const std::string& s) { return 6.6 * static_cast<double>(s.size()); }
 }  // namespace
 
-std::string SvgChart::render() const {
-  // The legend, laid out in rows under the x-axis label.
+struct SvgChart::LegendLayout {
   std::vector<LegendItem> items;
+  std::vector<std::pair<double, int>> pos;  // x, row
+  int rows = 0;
+};
+
+// The plot area in pixels and the axes' limits; positions are linear in tx(x): x itself, or its log10.
+struct SvgChart::Frame {
+  double left = 0, right = 0, top = 0, bottom = 0, pw = 0, ph = 0;
+  double xlo = 0, xhi = 0, ylo = 0, yhi = 0, txlo = 0, txhi = 0;
+  bool log = false;
+  std::string cid;  // the clip path's id
+  double tx(double x) const { return log ? (x > 0 ? std::log10(x) : -std::numeric_limits<double>::infinity()) : x; }
+  double px(double x) const { return left + (tx(x) - txlo) / (txhi - txlo) * pw; }
+  double py(double y) const { return bottom - (y - ylo) / (yhi - ylo) * ph; }
+};
+
+SvgChart::LegendLayout SvgChart::legend_layout() const {
+  // The legend, laid out in rows under the x-axis label.
+  LegendLayout l;
+  auto& items = l.items;
   for (const auto& a : areas_)
     if (!a.legend.empty()) items.push_back({LegendItem::swatch, a.colour, a.legend});
-  for (const auto& l : lines_)
-    if (!l.legend.empty()) items.push_back({l.dashed ? LegendItem::dashed : LegendItem::line, l.colour, l.legend});
+  for (const auto& ln : lines_)
+    if (!ln.legend.empty()) items.push_back({ln.dashed ? LegendItem::dashed : LegendItem::line, ln.colour, ln.legend});
   for (const auto& p : points_)
     if (!p.legend.empty())
       items.push_back({p.square ? (p.hollow ? LegendItem::hollow_square : LegendItem::square)
                                 : (p.hollow ? LegendItem::hollow_point : LegendItem::point),
                        p.colour, p.legend});
   for (const auto& n : notes_) items.push_back({n.swatch ? LegendItem::swatch : LegendItem::line, n.colour, n.legend});
-  const double left = 74, right = width_ - 16.0, top = 14;
-  std::vector<std::pair<double, int>> pos;  // x, row
-  {
-    double x = left;
-    int row = 0;
-    for (const auto& it : items) {
-      const double w = 30 + text_width(it.text) + 18;
-      if (x + w > right && x > left) {
-        x = left;
-        ++row;
-      }
-      pos.emplace_back(x, row);
-      x += w;
+  const double left = 74, right = width_ - 16.0;
+  double x = left;
+  int row = 0;
+  for (const auto& it : items) {
+    const double w = 30 + text_width(it.text) + 18;
+    if (x + w > right && x > left) {
+      x = left;
+      ++row;
     }
+    l.pos.emplace_back(x, row);
+    x += w;
   }
-  const int rows = items.empty() ? 0 : pos.back().second + 1;
-  const double bottom = height_ - 44.0 - 18.0 * rows;
-  const double pw = std::max(10.0, right - left), ph = std::max(10.0, bottom - top);
+  l.rows = items.empty() ? 0 : l.pos.back().second + 1;
+  return l;
+}
 
+SvgChart::Frame SvgChart::frame(double left, double right, double top, double bottom) const {
+  Frame f;
+  f.left = left, f.right = right, f.top = top, f.bottom = bottom, f.log = x_log_;
+  f.pw = std::max(10.0, right - left), f.ph = std::max(10.0, bottom - top);
   Range xr, yr;
   // On a log axis only positive x has a place.
   auto add_x = [&](double v) {
@@ -230,7 +249,7 @@ std::string SvgChart::render() const {
     for (double v : l.y) yr.add(v);
   }
   for (const auto& b : bands_) add_x(b.x0), add_x(b.x1);
-  for (const auto& s : segs_) add_x(s.x0), add_x(s.x1), yr.add(s.y);
+  for (const auto& sg : segs_) add_x(sg.x0), add_x(sg.x1), yr.add(sg.y);
   for (const auto& p : points_) {
     for (double v : p.x) add_x(v);
     for (double v : p.y) yr.add(v);
@@ -266,13 +285,16 @@ std::string SvgChart::render() const {
       if (!y_hi_) yhi = std::ceil(yhi / step - 1e-9) * step;
     }
   }
-  // Positions are linear in tx(x): x itself, or its log10.
-  auto tx = [&](double x) { return x_log_ ? (x > 0 ? std::log10(x) : -std::numeric_limits<double>::infinity()) : x; };
-  const double txlo = tx(xlo), txhi = tx(xhi);
-  auto px = [&](double x) { return left + (tx(x) - txlo) / (txhi - txlo) * pw; };
-  auto py = [&](double y) { return bottom - (y - ylo) / (yhi - ylo) * ph; };
-  const std::string cid = "clip-" + (id_.empty() ? std::string("chart") : id_);
+  f.xlo = xlo, f.xhi = xhi, f.ylo = ylo, f.yhi = yhi;
+  f.txlo = f.tx(xlo), f.txhi = f.tx(xhi);
+  f.cid = "clip-" + (id_.empty() ? std::string("chart") : id_);
+  return f;
+}
 
+std::string SvgChart::render() const {
+  const LegendLayout legend = legend_layout();
+  const double left = 74, right = width_ - 16.0, top = 14;
+  const Frame f = frame(left, right, top, height_ - 44.0 - 18.0 * legend.rows);
   std::string o;
   o.reserve(64 * 1024);
   o += "<svg class=\"chart\"";
@@ -280,15 +302,27 @@ std::string SvgChart::render() const {
   o += " viewBox=\"0 0 " + std::to_string(width_) + " " + std::to_string(height_) + "\" width=\"" +
        std::to_string(width_) + "\" height=\"" + std::to_string(height_) + "\" role=\"img\"";
   if (!caption_.empty()) o += " aria-label=\"" + html_escape(caption_) + "\"";
-  o += " data-x-lo=\"" + fmt(xlo, 6) + "\" data-x-hi=\"" + fmt(xhi, 6) + "\" data-plot-left=\"" + fmt(left, 1) +
-       "\" data-plot-width=\"" + fmt(pw, 1) + "\" data-plot-top=\"" + fmt(top, 1) + "\" data-plot-height=\"" +
-       fmt(ph, 1) + "\">\n";
+  o += " data-x-lo=\"" + fmt(f.xlo, 6) + "\" data-x-hi=\"" + fmt(f.xhi, 6) + "\" data-plot-left=\"" + fmt(left, 1) +
+       "\" data-plot-width=\"" + fmt(f.pw, 1) + "\" data-plot-top=\"" + fmt(top, 1) + "\" data-plot-height=\"" +
+       fmt(f.ph, 1) + "\">\n";
   if (!caption_.empty()) o += "<title>" + html_escape(caption_) + "</title>\n";
-  o += "<defs><clipPath id=\"" + cid + "\"><rect x=\"" + fmt(left, 1) + "\" y=\"" + fmt(top, 1) + "\" width=\"" +
-       fmt(pw, 1) + "\" height=\"" + fmt(ph, 1) + "\"/></clipPath></defs>\n";
-  o += "<rect x=\"" + fmt(left, 1) + "\" y=\"" + fmt(top, 1) + "\" width=\"" + fmt(pw, 1) + "\" height=\"" + fmt(ph, 1) +
+  o += "<defs><clipPath id=\"" + f.cid + "\"><rect x=\"" + fmt(left, 1) + "\" y=\"" + fmt(top, 1) + "\" width=\"" +
+       fmt(f.pw, 1) + "\" height=\"" + fmt(f.ph, 1) + "\"/></clipPath></defs>\n";
+  o += "<rect x=\"" + fmt(left, 1) + "\" y=\"" + fmt(top, 1) + "\" width=\"" + fmt(f.pw, 1) + "\" height=\"" + fmt(f.ph, 1) +
        "\" fill=\"#fff\" stroke=\"#444\"/>\n";
+  render_axes(o, f);
+  render_clipped(o, f);
+  render_markers(o, f);
+  render_legend(o, f, legend);
+  o += "</g>\n</svg>\n";
+  return o;
+}
 
+void SvgChart::render_axes(std::string& o, const Frame& fr) const {
+  const double left = fr.left, right = fr.right, top = fr.top, bottom = fr.bottom, pw = fr.pw, ph = fr.ph;
+  const double xlo = fr.xlo, xhi = fr.xhi, ylo = fr.ylo, yhi = fr.yhi;
+  auto px = [&](double x) { return fr.px(x); };
+  auto py = [&](double y) { return fr.py(y); };
   // Grid and ticks.
   o += "<g class=\"axes\" font-size=\"12\" fill=\"#222\">\n";
   for (double t : x_log_ ? log_ticks(xlo, xhi) : nice_ticks(xlo, xhi, 8)) {
@@ -317,6 +351,14 @@ std::string SvgChart::render() const {
        html_escape(y_label_) + "</text>\n";
   o += "</g>\n";
 
+}
+
+void SvgChart::render_clipped(std::string& o, const Frame& fr) const {
+  const double top = fr.top, pw = fr.pw, ph = fr.ph, txlo = fr.txlo, txhi = fr.txhi;
+  const std::string& cid = fr.cid;
+  auto tx = [&](double x) { return fr.tx(x); };
+  auto px = [&](double x) { return fr.px(x); };
+  auto py = [&](double y) { return fr.py(y); };
   o += "<g clip-path=\"url(#" + cid + ")\">\n";
   for (const auto& a : areas_) {
     const std::size_t n = std::min({a.x.size(), a.lo.size(), a.hi.size()});
@@ -370,6 +412,12 @@ std::string SvgChart::render() const {
          "\"" + (s.dashed ? " stroke-dasharray=\"8 4\"" : "") + "/>\n";
   }
   o += "</g>\n";
+}
+
+void SvgChart::render_markers(std::string& o, const Frame& fr) const {
+  const double top = fr.top, bottom = fr.bottom, ph = fr.ph;
+  auto px = [&](double x) { return fr.px(x); };
+  auto py = [&](double y) { return fr.py(y); };
   for (const auto& p : points_) {
     const std::size_t n = std::min(p.x.size(), p.y.size());
     for (std::size_t i = 0; i < n; ++i) {
@@ -405,6 +453,12 @@ std::string SvgChart::render() const {
     o += "</g>\n";
   }
 
+}
+
+void SvgChart::render_legend(std::string& o, const Frame& fr, const LegendLayout& legend) const {
+  const double bottom = fr.bottom;
+  const auto& items = legend.items;
+  const auto& pos = legend.pos;
   // Legend.
   o += "<g class=\"legend\" font-size=\"12\" fill=\"#222\">\n";
   for (std::size_t i = 0; i < items.size(); ++i) {
@@ -439,8 +493,30 @@ std::string SvgChart::render() const {
     }
     o += "<text x=\"" + fmt(x + 30, 1) + "\" y=\"" + fmt(y, 1) + "\">" + html_escape(it.text) + "</text>\n";
   }
-  o += "</g>\n</svg>\n";
-  return o;
+}
+
+double draw_mohr(SvgChart& chart, const std::vector<MohrCircle>& circles, const std::optional<MohrEnvelope>& envelope) {
+  constexpr double pi = 3.14159265358979323846;
+  double s1_max = 0;
+  for (const auto& c : circles) {
+    const double centre = c.confining_kpa + 0.5 * c.peak_deviator_kpa, radius = 0.5 * c.peak_deviator_kpa;
+    std::vector<double> cx, cy;
+    for (int i = 0; i <= 90; ++i) {
+      const double a = pi * i / 90.0;
+      cx.push_back(centre - radius * std::cos(a));
+      cy.push_back(radius * std::sin(a));
+    }
+    chart.line(c.legend, c.colour, cx, cy, 1.2);
+    s1_max = std::max(s1_max, c.confining_kpa + c.peak_deviator_kpa);
+  }
+  if (!(s1_max > 0)) s1_max = 100;
+  if (envelope) {
+    const double tn = std::tan(envelope->friction_angle_deg * pi / 180);
+    chart.line("envelope: c " + fmt(envelope->cohesion_kpa, 1) + " kPa, phi " + fmt(envelope->friction_angle_deg, 1) + " deg",
+               envelope->colour, {0, s1_max}, {envelope->cohesion_kpa, envelope->cohesion_kpa + tn * s1_max}, 1.6, true);
+  }
+  chart.x_range(0, s1_max * 1.05);
+  return s1_max;
 }
 
 }  // namespace furrow::web

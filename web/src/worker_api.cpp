@@ -184,7 +184,7 @@ double number_or(const nlohmann::json& j, const char* key, double fallback) {
 // summary with its file, then their mean and spread): every file the job has must have been
 // uploaded and pass its check again, and no figure the worker posted is taken.
 nlohmann::json summary_from_files(const fs::path& dir, const jobs::Job& job) {
-  std::vector<nlohmann::json> passes;
+  std::vector<simlink::PassSummary> passes;
   for (int k = 0; k < job.params.replicas; ++k) {
     const std::string name = jobs::replica_file_name(job.id, k);
     if (!fs::is_regular_file(dir / name))
@@ -196,11 +196,16 @@ nlohmann::json summary_from_files(const fs::path& dir, const jobs::Job& job) {
     } catch (const Error& e) {
       throw HttpError(422, to_valid_utf8(e.what()));
     }
-    nlohmann::json p = parse_json_text(r.summary_json, name + "@summary_json");
-    p["file"] = (dir / name).string();
+    simlink::PassSummary p;
+    try {
+      p = simlink::PassSummary::from_json(parse_json_text(r.summary_json, name + "@summary_json"), name);
+    } catch (const Error& e) {
+      throw HttpError(422, to_valid_utf8(e.what()));
+    }
+    p.file = (dir / name).string();
     passes.push_back(std::move(p));
   }
-  return simlink::replica_job_summary(passes);
+  return simlink::PassJobSummary::of_replicas(std::move(passes)).to_json();
 }
 
 }  // namespace
@@ -249,7 +254,7 @@ void add_worker_routes(Router& router, store::RunStore& st, const WorkerApiOptio
     jobs::JobQueue q(st.db(), opt.stale_after);
     // Calibrations and soil tests read and write the run store: they stay with the daemon's
     // own worker (or one on its database); a worker over HTTP takes passes.
-    const auto job = q.claim(lease, "pass", only);
+    const auto job = q.claim(lease, jobs::JobKind::pass, only);
     if (!job) return Response::text("", "application/json", 204);
     fs::create_directories(dir);
     nlohmann::json preset = nullptr;

@@ -2,7 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <type_traits>
+
 #include "furrow/analysis/steady_state.hpp"
+#include <nlohmann/json.hpp>
+
 #include "furrow/common/error.hpp"
 #include "furrow/store/h5.hpp"
 
@@ -37,6 +42,16 @@ DraftSeries DraftSeries::read(const h5::Group& g) {
   return s;
 }
 
+PassSummary PassResult::summary(const std::string& where) const {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(summary_json);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(where + ": summary_json is not JSON: " + e.what());
+  }
+  return PassSummary::from_json(j, where + ": summary_json");
+}
+
 void PassResult::write(const std::filesystem::path& file) const {
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
   const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());
@@ -47,13 +62,12 @@ void PassResult::write(const std::filesystem::path& file) const {
     root.set_attr("depth_mm", depth_mm);
     root.set_attr("speed_mps", speed_mps);
     root.set_attr("preset", preset);
-    root.set_attr("steady_start_s", steady_start_s);
-    root.set_attr("steady_mean_n", steady_mean_n);
-    root.set_attr("steady_std_n", steady_std_n);
-    root.set_attr("peak_to_peak_n", peak_to_peak_n);
-    root.set_attr("steady_trend_n", steady_trend_n);
-    root.set_attr("steady_trend_share", steady_trend_share);
-    root.set_attr("levels_off", std::int64_t(levels_off));
+    SteadyFigures::each(*this, [&](const char* key, const auto& v) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(v)>, bool>)
+        root.set_attr(key, std::int64_t(v));
+      else
+        root.set_attr(key, v);
+    });
     root.set_attr("time_step_s", time_step_s);
     root.set_attr("preset_json", preset_json);
     root.set_attr("summary_json", summary_json);
@@ -73,19 +87,24 @@ PassResult PassResult::read(const std::filesystem::path& file, bool curve) {
   r.depth_mm = root.attr_double("depth_mm");
   r.speed_mps = root.attr_double("speed_mps");
   r.preset = root.has_attr("preset") ? root.attr_string("preset") : "";
-  r.steady_start_s = root.attr_double("steady_start_s");
-  r.steady_mean_n = root.attr_double("steady_mean_n");
-  r.steady_std_n = root.has_attr("steady_std_n") ? root.attr_double("steady_std_n") : 0.0;
-  r.peak_to_peak_n = root.has_attr("peak_to_peak_n") ? root.attr_double("peak_to_peak_n") : 0.0;
+  // The start and the mean are in every result; the others are 0 (or from the curve) in older ones.
+  std::vector<const void*> missing;
+  SteadyFigures::each(r, [&](const char* key, auto& v) {
+    const void* at = &v;
+    const bool required = at == &r.steady_start_s || at == &r.steady_mean_n;
+    if (!required && !root.has_attr(key)) {
+      missing.push_back(at);
+    } else if constexpr (std::is_same_v<std::decay_t<decltype(v)>, bool>) {
+      v = root.attr_int(key) != 0;
+    } else {
+      v = root.attr_double(key);
+    }
+  });
+  const auto has = [&](const void* at) { return std::find(missing.begin(), missing.end(), at) == missing.end(); };
   r.time_step_s = root.has_attr("time_step_s") ? root.attr_double("time_step_s") : 0.0;
   r.preset_json = root.has_attr("preset_json") ? root.attr_string("preset_json") : "";
   r.summary_json = root.has_attr("summary_json") ? root.attr_string("summary_json") : "";
-  const bool has_trend = root.has_attr("levels_off") && root.has_attr("steady_trend_share") && root.has_attr("steady_trend_n");
-  if (has_trend) {
-    r.levels_off = root.attr_int("levels_off") != 0;
-    r.steady_trend_n = root.attr_double("steady_trend_n");
-    r.steady_trend_share = root.attr_double("steady_trend_share");
-  }
+  const bool has_trend = has(&r.levels_off) && has(&r.steady_trend_share) && has(&r.steady_trend_n);
   if (curve || !has_trend) {
     static_cast<DraftSeries&>(r) = DraftSeries::read(root.open_group("draft"));
     if (!has_trend) {

@@ -1,6 +1,8 @@
 #include "furrow/simlink/result_check.hpp"
 
 #include <cmath>
+#include <type_traits>
+#include <utility>
 
 #include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/json_file.hpp"
@@ -102,14 +104,18 @@ void check_curve(const PassResult& r, const std::filesystem::path& file) {
     if (!(t[i] > t[i - 1])) invalid(file, "series 'draft/time_s' does not rise at record " + std::to_string(i));
   if (t.size() < 10) invalid(file, "the curve has " + std::to_string(t.size()) + " records; a pass has at least 10");
   // The steady figures again, from the curve, by the pass's own rule (summarise in the study).
-  const auto st = analysis::mser5(r.draft_n);
-  same(r.steady_start_s, t[st.start_index], file, "steady_start_s");
-  same(r.steady_mean_n, st.mean, file, "steady_mean_n");
-  same(r.steady_std_n, st.stddev, file, "steady_std_n");
-  same(r.peak_to_peak_n, st.peak_to_peak(), file, "peak_to_peak_n");
-  same(r.steady_trend_n, st.trend, file, "steady_trend_n");
-  same(r.steady_trend_share, st.trend_share, file, "steady_trend_share");
-  if (r.levels_off != st.levels_off()) invalid(file, "attribute 'levels_off' is not what the file's own curve gives");
+  SteadyFigures again = SteadyFigures::of(analysis::mser5(r.draft_n), t);
+  std::vector<std::pair<const char*, double>> recomputed;
+  SteadyFigures::each(again, [&](const char* key, const auto& v) { recomputed.emplace_back(key, double(v)); });
+  std::size_t k = 0;
+  SteadyFigures::each(r, [&](const char* key, const auto& v) {
+    const double want = recomputed[k++].second;
+    if constexpr (std::is_same_v<std::decay_t<decltype(v)>, bool>) {
+      if (double(v) != want) invalid(file, "attribute '" + std::string(key) + "' is not what the file's own curve gives");
+    } else {
+      same(v, want, file, key);
+    }
+  });
 }
 
 // The file opened to read, which is where the HDF5 layer's structure and size rules are checked:
@@ -144,12 +150,13 @@ PassResult check_pass_result(const std::filesystem::path& file, const PassExpect
     invalid(file, "it is a pass at " + std::to_string(depth) + " mm, the job's is at " + std::to_string(*expect.depth_mm) + " mm");
   if (expect.speed_mps && std::abs(speed - *expect.speed_mps) > 1e-9)
     invalid(file, "it is a pass at " + std::to_string(speed) + " m/s, the job's is at " + std::to_string(*expect.speed_mps) + " m/s");
-  for (const char* a : {"steady_start_s", "steady_mean_n", "steady_std_n", "peak_to_peak_n", "steady_trend_n",
-                        "steady_trend_share", "levels_off"})
-    finite_attr(root, file, a);
+  SteadyFigures names;
+  SteadyFigures::each(names, [&](const char* key, const auto& v) {
+    const double x = finite_attr(root, file, key);
+    if (std::is_same_v<std::decay_t<decltype(v)>, bool> && x != 0 && x != 1)
+      invalid(file, "attribute '" + std::string(key) + "' is not 0 or 1");
+  });
   if (!(finite_attr(root, file, "time_step_s") > 0)) invalid(file, "attribute 'time_step_s' is not positive");
-  const double levels = root.attr_double("levels_off");
-  if (levels != 0 && levels != 1) invalid(file, "attribute 'levels_off' is not 0 or 1");
   const auto preset = json_attr(root, file, "preset_json");
   const auto summary = json_attr(root, file, "summary_json");
   const std::size_t max_records =
@@ -168,31 +175,16 @@ PassResult check_pass_result(const std::filesystem::path& file, const PassExpect
     invalid(file, e.what());
   }
   check_curve(r, file);
-  if (summary.contains("steady_mean_n") && !(summary["steady_mean_n"].is_number() &&
-                                             summary["steady_mean_n"].get<double>() == r.steady_mean_n))
-    invalid(file, "summary_json's steady_mean_n is not the file's");
+  PassSummary stated;
+  try {
+    stated = PassSummary::from_json(summary, "summary_json");
+  } catch (const Error& e) {
+    invalid(file, e.what());
+  }
+  if (stated.steady_mean_n != r.steady_mean_n) invalid(file, "summary_json's steady_mean_n is not the file's");
   for (double v : r.tool_triangles_m)
     if (!std::isfinite(v)) invalid(file, "dataset 'tool/triangles_m' is not finite");
   return r;
-}
-
-nlohmann::json replica_job_summary(const std::vector<nlohmann::json>& passes) {
-  if (passes.empty()) throw Error("a pass job's summary needs at least one replica");
-  nlohmann::json summary = passes.front();
-  if (passes.size() > 1) {
-    std::vector<double> means;
-    bool levels_off = true;
-    for (const auto& p : passes) {
-      means.push_back(p.at("steady_mean_n").get<double>());
-      levels_off = levels_off && p.at("levels_off").get<bool>();
-    }
-    const auto ms = analysis::mean_and_sd(means);
-    summary["replicas"] = passes;
-    summary["replica_mean_n"] = ms.mean;
-    summary["replica_spread_n"] = ms.sd;
-    summary["replica_levels_off"] = levels_off;
-  }
-  return summary;
 }
 
 void check_pass_checkpoint(const std::filesystem::path& file) {

@@ -236,34 +236,6 @@ SimPreset SimPreset::load(const std::string& name_or_file) {
   return from_json(read_json_file(file), file.string(), file.parent_path());
 }
 
-nlohmann::json SimSummary::to_json() const {
-  return {{"depth_mm", depth_mm},
-          {"speed_mps", speed_mps},
-          {"preset", preset},
-          {"duration_s", duration_s},
-          {"samples", samples},
-          {"steady_start_s", steady_start_s},
-          {"steady_mean_n", steady_mean_n},
-          {"steady_std_n", steady_std_n},
-          {"peak_to_peak_n", peak_to_peak_n},
-          {"steady_sem_n", steady_sem_n},
-          {"steady_trend_n", steady_trend_n},
-          {"steady_trend_share", steady_trend_share},
-          {"levels_off", levels_off},
-          {"mean_vertical_n", mean_vertical_n},
-          {"mean_lateral_n", mean_lateral_n},
-          {"bonds_total", bonds_total},
-          {"bonds_broken", bonds_broken},
-          {"bonds_broken_before_tool", bonds_broken_before_tool},
-          {"rest_force_ratio", rest_force_ratio},
-          {"resting_share", resting_share},
-          {"rest_events", rest_events},
-          {"wake_events", wake_events},
-          {"bed", bed.to_json()},
-          {"wall_time_s", wall_time_s},
-          {"neighbour_rebuilds", neighbour_rebuilds},
-          {"resumed", resumed}};
-}
 
 namespace {
 
@@ -360,14 +332,8 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   out.samples = s.time_s.size();
   // Steady state: MSER-5 over the whole curve (the rise is the warm-up it truncates).
   const auto st = analysis::mser5(s.draft_n);
-  out.steady_start_s = s.time_s[st.start_index];
-  out.steady_mean_n = st.mean;
-  out.steady_std_n = st.stddev;
-  out.peak_to_peak_n = st.peak_to_peak();
+  static_cast<SteadyFigures&>(out) = SteadyFigures::of(st, s.time_s);
   out.steady_sem_n = analysis::batch_means_sem(s.draft_n, st.start_index);
-  out.steady_trend_n = st.trend;
-  out.steady_trend_share = st.trend_share;
-  out.levels_off = st.levels_off();
   double sv = 0, sl = 0;
   for (std::size_t i = st.start_index; i < s.time_s.size(); ++i) sv += s.vertical_n[i], sl += s.lateral_n[i];
   const double cnt = double(s.time_s.size() - st.start_index);
@@ -382,7 +348,8 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
     if (s.tool_x_m[k] - pw.tool_start.x >= rq.preset.start_clearance_m) break;
   }
   out.rest_force_ratio = pw.rest_force_ratio;
-  out.bed = bed.info;
+  out.bed_info = bed.info;
+  out.bed = bed.info.to_json();
   out.neighbour_rebuilds = std::int64_t(pw.world.neighbour_rebuilds());
   out.resting_share = pw.resting_records > 0 ? pw.resting_sum / double(pw.resting_records) : 0;
   out.rest_events = pw.world.rest_events();
@@ -396,13 +363,7 @@ void write_result(const PassWorld& pw, const SimRequest& rq, const SimSummary& o
   result.depth_mm = rq.depth_mm;
   result.speed_mps = rq.speed_mps;
   result.preset = rq.preset.name;
-  result.steady_start_s = out.steady_start_s;
-  result.steady_mean_n = out.steady_mean_n;
-  result.steady_std_n = out.steady_std_n;
-  result.peak_to_peak_n = out.peak_to_peak_n;
-  result.steady_trend_n = out.steady_trend_n;
-  result.steady_trend_share = out.steady_trend_share;
-  result.levels_off = out.levels_off;
+  static_cast<SteadyFigures&>(result) = out;
   result.time_step_s = pw.dt;
   result.preset_json = rq.preset.to_json().dump();
   result.summary_json = out.to_json().dump();

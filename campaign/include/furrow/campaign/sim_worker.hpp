@@ -20,7 +20,7 @@ struct SimWorkerSetup {
   // A daemon's URL: the jobs come over HTTP (web/job_client.hpp) instead of from `db`.
   std::string url;
   std::optional<std::string> token;
-  std::string only_kind;   // claim only these jobs (jobs::WorkerOptions)
+  jobs::KindFilter kinds;  // claim only these jobs (jobs::WorkerOptions)
   std::int64_t only_job = 0;
   std::string name;                    // empty: jobs::default_worker_name()
   SimRunnerOptions runner;             // its on_progress and on_note are set here

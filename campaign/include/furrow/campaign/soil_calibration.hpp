@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "furrow/simlink/pass_summary.hpp"
 #include "furrow/simlink/calibration.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"
@@ -58,18 +59,18 @@ store::SoilModel calibrate_soil(const SoilCalibration& c);
 // seed + k / 2, mirrored along the travel for odd k, written to out, out-r2, ..., and what they
 // give together. Used by the calibration's trials and by simulation jobs alike.
 struct ReplicaSet {
-  std::vector<nlohmann::json> passes;  // each replica's summary (SimSummary::to_json) with its "file"
+  std::vector<simlink::PassSummary> passes;  // each replica's summary, with its file
   double mean_n = 0, spread_n = 0;
   bool levels_off = true;  // every replica levels off
-  // A simulation job's summary: the first replica's, plus (more than one) `replicas`,
-  // `replica_mean_n`, `replica_spread_n` and `replica_levels_off` (docs/api.md).
-  nlohmann::json job_summary() const;
+  // A simulation job's summary: the first replica's, plus (more than one) the replicas, their
+  // mean, spread and levels_off (docs/api.md).
+  simlink::PassJobSummary job_summary() const;
 };
 std::filesystem::path replica_file(const std::filesystem::path& out, int k);  // k = 0: out itself
 simlink::SimRequest replica_request(const simlink::SimRequest& base, int k);
-// Runs replica k's request, giving its summary as JSON; the default runs the pass with the
+// Runs replica k's request, giving its summary; the default runs the pass with the
 // base request's progress scaled to the replica's share.
-using ReplicaRunner = std::function<nlohmann::json(const simlink::SimRequest& replica, int k)>;
+using ReplicaRunner = std::function<simlink::PassSummary(const simlink::SimRequest& replica, int k)>;
 ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one = {});
 
 }  // namespace furrow::campaign

@@ -18,14 +18,33 @@
 
 namespace furrow::jobs {
 
+// What a job does, stored by name in its parameters ("pass", "calibration", "soiltest"). pass:
+// simulate the depth (its replicas); calibration: calibrate the cemented soil on `preset` against
+// the field runs at the depth (docs/calibration.md); soil_test: a virtual laboratory test of
+// `preset`'s soil, overrides {"test": "triaxial"|"shear", "spec": {...}} (docs/soil-tests.md),
+// recorded under `soil_model` (or the preset's name). What runs each kind and what it queues
+// when done: campaign/src/sim_runner.cpp's table.
+enum class JobKind { pass, calibration, soil_test };
+const char* job_kind_name(JobKind k);
+std::optional<JobKind> job_kind_from_name(std::string_view name);
+
+// Which kinds a worker claims: any, one, or all but one (the daemon's worker leaves the passes
+// to Slurm).
+struct KindFilter {
+  std::optional<JobKind> only, except;
+  KindFilter() = default;
+  KindFilter(JobKind k) : only(k) {}  // NOLINT: one kind reads as the filter of that kind
+  static KindFilter all_but(JobKind k) {
+    KindFilter f;
+    f.except = k;
+    return f;
+  }
+};
+
 // What a simulation job is: everything that decides its result, and nothing else, so that
 // the hash identifies equal jobs.
 struct SimParams {
-  // "pass": simulate the depth (its replicas); "calibration": calibrate the cemented soil on
-  // `preset` against the field runs at the depth (docs/calibration.md); "soiltest": a virtual
-  // laboratory test of `preset`'s soil, overrides {"test": "triaxial"|"shear", "spec": {...}}
-  // (docs/soil-tests.md), recorded under `soil_model` (or the preset's name).
-  std::string kind = "pass";
+  JobKind kind = JobKind::pass;
   double depth_setpoint_mm = 0;
   double speed_setpoint_mps = 0;
   std::string preset = "quick";
@@ -33,8 +52,8 @@ struct SimParams {
   nlohmann::json overrides = nlohmann::json::object();
   int replicas = 1;                       // passes on independent beds (seed, seed + 1, ...)
   std::string soil_model;                 // the calibrated soil model `preset` is (empty: none)
-  bool is_calibration() const { return kind == "calibration"; }
-  bool is_soil_test() const { return kind == "soiltest"; }
+  bool is_calibration() const { return kind == JobKind::calibration; }
+  bool is_soil_test() const { return kind == JobKind::soil_test; }
   nlohmann::json to_json() const;
   static SimParams from_json(const nlohmann::json& j);
   std::string hash() const;               // SHA-like stable hex of the canonical JSON
@@ -85,13 +104,13 @@ class JobQueue {
   std::optional<Job> for_depth(double depth_setpoint_mm, std::optional<double> speed_mps = std::nullopt);
 
   // Takes the oldest queued job, or a running one whose heartbeat is older than stale_after;
-  // only of kind `only_kind` when it is not empty (workers over HTTP take "pass" jobs only;
-  // "!pass": any other kind), only job `only_id` when it is not 0.
-  std::optional<Job> claim(const std::string& worker, const std::string& only_kind = "", std::int64_t only_id = 0);
+  // only of the kinds `kinds` lets through (workers over HTTP take passes only), only job
+  // `only_id` when it is not 0.
+  std::optional<Job> claim(const std::string& worker, KindFilter kinds = {}, std::int64_t only_id = 0);
   // Records the batch system job that runs `id` (empty: none).
   void set_executor_job(std::int64_t id, const std::string& executor_job);
   // Ids of the pass jobs a claim could take now (queued, or running with a stale heartbeat), oldest first.
-  std::vector<std::int64_t> claimable(const std::string& only_kind = "pass");
+  std::vector<std::int64_t> claimable(KindFilter kinds = JobKind::pass);
   // Returns false if this worker no longer holds the job (taken back, or cancelled).
   bool heartbeat(std::int64_t id, const std::string& worker, double progress, const std::string& checkpoint_path = "");
   bool complete(std::int64_t id, const std::string& worker, const std::string& result_path, const nlohmann::json& summary);

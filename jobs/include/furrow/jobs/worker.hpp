@@ -87,7 +87,7 @@ using JobSourceFactory = std::function<std::unique_ptr<JobSource>()>;
 class SqliteJobSource final : public JobSource {
  public:
   SqliteJobSource(const std::filesystem::path& db_path, std::string worker, std::chrono::seconds stale_after,
-                  std::string only_kind = "", std::int64_t only_id = 0);
+                  KindFilter kinds = {}, std::int64_t only_id = 0);
   std::optional<Job> claim() override;
   bool heartbeat(const Job& job, double progress, const std::string& checkpoint_path) override;
   bool complete(const Job& job, const RunnerResult& result) override;
@@ -97,7 +97,8 @@ class SqliteJobSource final : public JobSource {
   std::string where() const override { return path_; }
 
  private:
-  std::string path_, worker_, only_kind_;
+  std::string path_, worker_;
+  KindFilter kinds_;
   std::int64_t only_id_ = 0;
   sql::Database db_;
   JobQueue queue_;
@@ -108,7 +109,7 @@ struct WorkerOptions {
   std::chrono::milliseconds poll_interval{500};
   std::chrono::seconds stale_after{15};
   std::filesystem::path result_dir = "results";  // created if missing; JobContext::result_dir()
-  std::string only_kind;                          // claim only jobs of this kind ("!pass": any other)
+  KindFilter kinds;                               // claim only jobs of these kinds
   std::int64_t only_job = 0;                      // claim only this job (furrow worker --job)
   WorkerEvents events;
 };

@@ -102,6 +102,17 @@ class SvgChart {
     double x;
     std::string colour, attrs;
   };
+  // The steps of render(): the legend's layout under the plot, the plot's frame and scales from
+  // the data, then the axes, the clipped data, the markers and the legend.
+  struct LegendLayout;
+  struct Frame;
+  LegendLayout legend_layout() const;
+  Frame frame(double left, double right, double top, double bottom) const;
+  void render_axes(std::string& o, const Frame& f) const;
+  void render_clipped(std::string& o, const Frame& f) const;
+  void render_markers(std::string& o, const Frame& f) const;
+  void render_legend(std::string& o, const Frame& f, const LegendLayout& legend) const;
+
   int width_, height_;
   std::string x_label_, y_label_, id_, caption_;
   std::optional<double> x_lo_, x_hi_, y_lo_, y_hi_;
@@ -114,5 +125,19 @@ class SvgChart {
   std::vector<Note> notes_;
   std::vector<Handle> handles_;
 };
+
+// The Mohr circles at a triaxial test's peaks (centre sigma3 + q/2, radius q/2) and, when
+// fitted, the Mohr-Coulomb envelope tau = c + sigma tan(phi), on a chart whose x is the normal
+// and y the shear stress in kPa; the x range is set to hold the largest circle. One drawing for
+// the soil page and the laboratory's SVG file. Returns the largest sigma1 (kPa).
+struct MohrCircle {
+  double confining_kpa = 0, peak_deviator_kpa = 0;
+  std::string legend, colour;
+};
+struct MohrEnvelope {
+  double cohesion_kpa = 0, friction_angle_deg = 0;
+  std::string colour;
+};
+double draw_mohr(SvgChart& chart, const std::vector<MohrCircle>& circles, const std::optional<MohrEnvelope>& envelope);
 
 }  // namespace furrow::web

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "furrow/simlink/pass_summary.hpp"
+
 namespace furrow::h5 {
 class Group;
 }
@@ -30,19 +32,17 @@ struct DraftSeries {
 
 inline constexpr std::int64_t kPassResultFormat = 1;
 
-struct PassResult : DraftSeries {
+// The steady figures are the root's attributes of the same names; files older than the trend
+// and levels_off get them from the curve.
+struct PassResult : DraftSeries, SteadyFigures {
   double depth_mm = 0, speed_mps = 0;
   std::string preset;
-  double steady_start_s = 0, steady_mean_n = 0, steady_std_n = 0, peak_to_peak_n = 0;
-  // The steady window's straight-line rise and its share of the window's variance, and whether
-  // the curve levels off (analysis::SteadyState). Files older than these attributes get them
-  // from the curve.
-  double steady_trend_n = 0, steady_trend_share = 0;
-  bool levels_off = false;
   double time_step_s = 0;
   std::string preset_json, summary_json;         // the preset and the run's summary, as JSON
   std::vector<double> tool_triangles_m;          // n x 3 x 3: the tool at t = 0
 
+  // summary_json read (PassSummary::from_json); throws furrow::Error naming `where`.
+  PassSummary summary(const std::string& where) const;
   // Writes the whole file under a temporary name, then renames it into place.
   void write(const std::filesystem::path& file) const;
   // With `curve` false the series are left empty (the summary's figures only; read anyway when

@@ -49,9 +49,6 @@ PassResult check_pass_result(const std::filesystem::path& file, const PassExpect
 // the world's arrays themselves when it restores one.
 void check_pass_checkpoint(const std::filesystem::path& file);
 
-// A pass job's summary from its replicas' own summaries (each a pass's summary_json with its
-// "file"), the same wherever the job ran: the first replica's figures, and with more than one,
-// `replicas`, `replica_mean_n`, `replica_spread_n` (sample sd) and `replica_levels_off`.
-nlohmann::json replica_job_summary(const std::vector<nlohmann::json>& passes);
+
 
 }  // namespace furrow::simlink

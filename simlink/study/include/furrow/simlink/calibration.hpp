@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "furrow/simlink/strength_trial.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 
 namespace furrow::simlink {
@@ -21,27 +22,6 @@ namespace furrow::simlink {
 // stiffness rule: as stiff as the contact), a rest before bonding, and its own name.
 SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::string& name = "");
 constexpr double kCementedRestS = 0.03;  // the rest before bonding of a cemented preset (s)
-
-// One strength tried: the steady draft of each replica (run_replicas: the bed of seed + k/2,
-// mirrored along the travel for odd k) and their statistics.
-struct StrengthTrial {
-  double strength_pa = 0;
-  std::vector<double> replica_means_n;
-  std::vector<bool> replica_levels_off;
-  std::vector<double> replica_sems_n;  // each pass's own standard error of its mean (batch means)
-  double mean_n = 0;    // mean of the replicas' steady means
-  double spread_n = 0;  // their sample standard deviation (0 for one replica)
-  // The uncertainty of mean_n: the larger of spread / sqrt(replicas) and the passes' own
-  // standard errors (rms) / sqrt(replicas); with one replica, that pass's own.
-  double sem_n = 0;
-  double wall_time_s = 0;
-  std::vector<std::string> result_files;
-  bool levels_off() const;  // every replica levels off
-  // Fills mean, spread and sem from replica_means_n.
-  void summarise();
-  nlohmann::json to_json() const;
-  static StrengthTrial from_json(const nlohmann::json& j);
-};
 
 struct CalibrationSettings {
   double target_n = 0;                 // the field's mean steady draft at the training depth

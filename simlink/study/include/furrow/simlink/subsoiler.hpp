@@ -17,6 +17,7 @@
 #include "furrow/simlink/contact.hpp"
 #include "furrow/simlink/geometry.hpp"
 #include "furrow/simlink/pass_result.hpp"
+#include "furrow/simlink/pass_summary.hpp"
 #include "furrow/simlink/vec3.hpp"
 #include "furrow/simlink/world.hpp"
 
@@ -189,36 +190,10 @@ struct SimRequest {
   std::filesystem::path resume_from;                // a checkpoint to continue from
 };
 
-struct SimSummary {
-  double depth_mm = 0, speed_mps = 0;
-  std::string preset;
-  double duration_s = 0;
-  std::size_t samples = 0;
-  double steady_start_s = 0, steady_mean_n = 0, steady_std_n = 0, peak_to_peak_n = 0;
-  // Standard error of steady_mean_n within this pass (batch means over the window): how well
-  // one pass pins its own mean, not the scatter between beds.
-  double steady_sem_n = 0;
-  // The steady window's straight-line rise and its share of the window's variance; the
-  // window levels off when that share is under a quarter (analysis::SteadyState). When it does
-  // not, steady_mean_n is the mean of a curve still rising, not a steady value.
-  double steady_trend_n = 0, steady_trend_share = 0;
-  bool levels_off = false;
-  double mean_vertical_n = 0, mean_lateral_n = 0;
-  std::size_t bonds_total = 0, bonds_broken = 0;
-  // Bonds broken before the tool's front reached the soil (the bin's entry wall): the bed
-  // breaking under its own weight, not the tool's work. Should be 0.
-  std::size_t bonds_broken_before_tool = 0;
-  double rest_force_ratio = 0;  // unbalanced force / weight when the bonds were installed (0: no rest)
-  BedInfo bed;
-  double wall_time_s = 0;
-  std::int64_t neighbour_rebuilds = 0;
-  // Resting regions (SimPreset::resting): the mean share of the spheres at rest over the
-  // recorded pass (from the resume on, for a resumed pass), and the spheres put to rest and
-  // woken in it.
-  double resting_share = 0;
-  std::size_t rest_events = 0, wake_events = 0;
-  bool resumed = false;
-  nlohmann::json to_json() const;
+// One pass's summary (furrow/simlink/pass_summary.hpp; its `bed` is bed_info's JSON) with its
+// bed as the study describes it.
+struct SimSummary : PassSummary {
+  BedInfo bed_info;
 };
 
 SimSummary run_subsoiler(const SimRequest& request);

@@ -1,0 +1,62 @@
+#pragma once
+// The study's comparison, built from the store once per request: one row per depth set-point
+// (runs or jobs at the same depth, store::same_depth, are one), the field against the
+// simulation and ASABE D497, the calibrated soil models the rows ran, and the classical tine
+// theory beside them. The summary page, the report document, /api/summary and its CSV all
+// render from it (web/).
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "furrow/analysis/asabe.hpp"
+#include "furrow/comparison/field_runs.hpp"
+#include "furrow/comparison/simulation.hpp"
+#include "furrow/store/run_store.hpp"
+#include "furrow/store/soil_models.hpp"
+
+namespace furrow::comparison {
+
+// The classical narrow-tine draft (Godwin & Spoor 1977, furrow/analysis/tine_theory.hpp) with the
+// DEM soil's c and phi from its virtual triaxial test: a line beside field, simulation and ASABE.
+struct TineTheory {
+  std::string soil;  // the record's soil: the study's soil model, or the preset as printed
+  std::int64_t record_id = 0;
+  double cohesion_kpa = 0, friction_angle_deg = 0;
+  double soil_tool_friction_deg = 0;  // delta = 2/3 phi
+  double unit_weight_n_per_m3 = 0;    // particle density x (1 - the specimen's porosity) x g
+  double particle_density_kg_per_m3 = 2760, porosity = 0;
+  double width_m = 0.06, rake_deg = 23;  // the preset's point, else the study's
+  struct Depth {
+    double depth_mm = 0, speed_mps = 1, draft_n = 0;
+  };
+  std::vector<Depth> depths;  // one per row of the summary, in its order
+  // Godwin & Spoor's draft at another depth and speed (the chart's line); throws
+  // std::invalid_argument naming the field for a depth the theory does not take.
+  double draft_n(double depth_mm, double speed_mps) const;
+};
+
+struct StudySummary {
+  struct Row {
+    double depth_setpoint_mm = 0, speed_mps = 0;
+    std::optional<FieldStats> field;
+    SimAtDepth sim;
+    std::optional<double> relative_error_pct;  // |field - simulated| / field, when both exist
+    double asabe_n = 0, asabe_low_n = 0, asabe_high_n = 0;
+    SimRole role = SimRole::none;
+  };
+  analysis::AsabeD497 asabe;
+  std::vector<Row> depths;
+  // The calibrated soil models the rows' jobs ran, oldest first.
+  std::vector<store::SoilModel> soil_models;
+  // The newest of them (the study's soil model), or null.
+  const store::SoilModel* soil_model() const { return soil_models.empty() ? nullptr : &soil_models.back(); }
+  const store::SoilModel* model_named(const std::string& name) const { return find_model(soil_models, name); }
+  // From the newest triaxial record of the study's soil model, else of the preset as printed
+  // (docs/api.md, `tine_theory`); null when the store has no usable record. `depths[k]` is row k's.
+  std::optional<TineTheory> tine;
+};
+// The rows, the soil models they ran and the tine theory, from the store.
+StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe);
+
+}  // namespace furrow::comparison

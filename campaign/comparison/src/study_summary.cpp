@@ -1,0 +1,109 @@
+#include "furrow/comparison/study_summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "furrow/analysis/tine_theory.hpp"
+#include "furrow/comparison/soil_records.hpp"
+#include "furrow/jobs/job_queue.hpp"
+#include "furrow/store/soil_tests.hpp"
+
+namespace furrow::comparison {
+
+namespace {
+// The summary's tine theory: from the newest triaxial record of the soil model the summary's
+// simulations ran (the newest of them), else of the preset as printed (that model's base preset;
+// without a model, the printed preset of the newest job shown). Null when there is neither
+// record, the record has no Mohr-Coulomb fit or no specimen porosity, or the theory refuses its
+// c and phi.
+std::optional<TineTheory> tine_theory(store::RunStore& st, const StudySummary& sum) {
+  // Whose record: the study's soil model, then the preset as printed.
+  const store::SoilModel* m = sum.soil_model();
+  std::vector<std::string> soils;
+  if (m) {
+    soils = {m->name, m->base_preset};
+  } else {
+    const jobs::Job* newest = nullptr;
+    for (const auto& e : sum.depths)
+      if (e.sim.job && e.sim.soil_model.empty() && (!newest || e.sim.job->id > newest->id)) newest = &*e.sim.job;
+    if (newest) soils = {newest->params.preset};
+  }
+  store::SoilTests tests(st.db());
+  std::optional<TriaxialView> lab;
+  for (const auto& s : soils)
+    if ((lab = newest_triaxial(tests, s))) break;
+  if (!lab || !lab->fit || !lab->porosity || !(*lab->porosity >= 0 && *lab->porosity < 1)) return std::nullopt;
+
+  const nlohmann::json preset = m ? m->preset : nlohmann::json::object();
+  TineTheory t;
+  t.soil = lab->record.soil;
+  t.record_id = lab->record.id;
+  // A fitted intercept a little below zero (an unbonded soil's scatter) is no cohesion.
+  t.cohesion_kpa = std::max(0.0, lab->fit->cohesion_kpa);
+  t.friction_angle_deg = lab->fit->friction_angle_deg;
+  t.soil_tool_friction_deg = 2.0 / 3.0 * t.friction_angle_deg;
+  t.particle_density_kg_per_m3 = number_at(preset, {"bed", "density_kg_per_m3"}).value_or(2760);
+  t.porosity = *lab->porosity;
+  t.unit_weight_n_per_m3 = t.particle_density_kg_per_m3 * (1 - t.porosity) * analysis::kTineGravity;
+  t.width_m = number_at(preset, {"tool", "subsoiler", "point_width_m"}).value_or(0.06);
+  t.rake_deg = number_at(preset, {"tool", "subsoiler", "point_rake_deg"}).value_or(23);
+  try {
+    for (const auto& e : sum.depths) {
+      TineTheory::Depth d;
+      d.depth_mm = e.depth_setpoint_mm;
+      d.speed_mps = e.field ? e.field->speed : 1.0;
+      d.draft_n = t.draft_n(d.depth_mm, d.speed_mps);
+      t.depths.push_back(d);
+    }
+  } catch (const std::invalid_argument&) {
+    return std::nullopt;  // c, phi or the tine outside the theory's range (e.g. phi >= 60 deg)
+  }
+  return t;
+}
+}  // namespace
+
+double TineTheory::draft_n(double depth_mm, double speed_mps) const {
+  analysis::TineSoil s;
+  s.cohesion_pa = 1e3 * cohesion_kpa;
+  s.friction_angle_deg = friction_angle_deg;
+  s.soil_tool_friction_angle_deg = soil_tool_friction_deg;
+  s.unit_weight_n_per_m3 = unit_weight_n_per_m3;
+  analysis::Tine t;
+  t.width_m = width_m;
+  t.rake_deg = rake_deg;
+  t.depth_m = depth_mm / 1000;
+  t.speed_mps = speed_mps;
+  return analysis::godwin_spoor_draft(s, t).draft_n;
+}
+
+StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe) {
+  const auto runs = st.list_runs();
+  jobs::JobQueue q(st.db());
+  const auto models = store::SoilModels(st.db()).list();
+  StudySummary sum;
+  sum.asabe = asabe;
+  for (double d : study_depths(runs, q.list())) {
+    StudySummary::Row e;
+    e.depth_setpoint_mm = d;
+    e.field = field_stats(runs, d);
+    e.sim = sim_at(q, d, false);
+    e.speed_mps = e.field ? e.field->speed : e.sim.job ? e.sim.job->params.speed_setpoint_mps : 1.0;
+    if (e.field && e.sim.mean && e.field->mean != 0)
+      e.relative_error_pct = 100.0 * std::abs(e.field->mean - *e.sim.mean) / e.field->mean;
+    e.asabe_n = asabe.draft_n(d, e.speed_mps);
+    e.asabe_low_n = asabe.low_n(d, e.speed_mps);
+    e.asabe_high_n = asabe.high_n(d, e.speed_mps);
+    const store::SoilModel* m = find_model(models, e.sim.soil_model);
+    e.role = sim_role(e.sim, d, m);
+    if (m && !sum.model_named(m->name)) sum.soil_models.push_back(*m);
+    sum.depths.push_back(std::move(e));
+  }
+  // Oldest first, so the last is the newest (the store's ids grow).
+  std::sort(sum.soil_models.begin(), sum.soil_models.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  // Last: it takes the study's soil model (the newest) and one entry per row.
+  sum.tine = tine_theory(st, sum);
+  return sum;
+}
+
+}  // namespace furrow::comparison

@@ -1,0 +1,50 @@
+#pragma once
+// What the report's pages share (web/src/page_*.cpp, one file per page): the HTML frame and
+// its small parts, and the blocks one page lends another (the report document gathers the
+// summary, soil and depth bodies). Internal to web.
+#include <optional>
+#include <string>
+
+#include "report_model.hpp"
+
+namespace furrow::web::pages {
+
+// ---- parts ------------------------------------------------------------------
+std::string query_value(const std::string& v);
+std::string href(const std::string& path, const PageOptions&);
+std::string nav(store::RunStore& st, const PageOptions& o);
+std::string page(const std::string& title, const std::string& nav_html, const std::string& body, const std::string& script = "");
+std::string num_or_dash(const std::optional<double>& v, int dec);
+std::string sim_state_text(const std::optional<jobs::Job>& j);
+std::string sci_html(double v, int decimals = 2);
+std::string mean_pm(double mean, const std::optional<double>& pm, int dec = 0);
+std::string soil_href(const store::SoilModel& m, const PageOptions& o, bool in_document, bool only_model);
+std::string role_html(SimRole role, const std::string& model_name);
+
+// ---- depth ------------------------------------------------------------------
+std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool interactive, const std::string& id);
+std::string depth_tables(const DepthView& v, bool interactive);
+std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis axis, const PageOptions& o,
+                       bool in_document);
+
+// ---- summary ----------------------------------------------------------------
+std::string tine_note(const std::optional<TineTheory>& t, const PageOptions& o, bool links);
+std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links);
+std::string summary_chart(const StudySummary& sum, const std::string& id);
+std::string asabe_form(const analysis::AsabeD497& a, const PageOptions& o);
+
+// ---- soil -------------------------------------------------------------------
+std::string sci_or_dash(const std::optional<double>& v);
+std::string soil_chart(const SoilView& v, const std::string& id);
+std::string soil_parameters(const store::SoilModel& m);
+std::string lab_q_chart(const TriaxialView& v, const std::string& id);
+std::string lab_mohr_chart(const TriaxialView& v, const std::string& id);
+std::string lab_c(const TriaxialView* v);
+std::string lab_phi(const TriaxialView* v);
+std::string lab_record(const TriaxialView* v, const std::string& title, const std::string& command, const std::string& h,
+                       const std::string& id);
+std::string lab_section(const SoilView& v, bool in_document);
+std::string soil_body(const SoilView& v, const PageOptions& o, bool in_document);
+std::string soil_line(store::RunStore& st, const StudySummary& sum, const PageOptions& o, bool in_document);
+
+}  // namespace furrow::web::pages
