@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "furrow/comparison/soil_records.hpp"
 #include "furrow/campaign/soil_calibration.hpp"
 #include "furrow/common/error.hpp"
 
@@ -57,13 +58,13 @@ void register_calibrate(CLI::App& app) {
       std::printf("%s\n", m.to_json().dump(2).c_str());
       return;
     }
-    const auto& trials = m.calibration.at("trials");
+    const auto trials = comparison::soil_trials(m);
     std::printf("soil model %s: bond strength %.3g Pa (%s after %zu trials), target %.0f N at %g mm from %zu runs\n",
                 m.name.c_str(), m.strength_pa, m.converged ? "converged" : "not converged", trials.size(), m.target_n,
                 m.depth_setpoint_mm, m.run_ids.size());
     for (const auto& t : trials)
-      std::printf("  %.4g Pa -> %.0f N (sd %.0f N)%s\n", t.at("strength_pa").get<double>(), t.at("mean_n").get<double>(),
-                  t.at("spread_n").get<double>(), t.at("levels_off").get<bool>() ? "" : ", does not level off");
+      std::printf("  %.4g Pa -> %.0f N (sd %.0f N)%s\n", t.strength_pa, t.mean_n, t.spread_n,
+                  t.levels_off() ? "" : ", does not level off");
     std::printf("preset: %s\n", m.preset_path.c_str());
   });
 }

@@ -69,10 +69,10 @@ simlink::SimRequest make_sim_request(const jobs::Job& job, const SimRunnerOption
   req.depth_mm = job.params.depth_setpoint_mm;
   req.speed_mps = job.params.speed_setpoint_mps;
   req.preset = job_preset(job);
-  req.out = result_file(opts.result_dir, job.id);
+  req.out = jobs::result_file(opts.result_dir, job.id);
   req.bed_cache_dir = opts.bed_cache_dir;
   req.threads = opts.threads;
-  req.checkpoint = checkpoint_file(opts.result_dir, job.id);
+  req.checkpoint = jobs::checkpoint_file(opts.result_dir, job.id);
   req.checkpoint_every_s = opts.checkpoint_every_s;
   return req;
 }

@@ -52,9 +52,6 @@ simlink::SimPreset job_preset(const jobs::Job& job);
 // The request for a job, without its progress callback.
 simlink::SimRequest make_sim_request(const jobs::Job& job, const SimRunnerOptions& opts);
 
-using jobs::checkpoint_file;  // jobs/job_files.hpp
-using jobs::result_file;
-
 jobs::JobRunner make_sim_runner(SimRunnerOptions opts);
 
 }  // namespace furrow::campaign
