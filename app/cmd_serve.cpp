@@ -7,6 +7,7 @@
 #include <boost/asio/signal_set.hpp>
 
 #include "commands.hpp"
+#include "config_files.hpp"
 #include "service_notify.hpp"
 #include "furrow/campaign/run_events.hpp"
 #include "furrow/campaign/sim_worker.hpp"
@@ -15,8 +16,7 @@
 #include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
-#include "furrow/outputs/influx_sink.hpp"
-#include "furrow/outputs/mqtt_sink.hpp"
+#include "furrow/outputs/registry.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/logger_api.hpp"
@@ -33,16 +33,119 @@ void raise_file_limit() {
     ::setrlimit(RLIMIT_NOFILE, &r);
   }
 }
+
+// The command line's flags over the config file's settings.
+struct ServeArgs {
+  std::string config, source, db, journal_dir, address, token, token_file, layout, calibration, geometry, soil_calibration;
+  int port = -1;
+  bool no_worker = false, integrity_check = false;
+};
+
+ServeConfig serve_config_of(const ServeArgs& a) {
+  ServeConfig cfg = a.config.empty() ? ServeConfig{} : ServeConfig::load(a.config);
+  if (!a.source.empty()) cfg.source = a.source;
+  if (!a.db.empty()) cfg.database = a.db;
+  if (!a.journal_dir.empty()) cfg.journal_dir = a.journal_dir;
+  if (!a.address.empty()) cfg.http.address = a.address;
+  if (a.port >= 0) cfg.http.port = a.port;
+  if (!a.token.empty())
+    throw Error("--token: a token on the command line shows in ps to every user of the machine; put it in a file "
+                "(--token-file FILE, or http.token_file in the config) or in the environment ($FURROW_TOKEN)");
+  if (!a.token_file.empty()) cfg.http.token = read_secret(a.token_file, nullptr, "the API token (--token-file)");
+  if (!cfg.http.token) cfg.http.token = read_secret("", "FURROW_TOKEN", "the API token");
+  if (!a.layout.empty()) cfg.layout = a.layout;
+  if (!a.calibration.empty()) cfg.calibration = a.calibration;
+  if (!a.geometry.empty()) cfg.geometry = a.geometry;
+  if (a.no_worker) cfg.run_worker = false;
+  if (!a.soil_calibration.empty()) {
+    if (a.soil_calibration != "auto" && a.soil_calibration != "off") throw Error("--soil-calibration: must be auto or off");
+    cfg.soil_calibration.mode = a.soil_calibration;
+  }
+  if (a.integrity_check) cfg.integrity_check = true;
+  cfg.validate(a.config.empty() ? "command line" : a.config);
+  return cfg;
+}
+
+// Runs the io loop until a stop: a handler that throws (a source callback, a timer, a request
+// the HTTP layer did not catch) must not end the logging; the loop reports it and runs on.
+void run_until_stopped(boost::asio::io_context& io) {
+  for (;;) {
+    try {
+      io.run();
+      return;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%sfurrow serve: error: an event handler failed and was skipped: %s\n", journal_prefix(3),
+                   to_valid_utf8(e.what()).c_str());
+    } catch (...) {
+      std::fprintf(stderr, "%sfurrow serve: error: an event handler failed and was skipped\n", journal_prefix(3));
+    }
+  }
+}
+
+void serve(const ServeConfig& cfg) {
+  boost::asio::io_context io;
+  // Outputs: each queues what was committed and sends it on its own thread. Made before the
+  // logger, so that they outlive every commit the logger makes (down to its destructor).
+  std::vector<std::pair<std::string, std::unique_ptr<outputs::Output>>> outs;
+  for (const auto name : outputs::output_names())
+    if (const auto it = cfg.outputs.find(std::string(name)); it != cfg.outputs.end())
+      outs.emplace_back(it->first, outputs::make_output(it->first, it->second));
+  fieldlog::FieldLogger logger(io, cfg);
+  // A finished run queues the simulation at its depth (the daemon's wiring, not the logger's).
+  if (cfg.queue_simulations)
+    logger.on_run_finished([&logger, &cfg](const store::RunRow& run) {
+      if (cfg.soil_calibration.automatic())
+        campaign::queue_calibrated_work_for(logger.store(), run, cfg.sim_preset, cfg.soil_calibration);
+      else
+        campaign::queue_simulation_for(logger.store(), run, cfg.sim_preset);
+    });
+  for (const auto& [name, out] : outs) logger.add_output(name, *out);
+  logger.start();
+  web::Router router;
+  const web::HttpServer* http_server = nullptr;  // made once the routes are
+  web::add_logger_routes(router, logger, [&http_server] {
+    return http_server ? nlohmann::json{{"http", http_server->status()}} : nlohmann::json::object();
+  });
+  web::add_jobs_routes(router, logger.store());
+  // The executor: the daemon's own worker, or Slurm (made once the server's address is known).
+  std::unique_ptr<campaign::SlurmExecutor> slurm;
+  router.add(web::http::verb::get, "/api/executor", [&slurm](const web::Request&) {
+    return web::Response::json(slurm ? slurm->status() : nlohmann::json{{"type", "local"}});
+  });
+  web::add_worker_routes(router, logger.store(),
+                         {cfg.result_dir, std::size_t(cfg.worker_upload_limit_mb) << 20, std::chrono::seconds(cfg.worker_stale_after_s),
+                          web::checker_in_child(self_executable())});
+  web::add_report_routes(router, logger.store());
+  raise_file_limit();
+  web::HttpServer server(io, cfg.http.address, static_cast<unsigned short>(cfg.http.port), router, cfg.http.token,
+                         cfg.http.limits());
+  http_server = &server;
+  std::printf("%sfurrow serve: listening on %s (source %s, database %s)\n", journal_prefix(6), server.url().c_str(),
+              cfg.source.empty() ? "none" : cfg.source.c_str(), cfg.database.c_str());
+  std::fflush(stdout);
+  ServiceNotifier service(io);
+  service.ready_when_serving("listening on " + server.url());
+  // The simulation worker on its own thread; the io thread above keeps serving meanwhile.
+  std::unique_ptr<campaign::BackgroundWorker> worker;
+  if (cfg.run_worker) worker = std::make_unique<campaign::BackgroundWorker>(campaign::serve_worker_setup(cfg));
+  if (cfg.executor_config.slurm()) slurm = std::make_unique<campaign::SlurmExecutor>(cfg.slurm_executor(), server.url());
+  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+  signals.async_wait([&](const boost::system::error_code&, int) {
+    std::fprintf(stderr, "%sfurrow serve: stopping\n", journal_prefix(5));
+    service.stopping();
+    server.stop();
+    logger.stop();
+    io.stop();
+  });
+  run_until_stopped(io);
+  if (worker) worker->stop();  // the running job goes back to the queue
+}
+
 }  // namespace
 
 void register_serve(CLI::App& app) {
   auto* cmd = app.add_subcommand("serve", "Run the field-logging daemon with its HTTP API");
-  struct Args {
-    std::string config, source, db, journal_dir, address, token, token_file, layout, calibration, geometry, soil_calibration;
-    int port = -1;
-    bool no_worker = false, integrity_check = false;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<ServeArgs>();
   cmd->add_option("--config", a->config, "JSON config file (docs/config.md); flags override it");
   cmd->add_option("--source", a->source, "serial:///dev/ttyUSB0?baud=115200, tcp://h:p, tcp-listen://127.0.0.1:p, udp://127.0.0.1:p, file://PATH?rate=realtime|max");
   cmd->add_option("--db", a->db, "SQLite database");
@@ -60,103 +163,7 @@ void register_serve(CLI::App& app) {
   cmd->add_flag("--no-worker", a->no_worker, "Do not run queued simulations here (run `furrow worker` instead)");
   cmd->add_flag("--integrity-check", a->integrity_check,
                 "Check the database with PRAGMA integrity_check at start (slower) instead of quick_check");
-  cmd->callback([a] {
-    fieldlog::ServeConfig cfg = a->config.empty() ? fieldlog::ServeConfig{} : fieldlog::ServeConfig::load(a->config);
-    if (!a->source.empty()) cfg.source = a->source;
-    if (!a->db.empty()) cfg.database = a->db;
-    if (!a->journal_dir.empty()) cfg.journal_dir = a->journal_dir;
-    if (!a->address.empty()) cfg.http_address = a->address;
-    if (a->port >= 0) cfg.http_port = a->port;
-    if (!a->token.empty())
-      throw Error("--token: a token on the command line shows in ps to every user of the machine; put it in a file "
-                  "(--token-file FILE, or http.token_file in the config) or in the environment ($FURROW_TOKEN)");
-    if (!a->token_file.empty()) cfg.token = read_secret(a->token_file, nullptr, "the API token (--token-file)");
-    if (!cfg.token) cfg.token = read_secret("", "FURROW_TOKEN", "the API token");
-    if (!a->layout.empty()) cfg.layout = a->layout;
-    if (!a->calibration.empty()) cfg.calibration = a->calibration;
-    if (!a->geometry.empty()) cfg.geometry = a->geometry;
-    if (a->no_worker) cfg.run_worker = false;
-    if (!a->soil_calibration.empty()) {
-      if (a->soil_calibration != "auto" && a->soil_calibration != "off") throw Error("--soil-calibration: must be auto or off");
-      cfg.soil_calibration.mode = a->soil_calibration;
-    }
-    if (a->integrity_check) cfg.integrity_check = true;
-    cfg.validate(a->config.empty() ? "command line" : a->config);
-
-    boost::asio::io_context io;
-    // Outputs: each sink queues what was committed and sends it on its own thread. Made before
-    // the logger, so that it outlives every commit the logger makes (down to its destructor).
-    std::unique_ptr<outputs::MqttSink> mqtt;
-    if (cfg.mqtt.enabled())
-      mqtt = std::make_unique<outputs::MqttSink>(outputs::MqttSinkConfig{
-          cfg.mqtt.host, cfg.mqtt.port, cfg.mqtt.topic, std::size_t(cfg.mqtt.queue_limit), cfg.mqtt.client_id});
-    std::unique_ptr<outputs::InfluxSink> influx;
-    if (cfg.influxdb.enabled()) influx = std::make_unique<outputs::InfluxSink>(cfg.influxdb.sink_config());
-    fieldlog::FieldLogger logger(io, cfg);
-    // A finished run queues the simulation at its depth (the daemon's wiring, not the logger's).
-    if (cfg.queue_simulations)
-      logger.on_run_finished([&logger, &cfg](const store::RunRow& run) {
-        if (cfg.soil_calibration.automatic())
-          campaign::queue_calibrated_work_for(logger.store(), run, cfg.sim_preset, cfg.soil_calibration);
-        else
-          campaign::queue_simulation_for(logger.store(), run, cfg.sim_preset);
-      });
-    if (mqtt) logger.add_output("mqtt", *mqtt);
-    if (influx) logger.add_output("influxdb", *influx);
-    logger.start();
-    web::Router router;
-    const web::HttpServer* http_server = nullptr;  // made once the routes are
-    web::add_logger_routes(router, logger, [&http_server] {
-      return http_server ? nlohmann::json{{"http", http_server->status()}} : nlohmann::json::object();
-    });
-    web::add_jobs_routes(router, logger.store());
-    // The executor: the daemon's own worker, or Slurm (made once the server's address is known).
-    std::unique_ptr<campaign::SlurmExecutor> slurm;
-    router.add(web::http::verb::get, "/api/executor", [&slurm](const web::Request&) {
-      return web::Response::json(slurm ? slurm->status() : nlohmann::json{{"type", "local"}});
-    });
-    web::add_worker_routes(router, logger.store(),
-                           {cfg.result_dir, std::size_t(cfg.worker_upload_limit_mb) << 20, std::chrono::seconds(cfg.worker_stale_after_s),
-                            web::checker_in_child(self_executable())});
-    web::add_report_routes(router, logger.store());
-    raise_file_limit();
-    web::ServerLimits limits;
-    limits.max_connections = std::size_t(cfg.http_max_connections);
-    limits.max_event_streams = std::size_t(cfg.http_max_event_streams);
-    web::HttpServer server(io, cfg.http_address, static_cast<unsigned short>(cfg.http_port), router, cfg.token, limits);
-    http_server = &server;
-    std::printf("%sfurrow serve: listening on %s (source %s, database %s)\n", journal_prefix(6), server.url().c_str(),
-                cfg.source.empty() ? "none" : cfg.source.c_str(), cfg.database.c_str());
-    std::fflush(stdout);
-    ServiceNotifier service(io);
-    service.ready_when_serving("listening on " + server.url());
-    // The simulation worker on its own thread; the io thread above keeps serving meanwhile.
-    std::unique_ptr<campaign::BackgroundWorker> worker;
-    if (cfg.run_worker) worker = std::make_unique<campaign::BackgroundWorker>(campaign::serve_worker_setup(cfg));
-    if (cfg.executor.slurm()) slurm = std::make_unique<campaign::SlurmExecutor>(cfg, server.url());
-    boost::asio::signal_set signals(io, SIGINT, SIGTERM);
-    signals.async_wait([&](const boost::system::error_code&, int) {
-      std::fprintf(stderr, "%sfurrow serve: stopping\n", journal_prefix(5));
-      service.stopping();
-      server.stop();
-      logger.stop();
-      io.stop();
-    });
-    // A handler that throws (a source callback, a timer, a request the HTTP layer did not
-    // catch) must not end the logging: the loop reports it and runs on. Only a stop ends it.
-    for (;;) {
-      try {
-        io.run();
-        break;
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "%sfurrow serve: error: an event handler failed and was skipped: %s\n", journal_prefix(3),
-                     to_valid_utf8(e.what()).c_str());
-      } catch (...) {
-        std::fprintf(stderr, "%sfurrow serve: error: an event handler failed and was skipped\n", journal_prefix(3));
-      }
-    }
-    if (worker) worker->stop();  // the running job goes back to the queue
-  });
+  cmd->callback([a] { serve(serve_config_of(*a)); });
 }
 
 }  // namespace furrow::app

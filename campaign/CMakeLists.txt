@@ -3,8 +3,9 @@
 # (sim_runner.cpp), the soil calibration against the field runs and the replica passes
 # (soil_calibration.cpp), the soil laboratory as the terminal and the queue run it
 # (soil_lab.cpp), the logged worker that `furrow worker` and `furrow serve` run (sim_worker.cpp),
-# and the Slurm executor (slurm_executor.cpp). The command line and the daemon's wiring stay in
-# app/; the executor still takes the daemon's fieldlog::ServeConfig.
+# and the Slurm executor (slurm_executor.cpp, with its own config, the daemon's "executor"). The
+# command line and the daemon's wiring stay in app/; sim_worker.cpp's serve_worker_setup and
+# run_events.hpp still take the worker's settings as fieldlog::ServeConfig.
 add_library(furrow_campaign STATIC src/sim_runner.cpp src/soil_calibration.cpp src/soil_lab.cpp src/sim_worker.cpp
             src/slurm_executor.cpp)
 add_library(furrow::campaign ALIAS furrow_campaign)

@@ -9,7 +9,7 @@ endif()
 set(FURROW_FUZZ_TARGETS
   fuzz_decoder:furrow_decoder
   fuzz_layout:furrow_decoder
-  fuzz_config:furrow_fieldlog
+  fuzz_config:furrow_campaign
   fuzz_csv:furrow_fieldlog
   fuzz_preset:furrow_simlink
   fuzz_scene:furrow_dem
@@ -27,6 +27,9 @@ endforeach()
 # The result validator's recipes start from a result of the tests' shape (tests/support/pass_files.hpp).
 target_include_directories(fuzz_result PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(fuzz_result PRIVATE furrow_analysis)
+# The daemon's config as app/ composes it (app/config_files.hpp).
+target_include_directories(fuzz_config PRIVATE ${PROJECT_SOURCE_DIR}/app)
+target_link_libraries(fuzz_config PRIVATE furrow_outputs furrow_web)
 add_custom_target(furrow_fuzz_targets)
 foreach(entry ${FURROW_FUZZ_TARGETS})
   string(REPLACE ":" ";" parts ${entry})

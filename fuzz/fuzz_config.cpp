@@ -4,17 +4,17 @@
 #include <cstdint>
 #include <string>
 
+#include "config_files.hpp"
 #include "furrow/common/json_file.hpp"
-#include "furrow/fieldlog/config.hpp"
 #include "fuzz_support.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   try {
-    const auto cfg = furrow::fieldlog::ServeConfig::from_json(furrow::parse_json_text(text, "serve.json"), "serve.json");
+    const auto cfg = furrow::app::ServeConfig::from_json(furrow::parse_json_text(text, "serve.json"), "serve.json");
     auto j = cfg.to_json();
-    if (cfg.token) j["http"]["token"] = *cfg.token;  // to_json masks it
-    const auto again = furrow::fieldlog::ServeConfig::from_json(j, "round trip");
+    if (cfg.http.token) j["http"]["token"] = *cfg.http.token;  // to_json masks it
+    const auto again = furrow::app::ServeConfig::from_json(j, "round trip");
     if (again.to_json() != cfg.to_json()) furrow::fuzz::fail("config round trip differs");
   } catch (const furrow::Error&) {
   }

@@ -24,10 +24,9 @@ struct Daemon {
   std::unique_ptr<furrow::fieldlog::FieldLogger> logger;
   furrow::web::Router router;
   Daemon() {
-    furrow::fieldlog::ServeConfig cfg;
+    furrow::fieldlog::LoggerConfig cfg;
     cfg.database = (furrow::fuzz::scratch_dir() / "fuzz.db").string();
     cfg.journal_dir = (furrow::fuzz::scratch_dir() / "journal").string();
-    cfg.run_worker = false;
     logger = std::make_unique<furrow::fieldlog::FieldLogger>(io, cfg);
     furrow::web::add_logger_routes(router, *logger);
     furrow::web::add_jobs_routes(router, logger->store());

@@ -11,7 +11,7 @@ configure_file(src/assets.cpp.in ${FURROW_ASSETS_CPP} @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
   assets/report.css assets/error-trap.js assets/api.js assets/depth.js assets/live.js)
 
-add_library(furrow_web STATIC src/http_server.cpp src/logger_api.cpp src/jobs_api.cpp src/worker_api.cpp src/sweep_report.cpp src/job_client.cpp src/http_client.cpp
+add_library(furrow_web STATIC src/http_server.cpp src/http_config.cpp src/logger_api.cpp src/jobs_api.cpp src/worker_api.cpp src/sweep_report.cpp src/job_client.cpp src/http_client.cpp
   src/svg_chart.cpp src/report_model.cpp src/report.cpp src/report_api.cpp ${FURROW_ASSETS_CPP})
 add_library(furrow::web ALIAS furrow_web)
 target_include_directories(furrow_web PUBLIC include PRIVATE src)

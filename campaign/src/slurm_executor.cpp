@@ -87,9 +87,43 @@ std::optional<std::string> parsable_job_id(const std::string& stdout_text) {
   return id;
 }
 
-SlurmExecutor::SlurmExecutor(const fieldlog::ServeConfig& cfg, std::string daemon_url)
-    : cfg_(cfg), url_(cfg.executor.url.empty() ? std::move(daemon_url) : cfg.executor.url),
-      log_dir_(std::filesystem::absolute(cfg.result_dir) / "slurm") {
+ExecutorConfig ExecutorConfig::from_json(const JsonObject& x) {
+  x.only({"type", "max_jobs", "sbatch_args", "furrow_path", "url", "token_file", "worker_args", "poll_interval_s"});
+  ExecutorConfig e;
+  e.type = x.string_or("type", e.type);
+  if (e.type != "local" && e.type != "slurm") x.fail("type", "must be \"local\" or \"slurm\"");
+  e.max_jobs = static_cast<int>(x.integer_in("max_jobs", e.max_jobs, 1, 100000));
+  auto strings = [&](const char* key) {
+    std::vector<std::string> out;
+    if (!x.raw().contains(key)) return out;
+    const auto& arr = x.raw().at(key);
+    if (!arr.is_array()) x.fail(key, "must be an array of strings");
+    for (const auto& v : arr) {
+      if (!v.is_string()) x.fail(key, "must be an array of strings");
+      out.push_back(v.get<std::string>());
+    }
+    return out;
+  };
+  e.sbatch_args = strings("sbatch_args");
+  e.worker_args = strings("worker_args");
+  e.furrow_path = x.string_or("furrow_path", e.furrow_path);
+  if (e.furrow_path.empty()) x.fail("furrow_path", "must not be empty");
+  e.url = x.string_or("url", "");
+  if (!e.url.empty() && e.url.rfind("http://", 0) != 0) x.fail("url", "expected http://HOST:PORT");
+  e.token_file = x.string_or("token_file", "");
+  e.poll_interval_s = x.number_or("poll_interval_s", e.poll_interval_s);
+  if (!(e.poll_interval_s >= 0.1 && e.poll_interval_s <= 3600)) x.fail("poll_interval_s", "must be 0.1..3600");
+  return e;
+}
+
+nlohmann::json ExecutorConfig::to_json() const {
+  return {{"type", type}, {"max_jobs", max_jobs}, {"sbatch_args", sbatch_args}, {"furrow_path", furrow_path},
+          {"url", url}, {"token_file", token_file}, {"worker_args", worker_args}, {"poll_interval_s", poll_interval_s}};
+}
+
+SlurmExecutor::SlurmExecutor(SlurmExecutorConfig cfg, std::string daemon_url)
+    : cfg_(std::move(cfg)), url_(cfg_.executor.url.empty() ? std::move(daemon_url) : cfg_.executor.url),
+      log_dir_(std::filesystem::absolute(cfg_.result_dir) / "slurm") {
   std::filesystem::create_directories(log_dir_);
   thread_ = std::thread([this] { loop(); });
 }

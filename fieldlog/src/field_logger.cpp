@@ -89,7 +89,7 @@ std::string LiveSample::to_json() const {
   return buf;
 }
 
-FieldLogger::FieldLogger(boost::asio::io_context& io, ServeConfig cfg)
+FieldLogger::FieldLogger(boost::asio::io_context& io, LoggerConfig cfg)
     : io_(io), cfg_(std::move(cfg)),
       db_lock_(database_lock_file(cfg_.database), "database " + cfg_.database),
       journal_lock_(journal_lock_path(cfg_.journal_dir), "journal folder " + cfg_.journal_dir),

@@ -6,12 +6,17 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "furrow/common/json_file.hpp"
+#include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
+#include "output_kinds.hpp"
 
 #include <cmath>
 #include <cctype>
 #include <cstdio>
 #include <cstring>
+#include <memory>
+#include <tuple>
 
 namespace furrow::outputs {
 
@@ -64,6 +69,25 @@ void json_fields(std::string& out, const nlohmann::json& j) {
                              : influx_string_field(v.is_string() ? v.get<std::string>() : v.dump()));
     }
   }
+}
+
+// "http://HOST:PORT" -> host and port; `fail` is called with what is wrong.
+template <class Fail>
+std::pair<std::string, int> parse_http_url(const std::string& url, Fail fail) {
+  if (url.rfind("https://", 0) == 0) fail("https is not supported: point it at an http listener (a local proxy for TLS)");
+  if (url.rfind("http://", 0) != 0) fail("expected http://HOST:PORT, got '" + url + "'");
+  std::string rest = url.substr(7);
+  while (!rest.empty() && rest.back() == '/') rest.pop_back();
+  const auto colon = rest.rfind(':');
+  if (colon == std::string::npos || colon == 0 || rest.find('/') != std::string::npos)
+    fail("expected http://HOST:PORT, got '" + url + "'");
+  int port = 0;
+  try {
+    port = std::stoi(rest.substr(colon + 1));
+  } catch (const std::exception&) {
+  }
+  if (port <= 0 || port > 65535) fail("bad port in '" + url + "'");
+  return {rest.substr(0, colon), port};
 }
 
 }  // namespace
@@ -226,5 +250,35 @@ nlohmann::json InfluxSink::status() const {
           {"retries", retries_},
           {"last_error", last_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_error_)}};
 }
+
+InfluxSinkConfig InfluxSinkConfig::from_json(const JsonObject& x) {
+  x.only({"url", "api", "org", "bucket", "db", "token_file", "queue_limit", "batch_lines"});
+  InfluxSinkConfig q;
+  std::tie(q.host, q.port) = parse_http_url(x.string("url"), [&](const std::string& what) { x.fail("url", what); });
+  q.api = x.string_or("api", q.api);
+  if (q.api != "v1" && q.api != "v2") x.fail("api", "must be \"v2\" (org, bucket) or \"v1\" (db)");
+  q.org = x.string_or("org", "");
+  q.bucket = x.string_or("bucket", "");
+  q.db = x.string_or("db", "");
+  if (q.api == "v2" && (q.org.empty() || q.bucket.empty())) x.fail(q.org.empty() ? "org" : "bucket", "is needed by the v2 write API");
+  if (q.api == "v1" && q.db.empty()) x.fail("db", "is needed by the v1 write API");
+  q.token_file = x.string_or("token_file", "");
+  q.queue_limit = std::size_t(x.integer_in("queue_limit", static_cast<long long>(q.queue_limit), 1, 100'000'000));
+  q.batch_lines = std::size_t(x.integer_in("batch_lines", static_cast<long long>(q.batch_lines), 1, 1'000'000));
+  return q;
+}
+
+void InfluxSinkConfig::read_token() {
+  token = read_secret(token_file, "FURROW_INFLUX_TOKEN", "the InfluxDB token (influxdb.token_file)").value_or("");
+}
+
+namespace detail {
+void check_influx_output(const JsonObject& section) { (void)InfluxSinkConfig::from_json(section); }
+std::unique_ptr<Output> make_influx_output(const JsonObject& section) {
+  auto cfg = InfluxSinkConfig::from_json(section);
+  cfg.read_token();
+  return std::make_unique<InfluxSink>(std::move(cfg));
+}
+}  // namespace detail
 
 }  // namespace furrow::outputs

@@ -9,6 +9,8 @@
 #include <cstring>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/json_file.hpp"
+#include "output_kinds.hpp"
 
 namespace furrow::outputs {
 
@@ -186,5 +188,26 @@ nlohmann::json MqttSink::status() const {
           {"dropped", queue_.dropped()},
           {"last_error", last_error_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_error_)}};
 }
+
+MqttSinkConfig MqttSinkConfig::from_json(const JsonObject& m) {
+  m.only({"host", "port", "topic", "queue_limit", "client_id"});
+  MqttSinkConfig q;
+  q.host = m.string("host");
+  if (q.host.empty()) m.fail("host", "must not be empty (leave out \"mqtt\" for no broker)");
+  q.port = static_cast<int>(m.integer_in("port", q.port, 1, 65535));
+  q.topic = m.string_or("topic", q.topic);
+  if (q.topic.empty() || q.topic.find_first_of("#+") != std::string::npos)
+    m.fail("topic", "must be a topic name without the wildcards # and +");
+  q.queue_limit = std::size_t(m.integer_in("queue_limit", static_cast<long long>(q.queue_limit), 1, 1'000'000));
+  q.client_id = m.string_or("client_id", q.client_id);
+  return q;
+}
+
+namespace detail {
+void check_mqtt_output(const JsonObject& section) { (void)MqttSinkConfig::from_json(section); }
+std::unique_ptr<Output> make_mqtt_output(const JsonObject& section) {
+  return std::make_unique<MqttSink>(MqttSinkConfig::from_json(section));
+}
+}  // namespace detail
 
 }  // namespace furrow::outputs

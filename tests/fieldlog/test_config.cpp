@@ -1,16 +1,29 @@
 #include <gtest/gtest.h>
 
+#include "config_files.hpp"
 #include "furrow/common/error.hpp"
-#include "furrow/fieldlog/config.hpp"
+#include "furrow/outputs/influx_sink.hpp"
+#include "furrow/outputs/mqtt_sink.hpp"
+#include "furrow/outputs/registry.hpp"
 #include "support/doc_blocks.hpp"
 
-using namespace furrow::fieldlog;
+using furrow::app::ServeConfig;
+using furrow::web::is_loopback_address;
 using nlohmann::json;
+
+namespace {
+furrow::outputs::MqttSinkConfig mqtt_of(const ServeConfig& c) {
+  return furrow::outputs::MqttSinkConfig::from_json(furrow::JsonObject(c.outputs.at("mqtt"), "mqtt"));
+}
+furrow::outputs::InfluxSinkConfig influxdb_of(const ServeConfig& c) {
+  return furrow::outputs::InfluxSinkConfig::from_json(furrow::JsonObject(c.outputs.at("influxdb"), "influxdb"));
+}
+}  // namespace
 
 TEST(ServeConfig, DocumentedExampleLoads) {
   const auto c = ServeConfig::from_json(json::parse(furrow::testing::doc_block("docs/config.md", "config-example")), "doc");
   EXPECT_EQ(c.source, "serial:///dev/ttyUSB0?baud=115200");
-  EXPECT_EQ(c.http_port, 8080);
+  EXPECT_EQ(c.http.port, 8080);
   EXPECT_EQ(c.commit_interval_ms, 500);
   EXPECT_EQ(c.reconnect.max.count(), 5000);
   EXPECT_EQ(c.calibration, "/etc/furrow/calibration-2026-04.json");
@@ -18,17 +31,17 @@ TEST(ServeConfig, DocumentedExampleLoads) {
   EXPECT_EQ(c.soil_calibration.calibrate_at_depth_mm, 220);
   EXPECT_EQ(c.soil_calibration.sim_replicas, 2);
   EXPECT_EQ(c.soil_calibration.soil_test_spheres, 3000);
-  EXPECT_TRUE(c.mqtt.enabled());
-  EXPECT_EQ(c.mqtt.port, 1883);
-  EXPECT_EQ(c.mqtt.queue_limit, 1000);
-  EXPECT_FALSE(ServeConfig{}.mqtt.enabled());
-  EXPECT_TRUE(c.influxdb.enabled());
-  EXPECT_EQ(c.influxdb.bucket, "field-2026");
-  EXPECT_EQ(c.influxdb.token_file, "/etc/furrow/influxdb.token");
-  EXPECT_FALSE(ServeConfig{}.influxdb.enabled());
+  EXPECT_TRUE(c.outputs.count("mqtt"));
+  EXPECT_EQ(mqtt_of(c).port, 1883);
+  EXPECT_EQ(mqtt_of(c).queue_limit, 1000u);
+  EXPECT_FALSE(ServeConfig{}.outputs.count("mqtt"));
+  EXPECT_TRUE(c.outputs.count("influxdb"));
+  EXPECT_EQ(influxdb_of(c).bucket, "field-2026");
+  EXPECT_EQ(influxdb_of(c).token_file, "/etc/furrow/influxdb.token");
+  EXPECT_FALSE(ServeConfig{}.outputs.count("influxdb"));
   // The token file is read when the daemon starts: a missing one is named.
   try {
-    (void)c.influxdb.sink_config();
+    (void)furrow::outputs::make_output("influxdb", c.outputs.at("influxdb"));
     ADD_FAILURE() << "no token file, and no error";
   } catch (const furrow::Error& e) {
     EXPECT_NE(std::string(e.what()).find("/etc/furrow/influxdb.token"), std::string::npos) << e.what();
@@ -86,7 +99,7 @@ TEST(ServeConfig, NonLoopbackNeedsAToken) {
   EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"http": {"address": "0.0.0.0"}})"), "s"), furrow::Error);
   EXPECT_THROW(ServeConfig::from_json(json::parse(R"({"http": {"address": "0.0.0.0", "token": "short"}})"), "s"), furrow::Error);
   const auto c = ServeConfig::from_json(json::parse(R"({"http": {"address": "0.0.0.0", "token": "0123456789abcdef0123"}})"), "s");
-  EXPECT_EQ(*c.token, "0123456789abcdef0123");
+  EXPECT_EQ(*c.http.token, "0123456789abcdef0123");
   EXPECT_TRUE(is_loopback_address("127.0.0.1"));
   EXPECT_TRUE(is_loopback_address("::1"));
   EXPECT_FALSE(is_loopback_address("192.168.1.5"));

@@ -58,8 +58,8 @@ struct FakeSlurm {
   int sbatch_calls() const { return lines_in(calls); }
 };
 
-furrow::fieldlog::ServeConfig slurm_config(const furrow::testing::TempDir& dir) {
-  furrow::fieldlog::ServeConfig cfg;
+furrow::campaign::SlurmExecutorConfig slurm_config(const furrow::testing::TempDir& dir) {
+  furrow::campaign::SlurmExecutorConfig cfg;
   cfg.database = dir.file("d.db");
   cfg.result_dir = dir.file("results");
   cfg.executor.type = "slurm";

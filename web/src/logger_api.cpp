@@ -20,7 +20,7 @@ template <class F>
 Response guarded(F&& f) {
   try {
     return f();
-  } catch (const fieldlog::RequestError& e) {
+  } catch (const RequestError& e) {
     return Response::error(e.status(), e.what());
   }
 }

@@ -18,18 +18,47 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "furrow/fieldlog/config.hpp"
+#include "furrow/common/json_file.hpp"
 #include "furrow/jobs/job_queue.hpp"
 
 namespace furrow::campaign {
 
+// The daemon's "executor" section (docs/config.md, "Who runs the simulations"): "local", the
+// daemon's own worker (run_worker) and any `furrow worker`; or "slurm", one `sbatch` job per
+// queued pass job running `furrow worker --url ... --once --job ID`, at most max_jobs at a
+// time, tracked with squeue and cancelled with scancel. With slurm the daemon's own worker
+// takes only the other kinds (calibrations, soil tests: they need the database).
+struct ExecutorConfig {
+  std::string type = "local";
+  int max_jobs = 4;
+  std::vector<std::string> sbatch_args;   // e.g. ["--partition=dem", "--time=02:00:00", "--cpus-per-task=8"]
+  std::string furrow_path = "furrow";     // the furrow the compute nodes run
+  std::string url;                        // where the nodes reach this daemon; empty: its own address
+  std::string token_file;                 // the API token file the nodes read (a shared path)
+  std::vector<std::string> worker_args;   // more `furrow worker` arguments (--threads, --bed-cache)
+  double poll_interval_s = 2;
+  bool slurm() const { return type == "slurm"; }
+  // Throws furrow::Error naming the section and the field.
+  static ExecutorConfig from_json(const JsonObject& section);
+  nlohmann::json to_json() const;
+};
+
+// What the Slurm executor works with: its section, and the daemon's queue and folders.
+struct SlurmExecutorConfig {
+  ExecutorConfig executor;
+  std::string database;                // the job queue's file
+  std::string result_dir = "results";  // sbatch's output files go to RESULT_DIR/slurm
+  int worker_stale_after_s = 15;       // a running job without a heartbeat this long is claimable
+};
+
 class SlurmExecutor {
  public:
   // `daemon_url`: the daemon's own address, used when the config names no url.
-  SlurmExecutor(const fieldlog::ServeConfig& cfg, std::string daemon_url);
+  SlurmExecutor(SlurmExecutorConfig cfg, std::string daemon_url);
   ~SlurmExecutor();
   SlurmExecutor(const SlurmExecutor&) = delete;
   SlurmExecutor& operator=(const SlurmExecutor&) = delete;
@@ -49,7 +78,7 @@ class SlurmExecutor {
   // job is failed (an answer that is no job id) or sbatch backs off (a failed sbatch).
   bool submit(jobs::JobQueue& q, std::int64_t id, std::string& error);
 
-  fieldlog::ServeConfig cfg_;
+  SlurmExecutorConfig cfg_;
   std::string url_;
   std::filesystem::path log_dir_;
   mutable std::mutex mutex_;

@@ -1,29 +1,20 @@
 #pragma once
-// `furrow serve`'s configuration (docs/config.md). Unknown keys are errors naming the key.
-#include <filesystem>
-#include <optional>
+// The field logger's configuration: its keys of `furrow serve`'s config file (docs/config.md),
+// which app/ composes with the other rooms' (app/config_files.hpp).
 #include <string>
-#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/json_file.hpp"
 #include "furrow/daq/source.hpp"
-#include "furrow/outputs/influx_sink.hpp"
 
 namespace furrow::fieldlog {
 
-struct ServeConfig {
+struct LoggerConfig {
   std::string source;                  // a source URI; empty: no source (API and report only)
   std::string database = "furrow.db";
   std::string journal_dir = "journal";
-  std::string http_address = "127.0.0.1";
-  int http_port = 8080;
-  std::optional<std::string> token;    // required when http_address is not loopback
-  // Connections the HTTP server holds at once, and of them event streams (/api/live); 0: from
-  // the process's file limit (RLIMIT_NOFILE), leaving room for the database, journal and worker.
-  int http_max_connections = 0;
-  int http_max_event_streams = 0;
   std::string layout, calibration, geometry;  // files; empty: built in
   double default_depth_mm = 220;       // geometry used for the live view between runs
   int commit_interval_ms = 500;        // samples reach SQLite at least this often
@@ -31,6 +22,23 @@ struct ServeConfig {
   double live_max_rate_hz = 50;
   double gap_threshold_s = 1.0;        // silence longer than this inside a run is a gap
   daq::ReconnectPolicy reconnect;
+  bool integrity_check = false;        // at start, PRAGMA integrity_check instead of quick_check
+
+  // The logger's keys of `daemon` (the config file's object; its other keys are the other
+  // rooms'), over what is set; throws furrow::Error naming the file and the field.
+  void read(const JsonObject& daemon);
+  // Throws unless the settings are in range (after the command line's flags are applied).
+  void validate(const std::string& where) const;
+  // Adds the logger's keys to `out`.
+  void to_json(nlohmann::json& out) const;
+};
+
+// Not the logger's: the daemon's settings for the simulation worker and the study, which
+// campaign/ still takes by this name (serve_worker_setup in campaign/src/sim_worker.cpp,
+// queue_calibrated_work_for in campaign/include/furrow/campaign/run_events.hpp), with the
+// logger's database beside them. app/ reads them and composes the daemon's config of them
+// (app/config_files.hpp); they move to campaign/ with those two functions.
+struct ServeConfig : LoggerConfig {
   bool queue_simulations = true;       // a finished run queues the simulation at its depth
   std::string sim_preset = "quick";
   // The simulation worker inside the daemon (the same loop as `furrow worker`).
@@ -41,7 +49,6 @@ struct ServeConfig {
   int worker_stale_after_s = 15;       // a running job without a heartbeat this long is taken back
   int worker_upload_limit_mb = 1024;   // largest checkpoint or result a worker over HTTP may upload
   double checkpoint_every_s = 30;      // wall time between a running job's checkpoints
-  bool integrity_check = false;        // at start, PRAGMA integrity_check instead of quick_check
   // The soil calibration (docs/calibration.md). "auto": once complete runs exist at two or more
   // depths and no model is calibrated on sim_preset, a calibration job is queued at
   // calibrate_at_depth_mm (0: the middle depth with runs), and every depth is then simulated
@@ -58,58 +65,12 @@ struct ServeConfig {
     int soil_test_spheres = 3000;
     bool automatic() const { return mode == "auto"; }
   } soil_calibration;
-  // Committed samples published to an MQTT broker (outputs/mqtt_sink.hpp, docs/config.md);
-  // no host: none. The sink has its own bounded queue: a slow or absent broker never holds up
-  // logging, and what it cannot take is counted as dropped in /api/status.
-  struct MqttOutputConfig {
-    std::string host;
-    int port = 1883;
-    std::string topic = "furrow";  // messages go to <topic>/runs/<run id>/samples
-    int queue_limit = 1000;        // batches (one per commit, 0.5 s by default) held while the broker is away
-    std::string client_id = "furrow";
-    bool enabled() const { return !host.empty(); }
-  } mqtt;
-  // Committed samples, run events and decode counters to InfluxDB in line protocol
-  // (outputs/influx_sink.hpp, docs/config.md); no url: none. The token is read from
-  // token_file, else the environment's FURROW_INFLUX_TOKEN, when the daemon starts.
-  struct InfluxOutputConfig {
-    std::string url;               // http://HOST:PORT
-    std::string api = "v2";        // "v2": org + bucket; "v1": db
-    std::string org, bucket, db;
-    std::string token_file;
-    int queue_limit = 100000;      // lines held while the server is away (about 15 min at 100 Hz)
-    int batch_lines = 5000;
-    bool enabled() const { return !url.empty(); }
-    // Reads the token; throws furrow::Error naming the token file when it cannot.
-    outputs::InfluxSinkConfig sink_config() const;
-  } influxdb;
-
-  // Who runs the queued pass jobs (docs/config.md, "executor"): "local", the daemon's own
-  // worker (run_worker) and any `furrow worker`; or "slurm", one `sbatch` job per queued pass job
-  // running `furrow worker --url ... --once --job ID`, at most max_jobs at a time, tracked with
-  // squeue and cancelled with scancel. With slurm the daemon's own worker takes only the other
-  // kinds (calibrations, soil tests: they need the database).
-  struct ExecutorConfig {
+  // Which executor runs the pass jobs: "local" or "slurm" (its settings are
+  // campaign::ExecutorConfig's).
+  struct ExecutorKind {
     std::string type = "local";
-    int max_jobs = 4;
-    std::vector<std::string> sbatch_args;   // e.g. ["--partition=dem", "--time=02:00:00", "--cpus-per-task=8"]
-    std::string furrow_path = "furrow";     // the furrow the compute nodes run
-    std::string url;                        // where the nodes reach this daemon; empty: its own address
-    std::string token_file;                 // the API token file the nodes read (a shared path)
-    std::vector<std::string> worker_args;   // more `furrow worker` arguments (--threads, --bed-cache)
-    double poll_interval_s = 2;
     bool slurm() const { return type == "slurm"; }
   } executor;
-
-  static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
-  static ServeConfig load(const std::filesystem::path& path);
-  nlohmann::json to_json() const;
-  // Throws unless the settings are consistent (token for a non-loopback address, ranges).
-  void validate(const std::string& where) const;
 };
-
-bool is_loopback_address(const std::string& address);
-// An address the HTTP server can bind: IPv4 or IPv6 text, or "localhost".
-bool is_ip_address(const std::string& address);
 
 }  // namespace furrow::fieldlog

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/common/process_lock.hpp"
+#include "furrow/common/request_error.hpp"
 #include "furrow/daq/journal.hpp"
 #include "furrow/daq/source.hpp"
 #include "furrow/decoder/pipeline.hpp"
@@ -24,16 +25,6 @@
 #include "furrow/store/run_store.hpp"
 
 namespace furrow::fieldlog {
-
-// An error an API caller made: the HTTP layer turns it into a 4xx with this message.
-class RequestError : public Error {
- public:
-  RequestError(int status, const std::string& what) : Error(what), status_(status) {}
-  int status() const { return status_; }
-
- private:
-  int status_;
-};
 
 struct StartRunRequest {
   double depth_setpoint_mm = 0;
@@ -57,7 +48,7 @@ class FieldLogger {
   // Takes the database's and the journal folder's locks (one daemon each: a second gets an
   // error naming the holder's pid) and checks the database (quick_check, or integrity_check
   // with cfg.integrity_check) before anything is written to it.
-  FieldLogger(boost::asio::io_context& io, ServeConfig cfg);
+  FieldLogger(boost::asio::io_context& io, LoggerConfig cfg);
   ~FieldLogger();
 
   // Recovers runs left open by a crash, opens a new journal, starts the source and timers.
@@ -69,7 +60,7 @@ class FieldLogger {
   std::optional<std::int64_t> open_run() const { return run_ ? std::optional(run_->id) : std::nullopt; }
   nlohmann::json status() const;
   store::RunStore& store() { return store_; }
-  const ServeConfig& config() const { return cfg_; }
+  const LoggerConfig& config() const { return cfg_; }
 
   // Called on the io thread once a stopped run is stored (state complete), with its row.
   using RunFinishedHandler = std::function<void(const store::RunRow&)>;
@@ -122,7 +113,7 @@ class FieldLogger {
   void emit(const outputs::RunEvent& e);
 
   boost::asio::io_context& io_;
-  ServeConfig cfg_;
+  LoggerConfig cfg_;
   ProcessLock db_lock_, journal_lock_;  // before the store: nothing is opened unlocked
   decoder::FrameLayout layout_;
   decoder::Calibration calibration_;

@@ -18,6 +18,10 @@
 
 #include "furrow/outputs/output.hpp"
 
+namespace furrow {
+class JsonObject;
+}
+
 namespace furrow::outputs {
 
 struct InfluxSinkConfig {
@@ -26,10 +30,17 @@ struct InfluxSinkConfig {
   std::string api = "v2";          // "v2" (org, bucket, token) or "v1" (db)
   std::string org, bucket, db;
   std::string token;               // read from a file or the environment, never the command line
+  std::string token_file;          // where read_token() reads it; empty: $FURROW_INFLUX_TOKEN
   std::size_t queue_limit = 100000;  // lines
   std::size_t batch_lines = 5000;
   double retry_initial_s = 1, retry_max_s = 30;
   std::string write_target() const;  // e.g. /api/v2/write?org=lab&bucket=field&precision=us
+  // The daemon's "influxdb" section (docs/config.md): url http://HOST:PORT, org and bucket
+  // (v2) or db (v1); throws furrow::Error naming the section and the field. Reads no file.
+  static InfluxSinkConfig from_json(const JsonObject& section);
+  // The token from token_file, else $FURROW_INFLUX_TOKEN (none: empty); throws furrow::Error
+  // naming the file when it cannot be read.
+  void read_token();
 };
 
 class InfluxSink final : public Output {

@@ -22,6 +22,10 @@
 
 struct mosquitto;
 
+namespace furrow {
+class JsonObject;
+}
+
 namespace furrow::outputs {
 
 struct MqttSinkConfig {
@@ -30,6 +34,9 @@ struct MqttSinkConfig {
   std::string topic = "furrow";
   std::size_t queue_limit = 1000;  // messages
   std::string client_id = "furrow";
+  // The daemon's "mqtt" section (docs/config.md): host required; throws furrow::Error naming
+  // the section and the field.
+  static MqttSinkConfig from_json(const JsonObject& section);
 };
 
 class MqttSink final : public Output {
