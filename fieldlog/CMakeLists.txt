@@ -1,6 +1,7 @@
 # Field logging: source -> journal -> decoder -> calibration -> store, runs started and
 # stopped while the tractor drives, live samples for subscribers, crash recovery.
-add_library(furrow_fieldlog STATIC src/config.cpp src/csv_mapping.cpp src/csv_text.cpp src/field_logger.cpp src/rebuild.cpp
+add_library(furrow_fieldlog STATIC src/config.cpp src/csv_mapping.cpp src/csv_text.cpp src/field_logger.cpp src/journal_guard.cpp
+            src/live_feed.cpp src/run_recorder.cpp src/rebuild.cpp
             src/replay.cpp)
 add_library(furrow::fieldlog ALIAS furrow_fieldlog)
 target_include_directories(furrow_fieldlog PUBLIC include)

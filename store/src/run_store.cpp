@@ -13,6 +13,7 @@
 namespace furrow::store {
 
 const std::vector<std::string_view>& migrations() {
+  // structure: table (the schema's SQL, one migration per version: its length is the schema's)
   static const std::vector<std::string_view> m = {
       // v1: runs and samples.
       R"sql(
@@ -539,17 +540,24 @@ RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::De
   return s;
 }
 
-SampleAppender::SampleAppender(RunStore& store, std::int64_t run_id, std::size_t batch)
-    : store_(store), run_id_(run_id), batch_(std::max<std::size_t>(batch, 1)) {
+SampleAppender::SampleAppender(RunStore& store, std::int64_t run_id, std::size_t batch, bool keep_drafts)
+    : store_(store), run_id_(run_id), batch_(std::max<std::size_t>(batch, 1)), keep_drafts_(keep_drafts) {
   pending_.reserve(batch_ + 64);
 }
 
-void SampleAppender::flush() {
+void SampleAppender::write() {
+  if (!pending_.empty()) store_.append_samples(run_id_, pending_);
+}
+
+void SampleAppender::written() {
   if (pending_.empty()) return;
-  store_.append_samples(run_id_, pending_);
   if (appended_ == 0) first_t_ = pending_.front().t_s;
   last_t_ = pending_.back().t_s;
   for (const auto& s : pending_) {
+    if (keep_drafts_) {
+      if (in_batch_ == 0) batch_start_t_.push_back(s.t_s);
+      drafts_.push_back(s.draft_n);
+    }
     // The same sums, in the same order, as analysis::mser5 makes of the whole series.
     batch_sum_ += s.draft_n;
     if (++in_batch_ == 5) {
@@ -570,7 +578,26 @@ RunSummary SampleAppender::summary(const decoder::DecodeCounters& counters, cons
   s.sample_count = appended_;
   if (appended_ == 0) return s;
   s.duration_s = last_t_ - first_t_;
-  const auto start = static_cast<std::int64_t>(analysis::mser5_start(batch_means_));
+  // MSER-5's cut is at a batch's first sample (analysis::mser5 cuts the same series there).
+  const std::size_t start = analysis::mser5_start(batch_means_);
+  if (keep_drafts_) window_from_memory(s, start);
+  else window_from_store(s, start);
+  return s;
+}
+
+void SampleAppender::window_from_memory(RunSummary& s, std::size_t start) const {
+  // What summarise() does with the whole run: analysis::mser5 is window_stats from its cut.
+  const auto ss = analysis::window_stats(drafts_, start, drafts_.size());
+  if (ss.count == 0) return;
+  s.mean_draft_n = ss.mean;
+  s.steady_start_s = batch_start_t_[start / 5];
+  s.steady_end_s = last_t_;
+  s.draft_stddev_n = ss.stddev;
+  s.draft_peak_to_peak_n = ss.peak_to_peak();
+}
+
+void SampleAppender::window_from_store(RunSummary& s, std::size_t start_index) {
+  const auto start = static_cast<std::int64_t>(start_index);
   // The window's statistics from the stored drafts, in two passes as analysis::window_stats
   // makes them, so the figures are those summarise() gives to the last bit.
   auto q = store_.db().prepare("SELECT t_s, draft_n FROM samples WHERE run_id = ?1 ORDER BY seq LIMIT -1 OFFSET ?2");
@@ -585,7 +612,7 @@ RunSummary SampleAppender::summary(const decoder::DecodeCounters& counters, cons
     hi = std::max(hi, d);
     ++n;
   }
-  if (n == 0) return s;
+  if (n == 0) return;
   const double mean = sum / static_cast<double>(n);
   q.reset();
   double ss = 0;
@@ -598,7 +625,6 @@ RunSummary SampleAppender::summary(const decoder::DecodeCounters& counters, cons
   s.steady_end_s = last_t_;
   s.draft_stddev_n = n > 1 ? std::sqrt(ss / (static_cast<double>(n) - 1)) : 0.0;
   s.draft_peak_to_peak_n = hi - lo;
-  return s;
 }
 
 nlohmann::json RunRow::to_json() const {

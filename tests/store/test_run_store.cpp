@@ -349,6 +349,53 @@ TEST(RunStore, TheStreamedSummaryIsSummariseToTheLastBit) {
   }
 }
 
+// The live logger's way in: commits of a few samples each, written inside a transaction and
+// counted once it is committed, and the drafts kept in memory: the summary is still
+// summarise()'s of the whole run, to the last bit, without reading the run back.
+TEST(SampleAppender, KeptDraftsGiveTheWholeRunsSummaryToTheBit) {
+  furrow::testing::TempDir dir;
+  RunStore st(dir.file("r.db"));
+  for (const std::size_t n : {0u, 3u, 19u, 20u, 2003u, 20000u}) {
+    std::vector<decoder::Sample> samples(n);
+    std::uint64_t h = 0x2545F4914F6CDD1Dull;
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= h << 13, h ^= h >> 7, h ^= h << 17;
+      samples[i].seq = 2 * i + 5;
+      samples[i].t_s = 0.01 * double(i) + 0.003;
+      samples[i].draft_n = 3000.0 * (1 - std::exp(-double(i) / 200.0)) + double(h % 1000) / 3.0;
+    }
+    auto info = RunInfo{};
+    info.name = "live";
+    info.layout = info.calibration = info.geometry = nlohmann::json::object();
+    const auto id = st.create_run(info, RunState::open);
+    SampleAppender out(st, id, 1024, true);
+    for (std::size_t i = 0; i < n; ++i) {
+      out.pending().push_back(samples[i]);
+      if (i % 37 != 36) continue;
+      {
+        sql::Transaction tx(st.db());
+        out.write();
+        EXPECT_EQ(out.appended() + std::int64_t(out.pending().size()), std::int64_t(i + 1));
+      }  // rolled back: the samples stay pending and are written again
+      sql::Transaction tx(st.db());
+      out.write();
+      tx.commit();
+      out.written();
+      EXPECT_EQ(out.appended(), std::int64_t(i + 1));
+    }
+    const auto live = out.summary({}, {0, 0, 0});
+    const auto whole = summarise(samples, {}, {0, 0, 0});
+    EXPECT_EQ(live.sample_count, whole.sample_count) << n;
+    EXPECT_EQ(live.duration_s, whole.duration_s) << n;
+    EXPECT_EQ(live.mean_draft_n, whole.mean_draft_n) << n;
+    EXPECT_EQ(live.steady_start_s, whole.steady_start_s) << n;
+    EXPECT_EQ(live.steady_end_s, whole.steady_end_s) << n;
+    EXPECT_EQ(live.draft_stddev_n, whole.draft_stddev_n) << n;
+    EXPECT_EQ(live.draft_peak_to_peak_n, whole.draft_peak_to_peak_n) << n;
+    EXPECT_EQ(st.samples(id).size(), n);
+  }
+}
+
 TEST(UtcTime, IsoTextBackToMicrosecondsSinceTheEpoch) {
   EXPECT_EQ(furrow::utc_iso8601_to_unix_us("1970-01-01T00:00:00Z"), 0);
   EXPECT_EQ(furrow::utc_iso8601_to_unix_us("2026-12-21T15:20:07Z"), 1'797'866'407'000'000);

@@ -164,29 +164,46 @@ RunSummary summarise(std::span<const decoder::Sample> samples, const decoder::De
 // keeps only what MSER-5 needs in memory (the drafts' batch means of 5: 1.6 bytes a sample);
 // the summary's window statistics are then read back from the store. So a recording of hours
 // never sits in memory, and the summary is the one summarise() gives for the same samples.
+// With keep_drafts (a run logged live) the drafts stay in memory too (8 bytes a sample, and
+// the time of every fifth), and the summary is made from them without reading the run back.
 class SampleAppender {
  public:
-  SampleAppender(RunStore& store, std::int64_t run_id, std::size_t batch = 8192);
+  SampleAppender(RunStore& store, std::int64_t run_id, std::size_t batch = 8192, bool keep_drafts = false);
   // Where the decoder's stages put new samples; call flush_if_full() after each push.
   std::vector<decoder::Sample>& pending() { return pending_; }
+  const std::vector<decoder::Sample>& pending() const { return pending_; }
   void flush_if_full() {
     if (pending_.size() >= batch_) flush();
   }
-  void flush();
+  void flush() {
+    write();
+    written();
+  }
+  // flush() in two steps, for a caller whose transaction can still fail after the samples are
+  // written: write() puts the pending samples in the store; once the transaction is committed,
+  // written() counts them in the summary and clears them (until then they stay pending).
+  void write();
+  void written();
   std::int64_t count() const { return appended_ + static_cast<std::int64_t>(pending_.size()); }
+  std::int64_t appended() const { return appended_; }
   // Of everything appended (flushes first).
   RunSummary summary(const decoder::DecodeCounters& counters, const std::array<double, 3>& tare_zero_counts);
 
  private:
+  void window_from_store(RunSummary& s, std::size_t start);
+  void window_from_memory(RunSummary& s, std::size_t start) const;
+
   RunStore& store_;
   std::int64_t run_id_;
   std::size_t batch_;
+  bool keep_drafts_;
   std::vector<decoder::Sample> pending_;
   std::int64_t appended_ = 0;
   double first_t_ = 0, last_t_ = 0;
   std::vector<double> batch_means_;
   double batch_sum_ = 0;
   int in_batch_ = 0;
+  std::vector<double> drafts_, batch_start_t_;  // with keep_drafts
 };
 
 }  // namespace furrow::store

@@ -1,0 +1,22 @@
+#pragma once
+// What the logger's parts share: the daemon's log line, and times as the store and the
+// outputs write them.
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "furrow/common/utc_time.hpp"
+#include "furrow/daq/source.hpp"
+
+namespace furrow::fieldlog::detail {
+
+inline void note_error(const std::string& where, const std::string& what) {
+  std::fprintf(stderr, "furrow serve: %s: %s\n", where.c_str(), what.c_str());
+}
+inline std::int64_t unix_us(daq::Clock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::microseconds>(t.time_since_epoch()).count();
+}
+inline std::string iso(daq::Clock::time_point t) { return utc_iso8601(t, TimeFormat::millis); }
+
+}  // namespace furrow::fieldlog::detail
