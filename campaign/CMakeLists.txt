@@ -6,11 +6,11 @@ add_subdirectory(comparison)
 # calibration against the field runs and the replica passes (soil_calibration.cpp), the soil
 # laboratory as the terminal and the queue run it (soil_lab.cpp), the logged worker that
 # `furrow worker` and `furrow serve` run (sim_worker.cpp), and the Slurm executor
-# (slurm_executor.cpp). The comparison of field and simulation is comparison/ (furrow_comparison).
-add_library(furrow_campaign STATIC src/follow_ups.cpp src/sim_runner.cpp src/soil_calibration.cpp src/soil_lab.cpp src/sim_worker.cpp
+# (slurm_executor.cpp, with its own config, the daemon's "executor"). The comparison of field and simulation is comparison/ (furrow_comparison).
+add_library(furrow_campaign STATIC src/follow_ups.cpp src/study_config.cpp src/sim_runner.cpp src/soil_calibration.cpp src/soil_lab.cpp src/sim_worker.cpp
             src/slurm_executor.cpp)
 add_library(furrow::campaign ALIAS furrow_campaign)
 target_include_directories(furrow_campaign PUBLIC include)
 # web: the soil laboratory's SVG curves (svg_chart) and the worker's jobs over HTTP (job_client).
-target_link_libraries(furrow_campaign PUBLIC furrow_comparison furrow_jobs furrow_simlink furrow_fieldlog furrow_store furrow_common
+target_link_libraries(furrow_campaign PUBLIC furrow_comparison furrow_jobs furrow_simlink furrow_store furrow_common
   nlohmann_json::nlohmann_json Threads::Threads PRIVATE furrow_web furrow_sim_result furrow_analysis furrow_warnings)

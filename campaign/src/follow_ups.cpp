@@ -17,7 +17,7 @@ std::int64_t queue_simulation_for(store::RunStore& st, const store::RunRow& run,
 }
 
 std::int64_t queue_calibrated_work_for(store::RunStore& st, const store::RunRow& run, const std::string& preset,
-                                       const fieldlog::ServeConfig::SoilCalibrationConfig& cal) {
+                                       const StudyConfig::SoilCalibrationConfig& cal) {
   if (run.summary.sample_count == 0) return 0;
   jobs::JobQueue q(st.db());
   store::SoilModels models(st.db());

@@ -152,14 +152,14 @@ jobs::Worker make_sim_worker(SimWorkerSetup setup) {
   return jobs::Worker(setup.db, name, std::move(runner), wo);
 }
 
-SimWorkerSetup serve_worker_setup(const fieldlog::ServeConfig& cfg) {
+SimWorkerSetup serve_worker_setup(const StudyConfig& cfg, const std::string& database) {
   SimWorkerSetup s;
-  s.db = cfg.database;
+  s.db = database;
   s.runner.result_dir = cfg.result_dir;
   s.runner.bed_cache_dir = cfg.bed_cache_dir;
   s.runner.threads = cfg.worker_threads;
   s.runner.checkpoint_every_s = cfg.checkpoint_every_s;
-  s.runner.db_path = cfg.database;
+  s.runner.db_path = database;
   s.runner.sim_replicas = cfg.soil_calibration.sim_replicas;
   s.runner.soil_test_spheres = cfg.soil_calibration.soil_test_spheres;
   s.stale_after = std::chrono::seconds(cfg.worker_stale_after_s);

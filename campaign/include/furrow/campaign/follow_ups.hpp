@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "furrow/fieldlog/config.hpp"
+#include "furrow/campaign/study_config.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"
@@ -22,7 +22,7 @@ std::int64_t queue_simulation_for(store::RunStore& st, const store::RunRow& run,
 // calibration job once two depths have complete runs (the model's own simulations of every
 // depth follow it). Returns the job's id, or 0 when nothing was queued.
 std::int64_t queue_calibrated_work_for(store::RunStore& st, const store::RunRow& run, const std::string& preset,
-                                       const fieldlog::ServeConfig::SoilCalibrationConfig& cal);
+                                       const StudyConfig::SoilCalibrationConfig& cal);
 
 // A calibrated model's own work: its simulation at every depth with field runs (the training
 // depth too: its replicas are the report's, beside the held-out depths'), `sim_replicas` each,

@@ -9,7 +9,7 @@
 #include <string>
 #include <thread>
 
-#include "furrow/fieldlog/config.hpp"
+#include "furrow/campaign/study_config.hpp"
 #include "furrow/jobs/worker.hpp"
 #include "furrow/campaign/sim_runner.hpp"
 
@@ -34,7 +34,7 @@ jobs::Worker make_sim_worker(SimWorkerSetup setup);
 
 // `furrow serve`'s worker: the config's database, result and bed cache dirs, threads, stale
 // limit and checkpoint interval; log lines on stderr.
-SimWorkerSetup serve_worker_setup(const fieldlog::ServeConfig& cfg);
+SimWorkerSetup serve_worker_setup(const StudyConfig& cfg, const std::string& database);
 
 // A worker on its own thread, at a lower CPU priority (nice +10, inherited by the DEM's
 // OpenMP threads) so that the daemon's logging and HTTP threads keep theirs. stop() (and the
