@@ -86,7 +86,7 @@ World make_world(const Args& a) {
   World w;
   const int soil = w.add_material({"soil", 2760});
   const int steel = w.add_material({"steel", 7850});
-  LinearContact c;
+  ContactLaw::Params c;
   c.contact_normal_stiffness_n_per_m = 4e5;
   c.contact_shear_stiffness_n_per_m = 3.5e5;
   c.friction = 0.93;
@@ -197,12 +197,12 @@ int main(int argc, char** argv) {
     far.point = {0, 0, bin.lz + 1.0};
     far.normal = {0, 0, -1};
     far.velocity = {0, 0, skin / ((double(a.rebuild_every) - 0.5) * w.time_step())};
-    far.material = w.material_index("steel");
+    far.material = w.materials().index("steel");
     w.add_wall(far);
   }
   std::printf("particles %zu, bin %.3f x %.3f x %.3f m, dt %.3g s, stable limit %.3g s\n", w.num_particles(),
               bin.lx, bin.ly, bin.lz, w.time_step(), w.stable_time_step());
-  std::printf("bond kernel %s\n", World::bond_kernel());
+  std::printf("bond kernel %s\n", BondSet::kernel());
   std::printf("BIN lx=%.17g ly=%.17g lz=%.17g skin=%.17g\n", bin.lx, bin.ly, bin.lz, 0.2 * 0.006);
   if (a.settle_steps > 0) {
     omp_set_num_threads(a.threads.empty() ? 2 : *std::max_element(a.threads.begin(), a.threads.end()));
@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
       w.step(chunk);
       done += chunk;
       std::printf("settle: %ld steps, t = %.3f s, KE = %.4g J, contacts %zu, rebuilds %zu, %.1f s wall\n", done,
-                  w.time(), w.kinetic_energy(), w.num_sphere_contacts(), w.neighbour_rebuilds(),
+                  w.time(), kinetic_energy(w), w.num_sphere_contacts(), w.neighbours().builds(),
                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       std::fflush(stdout);
     }
@@ -225,7 +225,7 @@ int main(int argc, char** argv) {
   w.step(0);  // lists and forces of the bed as it is, so the contact count below is real
   double zmax = 0;
   for (double z : w.particles().z) zmax = std::max(zmax, z);
-  std::printf("bed: KE = %.4g J, contacts %zu (%.2f per sphere), top z = %.3f m\n", w.kinetic_energy(),
+  std::printf("bed: KE = %.4g J, contacts %zu (%.2f per sphere), top z = %.3f m\n", kinetic_energy(w),
               w.num_sphere_contacts(), 2.0 * double(w.num_sphere_contacts()) / double(w.num_particles()), zmax);
   if (a.steps <= 0) return 0;
   for (int t : a.threads) {
@@ -234,7 +234,7 @@ int main(int argc, char** argv) {
       World u = w;  // same state for every thread count
       const double rate = measure(u, a.steps);
       std::printf("RESULT n=%zu bonded=0 threads=%d steps=%ld particle_steps_per_s=%.4g rebuilds=%zu\n",
-                  u.num_particles(), t, a.steps, rate, u.neighbour_rebuilds());
+                  u.num_particles(), t, a.steps, rate, u.neighbours().builds());
     }
     if (a.bonded) {
       World b = w;
@@ -242,7 +242,7 @@ int main(int argc, char** argv) {
       const double rate = measure(b, a.steps);
       std::printf("RESULT n=%zu bonded=1 bonds=%zu threads=%d steps=%ld particle_steps_per_s=%.4g broken=%zu rebuilds=%zu\n",
                   b.num_particles(), made, t, a.steps, rate,
-                  b.bond_counts().broken_tensile + b.bond_counts().broken_shear, b.neighbour_rebuilds());
+                  b.bonds().counts().broken_tensile + b.bonds().counts().broken_shear, b.neighbours().builds());
     }
     std::fflush(stdout);
   }

@@ -67,7 +67,7 @@ std::string need(const std::map<std::string, std::string>& o, const std::string&
 // 2 beta sqrt(k m_eff). Equal at the reference effective mass: gamma = 2 beta sqrt(k / m_ref).
 double liggghts_gamma(double beta, double k, double m_eff_ref) { return 2.0 * beta * std::sqrt(k / m_eff_ref); }
 
-void write_contact(std::ostream& f, const std::string& tag, const LinearContact& c, double m_eff_ref) {
+void write_contact(std::ostream& f, const std::string& tag, const ContactLaw::Params& c, double m_eff_ref) {
   f << "variable kn_" << tag << " equal " << c.contact_normal_stiffness_n_per_m << '\n'
     << "variable kt_" << tag << " equal " << c.contact_shear_stiffness_n_per_m << '\n'
     << "variable gn_" << tag << " equal " << liggghts_gamma(c.damping_ratio_normal, c.contact_normal_stiffness_n_per_m, m_eff_ref)
@@ -112,7 +112,7 @@ int export_scene(const std::map<std::string, std::string>& o) {
   World w;
   add_pass_soil(w, p, bed);
   std::vector<double> x(w.num_particles());
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = w.position(std::int64_t(i)).x;
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = w.sphere(std::int64_t(i)).position.x;
   const double dt = pass_time_step(p, w, bed);
   const auto steps = std::int64_t(std::ceil(p.travel_m / speed / dt));
   const auto record_every = std::max<std::int64_t>(1, std::llround(p.record_interval_s / dt));

@@ -2,12 +2,16 @@
 # checkpoints and snapshots. Links no other furrow room but common and the HDF5 wrapper.
 add_library(furrow_dem STATIC
   src/geometry.cpp
+  src/materials.cpp
   src/world.cpp
   src/neighbours.cpp
+  src/bond_set.cpp
+  src/boundaries.cpp
+  src/resting.cpp
   src/forces.cpp
   src/bond_lanes.cpp
   src/checkpoint.cpp
-  src/contact.cpp
+  src/parallel_bond.cpp
   src/scene.cpp
   src/run.cpp)
 add_library(furrow::dem ALIAS furrow_dem)

@@ -14,7 +14,7 @@ constexpr double kPi = 3.14159265358979323846;
 inline double sphere_mass(double density, double r) { return density * 4.0 / 3.0 * kPi * r * r * r; }
 
 // One material "m" with one linear contact model against itself.
-inline World one_material_world(const LinearContact& c, double density = 2500.0) {
+inline World one_material_world(const ContactLaw::Params& c, double density = 2500.0) {
   World w;
   const int m = w.add_material({"m", density});
   w.set_contact(m, m, c);
@@ -22,8 +22,8 @@ inline World one_material_world(const LinearContact& c, double density = 2500.0)
   return w;
 }
 
-inline LinearContact contact(double kn, double ks, double mu, double bn, double bs) {
-  LinearContact c;
+inline ContactLaw::Params contact(double kn, double ks, double mu, double bn, double bs) {
+  ContactLaw::Params c;
   c.contact_normal_stiffness_n_per_m = kn;
   c.contact_shear_stiffness_n_per_m = ks;
   c.friction = mu;

@@ -51,13 +51,13 @@ TEST(ParallelBond, TensionIsBondAloneCompressionIsBondPlusContact) {
   for (double sign : {+1.0, -1.0}) {
     World w = bonded_pair({sign * v, 0, 0}, {}, {}, b);
     w.step(1000);
-    const double u = w.position(1).x - 2 * R;  // stretch (> 0) or overlap (< 0)
-    const double fx = w.force(1).x;           // force on sphere 1
+    const double u = w.sphere(1).position.x - 2 * R;  // stretch (> 0) or overlap (< 0)
+    const double fx = w.sphere(1).force.x;           // force on sphere 1
     const double k_expect = sign > 0 ? kb : kb + kn;
     // Tolerance 1e-3: the bond force is built from increments of the relative velocity at the
     // step's start (a lag of at most one step in 1000) while the contact uses the overlap itself.
     EXPECT_NEAR(-fx / u, k_expect, 1e-3 * k_expect) << (sign > 0 ? "tension" : "compression");
-    EXPECT_EQ(w.bond_counts().intact, 1u);
+    EXPECT_EQ(w.bonds().counts().intact, 1u);
   }
 }
 
@@ -67,18 +67,18 @@ TEST(ParallelBond, BreaksInTensionAtStrengthTimesArea) {
   const double area = bond_area(b), kb = knb * area, v = 0.01, dt = 1e-6;
   World w = bonded_pair({v, 0, 0}, {}, {}, b);
   double peak = 0;
-  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+  while (w.bonds().counts().intact == 1 && w.steps_done() < 100000) {
     w.step();
-    if (w.bond_counts().intact == 1) peak = std::max(peak, -w.force(1).x);
+    if (w.bonds().counts().intact == 1) peak = std::max(peak, -w.sphere(1).force.x);
   }
-  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
-  EXPECT_EQ(w.bond_counts().broken_shear, 0u);
+  EXPECT_EQ(w.bonds().counts().broken_tensile, 1u);
+  EXPECT_EQ(w.bonds().counts().broken_shear, 0u);
   // The largest force carried is within one step's increment (kb v dt) of sigma_c x area.
   EXPECT_LE(peak, sigma_c * area);
   EXPECT_GE(peak, sigma_c * area - 1.01 * kb * v * dt);
   // Once broken, nothing holds the pair (the spheres are apart: no contact either).
   w.step();
-  EXPECT_EQ(w.force(1).x, 0.0);
+  EXPECT_EQ(w.sphere(1).force.x, 0.0);
 }
 
 TEST(ParallelBond, LiquidBridgeRupturesAtItsDistance) {
@@ -88,14 +88,14 @@ TEST(ParallelBond, LiquidBridgeRupturesAtItsDistance) {
   b.rupture_moisture_by_mass = 0.19;
   const double v = 0.5, dt = 1e-6;
   World w = bonded_pair({v, 0, 0}, {}, {}, b);
-  const double s_c = std::cbrt(2 * 0.19 * w.mass(0) / 1000.0);
+  const double s_c = std::cbrt(2 * 0.19 * w.sphere(0).mass / 1000.0);
   double last_gap = 0;
-  while (w.bond_counts().intact == 1 && w.steps_done() < 2000000) {
-    last_gap = w.position(1).x - 2 * R;
+  while (w.bonds().counts().intact == 1 && w.steps_done() < 2000000) {
+    last_gap = w.sphere(1).position.x - 2 * R;
     w.step();
   }
-  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
-  EXPECT_EQ(w.bond_counts().broken_shear, 0u);
+  EXPECT_EQ(w.bonds().counts().broken_tensile, 1u);
+  EXPECT_EQ(w.bonds().counts().broken_shear, 0u);
   // The gap is checked each step: the bond broke on the first step that found it beyond S_c,
   // so the gap before that step is within one step's travel (v dt) below S_c.
   EXPECT_LE(last_gap, s_c);
@@ -111,10 +111,10 @@ TEST(ParallelBond, ModelSetAfterTheBondsExistGivesThemItsRupture) {
   w.step(10);
   b.rupture_moisture_by_mass = 0.19;
   w.set_bond_model(0, 0, b);
-  const double s_c = std::cbrt(2 * 0.19 * w.mass(0) / 1000.0);
-  while (w.bond_counts().intact == 1 && w.steps_done() < 2000000) w.step();
-  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
-  EXPECT_NEAR(w.position(1).x - 2 * R, s_c, 1.01 * v * dt);
+  const double s_c = std::cbrt(2 * 0.19 * w.sphere(0).mass / 1000.0);
+  while (w.bonds().counts().intact == 1 && w.steps_done() < 2000000) w.step();
+  EXPECT_EQ(w.bonds().counts().broken_tensile, 1u);
+  EXPECT_NEAR(w.sphere(1).position.x - 2 * R, s_c, 1.01 * v * dt);
 }
 
 TEST(ParallelBond, BondNumbersSurviveTheParticleSort) {
@@ -133,8 +133,8 @@ TEST(ParallelBond, BondNumbersSurviveTheParticleSort) {
   w.set_time_step(1e-6);
   w.step(100);
   ASSERT_LT(w.index_of(2), w.index_of(0));  // the sort did move pair B ahead
-  EXPECT_GT(w.bond_forces(0).normal_force, 0.0);  // stretched: in tension
-  EXPECT_EQ(w.bond_forces(1).normal_force, 0.0);
+  EXPECT_GT(w.bonds().forces_of(0).normal_force, 0.0);  // stretched: in tension
+  EXPECT_EQ(w.bonds().forces_of(1).normal_force, 0.0);
 }
 
 TEST(ParallelBond, NoRuptureWithoutMoisture) {
@@ -142,7 +142,7 @@ TEST(ParallelBond, NoRuptureWithoutMoisture) {
   const auto b = bond_model();
   World w = bonded_pair({0.5, 0, 0}, {}, {}, b);
   w.step(40000);  // 0.02 m
-  EXPECT_EQ(w.bond_counts().intact, 1u);
+  EXPECT_EQ(w.bonds().counts().intact, 1u);
 }
 
 TEST(ParallelBond, BreaksInShearAtStrengthTimesArea) {
@@ -151,12 +151,12 @@ TEST(ParallelBond, BreaksInShearAtStrengthTimesArea) {
   const double area = bond_area(b), v = 0.01;
   World w = bonded_pair({0, v, 0}, {}, {}, b);
   double peak = 0;
-  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+  while (w.bonds().counts().intact == 1 && w.steps_done() < 100000) {
     w.step();
-    if (w.bond_counts().intact == 1) peak = std::max(peak, std::abs(w.force(1).y));
+    if (w.bonds().counts().intact == 1) peak = std::max(peak, std::abs(w.sphere(1).force.y));
   }
-  EXPECT_EQ(w.bond_counts().broken_shear, 1u);
-  EXPECT_EQ(w.bond_counts().broken_tensile, 0u);
+  EXPECT_EQ(w.bonds().counts().broken_shear, 1u);
+  EXPECT_EQ(w.bonds().counts().broken_tensile, 0u);
   // Within 0.5 % of tau_c x area: one step's increment plus the small tilt of the bond axis.
   EXPECT_NEAR(peak, tau_c * area, 5e-3 * tau_c * area);
 }
@@ -170,9 +170,9 @@ TEST(ParallelBond, TwistingStiffnessFromPolarInertia) {
   w.step(2000);
   const double theta = 2 * om * w.time(), J = 2 * bond_inertia(b);
   // Tolerance 1e-9: the moment is a sum of exact increments here (no geometry change).
-  EXPECT_NEAR(w.torque(1).x, -ksb * J * theta, 1e-9 * ksb * J * theta);
-  EXPECT_NEAR(w.torque(0).x, ksb * J * theta, 1e-9 * ksb * J * theta);
-  EXPECT_NEAR(norm(w.force(1)), 0.0, 1e-12);
+  EXPECT_NEAR(w.sphere(1).torque.x, -ksb * J * theta, 1e-9 * ksb * J * theta);
+  EXPECT_NEAR(w.sphere(0).torque.x, ksb * J * theta, 1e-9 * ksb * J * theta);
+  EXPECT_NEAR(norm(w.sphere(1).force), 0.0, 1e-12);
 }
 
 TEST(ParallelBond, BendingStiffnessFromInertia) {
@@ -184,9 +184,9 @@ TEST(ParallelBond, BendingStiffnessFromInertia) {
   w.step(2000);
   const double theta = 2 * om * w.time(), I = bond_inertia(b);
   // Tolerance 1e-9: exact increments, as above.
-  EXPECT_NEAR(w.torque(1).y, -knb * I * theta, 1e-9 * knb * I * theta);
-  EXPECT_NEAR(w.torque(0).y, knb * I * theta, 1e-9 * knb * I * theta);
-  EXPECT_NEAR(norm(w.force(1)), 0.0, 1e-12);
+  EXPECT_NEAR(w.sphere(1).torque.y, -knb * I * theta, 1e-9 * knb * I * theta);
+  EXPECT_NEAR(w.sphere(0).torque.y, knb * I * theta, 1e-9 * knb * I * theta);
+  EXPECT_NEAR(norm(w.sphere(1).force), 0.0, 1e-12);
 }
 
 TEST(ParallelBond, BendingBreaksAtRimStress) {
@@ -196,8 +196,8 @@ TEST(ParallelBond, BendingBreaksAtRimStress) {
   const auto b = bond_model(sigma_c, 1e12);
   const double om = 0.5, rb = b.radius_multiplier * R;
   World w = bonded_pair({}, {0, -om, 0}, {0, om, 0}, b);
-  while (w.bond_counts().intact == 1 && w.steps_done() < 1000000) w.step();
-  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
+  while (w.bonds().counts().intact == 1 && w.steps_done() < 1000000) w.step();
+  EXPECT_EQ(w.bonds().counts().broken_tensile, 1u);
   const double theta_break = sigma_c / (knb * rb);
   // Within one step of rotation (2 w dt).
   EXPECT_NEAR(2 * om * w.time(), theta_break, 2 * om * w.time_step() * 1.01);
@@ -209,7 +209,7 @@ TEST(ParallelBond, BondAllWithinGap) {
   for (int i = 0; i < 5; ++i) w.add_sphere({{i * (2 * R + 1e-5), 0, 0}, {}, {}, R, 0, false});
   w.add_sphere({{0, 0.5, 0}, {}, {}, R, 0, false});  // far away: no bond
   EXPECT_EQ(w.bond_all_within(2e-5), 4u);
-  EXPECT_EQ(w.num_bonds(), 4u);
+  EXPECT_EQ(w.bonds().size(), 4u);
 }
 
 namespace {
@@ -234,14 +234,14 @@ TEST(CementedBond, AxialStiffnessIsTheContactsAndItBreaksInTensionAtStrengthTime
   w.step(1000);
   // In tension the bond alone carries the load, with the contact's kn (tolerance as in the
   // given-stiffness test: one step's lag in 1000).
-  EXPECT_NEAR(-w.force(1).x / (w.position(1).x - 2 * R), kn, 1e-3 * kn);
+  EXPECT_NEAR(-w.sphere(1).force.x / (w.sphere(1).position.x - 2 * R), kn, 1e-3 * kn);
   double peak = 0, stretch_at_peak = 0;
-  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+  while (w.bonds().counts().intact == 1 && w.steps_done() < 100000) {
     w.step();
-    if (w.bond_counts().intact == 1) peak = std::max(peak, -w.force(1).x), stretch_at_peak = w.position(1).x - 2 * R;
+    if (w.bonds().counts().intact == 1) peak = std::max(peak, -w.sphere(1).force.x), stretch_at_peak = w.sphere(1).position.x - 2 * R;
   }
-  EXPECT_EQ(w.bond_counts().broken_tensile, 1u);
-  EXPECT_EQ(w.bond_counts().broken_shear, 0u);
+  EXPECT_EQ(w.bonds().counts().broken_tensile, 1u);
+  EXPECT_EQ(w.bonds().counts().broken_shear, 0u);
   // Breaks at sigma_c A (within one step's increment kn v dt), so at a stretch sigma_c A / kn:
   // 40 um here, where Table 1's given 1e6 Pa/m would need 20 mm.
   EXPECT_LE(peak, sigma_c * area);
@@ -256,14 +256,14 @@ TEST(CementedBond, ShearStiffnessIsTheContactsAndItBreaksInShearAtStrengthTimesA
   World w = bonded_pair({0, v, 0}, {}, {}, b);
   w.step(500);
   // Small shear: F = ks u (the bond axis has turned by u / 2R = 2.5e-4 rad: below 1e-3).
-  EXPECT_NEAR(std::abs(w.force(1).y) / (w.position(1).y), ks, 1e-3 * ks);
+  EXPECT_NEAR(std::abs(w.sphere(1).force.y) / (w.sphere(1).position.y), ks, 1e-3 * ks);
   double peak = 0, slide_at_peak = 0;
-  while (w.bond_counts().intact == 1 && w.steps_done() < 100000) {
+  while (w.bonds().counts().intact == 1 && w.steps_done() < 100000) {
     w.step();
-    if (w.bond_counts().intact == 1) peak = std::max(peak, std::abs(w.force(1).y)), slide_at_peak = w.position(1).y;
+    if (w.bonds().counts().intact == 1) peak = std::max(peak, std::abs(w.sphere(1).force.y)), slide_at_peak = w.sphere(1).position.y;
   }
-  EXPECT_EQ(w.bond_counts().broken_shear, 1u);
-  EXPECT_EQ(w.bond_counts().broken_tensile, 0u);
+  EXPECT_EQ(w.bonds().counts().broken_shear, 1u);
+  EXPECT_EQ(w.bonds().counts().broken_tensile, 0u);
   // Within 0.5 % of tau_c x area, as for the given stiffness (the axis's tilt), at a slide of
   // tau_c A / ks.
   EXPECT_NEAR(peak, tau_c * area, 5e-3 * tau_c * area);
@@ -317,9 +317,9 @@ TEST(Snapshot, ShowsWhichBondBrokeWhereAndTheToolWhereItIs) {
   w.add_mesh({"tool", {{{0, 1, 0}, {0.1, 1, 0}, {0, 1, 0.1}}}, tool_v, {0, 1, 0}, 0});
   w.set_sort_interval(1);
   w.set_time_step(1e-6);
-  while (w.bond_counts().broken_tensile == 0 && w.steps_done() < 200000) w.step();
+  while (w.bonds().counts().broken_tensile == 0 && w.steps_done() < 200000) w.step();
   w.step(10);
-  ASSERT_EQ(w.bond_counts().broken_tensile, 1u);
+  ASSERT_EQ(w.bonds().counts().broken_tensile, 1u);
   ASSERT_LT(w.index_of(2), w.index_of(0));  // the sort did move pair B ahead
 
   const auto h5path = temp_path("snapshot_bonds.h5");

@@ -43,13 +43,13 @@ TEST(LinearContact, HeadOnImpactDurationAndRestitution) {
     w.step();
     if (w.num_sphere_contacts() > 0) ++steps_in_contact;
   }
-  const double e = (w.velocity(1).x - w.velocity(0).x) / v0;
+  const double e = (w.sphere(1).velocity.x - w.sphere(0).velocity.x) / v0;
   // Tolerance 0.5 %: the duration is counted in whole steps (1/2000 of it) and velocity Verlet
   // with the damping force from half-step velocities is first-order accurate in dt.
   EXPECT_NEAR(steps_in_contact * dt, expect.force_duration, 0.005 * expect.force_duration);
   EXPECT_NEAR(e, expect.restitution, 0.005 * expect.restitution);
   // Internal forces only: momentum stays zero to rounding.
-  EXPECT_NEAR(w.momentum().x, 0.0, 1e-15 * m * v0);
+  EXPECT_NEAR(momentum(w).x, 0.0, 1e-15 * m * v0);
 }
 
 // The dashpots are kept per neighbour entry (computed when the list is built): a contact model
@@ -66,7 +66,7 @@ TEST(LinearContact, ContactModelSetAfterTheListsReachesTheirDashpots) {
     w.step(0);  // builds the lists
     if (late) w.set_contact(0, 0, contact(kn, 0, 0, 0.3, 0));
     w.step(3000);
-    return w.velocity(1).x - w.velocity(0).x;
+    return w.sphere(1).velocity.x - w.sphere(0).velocity.x;
   };
   const double early = run(false), late = run(true);
   EXPECT_EQ(early, late);
@@ -105,8 +105,8 @@ DropResult drop(bool mesh, Vec3 start, Vec3 v0, double mu) {
   DropResult r;
   for (int s = 0; s < 40000; ++s) {
     w.step();
-    r.z.push_back(w.position(0).z);
-    r.fz.push_back(mesh ? w.mesh_load(0).force.z : w.wall_load(0).force.z);
+    r.z.push_back(w.sphere(0).position.z);
+    r.fz.push_back(mesh ? w.boundaries().mesh_load(0).force.z : w.boundaries().wall_load(0).force.z);
   }
   return r;
 }
@@ -153,7 +153,7 @@ TEST(LinearContact, DropOnPlaneRestitutionMatchesClosedForm) {
   w.set_time_step(expect.force_duration / 2000);
   w.step(5000);
   // Tolerance 0.5 %: first-order damping error of the integrator at 2000 steps per contact.
-  EXPECT_NEAR(w.velocity(0).z / v0, expect.restitution, 0.005 * expect.restitution);
+  EXPECT_NEAR(w.sphere(0).velocity.z / v0, expect.restitution, 0.005 * expect.restitution);
 }
 
 TEST(LinearContact, ObliqueImpactGrossSlidingCoulombImpulse) {
@@ -166,19 +166,19 @@ TEST(LinearContact, ObliqueImpactGrossSlidingCoulombImpulse) {
   const double m = sphere_mass(2500, R), I = 0.4 * m * R * R;
   w.set_time_step(kPi * std::sqrt(m / 1e5) / 2000);
   w.step(5000);
-  const double e = w.velocity(0).z / vn;
+  const double e = w.sphere(0).velocity.z / vn;
   // Tolerance 0.2 %: step discretisation at 2000 steps per contact.
   EXPECT_NEAR(e, 1.0, 2e-3);
   const double jn = m * (1 + e) * vn;
-  EXPECT_NEAR(w.velocity(0).x - vt, -mu * jn / m, 2e-3 * mu * jn / m);
+  EXPECT_NEAR(w.sphere(0).velocity.x - vt, -mu * jn / m, 2e-3 * mu * jn / m);
   // The friction force acts at the contact point on the wall, R - delta from the centre, so the
   // angular impulse is mu (R Jn - integral of delta Fn dt); for the undamped spring
   // delta = delta_m sin(w0 t) that integral is kn delta_m^2 pi / (2 w0), delta_m = vn / w0.
   const double w0 = std::sqrt(1e5 / m), dm = vn / w0;
   const double dw = mu * (R * jn - 1e5 * dm * dm * kPi / (2 * w0)) / I;
-  EXPECT_NEAR(w.angular_velocity(0).y, dw, 2e-3 * dw);
+  EXPECT_NEAR(w.sphere(0).angular_velocity.y, dw, 2e-3 * dw);
   // Still sliding at the end: the contact point slips forward.
-  EXPECT_GT(w.velocity(0).x - w.angular_velocity(0).y * R, 0.0);
+  EXPECT_GT(w.sphere(0).velocity.x - w.sphere(0).angular_velocity.y * R, 0.0);
 }
 
 namespace {
@@ -202,14 +202,14 @@ World gas_in_box(double mu, double beta, unsigned seed, int per_side) {
 TEST(LinearContact, EnergyConservedWithoutDampingOrFriction) {
   World w = gas_in_box(0.0, 0.0, 7, 5);
   w.step(0);
-  const double e0 = w.kinetic_energy() + w.elastic_energy();
+  const double e0 = kinetic_energy(w) + elastic_energy(w);
   double worst = 0;
   for (int s = 0; s < 100; ++s) {
     w.step(200);
-    const double e = w.kinetic_energy() + w.elastic_energy();
+    const double e = kinetic_energy(w) + elastic_energy(w);
     worst = std::max(worst, std::abs(e - e0) / e0);
   }
-  EXPECT_GT(w.neighbour_rebuilds(), 1u);
+  EXPECT_GT(w.neighbours().builds(), 1u);
   // Bound 2e-4: velocity Verlet keeps the energy of a linear spring within O((w dt)^2), here
   // w dt ~ 0.07 at the stiffest contact, and each contact's onset between steps adds an error of
   // order k (v dt)^2; over ~20000 steps with hundreds of collisions this stays below 2e-4.
@@ -223,10 +223,10 @@ TEST(LinearContact, MomentumChangeEqualsWallImpulse) {
   w.step(0);
   auto wall_force = [&] {
     Vec3 f;
-    for (std::size_t k = 0; k < w.num_walls(); ++k) f += w.wall_load(int(k)).force;
+    for (std::size_t k = 0; k < w.boundaries().num_walls(); ++k) f += w.boundaries().wall_load(int(k)).force;
     return f;
   };
-  const Vec3 p0 = w.momentum();
+  const Vec3 p0 = momentum(w);
   Vec3 impulse, f_prev = wall_force();
   double scale = 0;
   for (int s = 0; s < 20000; ++s) {
@@ -234,10 +234,10 @@ TEST(LinearContact, MomentumChangeEqualsWallImpulse) {
     const Vec3 f = wall_force();
     impulse -= 0.5 * w.time_step() * (f_prev + f);
     f_prev = f;
-    scale = std::max(scale, norm(w.momentum()));
+    scale = std::max(scale, norm(momentum(w)));
   }
   EXPECT_GT(norm(impulse), 0.1 * scale);  // walls were hit
-  const Vec3 dp = w.momentum() - p0;
+  const Vec3 dp = momentum(w) - p0;
   // Tolerance 1e-10 of the momentum scale: only rounding of the sums over ~20000 steps.
   EXPECT_NEAR(dp.x, impulse.x, 1e-10 * scale);
   EXPECT_NEAR(dp.y, impulse.y, 1e-10 * scale);

@@ -104,7 +104,7 @@ TEST(NeighbourSearch, FindsEveryContactWithRadiiThreeToOne) {
     EXPECT_EQ(w.num_sphere_contacts(), brute) << "after " << w.steps_done() << " steps";
   }
   EXPECT_GT(w.num_sphere_contacts(), 50u);
-  EXPECT_GT(w.neighbour_rebuilds(), 3u);
+  EXPECT_GT(w.neighbours().builds(), 3u);
 }
 
 namespace {
@@ -135,7 +135,7 @@ double first_touch_time(bool mesh, double boundary_skin_m) {
   w.set_time_step(dt);
   for (int step = 1; step <= 4000; ++step) {
     w.step(1);
-    const Vec3 f = mesh ? w.mesh_load(id).force : w.wall_load(id).force;
+    const Vec3 f = mesh ? w.boundaries().mesh_load(id).force : w.boundaries().wall_load(id).force;
     if (norm(f) > 0) return w.time();
   }
   return -1;

@@ -66,7 +66,7 @@ TEST_P(SlabAxisOrder, SortPutsTheLongestAxisOutermost) {
   // Sorted by cells of 2 r_max + skin (or at most a few times that, when the grid coarsens), a
   // particle can sit above a later one by less than one or two cells along the slowest key; with
   // the key fastest or in the middle the coordinate would cycle through the whole 1.2 m.
-  const double cell = 2 * r_max + w.skin();
+  const double cell = 2 * r_max + w.neighbours().skin();
   EXPECT_GT(shuffled, 1.0);  // the test starts from disorder
   EXPECT_LT(worst_inversion(w, axis), 2 * cell) << "axis " << axis;
   // And the other two axes are not the slowest: they do cycle.

@@ -54,7 +54,7 @@ RestingRule rule(double distance_m = 2e-5, double time_s = 0.004) {
   return r;
 }
 
-double total_energy(const World& w) { return w.kinetic_energy() + w.potential_energy() + w.elastic_energy(); }
+double total_energy(const World& w) { return kinetic_energy(w) + potential_energy(w) + elastic_energy(w); }
 
 std::int64_t top_sphere(const World& w) {
   const auto& p = w.particles();
@@ -71,17 +71,17 @@ TEST(RestingRegions, ASettledBedComesToRestAndStaysPut) {
   w.step(std::int64_t(0.01 / w.time_step()));
   // The bed was at rest (local damping, then a quarter of the time without): nearly all of it
   // stays within 20 um of one place for 4 ms. A few spheres may still creep; 90 % is the claim.
-  EXPECT_GT(w.num_resting(), 9 * n / 10) << w.num_resting() << " of " << n;
+  EXPECT_GT(w.resting().count(), 9 * n / 10) << w.resting().count() << " of " << n;
   std::vector<Vec3> before;
-  for (std::size_t id = 0; id < n; ++id) before.push_back(w.position(std::int64_t(id)));
+  for (std::size_t id = 0; id < n; ++id) before.push_back(w.sphere(std::int64_t(id)).position);
   w.step(500);
   std::size_t still = 0;
   for (std::size_t id = 0; id < n; ++id) {
-    if (!w.is_resting(std::int64_t(id))) continue;
+    if (!w.resting().at(w.index_of(std::int64_t(id)))) continue;
     ++still;
     // Frozen exactly: a resting sphere is not integrated at all.
-    EXPECT_EQ(w.position(std::int64_t(id)).z, before[id].z);
-    EXPECT_EQ(norm(w.velocity(std::int64_t(id))), 0.0);
+    EXPECT_EQ(w.sphere(std::int64_t(id)).position.z, before[id].z);
+    EXPECT_EQ(norm(w.sphere(std::int64_t(id)).velocity), 0.0);
   }
   EXPECT_GT(still, 9 * n / 10);
 }
@@ -96,12 +96,12 @@ TEST(RestingRegions, NothingChangesWhileNothingRests) {
   b.set_resting(rule(2e-5, 1.0));
   a.step(1500);
   b.step(1500);
-  ASSERT_EQ(b.num_resting(), 0u);
+  ASSERT_EQ(b.resting().count(), 0u);
   for (std::size_t id = 0; id < a.num_particles(); ++id) {
     const auto i = std::int64_t(id);
-    EXPECT_EQ(a.position(i).x, b.position(i).x);
-    EXPECT_EQ(a.position(i).z, b.position(i).z);
-    EXPECT_EQ(a.velocity(i).z, b.velocity(i).z);
+    EXPECT_EQ(a.sphere(i).position.x, b.sphere(i).position.x);
+    EXPECT_EQ(a.sphere(i).position.z, b.sphere(i).position.z);
+    EXPECT_EQ(a.sphere(i).velocity.z, b.sphere(i).velocity.z);
   }
 }
 
@@ -126,28 +126,28 @@ TEST(RestingRegions, AMovingToolNeverTouchesARestingSphere) {
   w.step(2000);
   w.set_resting(rule());
   w.step(std::int64_t(0.01 / w.time_step()));
-  const std::size_t resting_before = w.num_resting();
+  const std::size_t resting_before = w.resting().count();
   ASSERT_GT(resting_before, w.num_particles() / 2);
   w.set_mesh_velocity(m, {0, 0, -0.2});  // pressed down into the bed
   std::size_t touched = 0, checks = 0;
   const std::int64_t steps = std::int64_t(0.008 / 0.2 / w.time_step());  // 8 mm of travel
   for (std::int64_t s = 0; s < steps; ++s) {
     w.step(1);
-    const double zp = z0 + w.mesh_offset(m).z;
+    const double zp = z0 + w.boundaries().mesh_offset(m).z;
     const auto& q = w.particles();
     for (std::size_t i = 0; i < q.size(); ++i) {
       const bool under = q.x[i] > lo && q.x[i] < hi && q.y[i] > lo && q.y[i] < hi;
       if (!under || zp - q.z[i] >= q.radius[i]) continue;
       ++checks;
       // It touches the plate: it must be awake (woken while the plate was a skin away).
-      EXPECT_FALSE(w.is_resting(q.id[i])) << "sphere " << q.id[i] << " rests under the plate at step " << s;
+      EXPECT_FALSE(w.resting().at(w.index_of(q.id[i]))) << "sphere " << q.id[i] << " rests under the plate at step " << s;
     }
     touched = std::max(touched, std::size_t(w.num_boundary_contacts()));
   }
   EXPECT_GT(checks, 0u);
   EXPECT_GT(touched, 0u);
-  EXPECT_GT(w.mesh_load(m).force.z, 0.0);  // the soil pushes the plate back up
-  EXPECT_GT(w.wake_events(), 0u);
+  EXPECT_GT(w.boundaries().mesh_load(m).force.z, 0.0);  // the soil pushes the plate back up
+  EXPECT_GT(w.resting().wake_events(), 0u);
   // (8 mm into a 10 cm box moves every sphere of it by more than 20 um, so the whole bed ends
   // awake here; in a soil bin the soil far from the tool stays at rest: docs/dem-model.md.)
 }
@@ -163,13 +163,13 @@ TEST(RestingRegions, WakingCreatesNoEnergy) {
     if (resting) {
       w.set_resting(rule());
       w.step(std::int64_t(0.01 / w.time_step()));
-      ASSERT_GT(w.num_resting(), w.num_particles() / 2);
+      ASSERT_GT(w.resting().count(), w.num_particles() / 2);
     }
     const std::int64_t id = top_sphere(w);
     const Vec3 v{0.2, 0.1, -1.5};
     w.set_velocity(id, v);
     w.step(1);
-    const double kick = 0.5 * w.mass(id) * norm2(v);
+    const double kick = 0.5 * w.sphere(id).mass * norm2(v);
     const double e0 = total_energy(w);
     double rise = 0;
     for (int s = 0; s < 100; ++s) {
@@ -178,7 +178,7 @@ TEST(RestingRegions, WakingCreatesNoEnergy) {
     }
     EXPECT_LT(rise, 0.02 * kick) << (resting ? "resting on" : "resting off") << ": rise " << rise << " J, kick " << kick << " J";
     if (resting) {
-      EXPECT_GT(w.wake_events(), 0u);
+      EXPECT_GT(w.resting().wake_events(), 0u);
     }
   }
 }
@@ -189,7 +189,7 @@ TEST(RestingRegions, ARestartContinuesBitIdentically) {
   w.step(std::int64_t(0.006 / w.time_step()));
   w.set_velocity(top_sphere(w), {0, 0, -1.0});
   w.step(100);
-  ASSERT_GT(w.num_resting(), 0u);
+  ASSERT_GT(w.resting().count(), 0u);
   const auto path = temp_path("resting_restart.h5");
   {
     h5::File f(path, h5::File::Mode::create_truncate);
@@ -201,15 +201,15 @@ TEST(RestingRegions, ARestartContinuesBitIdentically) {
     h5::File f(path, h5::File::Mode::read_only);
     again.load_checkpoint(f.root().open_group("checkpoint"));
   }
-  EXPECT_EQ(again.num_resting(), w.num_resting());
+  EXPECT_EQ(again.resting().count(), w.resting().count());
   w.step(800);
   again.step(800);
-  EXPECT_EQ(again.num_resting(), w.num_resting());
+  EXPECT_EQ(again.resting().count(), w.resting().count());
   for (std::size_t id = 0; id < w.num_particles(); ++id) {
     const auto i = std::int64_t(id);
-    EXPECT_EQ(again.position(i).x, w.position(i).x);
-    EXPECT_EQ(again.position(i).z, w.position(i).z);
-    EXPECT_EQ(again.is_resting(i), w.is_resting(i));
+    EXPECT_EQ(again.sphere(i).position.x, w.sphere(i).position.x);
+    EXPECT_EQ(again.sphere(i).position.z, w.sphere(i).position.z);
+    EXPECT_EQ(again.resting().at(again.index_of(i)), w.resting().at(w.index_of(i)));
   }
 }
 
@@ -224,12 +224,12 @@ TEST(RestingRegions, TheThreadCountChangesNothing) {
     ASSERT_GE(w.num_particles(), 2048u);
     w.set_resting(rule(2e-5, 0.002));
     w.step(std::int64_t(0.004 / w.time_step()));
-    resting[t] = w.num_resting();
+    resting[t] = w.resting().count();
     w.set_velocity(top_sphere(w), {0.5, 0, -1.0});
     w.step(600);
-    resting_end[t] = w.num_resting();
-    wakes[t] = w.wake_events();
-    for (std::size_t id = 0; id < w.num_particles(); ++id) end[t].push_back(w.position(std::int64_t(id)));
+    resting_end[t] = w.resting().count();
+    wakes[t] = w.resting().wake_events();
+    for (std::size_t id = 0; id < w.num_particles(); ++id) end[t].push_back(w.sphere(std::int64_t(id)).position);
   }
   omp_set_num_threads(saved);
   EXPECT_GT(resting[0], 0u);

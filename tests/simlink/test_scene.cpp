@@ -176,16 +176,16 @@ TEST(SceneExamples, AllRunAndWriteResults) {
 TEST(SceneExamples, CantileverBreaksBondsAndImpactRebounds) {
   {
     auto sc = load_scene(kScenes / "bonded_cantilever.json");
-    EXPECT_EQ(sc.world.num_bonds(), 9u);
+    EXPECT_EQ(sc.world.bonds().size(), 9u);
     sc.world.step(std::int64_t(0.05 / sc.world.time_step()));
     // The tip sags; the root bond carries the whole beam's moment.
-    EXPECT_LT(sc.world.position(9).z, 0.0);
+    EXPECT_LT(sc.world.sphere(9).position.z, 0.0);
   }
   {
     auto sc = load_scene(kScenes / "two_spheres_impact.json");
     sc.world.step(std::int64_t(sc.duration_s / sc.world.time_step()));
-    EXPECT_LT(sc.world.velocity(0).x, 0.0);  // bounced back
-    EXPECT_GT(sc.world.velocity(1).x, 0.0);
+    EXPECT_LT(sc.world.sphere(0).velocity.x, 0.0);  // bounced back
+    EXPECT_GT(sc.world.sphere(1).velocity.x, 0.0);
   }
 }
 
@@ -214,12 +214,12 @@ void expect_same_state(const World& a, const World& b) {
   EXPECT_TRUE(p.vx == q.vx && p.vy == q.vy && p.vz == q.vz);
   EXPECT_TRUE(p.wx == q.wx && p.wy == q.wy && p.wz == q.wz);
   EXPECT_TRUE(p.fx == q.fx && p.fy == q.fy && p.fz == q.fz);
-  for (std::size_t m = 0; m < a.num_meshes(); ++m) {
-    EXPECT_EQ(a.mesh_load(int(m)).force.x, b.mesh_load(int(m)).force.x);
-    EXPECT_EQ(a.mesh_load(int(m)).moment.y, b.mesh_load(int(m)).moment.y);
+  for (std::size_t m = 0; m < a.boundaries().num_meshes(); ++m) {
+    EXPECT_EQ(a.boundaries().mesh_load(int(m)).force.x, b.boundaries().mesh_load(int(m)).force.x);
+    EXPECT_EQ(a.boundaries().mesh_load(int(m)).moment.y, b.boundaries().mesh_load(int(m)).moment.y);
   }
-  EXPECT_EQ(a.bond_counts().intact, b.bond_counts().intact);
-  EXPECT_EQ(a.bond_counts().broken_tensile, b.bond_counts().broken_tensile);
+  EXPECT_EQ(a.bonds().counts().intact, b.bonds().counts().intact);
+  EXPECT_EQ(a.bonds().counts().broken_tensile, b.bonds().counts().broken_tensile);
 }
 }  // namespace
 
@@ -238,7 +238,7 @@ TEST(Determinism, SameResultOnOneAndTwoThreads) {
   auto three = run(3);  // uneven slab runs: the claiming hands slabs across three threads
   omp_set_num_threads(saved);
   // Enough interaction for the comparison to mean something.
-  EXPECT_GT(one.world.num_sphere_contacts() + one.world.num_boundary_contacts() + one.world.num_bonds(), 1000u);
+  EXPECT_GT(one.world.num_sphere_contacts() + one.world.num_boundary_contacts() + one.world.bonds().size(), 1000u);
   expect_same_state(one.world, two.world);
   expect_same_state(two.world, again.world);
   expect_same_state(one.world, three.world);

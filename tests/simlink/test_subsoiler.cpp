@@ -221,7 +221,7 @@ TEST(SoilBed, AtRestByTheCriterionBeforeBondingAndLevelled) {
   std::vector<double> moved;
   double mean = 0;
   for (std::size_t i = 0; i < b.x.size(); ++i) {
-    moved.push_back(norm(w.position(std::int64_t(i)) - Vec3{b.x[i], b.y[i], b.z[i]}));
+    moved.push_back(norm(w.sphere(std::int64_t(i)).position - Vec3{b.x[i], b.y[i], b.z[i]}));
     mean += moved.back() / double(b.x.size());
   }
   std::sort(moved.begin(), moved.end());

@@ -56,7 +56,7 @@ struct Kernel {
   static d select(m mask, d a, d b) { return d((m(a) & mask) | (m(b) & ~mask)); }
   static d absolute(d x) { return d(m(x) & ~m(splat(-0.0))); }
 
-  // rotate_into_plane_small of contact.hpp, lane-wise.
+  // rotate_into_plane_small of parallel_bond.hpp, lane-wise.
   static void rotate_into_plane(d& vx, d& vy, d& vz, d nx, d ny, d nz) {
     const d a2 = vx * vx + vy * vy + vz * vz;
     const d c = vx * nx + vy * ny + vz * nz;

@@ -31,7 +31,7 @@ nlohmann::json RunSummary::to_json() const {
           {"wall_time_s", wall_time_s},
           {"particle_steps_per_s", particle_steps_per_s},
           {"threads", threads},
-          {"bond_kernel", World::bond_kernel()}};
+          {"bond_kernel", BondSet::kernel()}};
 }
 
 namespace {
@@ -49,30 +49,30 @@ struct Series {
     time.push_back(w.time());
     for (auto id : r.particle_ids)
       for (const auto& f : r.particle_fields) {
-        const Vec3 v = f == "position" ? w.position(id)
-                       : f == "velocity" ? w.velocity(id)
-                       : f == "angular_velocity" ? w.angular_velocity(id)
-                       : f == "force" ? w.force(id)
-                                      : w.torque(id);
+        const Vec3 v = f == "position" ? w.sphere(id).position
+                       : f == "velocity" ? w.sphere(id).velocity
+                       : f == "angular_velocity" ? w.sphere(id).angular_velocity
+                       : f == "force" ? w.sphere(id).force
+                                      : w.sphere(id).torque;
         auto& s = particle[std::to_string(id) + "/" + f];
         s.insert(s.end(), {v.x, v.y, v.z});
       }
     if (r.boundaries) {
-      boundary.resize(w.num_walls() + w.num_meshes());
+      boundary.resize(w.boundaries().num_walls() + w.boundaries().num_meshes());
       auto put = [](std::vector<double>& s, const BoundaryLoad& l, Vec3 o) {
         s.insert(s.end(), {l.force.x, l.force.y, l.force.z, l.moment.x, l.moment.y, l.moment.z, o.x, o.y, o.z});
       };
-      for (std::size_t k = 0; k < w.num_walls(); ++k) put(boundary[k], w.wall_load(int(k)), w.wall_offset(int(k)));
-      for (std::size_t k = 0; k < w.num_meshes(); ++k)
-        put(boundary[w.num_walls() + k], w.mesh_load(int(k)), w.mesh_offset(int(k)));
+      for (std::size_t k = 0; k < w.boundaries().num_walls(); ++k) put(boundary[k], w.boundaries().wall_load(int(k)), w.boundaries().wall_offset(int(k)));
+      for (std::size_t k = 0; k < w.boundaries().num_meshes(); ++k)
+        put(boundary[w.boundaries().num_walls() + k], w.boundaries().mesh_load(int(k)), w.boundaries().mesh_offset(int(k)));
     }
     if (r.bonds) {
-      const auto c = w.bond_counts();
+      const auto c = w.bonds().counts();
       bonds.insert(bonds.end(), {std::int64_t(c.intact), std::int64_t(c.broken_tensile), std::int64_t(c.broken_shear)});
     }
     if (r.contacts)
       contacts.insert(contacts.end(), {std::int64_t(w.num_sphere_contacts()), std::int64_t(w.num_boundary_contacts())});
-    if (r.energy) energy.insert(energy.end(), {w.kinetic_energy(), w.elastic_energy(), w.potential_energy()});
+    if (r.energy) energy.insert(energy.end(), {kinetic_energy(w), elastic_energy(w), potential_energy(w)});
   }
 };
 
@@ -83,7 +83,7 @@ std::vector<double> columns(const std::vector<double>& v, std::size_t stride, st
 }
 
 std::string boundary_name(const World& w, std::size_t k) {
-  return k < w.num_walls() ? w.wall(int(k)).name : w.mesh(int(k - w.num_walls())).name;
+  return k < w.boundaries().num_walls() ? w.boundaries().wall(int(k)).name : w.boundaries().mesh(int(k - w.boundaries().num_walls())).name;
 }
 
 void write_series(const h5::Group& root, const World& w, const RecordSpec& r, const Series& s) {
@@ -100,7 +100,7 @@ void write_series(const h5::Group& root, const World& w, const RecordSpec& r, co
   if (r.boundaries && !s.boundary.empty()) {
     const auto wg = g.create_group("walls"), mg = g.create_group("meshes");
     for (std::size_t k = 0; k < s.boundary.size(); ++k) {
-      const auto bg = (k < w.num_walls() ? wg : mg).create_group(boundary_name(w, k));
+      const auto bg = (k < w.boundaries().num_walls() ? wg : mg).create_group(boundary_name(w, k));
       bg.write("force_n", columns(s.boundary[k], 9, 0), {n, 3});
       bg.write("moment_nm", columns(s.boundary[k], 9, 3), {n, 3});
       bg.write("offset_m", columns(s.boundary[k], 9, 6), {n, 3});
@@ -142,7 +142,7 @@ void write_csv(const std::filesystem::path& dir, const World& w, const RecordSpe
     f << "time_s,name,kind,force_x_n,force_y_n,force_z_n,moment_x_nm,moment_y_nm,moment_z_nm,offset_x_m,offset_y_m,offset_z_m\n";
     for (std::size_t k = 0; k < n; ++k)
       for (std::size_t b = 0; b < s.boundary.size(); ++b) {
-        f << s.time[k] << ',' << boundary_name(w, b) << ',' << (b < w.num_walls() ? "wall" : "mesh");
+        f << s.time[k] << ',' << boundary_name(w, b) << ',' << (b < w.boundaries().num_walls() ? "wall" : "mesh");
         for (int c = 0; c < 9; ++c) f << ',' << s.boundary[b][9 * k + c];
         f << '\n';
       }
@@ -188,7 +188,7 @@ SnapshotEntry write_snapshot(const h5::Group& snaps, std::size_t index, const Wo
   const auto g = snaps.create_group(name);
   const auto& p = w.particles();
   const std::size_t n = p.size();
-  SnapshotEntry e{w.time(), n, w.num_bonds(), {}};
+  SnapshotEntry e{w.time(), n, w.bonds().size(), {}};
   std::vector<double> pos(3 * n), vel(3 * n);
   for (std::size_t i = 0; i < n; ++i) {
     pos[3 * i] = p.x[i]; pos[3 * i + 1] = p.y[i]; pos[3 * i + 2] = p.z[i];
@@ -203,10 +203,10 @@ SnapshotEntry write_snapshot(const h5::Group& snaps, std::size_t index, const Wo
   std::vector<std::int32_t> ends(2 * e.bonds), broken(n, 0);
   std::vector<std::uint8_t> state(e.bonds);
   for (std::size_t b = 0; b < e.bonds; ++b) {
-    const auto [i, j] = w.bond_particles(b);
+    const auto [i, j] = w.bonds().particles_of(b);
     ends[2 * b] = i;
     ends[2 * b + 1] = j;
-    state[b] = static_cast<std::uint8_t>(w.bond_state(b));
+    state[b] = static_cast<std::uint8_t>(w.bonds().state_of(b));
     if (state[b] != 0) {
       ++broken[std::size_t(i)];
       ++broken[std::size_t(j)];
@@ -218,9 +218,9 @@ SnapshotEntry write_snapshot(const h5::Group& snaps, std::size_t index, const Wo
   bg.write("state", state);
   bg.set_units({{"particles", "1"}, {"state", "1"}});
   // Meshes where they are now: their triangles at time 0 moved by the mesh's offset.
-  for (std::size_t m = 0; m < w.num_meshes(); ++m) {
-    const auto& mesh = w.mesh(int(m));
-    const Vec3 off = w.mesh_offset(int(m));
+  for (std::size_t m = 0; m < w.boundaries().num_meshes(); ++m) {
+    const auto& mesh = w.boundaries().mesh(int(m));
+    const Vec3 off = w.boundaries().mesh_offset(int(m));
     const std::size_t t = mesh.triangles.size();
     std::vector<double> v(9 * t);
     std::vector<std::int32_t> tri(3 * t);
@@ -392,8 +392,8 @@ RunSummary run_scene(Scene& sc, const RunOptions& opt) {
   r.particles = w.num_particles();
   r.sphere_contacts = w.num_sphere_contacts();
   r.boundary_contacts = w.num_boundary_contacts();
-  r.bonds = w.bond_counts();
-  r.bonds_total = w.num_bonds();
+  r.bonds = w.bonds().counts();
+  r.bonds_total = w.bonds().size();
   r.wall_time_s = wall;
   r.particle_steps_per_s = wall > 0 ? double(r.steps) * double(r.particles) / wall : 0;
   r.threads = omp_get_max_threads();

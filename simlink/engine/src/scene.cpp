@@ -125,7 +125,7 @@ struct SceneReader {
 
   int material(const JsonObject& o, std::string_view key) const {
     const std::string name = o.string(key);
-    const int idx = w.material_index(name);
+    const int idx = w.materials().index(name);
     if (idx < 0) o.fail(key, "unknown material '" + name + "'");
     return idx;
   }
@@ -133,7 +133,7 @@ struct SceneReader {
     const auto& a = o.get("materials");
     if (!a.is_array() || a.size() != 2 || !a[0].is_string() || !a[1].is_string())
       o.fail("materials", "expected two material names");
-    const int m0 = w.material_index(a[0].get<std::string>()), m1 = w.material_index(a[1].get<std::string>());
+    const int m0 = w.materials().index(a[0].get<std::string>()), m1 = w.materials().index(a[1].get<std::string>());
     if (m0 < 0 || m1 < 0) o.fail("materials", "unknown material in " + a.dump());
     return {m0, m1};
   }
@@ -177,7 +177,7 @@ void SceneReader::materials() {
     m.only({"name", "density_kg_per_m3"});
     const std::string name = m.string("name");
     check_name(m, "name", name);
-    if (w.material_index(name) >= 0) m.fail("name", "duplicate material '" + name + "'");
+    if (w.materials().index(name) >= 0) m.fail("name", "duplicate material '" + name + "'");
     w.add_material({name, m.positive("density_kg_per_m3")});
   }
 }
@@ -187,7 +187,7 @@ void SceneReader::laws() {
     const auto& cs = top.array("contacts");
     for (std::size_t k = 0; k < cs.size(); ++k) {
       const auto c = top.element("contacts", k);
-      const LinearContact lc = LinearContact::from_json(c, {"materials"});
+      const ContactLaw::Params lc = ContactLaw::Params::from_json(c, {"materials"});
       const auto [a, b] = material_pair(c);
       w.set_contact(a, b, lc);
     }
@@ -474,7 +474,7 @@ void SceneReader::record() {
     const double records = sc.record.interval_s > 0 ? std::min(steps, sc.duration_s / sc.record.interval_s) + 1 : 101;
     const double per_record =
         8 + 24.0 * double(sc.record.particle_ids.size() * sc.record.particle_fields.size()) +
-        (sc.record.boundaries ? 72.0 * double(w.num_walls() + w.num_meshes()) : 0) + 24 + 16 + 24;
+        (sc.record.boundaries ? 72.0 * double(w.boundaries().num_walls() + w.boundaries().num_meshes()) : 0) + 24 + 16 + 24;
     check_allocation(r.where(), "records", records, per_record);
   }
 }

@@ -1,6 +1,7 @@
 #pragma once
-// What the engine's units (world.cpp, neighbours.cpp, forces.cpp) share and the public header
-// need not show: the cell grid of the searches, the per-step scratch arrays, and small helpers.
+// What the engine's units (world.cpp, neighbours.cpp, forces.cpp and the parts') share and the
+// public headers need not show: the cell grid of the searches, the per-step scratch arrays, and
+// small helpers.
 #include <omp.h>
 
 #include <algorithm>
@@ -77,7 +78,7 @@ struct alignas(64) SlabClaim {
 
 // Arrays filled and drained within one step (or one list build): nothing in them outlives it,
 // so a checkpoint never holds them and a copied world starts with its own.
-struct World::Scratch {
+struct StepScratch {
   std::vector<HotPos> hot_pos;
   std::vector<HotVel> hot_vel;
   std::vector<HotAcc> hot_acc;
@@ -90,7 +91,7 @@ struct World::Scratch {
   bond_lanes::Batch bond_batch;  // the step's bond arrays, as pass 1 set them
   // Resting regions: spheres to wake this step; rows whose sphere and listed partners all rest
   // (nothing to evaluate); the slabs' bonds and the leftovers without those between two resting
-  // spheres. Remade when World::rest_dirty_ says so (a fresh copy starts dirty).
+  // spheres. Remade when the resting regions are marked dirty (a fresh copy starts dirty).
   std::vector<std::uint8_t> wake, row_quiet;
   std::vector<std::int32_t> rest_slab_bond_start, rest_slab_bonds, rest_leftover;
   bool rest_rows_made = false;

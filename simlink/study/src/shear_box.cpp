@@ -46,10 +46,10 @@ int add_rect(World& w, const std::string& name, Vec3 centre, Vec3 normal, Vec3 u
   return w.add_wall(wl);
 }
 
-double top_z(const ShearBox& b) { return b.world.wall(b.top).point.z + b.world.wall_offset(b.top).z; }
-double bottom_z(const ShearBox& b) { return b.world.wall(b.bottom).point.z + b.world.wall_offset(b.bottom).z; }
+double top_z(const ShearBox& b) { return b.world.boundaries().wall(b.top).point.z + b.world.boundaries().wall_offset(b.top).z; }
+double bottom_z(const ShearBox& b) { return b.world.boundaries().wall(b.bottom).point.z + b.world.boundaries().wall_offset(b.bottom).z; }
 // Normal stress on the top platen over the nominal area L^2.
-double normal_stress(const ShearBox& b) { return b.world.wall_load(b.top).force.z / (b.side * b.side); }
+double normal_stress(const ShearBox& b) { return b.world.boundaries().wall_load(b.top).force.z / (b.side * b.side); }
 
 // The top platen's servo to the normal stress; returns the stress read.
 void drive_top(ShearBox& b, double target_pa) {
@@ -147,7 +147,7 @@ ShearCurve shear(ShearBox b, const ShearBoxSpec& spec, double normal_kpa, double
   const double travel = spec.final_displacement_ratio * b.side;
   const std::int64_t total = std::int64_t(std::ceil(travel / speed / w.time_step()));
   const std::int64_t record_every = std::max<std::int64_t>(kServoEvery, total / std::max(10, spec.curve_points));
-  const auto broken0 = w.bond_counts().broken_tensile + w.bond_counts().broken_shear;
+  const auto broken0 = w.bonds().counts().broken_tensile + w.bonds().counts().broken_shear;
   for (const int k : b.lower) w.set_wall_velocity(k, {speed, 0, 0});
   double acc_n = 0, acc_t = 0, err_sum = 0;
   std::size_t acc_k = 0, err_k = 0;
@@ -158,7 +158,7 @@ ShearCurve shear(ShearBox b, const ShearBoxSpec& spec, double normal_kpa, double
     done += kServoEvery;
     // The force that holds the upper half still, over the nominal area.
     acc_n += normal_stress(b);
-    acc_t += (w.wall_load(b.upper_x_min).force.x + w.wall_load(b.upper_x_max).force.x) / area;
+    acc_t += (w.boundaries().wall_load(b.upper_x_min).force.x + w.boundaries().wall_load(b.upper_x_max).force.x) / area;
     ++acc_k;
     if (done >= next_record || done >= total) {
       next_record += record_every;
@@ -174,7 +174,7 @@ ShearCurve shear(ShearBox b, const ShearBoxSpec& spec, double normal_kpa, double
       out.shear_kpa.push_back(t / 1000);
       out.normal_measured_kpa.push_back(n / 1000);
       out.dilation_m.push_back(top_z(b) - z0);
-      const auto bc = w.bond_counts();
+      const auto bc = w.bonds().counts();
       out.bonds_broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear - broken0));
       if (tick) tick(double(done) / double(total));
     }
@@ -183,7 +183,7 @@ ShearCurve shear(ShearBox b, const ShearBoxSpec& spec, double normal_kpa, double
   out.steps = done;
   {
     // Spheres whose centre is no longer inside its half: the lips and walls should keep this 0.
-    const double d = w.wall_offset(b.lower[1]).x;
+    const double d = w.boundaries().wall_offset(b.lower[1]).x;
     const auto& q = w.particles();
     for (std::size_t i = 0; i < q.size(); ++i) {
       const double shift = q.z[i] < b.split ? d : 0.0;

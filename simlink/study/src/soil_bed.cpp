@@ -44,7 +44,7 @@ Stage make_world(const BedSpec& s, const Spheres& sp, double friction, double wa
   World& w = st.world;
   const int soil = w.add_material({"soil", s.density_kg_per_m3});
   const int wall = w.add_material({"wall", 7850});
-  LinearContact soil_c = s.soil, wall_c = s.wall;
+  ContactLaw::Params soil_c = s.soil, wall_c = s.wall;
   soil_c.friction = friction;
   wall_c.friction = std::min(wall_c.friction, friction);
   w.set_contact(soil, soil, soil_c);
@@ -68,7 +68,7 @@ std::int64_t settle(World& w, const BedSpec& s, double ratio_limit, std::int64_t
   while (done < max_steps) {
     w.step(chunk);
     done += chunk;
-    ratio = w.unbalanced_force_ratio();
+    ratio = unbalanced_force_ratio(w);
     if (first == 0) first = ratio;
     shown = settle_progress(first, ratio, ratio_limit, done, max_steps, shown);
     if (tick) tick(shown);
@@ -271,8 +271,8 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   if (!(s.porosity > 0.2 && s.porosity < 0.7)) o.fail("porosity", "must be in (0.2, 0.7) for a sphere packing");
   s.density_kg_per_m3 = o.number("density_kg_per_m3");
   if (!(s.density_kg_per_m3 > 0)) o.fail("density_kg_per_m3", "must be > 0");
-  s.soil = LinearContact::from_json(o.object("soil_contact"));
-  s.wall = LinearContact::from_json(o.object("wall_contact"));
+  s.soil = ContactLaw::Params::from_json(o.object("soil_contact"));
+  s.wall = ContactLaw::Params::from_json(o.object("wall_contact"));
   s.bond = ParallelBondModel::from_json(o.object("bond"));
   s.level_height_m = o.number_or("level_height_m", 0);
   s.seed = std::uint64_t(o.integer_or("seed", 1));
@@ -457,7 +457,7 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
     for (std::int64_t done = 0; done < cap; done += 500) {
       st.world.step(500);
       steps += 500;
-      ratio = st.world.unbalanced_force_ratio();
+      ratio = unbalanced_force_ratio(st.world);
       if (first == 0) first = ratio;
       shown = settle_progress(first, ratio, 5 * spec.settle_force_ratio, done + 500, cap, shown);
       report(0.2 + 0.2 * shown, "deposit");

@@ -54,7 +54,7 @@ struct Servo {
     const Vec3 s = cell_size(w, c);
     const double area = k < 2 ? s.y * s.z : (k < 4 ? s.x * s.z : s.x * s.y);
     const double v = speed(k, area, wall_stress(w, c, k), target_pa, double(w.num_boundary_contacts()) / 6.0);
-    w.set_wall_velocity(c.wall[k], v * w.wall(c.wall[k]).normal);
+    w.set_wall_velocity(c.wall[k], v * w.boundaries().wall(c.wall[k]).normal);
   }
   void reset() { std::fill(std::begin(integral), std::end(integral), 0.0); }
 };

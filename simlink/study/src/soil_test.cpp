@@ -80,7 +80,7 @@ Cell add_cell(World& w, Vec3 lo, Vec3 hi, int material) {
 
 double wall_coordinate(const World& w, const Cell& c, int k) {
   const int id = c.wall[k];
-  const Vec3 p = w.wall(id).point + w.wall_offset(id);
+  const Vec3 p = w.boundaries().wall(id).point + w.boundaries().wall_offset(id);
   return k < 2 ? p.x : (k < 4 ? p.y : p.z);
 }
 
@@ -95,7 +95,7 @@ double wall_stress(const World& w, const Cell& c, int k) {
   const Vec3 s = cell_size(w, c);
   const double area = k < 2 ? s.y * s.z : (k < 4 ? s.x * s.z : s.x * s.y);
   const int id = c.wall[k];
-  return -dot(w.wall_load(id).force, w.wall(id).normal) / area;
+  return -dot(w.boundaries().wall_load(id).force, w.boundaries().wall(id).normal) / area;
 }
 
 
@@ -161,9 +161,9 @@ double solid_volume(const World& w) {
 int set_up_materials(World& w, const SimPreset& p, const SoilSampleSpec& s, double mu, int& wall_material) {
   const int soil = w.add_material({"soil", p.bed.density_kg_per_m3});
   wall_material = w.add_material({"cell", 7850});
-  LinearContact soil_c = p.bed.soil;
+  ContactLaw::Params soil_c = p.bed.soil;
   soil_c.friction = mu;
-  LinearContact wall_c = p.bed.wall;
+  ContactLaw::Params wall_c = p.bed.wall;
   wall_c.friction = 0;  // a lubricated cell: no end restraint, no membrane friction
   // No dashpot at the walls either: a wall's viscous force follows its own speed at once, which
   // the servo would read as stress and fight (with the bin's 0.8 the loop is unstable at any
@@ -302,7 +302,7 @@ TriaxialCurve shear(Specimen sp, const TriaxialSpec& spec, double sigma3_kpa, do
   lateral.v_max = std::max(20 * platen_speed, 1e-3);
   const std::int64_t total = std::int64_t(std::ceil(spec.final_axial_strain / rate / w.time_step()));
   const std::int64_t record_every = std::max<std::int64_t>(kServoEvery, total / std::max(10, spec.curve_points));
-  const auto broken0 = w.bond_counts().broken_tensile + w.bond_counts().broken_shear;
+  const auto broken0 = w.bonds().counts().broken_tensile + w.bonds().counts().broken_shear;
   w.set_wall_velocity(c.wall[4], {0, 0, platen_speed});
   w.set_wall_velocity(c.wall[5], {0, 0, -platen_speed});
   double err_sum = 0, acc_x = 0, acc_y = 0, acc_1 = 0;
@@ -335,7 +335,7 @@ TriaxialCurve shear(Specimen sp, const TriaxialSpec& spec, double sigma3_kpa, do
       out.sigma1_kpa.push_back(s1 / 1000);
       out.sigma3_kpa.push_back(s3 / 1000);
       out.deviator_kpa.push_back((s1 - s3) / 1000);
-      const auto bc = w.bond_counts();
+      const auto bc = w.bonds().counts();
       out.bonds_broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear - broken0));
       if (tick) tick(double(done) / double(total));
     }

@@ -58,7 +58,7 @@ void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     w.set_local_damping(0.7);
     w.step(std::max<std::int64_t>(1, std::llround(checked_count(rest_s / pw.dt, kMaxSteps, "sim: rest", "steps"))));
     w.set_local_damping(0);
-    pw.rest_force_ratio = w.unbalanced_force_ratio();
+    pw.rest_force_ratio = unbalanced_force_ratio(w);
   }
   w.add_bonds(bed.bond_i, bed.bond_j);
   w.set_mesh_velocity(pw.tool, {rq.speed_mps, 0, 0});
@@ -105,17 +105,17 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
 
 void record(const PassWorld& pw, DraftSeries& s) {
   const World& w = pw.world;
-  const auto& load = w.mesh_load(pw.tool);
+  const auto& load = w.boundaries().mesh_load(pw.tool);
   s.time_s.push_back(w.time() - pw.start_time_s);
-  s.tool_x_m.push_back(pw.tool_start.x + w.mesh_offset(pw.tool).x);
+  s.tool_x_m.push_back(pw.tool_start.x + w.boundaries().mesh_offset(pw.tool).x);
   s.draft_n.push_back(-load.force.x);  // the soil pushes the tool back: draft opposes travel
   s.vertical_n.push_back(load.force.z);
   s.lateral_n.push_back(load.force.y);
-  const auto bc = w.bond_counts();
+  const auto bc = w.bonds().counts();
   s.bonds_broken.push_back(std::int64_t(bc.broken_tensile + bc.broken_shear));
-  s.far_wall_n.push_back(w.wall_load(pw.bin[2]).force.x);
-  s.bin_drag_n.push_back(w.wall_load(pw.bin[0]).force.x + w.wall_load(pw.bin[1]).force.x + w.wall_load(pw.bin[3]).force.x +
-                       w.wall_load(pw.bin[4]).force.x);
+  s.far_wall_n.push_back(w.boundaries().wall_load(pw.bin[2]).force.x);
+  s.bin_drag_n.push_back(w.boundaries().wall_load(pw.bin[0]).force.x + w.boundaries().wall_load(pw.bin[1]).force.x + w.boundaries().wall_load(pw.bin[3]).force.x +
+                       w.boundaries().wall_load(pw.bin[4]).force.x);
 }
 
 std::string request_key(const SimRequest& rq) {
@@ -169,7 +169,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.description = o.string_or("description", "");
   p.bed = BedSpec::from_json(o.get("bed"), where + ": bed");
   p.tool = o.has("tool") ? ToolSpec::from_json(o.get("tool"), where + ": tool", base) : ToolSpec{};
-  p.tool_contact = LinearContact::from_json(o.object("tool_contact"));
+  p.tool_contact = ContactLaw::Params::from_json(o.object("tool_contact"));
   p.time_step_s = o.number_or("time_step_s", 0);
   if (p.time_step_s < 0) o.fail("time_step_s", "must be >= 0 (0 = the bed's)");
   p.time_step_safety = o.number_or("time_step_safety", p.time_step_safety);  // the struct's default
@@ -332,7 +332,7 @@ void drive(PassWorld& pw, const SimRequest& rq, DraftSeries& s, bool resumed) {
   while (pw.world.steps_done() < pw.last_step()) {
     pw.world.step(std::min(pw.record_every, pw.last_step() - pw.world.steps_done()));
     record(pw, s);
-    pw.resting_sum += double(pw.world.num_resting()) / double(std::max<std::size_t>(1, pw.world.num_particles()));
+    pw.resting_sum += double(pw.world.resting().count()) / double(std::max<std::size_t>(1, pw.world.num_particles()));
     ++pw.resting_records;
     snaps.after_step(pw.world);
     const auto now = std::chrono::steady_clock::now();
@@ -373,8 +373,8 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   const double cnt = double(s.time_s.size() - st.start_index);
   out.mean_vertical_n = cnt > 0 ? sv / cnt : 0;
   out.mean_lateral_n = cnt > 0 ? sl / cnt : 0;
-  out.bonds_total = pw.world.num_bonds();
-  const auto bc = pw.world.bond_counts();
+  out.bonds_total = pw.world.bonds().size();
+  const auto bc = pw.world.bonds().counts();
   out.bonds_broken = bc.broken_tensile + bc.broken_shear;
   // The tool's front reaches the soil (the entry wall, x = 0) after start_clearance_m of travel.
   for (std::size_t k = 0; k < s.time_s.size(); ++k) {
@@ -383,10 +383,10 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   }
   out.rest_force_ratio = pw.rest_force_ratio;
   out.bed = bed.info;
-  out.neighbour_rebuilds = std::int64_t(pw.world.neighbour_rebuilds());
+  out.neighbour_rebuilds = std::int64_t(pw.world.neighbours().builds());
   out.resting_share = pw.resting_records > 0 ? pw.resting_sum / double(pw.resting_records) : 0;
-  out.rest_events = pw.world.rest_events();
-  out.wake_events = pw.world.wake_events();
+  out.rest_events = pw.world.resting().rest_events();
+  out.wake_events = pw.world.resting().wake_events();
   return out;
 }
 
@@ -406,7 +406,7 @@ void write_result(const PassWorld& pw, const SimRequest& rq, const SimSummary& o
   result.time_step_s = pw.dt;
   result.preset_json = rq.preset.to_json().dump();
   result.summary_json = out.to_json().dump();
-  for (const auto& t : pw.world.mesh(pw.tool).triangles)
+  for (const auto& t : pw.world.boundaries().mesh(pw.tool).triangles)
     for (const Vec3& v : {t.a, t.b, t.c}) result.tool_triangles_m.insert(result.tool_triangles_m.end(), {v.x, v.y, v.z});
   result.write(rq.out);
 }

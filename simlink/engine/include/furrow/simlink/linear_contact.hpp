@@ -1,23 +1,21 @@
 #pragma once
 // The linear contact law (PFC's linear model): a spring-dashpot normal part that cannot pull, an
-// incremental shear spring with a Coulomb slider and a shear dashpot. Its parameters, their one
-// JSON reader (contact.cpp), the per-contact history and the evaluator the generic pair, wall and
-// mesh loops of the engine call (LinearContactLaw). docs/dem-model.md writes out the equations.
+// incremental shear spring with a Coulomb slider and a shear dashpot. Everything of the law is
+// here: its parameters with their one JSON reader and writer, the per-contact history and the
+// evaluator the generic pair, wall and mesh loops of the engine call (LinearContactLaw).
+// contact_law.hpp names the law the engine is built with. docs/dem-model.md writes out the
+// equations.
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
 #include "furrow/simlink/vec3.hpp"
 
-namespace furrow {
-class JsonObject;  // furrow/common/json_file.hpp
-}
-
 namespace furrow::simlink {
-
 
 // PFC-style linear contact between two materials.
 struct LinearContact {
@@ -30,9 +28,34 @@ struct LinearContact {
   // The one reader of a contact's parameters, for scenes and presets alike: normal_stiffness_n_per_m
   // (required, > 0), shear_stiffness_n_per_m, friction, damping_ratio_normal and
   // damping_ratio_shear (each >= 0, default 0; the damping ratios < 1). Keys other than these
-  // and `also_allowed` are errors naming them.
-  static LinearContact from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed = {});
-  nlohmann::json to_json() const;
+  // and `also_allowed` are errors naming them. Obj is furrow::JsonObject (common/json_file.hpp),
+  // a template only so that this header need not include the JSON library: the reader is
+  // compiled where it is called.
+  template <class Obj>
+  static LinearContact from_json(const Obj& o, std::initializer_list<std::string_view> also_allowed = {}) {
+    std::vector<std::string_view> keys{"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction",
+                                       "damping_ratio_normal", "damping_ratio_shear"};
+    keys.insert(keys.end(), also_allowed.begin(), also_allowed.end());
+    o.only(keys);
+    LinearContact c;
+    c.contact_normal_stiffness_n_per_m = o.positive("normal_stiffness_n_per_m");
+    c.contact_shear_stiffness_n_per_m = o.non_negative_or("shear_stiffness_n_per_m", 0);
+    c.friction = o.non_negative_or("friction", 0);
+    c.damping_ratio_normal = o.non_negative_or("damping_ratio_normal", 0);
+    c.damping_ratio_shear = o.non_negative_or("damping_ratio_shear", 0);
+    if (c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be < 1 (an overdamped contact never rebounds)");
+    if (c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be < 1");
+    return c;
+  }
+  // Json is nlohmann::json (a template parameter for the same reason).
+  template <class Json = nlohmann::json>
+  Json to_json() const {
+    return Json{{"normal_stiffness_n_per_m", contact_normal_stiffness_n_per_m},
+                {"shear_stiffness_n_per_m", contact_shear_stiffness_n_per_m},
+                {"friction", friction},
+                {"damping_ratio_normal", damping_ratio_normal},
+                {"damping_ratio_shear", damping_ratio_shear}};
+  }
 };
 
 // Result of one linear contact evaluation: the force on body i (the other body gets -force).

@@ -2,7 +2,7 @@
 // The parallel bond law (Potyondy & Cundall 2004): an elastic beam of cement between two spheres
 // that carries normal and shear force, twist and bending, and breaks when the largest stress on
 // its rim reaches its tensile or shear strength; with an optional liquid-bridge rupture. Its
-// parameters and their one JSON reader (contact.cpp), its geometry, carried state, per-step
+// parameters and their one JSON reader (parallel_bond.cpp), its geometry, carried state, per-step
 // update and stored energy. The engine steps bonds in lanes (src/bond_lanes*.{hpp,cpp}), which
 // do exactly update_parallel_bond's operations, lane by lane.
 #include <algorithm>

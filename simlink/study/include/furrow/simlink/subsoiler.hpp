@@ -14,7 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "furrow/simlink/contact.hpp"
+#include "furrow/simlink/contact_law.hpp"
 #include "furrow/simlink/geometry.hpp"
 #include "furrow/simlink/pass_result.hpp"
 #include "furrow/simlink/vec3.hpp"
@@ -36,8 +36,8 @@ struct BedSpec {
   std::int64_t count = 47832;       // spheres generated (levelling removes those above the level)
   double porosity = 0.40;           // target, measured in the bed's interior (docs/subsoiler.md)
   double density_kg_per_m3 = 2760;
-  LinearContact soil;               // soil-soil contact
-  LinearContact wall;               // soil-wall contact
+  ContactLaw::Params soil;               // soil-soil contact
+  ContactLaw::Params wall;               // soil-wall contact
   ParallelBondModel bond;
   double level_height_m = 0;        // 0: the highest level the settled bed fills everywhere
   std::uint64_t seed = 1;
@@ -141,7 +141,7 @@ struct SimPreset {
   std::string description;
   BedSpec bed;
   ToolSpec tool;
-  LinearContact tool_contact;     // soil-steel
+  ContactLaw::Params tool_contact;     // soil-steel
   double time_step_s = 0;         // 0: the bed's, else time_step_safety x the stable limit
   // 0.5, as in a scene: a study of dt in the quick pass (docs/subsoiler.md, "The time step")
   // found the draft the same from 0.25 to 0.7 within the flow's own scatter.

@@ -1,6 +1,6 @@
-// The contact and bond laws' parameters as JSON: one reader each, with one set of defaults and
-// checks, for scene files and presets alike.
-#include "furrow/simlink/contact.hpp"
+// The parallel bond's parameters as JSON: its one reader, with one set of defaults and checks,
+// for scene files and presets alike (the contact law's reader is in its header).
+#include "furrow/simlink/parallel_bond.hpp"
 
 #include <string>
 #include <vector>
@@ -19,28 +19,6 @@ void only(const JsonObject& o, std::initializer_list<std::string_view> own, std:
 }
 
 }  // namespace
-
-LinearContact LinearContact::from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed) {
-  only(o, {"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction", "damping_ratio_normal", "damping_ratio_shear"},
-       also_allowed);
-  LinearContact c;
-  c.contact_normal_stiffness_n_per_m = o.positive("normal_stiffness_n_per_m");
-  c.contact_shear_stiffness_n_per_m = o.non_negative_or("shear_stiffness_n_per_m", 0);
-  c.friction = o.non_negative_or("friction", 0);
-  c.damping_ratio_normal = o.non_negative_or("damping_ratio_normal", 0);
-  c.damping_ratio_shear = o.non_negative_or("damping_ratio_shear", 0);
-  if (c.damping_ratio_normal >= 1) o.fail("damping_ratio_normal", "must be < 1 (an overdamped contact never rebounds)");
-  if (c.damping_ratio_shear >= 1) o.fail("damping_ratio_shear", "must be < 1");
-  return c;
-}
-
-nlohmann::json LinearContact::to_json() const {
-  return {{"normal_stiffness_n_per_m", contact_normal_stiffness_n_per_m},
-          {"shear_stiffness_n_per_m", contact_shear_stiffness_n_per_m},
-          {"friction", friction},
-          {"damping_ratio_normal", damping_ratio_normal},
-          {"damping_ratio_shear", damping_ratio_shear}};
-}
 
 ParallelBondModel ParallelBondModel::from_json(const JsonObject& o, std::initializer_list<std::string_view> also_allowed) {
   only(o, {"radius_multiplier", "stiffness_rule", "normal_stiffness_pa_per_m", "shear_stiffness_pa_per_m",

@@ -1,0 +1,31 @@
+#pragma once
+// How the world's parts write their arrays to a checkpoint: plain structs of doubles (Vec3,
+// BondForces...) go to HDF5 as flat double arrays, verbatim, so that a restart reads back the
+// same bits.
+#include <cstring>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "furrow/common/error.hpp"
+
+namespace furrow::simlink::checkpoint_io {
+
+template <class T>
+std::vector<double> flat(const std::vector<T>& v) {
+  static_assert(sizeof(T) % sizeof(double) == 0 && std::is_trivially_copyable_v<T>);
+  std::vector<double> out(v.size() * (sizeof(T) / sizeof(double)));
+  if (!v.empty()) std::memcpy(out.data(), v.data(), out.size() * sizeof(double));
+  return out;
+}
+
+template <class T>
+std::vector<T> unflat(const std::vector<double>& d, const std::string& what) {
+  constexpr std::size_t k = sizeof(T) / sizeof(double);
+  if (d.size() % k != 0) throw Error("checkpoint: dataset '" + what + "' has a bad size");
+  std::vector<T> out(d.size() / k);
+  if (!out.empty()) std::memcpy(static_cast<void*>(out.data()), d.data(), d.size() * sizeof(double));
+  return out;
+}
+
+}  // namespace furrow::simlink::checkpoint_io
