@@ -81,7 +81,7 @@ ShearBox make_box(const SimPreset& p, const ShearBoxSpec& spec, const std::funct
   const Compacted packed = compact(p, s, spec.height_over_side, [&](double f) { if (tick) tick(0.5 * f); });
   ShearBox b;
   int wall_mat = 0;
-  b.world = soil_world(p, s, s.friction.value_or(p.bed.soil.friction), packed.spheres, wall_mat);
+  b.world = soil_world(p, s, s.friction.value_or(ContactLaw::friction(p.bed.soil)), packed.spheres, wall_mat);
   World& w = b.world;
   const double L = packed.hi.x - packed.lo.x, H = packed.hi.z - packed.lo.z, split = packed.lo.z + 0.5 * H;
   const double x0 = packed.lo.x, y0 = packed.lo.y, cx = x0 + 0.5 * L, cy = y0 + 0.5 * L;
@@ -120,7 +120,7 @@ ShearBox make_box(const SimPreset& p, const ShearBoxSpec& spec, const std::funct
   // that come out from under it.
   add_rect(w, "upper.lip", {x0 + L + 0.5 * travel, cy, split}, {0, 0, -1}, {1, 0, 0}, 0.5 * travel, 0.5 * L, wall_mat);
   w.set_time_step(packed.time_step_s);
-  b.servo.wall_stiffness_n_per_m = p.bed.wall.contact_normal_stiffness_n_per_m;
+  b.servo.wall_stiffness_n_per_m = ContactLaw::normal_stiffness(p.bed.wall);
   b.servo.dt = packed.time_step_s;
   w.set_local_damping(0.7);
   std::int64_t steps = packed.steps + hold_normal(b, s.bonding_pressure_kpa * 1000, "soiltest shear: rest at the bonding pressure");

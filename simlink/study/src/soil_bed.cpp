@@ -45,8 +45,8 @@ Stage make_world(const BedSpec& s, const Spheres& sp, double friction, double wa
   const int soil = w.add_material({"soil", s.density_kg_per_m3});
   const int wall = w.add_material({"wall", 7850});
   ContactLaw::Params soil_c = s.soil, wall_c = s.wall;
-  soil_c.friction = friction;
-  wall_c.friction = std::min(wall_c.friction, friction);
+  ContactLaw::set_friction(soil_c, friction);
+  ContactLaw::set_friction(wall_c, std::min(ContactLaw::friction(wall_c), friction));
   w.set_contact(soil, soil, soil_c);
   w.set_contact(soil, wall, wall_c);
   w.set_bond_model(soil, soil, s.bond);
@@ -363,27 +363,28 @@ double settle_progress(double first_ratio, double ratio, double limit, std::int6
   return std::clamp(std::max(f, so_far), 0.0, 1.0);
 }
 
-Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int threads, const ProgressFn& progress) {
-  const auto file = cache_dir / (spec.hash() + ".h5");
-  if (std::filesystem::exists(file)) {
-    Bed b = read_bed(file);
-    b.info.from_cache = true;
-    return b;
-  }
-  (void)threads;  // the caller sets the OpenMP thread count
-  const auto t0 = std::chrono::steady_clock::now();
-  auto report = [&](double f, const std::string& stage) {
-    if (progress) progress(std::clamp(f, 0.0, 1.0), stage);
-  };
+namespace {
 
+// A bed while it is built: the spheres, the scale of their radii against the spec's, the step,
+// the last unbalanced force ratio and the steps taken so far; the level and porosity once known.
+struct BedInProgress {
+  Spheres sp;
+  double scale = 0, dt = 0, ratio = 1, level = 0, porosity = 0;
+  std::int64_t steps = 0;
+};
+
+// Progress of the build, clamped to [0, 1], to the caller's function if there is one.
+struct BuildProgress {
+  const ProgressFn& progress;
+  void operator()(double f, const std::string& stage) const {
+    if (progress) progress(std::clamp(f, 0.0, 1.0), stage);
+  }
+};
+
+// Deposition: the spheres, radii drawn at `scale` times the spec's, on a loose lattice above
+// the bin or placed at random in a column of its footprint.
+Spheres deposit(const BedSpec& spec, double scale) {
   const double r_spec_min = spec.radius_min_m, r_spec_max = spec.radius_min_m * spec.radius_ratio;
-  // Deposition: spheres on a loose lattice above the bin, dropped under gravity with friction
-  // off, which packs them more densely than the target; the radii are then scaled down (with
-  // the real friction on) until the interior porosity meets the target. Why this way: a frictional
-  // pour cannot be made denser afterwards without vibration, but a dense frictionless packing
-  // can be loosened exactly by shrinking its spheres, and shrinking keeps the size
-  // distribution's shape.
-  double scale = std::cbrt((1 - 0.36) / (1 - spec.porosity));  // a frictionless pour is about 0.36
   Spheres sp;
   if (spec.deposit == "lattice") {
     std::mt19937_64 gen(spec.seed);
@@ -398,148 +399,190 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
       sp.z.push_back((double(layer) + 0.5) * pitch);
       sp.r.push_back(r);
     }
-  } else {
-    // Random sequential placement, largest first (the small ones then fill the gaps), in a
-    // column of the bin's footprint at solid fraction 0.27 (below where random placement jams,
-    // about 0.38, less for the layer a sphere's radius keeps off each wall), checked on a hash
-    // grid of pitch 2 r_max.
-    std::mt19937_64 gen(spec.seed);
-    std::vector<double> radii;
-    double vol = 0;
-    for (std::int64_t k = 0; k < spec.count; ++k) {
-      radii.push_back(scale * (r_spec_min + (r_spec_max - r_spec_min) * unit(gen)));
-      vol += 4.0 / 3.0 * kPi * radii.back() * radii.back() * radii.back();
-    }
-    const double rmax = r_spec_max * scale, lx = spec.bin_size_m.x, ly = spec.bin_size_m.y;
-    std::sort(radii.begin(), radii.end(), std::greater<>());
-    const double lz = std::max(4 * rmax, vol / (0.27 * lx * ly));
-    place_at_random(radii, rmax, {0, 0, 0}, {lx, ly, lz}, gen, sp, "soil bed (deposit \"random\"; try \"lattice\")");
+    return sp;
   }
-  const double lattice_top = *std::max_element(sp.z.begin(), sp.z.end()) + 2 * r_spec_max * scale;
-  const double wall_h = std::max(spec.bin_size_m.z, lattice_top);
-  double dt = spec.time_step_s;
-  auto pick_dt = [&](World& w) {
-    if (!(dt > 0)) dt = 0.35 * w.stable_time_step();
-    w.set_time_step(dt);
-  };
-  BedInfo info;
-  double ratio = 1;
-  std::int64_t steps = 0;
-  {
-    Stage st = make_world(spec, sp, 0.0, wall_h, 1e-6);
-    pick_dt(st.world);
-    // Falling spheres cross the default skin (0.2 r_min) every few steps; a skin of r_min
-    // rebuilds the neighbour lists five times less often while the lattice is loose.
-    st.world.set_skin(r_spec_min * scale);
-    // Free fall to the floor takes sqrt(2h/g).
-    // (From a random column the highest sphere falls only to the packed bed's top, about
-    // 0.27 / 0.64 of the column.)
-    double fall_h = lattice_top;
-    if (spec.deposit == "random") {
-      double v = 0;
-      for (double r : sp.r) v += 4.0 / 3.0 * kPi * r * r * r;
-      fall_h = std::max(0.1 * lattice_top, lattice_top - v / (0.64 * spec.bin_size_m.x * spec.bin_size_m.y));
-    }
-    const double fall_s = std::sqrt(2 * fall_h / 9.81);
-    // No criterion while the lattice is falling; progress (and so a cancel) every 500 steps.
-    const std::int64_t fall_steps = std::int64_t(fall_s / dt);
-    for (std::int64_t done = 0; done < fall_steps; done += 500) {
-      st.world.step(std::min<std::int64_t>(500, fall_steps - done));
-      report(0.2 * double(done) / double(fall_steps), "deposit");
-    }
-    steps += fall_steps;
-    report(0.2, "deposit");
-    st.world.set_local_damping(0.7);  // quasi-static settling (PFC's local damping), off in the run
-    // The frictionless pour only has to be dense, not at rest (it is re-settled with friction
-    // next): stop at a loose criterion or after as many steps again as the fall took.
-    const std::int64_t cap = std::max<std::int64_t>(20000, std::int64_t(fall_s / dt));
-    double first = 0, shown = 0;
-    for (std::int64_t done = 0; done < cap; done += 500) {
-      st.world.step(500);
-      steps += 500;
-      ratio = unbalanced_force_ratio(st.world);
-      if (first == 0) first = ratio;
-      shown = settle_progress(first, ratio, 5 * spec.settle_force_ratio, done + 500, cap, shown);
-      report(0.2 + 0.2 * shown, "deposit");
-      if (ratio < 5 * spec.settle_force_ratio) break;
-    }
-    if (std::getenv("FURROW_BED_VERBOSE")) std::fprintf(stderr, "bed: poured, force ratio %.4f after %lld steps\n", ratio, (long long)steps);
-    sp = take_spheres(st.world);
+  // Random sequential placement, largest first (the small ones then fill the gaps), in a
+  // column of the bin's footprint at solid fraction 0.27 (below where random placement jams,
+  // about 0.38, less for the layer a sphere's radius keeps off each wall), checked on a hash
+  // grid of pitch 2 r_max.
+  std::mt19937_64 gen(spec.seed);
+  std::vector<double> radii;
+  double vol = 0;
+  for (std::int64_t k = 0; k < spec.count; ++k) {
+    radii.push_back(scale * (r_spec_min + (r_spec_max - r_spec_min) * unit(gen)));
+    vol += 4.0 / 3.0 * kPi * radii.back() * radii.back() * radii.back();
   }
-  // Porosity: measure in the interior, scale the radii, re-settle with the real friction.
-  double level = 0, phi = 0;
+  const double rmax = r_spec_max * scale, lx = spec.bin_size_m.x, ly = spec.bin_size_m.y;
+  std::sort(radii.begin(), radii.end(), std::greater<>());
+  const double lz = std::max(4 * rmax, vol / (0.27 * lx * ly));
+  place_at_random(radii, rmax, {0, 0, 0}, {lx, ly, lz}, gen, sp, "soil bed (deposit \"random\"; try \"lattice\")");
+  return sp;
+}
+
+// The pour: the deposited spheres fall to the floor with friction off, then settle with local
+// damping until a loose criterion (the pour only has to be dense, not at rest: it is re-settled
+// with friction next) or as many steps again as the fall took. Picks the step if the spec
+// leaves it to the stable one.
+void pour_without_friction(const BedSpec& spec, BedInProgress& b, double wall_h, double lattice_top,
+                           const BuildProgress& report) {
+  Stage st = make_world(spec, b.sp, 0.0, wall_h, 1e-6);
+  if (!(b.dt > 0)) b.dt = 0.35 * st.world.stable_time_step();
+  st.world.set_time_step(b.dt);
+  const double dt = b.dt;
+  // Falling spheres cross the default skin (0.2 r_min) every few steps; a skin of r_min
+  // rebuilds the neighbour lists five times less often while the lattice is loose.
+  st.world.set_skin(spec.radius_min_m * b.scale);
+  // Free fall to the floor takes sqrt(2h/g).
+  // (From a random column the highest sphere falls only to the packed bed's top, about
+  // 0.27 / 0.64 of the column.)
+  double fall_h = lattice_top;
+  if (spec.deposit == "random") {
+    double v = 0;
+    for (double r : b.sp.r) v += 4.0 / 3.0 * kPi * r * r * r;
+    fall_h = std::max(0.1 * lattice_top, lattice_top - v / (0.64 * spec.bin_size_m.x * spec.bin_size_m.y));
+  }
+  const double fall_s = std::sqrt(2 * fall_h / 9.81);
+  // No criterion while the lattice is falling; progress (and so a cancel) every 500 steps.
+  const std::int64_t fall_steps = std::int64_t(fall_s / dt);
+  for (std::int64_t done = 0; done < fall_steps; done += 500) {
+    st.world.step(std::min<std::int64_t>(500, fall_steps - done));
+    report(0.2 * double(done) / double(fall_steps), "deposit");
+  }
+  b.steps += fall_steps;
+  report(0.2, "deposit");
+  st.world.set_local_damping(0.7);  // quasi-static settling (PFC's local damping), off in the run
+  const std::int64_t cap = std::max<std::int64_t>(20000, std::int64_t(fall_s / dt));
+  double first = 0, shown = 0;
+  for (std::int64_t done = 0; done < cap; done += 500) {
+    st.world.step(500);
+    b.steps += 500;
+    b.ratio = unbalanced_force_ratio(st.world);
+    if (first == 0) first = b.ratio;
+    shown = settle_progress(first, b.ratio, 5 * spec.settle_force_ratio, done + 500, cap, shown);
+    report(0.2 + 0.2 * shown, "deposit");
+    if (b.ratio < 5 * spec.settle_force_ratio) break;
+  }
+  if (std::getenv("FURROW_BED_VERBOSE"))
+    std::fprintf(stderr, "bed: poured, force ratio %.4f after %lld steps\n", b.ratio, (long long)b.steps);
+  b.sp = take_spheres(st.world);
+}
+
+// Porosity: measured in the interior below the level; the radii scaled and the bed re-settled
+// with the real friction until it is within the tolerance of the target (at most 8 times).
+void reach_porosity(const BedSpec& spec, BedInProgress& b, double wall_h, const BuildProgress& report) {
   // The radius scale is moved by a secant on (scale, porosity): shrinking the spheres loosens the
   // bed, but re-settling gives back about two thirds of it, so the first step assumes a slope
   // of -0.67 (measured on these beds) and later steps use the last two measurements.
   double prev_scale = 0, prev_phi = 0;
   for (int iter = 0; iter < 8; ++iter) {
-    const double rmax = *std::max_element(sp.r.begin(), sp.r.end());
-    level = spec.level_height_m > 0 ? spec.level_height_m : filled_height(sp, spec, rmax);
-    if (spec.level_height_m > 0 && filled_height(sp, spec, rmax) < spec.level_height_m)
+    const double rmax = *std::max_element(b.sp.r.begin(), b.sp.r.end());
+    b.level = spec.level_height_m > 0 ? spec.level_height_m : filled_height(b.sp, spec, rmax);
+    if (spec.level_height_m > 0 && filled_height(b.sp, spec, rmax) < spec.level_height_m)
       throw Error("soil bed: level_height_m " + std::to_string(spec.level_height_m) +
-                  " m is above what the spheres fill (" + std::to_string(filled_height(sp, spec, rmax)) +
+                  " m is above what the spheres fill (" + std::to_string(filled_height(b.sp, spec, rmax)) +
                   " m); give more spheres (count) or a lower level");
-    const auto box = interior(spec, level, rmax);
-    phi = porosity_in_box(sp.x, sp.y, sp.z, sp.r, box.lo, box.hi);
+    const auto box = interior(spec, b.level, rmax);
+    b.porosity = porosity_in_box(b.sp.x, b.sp.y, b.sp.z, b.sp.r, box.lo, box.hi);
     if (std::getenv("FURROW_BED_VERBOSE"))
-      std::fprintf(stderr, "bed: iteration %d: porosity %.4f at level %.4f m, radius scale %.4f\n", iter, phi, level, scale);
-    if (iter > 0 && std::abs(phi - spec.porosity) < spec.porosity_tolerance) break;
+      std::fprintf(stderr, "bed: iteration %d: porosity %.4f at level %.4f m, radius scale %.4f\n", iter, b.porosity,
+                   b.level, b.scale);
+    if (iter > 0 && std::abs(b.porosity - spec.porosity) < spec.porosity_tolerance) break;
     double slope = -0.67;
-    if (iter > 0 && std::abs(scale - prev_scale) > 1e-6) slope = std::min(-0.1, (phi - prev_phi) / (scale - prev_scale));
-    const double next = std::clamp(scale + (spec.porosity - phi) / slope, 0.8 * scale, 1.2 * scale);
-    prev_scale = scale, prev_phi = phi;
-    const double s = next / scale;
-    scale = next;
-    for (auto& r : sp.r) r *= s;
-    Stage st = make_world(spec, sp, spec.soil.friction, wall_h, dt);
+    if (iter > 0 && std::abs(b.scale - prev_scale) > 1e-6)
+      slope = std::min(-0.1, (b.porosity - prev_phi) / (b.scale - prev_scale));
+    const double next = std::clamp(b.scale + (spec.porosity - b.porosity) / slope, 0.8 * b.scale, 1.2 * b.scale);
+    prev_scale = b.scale, prev_phi = b.porosity;
+    const double s = next / b.scale;
+    b.scale = next;
+    for (auto& r : b.sp.r) r *= s;
+    Stage st = make_world(spec, b.sp, ContactLaw::friction(spec.soil), wall_h, b.dt);
     st.world.set_local_damping(0.7);
-    steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, ratio,
-                    [&](double f) { report(0.4 + 0.1 * iter + 0.1 * f, "porosity"); });
-    sp = take_spheres(st.world);
+    b.steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, b.ratio,
+                      [&](double f) { report(0.4 + 0.1 * iter + 0.1 * f, "porosity"); });
+    b.sp = take_spheres(st.world);
   }
-  if (std::abs(phi - spec.porosity) >= spec.porosity_tolerance)
-    throw Error("soil bed: porosity " + std::to_string(phi) + " did not reach the target " +
+  if (std::abs(b.porosity - spec.porosity) >= spec.porosity_tolerance)
+    throw Error("soil bed: porosity " + std::to_string(b.porosity) + " did not reach the target " +
                 std::to_string(spec.porosity) + " within 8 adjustments");
-  // Level: remove the spheres whose centre is above the level, settle what is left once more
-  // (the layer below loses its overburden) and check the criterion before bonding.
-  {
-    Spheres kept;
-    for (std::size_t i = 0; i < sp.x.size(); ++i)
-      if (sp.z[i] <= level) {
-        kept.x.push_back(sp.x[i]), kept.y.push_back(sp.y[i]), kept.z.push_back(sp.z[i]), kept.r.push_back(sp.r[i]);
-      }
-    sp = std::move(kept);
-    Stage st = make_world(spec, sp, spec.soil.friction, wall_h, dt);
-    st.world.set_local_damping(0.7);
-    steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, ratio,
+}
+
+// Level: the spheres whose centre is above the level removed, what is left settled once more
+// (the layer below loses its overburden) to the criterion before bonding.
+void level_off(const BedSpec& spec, BedInProgress& b, double wall_h, const BuildProgress& report) {
+  Spheres kept;
+  for (std::size_t i = 0; i < b.sp.x.size(); ++i)
+    if (b.sp.z[i] <= b.level) {
+      kept.x.push_back(b.sp.x[i]), kept.y.push_back(b.sp.y[i]), kept.z.push_back(b.sp.z[i]), kept.r.push_back(b.sp.r[i]);
+    }
+  b.sp = std::move(kept);
+  Stage st = make_world(spec, b.sp, ContactLaw::friction(spec.soil), wall_h, b.dt);
+  st.world.set_local_damping(0.7);
+  b.steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, b.ratio,
                     [&](double f) { report(0.95 + 0.04 * f, "level"); });
-    sp = take_spheres(st.world);
-  }
+  b.sp = take_spheres(st.world);
+}
+
+// The settled bed as kept: its spheres, bonds between the touching pairs (positive overlap),
+// and what it measures.
+Bed bond_touching_pairs(const BedSpec& spec, const BedInProgress& b) {
+  const Spheres& sp = b.sp;
+  BedInfo info;
   const double rmax = *std::max_element(sp.r.begin(), sp.r.end());
-  const auto box = interior(spec, level, rmax);
+  const auto box = interior(spec, b.level, rmax);
   info.porosity = porosity_in_box(sp.x, sp.y, sp.z, sp.r, box.lo, box.hi);
-  info.surface_height_m = level;
-  info.radius_min_m = r_spec_min * scale;
-  info.radius_max_m = r_spec_max * scale;
-  info.unbalanced_force_ratio = ratio;
-  info.settle_steps = steps;
-  // Bonds between the touching pairs (positive overlap).
+  info.surface_height_m = b.level;
+  info.radius_min_m = spec.radius_min_m * b.scale;
+  info.radius_max_m = spec.radius_min_m * spec.radius_ratio * b.scale;
+  info.unbalanced_force_ratio = b.ratio;
+  info.settle_steps = b.steps;
   const auto pairs = touching_pairs(sp);
-  Bed b;
-  b.x = sp.x, b.y = sp.y, b.z = sp.z, b.radius = sp.r;
+  Bed bed;
+  bed.x = sp.x, bed.y = sp.y, bed.z = sp.z, bed.radius = sp.r;
   for (const auto& [i, j] : pairs) {
-    b.bond_i.push_back(i);
-    b.bond_j.push_back(j);
+    bed.bond_i.push_back(i);
+    bed.bond_j.push_back(j);
   }
   info.spheres = sp.x.size();
   info.contacts = pairs.size();
   info.bonds = pairs.size();
-  info.build_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  info.file = file;
-  b.info = info;
-  write_bed(file, b, spec);
+  bed.info = info;
+  return bed;
+}
+
+}  // namespace
+
+Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int threads, const ProgressFn& progress) {
+  const auto file = cache_dir / (spec.hash() + ".h5");
+  if (std::filesystem::exists(file)) {
+    Bed b = read_bed(file);
+    b.info.from_cache = true;
+    return b;
+  }
+  (void)threads;  // the caller sets the OpenMP thread count
+  const auto t0 = std::chrono::steady_clock::now();
+  const BuildProgress report{progress};
+  // Deposition: spheres on a loose lattice above the bin, dropped under gravity with friction
+  // off, which packs them more densely than the target; the radii are then scaled down (with
+  // the real friction on) until the interior porosity meets the target. Why this way: a frictional
+  // pour cannot be made denser afterwards without vibration, but a dense frictionless packing
+  // can be loosened exactly by shrinking its spheres, and shrinking keeps the size
+  // distribution's shape.
+  BedInProgress b;
+  b.scale = std::cbrt((1 - 0.36) / (1 - spec.porosity));  // a frictionless pour is about 0.36
+  b.dt = spec.time_step_s;
+  b.sp = deposit(spec, b.scale);
+  const double r_spec_max = spec.radius_min_m * spec.radius_ratio;
+  const double lattice_top = *std::max_element(b.sp.z.begin(), b.sp.z.end()) + 2 * r_spec_max * b.scale;
+  const double wall_h = std::max(spec.bin_size_m.z, lattice_top);
+  pour_without_friction(spec, b, wall_h, lattice_top, report);
+  reach_porosity(spec, b, wall_h, report);
+  level_off(spec, b, wall_h, report);
+  Bed bed = bond_touching_pairs(spec, b);
+  bed.info.build_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  bed.info.file = file;
+  write_bed(file, bed, spec);
   report(1.0, "bed");
-  return b;
+  return bed;
 }
 
 std::filesystem::path default_bed_cache_dir() {

@@ -162,14 +162,13 @@ int set_up_materials(World& w, const SimPreset& p, const SoilSampleSpec& s, doub
   const int soil = w.add_material({"soil", p.bed.density_kg_per_m3});
   wall_material = w.add_material({"cell", 7850});
   ContactLaw::Params soil_c = p.bed.soil;
-  soil_c.friction = mu;
+  ContactLaw::set_friction(soil_c, mu);
   ContactLaw::Params wall_c = p.bed.wall;
-  wall_c.friction = 0;  // a lubricated cell: no end restraint, no membrane friction
+  ContactLaw::set_friction(wall_c, 0);  // a lubricated cell: no end restraint, no membrane friction
   // No dashpot at the walls either: a wall's viscous force follows its own speed at once, which
   // the servo would read as stress and fight (with the bin's 0.8 the loop is unstable at any
   // useful gain). The soil's contacts keep their damping.
-  wall_c.damping_ratio_normal = 0;
-  wall_c.damping_ratio_shear = 0;
+  ContactLaw::remove_damping(wall_c);
   w.set_contact(soil, soil, soil_c);
   w.set_contact(soil, wall_material, wall_c);
   if (s.bonds == "preset") {
@@ -209,13 +208,13 @@ Compacted compact(const SimPreset& p, const SoilSampleSpec& s, double height_ove
   // Compaction with reduced friction and local damping: all six walls on the servo (isotropic),
   // or the top alone with the sides fixed (one-dimensional, as a shear box is filled).
   int wall_mat = 0;
-  World w = soil_world(p, s, std::min(s.compaction_friction, s.friction.value_or(p.bed.soil.friction)), cloud, wall_mat);
+  World w = soil_world(p, s, std::min(s.compaction_friction, s.friction.value_or(ContactLaw::friction(p.bed.soil))), cloud, wall_mat);
   const Cell c = add_cell(w, {0, 0, 0}, size, wall_mat);
   out.time_step_s = s.time_step_safety * w.stable_time_step(s.bonds == "preset");
   w.set_time_step(out.time_step_s);
   w.set_local_damping(0.7);
   Servo servo;
-  servo.wall_stiffness_n_per_m = p.bed.wall.contact_normal_stiffness_n_per_m;
+  servo.wall_stiffness_n_per_m = ContactLaw::normal_stiffness(p.bed.wall);
   servo.dt = out.time_step_s;
   out.steps = hold_stress(w, c, servo, footprint_m > 0 ? 5 : 0, 6, s.bonding_pressure_kpa * 1000, 0.01, 2000000,
                           "soiltest: compaction", tick);
@@ -265,10 +264,10 @@ Specimen make_specimen(const SimPreset& p, const SoilSampleSpec& s, const std::f
   // rest again under the same stress, then the bonds between touching spheres.
   Specimen b;
   int wall_mat = 0;
-  b.world = soil_world(p, s, s.friction.value_or(p.bed.soil.friction), packed.spheres, wall_mat);
+  b.world = soil_world(p, s, s.friction.value_or(ContactLaw::friction(p.bed.soil)), packed.spheres, wall_mat);
   b.cell = add_cell(b.world, packed.lo, packed.hi, wall_mat);
   b.world.set_time_step(packed.time_step_s);
-  b.servo.wall_stiffness_n_per_m = p.bed.wall.contact_normal_stiffness_n_per_m;
+  b.servo.wall_stiffness_n_per_m = ContactLaw::normal_stiffness(p.bed.wall);
   b.servo.dt = packed.time_step_s;
   b.world.set_local_damping(0.7);
   std::int64_t steps = packed.steps;

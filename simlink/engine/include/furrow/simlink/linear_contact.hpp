@@ -125,7 +125,9 @@ inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, doub
 //   Damping     per-contact constants that depend only on the pair's masses (cached per pair);
 //   force       the force on body i for one step;
 //   normal_energy / history_energy   the elastic energy it stores (diagnostics);
-//   stiffness / damping_ratio         the largest of each, for the stable time step.
+//   stiffness / damping_ratio         the largest of each, for the stable time step;
+//   normal_stiffness / shear_stiffness  for the cemented bond's rule and the soil tests' servo;
+//   friction / set_friction / remove_damping  what the study varies of a contact.
 struct LinearContactLaw {
   using Params = LinearContact;
   using History = Vec3;  // the shear spring's force on body i
@@ -148,6 +150,12 @@ struct LinearContactLaw {
     return std::max(c.contact_normal_stiffness_n_per_m, c.contact_shear_stiffness_n_per_m);
   }
   static double damping_ratio(const Params& c) { return std::max(c.damping_ratio_normal, c.damping_ratio_shear); }
+  // What the study varies of a contact: its Coulomb friction (the frictionless pour of a bed, a
+  // soil test's compaction and its lubricated cell) and its dashpots (a servo-driven wall has
+  // none).
+  static double friction(const Params& c) { return c.friction; }
+  static void set_friction(Params& c, double mu) { c.friction = mu; }
+  static void remove_damping(Params& c) { c.damping_ratio_normal = c.damping_ratio_shear = 0; }
 };
 
 }  // namespace furrow::simlink
