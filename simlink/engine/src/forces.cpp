@@ -185,8 +185,8 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
   batch.push = s.bond_push.data();
   batch.outcome = s.bond_outcome.data();
   s.bond_batch = batch;  // pass 2 steps the leftovers with the same
-  // With spheres at rest, the rows and bonds between two of them are left out (wake_resting
-  // made the lists this step).
+  // With spheres at rest, the rows and bonds between two of them are left out
+  // (Resting::wake_next_to_moving made the lists this step).
   const bool resting = resting_.count() > 0;
   batch.order = resting ? s.rest_slab_bonds.data() : bonds_.slab_bonds.data();
   const std::int32_t* slab_bond_start = resting ? s.rest_slab_bond_start.data() : bonds_.slab_start.data();
