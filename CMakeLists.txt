@@ -37,6 +37,7 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(analysis)
+add_subdirectory(h5)
 add_subdirectory(decoder)
 add_subdirectory(store)
 add_subdirectory(daq)

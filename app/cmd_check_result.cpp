@@ -9,7 +9,7 @@
 #include "commands.hpp"
 #include <nlohmann/json.hpp>
 
-#include "furrow/simlink/result_check.hpp"
+#include "furrow/sim_result/result_check.hpp"
 
 namespace furrow::app {
 

@@ -4,8 +4,8 @@
 
 #include "commands.hpp"
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/run.hpp"
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/run.hpp"
+#include "furrow/dem/scene.hpp"
 
 namespace furrow::app {
 

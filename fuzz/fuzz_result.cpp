@@ -24,7 +24,7 @@
 #include <string>
 
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/result_check.hpp"
+#include "furrow/sim_result/result_check.hpp"
 #include "fuzz_support.hpp"
 #include "support/pass_files.hpp"
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "furrow/common/json_file.hpp"
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/scene.hpp"
 #include "fuzz_support.hpp"
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {

@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/scene.hpp"
-#include "furrow/simlink/world.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/scene.hpp"
+#include "furrow/dem/world.hpp"
+#include "furrow/h5/h5.hpp"
 
 using namespace furrow::simlink;
 

@@ -18,7 +18,7 @@
 #include <boost/asio/io_context.hpp>
 
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/job_client.hpp"

@@ -30,7 +30,7 @@
 #include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/simlink/subsoiler.hpp"
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/world.hpp"
 
 using namespace furrow;
 using namespace furrow::simlink;

@@ -1,5 +1,5 @@
 # The study's comparison of field and simulation: which depths, the field's statistics, the
-# simulation at a depth (its job summary typed, furrow/simlink/pass_summary.hpp), the calibrated
+# simulation at a depth (its job summary typed, furrow/sim_result/pass_summary.hpp), the calibrated
 # soil's trials and laboratory records, the tine theory, the study summary and a sweep's grid.
 # Data only: web/ renders it (pages, JSON, CSV) and maps its errors to statuses; the job runners
 # (furrow_campaign) use it too. No engine: it reads results through furrow_sim_result.

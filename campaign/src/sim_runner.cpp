@@ -12,8 +12,8 @@
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/simlink/pass_result.hpp"
-#include "furrow/simlink/result_check.hpp"
+#include "furrow/sim_result/pass_result.hpp"
+#include "furrow/sim_result/result_check.hpp"
 
 namespace furrow::campaign {
 namespace {

@@ -10,7 +10,7 @@
 #include "furrow/comparison/field_runs.hpp"
 #include "furrow/jobs/job_files.hpp"
 #include "furrow/common/hash.hpp"
-#include "furrow/simlink/result_check.hpp"
+#include "furrow/sim_result/result_check.hpp"
 
 namespace furrow::campaign {
 namespace {

@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "furrow/common/utc_time.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::store {
 namespace {

@@ -22,8 +22,8 @@
 #include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/simlink/result_check.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/sim_result/result_check.hpp"
+#include "furrow/h5/h5.hpp"
 #include "support/pass_files.hpp"
 #include "support/run_command.hpp"
 

@@ -18,7 +18,7 @@
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 #include "furrow/store/soil_tests.hpp"
 #include "support/doc_blocks.hpp"
 #include "bed_cache.hpp"

@@ -20,7 +20,7 @@
 #include "bed_cache.hpp"
 #include "queue_helpers.hpp"
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/web/http_client.hpp"
 #include "furrow/web/job_client.hpp"

@@ -5,7 +5,7 @@
 #include <random>
 #include <string>
 
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/world.hpp"
 
 namespace furrow::simlink::test {
 

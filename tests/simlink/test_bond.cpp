@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/common/json_file.hpp"
-#include "furrow/simlink/snapshots.hpp"
+#include "furrow/dem/snapshots.hpp"
 #include "helpers.hpp"
 #include "xdmf_check.hpp"
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/scene.hpp"
 #include "helpers.hpp"
 
 using namespace furrow::simlink;

@@ -6,8 +6,8 @@
 #include <random>
 
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/geometry.hpp"
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/geometry.hpp"
+#include "furrow/dem/scene.hpp"
 #include "helpers.hpp"
 
 using namespace furrow::simlink;

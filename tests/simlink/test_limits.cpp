@@ -11,8 +11,8 @@
 
 #include "furrow/common/budget.hpp"
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/geometry.hpp"
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/geometry.hpp"
+#include "furrow/dem/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 #include "helpers.hpp"
 

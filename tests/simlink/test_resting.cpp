@@ -8,7 +8,7 @@
 #include <random>
 
 #include "furrow/common/error.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 #include "helpers.hpp"
 
 namespace furrow::simlink::test {

@@ -7,9 +7,9 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/common/json_file.hpp"
-#include "furrow/simlink/run.hpp"
-#include "furrow/simlink/scene.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/run.hpp"
+#include "furrow/dem/scene.hpp"
+#include "furrow/h5/h5.hpp"
 #include "helpers.hpp"
 
 using namespace furrow::simlink;

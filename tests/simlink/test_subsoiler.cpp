@@ -14,11 +14,11 @@
 
 #include "../support/doc_blocks.hpp"
 #include "furrow/common/error.hpp"
-#include "furrow/store/h5.hpp"
-#include "furrow/simlink/scene.hpp"
+#include "furrow/h5/h5.hpp"
+#include "furrow/dem/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 #include "xdmf_check.hpp"
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/world.hpp"
 
 namespace furrow::simlink {
 namespace {

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::simlink::test {
 

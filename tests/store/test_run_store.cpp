@@ -7,7 +7,7 @@
 #include "furrow/daq/collector_sim.hpp"
 #include "furrow/store/export.hpp"
 #include "furrow/common/utc_time.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 #include "furrow/fieldlog/replay.hpp"
 #include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"

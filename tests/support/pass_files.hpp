@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/analysis/steady_state.hpp"
-#include "furrow/simlink/pass_result.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/sim_result/pass_result.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::testing {
 

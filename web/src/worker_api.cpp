@@ -22,7 +22,7 @@
 #include "furrow/common/text.hpp"
 #include "furrow/jobs/job_files.hpp"
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/simlink/result_check.hpp"
+#include "furrow/sim_result/result_check.hpp"
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/logger_api.hpp"
 

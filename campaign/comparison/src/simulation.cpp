@@ -1,6 +1,6 @@
 #include "furrow/comparison/simulation.hpp"
 
-#include "furrow/simlink/pass_summary.hpp"
+#include "furrow/sim_result/pass_summary.hpp"
 #include "furrow/store/depth_setpoint.hpp"
 
 namespace furrow::comparison {

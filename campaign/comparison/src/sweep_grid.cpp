@@ -5,7 +5,7 @@
 #include "furrow/comparison/errors.hpp"
 #include "furrow/comparison/field_runs.hpp"
 #include "furrow/jobs/sweep.hpp"
-#include "furrow/simlink/pass_summary.hpp"
+#include "furrow/sim_result/pass_summary.hpp"
 
 namespace furrow::comparison {
 

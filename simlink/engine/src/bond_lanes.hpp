@@ -8,7 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "furrow/simlink/parallel_bond.hpp"
+#include "furrow/dem/parallel_bond.hpp"
 
 namespace furrow::simlink::bond_lanes {
 

@@ -1,6 +1,6 @@
 // The bond set: adding bonds, their sort by owner, the rows the force passes step them by, their
 // constants and energy, and their part of the checkpoint.
-#include "furrow/simlink/bond_set.hpp"
+#include "furrow/dem/bond_set.hpp"
 
 #include <algorithm>
 #include <limits>
@@ -10,9 +10,9 @@
 
 #include "checkpoint_io.hpp"
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/materials.hpp"
-#include "furrow/simlink/slabs.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/materials.hpp"
+#include "furrow/dem/slabs.hpp"
+#include "furrow/h5/h5.hpp"
 #include "world_internal.hpp"
 
 namespace furrow::simlink {

@@ -1,12 +1,12 @@
 // The boundaries: walls and meshes as set up, their moves, the candidate entries of each
 // neighbour build (with the histories carried over), the loads' totals, and their part of the
 // checkpoint. The contacts themselves are in boundary_contacts.hpp (the force pass's).
-#include "furrow/simlink/boundaries.hpp"
+#include "furrow/dem/boundaries.hpp"
 
 #include "checkpoint_io.hpp"
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/materials.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/materials.hpp"
+#include "furrow/h5/h5.hpp"
 #include "world_internal.hpp"
 
 namespace furrow::simlink {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <type_traits>
 
-#include "furrow/simlink/boundaries.hpp"
-#include "furrow/simlink/materials.hpp"
+#include "furrow/dem/boundaries.hpp"
+#include "furrow/dem/materials.hpp"
 
 namespace furrow::simlink {
 

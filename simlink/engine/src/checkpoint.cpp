@@ -5,8 +5,8 @@
 #include <algorithm>
 
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/world.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/world.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::simlink {
 

@@ -1,4 +1,4 @@
-#include "furrow/simlink/geometry.hpp"
+#include "furrow/dem/geometry.hpp"
 
 #include <algorithm>
 #include <cmath>

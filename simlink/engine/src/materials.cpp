@@ -1,5 +1,5 @@
 // The materials and the per-pair table of contact and bond laws.
-#include "furrow/simlink/materials.hpp"
+#include "furrow/dem/materials.hpp"
 
 #include "furrow/common/error.hpp"
 

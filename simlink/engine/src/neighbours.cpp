@@ -2,12 +2,12 @@
 // contact law's history carried over from the old list), the slabs the force passes are
 // scheduled by, and World::rebuild, which also has the bond rows and the wall and mesh entries
 // follow. The neighbour list's part of the checkpoint.
-#include "furrow/simlink/neighbour_list.hpp"
+#include "furrow/dem/neighbour_list.hpp"
 
 #include <numeric>
 
 #include "checkpoint_io.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 #include "world_internal.hpp"
 
 namespace furrow::simlink {

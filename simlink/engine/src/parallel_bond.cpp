@@ -1,6 +1,6 @@
 // The parallel bond's parameters as JSON: its one reader, with one set of defaults and checks,
 // for scene files and presets alike (the contact law's reader is in its header).
-#include "furrow/simlink/parallel_bond.hpp"
+#include "furrow/dem/parallel_bond.hpp"
 
 #include <string>
 #include <vector>

@@ -1,16 +1,16 @@
 // Resting regions: the rule, waking, the rows and bonds a step leaves out while spheres rest,
 // and their part of the checkpoint (in "particles"). The per-sphere update of the force pass is
 // Resting::settle (resting.hpp).
-#include "furrow/simlink/resting.hpp"
+#include "furrow/dem/resting.hpp"
 
 #include <algorithm>
 
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/bond_set.hpp"
-#include "furrow/simlink/boundaries.hpp"
-#include "furrow/simlink/neighbour_list.hpp"
-#include "furrow/simlink/slabs.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/bond_set.hpp"
+#include "furrow/dem/boundaries.hpp"
+#include "furrow/dem/neighbour_list.hpp"
+#include "furrow/dem/slabs.hpp"
+#include "furrow/h5/h5.hpp"
 #include "world_internal.hpp"
 
 namespace furrow::simlink {

@@ -1,5 +1,5 @@
-#include "furrow/simlink/run.hpp"
-#include "furrow/simlink/snapshots.hpp"
+#include "furrow/dem/run.hpp"
+#include "furrow/dem/snapshots.hpp"
 
 #include <omp.h>
 
@@ -11,7 +11,7 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/common/progress.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::simlink {
 

@@ -1,4 +1,4 @@
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/scene.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/world.hpp"
 
 // The world's set-up, its state by particle id, the step (velocity Verlet) and the diagnostics.
 // The neighbour build is in neighbours.cpp, the force passes in forces.cpp, the parts' own work

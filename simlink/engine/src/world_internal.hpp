@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "bond_lanes.hpp"
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/world.hpp"
 
 namespace furrow::simlink {
 

@@ -1,4 +1,4 @@
-#include "furrow/simlink/pass_result.hpp"
+#include "furrow/sim_result/pass_result.hpp"
 
 #include <unistd.h>
 
@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/common/error.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::simlink {
 

@@ -1,4 +1,4 @@
-#include "furrow/simlink/pass_summary.hpp"
+#include "furrow/sim_result/pass_summary.hpp"
 
 #include <type_traits>
 

@@ -1,4 +1,4 @@
-#include "furrow/simlink/result_check.hpp"
+#include "furrow/sim_result/result_check.hpp"
 
 #include <cmath>
 #include <type_traits>
@@ -6,7 +6,7 @@
 
 #include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/json_file.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::simlink {
 namespace {

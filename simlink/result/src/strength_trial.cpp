@@ -1,4 +1,4 @@
-#include "furrow/simlink/strength_trial.hpp"
+#include "furrow/sim_result/strength_trial.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -13,7 +13,7 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/simlink/soil_test.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 #include "soil_lab.hpp"
 
 namespace furrow::simlink {

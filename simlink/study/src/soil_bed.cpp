@@ -13,10 +13,10 @@
 #include "furrow/common/error.hpp"
 #include "furrow/common/hash.hpp"
 #include "furrow/common/json_file.hpp"
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
-#include "furrow/simlink/world.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/world.hpp"
+#include "furrow/h5/h5.hpp"
 #include "sphere_cloud.hpp"
 
 namespace furrow::simlink {

@@ -8,8 +8,8 @@
 #include <string>
 
 #include "furrow/simlink/soil_test.hpp"
-#include "furrow/simlink/world.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/world.hpp"
+#include "furrow/h5/h5.hpp"
 #include "sphere_cloud.hpp"
 
 namespace furrow::simlink::soil_lab {

@@ -14,8 +14,8 @@
 #include <omp.h>
 
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/world.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/world.hpp"
+#include "furrow/h5/h5.hpp"
 #include "soil_lab.hpp"
 
 namespace furrow::simlink {

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/vec3.hpp"
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/vec3.hpp"
+#include "furrow/dem/world.hpp"
 
 namespace furrow::simlink {
 

@@ -12,12 +12,12 @@
 #include "furrow/common/json_file.hpp"
 #include "furrow/common/progress.hpp"
 #include "furrow/analysis/steady_state.hpp"
-#include "furrow/simlink/result_check.hpp"
-#include "furrow/simlink/scene.hpp"
+#include "furrow/sim_result/result_check.hpp"
+#include "furrow/dem/scene.hpp"
 #include "furrow/simlink/subsoiler.hpp"
-#include "furrow/simlink/world.hpp"
-#include "furrow/store/h5.hpp"
-#include "furrow/simlink/snapshots.hpp"
+#include "furrow/dem/world.hpp"
+#include "furrow/h5/h5.hpp"
+#include "furrow/dem/snapshots.hpp"
 
 #ifndef FURROW_PRESET_DIR
 #define FURROW_PRESET_DIR "simlink/presets"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/pass_summary.hpp"
+#include "furrow/sim_result/pass_summary.hpp"
 #include "furrow/simlink/calibration.hpp"
 #include "furrow/store/run_store.hpp"
 #include "furrow/store/soil_models.hpp"

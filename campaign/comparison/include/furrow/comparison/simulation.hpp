@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "furrow/jobs/job_queue.hpp"
-#include "furrow/simlink/pass_result.hpp"
+#include "furrow/sim_result/pass_result.hpp"
 #include "furrow/store/soil_models.hpp"
 
 namespace furrow::comparison {

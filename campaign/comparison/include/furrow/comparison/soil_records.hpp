@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "furrow/simlink/strength_trial.hpp"
+#include "furrow/sim_result/strength_trial.hpp"
 #include "furrow/store/soil_models.hpp"
 #include "furrow/store/soil_tests.hpp"
 

@@ -13,7 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "furrow/simlink/strength_trial.hpp"
+#include "furrow/sim_result/strength_trial.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 
 namespace furrow::simlink {

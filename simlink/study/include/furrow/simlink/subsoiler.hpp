@@ -14,12 +14,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "furrow/simlink/contact_law.hpp"
-#include "furrow/simlink/geometry.hpp"
-#include "furrow/simlink/pass_result.hpp"
-#include "furrow/simlink/pass_summary.hpp"
-#include "furrow/simlink/vec3.hpp"
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/contact_law.hpp"
+#include "furrow/dem/geometry.hpp"
+#include "furrow/sim_result/pass_result.hpp"
+#include "furrow/sim_result/pass_summary.hpp"
+#include "furrow/dem/vec3.hpp"
+#include "furrow/dem/world.hpp"
 
 namespace furrow {
 class JsonObject;  // furrow/common/json_file.hpp
@@ -190,7 +190,7 @@ struct SimRequest {
   std::filesystem::path resume_from;                // a checkpoint to continue from
 };
 
-// One pass's summary (furrow/simlink/pass_summary.hpp; its `bed` is bed_info's JSON) with its
+// One pass's summary (furrow/sim_result/pass_summary.hpp; its `bed` is bed_info's JSON) with its
 // bed as the study describes it.
 struct SimSummary : PassSummary {
   BedInfo bed_info;
@@ -215,7 +215,7 @@ struct PlacedTool {
 PlacedTool place_tool(const SimPreset& p, const Bed& bed, double depth_mm);
 double pass_time_step(const SimPreset& p, const World& w_with_soil, const Bed& bed);
 
-// The recorded curve of a result file, with its summary figures (furrow/simlink/pass_result.hpp).
+// The recorded curve of a result file, with its summary figures (furrow/sim_result/pass_result.hpp).
 using DraftCurve = PassResult;
 DraftCurve read_draft_curve(const std::filesystem::path& result_h5);
 

@@ -8,9 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "furrow/simlink/contact_law.hpp"
-#include "furrow/simlink/geometry.hpp"
-#include "furrow/simlink/particles.hpp"
+#include "furrow/dem/contact_law.hpp"
+#include "furrow/dem/geometry.hpp"
+#include "furrow/dem/particles.hpp"
 
 namespace furrow::h5 {
 class Group;

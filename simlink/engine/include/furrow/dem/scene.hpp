@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "furrow/simlink/world.hpp"
+#include "furrow/dem/world.hpp"
 
 namespace furrow::simlink {
 

@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "furrow/common/error.hpp"
-#include "furrow/simlink/pass_result.hpp"
+#include "furrow/sim_result/pass_result.hpp"
 
 namespace furrow::simlink {
 

@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "furrow/simlink/scene.hpp"
+#include "furrow/dem/scene.hpp"
 
 namespace furrow::simlink {
 

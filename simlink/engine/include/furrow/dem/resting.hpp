@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/particles.hpp"
+#include "furrow/dem/particles.hpp"
 
 namespace furrow::h5 {
 class Group;

@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "furrow/simlink/parallel_bond.hpp"
-#include "furrow/simlink/particles.hpp"
+#include "furrow/dem/parallel_bond.hpp"
+#include "furrow/dem/particles.hpp"
 
 namespace furrow::h5 {
 class Group;

@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "furrow/simlink/contact_law.hpp"
-#include "furrow/simlink/particles.hpp"
+#include "furrow/dem/contact_law.hpp"
+#include "furrow/dem/particles.hpp"
 
 namespace furrow::h5 {
 class Group;

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/contact_law.hpp"
-#include "furrow/simlink/parallel_bond.hpp"
+#include "furrow/dem/contact_law.hpp"
+#include "furrow/dem/parallel_bond.hpp"
 
 namespace furrow::simlink {
 

@@ -13,7 +13,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "furrow/simlink/vec3.hpp"
+#include "furrow/dem/vec3.hpp"
 
 namespace furrow {
 class JsonObject;  // furrow/common/json_file.hpp

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/world.hpp"
-#include "furrow/store/h5.hpp"
+#include "furrow/dem/world.hpp"
+#include "furrow/h5/h5.hpp"
 
 namespace furrow::simlink {
 

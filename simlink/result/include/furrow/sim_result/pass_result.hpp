@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/pass_summary.hpp"
+#include "furrow/sim_result/pass_summary.hpp"
 
 namespace furrow::h5 {
 class Group;

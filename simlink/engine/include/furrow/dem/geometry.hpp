@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/vec3.hpp"
+#include "furrow/dem/vec3.hpp"
 
 namespace furrow::simlink {
 

@@ -1,4 +1,4 @@
-#include "furrow/store/h5.hpp"
+#include "furrow/h5/h5.hpp"
 
 #include <sys/stat.h>
 

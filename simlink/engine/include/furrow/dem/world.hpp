@@ -16,17 +16,17 @@
 #include <string>
 #include <vector>
 
-#include "furrow/simlink/bond_set.hpp"
-#include "furrow/simlink/boundaries.hpp"
-#include "furrow/simlink/contact_law.hpp"
-#include "furrow/simlink/geometry.hpp"
-#include "furrow/simlink/materials.hpp"
-#include "furrow/simlink/neighbour_list.hpp"
-#include "furrow/simlink/parallel_bond.hpp"
-#include "furrow/simlink/particles.hpp"
-#include "furrow/simlink/resting.hpp"
-#include "furrow/simlink/slabs.hpp"
-#include "furrow/simlink/vec3.hpp"
+#include "furrow/dem/bond_set.hpp"
+#include "furrow/dem/boundaries.hpp"
+#include "furrow/dem/contact_law.hpp"
+#include "furrow/dem/geometry.hpp"
+#include "furrow/dem/materials.hpp"
+#include "furrow/dem/neighbour_list.hpp"
+#include "furrow/dem/parallel_bond.hpp"
+#include "furrow/dem/particles.hpp"
+#include "furrow/dem/resting.hpp"
+#include "furrow/dem/slabs.hpp"
+#include "furrow/dem/vec3.hpp"
 
 namespace furrow::h5 {
 class Group;
