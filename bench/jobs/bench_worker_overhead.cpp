@@ -17,6 +17,8 @@
 
 #include <boost/asio/io_context.hpp>
 
+#include "furrow/sim_result/pass_summary.hpp"
+#include "support/pass_files.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/h5/h5.hpp"
 #include "furrow/store/run_store.hpp"
@@ -50,9 +52,8 @@ int main(int argc, char** argv) {
   web::HttpServer server(io, "127.0.0.1", 0, router);
   std::thread thread([&] { io.run(); });
   web::HttpJobSource source(web::Endpoint::parse(server.url()), "bench", dir / "local");
-  // A real HDF5 result of the size asked.
-  const auto result = dir / "local" / "result.h5";
   std::vector<double> first_beat, to_done;
+  double uploaded_mb = 0;
   for (int k = 0; k < n; ++k) {
     const auto t0 = Clock::now();
     const auto job = source.claim();
@@ -60,21 +61,19 @@ int main(int argc, char** argv) {
     source.heartbeat(*job, 0.01, "");
     const auto t1 = Clock::now();
     const auto path = dir / "local" / ("job-" + std::to_string(job->id) + ".h5");
-    {
-      h5::File f(path, h5::File::Mode::create_truncate);
-      // Values that do not compress (the HDF5 layer may deflate): the bytes on the wire are the size asked.
-      std::vector<double> x(std::size_t(result_mb * 131072));
-      std::uint64_t r = 88172645463325252ull + std::uint64_t(k);
-      for (auto& v : x) r ^= r << 13, r ^= r >> 7, r ^= r << 17, v = double(r) * 1e-19;
-      f.root().write("x", x);
-    }
+    // A valid pass result (the worker API checks every upload), its eight
+    // series at 64 bytes a record making up the size asked before compression.
+    const auto records = std::size_t(result_mb * 1048576.0 / 64.0);
+    testing::valid_pass_result(job->params.depth_setpoint_mm, job->params.speed_setpoint_mps, 3000, records).write(path);
     const auto bytes = std::filesystem::file_size(path);
     const auto t2 = Clock::now();
-    source.complete(*job, {path.string(), {{"steady_mean_n", 1.0}}});
+    const auto summary = simlink::PassResult::read(path, false).summary(path.string());
+    source.complete(*job, {path.string(), simlink::PassJobSummary::of_replicas({summary}).to_json()});
     const auto t3 = Clock::now();
     first_beat.push_back(std::chrono::duration<double>(t1 - t0).count());
     to_done.push_back(std::chrono::duration<double>(t3 - t2).count());
-    if (k == 0) std::printf("result file: %.1f MB\n", double(bytes) / 1048576.0);
+    if (k == 0) std::printf("result file: %.1f MB (HDF5 deflates the curve)\n", double(bytes) / 1048576.0);
+    if (k == 0) uploaded_mb = double(bytes) / 1048576.0;
   }
   auto stats = [](std::vector<double> v, const char* what) {
     std::sort(v.begin(), v.end());
@@ -84,7 +83,9 @@ int main(int argc, char** argv) {
                 1e3 * v[v.size() / 2], 1e3 * v.back(), v.size());
   };
   stats(first_beat, "claim -> first heartbeat");
-  stats(to_done, ("upload " + std::to_string(int(result_mb)) + " MB result -> done").c_str());
+  char what[64];
+  std::snprintf(what, sizeof what, "upload %.1f MB result -> done", uploaded_mb);
+  stats(to_done, what);
   io.stop();
   thread.join();
   std::filesystem::remove_all(dir);
