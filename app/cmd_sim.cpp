@@ -43,6 +43,8 @@ void register_sim(CLI::App& app) {
     bool json = false, enqueue = false, no_progress = false;
     std::string resting;
     double rest_distance = 0, rest_time = 0, rest_wake = -1;
+    std::string window, stop;
+    double window_reach = 0, window_ahead = -1, stop_sem = 0;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--depth-mm", a->depth_mm, "working depth of the point below the surface, mm")->required();
@@ -60,6 +62,13 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--rest-time-s", a->rest_time, "resting regions: how long quiet before rest (default: the preset's, else 0.01)");
   cmd->add_option("--rest-wake-distance-m", a->rest_wake,
                   "resting regions: a neighbour this far from its anchor wakes (default: a quarter of the rest distance)");
+  cmd->add_option("--window", a->window, "the active window (only the soil near the tool integrated) on or off (default: the preset's)")
+      ->check(CLI::IsMember({"on", "off"}));
+  cmd->add_option("--window-reach-m", a->window_reach, "active window: how far from the tool's surface spheres move (default: the preset's, else 0.12)");
+  cmd->add_option("--window-ahead-m", a->window_ahead, "active window: how much farther ahead of the tool the soil moves (default: the preset's, else 0)");
+  cmd->add_option("--stop", a->stop, "end the pass when its steady mean is known (on) or after the whole travel (off) (default: the preset's)")
+      ->check(CLI::IsMember({"on", "off"}));
+  cmd->add_option("--stop-sem", a->stop_sem, "stopping rule: the standard error to reach, as a share of the mean (default: the preset's, else 0.02)");
   cmd->add_flag("--json", a->json, "print the summary as JSON");
   cmd->add_flag("--no-progress", a->no_progress, "no progress bar");
   cmd->add_flag("--enqueue", a->enqueue, "queue the simulation in --db for a worker instead of running it");
@@ -85,6 +94,25 @@ void register_sim(CLI::App& app) {
         throw Error("--rest-wake-distance-m: must be in [0, the rest distance]");
       rq.preset.resting.wake_distance_m = a->rest_wake;
     }
+    if (!a->window.empty()) rq.preset.active_window.enabled = a->window == "on";
+    if (a->window_reach != 0) {
+      if (!(a->window_reach > 0 && a->window_reach <= 2 && 4 * rq.preset.active_window.update_m <= a->window_reach))
+        throw Error("--window-reach-m: must be in (0, 2] m and at least 4 x the window's update_m");
+      rq.preset.active_window.reach_m = a->window_reach;
+    }
+    if (a->window_ahead != -1) {
+      if (!(a->window_ahead >= 0 && a->window_ahead <= 5)) throw Error("--window-ahead-m: must be in [0, 5] m");
+      rq.preset.active_window.ahead_m = a->window_ahead;
+    }
+    if (!a->stop.empty()) rq.preset.stop_rule.enabled = a->stop == "on";
+    if (a->stop_sem != 0) {
+      if (!(a->stop_sem > 0 && a->stop_sem < 1)) throw Error("--stop-sem: must be in (0, 1): a share of the mean");
+      rq.preset.stop_rule.relative_sem = a->stop_sem;
+    }
+    if (rq.preset.active_window.enabled && rq.preset.resting.enabled)
+      throw Error("--window on: not with resting regions on (both hold spheres; choose one)");
+    if (a->enqueue && (!a->window.empty() || a->window_reach != 0 || a->window_ahead != -1 || !a->stop.empty() || a->stop_sem != 0))
+      throw Error("--window, --window-reach-m, --window-ahead-m, --stop, --stop-sem: not with --enqueue (put \"active_window\" or \"stop_rule\" in a preset file)");
     if (a->enqueue && (!a->resting.empty() || a->rest_distance != 0 || a->rest_time != 0 || a->rest_wake != -1))
       throw Error("--resting, --rest-distance-m, --rest-time-s, --rest-wake-distance-m: not with --enqueue (put \"resting\" in a preset file)");
     if (a->enqueue) {

@@ -8,6 +8,7 @@ add_library(furrow_dem STATIC
   src/bond_set.cpp
   src/boundaries.cpp
   src/resting.cpp
+  src/active_window.cpp
   src/forces.cpp
   src/bond_lanes.cpp
   src/checkpoint.cpp

@@ -9,6 +9,7 @@ add_executable(furrow_simlink_tests
   test_limits.cpp
   test_calibration.cpp
   test_resting.cpp
+  test_active_window.cpp
   test_settle_progress.cpp)
 target_link_libraries(furrow_simlink_tests PRIVATE furrow_simlink furrow_h5 GTest::gtest_main furrow_warnings)
 # The bond lane kernels are internal (simlink/engine/src); their test reads the header from there.

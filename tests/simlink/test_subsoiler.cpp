@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "../support/doc_blocks.hpp"
+#include "furrow/analysis/steady_state.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/h5/h5.hpp"
 #include "furrow/dem/scene.hpp"
@@ -475,6 +476,90 @@ TEST(SubsoilerPass, ResumedFromACheckpointGivesTheSameCurve) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("r.ckpt.h5"), std::string::npos) << e.what();
   }
+  std::filesystem::remove_all(dir);
+}
+
+// The active window in a pass (docs/subsoiler.md, "The active window"): switched off in the
+// preset, the pass is the plain one to the last bit; on, it holds part of the bed, and a pass
+// resumed from a checkpoint still gives the straight pass's curve.
+TEST(SubsoilerPass, TheWindowOffIsThePlainPassAndOnResumesExactly) {
+  const Pass& plain = test_pass(220);
+  const auto dir = std::filesystem::temp_directory_path() / ("furrow_window_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  SimRequest rq;
+  rq.depth_mm = 220;
+  rq.preset = SimPreset::load("test");
+  rq.preset.active_window.enabled = false;
+  rq.preset.active_window.reach_m = 0.05;
+  rq.bed_cache_dir = cache_dir();
+  rq.out = dir / "off.h5";
+  const auto off = run_subsoiler(rq);
+  const auto c_off = read_draft_curve(rq.out);
+  ASSERT_EQ(c_off.draft_n.size(), plain.curve.draft_n.size());
+  for (std::size_t i = 0; i < c_off.draft_n.size(); ++i) ASSERT_EQ(c_off.draft_n[i], plain.curve.draft_n[i]) << "sample " << i;
+  EXPECT_EQ(off.window_held_share, 0.0);
+
+  rq.preset.active_window.enabled = true;
+  rq.preset.travel_m = 0.25;
+  rq.out = dir / "on.h5";
+  const auto on = run_subsoiler(rq);
+  EXPECT_GT(on.window_held_share, 0.1);  // the test bed is 0.7 m long: most of it is far from the tool
+  EXPECT_GT(on.window_activations, 0u);
+  EXPECT_GT(on.window_holds, 0u);
+  const auto c_on = read_draft_curve(rq.out);
+
+  rq.out = dir / "resumed.h5";
+  rq.checkpoint = dir / "on.ckpt.h5";
+  rq.checkpoint_every_s = 0;  // every record
+  struct Stop {};
+  rq.progress = [](double f, const std::string& stage) {
+    if (stage == "checkpoint" && f > 0.6) throw Stop{};
+  };
+  EXPECT_THROW(run_subsoiler(rq), Stop);
+  rq.progress = {};
+  rq.resume_from = rq.checkpoint;
+  const auto again = run_subsoiler(rq);
+  EXPECT_TRUE(again.resumed);
+  const auto c_again = read_draft_curve(rq.out);
+  ASSERT_EQ(c_again.draft_n.size(), c_on.draft_n.size());
+  for (std::size_t i = 0; i < c_on.draft_n.size(); ++i) ASSERT_EQ(c_again.draft_n[i], c_on.draft_n[i]) << "sample " << i;
+  EXPECT_EQ(again.window_activations, on.window_activations);
+  std::filesystem::remove_all(dir);
+}
+
+// The stopping rule (docs/subsoiler.md, "Stopping when the mean is known"): with a target the
+// pass can reach it ends early, says so, and its own curve shows the target met; with one it
+// cannot reach it runs the whole travel and says that.
+TEST(SubsoilerPass, StopsWhenItsMeanIsKnownAndSaysWhy) {
+  const auto dir = std::filesystem::temp_directory_path() / ("furrow_stop_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  SimRequest rq;
+  rq.depth_mm = 220;
+  rq.preset = SimPreset::load("test");
+  rq.preset.stop_rule.enabled = true;
+  rq.preset.stop_rule.relative_sem = 0.15;  // loose: the test pass's scatter reaches it early
+  rq.preset.stop_rule.min_travel_m = 0.15;
+  rq.bed_cache_dir = cache_dir();
+  rq.out = dir / "stop.h5";
+  const auto s = run_subsoiler(rq);
+  EXPECT_EQ(s.ended_by, "target");
+  EXPECT_GE(s.travel_done_m, 0.15 - 1e-9);
+  EXPECT_LT(s.travel_done_m, rq.preset.travel_m - 0.05);
+  const auto c = read_draft_curve(rq.out);
+  const auto st = analysis::mser5(c.draft_n);
+  EXPECT_TRUE(st.levels_off());
+  EXPECT_GE(st.count, rq.preset.stop_rule.min_steady_samples);
+  EXPECT_LE(analysis::batch_means_sem(c.draft_n, st.start_index), 0.15 * std::abs(st.mean));
+  // The curve is the plain pass's, cut short: the rule only ends the pass.
+  const Pass& plain = test_pass(220);
+  for (std::size_t i = 0; i < c.draft_n.size(); ++i) ASSERT_EQ(c.draft_n[i], plain.curve.draft_n[i]) << "sample " << i;
+
+  rq.preset.stop_rule.relative_sem = 1e-6;  // never met
+  rq.out = dir / "travel.h5";
+  const auto t = run_subsoiler(rq);
+  EXPECT_EQ(t.ended_by, "travel");
+  EXPECT_NEAR(t.travel_done_m, rq.preset.travel_m, 0.002);
+  EXPECT_EQ(t.steady_mean_n, test_pass(220).summary.steady_mean_n);
   std::filesystem::remove_all(dir);
 }
 

@@ -40,6 +40,7 @@ void World::save_checkpoint(const h5::Group& g) const {
   nbrs_.save(g, P);
   bonds_.save(g);
   bounds_.save(g);
+  window_.save(g);
 }
 
 void World::load_checkpoint(const h5::Group& g) {
@@ -70,6 +71,7 @@ void World::load_checkpoint(const h5::Group& g) {
   nbrs_.load(g, P, p_, materials_);
   bonds_.load(g, p_, materials_, slabs_);
   bounds_.load(g);
+  window_.load(g);
   // Derived from the reference positions, exactly as when the lists were built.
   double rmax = 0;
   for (double r : p_.radius) rmax = std::max(rmax, r);

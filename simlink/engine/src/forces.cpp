@@ -140,6 +140,10 @@ void slab_forces(int sl, const std::int32_t* slab_start, const std::int32_t* sla
 
 void World::compute_forces(double dt, double kick_h) {
   if (resting_.active()) resting_.wake_next_to_moving(p_, nbrs_, bonds_, bounds_, slabs_, *scratch_);
+  if (window_.on()) {
+    window_.follow(p_, bounds_, resting_);
+    if (resting_.count() > 0) resting_.refresh_if_stale(nbrs_, bonds_, *scratch_);
+  }
   ForceTally tally;
   pair_and_slab_bond_forces(dt, tally);
   leftover_bond_forces(tally);

@@ -24,14 +24,19 @@ void Resting::set_rule(const RestingRule& rule, const Particles& p) {
     std::fill(quiet_.begin(), quiet_.end(), 0);
     anchor_x_ = p.x; anchor_y_ = p.y; anchor_z_ = p.z;
   }
+  const bool was_enabled = rule_.enabled;
   rule_ = rule;
-  if (!rule.enabled) {  // everything awake again: the step is the plain one
-    for (std::size_t i = 0; i < rest_.size(); ++i)
-      if (rest_[i]) ++wake_events_;
-    std::fill(rest_.begin(), rest_.end(), std::uint8_t(0));
+  if (!rule.enabled) {
+    // Everything awake again: the step is the plain one. (A rule that was off put nothing to
+    // rest: any spheres held then are the active window's, which stay held.)
+    if (was_enabled) {
+      for (std::size_t i = 0; i < rest_.size(); ++i)
+        if (rest_[i]) ++wake_events_;
+      std::fill(rest_.begin(), rest_.end(), std::uint8_t(0));
+      count_ = 0;
+    }
     std::fill(quiet_.begin(), quiet_.end(), 0);
     anchor_x_ = p.x; anchor_y_ = p.y; anchor_z_ = p.z;
-    count_ = 0;
   }
   dirty_ = true;
 }
@@ -60,6 +65,26 @@ void Resting::wake(std::size_t i) {
   --count_;
   ++wake_events_;
   dirty_ = true;
+}
+
+void Resting::hold(std::size_t i, Particles& p) {
+  if (rest_[i]) return;
+  rest_[i] = 1;
+  p.vx[i] = p.vy[i] = p.vz[i] = 0;
+  p.wx[i] = p.wy[i] = p.wz[i] = 0;
+  ++count_;
+  dirty_ = true;
+}
+
+void Resting::release(std::size_t i) {
+  if (!rest_[i]) return;
+  rest_[i] = 0;
+  --count_;
+  dirty_ = true;
+}
+
+void Resting::refresh_if_stale(const NeighbourList& nb, const BondSet& bonds, StepScratch& s) {
+  if (dirty_ || s.row_quiet.size() != rest_.size() || !s.rest_rows_made) refresh_rows(nb, bonds, s);
 }
 
 void Resting::count_fallen_asleep(std::size_t n) {

@@ -157,6 +157,19 @@ std::size_t Particles::row(std::int64_t sphere_id) const {
     throw Error("no particle with id " + std::to_string(sphere_id));
   return std::size_t(row_of_id[std::size_t(sphere_id)]);
 }
+void World::set_resting(const RestingRule& rule) {
+  if (rule.enabled && window_.on()) throw Error("resting regions and the active window cannot both be on");
+  resting_.set_rule(rule, p_);
+}
+
+void World::set_active_window(const ActiveWindowRule& rule) {
+  if (rule.enabled && resting_.rule().enabled) throw Error("resting regions and the active window cannot both be on");
+  window_.set_rule(rule, bounds_);
+  if (!rule.enabled) {  // every sphere it held moves again
+    for (std::size_t i = 0; i < p_.size(); ++i) resting_.release(i);
+  }
+}
+
 void World::set_velocity(std::int64_t id, Vec3 v) {
   auto i = index_of(id);
   resting_.wake(i);  // a resting sphere given a velocity moves

@@ -28,6 +28,11 @@ void each_field(Summary& s, Visit&& visit) {
   visit("resting_share", s.resting_share);
   visit("rest_events", s.rest_events);
   visit("wake_events", s.wake_events);
+  visit("window_held_share", s.window_held_share);
+  visit("window_activations", s.window_activations);
+  visit("window_holds", s.window_holds);
+  visit("ended_by", s.ended_by);
+  visit("travel_done_m", s.travel_done_m);
   visit("bed", s.bed);
   visit("wall_time_s", s.wall_time_s);
   visit("neighbour_rebuilds", s.neighbour_rebuilds);

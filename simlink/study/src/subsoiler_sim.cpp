@@ -42,8 +42,9 @@ struct PassWorld {
   std::int64_t first_step = 0;
   double start_time_s = 0;
   double rest_force_ratio = 0;
-  double resting_sum = 0;  // share of the spheres at rest, summed over the records
+  double resting_sum = 0;  // share of the spheres at rest (or held by the window), summed over the records
   std::int64_t resting_records = 0;
+  std::string ended_by = "travel";
   std::int64_t last_step() const { return first_step + steps; }
 };
 
@@ -65,6 +66,9 @@ void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   // Resting regions only from here: the rest above is the bed rebuilding its shear springs,
   // which freezing would cut short.
   w.set_resting(rq.preset.resting);
+  ActiveWindowRule window = rq.preset.active_window;
+  window.mesh = pw.tool;
+  w.set_active_window(window);
   pw.first_step = w.steps_done();
   pw.start_time_s = w.time();
 }
@@ -134,6 +138,35 @@ void write_checkpoint(const std::filesystem::path& file, const SimRequest& rq, c
   std::filesystem::rename(tmp, file);
 }
 
+ActiveWindowRule window_from_json(const JsonObject& r) {
+  r.only({"enabled", "reach_m", "ahead_m", "update_m", "settle_speed_mps"});
+  ActiveWindowRule w;
+  w.enabled = r.boolean_or("enabled", true);
+  w.reach_m = r.number_or("reach_m", w.reach_m);
+  if (!(w.reach_m > 0 && w.reach_m <= 2)) r.fail("reach_m", "must be in (0, 2] m");
+  w.ahead_m = r.number_or("ahead_m", w.ahead_m);
+  if (!(w.ahead_m >= 0 && w.ahead_m <= 5)) r.fail("ahead_m", "must be in [0, 5] m");
+  w.update_m = r.number_or("update_m", w.update_m);
+  if (!(w.update_m > 0 && 4 * w.update_m <= w.reach_m)) r.fail("update_m", "must be > 0 and at most a quarter of reach_m");
+  w.settle_speed_mps = r.number_or("settle_speed_mps", w.settle_speed_mps);
+  if (!(w.settle_speed_mps >= 0 && w.settle_speed_mps <= 10)) r.fail("settle_speed_mps", "must be in [0, 10] m/s");
+  return w;
+}
+
+StopRule stop_rule_from_json(const JsonObject& r, double travel_m) {
+  r.only({"enabled", "relative_sem", "min_travel_m", "check_every_m", "min_steady_samples"});
+  StopRule q;
+  q.enabled = r.boolean_or("enabled", true);
+  q.relative_sem = r.number_or("relative_sem", q.relative_sem);
+  if (!(q.relative_sem > 0 && q.relative_sem < 1)) r.fail("relative_sem", "must be in (0, 1): a share of the mean");
+  q.min_travel_m = r.number_or("min_travel_m", std::min(q.min_travel_m, travel_m));
+  if (!(q.min_travel_m > 0 && q.min_travel_m <= travel_m)) r.fail("min_travel_m", "must be > 0 and no more than travel_m");
+  q.check_every_m = r.number_or("check_every_m", q.check_every_m);
+  if (!(q.check_every_m > 0 && q.check_every_m <= travel_m)) r.fail("check_every_m", "must be > 0 and no more than travel_m");
+  q.min_steady_samples = std::size_t(r.integer_in("min_steady_samples", (long long)(q.min_steady_samples), 20, 10'000'000));
+  return q;
+}
+
 }  // namespace
 
 nlohmann::json SimPreset::to_json() const {
@@ -156,6 +189,16 @@ nlohmann::json SimPreset::to_json() const {
   if (resting.enabled)
     j["resting"] = {
         {"distance_m", resting.distance_m}, {"time_s", resting.time_s}, {"wake_distance_m", resting.wake_distance_m}};
+  if (active_window.enabled)
+    j["active_window"] = {{"reach_m", active_window.reach_m},
+                          {"ahead_m", active_window.ahead_m},
+                          {"update_m", active_window.update_m},
+                          {"settle_speed_mps", active_window.settle_speed_mps}};
+  if (stop_rule.enabled)
+    j["stop_rule"] = {{"relative_sem", stop_rule.relative_sem},
+                      {"min_travel_m", stop_rule.min_travel_m},
+                      {"check_every_m", stop_rule.check_every_m},
+                      {"min_steady_samples", stop_rule.min_steady_samples}};
   return j;
 }
 
@@ -163,7 +206,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   const JsonObject o(j, where);
   o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "time_step_safety", "record_interval_s",
           "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m", "rest_before_bonding_s",
-          "mirror_bed_along_travel", "resting"});
+          "mirror_bed_along_travel", "resting", "active_window", "stop_rule"});
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
@@ -205,6 +248,10 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
     if (!(p.resting.wake_distance_m >= 0 && p.resting.wake_distance_m <= p.resting.distance_m))
       r.fail("wake_distance_m", "must be in [0, distance_m] (0 = a quarter of distance_m)");
   }
+  if (o.has("active_window")) p.active_window = window_from_json(o.object("active_window"));
+  if (o.has("stop_rule")) p.stop_rule = stop_rule_from_json(o.object("stop_rule"), p.travel_m);
+  if (p.resting.enabled && p.active_window.enabled)
+    o.fail("active_window", "resting regions and the active window cannot both be on");
   return p;
 }
 
@@ -291,6 +338,26 @@ struct Snapshots {
   }
 };
 
+// The stopping rule (StopRule): checked on fixed records (every check_every_m of travel), so
+// that a resumed pass checks where the whole one did.
+struct StopCheck {
+  const StopRule& rule;
+  std::size_t every = 1, first = 0;
+  StopCheck(const SimRequest& rq, const PassWorld& pw) : rule(rq.preset.stop_rule) {
+    if (!rule.enabled) return;
+    const double record_m = rq.speed_mps * pw.dt * double(pw.record_every);
+    every = std::max<std::size_t>(1, std::size_t(std::llround(rule.check_every_m / record_m)));
+    first = std::size_t(std::ceil(rule.min_travel_m / record_m));
+  }
+  bool mean_known(const DraftSeries& s) const {
+    const std::size_t k = s.draft_n.size() - 1;  // records after the first (t = 0)
+    if (!rule.enabled || k < first || k % every != 0) return false;
+    const auto st = analysis::mser5(s.draft_n);
+    if (!st.levels_off() || st.count < rule.min_steady_samples) return false;
+    return analysis::batch_means_sem(s.draft_n, st.start_index) <= rule.relative_sem * std::abs(st.mean);
+  }
+};
+
 // Drives the tool through its travel, recording the draft every record interval, with progress
 // (bar and callback) and checkpoints.
 void drive(PassWorld& pw, const SimRequest& rq, DraftSeries& s, bool resumed) {
@@ -301,9 +368,15 @@ void drive(PassWorld& pw, const SimRequest& rq, DraftSeries& s, bool resumed) {
   Snapshots snaps(rq, pw);
   auto last_report = std::chrono::steady_clock::now(), last_ckpt = last_report;
   auto done_fraction = [&] { return double(pw.world.steps_done() - pw.first_step) / double(pw.steps); };
+  const StopCheck stop(rq, pw);
   while (pw.world.steps_done() < pw.last_step()) {
     pw.world.step(std::min(pw.record_every, pw.last_step() - pw.world.steps_done()));
     record(pw, s);
+    if (stop.mean_known(s)) {
+      pw.ended_by = "target";
+      if (bar) bar->update(double(pw.steps));
+      break;
+    }
     pw.resting_sum += double(pw.world.resting().count()) / double(std::max<std::size_t>(1, pw.world.num_particles()));
     ++pw.resting_records;
     snaps.after_step(pw.world);
@@ -354,6 +427,15 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   out.resting_share = pw.resting_records > 0 ? pw.resting_sum / double(pw.resting_records) : 0;
   out.rest_events = pw.world.resting().rest_events();
   out.wake_events = pw.world.resting().wake_events();
+  const ActiveWindow& win = pw.world.active_window();
+  if (win.on()) {  // the held spheres are resting's rows: the share is the window's
+    out.window_held_share = out.resting_share;
+    out.resting_share = 0;
+  }
+  out.window_activations = win.activations();
+  out.window_holds = win.holds();
+  out.ended_by = pw.ended_by;
+  out.travel_done_m = s.tool_x_m.empty() ? 0 : s.tool_x_m.back() - s.tool_x_m.front();
   return out;
 }
 

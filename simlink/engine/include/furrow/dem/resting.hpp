@@ -36,7 +36,7 @@ struct RestingRule {
 
 class Resting {
  public:
-  // The rule applies from the next step on; switching it off wakes everything.
+  // The rule applies from the next step on; switching an enabled rule off wakes everything.
   void set_rule(const RestingRule& rule, const Particles& p);
   const RestingRule& rule() const { return rule_; }
   std::size_t count() const { return count_; }
@@ -53,6 +53,13 @@ class Resting {
   void permute(const std::vector<std::int32_t>& order);
   // Wakes one sphere, by row.
   void wake(std::size_t row);
+  // The active window's hold and release (active_window.hpp): a sphere held where it is, its
+  // velocities zeroed, and let go again. Not counted as rest or wake events.
+  void hold(std::size_t row, Particles& p);
+  void release(std::size_t row);
+  // With spheres held by the active window (no rule that wakes them): the rows with nothing to
+  // evaluate and the bond filter, remade when the held set or the lists changed.
+  void refresh_if_stale(const NeighbourList& nb, const BondSet& bonds, StepScratch& s);
   // The rows with nothing to evaluate and the bond filter are out of date: the resting set, the
   // lists or the bond rows changed since they were made.
   void mark_dirty() { dirty_ = true; }

@@ -5,7 +5,8 @@
 // The world keeps the particles and the order of the force passes; its parts are objects with
 // their own state and checkpoint groups: the material table (materials.hpp), the neighbour list
 // (neighbour_list.hpp), the slabs the passes are scheduled by (slabs.hpp), the bond set
-// (bond_set.hpp), the boundaries (boundaries.hpp) and the resting regions (resting.hpp).
+// (bond_set.hpp), the boundaries (boundaries.hpp), the resting regions (resting.hpp) and the
+// active window (active_window.hpp).
 //
 // Determinism: every force is first written per pair / per bond into its own slot, then each
 // particle sums its slots in a fixed order. The result does not depend on the thread count at
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "furrow/dem/active_window.hpp"
 #include "furrow/dem/bond_set.hpp"
 #include "furrow/dem/boundaries.hpp"
 #include "furrow/dem/contact_law.hpp"
@@ -99,7 +101,11 @@ class World {
   // A mesh's prescribed velocity from now on (e.g. a tool held still while the bed rests).
   void set_mesh_velocity(int m, Vec3 v) { bounds_.meshes.meshes[std::size_t(m)].velocity = v; }
   // Resting regions (RestingRule): the rule applies from the next step on.
-  void set_resting(const RestingRule& rule) { resting_.set_rule(rule, p_); }
+  void set_resting(const RestingRule& rule);
+  // The active window (ActiveWindowRule): only the spheres near a moving mesh are integrated,
+  // from the next step on. Exclusive with resting regions (both hold spheres in Resting's rows).
+  void set_active_window(const ActiveWindowRule& rule);
+  const ActiveWindow& active_window() const { return window_; }
 
   // Contacts with a positive normal force at the last force evaluation (resting pairs not
   // evaluated are not counted).
@@ -151,6 +157,7 @@ class World {
   BondSet bonds_;
   Boundaries bounds_;
   Resting resting_;
+  ActiveWindow window_;
   Settings settings_;
   Contacts contacts_;
   Clock clock_;

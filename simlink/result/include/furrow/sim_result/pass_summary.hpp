@@ -65,6 +65,15 @@ struct PassSummary : SteadyFigures {
   // woken in it.
   double resting_share = 0;
   std::size_t rest_events = 0, wake_events = 0;
+  // The active window (SimPreset::active_window): the mean share of the spheres it held (not
+  // integrated) over the recorded pass, and how many times it activated and held one.
+  double window_held_share = 0;
+  std::size_t window_activations = 0, window_holds = 0;
+  // What ended the pass: "travel" (the preset's whole travel) or "target" (the stopping rule:
+  // the steady mean known to the target's standard error, SimPreset::stop_rule); and how far
+  // the tool went.
+  std::string ended_by = "travel";
+  double travel_done_m = 0;
   bool resumed = false;
   std::string file;  // its result file, when a job of several replicas records it; else empty
 

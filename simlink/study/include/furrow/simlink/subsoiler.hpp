@@ -137,6 +137,19 @@ std::string tool_svg(const std::vector<Triangle>& tris);
 
 // ---- presets and the run ---------------------------------------------------------------------
 
+// A pass that stops when its mean is known (docs/subsoiler.md, "Stopping when the mean is
+// known"): every check_every_m of travel past min_travel_m, the steady window of the curve so
+// far (MSER-5, as the summary's) is found; when it levels off, holds at least min_steady_samples
+// and its mean's standard error (batch means) is at most relative_sem of the mean, the pass ends.
+// The checks fall on fixed records, so a resumed pass stops where the whole one would have.
+struct StopRule {
+  bool enabled = false;
+  double relative_sem = 0.02;
+  double min_travel_m = 0.3;
+  double check_every_m = 0.01;
+  std::size_t min_steady_samples = 100;
+};
+
 struct SimPreset {
   std::string name;
   std::string description;
@@ -168,6 +181,12 @@ struct SimPreset {
   // until something moving comes near. JSON "resting": {"distance_m": .., "time_s": ..}; absent
   // or "enabled": false: off.
   RestingRule resting;
+  // The active window (world.hpp ActiveWindowRule; docs/subsoiler.md, "The active window"): only
+  // the spheres within reach_m of the tool are integrated, from the moment the tool starts.
+  // JSON "active_window": {"reach_m": .., "update_m": .., "settle_speed_mps": ..}; absent or
+  // "enabled": false: off. Its mesh is the tool's.
+  ActiveWindowRule active_window;
+  StopRule stop_rule;  // JSON "stop_rule": {...}; absent or "enabled": false: the whole travel
 
   nlohmann::json to_json() const;
   static SimPreset from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
