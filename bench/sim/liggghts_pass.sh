@@ -4,11 +4,13 @@
 #
 #   bench/sim/liggghts_pass.sh [BUILD_DIR] [DEPTH_MM]
 #   env: THREADS="2" (furrow thread counts) RANKS="1 2" (LIGGGHTS rank counts) SPEED=1
+#        WINDOWS="off on" (furrow with its active window off and on; on: the preset's window, or
+#        WINDOW_ARGS="--window-reach-m R --window-ahead-m A")
 #        FURROW_ARGS="--resting on" (more arguments for furrow sim)
 #        WORK=/tmp/furrow_liggghts_pass PRESET=bench/sim/presets/quick-unbonded.json
 #
 # 1. exports the pass (bed, tool at its start, time step, contacts) for LIGGGHTS;
-# 2. runs `furrow sim` on the unbonded preset on each of THREADS threads;
+# 2. runs `furrow sim` on the unbonded preset on each of THREADS threads, window off and on;
 # 3. runs LIGGGHTS (bench/sim/in.liggghts_pass) on each of RANKS MPI ranks;
 # 4. prints both steady means, their difference relative to furrow's, the wall (and CPU) times
 #    and the ratio LIGGGHTS time / furrow time. bench/sim/LIGGGHTS.md says what matches.
@@ -25,6 +27,8 @@ RANKS=${RANKS:-1 2}
 PRESET=${PRESET:-$HERE/presets/quick-unbonded.json}
 WORK=${WORK:-/tmp/furrow_liggghts_pass}
 FURROW_ARGS=${FURROW_ARGS:-}
+WINDOWS=${WINDOWS:-off on}
+WINDOW_ARGS=${WINDOW_ARGS:-}
 FURROW=$BUILD/app/furrow
 SCENE=$BUILD/bench/sim/furrow_liggghts_scene
 command -v liggghts >/dev/null || { echo "liggghts not found (apt-get install -y liggghts)" >&2; exit 1; }
@@ -50,12 +54,14 @@ echo "== export ($PRESET, $DEPTH mm, $SPEED m/s) -> $SC"
 DT=$(kv dt < "$WORK/export_$DEPTH.txt")
 
 declare -A FUR_MEAN FUR_WALL FUR_CPU FUR_PASS FUR_LOAD LIG_MEAN LIG_WALL LIG_CPU LIG_LOOP LIG_LOAD
-for T in $THREADS; do
-  echo "== furrow sim, $T thread(s), load $(load)"
+for T0 in $THREADS; do for W in $WINDOWS; do
+  T=$T0-$W
+  WARGS="--window $W"; [ "$W" = on ] && WARGS="$WARGS $WINDOW_ARGS"
+  echo "== furrow sim, $T0 thread(s), window $W, load $(load)"
   FUR_LOAD[$T]=$(load)
   R=$WORK/furrow_${DEPTH}_t$T
-  timed "$R.time" nice -n 5 "$FURROW" sim --depth-mm "$DEPTH" --speed-mps "$SPEED" --preset "$PRESET" --threads "$T" \
-    --json --no-progress --out "$R.h5" $FURROW_ARGS > "$R.json"
+  timed "$R.time" nice -n 5 "$FURROW" sim --depth-mm "$DEPTH" --speed-mps "$SPEED" --preset "$PRESET" --threads "$T0" \
+    --json --no-progress --out "$R.h5" $WARGS $FURROW_ARGS > "$R.json"
   read -r FUR_WALL[$T] FUR_CPU[$T] < "$R.time"
   ST=$("$SCENE" steady --result "$R.h5" --write-csv "$R.csv")
   echo "furrow:   $ST"
@@ -65,12 +71,13 @@ s = json.load(open(sys.argv[1]))
 print("furrow sim: steady_mean_n=%.1f wall_time_s=%.1f neighbour_rebuilds=%d bonds %d, broken %d (%d before the tool "
       "reached the soil), bed %d spheres from cache: %s" % (s["steady_mean_n"], s["wall_time_s"], s["neighbour_rebuilds"],
       s["bonds_total"], s["bonds_broken"], s["bonds_broken_before_tool"], s["bed"]["spheres"], s["bed"]["from_cache"]))
+print("furrow sim: steady_sem_n=%.1f window_held_share=%.3f" % (s["steady_sem_n"], s.get("window_held_share", 0)))
 PY
   FUR_DT=$(echo "$ST" | kv time_step_s)
   awk -v a="$DT" -v b="$FUR_DT" 'BEGIN {if (a + 0 != b + 0) {print "time step differs: export " a ", furrow " b > "/dev/stderr"; exit 1}}'
   FUR_MEAN[$T]=$(echo "$ST" | kv mean_n)
   FUR_PASS[$T]=$(python3 -c 'import json,sys; print("%.1f" % json.load(open(sys.argv[1]))["wall_time_s"])' "$R.json")
-done
+done; done
 
 for NP in $RANKS; do
   # Cut across y (the tool runs along x through the middle; a cut along x leaves a rank with
@@ -96,19 +103,19 @@ for NP in $RANKS; do
 done
 
 echo "== summary ($DEPTH mm, $SPEED m/s, unbonded quick bed; wall times on a possibly shared machine: see the loads)"
-for T in $THREADS; do
-  printf 'furrow   %d thread(s): steady mean %7.1f N   wall %6.1f s (pass %s s), cpu %6.1f s, load before %s\n' \
+for T0 in $THREADS; do for W in $WINDOWS; do T=$T0-$W
+  printf 'furrow   %s (threads-window): steady mean %7.1f N   wall %6.1f s (pass %s s), cpu %6.1f s, load before %s\n' \
     "$T" "${FUR_MEAN[$T]}" "${FUR_WALL[$T]}" "${FUR_PASS[$T]}" "${FUR_CPU[$T]}" "${FUR_LOAD[$T]}"
-done
+done; done
 for NP in $RANKS; do
   printf 'LIGGGHTS %d rank(s):   steady mean %7.1f N   wall %6.1f s (loop %s s), cpu %6.1f s, load before %s\n' \
     "$NP" "${LIG_MEAN[$NP]}" "${LIG_WALL[$NP]}" "${LIG_LOOP[$NP]}" "${LIG_CPU[$NP]}" "${LIG_LOAD[$NP]}"
 done
 for NP in $RANKS; do
-  for T in $THREADS; do
+  for T0 in $THREADS; do for W in $WINDOWS; do T=$T0-$W
     awk -v f="${FUR_MEAN[$T]}" -v l="${LIG_MEAN[$NP]}" -v fw="${FUR_WALL[$T]}" -v lw="${LIG_WALL[$NP]}" \
         -v fc="${FUR_CPU[$T]}" -v lc="${LIG_CPU[$NP]}" -v np="$NP" -v t="$T" \
-      'BEGIN {printf "LIGGGHTS %d rank(s) vs furrow %d thread(s): draft %+.1f %% of furrow'"'"'s; time LIGGGHTS/furrow = %.2f (wall), %.2f (cpu)\n",
+      'BEGIN {printf "LIGGGHTS %d rank(s) vs furrow %s (threads-window): draft %+.1f %% of furrow'"'"'s; time LIGGGHTS/furrow = %.2f (wall), %.2f (cpu)\n",
               np, t, 100 * (l - f) / f, lw / fw, lc / fc}'
-  done
+  done; done
 done

@@ -632,6 +632,37 @@ TEST(SubsoilerPreset, BundledPresetsLoadAndUnknownKeysAreNamed) {
   EXPECT_THROW(SimPreset::load("no-such-preset"), Error);
 }
 
+TEST(SubsoilerPreset, DocumentedWindowAndStoppingRuleParse) {
+  auto j = SimPreset::load("test").to_json();
+  for (const char* block : {"active-window-example", "stop-rule-example"})
+    j.update(nlohmann::json::parse(furrow::testing::doc_block("docs/subsoiler.md", block)));
+  const SimPreset p = SimPreset::from_json(j, "doc", ".");
+  EXPECT_TRUE(p.active_window.enabled);
+  EXPECT_EQ(p.active_window.reach_m, 0.12);
+  EXPECT_EQ(p.active_window.ahead_m, 0.2);
+  EXPECT_TRUE(p.stop_rule.enabled);
+  EXPECT_EQ(p.stop_rule.relative_sem, 0.02);
+  EXPECT_EQ(p.stop_rule.min_steady_samples, 100u);
+  // Written back as read (the request key of a checkpoint holds them).
+  const SimPreset again = SimPreset::from_json(p.to_json(), "again", ".");
+  EXPECT_EQ(again.to_json(), p.to_json());
+  // Bad values name the key.
+  j["active_window"]["update_m"] = 0.1;  // more than a quarter of the reach
+  try {
+    SimPreset::from_json(j, "doc", ".");
+    FAIL() << "accepted an update longer than a quarter of the reach";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("update_m"), std::string::npos) << e.what();
+  }
+  j = SimPreset::load("test").to_json();
+  j["stop_rule"] = {{"relative_sem", 2}};
+  EXPECT_THROW(SimPreset::from_json(j, "doc", "."), Error);
+  j = SimPreset::load("test").to_json();
+  j["active_window"] = nlohmann::json::object();
+  j["resting"] = nlohmann::json::object();
+  EXPECT_THROW(SimPreset::from_json(j, "doc", "."), Error);  // both hold spheres
+}
+
 TEST(SubsoilerPreset, TheAutomaticStepIsTheSafetyTimesTheStableLimit) {
   // Every bundled preset leaves the step to the engine at 0.5 of the stable limit (the time step
   // study in docs/subsoiler.md), and a value outside (0, 1] is refused with the key named.
