@@ -110,12 +110,15 @@ void BondSet::rebuild_rows(const Particles& p, const MaterialTable& m, const Sla
   own_start.assign(n + 1, 0);
   leftover.clear();
   auto crosses = [&](std::size_t b) { return !have_slabs || std::abs(slab_of[i[b]] - slab_of[j[b]]) > 1; };
+  // A broken bond is left out of the rows: it adds nothing and never mends, and a step would
+  // still walk it (an unbonded bed's bonds all break at once, a cemented pass breaks half).
   for (std::size_t b = 0; b < i.size(); ++b)
-    if (!crosses(b)) ++own_start[i[b] + 1];
+    if (state[b] == 0 && !crosses(b)) ++own_start[i[b] + 1];
   for (std::size_t r = 0; r < n; ++r) own_start[r + 1] += own_start[r];
   own.resize(own_start[n]);
   std::vector<std::int32_t> fill(own_start.begin(), own_start.end() - 1);
   for (std::size_t b = 0; b < i.size(); ++b) {
+    if (state[b] != 0) continue;
     if (crosses(b)) leftover.push_back(std::int32_t(b));
     else own[fill[i[b]]++] = std::int32_t(b);
   }
