@@ -7,6 +7,7 @@
 #include "furrow/common/error.hpp"
 #include "furrow/dem/world.hpp"
 #include "furrow/h5/h5.hpp"
+#include "world_internal.hpp"
 
 namespace furrow::simlink {
 
@@ -78,6 +79,7 @@ void World::load_checkpoint(const h5::Group& g) {
   slabs_.build(nbrs_.xr(), nbrs_.yr(), nbrs_.zr(), 2 * rmax + nbrs_.skin());
   bonds_.rebuild_rows(p_, materials_, slabs_);
   resting_.mark_dirty();
+  scratch_->filled_held.clear();
   prepared_ = true;
 }
 

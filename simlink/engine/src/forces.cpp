@@ -207,6 +207,10 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
   const std::int32_t* slab_rows = slabs_.rows().data();
   // Each thread keeps the same run of slabs in every loop of the step (thread_run), so the
   // particle data it fills, accumulates into and integrates stays in its own core's cache.
+  const std::uint8_t* held_rows = resting ? resting_.rows().data() : nullptr;
+  if (held_rows && s.filled_held.size() != n) s.filled_held.assign(n, 0);
+  if (!held_rows) s.filled_held.clear();  // every copy is made below: none is known to be current
+  std::uint8_t* filled_held = s.filled_held.data();
   const int team = n >= kParallelMin ? omp_get_max_threads() : 1;
   if (s.slab_claims.size() < std::size_t(3 * team)) s.slab_claims = std::vector<SlabClaim>(std::size_t(3 * team));
   std::size_t contacts = 0, broke_t = 0, broke_s = 0;
@@ -217,6 +221,13 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
     for (int colour = 0; colour < 3; ++colour) s.slab_claims[std::size_t(colour * nt + t)].next.store(0);
     for (std::int32_t r = slab_start[own.first]; r < slab_start[own.last]; ++r) {
       const std::int32_t i = slab_rows[r];
+      // A sphere that rested (or was held) at the last fill too has the same copies; its
+      // accumulator is not read (the particle pass skips it) until it moves, and then it is
+      // not resting here.
+      if (held_rows) {
+        if (held_rows[i] && filled_held[i]) continue;
+        filled_held[i] = held_rows[i];
+      }
       P[i] = {p_.x[i], p_.y[i], p_.z[i], p_.radius[i]};
       V[i] = {{p_.vx[i], p_.vy[i], p_.vz[i]}, {p_.wx[i], p_.wy[i], p_.wz[i]}};
       A[i] = {};

@@ -308,6 +308,7 @@ void World::rebuild() {
   const std::size_t n = p_.size();
   nbrs_.count_build();
   resting_.mark_dirty();  // new rows: which of them have nothing to evaluate is made anew
+  scratch_->filled_held.clear();
   nbrs_.take_positions(p_);
   double rmax = 0;
   for (double r : p_.radius) rmax = std::max(rmax, r);

@@ -95,6 +95,11 @@ struct StepScratch {
   std::vector<std::uint8_t> wake, row_quiet;
   std::vector<std::int32_t> rest_slab_bond_start, rest_slab_bonds, rest_leftover;
   bool rest_rows_made = false;
+  // Per row, whether its hot copies (position, velocity) were last made while it rested or was
+  // held: such a sphere does not move, so while it stays so its copies stay right and the force
+  // pass does not make them again. Cleared at every neighbour build (rows may be re-sorted) and
+  // checkpoint load.
+  std::vector<std::uint8_t> filled_held;
 };
 
 }  // namespace furrow::simlink
