@@ -345,6 +345,7 @@ void World::rebuild() {
   bounds_.walls.build_entries(nbrs_.xr(), nbrs_.yr(), nbrs_.zr(), p_.radius, bskin, perm_old);
   bounds_.meshes.build_entries(g, nbrs_.xr(), nbrs_.yr(), nbrs_.zr(), p_.radius, rmax, bskin, perm_old);
   bounds_.mark_reference();
+  resting_.mark_still_at_build();
 }
 
 }  // namespace furrow::simlink

@@ -33,6 +33,7 @@ void Resting::set_rule(const RestingRule& rule, const Particles& p) {
       for (std::size_t i = 0; i < rest_.size(); ++i)
         if (rest_[i]) ++wake_events_;
       std::fill(rest_.begin(), rest_.end(), std::uint8_t(0));
+      still_.clear();
       count_ = 0;
     }
     std::fill(quiet_.begin(), quiet_.end(), 0);
@@ -42,6 +43,7 @@ void Resting::set_rule(const RestingRule& rule, const Particles& p) {
 }
 
 void Resting::append(Vec3 x) {
+  still_.clear();
   rest_.push_back(0);
   quiet_.push_back(0);
   anchor_x_.push_back(x.x);
@@ -50,6 +52,7 @@ void Resting::append(Vec3 x) {
 }
 
 void Resting::permute(const std::vector<std::int32_t>& order) {
+  still_.clear();
   simlink::permute(rest_, order);
   simlink::permute(quiet_, order);
   simlink::permute(anchor_x_, order);
@@ -61,6 +64,7 @@ void Resting::permute(const std::vector<std::int32_t>& order) {
 void Resting::wake(std::size_t i) {
   if (!rest_[i]) return;
   rest_[i] = 0;
+  if (!still_.empty()) still_[i] = 0;
   quiet_[i] = 1;  // awake, anchored where it rested: not "just travelled"
   --count_;
   ++wake_events_;
@@ -70,6 +74,7 @@ void Resting::wake(std::size_t i) {
 void Resting::hold(std::size_t i, Particles& p) {
   if (rest_[i]) return;
   rest_[i] = 1;
+  if (!still_.empty()) still_[i] = 0;  // it may have moved since the build
   p.vx[i] = p.vy[i] = p.vz[i] = 0;
   p.wx[i] = p.wy[i] = p.wz[i] = 0;
   ++count_;
@@ -79,6 +84,7 @@ void Resting::hold(std::size_t i, Particles& p) {
 void Resting::release(std::size_t i) {
   if (!rest_[i]) return;
   rest_[i] = 0;
+  if (!still_.empty()) still_[i] = 0;
   --count_;
   dirty_ = true;
 }
@@ -214,6 +220,7 @@ void Resting::load(const h5::Group& P, const Particles& p, const std::string& wh
       anchor_z_.size() != n)
     throw Error(where + "/particles/resting: wrong length");
   count_ = std::size_t(std::count_if(rest_.begin(), rest_.end(), [](std::uint8_t r) { return r != 0; }));
+  still_.clear();
   dirty_ = true;
 }
 

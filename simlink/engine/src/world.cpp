@@ -250,6 +250,9 @@ void World::step(std::int64_t count) {
   const double dt = settings_.dt, h = 0.5 * settings_.dt, alpha = settings_.local_damping;
   const std::vector<std::uint8_t>& rest = resting_.rows();
   for (std::int64_t s = 0; s < count; ++s) {
+    // Rows at rest since the last build sit at their list positions with no velocity: nothing
+    // to drift, nothing moved.
+    const std::uint8_t* still = resting_.still_rows();
     // Half kick and drift (velocity Verlet), and the largest move since the last list build.
     double m2 = 0;
     const double* xr = nbrs_.xr().data();
@@ -261,6 +264,7 @@ void World::step(std::int64_t count) {
       const std::int32_t* rows = slabs_.rows().data();
       for (std::int32_t row = slabs_.start()[own.first]; row < slabs_.start()[own.last]; ++row) {
         const std::size_t i = std::size_t(rows[row]);
+        if (still && still[i]) continue;
         if (!p_.fixed[i] && !rest[i]) {  // a resting sphere's velocities are zero and stay so
           const double im = p_.inv_mass[i], ii = p_.inv_inertia[i];
           p_.vx[i] += h * im * damped(p_.fx[i], p_.vx[i], alpha);

@@ -46,6 +46,14 @@ class Resting {
   // How many times spheres were put to rest and woken, since the world was made.
   std::size_t rest_events() const { return rest_events_; }
   std::size_t wake_events() const { return wake_events_; }
+  // Per row, whether it has rested (or been held) since the last neighbour build, so that it
+  // sits exactly at its list position: the drift has nothing to do for it. Empty: none known.
+  const std::uint8_t* still_rows() const { return still_.empty() ? nullptr : still_.data(); }
+  // At a neighbour build (after any re-sort): the rows at rest now are still until they move.
+  void mark_still_at_build() {
+    if (count_ == 0) still_.clear();
+    else still_ = rest_;
+  }
   // Whether some sphere rests this step (the rule on and one at rest).
   bool active() const { return rule_.enabled && count_ > 0; }
 
@@ -88,6 +96,7 @@ class Resting {
     }
     if (++quiet_[i] < quiet_steps) return false;
     rest_[i] = 1;
+    if (!still_.empty()) still_[i] = 0;  // it may have moved since the build
     p.vx[i] = p.vy[i] = p.vz[i] = 0;
     p.wx[i] = p.wy[i] = p.wz[i] = 0;
     return true;
@@ -107,6 +116,7 @@ class Resting {
   std::vector<std::uint8_t> rest_;
   std::vector<std::int32_t> quiet_;
   std::vector<double> anchor_x_, anchor_y_, anchor_z_;
+  std::vector<std::uint8_t> still_;  // mark_still_at_build
   std::size_t count_ = 0, rest_events_ = 0, wake_events_ = 0;
   bool dirty_ = true;
 };
