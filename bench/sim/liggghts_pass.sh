@@ -4,7 +4,7 @@
 #
 #   bench/sim/liggghts_pass.sh [BUILD_DIR] [DEPTH_MM]
 #   env: THREADS="2" (furrow thread counts) RANKS="1 2" (LIGGGHTS rank counts) SPEED=1
-#        WINDOWS="off on" (furrow with its active window off and on; on: the preset's window, or
+#        WINDOWS="off on" (furrow with its active window off and on; on: the preset's window (quick-unbonded: reach 0.1 m, 0.2 m ahead), or
 #        WINDOW_ARGS="--window-reach-m R --window-ahead-m A")
 #        FURROW_ARGS="--resting on" (more arguments for furrow sim)
 #        WORK=/tmp/furrow_liggghts_pass PRESET=bench/sim/presets/quick-unbonded.json
