@@ -4,6 +4,7 @@
 
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <system_error>
 
 #include "furrow/campaign/soil_calibration.hpp"
@@ -80,24 +81,29 @@ simlink::SimRequest make_sim_request(const jobs::Job& job, const SimRunnerOption
 namespace {
 
 // One replica of a pass job: resumed from its checkpoint when one is there (a checkpoint that
-// cannot be read, or from another version of the job, starts it afresh).
+// cannot be read, or from another version of the job, starts it afresh). The replicas may run
+// side by side: the job's fraction is run_replicas' (the request's progress, which reports
+// them together through the job's), and each replica names its own checkpoints to the
+// heartbeat (JobContext keeps every one until it is taken).
 simlink::PassSummary run_one_replica(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts,
-                               simlink::SimRequest req, double share_begin, double share) {
+                                     simlink::SimRequest req) {
   const std::string checkpoint = req.checkpoint.string();
   bool passing = false;  // the pass itself has reported (bed stages come before a resume)
+  const simlink::ProgressFn together = req.progress;
   // The simulation calls this outside its parallel regions, so JobStopped thrown by report()
-  // (cancelled, taken back, or the worker stopping) unwinds through it cleanly.
-  req.progress = [&](double fraction, const std::string& stage) {
+  // (cancelled, taken back, or the worker stopping) and ReplicaAbandoned unwind through it.
+  req.progress = [&, together](double fraction, const std::string& stage) {
     if (stage == "pass" || stage == "checkpoint") passing = true;
-    const double f = share_begin + share * fraction;
-    if (opts.on_progress) opts.on_progress(job, f, stage);
-    ctx.report(f, stage == "checkpoint" ? checkpoint : "");
+    if (together) together(fraction, stage);
+    if (stage == "checkpoint") ctx.report(ctx.fraction(), checkpoint);
   };
   if (std::filesystem::is_regular_file(req.checkpoint)) req.resume_from = req.checkpoint;
   simlink::SimSummary summary;
   try {
     summary = simlink::run_subsoiler(req);
   } catch (const jobs::JobStopped&) {
+    throw;
+  } catch (const ReplicaAbandoned&) {
     throw;
   } catch (const std::exception& e) {
     if (req.resume_from.empty() || passing) throw;
@@ -112,22 +118,36 @@ simlink::PassSummary run_one_replica(const jobs::Job& job, jobs::JobContext& ctx
   return summary;
 }
 
+// A replica an earlier attempt finished, read back (nullopt: none, or not a valid result of this pass).
+std::optional<simlink::PassSummary> finished_replica(const simlink::SimRequest& rk) {
+  if (!std::filesystem::is_regular_file(rk.out)) return std::nullopt;
+  try {
+    return simlink::check_pass_result(rk.out, {rk.depth_mm, rk.speed_mps}).summary(rk.out.string());
+  } catch (const std::exception&) {
+    return std::nullopt;  // unreadable, or not a valid result of this pass: run it again
+  }
+}
+
 jobs::RunnerResult run_pass_job(const jobs::Job& job, jobs::JobContext& ctx, const SimRunnerOptions& opts) {
-  const simlink::SimRequest base = make_sim_request(job, opts);
+  simlink::SimRequest base = make_sim_request(job, opts);
   if (!ctx.resume_from().empty() && !std::filesystem::is_regular_file(ctx.resume_from()) && opts.on_note)
     opts.on_note(job, "checkpoint " + ctx.resume_from() + " is gone; starting afresh");
-  const int n = job.params.replicas;
-  const ReplicaSet set = run_replicas(base, n, [&](const simlink::SimRequest& rk, int k) {
-    // A replica an earlier attempt finished is read back, not run again.
-    if (std::filesystem::is_regular_file(rk.out)) {
-      try {
-        return simlink::check_pass_result(rk.out, {rk.depth_mm, rk.speed_mps}).summary(rk.out.string());
-      } catch (const std::exception&) {
-        // unreadable, or not a valid result of this pass: run it again
-      }
-    }
-    return run_one_replica(job, ctx, opts, rk, double(k) / n, 1.0 / n);
-  });
+  // The replicas' fraction together, one report at a time (run_replicas serialises them).
+  base.progress = [&](double fraction, const std::string& stage) {
+    if (opts.on_progress) opts.on_progress(job, fraction, stage);
+    ctx.report(fraction);
+  };
+  ReplicaOptions ro;
+  ro.concurrent = opts.concurrent_replicas;
+  ro.finished = [](const simlink::SimRequest& rk, int) { return finished_replica(rk).has_value(); };
+  const ReplicaSet set = run_replicas(
+      base, job.params.replicas,
+      [&](const simlink::SimRequest& rk, int) {
+        // A replica an earlier attempt finished is read back, not run again.
+        if (auto done = finished_replica(rk)) return *done;
+        return run_one_replica(job, ctx, opts, rk);
+      },
+      ro);
   simlink::PassJobSummary summary = set.job_summary();
   summary.soil_model = job.params.soil_model;
   return {base.out.string(), summary.to_json()};

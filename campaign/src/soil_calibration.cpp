@@ -53,47 +53,6 @@ std::filesystem::path default_soil_dir(const std::filesystem::path& db) {
   return p.parent_path() / (p.filename().string() + ".soils");
 }
 
-std::filesystem::path replica_file(const std::filesystem::path& out, int k) { return jobs::replica_path(out, k); }
-
-simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
-  simlink::SimRequest r = base;
-  // Replica k: the bed of seed + k / 2, mirrored along the travel for odd k. Two replicas share
-  // one settled bed (met from either end); more need more beds.
-  r.preset.bed.seed = base.preset.bed.seed + std::uint64_t(k / 2);
-  r.preset.mirror_bed_along_travel = base.preset.mirror_bed_along_travel != (k % 2 == 1);
-  r.out = replica_file(base.out, k);
-  if (!base.checkpoint.empty()) r.checkpoint = replica_file(base.checkpoint, k);
-  if (!base.resume_from.empty()) r.resume_from = replica_file(base.resume_from, k);
-  return r;
-}
-
-simlink::PassJobSummary ReplicaSet::job_summary() const { return simlink::PassJobSummary::of_replicas(passes); }
-
-ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one) {
-  if (replicas < 1) throw Error("replicas: must be >= 1");
-  ReplicaSet set;
-  for (int k = 0; k < replicas; ++k) {
-    simlink::SimRequest r = replica_request(base, k);
-    if (run_one) {
-      set.passes.push_back(run_one(r, k));
-    } else {
-      if (base.progress)
-        r.progress = [&base, k, replicas](double f, const std::string& stage) {
-          base.progress((double(k) + f) / double(replicas), stage);
-        };
-      set.passes.push_back(simlink::run_subsoiler(r));
-    }
-    set.passes.back().file = r.out.string();
-  }
-  std::vector<double> means;
-  for (const auto& p : set.passes)
-    means.push_back(p.steady_mean_n), set.levels_off = set.levels_off && p.levels_off;
-  const auto ms = analysis::mean_and_sd(means);
-  set.mean_n = ms.mean;
-  set.spread_n = ms.sd;
-  return set;
-}
-
 store::SoilModel calibrate_soil(const SoilCalibration& c) {
   store::RunStore st(c.db);
   const FieldTarget target = field_target(st, c.depth_mm, c.speed_mps);

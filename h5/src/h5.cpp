@@ -9,11 +9,14 @@
 namespace furrow::h5 {
 namespace {
 
-// HDF5 prints its own error stack by default; we report through exceptions instead.
+// HDF5 prints its own error stack by default; we report through exceptions instead. In its
+// thread-safe build (Debian's) the setting is each thread's own, so every thread that opens a
+// file turns it off for itself (the replicas of a pass run side by side in threads of their own).
 struct SilenceHdf5 {
   SilenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 };
 const SilenceHdf5 silence_once;
+void silence_this_thread() { thread_local const SilenceHdf5 silenced; }
 
 template <class T> hid_t native_type();
 template <> hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
@@ -224,6 +227,7 @@ void check_structure(hid_t file, const std::string& path, const ReadLimits& give
 }
 
 File::File(const std::filesystem::path& path, Mode mode, const ReadLimits& limits) : path_(path.string()) {
+  silence_this_thread();
   hid_t id = H5I_INVALID_HID;
   if (mode != Mode::create_truncate) {
     // HDF5 would block on a FIFO until a writer comes, and read a device for ever.

@@ -13,16 +13,23 @@
 
 namespace furrow::jobs {
 
-std::string JobContext::take_checkpoint() {
+std::vector<std::string> JobContext::take_checkpoints() {
   std::lock_guard lk(checkpoint_m_);
-  return std::exchange(checkpoint_, std::string());
+  return std::exchange(checkpoints_, {});
+}
+
+void JobContext::give_back_checkpoints(const std::vector<std::string>& paths) {
+  std::lock_guard lk(checkpoint_m_);
+  for (const auto& p : paths)  // unless the runner has named it again meanwhile
+    if (std::find(checkpoints_.begin(), checkpoints_.end(), p) == checkpoints_.end()) checkpoints_.push_back(p);
 }
 
 void JobContext::report(double fraction, const std::string& checkpoint_path) {
   progress_ = std::min(1.0, std::max(0.0, fraction));
   if (!checkpoint_path.empty()) {
     std::lock_guard lk(checkpoint_m_);
-    checkpoint_ = checkpoint_path;
+    if (std::find(checkpoints_.begin(), checkpoints_.end(), checkpoint_path) == checkpoints_.end())
+      checkpoints_.push_back(checkpoint_path);
   }
   if (stop_ || shutting_down()) throw JobStopped();
 }
@@ -85,15 +92,17 @@ bool Worker::run_one(const std::atomic<bool>* shutdown) {
       const auto hq = source_();
       std::unique_lock lk(m);
       while (!cv.wait_for(lk, opts_.heartbeat_interval, [&] { return finished; })) {
-        const std::string cp = ctx.take_checkpoint();
+        const std::vector<std::string> cps = ctx.take_checkpoints();
+        std::size_t sent = 0;  // checkpoints the queue has taken
         try {
-          if (!hq->heartbeat(*job, ctx.progress_.load(), cp)) ctx.stop_ = true;
+          // One beat per checkpoint (a beat names one); a beat without any when there is none.
+          bool held = true;
+          if (cps.empty()) held = hq->heartbeat(*job, ctx.progress_.load(), "");
+          for (; held && sent < cps.size(); ++sent) held = hq->heartbeat(*job, ctx.progress_.load(), cps[sent]);
+          if (!held) ctx.stop_ = true;
         } catch (const Error&) {
-          // A busy database is not a lost job; the next beat tries again.
-          if (!cp.empty()) {
-            std::lock_guard cl(ctx.checkpoint_m_);
-            if (ctx.checkpoint_.empty()) ctx.checkpoint_ = cp;  // unless a newer one came meanwhile
-          }
+          // A busy database is not a lost job; the next beat tries again with what is left.
+          ctx.give_back_checkpoints({cps.begin() + std::ptrdiff_t(sent), cps.end()});
         }
       }
     } catch (const std::exception& e) {

@@ -2,6 +2,7 @@
 // settling to a stated criterion, levelling, bonding the touching pairs, and an HDF5 cache keyed
 // by the hash of the spec (docs/subsoiler.md, "Soil beds").
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -197,8 +198,10 @@ std::vector<std::pair<std::int32_t, std::int32_t>> touching_pairs(const Spheres&
 void write_bed(const std::filesystem::path& file, const Bed& b, const BedSpec& spec) {
   std::filesystem::create_directories(file.parent_path());
   // Written under a temporary name and renamed, so a reader never sees half a bed and two
-  // builders racing for the same hash both end with a whole file.
-  const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());
+  // builders racing for the same hash both end with a whole file: the name is the process's and
+  // the write's own, since two threads of one process (replicas side by side) may race too.
+  static std::atomic<unsigned> writes{0};
+  const auto tmp = file.string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(++writes);
   {
     h5::File f(tmp, h5::File::Mode::create_truncate);
     const auto root = f.root();

@@ -32,6 +32,9 @@ struct SimRunnerOptions {
   std::filesystem::path bed_cache_dir;           // empty: simlink's default ($FURROW_BED_CACHE, ~/.cache/furrow/beds)
   int threads = 0;                               // 0: every core
   double checkpoint_every_s = 30;                // wall time between checkpoints
+  // A pass job's replicas at once (ReplicaOptions::concurrent): 0 as the cores allow (two
+  // side by side on two cores, a thread each), 1 one after another.
+  int concurrent_replicas = 0;
   // Each progress report of the simulation (called from its stepping thread), for a log line.
   std::function<void(const jobs::Job&, double fraction, const std::string& stage)> on_progress;
   // Notes worth a line in the log (a checkpoint that could not be resumed from).

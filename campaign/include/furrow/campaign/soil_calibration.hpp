@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -68,9 +69,38 @@ struct ReplicaSet {
 };
 std::filesystem::path replica_file(const std::filesystem::path& out, int k);  // k = 0: out itself
 simlink::SimRequest replica_request(const simlink::SimRequest& base, int k);
-// Runs replica k's request, giving its summary; the default runs the pass with the
-// base request's progress scaled to the replica's share.
+
+// How many replicas run at once and with how many OpenMP threads each (docs/calibration.md,
+// "Replicas"): T = the request's threads (0: every core, omp_get_num_procs), C = min(replicas,
+// T, the option's `concurrent` when > 0) passes at once, max(1, T / C) threads each. C = 1 is
+// the passes one after another with the request's own threads.
+struct ReplicaOptions {
+  int concurrent = 0;  // 0: as the cores allow; 1: one after another; n: at most n at once
+  // Replicas the runner will read back instead of running (an earlier attempt finished them):
+  // their beds are not settled beforehand.
+  std::function<bool(const simlink::SimRequest& replica, int k)> finished;
+};
+struct ReplicaPlan {
+  int concurrent = 1;    // passes at once
+  int threads_each = 0;  // each pass's SimRequest::threads (0: the request's, when one at a time)
+};
+ReplicaPlan replica_plan(int request_threads, int replicas, const ReplicaOptions& options = {});
+
+// Thrown from a replica's progress callback once another replica has failed, so that the
+// replicas beside it stop at their next report; a ReplicaRunner must let it through.
+struct ReplicaAbandoned : std::runtime_error {
+  ReplicaAbandoned() : std::runtime_error("replica abandoned: another replica of the pass failed") {}
+};
+
+// Runs replica k's request, giving its summary. The replica's request carries run_replicas'
+// progress: the runner calls it with the replica's own fraction (it reports the replicas'
+// combined fraction to the base request's progress, from one thread at a time, and throws
+// ReplicaAbandoned once another replica has failed). The default runs the pass.
 using ReplicaRunner = std::function<simlink::PassSummary(const simlink::SimRequest& replica, int k)>;
-ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one = {});
+// Side by side (each concurrent pass in a thread of its own, the beds they need settled first,
+// once each) when the plan says so, else one after another: the same files and summaries
+// either way, bit for bit. The first replica's error is rethrown once every thread has stopped.
+ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one = {},
+                        const ReplicaOptions& options = {});
 
 }  // namespace furrow::campaign

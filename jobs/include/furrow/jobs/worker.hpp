@@ -13,6 +13,7 @@
 #include <optional>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "furrow/jobs/job_queue.hpp"
 
@@ -30,6 +31,7 @@ class JobContext {
   // the path of its latest checkpoint. Throws JobStopped once the job is cancelled or lost.
   void report(double fraction, const std::string& checkpoint_path = "");
   bool stop_requested() const { return stop_.load() || shutting_down(); }
+  double fraction() const { return progress_.load(); }  // the last fraction reported
   const std::filesystem::path& result_dir() const { return result_dir_; }
   // The checkpoint a previous attempt left, to resume from (empty: start afresh).
   const std::string& resume_from() const { return resume_from_; }
@@ -39,10 +41,13 @@ class JobContext {
   bool shutting_down() const { return shutdown_ != nullptr && shutdown_->load(); }
   std::atomic<double> progress_{0};
   std::atomic<bool> stop_{false};
-  // The runner writes the latest checkpoint path, the heartbeat thread takes it.
-  std::string take_checkpoint();
+  // The runner writes checkpoint paths, the heartbeat thread takes them. A job whose replicas
+  // run side by side (campaign::run_replicas) writes one checkpoint per replica, often within
+  // the same beat: each path waits for the heartbeat, none is replaced by another's.
+  std::vector<std::string> take_checkpoints();
+  void give_back_checkpoints(const std::vector<std::string>& paths);  // a beat that failed
   std::mutex checkpoint_m_;
-  std::string checkpoint_;  // guarded by checkpoint_m_; empty once taken
+  std::vector<std::string> checkpoints_;  // guarded by checkpoint_m_; distinct, empty once taken
   std::filesystem::path result_dir_;
   std::string resume_from_;
   const std::atomic<bool>* shutdown_ = nullptr;  // the worker's stop flag, if it has one
