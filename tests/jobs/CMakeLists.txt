@@ -9,6 +9,15 @@ target_include_directories(furrow_sim_runner_tests PRIVATE ${CMAKE_CURRENT_SOURC
 target_link_libraries(furrow_sim_runner_tests PRIVATE furrow_campaign GTest::gtest_main)
 gtest_discover_tests(furrow_sim_runner_tests PROPERTIES LABELS unit)
 
+# Replicas side by side against one after another (campaign::run_replicas): two 0.15 m passes of
+# the test preset each way on the fixture's bed, in process; about half a minute.
+add_executable(furrow_replica_tests test_replicas.cpp)
+target_include_directories(furrow_replica_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(furrow_replica_tests PRIVATE FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
+target_link_libraries(furrow_replica_tests PRIVATE furrow_campaign furrow_sim_result GTest::gtest_main)
+gtest_discover_tests(furrow_replica_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
+  RESOURCE_LOCK dem)
+
 # The Slurm executor against fake sbatch, squeue and scancel scripts first on PATH (no cluster).
 add_executable(furrow_slurm_executor_tests test_slurm_executor.cpp)
 target_include_directories(furrow_slurm_executor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)

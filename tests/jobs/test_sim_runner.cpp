@@ -1,10 +1,15 @@
 // A job's parameters as a simulation request: preset, tool, overrides (a merge-patch whose
-// every key must be a setting of the preset), result and checkpoint files. Nothing is run.
+// every key must be a setting of the preset), result and checkpoint files; how the replicas
+// split the cores and stop together. Nothing is simulated.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <fstream>
+#include <thread>
 
 #include "furrow/campaign/sim_runner.hpp"
+#include "furrow/campaign/soil_calibration.hpp"
 #include "furrow/common/error.hpp"
 #include "support/temp_dir.hpp"
 
@@ -106,4 +111,86 @@ TEST(SimRunner, AnStlToolReplacesThePresetsAndItsSettingsCanBeOverridden) {
   const std::string spec = dir.file("tool.json");
   std::ofstream(spec) << json{{"subsoiler", {{"arc_radius_m", 0.31}}}}.dump();
   EXPECT_DOUBLE_EQ(campaign::job_preset(job(9, json::object(), spec)).tool.subsoiler.arc_radius_m, 0.31);
+}
+
+// How run_replicas splits the cores (docs/calibration.md, "Replicas"): min(replicas, threads)
+// passes at once, threads / that many each; one at a time keeps the request's threads.
+TEST(Replicas, ThePlanSplitsTheThreadsBetweenThePassesAtOnce) {
+  using campaign::replica_plan;
+  auto plan = replica_plan(2, 2);
+  EXPECT_EQ(plan.concurrent, 2);
+  EXPECT_EQ(plan.threads_each, 1);
+  plan = replica_plan(8, 2);
+  EXPECT_EQ(plan.concurrent, 2);
+  EXPECT_EQ(plan.threads_each, 4);
+  plan = replica_plan(2, 4);  // four replicas on two cores: two at a time
+  EXPECT_EQ(plan.concurrent, 2);
+  EXPECT_EQ(plan.threads_each, 1);
+  plan = replica_plan(3, 2);
+  EXPECT_EQ(plan.threads_each, 1);
+  plan = replica_plan(2, 1);  // one replica: the request's threads
+  EXPECT_EQ(plan.concurrent, 1);
+  EXPECT_EQ(plan.threads_each, 2);
+  plan = replica_plan(1, 2);  // one core: one after another
+  EXPECT_EQ(plan.concurrent, 1);
+  EXPECT_EQ(plan.threads_each, 1);
+  plan = replica_plan(0, 2, {1});  // forced one after another: 0 (every core) as requested
+  EXPECT_EQ(plan.concurrent, 1);
+  EXPECT_EQ(plan.threads_each, 0);
+  plan = replica_plan(0, 64);  // every core, every one busy
+  EXPECT_GE(plan.concurrent, 1);
+  EXPECT_GE(plan.threads_each, 1);
+}
+
+namespace {
+// A replica runner that runs no pass: replica 0 fails at once, the others report until they
+// are told to stop (ReplicaAbandoned), counting their reports.
+struct FailingRunner {
+  std::atomic<int> reports{0}, abandoned{0};
+  std::atomic<int> inside{0}, most_inside{0};  // base progress callers at once
+  simlink::PassSummary operator()(const simlink::SimRequest& r, int k) {
+    if (k == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(30));
+      throw Error("replica 0 broke");
+    }
+    try {
+      for (int i = 0; i < 2000; ++i) {
+        r.progress(0.001 * i, "pass");
+        ++reports;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    } catch (const campaign::ReplicaAbandoned&) {
+      ++abandoned;
+      throw;
+    }
+    return {};
+  }
+};
+}  // namespace
+
+TEST(Replicas, AFailedReplicaStopsTheOneBesideItAndItsErrorIsTheOneRethrown) {
+  simlink::SimRequest base;
+  base.out = "/nonexistent/r.h5";
+  base.threads = 2;
+  FailingRunner runner;
+  base.progress = [&](double, const std::string&) {
+    const int now = ++runner.inside;
+    runner.most_inside = std::max(runner.most_inside.load(), now);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    --runner.inside;
+  };
+  campaign::ReplicaOptions ro;
+  ro.concurrent = 2;
+  ro.finished = [](const simlink::SimRequest&, int) { return true; };  // no bed to settle: no pass runs
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    campaign::run_replicas(base, 2, [&](const simlink::SimRequest& r, int k) { return runner(r, k); }, ro);
+    FAIL() << "the failed replica's error was not rethrown";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "replica 0 broke");
+  }
+  EXPECT_EQ(runner.abandoned, 1) << "the other replica stopped at its next report";
+  EXPECT_LT(runner.reports, 1000) << "... long before its end";
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+  EXPECT_EQ(runner.most_inside, 1) << "the base progress is called from one thread at a time";
 }

@@ -2,7 +2,11 @@
 // a job taken back by another worker is not finished twice, errors are kept, events reported.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "furrow/jobs/job_queue.hpp"
@@ -205,4 +209,58 @@ TEST(Worker, ACancelledJobEndsCancelledAndTheWorkerGoesOn) {
   ASSERT_EQ(lines.size(), 4u);
   EXPECT_EQ(lines[1], "cancelled " + std::to_string(first));
   EXPECT_EQ(lines[3], "done " + std::to_string(second) + " second.h5");
+}
+
+namespace {
+// A queue of one job that records each heartbeat's checkpoint.
+struct RecordingSource final : JobSource {
+  std::shared_ptr<std::mutex> m;
+  std::shared_ptr<std::vector<std::string>> beats;
+  std::shared_ptr<std::atomic<bool>> claimed;
+  std::optional<Job> claim() override {
+    if (claimed->exchange(true)) return std::nullopt;
+    Job j;
+    j.id = 1;
+    j.worker = "W";
+    return j;
+  }
+  bool heartbeat(const Job&, double, const std::string& checkpoint_path) override {
+    std::lock_guard lk(*m);
+    if (!checkpoint_path.empty()) beats->push_back(checkpoint_path);
+    return true;
+  }
+  bool complete(const Job&, const RunnerResult&) override { return true; }
+  bool fail(const Job&, const std::string&) override { return true; }
+  bool release(const Job&) override { return true; }
+  std::optional<JobState> state(const Job&) override { return JobState::done; }
+  std::string where() const override { return "memory"; }
+};
+}  // namespace
+
+TEST(Worker, TwoCheckpointsNamedWithinOneBeatAreBothHandedToTheQueue) {
+  // Replicas side by side (campaign::run_replicas) checkpoint at nearly the same moment: the
+  // second path must not replace the first before the heartbeat has taken it.
+  auto m = std::make_shared<std::mutex>();
+  auto beats = std::make_shared<std::vector<std::string>>();
+  auto claimed = std::make_shared<std::atomic<bool>>(false);
+  furrow::testing::TempDir dir;
+  WorkerOptions o;
+  o.heartbeat_interval = 20ms;
+  o.result_dir = dir.path() / "res";
+  Worker w([=] {
+    auto s = std::make_unique<RecordingSource>();
+    s->m = m, s->beats = beats, s->claimed = claimed;
+    return s;
+  }, "W", [](const Job&, JobContext& ctx) {
+    std::thread a([&] { ctx.report(0.1, "job-1.ckpt.h5"); });
+    std::thread b([&] { ctx.report(0.2, "job-1-r2.ckpt.h5"); });
+    a.join(), b.join();
+    std::this_thread::sleep_for(120ms);  // a few beats
+    return RunnerResult{"r.h5", {}};
+  }, o);
+  EXPECT_TRUE(w.run_one());
+  std::lock_guard lk(*m);
+  std::vector<std::string> got = *beats;
+  std::sort(got.begin(), got.end());
+  EXPECT_EQ(got, (std::vector<std::string>{"job-1-r2.ckpt.h5", "job-1.ckpt.h5"}));
 }

@@ -1,0 +1,90 @@
+// Replicas side by side (campaign::run_replicas, docs/calibration.md "Replicas"): two replicas of
+// a short `test`-preset pass run at once, a thread each, give the same files as run one after
+// another, bit for bit: every recorded series and every summary figure but the wall time.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <mutex>
+
+#include "bed_cache.hpp"
+#include "furrow/campaign/soil_calibration.hpp"
+#include "furrow/sim_result/pass_result.hpp"
+#include "support/temp_dir.hpp"
+
+using namespace furrow;
+
+namespace {
+
+// The test preset's bed (the fixture's cache) with a 0.15 m pass: seconds a pass.
+simlink::SimRequest short_pass(const std::filesystem::path& out) {
+  simlink::SimRequest rq;
+  rq.depth_mm = 150;
+  rq.speed_mps = 1.0;
+  rq.preset = simlink::SimPreset::load("test");
+  rq.preset.travel_m = 0.15;
+  rq.out = out;
+  rq.bed_cache_dir = furrow::testing::bed_cache();
+  rq.threads = 2;  // two side by side, a thread each (the same on any machine)
+  return rq;
+}
+
+nlohmann::json without_wall_time(const simlink::PassSummary& p) {
+  nlohmann::json j = p.to_json();
+  j.erase("wall_time_s");
+  j.erase("file");
+  return j;
+}
+
+}  // namespace
+
+TEST(Replicas, SideBySideGiveTheSameCurvesAndSummariesAsOneAfterAnother) {
+  furrow::testing::TempDir dir;
+  campaign::ReplicaOptions one_by_one;
+  one_by_one.concurrent = 1;
+  const auto seq = campaign::run_replicas(short_pass(dir.path() / "seq" / "p.h5"), 2, {}, one_by_one);
+
+  simlink::SimRequest rq = short_pass(dir.path() / "par" / "p.h5");
+  std::mutex m;
+  std::vector<double> fractions;
+  std::atomic<int> inside{0};
+  bool overlapped = false;
+  rq.progress = [&](double f, const std::string&) {
+    if (++inside > 1) overlapped = true;
+    {
+      std::lock_guard lk(m);
+      fractions.push_back(f);
+    }
+    --inside;
+  };
+  ASSERT_EQ(campaign::replica_plan(rq.threads, 2).concurrent, 2);
+  const auto par = campaign::run_replicas(rq, 2);
+
+  ASSERT_EQ(seq.passes.size(), 2u);
+  ASSERT_EQ(par.passes.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    SCOPED_TRACE("replica " + std::to_string(k));
+    const auto a = simlink::PassResult::read(seq.passes[std::size_t(k)].file);
+    const auto b = simlink::PassResult::read(par.passes[std::size_t(k)].file);
+    ASSERT_GT(a.draft_n.size(), 50u);
+    EXPECT_EQ(a.time_s, b.time_s);
+    EXPECT_EQ(a.tool_x_m, b.tool_x_m);
+    EXPECT_EQ(a.draft_n, b.draft_n);  // exactly: the engine is deterministic over thread counts
+    EXPECT_EQ(a.vertical_n, b.vertical_n);
+    EXPECT_EQ(a.lateral_n, b.lateral_n);
+    EXPECT_EQ(a.bonds_broken, b.bonds_broken);
+    EXPECT_EQ(a.far_wall_n, b.far_wall_n);
+    EXPECT_EQ(a.bin_drag_n, b.bin_drag_n);
+    EXPECT_EQ(a.steady_mean_n, b.steady_mean_n);
+    EXPECT_EQ(without_wall_time(seq.passes[std::size_t(k)]), without_wall_time(par.passes[std::size_t(k)]));
+  }
+  // The two replicas are two arrangements (the bed and its mirror), not one pass twice.
+  EXPECT_NE(seq.passes[0].steady_mean_n, seq.passes[1].steady_mean_n);
+  EXPECT_EQ(seq.mean_n, par.mean_n);
+  EXPECT_EQ(seq.spread_n, par.spread_n);
+
+  // One combined fraction, from one thread at a time, never going back, ending at 1.
+  EXPECT_FALSE(overlapped);
+  ASSERT_FALSE(fractions.empty());
+  for (std::size_t i = 1; i < fractions.size(); ++i) EXPECT_GE(fractions[i], fractions[i - 1]);
+  EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
+}
