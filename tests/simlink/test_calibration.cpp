@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "../support/doc_blocks.hpp"
@@ -43,6 +44,72 @@ TEST(Calibration, FindsTheStrengthThatGivesTheTargetWithinItsTolerance) {
     EXPECT_LE(calls, cs.max_trials);
     EXPECT_EQ(std::size_t(calls), r.trials.size());
   }
+}
+
+namespace {
+// A draft that is a power law of the strength, slope 1.3 (docs/calibration.md: 1.2-1.4), through
+// the quick probe's 1781 N at 3e5 Pa.
+double power_law(double s) { return 1781.0 * std::pow(s / 3e5, 1.3); }
+
+int trials_to(double (*draft)(double), double s_true, double first, CalibrationResult* out = nullptr) {
+  CalibrationSettings cs;
+  cs.target_n = draft(s_true);
+  cs.first_strength_pa = first;
+  int calls = 0;
+  const auto r = calibrate_strength(cs, [&](double s, int) {
+    ++calls;
+    StrengthTrial t;
+    t.replica_means_n = {draft(s)};
+    t.replica_levels_off = {true};
+    return t;
+  });
+  EXPECT_TRUE(r.converged) << r.stop_reason;
+  EXPECT_EQ(std::size_t(calls), r.trials.size());
+  if (out) *out = r;
+  return calls;
+}
+}  // namespace
+
+TEST(Calibration, StartedFromAModelNearTheAnswerAPowerLawDraftTakesOneOrTwoTrials) {
+  for (double s_true : {4e4, 5.94e5, 3e6}) {
+    SCOPED_TRACE(s_true);
+    EXPECT_EQ(trials_to(power_law, s_true, 1.01 * s_true), 1) << "a start within the tolerance is the answer";
+    // Off by half (a model calibrated for another target): one scaling step lands on it.
+    for (double off : {0.5, 0.8, 1.3, 2.0}) {
+      CalibrationResult r;
+      EXPECT_LE(trials_to(power_law, s_true, off * s_true, &r), 2) << off;
+      EXPECT_NEAR(std::log(r.strength_pa), std::log(s_true), 0.03) << off;
+    }
+  }
+}
+
+TEST(Calibration, FromTheDefaultStartItTakesNoMoreTrialsThanTheFixedFactorBracketDid) {
+  // The trials the search took before issue 37 (a factor 3 a step from 3e5 Pa, then Illinois),
+  // counted on the same two laws with that code.
+  struct Case {
+    double s_true;
+    int before;
+  };
+  const std::vector<Case> cases = {{2e3, 7},   {1e4, 6},   {2e4, 5},    {5e4, 4},   {1e5, 2},   {2e5, 3},   {3.3e5, 3},
+                                   {5e5, 3},   {5.94e5, 3}, {8e5, 3},    {1.5e6, 4}, {2.5e6, 4}, {5e6, 5}};
+  int before = 0, now_power = 0, now_law = 0;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.s_true);
+    const int p = trials_to(power_law, c.s_true, 3e5), l = trials_to(law, c.s_true, 3e5);
+    EXPECT_LE(p, c.before);
+    // On the other law (slope 0.9, not the prior's 1.3) too, but where the old factor 3 landed
+    // on the answer itself (1e5 = 3e5 / 3: two trials by luck) the scaling step needs a third.
+    EXPECT_LE(l, c.s_true == 1e5 ? 3 : c.before);
+    // Within one step's reach (bracket_factor^2 = 9 either way), one scaling step lands there.
+    if (c.s_true >= 3e5 / 9 && c.s_true <= 3e5 * 9) {
+      EXPECT_LE(p, 2) << "a power law of the prior's slope";
+    }
+    before += c.before, now_power += p, now_law += l;
+  }
+  EXPECT_LT(now_power, before);
+  EXPECT_LT(now_law, before);
+  std::printf("trials from 3e5 Pa over %zu targets: %d before, now %d (power law 1.3), %d (300 + 0.2 S^0.9)\n", cases.size(),
+              before, now_power, now_law);
 }
 
 TEST(Calibration, WithScatterTheTargetInsideTwoStandardErrorsIsEnough) {

@@ -1,5 +1,7 @@
-// The strength search of docs/calibration.md: bracket on a log scale, then Illinois regula falsi
-// on log draft against log strength, with the replicas' scatter as the tolerance.
+// The strength search of docs/calibration.md: power-law steps towards the target until it is
+// bracketed (the prior slope after one trial, the last two trials' slope after that), then
+// Illinois regula falsi on log draft against log strength, with the replicas' scatter as the
+// tolerance.
 #include "furrow/simlink/calibration.hpp"
 
 #include <cmath>
@@ -33,6 +35,7 @@ nlohmann::json CalibrationSettings::to_json() const {
           {"strength_min_pa", strength_min_pa},
           {"strength_max_pa", strength_max_pa},
           {"bracket_factor", bracket_factor},
+          {"prior_slope", prior_slope},
           {"relative_tolerance", relative_tolerance},
           {"max_trials", max_trials}};
 }
@@ -105,6 +108,24 @@ struct Search {
   }
 };
 
+// The step towards the target from the last trial `b` (and the one before it, `a`, when there
+// is one): the strength a power law D ~ S^k through `b` puts at the target, k the prior slope
+// after one trial and the two trials' log-log slope after two (the prior again when their slope
+// is not a positive number: scatter, or a flat stretch). At most bracket_factor^2 either way,
+// within the search range. A function of the trials alone, so a resumed search asks the same.
+double step_towards(const CalibrationSettings& cs, const StrengthTrial* a, const StrengthTrial& b) {
+  double k = cs.prior_slope;
+  if (a) {
+    const double two = (std::log(std::max(b.mean_n, 1e-9)) - std::log(std::max(a->mean_n, 1e-9))) /
+                       (std::log(b.strength_pa) - std::log(a->strength_pa));
+    if (std::isfinite(two) && two > 0) k = two;
+  }
+  const double s = b.strength_pa, most = cs.bracket_factor * cs.bracket_factor;
+  double next = s * std::pow(cs.target_n / std::max(b.mean_n, 1e-9), 1 / k);
+  next = std::min(std::max(next, s / most), s * most);
+  return std::min(std::max(next, cs.strength_min_pa), cs.strength_max_pa);
+}
+
 }  // namespace
 
 CalibrationResult calibrate_strength(const CalibrationSettings& cs, const TrialFn& run_trial,
@@ -113,17 +134,19 @@ CalibrationResult calibrate_strength(const CalibrationSettings& cs, const TrialF
   if (!(cs.strength_min_pa > 0 && cs.strength_min_pa <= cs.first_strength_pa && cs.first_strength_pa <= cs.strength_max_pa))
     throw Error("calibration: the strengths must be 0 < min <= first <= max");
   if (!(cs.bracket_factor > 1) || cs.max_trials < 2) throw Error("calibration: bracket factor must be > 1 and max trials >= 2");
+  if (!(cs.prior_slope > 0) || !std::isfinite(cs.prior_slope)) throw Error("calibration: the prior slope must be > 0");
   Search q{cs, run_trial, known, on_trial, {}};
   const double T = cs.target_n;
-  // 1. Bracket: step by the factor from the first strength towards the target.
+  // 1. Bracket: power-law steps from the first strength towards the target.
   double s = cs.first_strength_pa;
   StrengthTrial a = q.trial(s);
   if (q.close_enough(a)) return q.done(s, true, "the first strength is within the tolerance");
   const bool up = a.mean_n < T;
   StrengthTrial b = a;
+  bool two = false;  // a is the trial before b
   for (;;) {
     if (q.out_of_trials()) return q.closest("no bracket within " + std::to_string(cs.max_trials) + " trials");
-    const double next = up ? std::min(s * cs.bracket_factor, cs.strength_max_pa) : std::max(s / cs.bracket_factor, cs.strength_min_pa);
+    const double next = step_towards(cs, two ? &a : nullptr, b);
     if (next == s) {
       if (up)
         throw UnreachableTarget("target " + newtons(T) + " is above the draft of the strongest bond tried (" + pascals(s) +
@@ -135,6 +158,7 @@ CalibrationResult calibrate_strength(const CalibrationSettings& cs, const TrialF
                               newtons(b.mean_n));
     }
     a = b;
+    two = true;
     s = next;
     b = q.trial(s);
     if (q.close_enough(b)) return q.done(s, true, "within the tolerance while bracketing");

@@ -1,9 +1,9 @@
 #pragma once
 // Calibrating the cemented soil against the field: the one unknown is the bond strength
 // (normal = shear, Pa); everything else is the preset's (Table 1). The steady draft of a pass is
-// monotone and smooth in the strength, close to a power law, so the search brackets the target
-// on a log scale and then closes in by regula falsi (Illinois) on log draft against log strength
-// (docs/calibration.md).
+// monotone and smooth in the strength, close to a power law, so the search steps towards the
+// target along a power law (a prior slope, then the trials' own) until it is bracketed, and then
+// closes in by regula falsi (Illinois) on log draft against log strength (docs/calibration.md).
 //
 //   CalibrationSettings cs{.target_n = 4268};
 //   CalibrationResult r = calibrate_strength(cs, [&](double s, int k) { return run_trial(s); });
@@ -25,10 +25,15 @@ constexpr double kCementedRestS = 0.03;  // the rest before bonding of a cemente
 
 struct CalibrationSettings {
   double target_n = 0;                 // the field's mean steady draft at the training depth
-  double first_strength_pa = 3e5;      // where the search starts
+  double first_strength_pa = 3e5;      // where the search starts (campaign::calibrate_soil: from
+                                       // the nearest model of the same base, when the store has one)
   double strength_min_pa = 1e3;        // the search range (the reference's 1e3 .. 1e7 Pa)
   double strength_max_pa = 1e7;
-  double bracket_factor = 3;           // step of the bracketing on the log scale
+  // Until the target is bracketed each step is the power law's D ~ S^k through the last trial:
+  // k = prior_slope after one trial, the last two trials' log-log slope after two; a step is at
+  // most bracket_factor^2 either way.
+  double bracket_factor = 3;
+  double prior_slope = 1.3;            // d ln(draft) / d ln(strength) (1.2-1.4 measured)
   // Done when |mean - target| <= max(2 sem, relative_tolerance x target): the target inside the
   // simulated mean's uncertainty, or closer than the tolerance the field itself can resolve.
   double relative_tolerance = 0.03;
