@@ -15,7 +15,7 @@ void register_calibrate(CLI::App& app) {
   auto* cmd = app.add_subcommand("calibrate", "Calibrate the cemented soil's bond strength against the field runs at one depth");
   struct Args {
     std::string db = "furrow.db", preset = "quick", bed_cache, out_dir;
-    double depth_mm = 0, speed_mps = 0, tolerance = 0.03, first = 3e5;
+    double depth_mm = 0, speed_mps = 0, tolerance = 0.03, first = 0;
     int replicas = 1, max_trials = 8, threads = 0;
     bool json = false, no_progress = false;
   };
@@ -28,7 +28,8 @@ void register_calibrate(CLI::App& app) {
   cmd->add_option("--max-trials", a->max_trials, "strengths tried at most")->capture_default_str();
   cmd->add_option("--tolerance", a->tolerance, "relative tolerance on the draft (with 2 standard errors of the replicas)")
       ->capture_default_str();
-  cmd->add_option("--first-strength-pa", a->first, "where the search starts")->capture_default_str();
+  cmd->add_option("--first-strength-pa", a->first,
+                  "where the search starts (default: the store's nearest model of the same base, else 3e5)");
   cmd->add_option("--out-dir", a->out_dir, "trial passes and the soil preset (default: DB.soils beside the database)");
   cmd->add_option("--bed-cache", a->bed_cache, "where settled beds are cached");
   cmd->add_option("--threads", a->threads, "OpenMP threads (default: all cores)");
@@ -48,7 +49,10 @@ void register_calibrate(CLI::App& app) {
     c.replicas = a->replicas;
     c.settings.max_trials = a->max_trials;
     c.settings.relative_tolerance = a->tolerance;
-    c.settings.first_strength_pa = a->first;
+    if (a->first != 0) {
+      if (!(a->first > 0)) throw Error("--first-strength-pa: must be > 0");
+      c.start = campaign::CalibrationStart{a->first, "", "given (--first-strength-pa)"};
+    }
     c.out_dir = a->out_dir;
     c.bed_cache_dir = a->bed_cache;
     c.threads = a->threads;

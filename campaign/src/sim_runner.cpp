@@ -166,27 +166,42 @@ jobs::RunnerResult run_calibration_job(const jobs::Job& job, jobs::JobContext& c
   c.bed_cache_dir = opts.bed_cache_dir;
   c.threads = opts.threads;
   const auto progress_file = jobs::calibration_progress_file(opts.result_dir, job.id);
-  // The trials an earlier attempt finished: the search retraces them instead of running them.
+  // The start and the trials an earlier attempt finished: the search starts where it did and
+  // retraces them instead of running them.
   if (std::filesystem::is_regular_file(progress_file)) {
     try {
       const nlohmann::json saved = read_json_file(progress_file);  // kept alive through the loop
       for (const auto& t : saved.at("trials")) c.known.push_back(simlink::StrengthTrial::from_json(t));
+      if (saved.contains("start")) c.start = CalibrationStart::from_json(saved.at("start"));
       if (opts.on_note) opts.on_note(job, "resuming the calibration after " + std::to_string(c.known.size()) + " trials");
     } catch (const std::exception& e) {
       if (opts.on_note) opts.on_note(job, progress_file.string() + ": " + e.what() + "; starting the calibration afresh");
       c.known.clear();
+      c.start.reset();
     }
   }
-  auto trials = std::make_shared<nlohmann::json>(nlohmann::json::array());
-  for (const auto& t : c.known) trials->push_back(t.to_json());
-  c.on_trial = [trials, progress_file](const simlink::StrengthTrial& t, int) {
-    trials->push_back(t.to_json());
+  struct Saved {
+    nlohmann::json start, trials = nlohmann::json::array();
+  };
+  auto saved = std::make_shared<Saved>();
+  for (const auto& t : c.known) saved->trials.push_back(t.to_json());
+  auto save = [saved, progress_file] {
     const auto tmp = progress_file.string() + ".tmp";
     {
       std::ofstream f(tmp);
-      f << nlohmann::json{{"trials", *trials}}.dump(1) << "\n";
+      nlohmann::json j{{"trials", saved->trials}};
+      if (!saved->start.is_null()) j["start"] = saved->start;
+      f << j.dump(1) << "\n";
     }
     std::filesystem::rename(tmp, progress_file);
+  };
+  c.on_start = [saved, save](const CalibrationStart& s) {
+    saved->start = s.to_json();
+    save();
+  };
+  c.on_trial = [saved, save](const simlink::StrengthTrial& t, int) {
+    saved->trials.push_back(t.to_json());
+    save();
   };
   c.progress = [&](double fraction, const std::string& stage) {
     if (opts.on_progress) opts.on_progress(job, fraction, stage);

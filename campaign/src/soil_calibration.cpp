@@ -20,6 +20,11 @@ std::string mm(double d) {
   std::snprintf(buf, sizeof buf, "%g", d);
   return buf;
 }
+std::string pa(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g Pa", s);
+  return buf;
+}
 
 }  // namespace
 
@@ -53,12 +58,80 @@ std::filesystem::path default_soil_dir(const std::filesystem::path& db) {
   return p.parent_path() / (p.filename().string() + ".soils");
 }
 
+nlohmann::json CalibrationStart::to_json() const { return {{"strength_pa", strength_pa}, {"model", model}, {"why", why}}; }
+
+CalibrationStart CalibrationStart::from_json(const nlohmann::json& j) {
+  CalibrationStart s;
+  s.strength_pa = j.at("strength_pa").get<double>();
+  s.model = j.value("model", "");
+  s.why = j.value("why", "");
+  return s;
+}
+
+namespace {
+// A model calibrated on the same base: its base preset's name, its bed (the hash leaves the bond
+// out: particles, contact law, seed), a cemented bond, converged.
+bool same_base(const store::SoilModel& m, const simlink::SimPreset& base) {
+  if (m.base_preset != base.name || !m.converged || !(m.strength_pa > 0)) return false;
+  try {
+    const simlink::BedSpec bed = simlink::BedSpec::from_json(m.preset.at("bed"), "soil model " + m.name);
+    return bed.bond.stiffness_from_contact && bed.hash() == base.bed.hash();
+  } catch (const std::exception&) {
+    return false;  // a preset this version cannot read is no guide
+  }
+}
+}  // namespace
+
+CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
+                                   double depth_mm, double speed_mps, double target_n,
+                                   const simlink::CalibrationSettings& cs) {
+  const store::SoilModel* best = nullptr;
+  for (const auto& m : models) {
+    if (!same_base(m, base)) continue;
+    const double d = std::abs(m.depth_setpoint_mm - depth_mm);
+    if (!best || d < std::abs(best->depth_setpoint_mm - depth_mm) ||
+        (d == std::abs(best->depth_setpoint_mm - depth_mm) && m.id > best->id))
+      best = &m;
+  }
+  CalibrationStart s;
+  if (!best) {
+    s.strength_pa = cs.first_strength_pa;
+    s.why = "no model of " + base.name + " in the store: the default " + pa(cs.first_strength_pa);
+    return s;
+  }
+  s.model = best->name;
+  const bool same_place = best->depth_setpoint_mm == depth_mm && std::abs(best->speed_setpoint_mps - speed_mps) < 1e-9;
+  if (same_place && best->target_n > 0 && target_n > 0) {
+    s.strength_pa = best->strength_pa * std::pow(target_n / best->target_n, 1 / cs.prior_slope);
+    s.why = "model " + best->name + " (" + pa(best->strength_pa) + " for " + mm(std::round(best->target_n)) +
+            " N at the same depth) scaled to " + mm(std::round(target_n)) + " N";
+  } else {
+    s.strength_pa = best->strength_pa;
+    s.why = "model " + best->name + " (" + pa(best->strength_pa) + ", trained at " + mm(best->depth_setpoint_mm) +
+            " mm), the nearest depth";
+  }
+  s.strength_pa = std::min(std::max(s.strength_pa, cs.strength_min_pa), cs.strength_max_pa);
+  return s;
+}
+
 store::SoilModel calibrate_soil(const SoilCalibration& c) {
   store::RunStore st(c.db);
   const FieldTarget target = field_target(st, c.depth_mm, c.speed_mps);
   const simlink::SimPreset base = simlink::SimPreset::load(c.base_preset);
   simlink::CalibrationSettings cs = c.settings;
   cs.target_n = target.mean_n;
+  CalibrationStart start;
+  if (c.start) {
+    start = *c.start;
+  } else if (!c.known.empty()) {
+    start = {c.known.front().strength_pa, "", "the first trial of the calibration resumed"};
+  } else {
+    store::SoilModels models(st.db());
+    start = calibration_start(models.list(), base, target.depth_mm, target.speed_mps, target.mean_n, cs);
+  }
+  cs.first_strength_pa = start.strength_pa;
+  if (c.on_start) c.on_start(start);
+  if (c.progress_bar) std::fprintf(stderr, "calibration starts at %.4g Pa: %s\n", start.strength_pa, start.why.c_str());
   const auto dir = c.out_dir.empty() ? default_soil_dir(c.db) : c.out_dir;
   std::filesystem::create_directories(dir);
   const double budget = double(cs.max_trials);
@@ -126,6 +199,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
   m.calibration = r.to_json();
   m.calibration["settings"] = cs.to_json();
   m.calibration["replicas"] = c.replicas;
+  m.calibration["start"] = start.to_json();
   m.calibration["field_sd_n"] = target.sd_n;
   store::SoilModels models(st.db());
   if (auto same = models.by_name(m.name)) return *same;  // the same calibration again: the same model

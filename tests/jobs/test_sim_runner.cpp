@@ -5,12 +5,15 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <thread>
 
 #include "furrow/campaign/sim_runner.hpp"
 #include "furrow/campaign/soil_calibration.hpp"
 #include "furrow/common/error.hpp"
+#include "furrow/store/run_store.hpp"
+#include "furrow/store/soil_models.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace furrow;
@@ -193,4 +196,73 @@ TEST(Replicas, AFailedReplicaStopsTheOneBesideItAndItsErrorIsTheOneRethrown) {
   EXPECT_LT(runner.reports, 1000) << "... long before its end";
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
   EXPECT_EQ(runner.most_inside, 1) << "the base progress is called from one thread at a time";
+}
+
+namespace {
+// A calibrated model of `base` stored in `st` as calibrate_soil stores one.
+void store_model(store::RunStore& st, const simlink::SimPreset& base, const std::string& tag, double depth_mm,
+                 double strength_pa, double target_n, bool converged = true) {
+  store::SoilModel m;
+  const auto p = simlink::cemented_preset(base, strength_pa);
+  m.preset = p.to_json();
+  m.name = p.name + "-" + tag;
+  m.base_preset = base.name;
+  m.preset_hash = tag;
+  m.preset_path = "/nowhere/" + m.name + ".json";
+  m.depth_setpoint_mm = depth_mm;
+  m.speed_setpoint_mps = 1.0;
+  m.target_n = target_n;
+  m.strength_pa = strength_pa;
+  m.converged = converged;
+  m.calibration = json::object();
+  store::SoilModels(st.db()).add(m);
+}
+}  // namespace
+
+TEST(CalibrationStart, TheNearestModelOfTheSameBaseInTheStoreIsWhereTheSearchStarts) {
+  furrow::testing::TempDir dir;
+  store::RunStore st(dir.file("models.db"));
+  const simlink::SimPreset base = simlink::SimPreset::load("test");
+  simlink::CalibrationSettings cs;
+  auto start = [&](double depth_mm, double target_n) {
+    return campaign::calibration_start(store::SoilModels(st.db()).list(), base, depth_mm, 1.0, target_n, cs);
+  };
+  // An empty store: the default.
+  EXPECT_EQ(start(220, 4000).strength_pa, 3e5);
+  EXPECT_EQ(start(220, 4000).model, "");
+
+  simlink::SimPreset other_bed = base;
+  other_bed.bed.seed = 9;
+  simlink::SimPreset other_base = base;
+  other_base.name = "quick";
+  store_model(st, base, "old", 220, 5e5, 4000);
+  store_model(st, base, "new", 220, 6e5, 4200);
+  store_model(st, base, "notconverged", 220, 9e6, 4000, false);
+  store_model(st, other_base, "otherbase", 220, 2e6, 4000);
+  store_model(st, other_bed, "otherbed", 220, 3e6, 4000);
+  store_model(st, base, "shallow", 180, 1e5, 2800);
+  // The same depth: the newest of the two there, scaled along the power law to the new target.
+  auto s = start(220, 4600);
+  EXPECT_NE(s.model.find("-new"), std::string::npos) << s.model;
+  EXPECT_DOUBLE_EQ(s.strength_pa, 6e5 * std::pow(4600.0 / 4200.0, 1 / cs.prior_slope));
+  EXPECT_NE(s.why.find("scaled"), std::string::npos) << s.why;
+  // Another depth: the nearest model's strength as it is (the same soil).
+  s = start(190, 3000);
+  EXPECT_NE(s.model.find("-shallow"), std::string::npos) << s.model;
+  EXPECT_EQ(s.strength_pa, 1e5);
+  s = start(260, 5400);
+  EXPECT_NE(s.model.find("-new"), std::string::npos) << s.model;
+  EXPECT_EQ(s.strength_pa, 6e5);
+  // Never outside the search range.
+  cs.strength_max_pa = 4e5;
+  EXPECT_EQ(start(220, 4600).strength_pa, 4e5);
+  // Another base preset finds nothing of this one's.
+  cs = {};
+  simlink::SimPreset paper = base;
+  paper.name = "paper";
+  EXPECT_EQ(campaign::calibration_start(store::SoilModels(st.db()).list(), paper, 220, 1.0, 4000, cs).strength_pa, 3e5);
+  // The start is recorded as JSON and read back the same (a resumed job starts there).
+  const auto back = campaign::CalibrationStart::from_json(s.to_json());
+  EXPECT_EQ(back.strength_pa, s.strength_pa);
+  EXPECT_EQ(back.model, s.model);
 }

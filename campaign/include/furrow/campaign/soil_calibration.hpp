@@ -31,6 +31,24 @@ std::vector<double> depths_with_runs(store::RunStore& st);
 // The middle one of those (the lower middle of an even count's two): where a calibration trains.
 std::optional<double> middle_depth(const std::vector<double>& depths);
 
+// Where a calibration's search starts (docs/calibration.md, "The method"): the strength of the
+// store's nearest model of the same base (its base preset's name and bed: the same particles and
+// contact law; a cemented bond; converged), nearest in training depth, then the newest. At the
+// same depth and speed its strength is scaled along the power law to the new target, S (T /
+// its T)^(1/prior_slope); at another depth it is taken as it is (the same soil: the target
+// differs by the depth, which the strength does not explain). Without one, the settings' first
+// strength (3e5 Pa). Always within the search range.
+struct CalibrationStart {
+  double strength_pa = 0;
+  std::string model;  // the soil model it came from; empty: none
+  std::string why;    // one line, for the log and the model's record
+  nlohmann::json to_json() const;
+  static CalibrationStart from_json(const nlohmann::json& j);
+};
+CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
+                                   double depth_mm, double speed_mps, double target_n,
+                                   const simlink::CalibrationSettings& settings);
+
 struct SoilCalibration {
   std::filesystem::path db;
   double depth_mm = 220;
@@ -48,6 +66,11 @@ struct SoilCalibration {
   // Trials already done (a resumed calibration job) and a callback after each new one.
   std::vector<simlink::StrengthTrial> known;
   simlink::TrialDoneFn on_trial;
+  // Where the search starts: given (--first-strength-pa, or a resumed job's saved start, so
+  // that a model stored meanwhile does not move it and the known trials are retraced), else the
+  // first known trial's strength, else calibration_start(). on_start hears it before any trial.
+  std::optional<CalibrationStart> start;
+  std::function<void(const CalibrationStart&)> on_start;
 };
 
 std::filesystem::path default_soil_dir(const std::filesystem::path& db);
