@@ -181,8 +181,14 @@ TEST(CalibrationIntegration, AJobKilledMidWayIsResumedAndCompletesOnceThenEveryD
     ChildProcess a(F, args("A", {}), dir.file("a.log"));
     // Killed once a trial is done and saved (and the next one is running).
     const auto until = std::chrono::steady_clock::now() + 600s;
-    while (std::chrono::steady_clock::now() < until && !std::filesystem::exists(trials_file)) std::this_thread::sleep_for(200ms);
-    ASSERT_TRUE(std::filesystem::exists(trials_file)) << slurp(dir.file("a.log"));
+    // (The file is there from the start, holding where the search starts; then each trial.)
+    auto trials_saved = [&] {
+      if (!std::filesystem::exists(trials_file)) return std::size_t(0);
+      const json j = json::parse(std::ifstream(trials_file), nullptr, false);
+      return j.is_object() && j.contains("trials") ? j.at("trials").size() : std::size_t(0);
+    };
+    while (std::chrono::steady_clock::now() < until && trials_saved() == 0) std::this_thread::sleep_for(200ms);
+    ASSERT_GE(trials_saved(), 1u) << slurp(dir.file("a.log"));
     a.stop(SIGKILL);
   }
   const json saved = json::parse(std::ifstream(trials_file));
@@ -207,6 +213,10 @@ TEST(CalibrationIntegration, AJobKilledMidWayIsResumedAndCompletesOnceThenEveryD
   ASSERT_GE(trials.size(), saved.at("trials").size());
   for (std::size_t k = 0; k < saved.at("trials").size(); ++k)
     EXPECT_EQ(trials[k].at("strength_pa"), saved.at("trials")[k].at("strength_pa"));
+  // It started where A did (saved with A's trials), which is the model's recorded start.
+  ASSERT_TRUE(saved.contains("start")) << saved.dump(1);
+  EXPECT_EQ(models[0].calibration.at("start").at("strength_pa"), saved.at("start").at("strength_pa"));
+  EXPECT_EQ(trials[0].at("strength_pa"), saved.at("start").at("strength_pa"));
   // Both depths with runs are queued with the model, and one triaxial test of it.
   int with_model = 0, soil_tests = 0;
   for (const auto& j : furrow::jobs::JobQueue(st.db()).list()) {
