@@ -72,7 +72,8 @@ namespace {
 // A model calibrated on the same base: its base preset's name, its bed (the hash leaves the bond
 // out: particles, contact law, seed), a cemented bond, converged.
 bool same_base(const store::SoilModel& m, const simlink::SimPreset& base) {
-  if (m.base_preset != base.name || !m.converged || !(m.strength_pa > 0)) return false;
+  if (m.base_preset != base.name || !m.converged || !(m.strength_pa > 0 && m.target_n > 0 && m.depth_setpoint_mm > 0))
+    return false;
   try {
     const simlink::BedSpec bed = simlink::BedSpec::from_json(m.preset.at("bed"), "soil model " + m.name);
     return bed.bond.stiffness_from_contact && bed.hash() == base.bed.hash();
@@ -83,8 +84,7 @@ bool same_base(const store::SoilModel& m, const simlink::SimPreset& base) {
 }  // namespace
 
 CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
-                                   double depth_mm, double speed_mps, double target_n,
-                                   const simlink::CalibrationSettings& cs) {
+                                   double depth_mm, double target_n, const simlink::CalibrationSettings& cs) {
   const store::SoilModel* best = nullptr;
   for (const auto& m : models) {
     if (!same_base(m, base)) continue;
@@ -100,16 +100,12 @@ CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, 
     return s;
   }
   s.model = best->name;
-  const bool same_place = best->depth_setpoint_mm == depth_mm && std::abs(best->speed_setpoint_mps - speed_mps) < 1e-9;
-  if (same_place && best->target_n > 0 && target_n > 0) {
-    s.strength_pa = best->strength_pa * std::pow(target_n / best->target_n, 1 / cs.prior_slope);
-    s.why = "model " + best->name + " (" + pa(best->strength_pa) + " for " + mm(std::round(best->target_n)) +
-            " N at the same depth) scaled to " + mm(std::round(target_n)) + " N";
-  } else {
-    s.strength_pa = best->strength_pa;
-    s.why = "model " + best->name + " (" + pa(best->strength_pa) + ", trained at " + mm(best->depth_setpoint_mm) +
-            " mm), the nearest depth";
-  }
+  // The model's draft at the new depth with its own strength, had it been simulated there: its
+  // target scaled by the simulated soil's depth trend, then the power law to the new target.
+  const double at_depth_n = best->target_n * std::pow(depth_mm / best->depth_setpoint_mm, cs.prior_depth_exponent);
+  s.strength_pa = best->strength_pa * std::pow(target_n / at_depth_n, 1 / cs.prior_slope);
+  s.why = "model " + best->name + " (" + pa(best->strength_pa) + " for " + mm(std::round(best->target_n)) + " N at " +
+          mm(best->depth_setpoint_mm) + " mm) scaled to " + mm(std::round(target_n)) + " N at " + mm(depth_mm) + " mm";
   s.strength_pa = std::min(std::max(s.strength_pa, cs.strength_min_pa), cs.strength_max_pa);
   return s;
 }
@@ -127,7 +123,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
     start = {c.known.front().strength_pa, "", "the first trial of the calibration resumed"};
   } else {
     store::SoilModels models(st.db());
-    start = calibration_start(models.list(), base, target.depth_mm, target.speed_mps, target.mean_n, cs);
+    start = calibration_start(models.list(), base, target.depth_mm, target.mean_n, cs);
   }
   cs.first_strength_pa = start.strength_pa;
   if (c.on_start) c.on_start(start);

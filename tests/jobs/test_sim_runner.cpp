@@ -225,7 +225,7 @@ TEST(CalibrationStart, TheNearestModelOfTheSameBaseInTheStoreIsWhereTheSearchSta
   const simlink::SimPreset base = simlink::SimPreset::load("test");
   simlink::CalibrationSettings cs;
   auto start = [&](double depth_mm, double target_n) {
-    return campaign::calibration_start(store::SoilModels(st.db()).list(), base, depth_mm, 1.0, target_n, cs);
+    return campaign::calibration_start(store::SoilModels(st.db()).list(), base, depth_mm, target_n, cs);
   };
   // An empty store: the default.
   EXPECT_EQ(start(220, 4000).strength_pa, 3e5);
@@ -246,13 +246,17 @@ TEST(CalibrationStart, TheNearestModelOfTheSameBaseInTheStoreIsWhereTheSearchSta
   EXPECT_NE(s.model.find("-new"), std::string::npos) << s.model;
   EXPECT_DOUBLE_EQ(s.strength_pa, 6e5 * std::pow(4600.0 / 4200.0, 1 / cs.prior_slope));
   EXPECT_NE(s.why.find("scaled"), std::string::npos) << s.why;
-  // Another depth: the nearest model's strength as it is (the same soil).
+  // Another depth: the nearest model's, carried there by the simulated soil's depth trend, then
+  // to the target by the power law.
+  const double q = cs.prior_depth_exponent, k = cs.prior_slope;
   s = start(190, 3000);
   EXPECT_NE(s.model.find("-shallow"), std::string::npos) << s.model;
-  EXPECT_EQ(s.strength_pa, 1e5);
+  EXPECT_DOUBLE_EQ(s.strength_pa, 1e5 * std::pow(3000 / (2800 * std::pow(190.0 / 180.0, q)), 1 / k));
   s = start(260, 5400);
   EXPECT_NE(s.model.find("-new"), std::string::npos) << s.model;
-  EXPECT_EQ(s.strength_pa, 6e5);
+  EXPECT_DOUBLE_EQ(s.strength_pa, 6e5 * std::pow(5400 / (4200 * std::pow(260.0 / 220.0, q)), 1 / k));
+  // A target that is the model's own draft at the new depth starts at the model's strength.
+  EXPECT_DOUBLE_EQ(start(260, 4200 * std::pow(260.0 / 220.0, q)).strength_pa, 6e5);
   // Never outside the search range.
   cs.strength_max_pa = 4e5;
   EXPECT_EQ(start(220, 4600).strength_pa, 4e5);
@@ -260,7 +264,7 @@ TEST(CalibrationStart, TheNearestModelOfTheSameBaseInTheStoreIsWhereTheSearchSta
   cs = {};
   simlink::SimPreset paper = base;
   paper.name = "paper";
-  EXPECT_EQ(campaign::calibration_start(store::SoilModels(st.db()).list(), paper, 220, 1.0, 4000, cs).strength_pa, 3e5);
+  EXPECT_EQ(campaign::calibration_start(store::SoilModels(st.db()).list(), paper, 220, 4000, cs).strength_pa, 3e5);
   // The start is recorded as JSON and read back the same (a resumed job starts there).
   const auto back = campaign::CalibrationStart::from_json(s.to_json());
   EXPECT_EQ(back.strength_pa, s.strength_pa);

@@ -36,6 +36,7 @@ nlohmann::json CalibrationSettings::to_json() const {
           {"strength_max_pa", strength_max_pa},
           {"bracket_factor", bracket_factor},
           {"prior_slope", prior_slope},
+          {"prior_depth_exponent", prior_depth_exponent},
           {"relative_tolerance", relative_tolerance},
           {"max_trials", max_trials}};
 }

@@ -31,13 +31,13 @@ std::vector<double> depths_with_runs(store::RunStore& st);
 // The middle one of those (the lower middle of an even count's two): where a calibration trains.
 std::optional<double> middle_depth(const std::vector<double>& depths);
 
-// Where a calibration's search starts (docs/calibration.md, "The method"): the strength of the
-// store's nearest model of the same base (its base preset's name and bed: the same particles and
-// contact law; a cemented bond; converged), nearest in training depth, then the newest. At the
-// same depth and speed its strength is scaled along the power law to the new target, S (T /
-// its T)^(1/prior_slope); at another depth it is taken as it is (the same soil: the target
-// differs by the depth, which the strength does not explain). Without one, the settings' first
-// strength (3e5 Pa). Always within the search range.
+// Where a calibration's search starts (docs/calibration.md, "The method"): from the store's
+// nearest model of the same base (its base preset's name and bed: the same particles and
+// contact law; a cemented bond; converged), nearest in training depth, then the newest. Its
+// strength S_m gave its target T_m at its depth d_m; at depth d the simulated draft with S_m
+// would be about T_m (d / d_m)^prior_depth_exponent, and the power law takes that to the new
+// target T: S = S_m (T / (T_m (d / d_m)^q))^(1/prior_slope) (at the same depth, S_m (T /
+// T_m)^(1/k)). Without one, the settings' first strength (3e5 Pa). Always within the range.
 struct CalibrationStart {
   double strength_pa = 0;
   std::string model;  // the soil model it came from; empty: none
@@ -46,8 +46,7 @@ struct CalibrationStart {
   static CalibrationStart from_json(const nlohmann::json& j);
 };
 CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
-                                   double depth_mm, double speed_mps, double target_n,
-                                   const simlink::CalibrationSettings& settings);
+                                   double depth_mm, double target_n, const simlink::CalibrationSettings& settings);
 
 struct SoilCalibration {
   std::filesystem::path db;

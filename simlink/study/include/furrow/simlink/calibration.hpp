@@ -34,6 +34,9 @@ struct CalibrationSettings {
   // most bracket_factor^2 either way.
   double bracket_factor = 3;
   double prior_slope = 1.3;            // d ln(draft) / d ln(strength) (1.2-1.4 measured)
+  // d ln(draft) / d ln(depth) of the simulated soil at one strength (0.78 on `quick`, 180-260
+  // mm; the field's is 1.8): how campaign::calibration_start carries a model to another depth.
+  double prior_depth_exponent = 0.8;
   // Done when |mean - target| <= max(2 sem, relative_tolerance x target): the target inside the
   // simulated mean's uncertainty, or closer than the tolerance the field itself can resolve.
   double relative_tolerance = 0.03;
