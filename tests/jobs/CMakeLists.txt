@@ -10,11 +10,12 @@ target_link_libraries(furrow_sim_runner_tests PRIVATE furrow_campaign GTest::gte
 gtest_discover_tests(furrow_sim_runner_tests PROPERTIES LABELS unit)
 
 # Replicas side by side against one after another (campaign::run_replicas): two 0.15 m passes of
-# the test preset each way on the fixture's bed, in process; about half a minute.
+# the test preset each way on the fixture's bed, then a two-replica pass job each way through a
+# worker, in process; about 15 s.
 add_executable(furrow_replica_tests test_replicas.cpp)
 target_include_directories(furrow_replica_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_definitions(furrow_replica_tests PRIVATE FURROW_TEST_BED_CACHE="${CMAKE_BINARY_DIR}/test-bed-cache")
-target_link_libraries(furrow_replica_tests PRIVATE furrow_campaign furrow_sim_result GTest::gtest_main)
+target_link_libraries(furrow_replica_tests PRIVATE furrow_campaign furrow_jobs furrow_store furrow_sim_result GTest::gtest_main)
 gtest_discover_tests(furrow_replica_tests PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
   RESOURCE_LOCK dem)
 

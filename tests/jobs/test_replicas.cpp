@@ -1,14 +1,19 @@
 // Replicas side by side (campaign::run_replicas, docs/calibration.md "Replicas"): two replicas of
 // a short `test`-preset pass run at once, a thread each, give the same files as run one after
-// another, bit for bit: every recorded series and every summary figure but the wall time.
+// another, bit for bit: every recorded series and every summary figure but the wall time; and
+// so does a pass job of two replicas run by a worker (the job runner's own replica path).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <mutex>
 
 #include "bed_cache.hpp"
+#include "furrow/campaign/sim_runner.hpp"
 #include "furrow/campaign/soil_calibration.hpp"
+#include "furrow/jobs/job_queue.hpp"
+#include "furrow/jobs/worker.hpp"
 #include "furrow/sim_result/pass_result.hpp"
+#include "furrow/store/run_store.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace furrow;
@@ -87,4 +92,53 @@ TEST(Replicas, SideBySideGiveTheSameCurvesAndSummariesAsOneAfterAnother) {
   ASSERT_FALSE(fractions.empty());
   for (std::size_t i = 1; i < fractions.size(); ++i) EXPECT_GE(fractions[i], fractions[i - 1]);
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
+}
+
+namespace {
+// A worker on its own queue runs one two-replica pass job; its replica files and summary.
+struct JobRun {
+  std::vector<simlink::PassResult> files;
+  nlohmann::json summary;
+  std::string state;
+};
+JobRun run_pass_job(const furrow::testing::TempDir& dir, const std::string& name, int concurrent) {
+  const std::string db = dir.file(name + ".db");
+  store::RunStore st(db);
+  jobs::SimParams p;
+  p.depth_setpoint_mm = 150;
+  p.speed_setpoint_mps = 1.0;
+  p.preset = "test";
+  p.overrides = {{"travel_m", 0.15}};
+  p.replicas = 2;
+  const auto id = jobs::JobQueue(st.db()).enqueue(p).first;
+  campaign::SimRunnerOptions o;
+  o.result_dir = dir.path() / name;
+  o.bed_cache_dir = furrow::testing::bed_cache();
+  o.threads = 2;
+  o.concurrent_replicas = concurrent;
+  jobs::WorkerOptions wo;
+  wo.result_dir = o.result_dir;
+  jobs::Worker w(db, name, campaign::make_sim_runner(o), wo);
+  EXPECT_TRUE(w.run_one());
+  const auto job = *jobs::JobQueue(st.db()).get(id);
+  JobRun r;
+  r.state = jobs::job_state_name(job.state);
+  r.summary = job.summary;
+  for (int k = 0; k < 2; ++k) r.files.push_back(simlink::PassResult::read(campaign::replica_file(job.result_path, k)));
+  return r;
+}
+}  // namespace
+
+TEST(Replicas, APassJobsReplicasSideBySideGiveWhatTheyGaveOneAfterAnother) {
+  furrow::testing::TempDir dir;
+  const JobRun seq = run_pass_job(dir, "seq", 1), par = run_pass_job(dir, "par", 0);
+  ASSERT_EQ(seq.state, "done");
+  ASSERT_EQ(par.state, "done") << par.summary.dump(1);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(seq.files[k].draft_n, par.files[k].draft_n) << "replica " << k;
+    EXPECT_EQ(seq.files[k].steady_mean_n, par.files[k].steady_mean_n) << "replica " << k;
+  }
+  EXPECT_EQ(seq.summary.at("replicas").size(), 2u);
+  EXPECT_EQ(seq.summary.at("replica_mean_n"), par.summary.at("replica_mean_n"));
+  EXPECT_EQ(seq.summary.at("replica_spread_n"), par.summary.at("replica_spread_n"));
 }
