@@ -3,7 +3,7 @@
 // first so that neither run pays for it, and whether the two give the same figures.
 //
 //   bench_replicas [--preset test] [--depth-mm 150] [--travel-m 0.5] [--replicas 2] [--threads 2]
-//                  [--bed-cache DIR] [--out-dir DIR]
+//                  [--bed-cache DIR] [--out-dir DIR] [--first sequential|side-by-side]
 #include <omp.h>
 
 #include <chrono>
@@ -24,6 +24,7 @@ struct Args {
   std::string preset = "test", bed_cache, out_dir = "bench-replicas";
   double depth_mm = 150, travel_m = 0.5;
   int replicas = 2, threads = 2;
+  bool side_by_side_first = false;  // --first side-by-side (the other order, to see drift in the machine's load)
 };
 
 Args parse(int argc, char** argv) {
@@ -37,6 +38,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--threads") a.threads = std::atoi(v.c_str());
     else if (k == "--bed-cache") a.bed_cache = v;
     else if (k == "--out-dir") a.out_dir = v;
+    else if (k == "--first") a.side_by_side_first = v == "side-by-side";
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       std::exit(2);
@@ -75,10 +77,13 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(a.out_dir);
     const auto plan = campaign::replica_plan(a.threads, a.replicas);
     campaign::ReplicaSet seq, par;
-    rq.out = std::filesystem::path(a.out_dir) / "sequential.h5";
-    const Timing t_seq = timed(rq, a.replicas, 1, seq);
-    rq.out = std::filesystem::path(a.out_dir) / "side-by-side.h5";
-    const Timing t_par = timed(rq, a.replicas, 0, par);
+    simlink::SimRequest rq_seq = rq, rq_par = rq;
+    rq_seq.out = std::filesystem::path(a.out_dir) / "sequential.h5";
+    rq_par.out = std::filesystem::path(a.out_dir) / "side-by-side.h5";
+    Timing t_seq, t_par;
+    if (a.side_by_side_first) t_par = timed(rq_par, a.replicas, 0, par);
+    t_seq = timed(rq_seq, a.replicas, 1, seq);
+    if (!a.side_by_side_first) t_par = timed(rq_par, a.replicas, 0, par);
     bool same = seq.passes.size() == par.passes.size();
     for (std::size_t k = 0; same && k < seq.passes.size(); ++k)
       same = seq.passes[k].steady_mean_n == par.passes[k].steady_mean_n && seq.passes[k].samples == par.passes[k].samples;
