@@ -168,18 +168,22 @@ ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const Rep
     settle_beds(rqs, options, base.threads > 0 ? base.threads : std::max(1, omp_get_num_procs()), progress);
     std::atomic<int> next{0};
     std::vector<std::thread> pool;
-    for (int c = 0; c < plan.concurrent; ++c)
-      pool.emplace_back([&] {
-        // OpenMP's thread count is this thread's own (run_subsoiler sets it too, from r.threads).
-        omp_set_num_threads(plan.threads_each);
-        for (int k = next++; k < replicas && !progress.failed(); k = next++) {
-          try {
-            run(k);
-          } catch (...) {
-            progress.fail(std::current_exception());
-          }
+    auto work = [&] {
+      // OpenMP's thread count is this thread's own (run_subsoiler sets it too, from r.threads).
+      omp_set_num_threads(plan.threads_each);
+      for (int k = next++; k < replicas && !progress.failed(); k = next++) {
+        try {
+          run(k);
+        } catch (...) {
+          progress.fail(std::current_exception());
         }
-      });
+      }
+    };
+    try {
+      for (int c = 0; c < plan.concurrent; ++c) pool.emplace_back(work);
+    } catch (...) {  // no thread to be had: those started stop at their next report
+      progress.fail(std::current_exception());
+    }
     for (auto& t : pool) t.join();
   }
   progress.finish();
