@@ -20,6 +20,11 @@ std::string mm(double d) {
   std::snprintf(buf, sizeof buf, "%g", d);
   return buf;
 }
+std::string pa(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g Pa", s);
+  return buf;
+}
 
 }  // namespace
 
@@ -53,45 +58,56 @@ std::filesystem::path default_soil_dir(const std::filesystem::path& db) {
   return p.parent_path() / (p.filename().string() + ".soils");
 }
 
-std::filesystem::path replica_file(const std::filesystem::path& out, int k) { return jobs::replica_path(out, k); }
+nlohmann::json CalibrationStart::to_json() const { return {{"strength_pa", strength_pa}, {"model", model}, {"why", why}}; }
 
-simlink::SimRequest replica_request(const simlink::SimRequest& base, int k) {
-  simlink::SimRequest r = base;
-  // Replica k: the bed of seed + k / 2, mirrored along the travel for odd k. Two replicas share
-  // one settled bed (met from either end); more need more beds.
-  r.preset.bed.seed = base.preset.bed.seed + std::uint64_t(k / 2);
-  r.preset.mirror_bed_along_travel = base.preset.mirror_bed_along_travel != (k % 2 == 1);
-  r.out = replica_file(base.out, k);
-  if (!base.checkpoint.empty()) r.checkpoint = replica_file(base.checkpoint, k);
-  if (!base.resume_from.empty()) r.resume_from = replica_file(base.resume_from, k);
-  return r;
+CalibrationStart CalibrationStart::from_json(const nlohmann::json& j) {
+  CalibrationStart s;
+  s.strength_pa = j.at("strength_pa").get<double>();
+  s.model = j.value("model", "");
+  s.why = j.value("why", "");
+  return s;
 }
 
-simlink::PassJobSummary ReplicaSet::job_summary() const { return simlink::PassJobSummary::of_replicas(passes); }
-
-ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one) {
-  if (replicas < 1) throw Error("replicas: must be >= 1");
-  ReplicaSet set;
-  for (int k = 0; k < replicas; ++k) {
-    simlink::SimRequest r = replica_request(base, k);
-    if (run_one) {
-      set.passes.push_back(run_one(r, k));
-    } else {
-      if (base.progress)
-        r.progress = [&base, k, replicas](double f, const std::string& stage) {
-          base.progress((double(k) + f) / double(replicas), stage);
-        };
-      set.passes.push_back(simlink::run_subsoiler(r));
-    }
-    set.passes.back().file = r.out.string();
+namespace {
+// A model calibrated on the same base: its base preset's name, its bed (the hash leaves the bond
+// out: particles, contact law, seed), a cemented bond, converged.
+bool same_base(const store::SoilModel& m, const simlink::SimPreset& base) {
+  if (m.base_preset != base.name || !m.converged || !(m.strength_pa > 0 && m.target_n > 0 && m.depth_setpoint_mm > 0))
+    return false;
+  try {
+    const simlink::BedSpec bed = simlink::BedSpec::from_json(m.preset.at("bed"), "soil model " + m.name);
+    return bed.bond.stiffness_from_contact && bed.hash() == base.bed.hash();
+  } catch (const std::exception&) {
+    return false;  // a preset this version cannot read is no guide
   }
-  std::vector<double> means;
-  for (const auto& p : set.passes)
-    means.push_back(p.steady_mean_n), set.levels_off = set.levels_off && p.levels_off;
-  const auto ms = analysis::mean_and_sd(means);
-  set.mean_n = ms.mean;
-  set.spread_n = ms.sd;
-  return set;
+}
+}  // namespace
+
+CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
+                                   double depth_mm, double target_n, const simlink::CalibrationSettings& cs) {
+  const store::SoilModel* best = nullptr;
+  for (const auto& m : models) {
+    if (!same_base(m, base)) continue;
+    const double d = std::abs(m.depth_setpoint_mm - depth_mm);
+    if (!best || d < std::abs(best->depth_setpoint_mm - depth_mm) ||
+        (d == std::abs(best->depth_setpoint_mm - depth_mm) && m.id > best->id))
+      best = &m;
+  }
+  CalibrationStart s;
+  if (!best) {
+    s.strength_pa = cs.first_strength_pa;
+    s.why = "no model of " + base.name + " in the store: the default " + pa(cs.first_strength_pa);
+    return s;
+  }
+  s.model = best->name;
+  // The model's draft at the new depth with its own strength, had it been simulated there: its
+  // target scaled by the simulated soil's depth trend, then the power law to the new target.
+  const double at_depth_n = best->target_n * std::pow(depth_mm / best->depth_setpoint_mm, cs.prior_depth_exponent);
+  s.strength_pa = best->strength_pa * std::pow(target_n / at_depth_n, 1 / cs.prior_slope);
+  s.why = "model " + best->name + " (" + pa(best->strength_pa) + " for " + mm(std::round(best->target_n)) + " N at " +
+          mm(best->depth_setpoint_mm) + " mm) scaled to " + mm(std::round(target_n)) + " N at " + mm(depth_mm) + " mm";
+  s.strength_pa = std::min(std::max(s.strength_pa, cs.strength_min_pa), cs.strength_max_pa);
+  return s;
 }
 
 store::SoilModel calibrate_soil(const SoilCalibration& c) {
@@ -100,6 +116,18 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
   const simlink::SimPreset base = simlink::SimPreset::load(c.base_preset);
   simlink::CalibrationSettings cs = c.settings;
   cs.target_n = target.mean_n;
+  CalibrationStart start;
+  if (c.start) {
+    start = *c.start;
+  } else if (!c.known.empty()) {
+    start = {c.known.front().strength_pa, "", "the first trial of the calibration resumed"};
+  } else {
+    store::SoilModels models(st.db());
+    start = calibration_start(models.list(), base, target.depth_mm, target.mean_n, cs);
+  }
+  cs.first_strength_pa = start.strength_pa;
+  if (c.on_start) c.on_start(start);
+  if (c.progress_bar) std::fprintf(stderr, "calibration starts at %.4g Pa: %s\n", start.strength_pa, start.why.c_str());
   const auto dir = c.out_dir.empty() ? default_soil_dir(c.db) : c.out_dir;
   std::filesystem::create_directories(dir);
   const double budget = double(cs.max_trials);
@@ -167,6 +195,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
   m.calibration = r.to_json();
   m.calibration["settings"] = cs.to_json();
   m.calibration["replicas"] = c.replicas;
+  m.calibration["start"] = start.to_json();
   m.calibration["field_sd_n"] = target.sd_n;
   store::SoilModels models(st.db());
   if (auto same = models.by_name(m.name)) return *same;  // the same calibration again: the same model

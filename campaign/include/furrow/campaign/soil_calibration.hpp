@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,23 @@ std::vector<double> depths_with_runs(store::RunStore& st);
 // The middle one of those (the lower middle of an even count's two): where a calibration trains.
 std::optional<double> middle_depth(const std::vector<double>& depths);
 
+// Where a calibration's search starts (docs/calibration.md, "The method"): from the store's
+// nearest model of the same base (its base preset's name and bed: the same particles and
+// contact law; a cemented bond; converged), nearest in training depth, then the newest. Its
+// strength S_m gave its target T_m at its depth d_m; at depth d the simulated draft with S_m
+// would be about T_m (d / d_m)^prior_depth_exponent, and the power law takes that to the new
+// target T: S = S_m (T / (T_m (d / d_m)^q))^(1/prior_slope) (at the same depth, S_m (T /
+// T_m)^(1/k)). Without one, the settings' first strength (3e5 Pa). Always within the range.
+struct CalibrationStart {
+  double strength_pa = 0;
+  std::string model;  // the soil model it came from; empty: none
+  std::string why;    // one line, for the log and the model's record
+  nlohmann::json to_json() const;
+  static CalibrationStart from_json(const nlohmann::json& j);
+};
+CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
+                                   double depth_mm, double target_n, const simlink::CalibrationSettings& settings);
+
 struct SoilCalibration {
   std::filesystem::path db;
   double depth_mm = 220;
@@ -47,6 +65,11 @@ struct SoilCalibration {
   // Trials already done (a resumed calibration job) and a callback after each new one.
   std::vector<simlink::StrengthTrial> known;
   simlink::TrialDoneFn on_trial;
+  // Where the search starts: given (--first-strength-pa, or a resumed job's saved start, so
+  // that a model stored meanwhile does not move it and the known trials are retraced), else the
+  // first known trial's strength, else calibration_start(). on_start hears it before any trial.
+  std::optional<CalibrationStart> start;
+  std::function<void(const CalibrationStart&)> on_start;
 };
 
 std::filesystem::path default_soil_dir(const std::filesystem::path& db);
@@ -68,9 +91,38 @@ struct ReplicaSet {
 };
 std::filesystem::path replica_file(const std::filesystem::path& out, int k);  // k = 0: out itself
 simlink::SimRequest replica_request(const simlink::SimRequest& base, int k);
-// Runs replica k's request, giving its summary; the default runs the pass with the
-// base request's progress scaled to the replica's share.
+
+// How many replicas run at once and with how many OpenMP threads each (docs/calibration.md,
+// "Replicas"): T = the request's threads (0: every core, omp_get_num_procs), C = min(replicas,
+// T, the option's `concurrent` when > 0) passes at once, max(1, T / C) threads each. C = 1 is
+// the passes one after another with the request's own threads.
+struct ReplicaOptions {
+  int concurrent = 0;  // 0: as the cores allow; 1: one after another; n: at most n at once
+  // Replicas the runner will read back instead of running (an earlier attempt finished them):
+  // their beds are not settled beforehand.
+  std::function<bool(const simlink::SimRequest& replica, int k)> finished;
+};
+struct ReplicaPlan {
+  int concurrent = 1;    // passes at once
+  int threads_each = 0;  // each pass's SimRequest::threads (0: the request's, when one at a time)
+};
+ReplicaPlan replica_plan(int request_threads, int replicas, const ReplicaOptions& options = {});
+
+// Thrown from a replica's progress callback once another replica has failed, so that the
+// replicas beside it stop at their next report; a ReplicaRunner must let it through.
+struct ReplicaAbandoned : std::runtime_error {
+  ReplicaAbandoned() : std::runtime_error("replica abandoned: another replica of the pass failed") {}
+};
+
+// Runs replica k's request, giving its summary. The replica's request carries run_replicas'
+// progress: the runner calls it with the replica's own fraction (it reports the replicas'
+// combined fraction to the base request's progress, from one thread at a time, and throws
+// ReplicaAbandoned once another replica has failed). The default runs the pass.
 using ReplicaRunner = std::function<simlink::PassSummary(const simlink::SimRequest& replica, int k)>;
-ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one = {});
+// Side by side (each concurrent pass in a thread of its own, the beds they need settled first,
+// once each) when the plan says so, else one after another: the same files and summaries
+// either way, bit for bit. The first replica's error is rethrown once every thread has stopped.
+ReplicaSet run_replicas(const simlink::SimRequest& base, int replicas, const ReplicaRunner& run_one = {},
+                        const ReplicaOptions& options = {});
 
 }  // namespace furrow::campaign
