@@ -4,6 +4,7 @@
 // tolerance.
 #include "furrow/simlink/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -21,6 +22,13 @@ SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::
   b.normal_strength_pa = b.shear_strength_pa = strength_pa;
   p.bed.bond = b;
   p.rest_before_bonding_s = kCementedRestS;
+  // The product's soil ends a pass once its mean is known to 2 % (docs/subsoiler.md, "Stopping
+  // when the mean is known"); the presets that reproduce the paper keep the fixed travel.
+  if (!p.stop_rule.enabled) {
+    p.stop_rule.enabled = true;
+    p.stop_rule.relative_sem = 0.02;
+    p.stop_rule.min_travel_m = std::min(p.stop_rule.min_travel_m, p.travel_m);
+  }
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.4g", strength_pa);
   p.name = name.empty() ? base.name + "-cemented-" + buf : name;
