@@ -32,6 +32,69 @@ simlink::ToolSpec tool_from_file(const std::string& file, double scale, double y
   return t;
 }
 
+// The pass's numerical options over the preset's: resting regions, the active window, the
+// stopping rule (docs/subsoiler.md).
+struct PassOptions {
+  std::string resting, window, stop;
+  double rest_distance = 0, rest_time = 0, rest_wake = -1;
+  double window_reach = 0, window_ahead = -1, stop_sem = 0;
+
+  void add_to(CLI::App* cmd) {
+    cmd->add_option("--resting", resting, "resting regions on or off (default: the preset's)")->check(CLI::IsMember({"on", "off"}));
+    cmd->add_option("--rest-distance-m", rest_distance, "resting regions: the rest distance (default: the preset's, else 1e-4)");
+    cmd->add_option("--rest-time-s", rest_time, "resting regions: how long quiet before rest (default: the preset's, else 0.01)");
+    cmd->add_option("--rest-wake-distance-m", rest_wake,
+                    "resting regions: a neighbour this far from its anchor wakes (default: a quarter of the rest distance)");
+    cmd->add_option("--window", window, "the active window (only the soil near the tool integrated) on or off (default: the preset's)")
+        ->check(CLI::IsMember({"on", "off"}));
+    cmd->add_option("--window-reach-m", window_reach,
+                    "active window: how far from the tool's surface spheres move (default: the preset's, else 0.12)");
+    cmd->add_option("--window-ahead-m", window_ahead,
+                    "active window: how much farther ahead of the tool the soil moves (default: the preset's, else 0)");
+    cmd->add_option("--stop", stop, "end the pass when its steady mean is known (on) or after the whole travel (off) (default: the preset's)")
+        ->check(CLI::IsMember({"on", "off"}));
+    cmd->add_option("--stop-sem", stop_sem,
+                    "stopping rule: the standard error to reach, as a share of the mean (default: the preset's, else 0.02)");
+  }
+  bool any() const {
+    return !resting.empty() || rest_distance != 0 || rest_time != 0 || rest_wake != -1 || !window.empty() ||
+           window_reach != 0 || window_ahead != -1 || !stop.empty() || stop_sem != 0;
+  }
+  void apply(simlink::SimPreset& p) const {
+    if (!resting.empty()) p.resting.enabled = resting == "on";
+    if (rest_distance != 0) {
+      if (!(rest_distance > 0)) throw Error("--rest-distance-m: must be > 0");
+      p.resting.distance_m = rest_distance;
+    }
+    if (rest_time != 0) {
+      if (!(rest_time > 0 && rest_time <= 1)) throw Error("--rest-time-s: must be in (0, 1]");
+      p.resting.time_s = rest_time;
+    }
+    if (rest_wake != -1) {
+      if (!(rest_wake >= 0 && rest_wake <= p.resting.distance_m))
+        throw Error("--rest-wake-distance-m: must be in [0, the rest distance]");
+      p.resting.wake_distance_m = rest_wake;
+    }
+    if (!window.empty()) p.active_window.enabled = window == "on";
+    if (window_reach != 0) {
+      if (!(window_reach > 0 && window_reach <= 2 && 4 * p.active_window.update_m <= window_reach))
+        throw Error("--window-reach-m: must be in (0, 2] m and at least 4 x the window's update_m");
+      p.active_window.reach_m = window_reach;
+    }
+    if (window_ahead != -1) {
+      if (!(window_ahead >= 0 && window_ahead <= 5)) throw Error("--window-ahead-m: must be in [0, 5] m");
+      p.active_window.ahead_m = window_ahead;
+    }
+    if (!stop.empty()) p.stop_rule.enabled = stop == "on";
+    if (stop_sem != 0) {
+      if (!(stop_sem > 0 && stop_sem < 1)) throw Error("--stop-sem: must be in (0, 1): a share of the mean");
+      p.stop_rule.relative_sem = stop_sem;
+    }
+    if (p.active_window.enabled && p.resting.enabled)
+      throw Error("--window on: not with resting regions on (both hold spheres; choose one)");
+  }
+};
+
 }  // namespace
 
 void register_sim(CLI::App& app) {
@@ -41,10 +104,7 @@ void register_sim(CLI::App& app) {
     std::string preset = "quick", tool, out, bed_cache, db = "furrow.db";
     int threads = 0;
     bool json = false, enqueue = false, no_progress = false;
-    std::string resting;
-    double rest_distance = 0, rest_time = 0, rest_wake = -1;
-    std::string window, stop;
-    double window_reach = 0, window_ahead = -1, stop_sem = 0;
+    PassOptions pass;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--depth-mm", a->depth_mm, "working depth of the point below the surface, mm")->required();
@@ -56,19 +116,7 @@ void register_sim(CLI::App& app) {
   cmd->add_option("--out", a->out, "result HDF5 (default sim-<depth>mm-<preset>.h5)");
   cmd->add_option("--bed-cache", a->bed_cache, "where settled beds are cached (default $FURROW_BED_CACHE or ~/.cache/furrow/beds)");
   cmd->add_option("--threads", a->threads, "OpenMP threads (default: all cores)");
-  cmd->add_option("--resting", a->resting, "resting regions on or off (default: the preset's)")
-      ->check(CLI::IsMember({"on", "off"}));
-  cmd->add_option("--rest-distance-m", a->rest_distance, "resting regions: the rest distance (default: the preset's, else 1e-4)");
-  cmd->add_option("--rest-time-s", a->rest_time, "resting regions: how long quiet before rest (default: the preset's, else 0.01)");
-  cmd->add_option("--rest-wake-distance-m", a->rest_wake,
-                  "resting regions: a neighbour this far from its anchor wakes (default: a quarter of the rest distance)");
-  cmd->add_option("--window", a->window, "the active window (only the soil near the tool integrated) on or off (default: the preset's)")
-      ->check(CLI::IsMember({"on", "off"}));
-  cmd->add_option("--window-reach-m", a->window_reach, "active window: how far from the tool's surface spheres move (default: the preset's, else 0.12)");
-  cmd->add_option("--window-ahead-m", a->window_ahead, "active window: how much farther ahead of the tool the soil moves (default: the preset's, else 0)");
-  cmd->add_option("--stop", a->stop, "end the pass when its steady mean is known (on) or after the whole travel (off) (default: the preset's)")
-      ->check(CLI::IsMember({"on", "off"}));
-  cmd->add_option("--stop-sem", a->stop_sem, "stopping rule: the standard error to reach, as a share of the mean (default: the preset's, else 0.02)");
+  a->pass.add_to(cmd);
   cmd->add_flag("--json", a->json, "print the summary as JSON");
   cmd->add_flag("--no-progress", a->no_progress, "no progress bar");
   cmd->add_flag("--enqueue", a->enqueue, "queue the simulation in --db for a worker instead of running it");
@@ -80,41 +128,10 @@ void register_sim(CLI::App& app) {
     simlink::SimRequest rq;
     rq.preset = simlink::SimPreset::load(a->preset);
     if (!a->tool.empty()) rq.preset.tool = tool_from_file(a->tool, a->tool_scale, a->tool_yaw);
-    if (!a->resting.empty()) rq.preset.resting.enabled = a->resting == "on";
-    if (a->rest_distance != 0) {
-      if (!(a->rest_distance > 0)) throw Error("--rest-distance-m: must be > 0");
-      rq.preset.resting.distance_m = a->rest_distance;
-    }
-    if (a->rest_time != 0) {
-      if (!(a->rest_time > 0 && a->rest_time <= 1)) throw Error("--rest-time-s: must be in (0, 1]");
-      rq.preset.resting.time_s = a->rest_time;
-    }
-    if (a->rest_wake != -1) {
-      if (!(a->rest_wake >= 0 && a->rest_wake <= rq.preset.resting.distance_m))
-        throw Error("--rest-wake-distance-m: must be in [0, the rest distance]");
-      rq.preset.resting.wake_distance_m = a->rest_wake;
-    }
-    if (!a->window.empty()) rq.preset.active_window.enabled = a->window == "on";
-    if (a->window_reach != 0) {
-      if (!(a->window_reach > 0 && a->window_reach <= 2 && 4 * rq.preset.active_window.update_m <= a->window_reach))
-        throw Error("--window-reach-m: must be in (0, 2] m and at least 4 x the window's update_m");
-      rq.preset.active_window.reach_m = a->window_reach;
-    }
-    if (a->window_ahead != -1) {
-      if (!(a->window_ahead >= 0 && a->window_ahead <= 5)) throw Error("--window-ahead-m: must be in [0, 5] m");
-      rq.preset.active_window.ahead_m = a->window_ahead;
-    }
-    if (!a->stop.empty()) rq.preset.stop_rule.enabled = a->stop == "on";
-    if (a->stop_sem != 0) {
-      if (!(a->stop_sem > 0 && a->stop_sem < 1)) throw Error("--stop-sem: must be in (0, 1): a share of the mean");
-      rq.preset.stop_rule.relative_sem = a->stop_sem;
-    }
-    if (rq.preset.active_window.enabled && rq.preset.resting.enabled)
-      throw Error("--window on: not with resting regions on (both hold spheres; choose one)");
-    if (a->enqueue && (!a->window.empty() || a->window_reach != 0 || a->window_ahead != -1 || !a->stop.empty() || a->stop_sem != 0))
-      throw Error("--window, --window-reach-m, --window-ahead-m, --stop, --stop-sem: not with --enqueue (put \"active_window\" or \"stop_rule\" in a preset file)");
-    if (a->enqueue && (!a->resting.empty() || a->rest_distance != 0 || a->rest_time != 0 || a->rest_wake != -1))
-      throw Error("--resting, --rest-distance-m, --rest-time-s, --rest-wake-distance-m: not with --enqueue (put \"resting\" in a preset file)");
+    a->pass.apply(rq.preset);
+    if (a->enqueue && a->pass.any())
+      throw Error("--resting, --rest-*, --window, --window-*, --stop, --stop-sem: not with --enqueue (put \"resting\", "
+                  "\"active_window\" or \"stop_rule\" in a preset file)");
     if (a->enqueue) {
       store::RunStore st(a->db);
       jobs::JobQueue q(st.db());

@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
       w.step(chunk);
       done += chunk;
       std::printf("settle: %ld steps, t = %.3f s, KE = %.4g J, contacts %zu, rebuilds %zu, %.1f s wall\n", done,
-                  w.time(), kinetic_energy(w), w.num_sphere_contacts(), w.neighbours().builds(),
+                  w.time(), kinetic_energy(w), w.contacts().spheres, w.neighbours().builds(),
                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       std::fflush(stdout);
     }
@@ -226,7 +226,7 @@ int main(int argc, char** argv) {
   double zmax = 0;
   for (double z : w.particles().z) zmax = std::max(zmax, z);
   std::printf("bed: KE = %.4g J, contacts %zu (%.2f per sphere), top z = %.3f m\n", kinetic_energy(w),
-              w.num_sphere_contacts(), 2.0 * double(w.num_sphere_contacts()) / double(w.num_particles()), zmax);
+              w.contacts().spheres, 2.0 * double(w.contacts().spheres) / double(w.num_particles()), zmax);
   if (a.steps <= 0) return 0;
   for (int t : a.threads) {
     omp_set_num_threads(t);

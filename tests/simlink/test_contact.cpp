@@ -41,7 +41,7 @@ TEST(LinearContact, HeadOnImpactDurationAndRestitution) {
   int steps_in_contact = 0;
   for (int s = 0; s < 6000; ++s) {
     w.step();
-    if (w.num_sphere_contacts() > 0) ++steps_in_contact;
+    if (w.contacts().spheres > 0) ++steps_in_contact;
   }
   const double e = (w.sphere(1).velocity.x - w.sphere(0).velocity.x) / v0;
   // Tolerance 0.5 %: the duration is counted in whole steps (1/2000 of it) and velocity Verlet

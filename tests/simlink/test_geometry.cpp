@@ -101,9 +101,9 @@ TEST(NeighbourSearch, FindsEveryContactWithRadiiThreeToOne) {
         const double d = norm(Vec3{p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]});
         if (d < p.radius[i] + p.radius[j]) ++brute;
       }
-    EXPECT_EQ(w.num_sphere_contacts(), brute) << "after " << w.steps_done() << " steps";
+    EXPECT_EQ(w.contacts().spheres, brute) << "after " << w.steps_done() << " steps";
   }
-  EXPECT_GT(w.num_sphere_contacts(), 50u);
+  EXPECT_GT(w.contacts().spheres, 50u);
   EXPECT_GT(w.neighbours().builds(), 3u);
 }
 

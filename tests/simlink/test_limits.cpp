@@ -209,5 +209,5 @@ TEST(Limits, AParticleFarAwayDoesNotOverflowTheNeighbourGrid) {
   })");
   auto sc = parse_scene(j, "scene.json", ".");
   sc.world.step(10);
-  EXPECT_EQ(sc.world.num_sphere_contacts(), 1u) << "the two near spheres still find each other";
+  EXPECT_EQ(sc.world.contacts().spheres, 1u) << "the two near spheres still find each other";
 }

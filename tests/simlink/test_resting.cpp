@@ -142,7 +142,7 @@ TEST(RestingRegions, AMovingToolNeverTouchesARestingSphere) {
       // It touches the plate: it must be awake (woken while the plate was a skin away).
       EXPECT_FALSE(w.resting().at(w.index_of(q.id[i]))) << "sphere " << q.id[i] << " rests under the plate at step " << s;
     }
-    touched = std::max(touched, std::size_t(w.num_boundary_contacts()));
+    touched = std::max(touched, std::size_t(w.contacts().boundaries));
   }
   EXPECT_GT(checks, 0u);
   EXPECT_GT(touched, 0u);

@@ -238,7 +238,7 @@ TEST(Determinism, SameResultOnOneAndTwoThreads) {
   auto three = run(3);  // uneven slab runs: the claiming hands slabs across three threads
   omp_set_num_threads(saved);
   // Enough interaction for the comparison to mean something.
-  EXPECT_GT(one.world.num_sphere_contacts() + one.world.num_boundary_contacts() + one.world.bonds().size(), 1000u);
+  EXPECT_GT(one.world.contacts().spheres + one.world.contacts().boundaries + one.world.bonds().size(), 1000u);
   expect_same_state(one.world, two.world);
   expect_same_state(two.world, again.world);
   expect_same_state(one.world, three.world);

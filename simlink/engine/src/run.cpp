@@ -71,7 +71,7 @@ struct Series {
       bonds.insert(bonds.end(), {std::int64_t(c.intact), std::int64_t(c.broken_tensile), std::int64_t(c.broken_shear)});
     }
     if (r.contacts)
-      contacts.insert(contacts.end(), {std::int64_t(w.num_sphere_contacts()), std::int64_t(w.num_boundary_contacts())});
+      contacts.insert(contacts.end(), {std::int64_t(w.contacts().spheres), std::int64_t(w.contacts().boundaries)});
     if (r.energy) energy.insert(energy.end(), {kinetic_energy(w), elastic_energy(w), potential_energy(w)});
   }
 };
@@ -390,8 +390,8 @@ RunSummary run_scene(Scene& sc, const RunOptions& opt) {
   r.stable_time_step_s = sc.stable_time_step_s;
   r.simulated_time_s = w.time();
   r.particles = w.num_particles();
-  r.sphere_contacts = w.num_sphere_contacts();
-  r.boundary_contacts = w.num_boundary_contacts();
+  r.sphere_contacts = w.contacts().spheres;
+  r.boundary_contacts = w.contacts().boundaries;
   r.bonds = w.bonds().counts();
   r.bonds_total = w.bonds().size();
   r.wall_time_s = wall;

@@ -175,11 +175,6 @@ void World::set_velocity(std::int64_t id, Vec3 v) {
   resting_.wake(i);  // a resting sphere given a velocity moves
   p_.vx[i] = v.x; p_.vy[i] = v.y; p_.vz[i] = v.z;
 }
-void World::set_angular_velocity(std::int64_t id, Vec3 w) {
-  auto i = index_of(id);
-  resting_.wake(i);
-  p_.wx[i] = w.x; p_.wy[i] = w.y; p_.wz[i] = w.z;
-}
 
 std::int64_t Particles::add(const SphereSpec& s, double m, double in) {
   const std::int64_t new_id = std::int64_t(row_of_id.size());

@@ -54,7 +54,7 @@ double normal_stress(const ShearBox& b) { return b.world.boundaries().wall_load(
 // The top platen's servo to the normal stress; returns the stress read.
 void drive_top(ShearBox& b, double target_pa) {
   const double s = normal_stress(b);
-  const double contacts = double(b.world.num_boundary_contacts()) / 5.0;  // floor, top and ~3 loaded sides share them
+  const double contacts = double(b.world.contacts().boundaries) / 5.0;  // floor, top and ~3 loaded sides share them
   const double v = b.servo.speed(0, b.side * b.side, s, target_pa, contacts);
   b.world.set_wall_velocity(b.top, {0, 0, -v});
 }

@@ -53,7 +53,7 @@ struct Servo {
   void drive(World& w, const Cell& c, int k, double target_pa) {
     const Vec3 s = cell_size(w, c);
     const double area = k < 2 ? s.y * s.z : (k < 4 ? s.x * s.z : s.x * s.y);
-    const double v = speed(k, area, wall_stress(w, c, k), target_pa, double(w.num_boundary_contacts()) / 6.0);
+    const double v = speed(k, area, wall_stress(w, c, k), target_pa, double(w.contacts().boundaries) / 6.0);
     w.set_wall_velocity(c.wall[k], v * w.boundaries().wall(c.wall[k]).normal);
   }
   void reset() { std::fill(std::begin(integral), std::end(integral), 0.0); }

@@ -89,7 +89,6 @@ class World {
   std::size_t index_of(std::int64_t id) const { return p_.row(id); }
   SphereState sphere(std::int64_t id) const { return p_.state(index_of(id)); }
   void set_velocity(std::int64_t id, Vec3 v);
-  void set_angular_velocity(std::int64_t id, Vec3 w);
 
   // ---- the parts
   const NeighbourList& neighbours() const { return nbrs_; }
@@ -108,9 +107,11 @@ class World {
   const ActiveWindow& active_window() const { return window_; }
 
   // Contacts with a positive normal force at the last force evaluation (resting pairs not
-  // evaluated are not counted).
-  std::size_t num_sphere_contacts() const { return contacts_.spheres; }
-  std::size_t num_boundary_contacts() const { return contacts_.boundaries; }
+  // evaluated are not counted): between spheres, and of spheres with walls and meshes.
+  struct Contacts {
+    std::size_t spheres = 0, boundaries = 0;
+  };
+  const Contacts& contacts() const { return contacts_; }
 
   // ---- checkpoint: every array the next step reads, so that load + step == step
   void save_checkpoint(const h5::Group& g) const;
@@ -123,9 +124,6 @@ class World {
     Vec3 gravity;
     double dt = 0, local_damping = 0, skin = 0, boundary_skin = 0;
     int sort_interval = 20;
-  };
-  struct Contacts {
-    std::size_t spheres = 0, boundaries = 0;
   };
   struct Clock {
     double time = 0;
