@@ -205,12 +205,12 @@ void World::pair_and_slab_bond_forces(double dt, ForceTally& tally) {
                          bonds_.j.data(), A};
   const std::int32_t* slab_start = slabs_.start().data();
   const std::int32_t* slab_rows = slabs_.rows().data();
-  // Each thread keeps the same run of slabs in every loop of the step (thread_run), so the
-  // particle data it fills, accumulates into and integrates stays in its own core's cache.
   const std::uint8_t* held_rows = resting ? resting_.rows().data() : nullptr;
   if (held_rows && s.filled_held.size() != n) s.filled_held.assign(n, 0);
   if (!held_rows) s.filled_held.clear();  // every copy is made below: none is known to be current
   std::uint8_t* filled_held = s.filled_held.data();
+  // Each thread keeps the same run of slabs in every loop of the step (thread_run), so the
+  // particle data it fills, accumulates into and integrates stays in its own core's cache.
   const int team = n >= kParallelMin ? omp_get_max_threads() : 1;
   if (s.slab_claims.size() < std::size_t(3 * team)) s.slab_claims = std::vector<SlabClaim>(std::size_t(3 * team));
   std::size_t contacts = 0, broke_t = 0, broke_s = 0;
