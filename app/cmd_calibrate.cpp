@@ -1,5 +1,6 @@
-// `furrow calibrate --db FILE --depth-mm 220 [--preset quick] [--replicas N]`: finds the
-// cemented bond's strength whose simulated steady draft equals the field's mean at that depth
+// `furrow calibrate --db FILE --depth-mm 220 [--preset quick] [--soil-law cohesive|cemented]
+// [--replicas N]`: finds the soil's one unknown (the contact cohesion, or the cemented bond's
+// strength) whose simulated steady draft equals the field's mean at that depth
 // (docs/calibration.md) and stores the soil model. `furrow soils [--json]` lists the models.
 #include <cstdio>
 #include <memory>
@@ -12,9 +13,11 @@
 namespace furrow::app {
 
 void register_calibrate(CLI::App& app) {
-  auto* cmd = app.add_subcommand("calibrate", "Calibrate the cemented soil's bond strength against the field runs at one depth");
+  auto* cmd = app.add_subcommand("calibrate",
+                                 "Calibrate the soil's one unknown (contact cohesion, or the cemented bond's strength) "
+                                 "against the field runs at one depth");
   struct Args {
-    std::string db = "furrow.db", preset = "quick", bed_cache, out_dir;
+    std::string db = "furrow.db", preset = "quick", bed_cache, out_dir, law = simlink::soil_law_name(simlink::kDefaultSoilLaw);
     double depth_mm = 0, speed_mps = 0, tolerance = 0.03, first = 0;
     int replicas = 1, max_trials = 8, threads = 0;
     bool json = false, no_progress = false;
@@ -24,6 +27,11 @@ void register_calibrate(CLI::App& app) {
   cmd->add_option("--depth-mm", a->depth_mm, "the training depth set-point, mm")->required();
   cmd->add_option("--speed-mps", a->speed_mps, "only runs at this speed (default: all at the depth)");
   cmd->add_option("--preset", a->preset, "the base preset (quick, paper, test, or a JSON file)")->capture_default_str();
+  cmd->add_option("--soil-law", a->law,
+                  "the soil fitted: cohesive (contact cohesion that re-forms; its one unknown the cohesion) or cemented "
+                  "(the cemented bond; its one unknown the bond strength)")
+      ->check(CLI::IsMember({"cohesive", "cemented"}))
+      ->capture_default_str();
   cmd->add_option("--replicas", a->replicas, "passes per strength tried (the bed of seed + k/2, mirrored for odd k)")->capture_default_str();
   cmd->add_option("--max-trials", a->max_trials, "strengths tried at most")->capture_default_str();
   cmd->add_option("--tolerance", a->tolerance, "relative tolerance on the draft (with 2 standard errors of the replicas)")
@@ -46,6 +54,7 @@ void register_calibrate(CLI::App& app) {
     c.depth_mm = a->depth_mm;
     if (a->speed_mps > 0) c.speed_mps = a->speed_mps;
     c.base_preset = a->preset;
+    c.law = simlink::parse_soil_law(a->law, "--soil-law");
     c.replicas = a->replicas;
     c.settings.max_trials = a->max_trials;
     c.settings.relative_tolerance = a->tolerance;
@@ -63,8 +72,8 @@ void register_calibrate(CLI::App& app) {
       return;
     }
     const auto trials = comparison::soil_trials(m);
-    std::printf("soil model %s: bond strength %.3g Pa (%s after %zu trials), target %.0f N at %g mm from %zu runs\n",
-                m.name.c_str(), m.strength_pa, m.converged ? "converged" : "not converged", trials.size(), m.target_n,
+    std::printf("soil model %s: %s %.3g Pa (%s after %zu trials), target %.0f N at %g mm from %zu runs\n",
+                m.name.c_str(), c.law == simlink::SoilLaw::cohesive ? "contact cohesion" : "bond strength", m.strength_pa, m.converged ? "converged" : "not converged", trials.size(), m.target_n,
                 m.depth_setpoint_mm, m.run_ids.size());
     for (const auto& t : trials)
       std::printf("  %.4g Pa -> %.0f N (sd %.0f N)%s\n", t.strength_pa, t.mean_n, t.spread_n,

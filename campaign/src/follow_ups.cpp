@@ -41,6 +41,7 @@ std::int64_t queue_calibrated_work_for(store::RunStore& st, const store::RunRow&
   p.depth_setpoint_mm = at;
   p.preset = preset;
   p.replicas = cal.replicas;
+  p.overrides = {{"soil_law", cal.soil_law}};
   return q.enqueue(p).first;
 }
 

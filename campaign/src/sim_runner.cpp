@@ -162,6 +162,10 @@ jobs::RunnerResult run_calibration_job(const jobs::Job& job, jobs::JobContext& c
   if (job.params.speed_setpoint_mps > 0) c.speed_mps = job.params.speed_setpoint_mps;
   c.base_preset = job.params.preset;
   c.replicas = job.params.replicas;
+  // The soil law is the job's (its overrides, so two laws are two jobs); without one, the default.
+  const std::string law_name = simlink::soil_law_name(simlink::kDefaultSoilLaw);
+  c.law = simlink::parse_soil_law(job.params.overrides.is_object() ? job.params.overrides.value("soil_law", law_name) : law_name,
+                                  "job " + std::to_string(job.id) + ": soil_law");
   c.out_dir = jobs::calibration_dir(opts.result_dir, job.id);
   c.bed_cache_dir = opts.bed_cache_dir;
   c.threads = opts.threads;

@@ -70,24 +70,29 @@ CalibrationStart CalibrationStart::from_json(const nlohmann::json& j) {
 
 namespace {
 // A model calibrated on the same base: its base preset's name, its bed (the hash leaves the bond
-// out: particles, contact law, seed), a cemented bond, converged.
-bool same_base(const store::SoilModel& m, const simlink::SimPreset& base) {
+// out: particles, contact law, seed), the same soil law, converged.
+bool same_base(const store::SoilModel& m, const simlink::SimPreset& base, simlink::SoilLaw law) {
   if (m.base_preset != base.name || !m.converged || !(m.strength_pa > 0 && m.target_n > 0 && m.depth_setpoint_mm > 0))
     return false;
   try {
-    const simlink::BedSpec bed = simlink::BedSpec::from_json(m.preset.at("bed"), "soil model " + m.name);
-    return bed.bond.stiffness_from_contact && bed.hash() == base.bed.hash();
+    const simlink::SimPreset p = simlink::SimPreset::from_json(m.preset, "soil model " + m.name, {});
+    return simlink::soil_law_of(p) == law && p.bed.hash() == base.bed.hash();
   } catch (const std::exception&) {
     return false;  // a preset this version cannot read is no guide
   }
 }
 }  // namespace
 
+double default_first_strength(simlink::SoilLaw law, const simlink::CalibrationSettings& cs) {
+  return law == simlink::SoilLaw::cohesive ? simlink::kCohesiveFirstPa : cs.first_strength_pa;
+}
+
 CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
-                                   double depth_mm, double target_n, const simlink::CalibrationSettings& cs) {
+                                   double depth_mm, double target_n, const simlink::CalibrationSettings& cs,
+                                   simlink::SoilLaw law) {
   const store::SoilModel* best = nullptr;
   for (const auto& m : models) {
-    if (!same_base(m, base)) continue;
+    if (!same_base(m, base, law)) continue;
     const double d = std::abs(m.depth_setpoint_mm - depth_mm);
     if (!best || d < std::abs(best->depth_setpoint_mm - depth_mm) ||
         (d == std::abs(best->depth_setpoint_mm - depth_mm) && m.id > best->id))
@@ -95,8 +100,9 @@ CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, 
   }
   CalibrationStart s;
   if (!best) {
-    s.strength_pa = cs.first_strength_pa;
-    s.why = "no model of " + base.name + " in the store: the default " + pa(cs.first_strength_pa);
+    s.strength_pa = default_first_strength(law, cs);
+    s.why = "no " + std::string(simlink::soil_law_name(law)) + " model of " + base.name + " in the store: the default " +
+            pa(s.strength_pa);
     return s;
   }
   s.model = best->name;
@@ -123,7 +129,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
     start = {c.known.front().strength_pa, "", "the first trial of the calibration resumed"};
   } else {
     store::SoilModels models(st.db());
-    start = calibration_start(models.list(), base, target.depth_mm, target.mean_n, cs);
+    start = calibration_start(models.list(), base, target.depth_mm, target.mean_n, cs, c.law);
   }
   cs.first_strength_pa = start.strength_pa;
   if (c.on_start) c.on_start(start);
@@ -135,7 +141,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
     simlink::SimRequest rq;
     rq.depth_mm = target.depth_mm;
     rq.speed_mps = target.speed_mps;
-    rq.preset = simlink::cemented_preset(base, strength);
+    rq.preset = simlink::soil_law_preset(c.law, base, strength);
     char name[96];
     std::snprintf(name, sizeof name, "calibration-%gmm-trial%d-%.4g.h5", target.depth_mm, k + 1, strength);
     rq.out = dir / name;
@@ -172,7 +178,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
   const simlink::CalibrationResult r = simlink::calibrate_strength(cs, run_trial, c.known, c.on_trial);
 
   store::SoilModel m;
-  const simlink::SimPreset calibrated = simlink::cemented_preset(base, r.strength_pa);
+  const simlink::SimPreset calibrated = simlink::soil_law_preset(c.law, base, r.strength_pa);
   m.preset = calibrated.to_json();
   m.preset_hash = fnv1a_hex(m.preset.dump());
   m.name = calibrated.name + "-" + m.preset_hash.substr(0, 8);
@@ -195,6 +201,7 @@ store::SoilModel calibrate_soil(const SoilCalibration& c) {
   m.calibration = r.to_json();
   m.calibration["settings"] = cs.to_json();
   m.calibration["replicas"] = c.replicas;
+  m.calibration["soil_law"] = simlink::soil_law_name(c.law);
   m.calibration["start"] = start.to_json();
   m.calibration["field_sd_n"] = target.sd_n;
   store::SoilModels models(st.db());

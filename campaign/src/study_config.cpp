@@ -16,7 +16,7 @@ void StudyConfig::read(const JsonObject& o) {
   c.worker_upload_limit_mb = static_cast<int>(o.integer_in("worker_upload_limit_mb", c.worker_upload_limit_mb, 1, 65536));
   c.checkpoint_every_s = o.number_or("checkpoint_every_s", c.checkpoint_every_s);
   if (auto sc = o.optional_object("soil_calibration")) {
-    sc->only({"mode", "calibrate_at_depth_mm", "replicas", "sim_replicas", "soil_test_spheres"});
+    sc->only({"mode", "calibrate_at_depth_mm", "replicas", "sim_replicas", "soil_test_spheres", "soil_law"});
     auto& k = c.soil_calibration;
     k.mode = sc->string_or("mode", k.mode);
     if (k.mode != "auto" && k.mode != "off") sc->fail("mode", "must be \"auto\" or \"off\"");
@@ -27,6 +27,9 @@ void StudyConfig::read(const JsonObject& o) {
     k.sim_replicas = static_cast<int>(sc->integer_in("sim_replicas", k.sim_replicas, 1, 16));
     k.soil_test_spheres = static_cast<int>(sc->integer_in("soil_test_spheres", k.soil_test_spheres, 0, 200000));
     if (k.soil_test_spheres > 0 && k.soil_test_spheres < 50) sc->fail("soil_test_spheres", "must be 0 (none) or at least 50");
+    k.soil_law = sc->string_or("soil_law", k.soil_law);
+    if (k.soil_law != "cohesive" && k.soil_law != "cemented")
+      sc->fail("soil_law", "must be \"cohesive\" (contact cohesion, the default) or \"cemented\" (the cemented bond)");
   }
   if (auto x = o.optional_object("executor")) c.executor = ExecutorConfig::from_json(*x);
 }
@@ -53,7 +56,8 @@ void StudyConfig::to_json(nlohmann::json& out) const {
   out["checkpoint_every_s"] = c.checkpoint_every_s;
   const auto& k = c.soil_calibration;
   out["soil_calibration"] = {{"mode", k.mode}, {"calibrate_at_depth_mm", k.calibrate_at_depth_mm}, {"replicas", k.replicas},
-                             {"sim_replicas", k.sim_replicas}, {"soil_test_spheres", k.soil_test_spheres}};
+                             {"sim_replicas", k.sim_replicas}, {"soil_test_spheres", k.soil_test_spheres},
+                             {"soil_law", k.soil_law}};
   out["executor"] = c.executor.to_json();
 }
 

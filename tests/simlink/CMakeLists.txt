@@ -1,6 +1,7 @@
 # simlink tests: closed-form checks of the contact and bond models, geometry, scenes, restart.
 add_executable(furrow_simlink_tests
   test_contact.cpp
+  test_cohesion.cpp
   test_bond.cpp
   test_bond_lanes.cpp
   test_particle_order.cpp

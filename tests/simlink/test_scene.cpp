@@ -200,8 +200,12 @@ json busy_scene(double duration) {
   j["blocks"][0]["radius_max_m"] = 0.006;
   j["duration_s"] = duration;
   j["record"] = json::parse(R"({"interval_s": 1e-4})");
-  // Liquid-bridge rupture on, so its derived gaps take part in the thread and restart checks.
+  // Liquid-bridge rupture on, so its derived gaps take part in the thread and restart checks;
+  // likewise the contact cohesion and the rolling resistance between soil spheres (the soil's
+  // contact with the steel stays the plain linear one, so both paths are stepped).
   j["bond_models"][0]["rupture_moisture_by_mass"] = 0.19;
+  j["contacts"][0]["cohesion_pa"] = 2e4;
+  j["contacts"][0]["rolling_friction"] = 0.2;
   return j;
 }
 void expect_same_state(const World& a, const World& b) {

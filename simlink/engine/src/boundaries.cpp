@@ -223,6 +223,7 @@ void Boundaries::sum_loads() {
 }
 
 void Boundaries::add_wall_energy(std::size_t i, const Particles& p, const MaterialTable& m, double& e) const {
+  if (walls.start.size() != p.size() + 1) return;  // not built yet (nothing stepped)
   const int ts = m.size();
   const Vec3 xi{p.x[i], p.y[i], p.z[i]};
   for (std::int32_t q = walls.start[i]; q < walls.start[i + 1]; ++q) {
@@ -294,7 +295,7 @@ void Boundaries::load(const h5::Group& root) {
   walls.load = unflat<BoundaryLoad>(W.read_doubles("load"), "walls/load");
   walls.start = W.read_int32("start");
   walls.index = W.read_int32("index");
-  walls.history = unflat<ContactLaw::History>(W.read_doubles("shear"), "walls/shear");
+  walls.history = checkpoint_io::unflat_history<ContactLaw::History>(W.read_doubles("shear"), walls.index.size(), "walls/shear");
   walls.out.assign(walls.index.size(), BoundaryLoad{});
 
   const auto M = root.open_group("meshes");
@@ -308,14 +309,18 @@ void Boundaries::load(const h5::Group& root) {
   meshes.candidates = M.read_int32("candidates");
   const auto slots = M.read_doubles("slots");
   const auto used = M.read_uint8("slot_used");
-  if (slots.size() != used.size() * kSlotDoubles || used.size() != meshes.mesh.size() * MeshSet::kSlots)
+  // A checkpoint from when the history was the shear spring alone has slots of six doubles.
+  const std::size_t width = used.empty() ? kSlotDoubles : slots.size() / used.size();
+  if ((width != kSlotDoubles && width != 6) || slots.size() != used.size() * width ||
+      used.size() != meshes.mesh.size() * MeshSet::kSlots)
     throw Error(where + "/meshes: inconsistent slot sizes");
   meshes.slots.resize(used.size());
   for (std::size_t k = 0; k < used.size(); ++k) {
-    const double* at = slots.data() + k * kSlotDoubles;
+    const double* at = slots.data() + k * width;
     MeshSet::Slot& s = meshes.slots[k];
     s.normal = {at[0], at[1], at[2]};
-    std::memcpy(static_cast<void*>(&s.shear), at + 3, sizeof(ContactLaw::History));
+    s.shear = ContactLaw::History{};
+    std::memcpy(static_cast<void*>(&s.shear), at + 3, (width - 3) * sizeof(double));
     s.used = used[k];
   }
   meshes.out.assign(meshes.mesh.size(), BoundaryLoad{});

@@ -30,10 +30,15 @@ std::size_t Boundaries::add_wall_contacts(std::size_t i, const SphereAt& s, cons
     const Vec3 a = tc.point - s.x;
     const Vec3 vrel = wl.velocity - (s.v + cross(s.w, a));
     const auto& law = mt.contact_at(pair);
-    const ContactForce cf = Law::force(law, nn, s.r - tc.distance, vrel, Law::damping(law, s.m_eff), dt, walls.history[e]);
+    const ContactForce cf =
+        Law::force(law, {nn, s.r - tc.distance, vrel, s.w, s.r, 0.0}, Law::damping(law, s.m_eff), dt, walls.history[e]);
     f += cf.force;
     t += cross(a, cf.force);
     walls.out[e] = {-cf.force, cross(tc.point - (wl.point + walls.offset[w]), -cf.force)};
+    if (cf.has_moment) {
+      t += cf.moment;
+      walls.out[e].moment -= cf.moment;
+    }
     if (cf.normal_force > 0) ++pushing;
   }
   return pushing;
@@ -126,12 +131,17 @@ std::size_t Boundaries::add_mesh_contacts(std::int32_t e, const SphereAt& s, con
     const Vec3 a = qw - s.x;
     const Vec3 vrel = mesh.velocity - (s.v + cross(s.w, a));
     const auto& law = mt.contact_at(pair);
-    const ContactForce cf = Law::force(law, -nout, s.r - tc.dist, vrel, Law::damping(law, s.m_eff), dt, shear);
+    const ContactForce cf =
+        Law::force(law, {-nout, s.r - tc.dist, vrel, s.w, s.r, 0.0}, Law::damping(law, s.m_eff), dt, shear);
     fresh[c] = {nout, shear, 1};
     f += cf.force;
     t += cross(a, cf.force);
     load.force -= cf.force;
     load.moment += cross(qw - (mesh.reference_point + off), -cf.force);
+    if (cf.has_moment) {
+      t += cf.moment;
+      load.moment -= cf.moment;
+    }
     if (cf.normal_force > 0) ++pushing;
   }
   for (int q = 0; q < kMeshSlots; ++q) slots[q] = fresh[q];

@@ -28,4 +28,20 @@ std::vector<T> unflat(const std::vector<double>& d, const std::string& what) {
   return out;
 }
 
+// The contact law's history of `entries` contacts. A checkpoint written when the history was the
+// shear spring alone (three doubles) reads into the first three doubles of each entry, the rest
+// zero (the shear spring comes first in every law's history).
+template <class History>
+std::vector<History> unflat_history(const std::vector<double>& d, std::size_t entries, const std::string& what) {
+  constexpr std::size_t k = sizeof(History) / sizeof(double);
+  if (d.size() == entries * k) return unflat<History>(d, what);
+  if (k > 3 && d.size() == entries * 3) {
+    std::vector<History> out(entries);
+    for (std::size_t e = 0; e < entries; ++e) std::memcpy(static_cast<void*>(&out[e]), d.data() + 3 * e, 3 * sizeof(double));
+    return out;
+  }
+  throw Error("checkpoint: dataset '" + what + "' has " + std::to_string(d.size()) + " values for " +
+              std::to_string(entries) + " contacts");
+}
+
 }  // namespace furrow::simlink::checkpoint_io

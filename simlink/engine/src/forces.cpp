@@ -75,10 +75,14 @@ struct PairRows {
       const Vec3 ai = (ri - 0.5 * overlap) * nn, aj = -(P[j].r - 0.5 * overlap) * nn;
       const Vec3 vj = V[j].v, wj = V[j].w;
       const Vec3 vrel = (vj + cross(wj, aj)) - (vi + cross(wi, ai));
-      const ContactForce cf = Law::force(law[pair], nn, overlap, vrel, damping[k], dt, history[k]);
+      const ContactForce cf = Law::force(law[pair], {nn, overlap, vrel, wi - wj, ri, P[j].r}, damping[k], dt, history[k]);
       fi += cf.force;
       ti += cross(ai, cf.force);
-      const Vec3 tj = cross(aj, -cf.force);
+      Vec3 tj = cross(aj, -cf.force);
+      if (cf.has_moment) {
+        ti += cf.moment;
+        tj -= cf.moment;
+      }
       A[j].f -= cf.force;
       A[j].t += tj;
       if (cf.normal_force > 0) ++pushing;

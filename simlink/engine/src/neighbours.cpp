@@ -203,6 +203,7 @@ void NeighbourList::refresh_damping(const Particles& p, const MaterialTable& m) 
 }
 
 void NeighbourList::add_row_energy(std::size_t i, const Particles& p, const MaterialTable& m, double& e) const {
+  if (start_.size() != p.size() + 1) return;  // not built yet (nothing stepped): no contact listed
   const int ts = m.size();
   const Vec3 xi{p.x[i], p.y[i], p.z[i]};
   for (std::int32_t k = start_[i]; k < start_[i + 1]; ++k) {
@@ -243,8 +244,8 @@ void NeighbourList::load(const h5::Group& root, const h5::Group& particles, cons
   const auto N = root.open_group("neighbours");
   start_ = N.read_int32("start");
   partner_ = N.read_int32("j");
-  history_ = checkpoint_io::unflat<ContactLaw::History>(N.read_doubles("shear"), "neighbours/shear");
-  if (start_.size() != n + 1 || history_.size() != partner_.size())
+  history_ = checkpoint_io::unflat_history<ContactLaw::History>(N.read_doubles("shear"), partner_.size(), "neighbours/shear");
+  if (start_.size() != n + 1)
     throw Error(where + "/neighbours: inconsistent sizes");
   for (auto j : partner_)
     if (j < 0 || std::size_t(j) >= n) throw Error(where + "/neighbours: partner index out of range");

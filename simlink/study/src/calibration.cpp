@@ -13,6 +13,22 @@
 
 namespace furrow::simlink {
 
+namespace {
+// The product's soil ends a pass once its mean is known to 2 % (docs/subsoiler.md, "Stopping
+// when the mean is known"); the presets that reproduce the paper keep the fixed travel.
+void stop_when_known(SimPreset& p) {
+  if (p.stop_rule.enabled) return;
+  p.stop_rule.enabled = true;
+  p.stop_rule.relative_sem = 0.02;
+  p.stop_rule.min_travel_m = std::min(p.stop_rule.min_travel_m, p.travel_m);
+}
+std::string short_pa(double pa) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", pa);
+  return buf;
+}
+}  // namespace
+
 SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::string& name) {
   if (!(strength_pa > 0) || !std::isfinite(strength_pa)) throw Error("cemented soil: the bond strength must be > 0 Pa");
   SimPreset p = base;
@@ -22,19 +38,53 @@ SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::
   b.normal_strength_pa = b.shear_strength_pa = strength_pa;
   p.bed.bond = b;
   p.rest_before_bonding_s = kCementedRestS;
-  // The product's soil ends a pass once its mean is known to 2 % (docs/subsoiler.md, "Stopping
-  // when the mean is known"); the presets that reproduce the paper keep the fixed travel.
-  if (!p.stop_rule.enabled) {
-    p.stop_rule.enabled = true;
-    p.stop_rule.relative_sem = 0.02;
-    p.stop_rule.min_travel_m = std::min(p.stop_rule.min_travel_m, p.travel_m);
-  }
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.4g", strength_pa);
+  stop_when_known(p);
+  const std::string buf = short_pa(strength_pa);
   p.name = name.empty() ? base.name + "-cemented-" + buf : name;
   p.description = "Preset '" + base.name + "' with Table 1's bond replaced by the cemented bond (as stiff as the contact, " +
                   "normal = shear strength " + buf + " Pa), rested before bonding.";
   return p;
+}
+
+
+CohesiveSoilFixed cohesive_soil_fixed() { return {}; }
+
+SimPreset cohesive_preset(const SimPreset& base, double cohesion_pa, const std::string& name) {
+  if (!(cohesion_pa > 0) || !std::isfinite(cohesion_pa)) throw Error("cohesive soil: the contact cohesion must be > 0 Pa");
+  const CohesiveSoilFixed fixed = cohesive_soil_fixed();
+  SimPreset p = base;
+  p.install_bonds = false;
+  p.bed.soil.cohesion_pa = cohesion_pa;
+  p.bed.soil.cohesion_radius_multiplier = fixed.cohesion_radius_multiplier;
+  p.bed.soil.rolling_friction = fixed.rolling_friction;
+  // The same rest as the cemented soil's: the bed is settled cohesionless, and the contacts pull
+  // it together once the cohesion is on.
+  p.rest_before_bonding_s = kCementedRestS;
+  stop_when_known(p);
+  const std::string s = short_pa(cohesion_pa);
+  p.name = name.empty() ? base.name + "-cohesive-" + s : name;
+  p.description = "Preset '" + base.name + "' with its cohesion in the contacts: no bonds, a contact cohesion of " + s +
+                  " Pa that re-forms on every contact (foot " + short_pa(fixed.cohesion_radius_multiplier) +
+                  " x the smaller radius), rolling resistance " + short_pa(fixed.rolling_friction) + ".";
+  return p;
+}
+
+const char* soil_law_name(SoilLaw law) { return law == SoilLaw::cohesive ? "cohesive" : "cemented"; }
+
+SoilLaw parse_soil_law(const std::string& name, const std::string& where) {
+  if (name == "cohesive") return SoilLaw::cohesive;
+  if (name == "cemented") return SoilLaw::cemented;
+  throw Error(where + ": unknown soil law '" + name + "' (cohesive: contact cohesion, the default; cemented: the cemented bond)");
+}
+
+SimPreset soil_law_preset(SoilLaw law, const SimPreset& base, double strength_pa, const std::string& name) {
+  return law == SoilLaw::cohesive ? cohesive_preset(base, strength_pa, name) : cemented_preset(base, strength_pa, name);
+}
+
+std::optional<SoilLaw> soil_law_of(const SimPreset& p) {
+  if (!p.install_bonds && p.bed.soil.cohesive()) return SoilLaw::cohesive;
+  if (p.install_bonds && p.bed.bond.stiffness_from_contact) return SoilLaw::cemented;
+  return std::nullopt;
 }
 
 nlohmann::json CalibrationSettings::to_json() const {

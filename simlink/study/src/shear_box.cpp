@@ -81,7 +81,7 @@ ShearBox make_box(const SimPreset& p, const ShearBoxSpec& spec, const std::funct
   const Compacted packed = compact(p, s, spec.height_over_side, [&](double f) { if (tick) tick(0.5 * f); });
   ShearBox b;
   int wall_mat = 0;
-  b.world = soil_world(p, s, s.friction.value_or(ContactLaw::friction(p.bed.soil)), packed.spheres, wall_mat);
+  b.world = soil_world(p, s, s.friction.value_or(ContactLaw::friction(p.bed.soil)), packed.spheres, wall_mat, false);
   World& w = b.world;
   const double L = packed.hi.x - packed.lo.x, H = packed.hi.z - packed.lo.z, split = packed.lo.z + 0.5 * H;
   const double x0 = packed.lo.x, y0 = packed.lo.y, cx = x0 + 0.5 * L, cy = y0 + 0.5 * L;

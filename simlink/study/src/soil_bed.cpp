@@ -45,7 +45,9 @@ Stage make_world(const BedSpec& s, const Spheres& sp, double friction, double wa
   World& w = st.world;
   const int soil = w.add_material({"soil", s.density_kg_per_m3});
   const int wall = w.add_material({"wall", 7850});
-  ContactLaw::Params soil_c = s.soil, wall_c = s.wall;
+  // Settled without the contact's cohesion and rolling resistance: a soil made cohesive before
+  // it is packed stays loose; the pass switches them on (docs/subsoiler.md, "Soil beds").
+  ContactLaw::Params soil_c = s.soil.without_parts(), wall_c = s.wall.without_parts();
   ContactLaw::set_friction(soil_c, friction);
   ContactLaw::set_friction(wall_c, std::min(ContactLaw::friction(wall_c), friction));
   w.set_contact(soil, soil, soil_c);
@@ -299,6 +301,9 @@ std::string BedSpec::hash() const {
   // pairs, whatever their model), so beds that differ only in it are the same spheres and pairs.
   auto j = to_json();
   j.erase("bond");
+  // Likewise the contacts' cohesion and rolling resistance: the bed is settled without them.
+  j["soil_contact"] = soil.without_parts().to_json();
+  j["wall_contact"] = wall.without_parts().to_json();
   return fnv1a_hex("bed-v" + std::to_string(kBedFormat) + ":" + j.dump());
 }
 

@@ -79,7 +79,9 @@ double solid_volume(const World& w);
 // The soil (material 0) and wall (returned in wall_material) materials: the preset's soil
 // contact with friction mu, frictionless undamped walls, the preset's bond unless bonds "none".
 int set_up_materials(World& w, const SimPreset& p, const SoilSampleSpec& s, double mu, int& wall_material);
-World soil_world(const SimPreset& p, const SoilSampleSpec& s, double mu, const SphereCloud& sp, int& wall_material);
+// compaction: without the contacts' cohesion and rolling resistance (the loose cloud packed).
+World soil_world(const SimPreset& p, const SoilSampleSpec& s, double mu, const SphereCloud& sp, int& wall_material,
+                 bool compaction);
 
 struct Compacted {
   SphereCloud spheres;

@@ -157,11 +157,17 @@ double solid_volume(const World& w) {
   return v;
 }
 
+// The specimen has the preset's bonds: asked for, and the preset's soil has them (a soil whose
+// cohesion is in its contacts, "bonds": "none", has none in the cell either).
+bool bonded(const SimPreset& p, const SoilSampleSpec& s) { return s.bonds == "preset" && p.install_bonds; }
+
 // Materials, contacts and walls of the cell for the preset's soil with soil-soil friction mu.
-int set_up_materials(World& w, const SimPreset& p, const SoilSampleSpec& s, double mu, int& wall_material) {
+int set_up_materials(World& w, const SimPreset& p, const SoilSampleSpec& s, double mu, int& wall_material, bool compaction) {
   const int soil = w.add_material({"soil", p.bed.density_kg_per_m3});
   wall_material = w.add_material({"cell", 7850});
-  ContactLaw::Params soil_c = p.bed.soil;
+  // The specimen is compacted without the contacts' cohesion and rolling resistance, as a bed is
+  // settled, and has them from the rest at the bonding pressure on.
+  ContactLaw::Params soil_c = compaction ? p.bed.soil.without_parts() : p.bed.soil;
   ContactLaw::set_friction(soil_c, mu);
   ContactLaw::Params wall_c = p.bed.wall;
   ContactLaw::set_friction(wall_c, 0);  // a lubricated cell: no end restraint, no membrane friction
@@ -171,7 +177,7 @@ int set_up_materials(World& w, const SimPreset& p, const SoilSampleSpec& s, doub
   ContactLaw::remove_damping(wall_c);
   w.set_contact(soil, soil, soil_c);
   w.set_contact(soil, wall_material, wall_c);
-  if (s.bonds == "preset") {
+  if (bonded(p, s)) {
     ParallelBondModel b = p.bed.bond;
     if (s.bond_strength_pa) b.normal_strength_pa = b.shear_strength_pa = *s.bond_strength_pa;
     w.set_bond_model(soil, soil, b);
@@ -179,9 +185,10 @@ int set_up_materials(World& w, const SimPreset& p, const SoilSampleSpec& s, doub
   return soil;
 }
 
-World soil_world(const SimPreset& p, const SoilSampleSpec& s, double mu, const SphereCloud& sp, int& wall_material) {
+World soil_world(const SimPreset& p, const SoilSampleSpec& s, double mu, const SphereCloud& sp, int& wall_material,
+                 bool compaction) {
   World w;
-  add_spheres(w, sp, set_up_materials(w, p, s, mu, wall_material));
+  add_spheres(w, sp, set_up_materials(w, p, s, mu, wall_material, compaction));
   w.set_gravity({0, 0, 0});  // a laboratory specimen: its weight is negligible against 25-100 kPa
   return w;
 }
@@ -208,9 +215,10 @@ Compacted compact(const SimPreset& p, const SoilSampleSpec& s, double height_ove
   // Compaction with reduced friction and local damping: all six walls on the servo (isotropic),
   // or the top alone with the sides fixed (one-dimensional, as a shear box is filled).
   int wall_mat = 0;
-  World w = soil_world(p, s, std::min(s.compaction_friction, s.friction.value_or(ContactLaw::friction(p.bed.soil))), cloud, wall_mat);
+  World w = soil_world(p, s, std::min(s.compaction_friction, s.friction.value_or(ContactLaw::friction(p.bed.soil))), cloud,
+                       wall_mat, true);
   const Cell c = add_cell(w, {0, 0, 0}, size, wall_mat);
-  out.time_step_s = s.time_step_safety * w.stable_time_step(s.bonds == "preset");
+  out.time_step_s = s.time_step_safety * w.stable_time_step(bonded(p, s));
   w.set_time_step(out.time_step_s);
   w.set_local_damping(0.7);
   Servo servo;
@@ -227,7 +235,7 @@ Compacted compact(const SimPreset& p, const SoilSampleSpec& s, double height_ove
 SampleInfo bond_and_describe(World& w, const SimPreset& p, const SoilSampleSpec& s, const Compacted& packed, Vec3 lo, Vec3 size,
                              std::int64_t steps, std::chrono::steady_clock::time_point t0) {
   SampleInfo info;
-  info.bonds = s.bonds == "preset" ? w.bond_all_within(0.0) : 0;
+  info.bonds = bonded(p, s) ? w.bond_all_within(0.0) : 0;
   info.spheres = w.num_particles();
   info.side_m[0] = size.x, info.side_m[1] = size.y, info.side_m[2] = size.z;
   info.bulk_porosity = 1 - solid_volume(w) / (size.x * size.y * size.z);
@@ -264,7 +272,7 @@ Specimen make_specimen(const SimPreset& p, const SoilSampleSpec& s, const std::f
   // rest again under the same stress, then the bonds between touching spheres.
   Specimen b;
   int wall_mat = 0;
-  b.world = soil_world(p, s, s.friction.value_or(ContactLaw::friction(p.bed.soil)), packed.spheres, wall_mat);
+  b.world = soil_world(p, s, s.friction.value_or(ContactLaw::friction(p.bed.soil)), packed.spheres, wall_mat, false);
   b.cell = add_cell(b.world, packed.lo, packed.hi, wall_mat);
   b.world.set_time_step(packed.time_step_s);
   b.servo.wall_stiffness_n_per_m = ContactLaw::normal_stiffness(p.bed.wall);
@@ -485,7 +493,7 @@ void soil_lab::validate_sample(const SimPreset& preset, const SoilSampleSpec& s)
   if (!(s.compaction_friction >= 0)) throw Error("soiltest: compaction_friction must be >= 0 (got " + num(s.compaction_friction) + ")");
   if (!(s.time_step_safety > 0 && s.time_step_safety <= 1))
     throw Error("soiltest: time_step_safety must be in (0, 1] (got " + num(s.time_step_safety) + ")");
-  if (s.bonds == "preset" && !(preset.bed.bond.normal_strength_pa > 0))
+  if (bonded(preset, s) && !(preset.bed.bond.normal_strength_pa > 0))
     throw Error("soiltest: bonds \"preset\", but preset '" + preset.name + "' has no bond strength (bed.bond.normal_strength_pa)");
 }
 

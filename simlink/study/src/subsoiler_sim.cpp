@@ -61,7 +61,7 @@ void rest_then_bond(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
     w.set_local_damping(0);
     pw.rest_force_ratio = unbalanced_force_ratio(w);
   }
-  w.add_bonds(bed.bond_i, bed.bond_j);
+  if (rq.preset.install_bonds) w.add_bonds(bed.bond_i, bed.bond_j);
   w.set_mesh_velocity(pw.tool, {rq.speed_mps, 0, 0});
   // Resting regions only from here: the rest above is the bed rebuilding its shear springs,
   // which freezing would cut short.
@@ -186,6 +186,7 @@ nlohmann::json SimPreset::to_json() const {
   // Written only when set, so the printed presets' requests and files are what they were.
   if (rest_before_bonding_s > 0) j["rest_before_bonding_s"] = rest_before_bonding_s;
   if (mirror_bed_along_travel) j["mirror_bed_along_travel"] = true;
+  if (!install_bonds) j["bonds"] = "none";
   if (resting.enabled)
     j["resting"] = {
         {"distance_m", resting.distance_m}, {"time_s", resting.time_s}, {"wake_distance_m", resting.wake_distance_m}};
@@ -206,7 +207,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   const JsonObject o(j, where);
   o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "time_step_safety", "record_interval_s",
           "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m", "rest_before_bonding_s",
-          "mirror_bed_along_travel", "resting", "active_window", "stop_rule"});
+          "mirror_bed_along_travel", "bonds", "resting", "active_window", "stop_rule"});
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
@@ -233,6 +234,11 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.boundary_skin_m = o.number_or("boundary_skin_m", 0);
   if (p.boundary_skin_m < 0) o.fail("boundary_skin_m", "must be >= 0 (0 = skin_m)");
   p.mirror_bed_along_travel = o.boolean_or("mirror_bed_along_travel", false);
+  {
+    const std::string bonds = o.string_or("bonds", "bed");
+    if (bonds != "bed" && bonds != "none") o.fail("bonds", "must be \"bed\" (the bed's bonds installed) or \"none\"");
+    p.install_bonds = bonds == "bed";
+  }
   p.rest_before_bonding_s = o.number_or("rest_before_bonding_s", 0);
   if (!(p.rest_before_bonding_s >= 0 && p.rest_before_bonding_s <= 1))
     o.fail("rest_before_bonding_s", "must be in [0, 1] s (0 = bonds at once)");
@@ -497,7 +503,7 @@ PlacedTool place_tool(const SimPreset& p, const Bed& bed, double depth_mm) {
 double pass_time_step(const SimPreset& p, const World& w, const Bed& bed) {
   if (p.time_step_s > 0) return p.time_step_s;
   if (p.bed.time_step_s > 0) return p.bed.time_step_s;
-  return p.time_step_safety * w.stable_time_step(!bed.bond_i.empty());
+  return p.time_step_safety * w.stable_time_step(p.install_bonds && !bed.bond_i.empty());
 }
 
 SimSummary run_subsoiler(const SimRequest& rq) {

@@ -33,7 +33,7 @@ std::optional<double> middle_depth(const std::vector<double>& depths);
 
 // Where a calibration's search starts (docs/calibration.md, "The method"): from the store's
 // nearest model of the same base (its base preset's name and bed: the same particles and
-// contact law; a cemented bond; converged), nearest in training depth, then the newest. Its
+// contact law; the same soil law; converged), nearest in training depth, then the newest. Its
 // strength S_m gave its target T_m at its depth d_m; at depth d the simulated draft with S_m
 // would be about T_m (d / d_m)^prior_depth_exponent, and the power law takes that to the new
 // target T: S = S_m (T / (T_m (d / d_m)^q))^(1/prior_slope) (at the same depth, S_m (T /
@@ -46,13 +46,19 @@ struct CalibrationStart {
   static CalibrationStart from_json(const nlohmann::json& j);
 };
 CalibrationStart calibration_start(const std::vector<store::SoilModel>& models, const simlink::SimPreset& base,
-                                   double depth_mm, double target_n, const simlink::CalibrationSettings& settings);
+                                   double depth_mm, double target_n, const simlink::CalibrationSettings& settings,
+                                   simlink::SoilLaw law = simlink::kDefaultSoilLaw);
+// Where a law's search starts without a model to start from (Pa).
+double default_first_strength(simlink::SoilLaw law, const simlink::CalibrationSettings& settings);
 
 struct SoilCalibration {
   std::filesystem::path db;
   double depth_mm = 220;
   std::optional<double> speed_mps;
   std::string base_preset = "quick";  // a name or a preset JSON file
+  // Which soil is fitted: its one unknown is the contact cohesion (cohesive, the default) or the
+  // bond strength (cemented); docs/calibration.md, "Soil laws".
+  simlink::SoilLaw law = simlink::kDefaultSoilLaw;
   int replicas = 1;                   // passes per strength tried (run_replicas: the beds they use)
   simlink::CalibrationSettings settings;  // target_n is filled in from the field
   // Where the trial passes and the soil preset go (default: <db>.soils beside the database).

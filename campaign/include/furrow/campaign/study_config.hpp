@@ -36,6 +36,9 @@ struct StudyConfig {
     // many spheres is queued after the depths' simulations, for the report's soil page and its
     // tine-theory line (docs/soil-tests.md); 0: none.
     int soil_test_spheres = 3000;
+    // The soil law the automatic calibration fits ("cohesive", the default, or "cemented";
+    // simlink/calibration.hpp SoilLaw).
+    std::string soil_law = "cohesive";
     bool automatic() const { return mode == "auto"; }
   } soil_calibration;
   // Which executor runs the pass jobs, "local" or "slurm", and the Slurm executor's settings

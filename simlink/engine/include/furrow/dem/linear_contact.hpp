@@ -33,6 +33,11 @@ struct LinearContact {
   // compiled where it is called.
   template <class Obj>
   static LinearContact from_json(const Obj& o, std::initializer_list<std::string_view> also_allowed = {}) {
+    return from_json_keys(o, std::vector<std::string_view>(also_allowed.begin(), also_allowed.end()));
+  }
+  // The same, with the other allowed keys as a list (a law built on this one adds its own).
+  template <class Obj>
+  static LinearContact from_json_keys(const Obj& o, const std::vector<std::string_view>& also_allowed) {
     std::vector<std::string_view> keys{"normal_stiffness_n_per_m", "shear_stiffness_n_per_m", "friction",
                                        "damping_ratio_normal", "damping_ratio_shear"};
     keys.insert(keys.end(), also_allowed.begin(), also_allowed.end());
@@ -58,10 +63,25 @@ struct LinearContact {
   }
 };
 
-// Result of one linear contact evaluation: the force on body i (the other body gets -force).
+// One contact as the loops hand it to a law: n points from body i to body j; overlap > 0; v_rel
+// is the velocity of j's surface relative to i's at the contact point; w_rel = w_i - w_j the
+// relative rotation; r_i, r_j the radii (r_j = 0 for a wall or a mesh: a flat).
+struct ContactPoint {
+  Vec3 n;
+  double overlap;
+  Vec3 v_rel;
+  Vec3 w_rel;
+  double r_i, r_j;
+};
+
+// Result of one contact evaluation: the force on body i (the other body gets -force) and, for a
+// law with a moment of its own (rolling resistance), the moment on i about its centre (j gets
+// -moment; has_moment false: none, so the loops add nothing).
 struct ContactForce {
   Vec3 force;
-  double normal_force = 0;  // magnitude of the (repulsive) normal force, >= 0
+  double normal_force = 0;  // the normal force, > 0 pushing (< 0 only where a law pulls)
+  Vec3 moment{};
+  bool has_moment = false;
 };
 
 // Dashpot coefficients of a contact, c = 2 beta sqrt(m_eff k), normal and shear. They depend
@@ -74,19 +94,11 @@ inline ContactDamping contact_damping(const LinearContact& c, double m_eff) {
           2.0 * c.damping_ratio_shear * std::sqrt(m_eff * c.contact_shear_stiffness_n_per_m)};
 }
 
-// Evaluates the linear contact. n points from body i to body j; overlap > 0; v_rel is the
-// velocity of j's surface relative to i's at the contact point; shear is the shear spring force
-// on i carried from the previous step (updated in place); cd the dashpot coefficients.
-inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, double overlap, Vec3 v_rel,
-                                            ContactDamping cd, double dt, Vec3& shear) {
-  const double vn = dot(v_rel, n);  // < 0 while approaching
-  const Vec3 vt = v_rel - vn * n;
-  const double kn = c.contact_normal_stiffness_n_per_m, ks = c.contact_shear_stiffness_n_per_m;
-  const double cn = cd.normal, cs = cd.shear;
-  // Normal: spring plus dashpot, never tensile (the contact cannot pull).
-  const double fn = std::max(0.0, kn * overlap - cn * vn);
-  // Shear spring: keep the carried force in the current contact plane (project, keep its size),
-  // then add the increment from this step's tangential motion.
+// The shear spring of the linear contact: the carried force kept in the current contact plane
+// (projected, its size kept), the increment from this step's tangential motion vt, the Coulomb
+// limit fs_max with the dashpot cs inactive while sliding. Returns the shear force on i.
+inline Vec3 linear_shear_force(const LinearContact& c, Vec3 n, Vec3 vt, double cs, double dt, double fs_max, Vec3& shear) {
+  const double ks = c.contact_shear_stiffness_n_per_m;
   const double s_old2 = norm2(shear);
   if (s_old2 > 0) {
     shear -= dot(shear, n) * n;
@@ -94,7 +106,6 @@ inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, doub
     if (s_new2 > 0) shear *= std::sqrt(s_old2 / s_new2);
   }
   shear += (ks * dt) * vt;
-  const double fs_max = c.friction * fn;
   Vec3 fs;
   const double s2 = norm2(shear);
   if (s2 > fs_max * fs_max) {
@@ -106,6 +117,19 @@ inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, doub
     const double f2 = norm2(fs);
     if (f2 > fs_max * fs_max) fs *= fs_max / std::sqrt(f2);
   }
+  return fs;
+}
+
+// Evaluates the linear contact. n points from body i to body j; overlap > 0; v_rel is the
+// velocity of j's surface relative to i's at the contact point; shear is the shear spring force
+// on i carried from the previous step (updated in place); cd the dashpot coefficients.
+inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, double overlap, Vec3 v_rel,
+                                            ContactDamping cd, double dt, Vec3& shear) {
+  const double vn = dot(v_rel, n);  // < 0 while approaching
+  const Vec3 vt = v_rel - vn * n;
+  // Normal: spring plus dashpot, never tensile (the contact cannot pull).
+  const double fn = std::max(0.0, c.contact_normal_stiffness_n_per_m * overlap - cd.normal * vn);
+  const Vec3 fs = linear_shear_force(c, n, vt, cd.shear, dt, c.friction * fn, shear);
   return {fs - fn * n, fn};
 }
 
@@ -123,7 +147,7 @@ inline ContactForce evaluate_linear_contact(const LinearContact& c, Vec3 n, doub
 //               and checkpointed as three doubles, so a law with other history adds its own
 //               checkpoint fields);
 //   Damping     per-contact constants that depend only on the pair's masses (cached per pair);
-//   force       the force on body i for one step;
+//   force       the force on body i for one step (and a moment, if the law has one);
 //   normal_energy / history_energy   the elastic energy it stores (diagnostics);
 //   stiffness / damping_ratio         the largest of each, for the stable time step;
 //   normal_stiffness / shear_stiffness  for the cemented bond's rule and the soil tests' servo;
@@ -134,8 +158,8 @@ struct LinearContactLaw {
   using Damping = ContactDamping;
 
   static Damping damping(const Params& c, double m_eff) { return contact_damping(c, m_eff); }
-  static ContactForce force(const Params& c, Vec3 n, double overlap, Vec3 v_rel, Damping d, double dt, History& h) {
-    return evaluate_linear_contact(c, n, overlap, v_rel, d, dt, h);
+  static ContactForce force(const Params& c, const ContactPoint& p, Damping d, double dt, History& h) {
+    return evaluate_linear_contact(c, p.n, p.overlap, p.v_rel, d, dt, h);
   }
   static double normal_energy(const Params& c, double overlap) {
     return 0.5 * c.contact_normal_stiffness_n_per_m * overlap * overlap;

@@ -8,6 +8,7 @@
 //   CalibrationSettings cs{.target_n = 4268};
 //   CalibrationResult r = calibrate_strength(cs, [&](double s, int k) { return run_trial(s); });
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,35 @@ namespace furrow::simlink {
 // stiffness rule: as stiff as the contact), a rest before bonding, and its own name.
 SimPreset cemented_preset(const SimPreset& base, double strength_pa, const std::string& name = "");
 constexpr double kCementedRestS = 0.03;  // the rest before bonding of a cemented preset (s)
+
+// What of the cohesive soil is not fitted to the field (docs/calibration.md, "The cohesive
+// soil"): set from the soil laboratory towards a loam, never from the held-out depths.
+struct CohesiveSoilFixed {
+  double rolling_friction = 0;             // mu_r of the soil-soil contact
+  double cohesion_radius_multiplier = 1;   // the bridge's foot over the smaller radius
+};
+CohesiveSoilFixed cohesive_soil_fixed();
+
+// The soil of a preset whose cohesion is in its contacts (cohesive_contact.hpp): no bonds, the
+// soil-soil contact with the contact cohesion cohesion_pa (the one unknown) and the fixed
+// parts, the same rest and stopping rule as the cemented soil, and its own name.
+SimPreset cohesive_preset(const SimPreset& base, double cohesion_pa, const std::string& name = "");
+// Where a cohesive calibration starts without a stored model: near the demo's field draft at
+// 220 mm on `quick` (docs/calibration.md).
+constexpr double kCohesiveFirstPa = 1.5e5;
+
+// The soil laws a calibration fits, each with one unknown stress: "cohesive" (contact cohesion
+// that re-forms, the default: it predicts the held-out depths best, docs/calibration.md) and
+// "cemented" (the cemented bond's strength).
+enum class SoilLaw { cohesive, cemented };
+constexpr SoilLaw kDefaultSoilLaw = SoilLaw::cohesive;
+const char* soil_law_name(SoilLaw law);
+// "cohesive" or "cemented"; anything else an Error naming `where` and the choices.
+SoilLaw parse_soil_law(const std::string& name, const std::string& where);
+// The preset of a law at one value of its unknown.
+SimPreset soil_law_preset(SoilLaw law, const SimPreset& base, double strength_pa, const std::string& name = "");
+// Which law a calibrated preset is (its bonds and contacts); empty if neither.
+std::optional<SoilLaw> soil_law_of(const SimPreset& p);
 
 struct CalibrationSettings {
   double target_n = 0;                 // the field's mean steady draft at the training depth

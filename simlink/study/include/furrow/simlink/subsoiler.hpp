@@ -176,6 +176,10 @@ struct SimPreset {
   // bed from its other end, another arrangement of the same statistics, without a new bed to
   // settle. The replicas of a simulation use it (docs/calibration.md, "Replicas").
   bool mirror_bed_along_travel = false;
+  // Whether the bed's bonds are installed ("bonds": "bed", the default) or not ("none": a soil
+  // whose cohesion is in its contacts alone, cohesive_contact.hpp). The bed file lists its
+  // touching pairs either way; the bond model is then unused.
+  bool install_bonds = true;
   // Resting regions in the pass (world.hpp RestingRule; docs/subsoiler.md, "Resting regions"):
   // from the moment the tool starts, spheres that stay quiet are put to rest and cost nothing
   // until something moving comes near. JSON "resting": {"distance_m": .., "time_s": ..}; absent
