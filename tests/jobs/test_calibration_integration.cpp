@@ -72,7 +72,8 @@ std::string full_test_preset(const furrow::testing::TempDir& dir) {
   return f;
 }
 
-// That preset with the cemented bond of strength s.
+// That preset with the cemented bond of strength s (the calibrations here fit the cemented
+// soil: --soil-law cemented; the cohesive law's own search is the same code).
 std::string cemented_test_preset(const furrow::testing::TempDir& dir, double s) {
   json p = json::parse(std::ifstream(full_test_preset(dir)));
   p["name"] = "test-cemented-known";
@@ -93,7 +94,7 @@ double simulate(const furrow::testing::TempDir& dir, const std::string& preset, 
 
 std::string calibrate_cmd(const std::string& db, double depth, const std::string& more = "", const std::string& preset = "test") {
   return F + " calibrate --db " + db + " --depth-mm " + std::to_string(depth) + " --preset " + preset + " --bed-cache " + bed_cache() +
-         " --threads 2 --no-progress " + more;
+         " --threads 2 --no-progress --soil-law cemented " + more;
 }
 
 }  // namespace
@@ -164,6 +165,7 @@ TEST(CalibrationIntegration, AJobKilledMidWayIsResumedAndCompletesOnceThenEveryD
     p.depth_setpoint_mm = 150;
     p.speed_setpoint_mps = 1;
     p.preset = "test";
+    p.overrides = {{"soil_law", "cemented"}};
     id = q.enqueue(p).first;
   }
   auto job = [&] {

@@ -201,9 +201,10 @@ TEST(Replicas, AFailedReplicaStopsTheOneBesideItAndItsErrorIsTheOneRethrown) {
 namespace {
 // A calibrated model of `base` stored in `st` as calibrate_soil stores one.
 void store_model(store::RunStore& st, const simlink::SimPreset& base, const std::string& tag, double depth_mm,
-                 double strength_pa, double target_n, bool converged = true) {
+                 double strength_pa, double target_n, bool converged = true,
+                 simlink::SoilLaw law = simlink::SoilLaw::cemented) {
   store::SoilModel m;
-  const auto p = simlink::cemented_preset(base, strength_pa);
+  const auto p = simlink::soil_law_preset(law, base, strength_pa);
   m.preset = p.to_json();
   m.name = p.name + "-" + tag;
   m.base_preset = base.name;
@@ -225,7 +226,8 @@ TEST(CalibrationStart, TheNearestModelOfTheSameBaseInTheStoreIsWhereTheSearchSta
   const simlink::SimPreset base = simlink::SimPreset::load("test");
   simlink::CalibrationSettings cs;
   auto start = [&](double depth_mm, double target_n) {
-    return campaign::calibration_start(store::SoilModels(st.db()).list(), base, depth_mm, target_n, cs);
+    return campaign::calibration_start(store::SoilModels(st.db()).list(), base, depth_mm, target_n, cs,
+                                       simlink::SoilLaw::cemented);
   };
   // An empty store: the default.
   EXPECT_EQ(start(220, 4000).strength_pa, 3e5);
@@ -260,11 +262,24 @@ TEST(CalibrationStart, TheNearestModelOfTheSameBaseInTheStoreIsWhereTheSearchSta
   // Never outside the search range.
   cs.strength_max_pa = 4e5;
   EXPECT_EQ(start(220, 4600).strength_pa, 4e5);
+  cs.strength_max_pa = simlink::CalibrationSettings{}.strength_max_pa;
+  // A model of the other soil law is no start: the cohesive search starts from its own default
+  // until a cohesive model is stored, and then from that one; the cemented search ignores it.
+  const auto cohesive_start = [&](double target_n) {
+    return campaign::calibration_start(store::SoilModels(st.db()).list(), base, 220, target_n, cs, simlink::SoilLaw::cohesive);
+  };
+  EXPECT_EQ(cohesive_start(4200).strength_pa, simlink::kCohesiveFirstPa);
+  store_model(st, base, "coh", 220, 1.2e5, 4000, true, simlink::SoilLaw::cohesive);
+  EXPECT_NE(cohesive_start(4200).model.find("-coh"), std::string::npos);
+  EXPECT_DOUBLE_EQ(cohesive_start(4000).strength_pa, 1.2e5);
+  EXPECT_NE(start(220, 4600).model.find("-new"), std::string::npos);
   // Another base preset finds nothing of this one's.
   cs = {};
   simlink::SimPreset paper = base;
   paper.name = "paper";
-  EXPECT_EQ(campaign::calibration_start(store::SoilModels(st.db()).list(), paper, 220, 4000, cs).strength_pa, 3e5);
+  EXPECT_EQ(campaign::calibration_start(store::SoilModels(st.db()).list(), paper, 220, 4000, cs, simlink::SoilLaw::cemented)
+                .strength_pa,
+            3e5);
   // The start is recorded as JSON and read back the same (a resumed job starts there).
   const auto back = campaign::CalibrationStart::from_json(s.to_json());
   EXPECT_EQ(back.strength_pa, s.strength_pa);
