@@ -57,4 +57,5 @@ endif()
 # The virtual soil laboratory (docs/soil-tests.md): Mohr-Coulomb fits and small triaxial cells.
 add_executable(furrow_soil_lab_tests test_soil_lab.cpp)
 target_link_libraries(furrow_soil_lab_tests PRIVATE furrow_simlink GTest::gtest_main furrow_warnings)
+target_compile_definitions(furrow_soil_lab_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(furrow_soil_lab_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 900 RESOURCE_LOCK dem)

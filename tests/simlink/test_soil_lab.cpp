@@ -7,8 +7,13 @@
 #include <cmath>
 #include <functional>
 
+#include <sstream>
+
 #include "furrow/common/error.hpp"
+#include "furrow/h5/h5.hpp"
 #include "furrow/simlink/soil_test.hpp"
+#include "../support/doc_blocks.hpp"
+#include "../support/temp_dir.hpp"
 
 using namespace furrow;
 using namespace furrow::simlink;
@@ -80,6 +85,122 @@ TEST(MohrCoulomb, OnePressureCannotSeparateCohesionFromFriction) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("two or more distinct pressures"), std::string::npos) << e.what();
   }
+}
+
+namespace {
+// A triaxial curve that rises to the peak of one Mohr-Coulomb soil (c, phi) at 3 % strain and
+// falls to the plateau of another (the residual soil) from 9 % on, to 15 %: its peak and its
+// residual (the mean over the last tenth of the strain, as the cell computes it) are exactly
+// those soils' deviators.
+TriaxialCurve two_soil_curve(double s3, double c, double phi, double c_r, double phi_r) {
+  TriaxialCurve k;
+  k.confining_kpa = s3;
+  const double q_peak = sigma1_failure(s3, c, phi) - s3, q_res = sigma1_failure(s3, c_r, phi_r) - s3;
+  for (int i = 0; i <= 150; ++i) {
+    const double e = 0.001 * i;
+    const double q = e <= 0.03 ? q_peak * e / 0.03 : e >= 0.09 ? q_res : q_peak + (q_res - q_peak) * (e - 0.03) / 0.06;
+    k.axial_strain.push_back(e), k.deviator_kpa.push_back(q);
+  }
+  k.peak_deviator_kpa = q_peak;
+  k.axial_strain_at_peak = 0.03;
+  double sum = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < k.axial_strain.size(); ++i)
+    if (k.axial_strain[i] >= 0.9 * 0.15) sum += k.deviator_kpa[i], ++n;
+  k.residual_deviator_kpa = sum / n;
+  return k;
+}
+}  // namespace
+
+TEST(MohrCoulomb, ResidualEnvelopeRecoversThePlateausSoilBesideThePeaks) {
+  // Peaks of c = 20 kPa, phi = 35 deg; plateaus of a remoulded soil, c = 2 kPa, phi = 31 deg.
+  std::vector<TriaxialCurve> tests;
+  for (const double s3 : {50.0, 100.0, 150.0}) tests.push_back(two_soil_curve(s3, 20, 35, 2, 31));
+  for (const auto& k : tests) {
+    EXPECT_NEAR(k.residual_deviator_kpa, sigma1_failure(k.confining_kpa, 2, 31) - k.confining_kpa, 1e-9);
+    EXPECT_LE(k.residual_deviator_kpa, k.peak_deviator_kpa);  // a mean of the curve is never above its largest value
+  }
+  const auto peak = peak_envelope(tests), res = residual_envelope(tests);
+  ASSERT_TRUE(peak && res);
+  EXPECT_NEAR(peak->cohesion_kpa, 20, 1e-9);
+  EXPECT_NEAR(peak->friction_angle_deg, 35, 1e-9);
+  EXPECT_NEAR(res->cohesion_kpa, 2, 1e-9);
+  EXPECT_NEAR(res->friction_angle_deg, 31, 1e-9);
+  EXPECT_NEAR(res->residual_kpa, 0, 1e-9);
+  EXPECT_EQ(res->points, 3u);
+  // One pressure: no envelope of either kind.
+  EXPECT_FALSE(residual_envelope(std::vector<TriaxialCurve>{tests[0]}));
+  EXPECT_FALSE(peak_envelope(std::vector<TriaxialCurve>{tests[0]}));
+
+  // The shear box's plateaus on tau = 1.5 + sigma_n tan(28 deg), its peaks on another line.
+  std::vector<ShearCurve> box;
+  for (const double sn : {25.0, 50.0, 100.0}) {
+    ShearCurve k;
+    k.normal_kpa = sn;
+    k.peak_shear_kpa = 40 + sn * std::tan(36 * kDeg);
+    k.residual_shear_kpa = 1.5 + sn * std::tan(28 * kDeg);
+    box.push_back(k);
+  }
+  const auto bp = peak_envelope(box), br = residual_envelope(box);
+  ASSERT_TRUE(bp && br);
+  EXPECT_NEAR(bp->cohesion_kpa, 40, 1e-9);
+  EXPECT_NEAR(bp->friction_angle_deg, 36, 1e-9);
+  EXPECT_NEAR(br->cohesion_kpa, 1.5, 1e-9);
+  EXPECT_NEAR(br->friction_angle_deg, 28, 1e-9);
+}
+
+TEST(MohrCoulomb, ResidualEnvelopeIsInTheSummaryAndTheFile) {
+  // What the cell's result writes: both envelopes in the JSON, and as the file's root
+  // attributes (docs/soil-tests.md lists them).
+  TriaxialResult r;
+  r.preset = "made up";
+  for (const double s3 : {50.0, 100.0, 150.0}) {
+    auto k = two_soil_curve(s3, 20, 35, 2, 31);
+    for (const double e : k.axial_strain) {
+      k.volumetric_strain.push_back(-e / 3);
+      k.sigma3_kpa.push_back(s3);
+      k.bonds_broken.push_back(0);
+    }
+    for (const double q : k.deviator_kpa) k.sigma1_kpa.push_back(s3 + q);
+    r.tests.push_back(k);
+  }
+  r.mohr_coulomb = peak_envelope(r.tests);
+  r.mohr_coulomb_residual = residual_envelope(r.tests);
+  const auto j = r.to_json();
+  ASSERT_TRUE(j.at("mohr_coulomb").is_object());
+  ASSERT_TRUE(j.at("mohr_coulomb_residual").is_object());
+  EXPECT_NEAR(j["mohr_coulomb_residual"]["cohesion_kpa"].get<double>(), 2, 1e-9);
+  EXPECT_NEAR(j["mohr_coulomb_residual"]["friction_angle_deg"].get<double>(), 31, 1e-9);
+  EXPECT_EQ(j["mohr_coulomb_residual"]["points"], 3);
+  for (const char* k : {"residual_kpa", "cohesion_se_kpa"}) EXPECT_TRUE(j["mohr_coulomb_residual"].contains(k)) << k;
+
+  furrow::testing::TempDir dir;
+  const auto file = dir.file("t.h5");
+  r.write_h5(file);
+  h5::File f(file, h5::File::Mode::read_only);
+  std::istringstream names(furrow::testing::doc_block("docs/soil-tests.md", "soiltest-h5-root-attributes"));
+  std::string name;
+  int n = 0;
+  while (std::getline(names, name)) {
+    EXPECT_TRUE(f.root().has_attr(name)) << name;
+    ++n;
+  }
+  EXPECT_EQ(n, 8);
+  EXPECT_NEAR(f.root().attr_double("peak_cohesion_kpa"), 20, 1e-9);
+  EXPECT_NEAR(f.root().attr_double("peak_friction_angle_deg"), 35, 1e-9);
+  EXPECT_NEAR(f.root().attr_double("residual_cohesion_kpa"), 2, 1e-9);
+  EXPECT_NEAR(f.root().attr_double("residual_friction_angle_deg"), 31, 1e-9);
+  EXPECT_EQ(nlohmann::json::parse(f.root().attr_string("summary_json")), j);
+  // One pressure: null fits, and no c or phi attributes.
+  TriaxialResult one = r;
+  one.tests.resize(1);
+  one.mohr_coulomb = peak_envelope(one.tests);
+  one.mohr_coulomb_residual = residual_envelope(one.tests);
+  EXPECT_TRUE(one.to_json().at("mohr_coulomb_residual").is_null());
+  one.write_h5(dir.file("one.h5"));
+  h5::File g(dir.file("one.h5"), h5::File::Mode::read_only);
+  EXPECT_FALSE(g.root().has_attr("residual_cohesion_kpa"));
+  EXPECT_FALSE(g.root().has_attr("peak_cohesion_kpa"));
 }
 
 TEST(SoilTriaxial, BadInputNamesTheField) {
@@ -167,8 +288,16 @@ TEST(SoilTriaxial, CohesionGrowsWithBondStrengthOverADecade) {
   for (const double s : {1e5, 3e5, 1e6}) {
     const auto r = run_triaxial(quick_cemented(s), small({25, 100}));
     ASSERT_TRUE(r.mohr_coulomb);
-    std::printf("cemented, strength %.0e Pa: c = %.1f kPa, phi = %.1f deg, %zu bonds\n", s, r.mohr_coulomb->cohesion_kpa,
-                r.mohr_coulomb->friction_angle_deg, r.sample.bonds);
+    ASSERT_TRUE(r.mohr_coulomb_residual);
+    std::printf("cemented, strength %.0e Pa: c = %.1f kPa, phi = %.1f deg; residual c = %.1f kPa, phi = %.1f deg; %zu bonds\n", s,
+                r.mohr_coulomb->cohesion_kpa, r.mohr_coulomb->friction_angle_deg, r.mohr_coulomb_residual->cohesion_kpa,
+                r.mohr_coulomb_residual->friction_angle_deg, r.sample.bonds);
+    // The plateau is a mean of the curve, so never above its peak; the envelope over the
+    // plateaus is a fit of its own (no order with the peaks' is guaranteed), finite.
+    for (const auto& k : r.tests) EXPECT_LE(k.residual_deviator_kpa, k.peak_deviator_kpa);
+    EXPECT_TRUE(std::isfinite(r.mohr_coulomb_residual->cohesion_kpa));
+    EXPECT_TRUE(std::isfinite(r.mohr_coulomb_residual->friction_angle_deg));
+    EXPECT_EQ(r.mohr_coulomb_residual->points, 2u);
     EXPECT_GT(r.sample.bonds, r.sample.spheres);  // a bonded specimen: more bonds than spheres
     EXPECT_GT(r.mohr_coulomb->cohesion_kpa, last_c + 2.0);
     last_c = r.mohr_coulomb->cohesion_kpa;
@@ -191,6 +320,11 @@ TEST(SoilShear, BoxHoldsItsSpheresAndNormalStressAndBondsAddCohesion) {
   const auto c = run_shear_box(quick_cemented(3e5), t);
   for (const auto* r : {&u, &c}) {
     ASSERT_TRUE(r->mohr_coulomb);
+    ASSERT_TRUE(r->mohr_coulomb_residual);
+    EXPECT_TRUE(std::isfinite(r->mohr_coulomb_residual->cohesion_kpa));
+    EXPECT_TRUE(std::isfinite(r->mohr_coulomb_residual->friction_angle_deg));
+    std::printf("shear box, %s: residual c = %.1f kPa, phi = %.1f deg\n", r->sample.bonds ? "cemented 3e5 Pa" : "unbonded",
+                r->mohr_coulomb_residual->cohesion_kpa, r->mohr_coulomb_residual->friction_angle_deg);
     std::printf("shear box, %s: c = %.1f kPa, phi = %.1f deg, porosity %.3f\n", r->sample.bonds ? "cemented 3e5 Pa" : "unbonded",
                 r->mohr_coulomb->cohesion_kpa, r->mohr_coulomb->friction_angle_deg, r->sample.porosity);
     for (const auto& k : r->tests) {
@@ -202,6 +336,7 @@ TEST(SoilShear, BoxHoldsItsSpheresAndNormalStressAndBondsAddCohesion) {
         EXPECT_LT(k.displacement_at_peak_m, 0.95 * k.displacement_m.back());
       }
       EXPECT_GT(k.peak_shear_kpa, 0.2 * k.normal_kpa);
+      EXPECT_LE(k.residual_shear_kpa, k.peak_shear_kpa);
     }
   }
   EXPECT_EQ(u.sample.bonds, 0u);

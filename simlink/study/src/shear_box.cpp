@@ -286,13 +286,8 @@ ShearResult run_shear_box(const SimPreset& preset, const ShearBoxSpec& spec, con
       if (progress) progress(0.1 + 0.9 * (double(k) + f) / n, "shear box at " + num(sn) + " kPa");
     }));
   }
-  std::vector<double> sn, tau;
-  for (const auto& c : r.tests) sn.push_back(c.normal_kpa), tau.push_back(c.peak_shear_kpa);
-  try {
-    r.mohr_coulomb = fit_shear_envelope(sn, tau);
-  } catch (const Error&) {
-    r.mohr_coulomb.reset();  // one normal stress: one point, no envelope
-  }
+  r.mohr_coulomb = peak_envelope(r.tests);  // one normal stress: one point, no envelope
+  r.mohr_coulomb_residual = residual_envelope(r.tests);
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -102,7 +102,8 @@ SampleInfo bond_and_describe(World& w, const SimPreset& p, const SoilSampleSpec&
 void validate_sample(const SimPreset& preset, const SoilSampleSpec& s);
 nlohmann::json sample_spec_json(const SoilSampleSpec& s);
 
-// A series' summary (docs/soil-tests.md): kind, preset, spec, sample, the tests, the fit.
+// A series' summary (docs/soil-tests.md): kind, preset, spec, sample, the tests, the fits over the
+// peaks and over the residuals.
 template <class Result>
 nlohmann::json result_json(const char* kind, const Result& r) {
   nlohmann::json t = nlohmann::json::array();
@@ -110,10 +111,12 @@ nlohmann::json result_json(const char* kind, const Result& r) {
   nlohmann::json j = {{"kind", kind}, {"preset", r.preset}, {"spec", r.spec.to_json()}, {"sample", r.sample.to_json()},
                       {"tests", t}, {"wall_time_s", r.wall_time_s}};
   j["mohr_coulomb"] = r.mohr_coulomb ? r.mohr_coulomb->to_json() : nlohmann::json(nullptr);
+  j["mohr_coulomb_residual"] = r.mohr_coulomb_residual ? r.mohr_coulomb_residual->to_json() : nlohmann::json(nullptr);
   return j;
 }
 
-// The HDF5 file of a series (format furrow-soiltest-1): root attributes, then `fill` writes
+// The HDF5 file of a series (format furrow-soiltest-1): root attributes (with peak_ and
+// residual_cohesion_kpa and _friction_angle_deg from the summary's fits), then `fill` writes
 // test k's attributes and curves into group tests/k. Written beside and renamed into place.
 void write_soil_test_h5(const std::filesystem::path& file, const std::string& kind, const std::string& preset,
                         const nlohmann::json& summary, std::size_t tests,

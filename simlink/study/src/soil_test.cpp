@@ -378,6 +378,41 @@ MohrCoulombFit fit_shear_envelope(const std::vector<double>& normal_kpa, const s
   return f;
 }
 
+namespace {
+// The envelope over one figure of each curve (sigma_1f for a triaxial series, tau_f for a shear
+// box); nullopt with fewer than two distinct pressures.
+template <class Curve, class Fit>
+std::optional<MohrCoulombFit> envelope_over(const std::vector<Curve>& tests, double Curve::*pressure,
+                                            const std::function<double(const Curve&)>& failure, Fit fit) {
+  std::vector<double> p, f;
+  for (const auto& c : tests) p.push_back(c.*pressure), f.push_back(failure(c));
+  try {
+    return fit(p, f);
+  } catch (const Error&) {
+    return std::nullopt;  // one pressure (or one repeated): one point, no envelope
+  }
+}
+}  // namespace
+
+std::optional<MohrCoulombFit> peak_envelope(const std::vector<TriaxialCurve>& tests) {
+  return envelope_over<TriaxialCurve>(tests, &TriaxialCurve::confining_kpa,
+                                      [](const TriaxialCurve& c) { return c.confining_kpa + c.peak_deviator_kpa; },
+                                      fit_triaxial_envelope);
+}
+std::optional<MohrCoulombFit> residual_envelope(const std::vector<TriaxialCurve>& tests) {
+  return envelope_over<TriaxialCurve>(tests, &TriaxialCurve::confining_kpa,
+                                      [](const TriaxialCurve& c) { return c.confining_kpa + c.residual_deviator_kpa; },
+                                      fit_triaxial_envelope);
+}
+std::optional<MohrCoulombFit> peak_envelope(const std::vector<ShearCurve>& tests) {
+  return envelope_over<ShearCurve>(tests, &ShearCurve::normal_kpa, [](const ShearCurve& c) { return c.peak_shear_kpa; },
+                                   fit_shear_envelope);
+}
+std::optional<MohrCoulombFit> residual_envelope(const std::vector<ShearCurve>& tests) {
+  return envelope_over<ShearCurve>(tests, &ShearCurve::normal_kpa, [](const ShearCurve& c) { return c.residual_shear_kpa; },
+                                   fit_shear_envelope);
+}
+
 nlohmann::json MohrCoulombFit::to_json() const {
   nlohmann::json j = {{"cohesion_kpa", cohesion_kpa}, {"friction_angle_deg", friction_angle_deg}, {"residual_kpa", residual_kpa}, {"points", points}};
   j["cohesion_se_kpa"] = std::isfinite(cohesion_se_kpa) ? nlohmann::json(cohesion_se_kpa) : nlohmann::json(nullptr);
@@ -448,6 +483,13 @@ void soil_lab::write_soil_test_h5(const std::filesystem::path& file, const std::
     root.set_attr("kind", kind);
     root.set_attr("preset", preset);
     root.set_attr("summary_json", summary.dump());
+    // Peak and residual c and phi as attributes too, for a reader that does not parse the JSON
+    // (absent when the series has no envelope: one pressure).
+    for (const auto& [key, prefix] : {std::pair{"mohr_coulomb", "peak_"}, std::pair{"mohr_coulomb_residual", "residual_"}}) {
+      if (!summary.contains(key) || !summary[key].is_object()) continue;
+      root.set_attr(std::string(prefix) + "cohesion_kpa", summary[key].at("cohesion_kpa").get<double>());
+      root.set_attr(std::string(prefix) + "friction_angle_deg", summary[key].at("friction_angle_deg").get<double>());
+    }
     const auto g = root.create_group("tests");
     for (std::size_t k = 0; k < tests; ++k) fill(g.create_group(std::to_string(k)), k);
   }
@@ -526,16 +568,9 @@ TriaxialResult run_triaxial(const SimPreset& preset, const TriaxialSpec& spec, c
       if (progress) progress(0.1 + 0.9 * (double(k) + f) / n, "triaxial at " + num(s3) + " kPa");
     }));
   }
-  if (spec.confining_kpa.size() >= 2) {
-    std::vector<double> s3, s1;
-    for (const auto& c : r.tests) s3.push_back(c.confining_kpa), s1.push_back(c.confining_kpa + c.peak_deviator_kpa);
-    // Two or more distinct pressures are needed; repeated ones alone give no envelope.
-    try {
-      r.mohr_coulomb = fit_triaxial_envelope(s3, s1);
-    } catch (const Error&) {
-      r.mohr_coulomb.reset();
-    }
-  }
+  // Two or more distinct pressures are needed; one, or repeated ones alone, give no envelope.
+  r.mohr_coulomb = peak_envelope(r.tests);
+  r.mohr_coulomb_residual = residual_envelope(r.tests);
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -5,7 +5,8 @@
 //
 //   TriaxialSpec t;  t.confining_kpa = {25, 50, 100};
 //   TriaxialResult r = run_triaxial(SimPreset::load("quick"), t);
-//   r.mohr_coulomb->cohesion_kpa ...
+//   r.mohr_coulomb->cohesion_kpa ...           (the envelope of the peaks)
+//   r.mohr_coulomb_residual->cohesion_kpa ...  (of the post-peak plateau: what is left once it failed)
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -102,11 +103,20 @@ struct TriaxialResult {
   TriaxialSpec spec;
   SampleInfo sample;
   std::vector<TriaxialCurve> tests;
-  std::optional<MohrCoulombFit> mohr_coulomb;  // with two or more confining pressures
+  std::optional<MohrCoulombFit> mohr_coulomb;  // over the peaks, with two or more confining pressures
+  // Over the residuals (residual_deviator_kpa, the post-peak plateau): the remoulded soil's c and phi.
+  std::optional<MohrCoulombFit> mohr_coulomb_residual;
   double wall_time_s = 0;
   nlohmann::json to_json() const;
   void write_h5(const std::filesystem::path& file) const;  // curves + summary (docs/soil-tests.md)
 };
+
+// A triaxial series' envelopes from its curves: over the peaks (sigma_1f = sigma_3 + the peak
+// deviator) and over the residuals (sigma_3 + residual_deviator_kpa, the mean over the last tenth
+// of the strain: the post-peak plateau of a soil that has failed, or the end of a curve that
+// still hardens). nullopt with fewer than two distinct confining pressures.
+std::optional<MohrCoulombFit> peak_envelope(const std::vector<TriaxialCurve>& tests);
+std::optional<MohrCoulombFit> residual_envelope(const std::vector<TriaxialCurve>& tests);
 
 // Progress over the whole series, from the stepping thread.
 // threads > 0 sets the OpenMP thread count.
@@ -155,10 +165,16 @@ struct ShearResult {
   SampleInfo sample;
   std::vector<ShearCurve> tests;
   std::optional<MohrCoulombFit> mohr_coulomb;  // tau_f = c + sigma_n tan(phi) over the peaks
+  std::optional<MohrCoulombFit> mohr_coulomb_residual;  // the same over residual_shear_kpa
   double wall_time_s = 0;
   nlohmann::json to_json() const;
   void write_h5(const std::filesystem::path& file) const;
 };
+
+// A shear series' envelopes over its peaks and over its residuals (residual_shear_kpa, the mean
+// over the last tenth of the displacement); nullopt with fewer than two distinct normal stresses.
+std::optional<MohrCoulombFit> peak_envelope(const std::vector<ShearCurve>& tests);
+std::optional<MohrCoulombFit> residual_envelope(const std::vector<ShearCurve>& tests);
 
 void validate(const SimPreset& preset, const ShearBoxSpec& spec);
 ShearResult run_shear_box(const SimPreset& preset, const ShearBoxSpec& spec, const ProgressFn& progress = {}, int threads = 0);
