@@ -45,9 +45,13 @@ std::string triaxial_svg(const simlink::TriaxialResult& r) {
     v.line(web::fmt(c.confining_kpa, 0) + " kPa", col, ea, ev, 1.4);
     circles.push_back({c.confining_kpa, c.peak_deviator_kpa, web::fmt(c.confining_kpa, 0) + " kPa", col});
   }
-  std::optional<web::MohrEnvelope> envelope;
-  if (r.mohr_coulomb) envelope = web::MohrEnvelope{r.mohr_coulomb->cohesion_kpa, r.mohr_coulomb->friction_angle_deg, "#222222"};
-  const double s1_max = draw_mohr(m, circles, envelope);
+  std::vector<web::MohrEnvelope> envelopes;
+  if (r.mohr_coulomb)
+    envelopes.push_back({r.mohr_coulomb->cohesion_kpa, r.mohr_coulomb->friction_angle_deg, "#222222", "envelope of the peaks"});
+  if (r.mohr_coulomb_residual)
+    envelopes.push_back({r.mohr_coulomb_residual->cohesion_kpa, r.mohr_coulomb_residual->friction_angle_deg, "#999999",
+                         "residual envelope"});
+  const double s1_max = draw_mohr(m, circles, envelopes);
   // Circles drawn round: the shear axis spans what the normal axis does per pixel (the plot
   // area is about 720 x 350 px of the 820 x 440 chart).
   m.y_range(0, s1_max * 1.05 * 350.0 / 720.0);
@@ -67,9 +71,9 @@ std::string shear_svg(const simlink::ShearResult& r) {
   d.x_label("shear displacement (mm)");
   d.y_label("top platen rise (mm)");
   e.x_label("normal stress (kPa)");
-  e.y_label("peak shear stress (kPa)");
+  e.y_label("shear stress at failure (kPa)");
   e.y_from_zero(true);
-  std::vector<double> sn, tp;
+  std::vector<double> sn, tp, tr;
   for (std::size_t k = 0; k < r.tests.size(); ++k) {
     const auto& c = r.tests[k];
     const std::string col = kColours[k % 6];
@@ -78,16 +82,20 @@ std::string shear_svg(const simlink::ShearResult& r) {
     for (const double v : c.dilation_m) dz.push_back(1000 * v);
     t.line(web::fmt(c.normal_kpa, 0) + " kPa: peak " + web::fmt(c.peak_shear_kpa, 1) + " kPa", col, dx, c.shear_kpa, 1.4);
     d.line(web::fmt(c.normal_kpa, 0) + " kPa", col, dx, dz, 1.4);
-    sn.push_back(c.normal_kpa), tp.push_back(c.peak_shear_kpa);
+    sn.push_back(c.normal_kpa), tp.push_back(c.peak_shear_kpa), tr.push_back(c.residual_shear_kpa);
   }
   e.points("peaks", "#1f77b4", sn, tp);
-  if (r.mohr_coulomb && !sn.empty()) {
-    const auto& f = *r.mohr_coulomb;
-    const double hi = *std::max_element(sn.begin(), sn.end()) * 1.1;
-    e.line("c " + web::fmt(f.cohesion_kpa, 1) + " kPa, phi " + web::fmt(f.friction_angle_deg, 1) + " deg", "#222222", {0, hi},
-           {f.cohesion_kpa, f.cohesion_kpa + std::tan(f.friction_angle_deg * 3.14159265358979323846 / 180) * hi}, 1.6, true);
+  e.points("residuals (last tenth of the displacement)", "#999999", sn, tr, {}, {}, false, true);
+  const double hi = sn.empty() ? 0 : *std::max_element(sn.begin(), sn.end()) * 1.1;
+  auto envelope = [&](const std::optional<simlink::MohrCoulombFit>& f, const std::string& what, const char* colour) {
+    if (!f || sn.empty()) return;
+    e.line(what + ": c " + web::fmt(f->cohesion_kpa, 1) + " kPa, phi " + web::fmt(f->friction_angle_deg, 1) + " deg", colour,
+           {0, hi}, {f->cohesion_kpa, f->cohesion_kpa + std::tan(f->friction_angle_deg * 3.14159265358979323846 / 180) * hi}, 1.6,
+           true);
     e.x_range(0, hi);
-  }
+  };
+  envelope(r.mohr_coulomb, "peaks", "#222222");
+  envelope(r.mohr_coulomb_residual, "residual", "#999999");
   auto at = [](std::string svg, int y) { return svg.replace(svg.find("<svg"), 4, "<svg y=\"" + std::to_string(y) + "\""); };
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"820\" height=\"920\">\n" + at(t.render(), 0) + "\n" +
          at(d.render(), 350) + "\n" + at(e.render(), 620) + "\n</svg>\n";
@@ -202,38 +210,62 @@ SoilLabOutcome run_soil_lab(const SoilLabRun& run) {
   return out;
 }
 
-void print_soil_lab(const nlohmann::json& r) {
+namespace {
+// printf into a string.
+template <class... A>
+void put(std::string& out, const char* f, A... a) {
+  char b[512];
+  std::snprintf(b, sizeof b, f, a...);
+  out += b;
+}
+}  // namespace
+
+std::string soil_lab_text(const nlohmann::json& r) {
+  std::string o;
   const auto& s = r.at("sample");
   const bool tri = r.at("kind") == "triaxial";
-  std::printf("%s, preset %s: %lld spheres, %lld bonds, porosity %.3f (interior; %.3f whole cell), specimen %.3f x %.3f x %.3f m "
-              "(%.0f s to make)\n",
-              tri ? "triaxial" : "direct shear", r.at("preset").get<std::string>().c_str(), s.at("spheres").get<long long>(),
-              s.at("bonds").get<long long>(), s.at("porosity").get<double>(), s.at("bulk_porosity").get<double>(),
-              s.at("side_m")[0].get<double>(), s.at("side_m")[1].get<double>(), s.at("side_m")[2].get<double>(),
-              s.at("build_wall_time_s").get<double>());
+  put(o, "%s, preset %s: %lld spheres, %lld bonds, porosity %.3f (interior; %.3f whole cell), specimen %.3f x %.3f x %.3f m "
+         "(%.0f s to make)\n",
+      tri ? "triaxial" : "direct shear", r.at("preset").get<std::string>().c_str(), s.at("spheres").get<long long>(),
+      s.at("bonds").get<long long>(), s.at("porosity").get<double>(), s.at("bulk_porosity").get<double>(),
+      s.at("side_m")[0].get<double>(), s.at("side_m")[1].get<double>(), s.at("side_m")[2].get<double>(),
+      s.at("build_wall_time_s").get<double>());
   for (const auto& c : r.at("tests")) {
     if (tri)
-      std::printf("  %6.1f kPa: peak q %7.1f kPa at %4.1f %% strain, residual %7.1f kPa, vol. strain %+5.2f %%, ",
-                  c.at("confining_kpa").get<double>(), c.at("peak_deviator_kpa").get<double>(),
-                  100 * c.at("axial_strain_at_peak").get<double>(), c.at("residual_deviator_kpa").get<double>(),
-                  100 * c.at("final_volumetric_strain").get<double>());
+      put(o, "  %6.1f kPa: peak q %7.1f kPa at %4.1f %% strain, residual %7.1f kPa, vol. strain %+5.2f %%, ",
+          c.at("confining_kpa").get<double>(), c.at("peak_deviator_kpa").get<double>(), 100 * c.at("axial_strain_at_peak").get<double>(),
+          c.at("residual_deviator_kpa").get<double>(), 100 * c.at("final_volumetric_strain").get<double>());
     else
-      std::printf("  %6.1f kPa: peak tau %7.1f kPa at %4.1f mm, residual %7.1f kPa, dilation %+5.2f mm, ",
-                  c.at("normal_kpa").get<double>(), c.at("peak_shear_kpa").get<double>(),
-                  1000 * c.at("displacement_at_peak_m").get<double>(), c.at("residual_shear_kpa").get<double>(),
-                  1000 * c.at("final_dilation_m").get<double>());
-    std::printf("%lld bonds broken, servo error max %.2f %% mean %.2f %%, I %.1e, %.0f s\n", c.at("bonds_broken").get<long long>(),
-                100 * c.at("servo_max_error").get<double>(), 100 * c.at("servo_mean_error").get<double>(),
-                c.at("inertial_number").get<double>(), c.at("wall_time_s").get<double>());
+      put(o, "  %6.1f kPa: peak tau %7.1f kPa at %4.1f mm, residual %7.1f kPa, dilation %+5.2f mm, ", c.at("normal_kpa").get<double>(),
+          c.at("peak_shear_kpa").get<double>(), 1000 * c.at("displacement_at_peak_m").get<double>(),
+          c.at("residual_shear_kpa").get<double>(), 1000 * c.at("final_dilation_m").get<double>());
+    put(o, "%lld bonds broken, servo error max %.2f %% mean %.2f %%, I %.1e, %.0f s\n", c.at("bonds_broken").get<long long>(),
+        100 * c.at("servo_max_error").get<double>(), 100 * c.at("servo_mean_error").get<double>(), c.at("inertial_number").get<double>(),
+        c.at("wall_time_s").get<double>());
   }
-  const auto& f = r.at("mohr_coulomb");
-  if (f.is_null())
-    std::printf("one %s: no Mohr-Coulomb fit (one point cannot separate c from phi)\n", tri ? "confining pressure" : "normal stress");
-  else
-    std::printf("Mohr-Coulomb from the peaks: c = %.2f kPa, phi = %.2f deg (fit residual %.2f kPa, %lld points)\n",
-                f.at("cohesion_kpa").get<double>(), f.at("friction_angle_deg").get<double>(), f.at("residual_kpa").get<double>(),
-                f.at("points").get<long long>());
-  std::printf("wall time %.0f s\n", r.at("wall_time_s").get<double>());
+  const auto& peak = r.at("mohr_coulomb");
+  if (peak.is_null()) {
+    put(o, "one %s: no Mohr-Coulomb fit (one point cannot separate c from phi)\n", tri ? "confining pressure" : "normal stress");
+  } else {
+    // Peak and residual side by side: whether the soil keeps its cohesion once it has failed.
+    const nlohmann::json none;
+    const auto& res = r.contains("mohr_coulomb_residual") ? r["mohr_coulomb_residual"] : none;
+    put(o, "Mohr-Coulomb           c / kPa   phi / deg     rms misfit / kPa   points\n");
+    for (const auto* f : {&peak, &res}) {
+      const char* what = f == &peak ? "from the peaks   " : "from the residual";
+      if (f->is_null()) {
+        put(o, "  %s   (not in this summary)\n", what);
+        continue;
+      }
+      put(o, "  %s %9.2f %11.2f %20.2f %8lld\n", what, f->at("cohesion_kpa").get<double>(), f->at("friction_angle_deg").get<double>(),
+          f->at("residual_kpa").get<double>(), f->at("points").get<long long>());
+    }
+    put(o, "  (residual: each test's mean over the last tenth of the %s, the post-peak plateau)\n", tri ? "strain" : "displacement");
+  }
+  put(o, "wall time %.0f s\n", r.at("wall_time_s").get<double>());
+  return o;
 }
+
+void print_soil_lab(const nlohmann::json& r) { std::fputs(soil_lab_text(r).c_str(), stdout); }
 
 }  // namespace furrow::campaign

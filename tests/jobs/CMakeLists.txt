@@ -3,8 +3,9 @@ target_include_directories(furrow_jobs_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(furrow_jobs_tests PRIVATE furrow_jobs GTest::gtest_main Threads::Threads)
 gtest_discover_tests(furrow_jobs_tests PROPERTIES LABELS unit)
 
-# The job runner's mapping of a job to a simulation request (no simulation is run).
-add_executable(furrow_sim_runner_tests test_sim_runner.cpp)
+# The job runner's mapping of a job to a simulation request, and the soil laboratory's terminal
+# text (no simulation is run).
+add_executable(furrow_sim_runner_tests test_sim_runner.cpp test_soil_lab_text.cpp)
 target_include_directories(furrow_sim_runner_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(furrow_sim_runner_tests PRIVATE furrow_campaign GTest::gtest_main)
 gtest_discover_tests(furrow_sim_runner_tests PROPERTIES LABELS unit)

@@ -224,22 +224,28 @@ inline store::SoilModel make_soil_model(double depth_mm, double target_n, const 
 // A triaxial series as `furrow soiltest triaxial` stores it (store::SoilTestRecord: the summary
 // TriaxialResult::to_json prints, and the curves) of a Mohr-Coulomb soil of c and phi: each peak is
 // exactly sigma_1f = sigma_3 N_phi + 2 c sqrt(N_phi), N_phi = tan^2(45 + phi/2), reached at 3 %
-// axial strain on a curve q = q_peak (e / 0.03) exp(1 - e / 0.03) to 15 %. With one confining
-// pressure mohr_coulomb is null, as the command stores it.
+// axial strain on a curve q = q_peak (e / 0.03) exp(1 - e / 0.03), which then falls (straight)
+// to the plateau of the remoulded soil, c = residual_c_kpa and the same phi, from 9 % to 15 %:
+// so each residual (the last tenth's mean) and the residual envelope are exactly that soil's.
+// With one confining pressure both fits are null, as the command stores them.
 inline store::SoilTestRecord make_triaxial_record(const std::string& soil, double c_kpa, double phi_deg,
                                                   const std::vector<double>& confining_kpa = {25, 50, 100},
-                                                  double porosity = 0.405, std::int64_t spheres = 5000) {
+                                                  double porosity = 0.405, std::int64_t spheres = 5000,
+                                                  double residual_c_kpa = 0) {
   constexpr double pi = 3.14159265358979323846;
   const double t = std::tan((45 + phi_deg / 2) * pi / 180), n_phi = t * t;
   nlohmann::json tests = nlohmann::json::array(), curves = nlohmann::json::array();
   for (std::size_t k = 0; k < confining_kpa.size(); ++k) {
     const double s3 = confining_kpa[k], q_peak = s3 * n_phi + 2 * c_kpa * std::sqrt(n_phi) - s3;
+    const double q_res = s3 * n_phi + 2 * residual_c_kpa * std::sqrt(n_phi) - s3;
     std::vector<double> e, q, ev;
     double tail = 0;
     int tail_n = 0;
     for (int i = 0; i <= 50; ++i) {
       e.push_back(0.15 * i / 50.0);
-      q.push_back(q_peak * (e.back() / 0.03) * std::exp(1 - e.back() / 0.03));
+      const double x = e.back();
+      const double q_fall = q_peak + (q_res - q_peak) * std::min(1.0, (x - 0.03) / 0.06);
+      q.push_back(x <= 0.03 ? q_peak * (x / 0.03) * std::exp(1 - x / 0.03) : q_fall);
       ev.push_back(0.002 * i / 50.0 - 0.04 * (e.back() / 0.15) * (e.back() / 0.15));
       if (e.back() >= 0.135) tail += q.back(), ++tail_n;
     }
@@ -261,12 +267,15 @@ inline store::SoilTestRecord make_triaxial_record(const std::string& soil, doubl
                  {"side_m", {0.19, 0.19, 0.38}}, {"mean_diameter_m", 0.0241}}},
                {"tests", tests},
                {"wall_time_s", 347.0}};
-  r.summary["mohr_coulomb"] =
-      confining_kpa.size() < 2
-          ? nlohmann::json(nullptr)
-          : nlohmann::json{{"cohesion_kpa", c_kpa}, {"friction_angle_deg", phi_deg}, {"residual_kpa", 0.0},
-                           {"cohesion_se_kpa", confining_kpa.size() > 2 ? nlohmann::json(0.0) : nlohmann::json(nullptr)},
-                           {"points", confining_kpa.size()}};
+  auto fit = [&](double c) {
+    return confining_kpa.size() < 2
+               ? nlohmann::json(nullptr)
+               : nlohmann::json{{"cohesion_kpa", c}, {"friction_angle_deg", phi_deg}, {"residual_kpa", 0.0},
+                                {"cohesion_se_kpa", confining_kpa.size() > 2 ? nlohmann::json(0.0) : nlohmann::json(nullptr)},
+                                {"points", confining_kpa.size()}};
+  };
+  r.summary["mohr_coulomb"] = fit(c_kpa);
+  r.summary["mohr_coulomb_residual"] = fit(residual_c_kpa);
   r.curves = {{"tests", curves}};
   r.h5_path = "/tmp/furrow-test-triaxial-" + soil + ".h5";
   r.created_at = "2026-12-20T09:00:00Z";

@@ -741,8 +741,11 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   const auto soil = add_soil_study(*s.setup, s.dir.path().string());
   store::SoilTests lab(s.setup->db());
   lab.add(make_triaxial_record(soil.model.name, 12.0, 30.0));           // older: not shown
-  lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2));           // the model's newest
-  lab.add(make_triaxial_record("quick", 3.4, 27.5, {25, 50}, 0.398, 4000));  // the base preset as printed
+  lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2, {25, 50, 100}, 0.405, 5000, 4.0));  // the model's newest
+  // The base preset as printed, a record older than the residual fit (no mohr_coulomb_residual).
+  auto older = make_triaxial_record("quick", 3.4, 27.5, {25, 50}, 0.398, 4000);
+  older.summary.erase("mohr_coulomb_residual");
+  lab.add(older);
   lab.add(make_triaxial_record("paper", 99.0, 45.0));                   // another soil
   const auto r = s.get("/report/soil");
   ASSERT_EQ(r.status, 200) << r.body;
@@ -756,22 +759,33 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   EXPECT_EQ(b.find("12.0 kPa</b>"), std::string::npos);
   EXPECT_EQ(b.find("99.0 kPa"), std::string::npos);
   EXPECT_EQ(b.find("paper"), std::string::npos);
-  EXPECT_EQ(count_of(b, "fit residual 0.00 kPa"), 2u);
+  EXPECT_EQ(count_of(b, "fit residual 0.00 kPa"), 3u);  // the model's two envelopes, the preset's one
+  // Peak and residual side by side: the model's residual envelope, and what share of c it keeps.
+  EXPECT_NE(b.find("c = <b class=\"lab-c-residual\">4.0 kPa</b>"), std::string::npos);
+  EXPECT_NE(b.find("&phi; = <b class=\"lab-phi-residual\">31.2&deg;</b>"), std::string::npos);
+  EXPECT_NE(b.find("residual c / peak c = <b class=\"lab-c-kept\">" + web::fmt(100 * 4.0 / 24.6, 0) + " %</b>"), std::string::npos);
+  EXPECT_EQ(count_of(b, "class=\"lab-c-residual\""), 1u);
+  EXPECT_EQ(count_of(b, "The record has no residual envelope"), 1u);  // the older record says so
   EXPECT_NE(b.find("5000 spheres, 8639 bonds, porosity 0.405"), std::string::npos);
   EXPECT_NE(b.find("4000 spheres, 8639 bonds, porosity 0.398"), std::string::npos);
   // The comparison table, with the documented range beside the two.
-  EXPECT_NE(b.find("<td>24.6 &plusmn; 0.0</td><td>31.2</td>"), std::string::npos);
-  EXPECT_NE(b.find("<td>3.4</td><td>27.5</td>"), std::string::npos);  // two pressures: no standard error
+  EXPECT_NE(b.find("<td>24.6 &plusmn; 0.0</td><td>31.2</td><td class=\"residual\">4.0 &plusmn; 0.0</td>"
+                   "<td class=\"residual\">31.2</td>"),
+            std::string::npos);
+  // Two pressures: no standard error; the older record: no residual columns.
+  EXPECT_NE(b.find("<td>3.4</td><td>27.5</td><td class=\"residual\">&ndash;</td><td class=\"residual\">&ndash;</td>"),
+            std::string::npos);
   EXPECT_NE(b.find("a loam or clay loam at 19 % moisture: c about 10-40 kPa, phi about 25-35 deg"), std::string::npos);
   EXPECT_NE(b.find("a measured clay at bulk density 1.55 g/cm3: c = 30 kPa, phi = 36 deg (Horn &amp; Fleige 2003)"),
             std::string::npos);
   // The peaks: three and two rows, sigma_1 = sigma_3 + q.
   EXPECT_EQ(count_of(b, "<tr class=\"lab-peak\">"), 5u);
   const double n_phi = std::pow(std::tan((45 + 31.2 / 2) * 3.14159265358979323846 / 180), 2);
-  const double q50 = 50 * n_phi + 2 * 24.6 * std::sqrt(n_phi) - 50;
-  EXPECT_NE(b.find("<td>50.0</td><td>" + web::fmt(q50, 1) + "</td><td>" + web::fmt(50 + q50, 1) + "</td><td>3.0</td>"),
+  const double q50 = 50 * n_phi + 2 * 24.6 * std::sqrt(n_phi) - 50, q50_res = 50 * n_phi + 2 * 4.0 * std::sqrt(n_phi) - 50;
+  EXPECT_NE(b.find("<td>50.0</td><td>" + web::fmt(q50, 1) + "</td><td>" + web::fmt(50 + q50, 1) + "</td><td>3.0</td><td>" +
+                   web::fmt(q50_res, 1) + "</td>"),
             std::string::npos)
-      << q50;
+      << q50 << " " << q50_res;
   // Both charts of each: deviator against strain (a line per pressure), Mohr circles with the
   // envelope dashed.
   const auto q_model = chart_of(b, "lab-q-model"), mohr_model = chart_of(b, "lab-mohr-model");
@@ -779,11 +793,13 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   EXPECT_EQ(count_of(q_model, "<path class=\"curve\""), 3u);
   EXPECT_NE(q_model.find("deviator stress q / kPa"), std::string::npos);
   EXPECT_NE(q_model.find("axial strain / %"), std::string::npos);
-  EXPECT_EQ(count_of(mohr_model, "<path class=\"curve\""), 4u);  // three circles and the envelope
-  EXPECT_EQ(count_of(mohr_model, "stroke-dasharray=\"6 4\" d="), 1u);
-  EXPECT_NE(mohr_model.find("envelope: c 24.6 kPa, phi 31.2 deg"), std::string::npos);
+  EXPECT_EQ(count_of(mohr_model, "<path class=\"curve\""), 5u);  // three circles and the two envelopes
+  EXPECT_EQ(count_of(mohr_model, "stroke-dasharray=\"6 4\" d="), 2u);
+  EXPECT_NE(mohr_model.find(">envelope: c 24.6 kPa, phi 31.2 deg"), std::string::npos);
+  EXPECT_NE(mohr_model.find(">residual envelope: c 4.0 kPa, phi 31.2 deg"), std::string::npos);
   EXPECT_EQ(count_of(q_base, "<path class=\"curve\""), 2u);
-  EXPECT_EQ(count_of(mohr_base, "<path class=\"curve\""), 3u);
+  EXPECT_EQ(count_of(mohr_base, "<path class=\"curve\""), 3u);  // the older record: the peaks' envelope alone
+  EXPECT_EQ(mohr_base.find("residual envelope"), std::string::npos);
   EXPECT_EQ(b.find("No triaxial test of this soil"), std::string::npos);
   EXPECT_EQ(b.find("http://"), std::string::npos);
   // The report document holds the same section, its charts named apart.
@@ -798,7 +814,7 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   const auto soil = add_soil_study(*s.setup, s.dir.path().string());
   store::SoilTests lab(s.setup->db());
   lab.add(make_triaxial_record("quick", 3.0, 28.0));  // the preset's: the model's own comes first
-  const auto id = lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2, {25, 50, 100}, 0.405));
+  const auto id = lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2, {25, 50, 100}, 0.405, 5000, 1.5));
   const auto sum = s.api("/api/summary", 200);
   expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
   const auto& t = sum["tine_theory"];
@@ -807,6 +823,9 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   EXPECT_EQ(t["soil"], soil.model.name);
   EXPECT_EQ(t["cohesion_kpa"], 24.6);
   EXPECT_EQ(t["friction_angle_deg"], 31.2);
+  // The record's residual envelope beside the peaks' (shown, not used by the theory).
+  EXPECT_EQ(t["residual_cohesion_kpa"], 1.5);
+  EXPECT_EQ(t["residual_friction_angle_deg"], 31.2);
   EXPECT_DOUBLE_EQ(t["soil_tool_friction_deg"].get<double>(), 2.0 / 3.0 * 31.2);
   // The fixture's model preset has no density and no tool: 2760 kg/m^3, a 60 mm point at 23 deg.
   EXPECT_DOUBLE_EQ(t["unit_weight_n_per_m3"].get<double>(), 2760 * (1 - 0.405) * 9.81);
@@ -844,6 +863,8 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   EXPECT_NE(page.find("<td class=\"tine\">" + web::fmt(sum["depths"][1]["tine_draft_n"].get<double>(), 0) + "</td>"),
             std::string::npos);
   EXPECT_NE(page.find("of " + soil.model.name + " (record " + std::to_string(id) + "): c = 24.6 kPa"), std::string::npos);
+  EXPECT_NE(page.find("once failed, from the residuals: <span class=\"tine-residual\">c = 1.5 kPa, &phi; = 31.2&deg;</span>"),
+            std::string::npos);
 
   // The model's preset's point and density are used when it has them.
   auto other = soil.model;
@@ -880,10 +901,15 @@ TEST(ReportHttp, TineTheoryFallsBackToThePresetAsPrinted) {
   {
     ReportServer s(false);
     add_soil_study(*s.setup, s.dir.path().string());
-    store::SoilTests(s.setup->db()).add(make_triaxial_record("quick", 3.0, 28.0, {25, 50, 100}, 0.40));
+    auto older = make_triaxial_record("quick", 3.0, 28.0, {25, 50, 100}, 0.40);
+    older.summary.erase("mohr_coulomb_residual");  // a record older than the residual fit
+    store::SoilTests(s.setup->db()).add(older);
     const auto t = s.api("/api/summary", 200)["tine_theory"];
     ASSERT_TRUE(t.is_object());
     EXPECT_EQ(t["soil"], "quick");
+    EXPECT_TRUE(t["residual_cohesion_kpa"].is_null());
+    EXPECT_TRUE(t["residual_friction_angle_deg"].is_null());
+    EXPECT_EQ(s.get("/report/summary").body.find("tine-residual"), std::string::npos);
     EXPECT_DOUBLE_EQ(t["depths"][2]["draft_n"].get<double>(), tine_draft(3, 28, 2760, 0.40, 0.06, 23, 260, 1.0));
   }
   // Table 1 as printed (the jobs ran `quick`): the preset's record.

@@ -145,7 +145,8 @@ std::string lab_mohr_chart(const TriaxialView& v, const std::string& id) {
   SvgChart ch(470, 360);
   ch.id(id);
   ch.caption("Triaxial test of " + v.record.soil + ": Mohr circles at the peaks" +
-             (v.fit ? " and the Mohr-Coulomb envelope" : ""));
+             (v.fit ? v.residual_fit ? " and the Mohr-Coulomb envelopes of the peaks and the residuals" : " and the Mohr-Coulomb envelope"
+                    : ""));
   ch.x_label("normal stress / kPa");
   ch.y_label("shear stress / kPa");
   ch.y_from_zero(true);
@@ -153,9 +154,11 @@ std::string lab_mohr_chart(const TriaxialView& v, const std::string& id) {
   for (std::size_t k = 0; k < v.tests.size(); ++k)
     circles.push_back({v.tests[k].confining_kpa, v.tests[k].peak_deviator_kpa,
                        "sigma3 " + fmt(v.tests[k].confining_kpa, 0) + " kPa", kRunColours[k % std::size(kRunColours)]});
-  std::optional<MohrEnvelope> envelope;
-  if (v.fit) envelope = MohrEnvelope{v.fit->cohesion_kpa, v.fit->friction_angle_deg, kAverageColour};
-  draw_mohr(ch, circles, envelope);
+  std::vector<MohrEnvelope> envelopes;
+  if (v.fit) envelopes.push_back({v.fit->cohesion_kpa, v.fit->friction_angle_deg, kAverageColour, "envelope"});
+  if (v.residual_fit)
+    envelopes.push_back({v.residual_fit->cohesion_kpa, v.residual_fit->friction_angle_deg, kResidualColour, "residual envelope"});
+  draw_mohr(ch, circles, envelopes);
   return ch.render();
 }
 
@@ -166,6 +169,15 @@ std::string lab_c(const TriaxialView* v) {
   return fmt(v->fit->cohesion_kpa, 1) + (v->fit->cohesion_se_kpa ? " &plusmn; " + fmt(*v->fit->cohesion_se_kpa, 1) : std::string());
 }
 std::string lab_phi(const TriaxialView* v) { return v && v->fit ? fmt(v->fit->friction_angle_deg, 1) : "&ndash;"; }
+// The same of the residual envelope; a dash for a record without one.
+std::string lab_residual_c(const TriaxialView* v) {
+  if (!v || !v->residual_fit) return "&ndash;";
+  const auto& f = *v->residual_fit;
+  return fmt(f.cohesion_kpa, 1) + (f.cohesion_se_kpa ? " &plusmn; " + fmt(*f.cohesion_se_kpa, 1) : std::string());
+}
+std::string lab_residual_phi(const TriaxialView* v) {
+  return v && v->residual_fit ? fmt(v->residual_fit->friction_angle_deg, 1) : "&ndash;";
+}
 
 // One soil's newest triaxial record: its fit, specimen, peaks and charts; or the command that
 // makes one.
@@ -186,6 +198,19 @@ std::string lab_record(const TriaxialView* v, const std::string& title, const st
          ", &phi; = <b class=\"lab-phi\">" + fmt(f.friction_angle_deg, 1) + "&deg;</b>; fit residual " +
          num_or_dash(f.residual_kpa, 2) + " kPa (root mean square misfit of &sigma;<sub>1</sub> at failure) over " +
          std::to_string(f.points) + " confining pressures. ";
+    if (v->residual_fit) {
+      const auto& r = *v->residual_fit;
+      s += "From the residuals (each test's mean over the last tenth of the strain, the post-peak plateau): c = <b "
+           "class=\"lab-c-residual\">" + fmt(r.cohesion_kpa, 1) + " kPa</b>" +
+           (r.cohesion_se_kpa ? " (standard error " + fmt(*r.cohesion_se_kpa, 1) + " kPa)" : std::string()) +
+           ", &phi; = <b class=\"lab-phi-residual\">" + fmt(r.friction_angle_deg, 1) + "&deg;</b>; fit residual " +
+           num_or_dash(r.residual_kpa, 2) + " kPa" +
+           (f.cohesion_kpa > 0 ? "; residual c / peak c = <b class=\"lab-c-kept\">" + fmt(100 * r.cohesion_kpa / f.cohesion_kpa, 0) +
+                                     " %</b>. "
+                               : ". ");
+    } else {
+      s += "The record has no residual envelope (a record older than the fit). ";
+    }
   } else {
     s += "One confining pressure: no Mohr-Coulomb fit (one circle cannot separate c from &phi;). ";
   }
@@ -219,18 +244,22 @@ std::string lab_section(const SoilView& v, bool in_document) {
   std::string s = "<" + h + " id=\"lab" + doc + "\">The soil in the laboratory</" + h + ">\n";
   s += "<p>The DEM soil in a virtual triaxial cell (<code>furrow soiltest triaxial</code>): a specimen of the bed's spheres, "
        "contacts and bonds, compressed at constant confining pressure &sigma;<sub>3</sub>; Mohr-Coulomb c and &phi; are "
-       "fitted to the peaks. The newest test of the calibrated model and of its base preset as printed:</p>\n";
-  s += "<table class=\"lab-compare\"><tr><th class=\"l\">soil</th><th>c / kPa</th><th>&phi; / deg</th><th class=\"l\">from</th></tr>\n";
+       "fitted to the peaks, and again to the residuals (the post-peak plateau: what is left of the soil's strength once it "
+       "has failed, so whether it keeps its cohesion when remoulded). The newest test of the calibrated model and of its "
+       "base preset as printed:</p>\n";
+  s += "<table class=\"lab-compare\"><tr><th class=\"l\">soil</th><th>c / kPa</th><th>&phi; / deg</th>"
+       "<th>residual c / kPa</th><th>residual &phi; / deg</th><th class=\"l\">from</th></tr>\n";
   auto row = [&](const std::string& name, const TriaxialView* r, const std::string& from) {
-    s += "<tr><td class=\"l\">" + name + "</td><td>" + lab_c(r) + "</td><td>" + lab_phi(r) + "</td><td class=\"l\">" +
+    s += "<tr><td class=\"l\">" + name + "</td><td>" + lab_c(r) + "</td><td>" + lab_phi(r) + "</td><td class=\"residual\">" +
+         lab_residual_c(r) + "</td><td class=\"residual\">" + lab_residual_phi(r) + "</td><td class=\"l\">" +
          (r ? from + ", record " + std::to_string(r->record.id) : std::string("&ndash;")) + "</td></tr>\n";
   };
   row("calibrated model " + html_escape(m.name), lm, "DEM, virtual triaxial");
   row("preset " + html_escape(m.base_preset) + " as printed", lb, "DEM, virtual triaxial");
   s += "<tr class=\"lab-range\"><td class=\"l\">the study's soil: a loam or clay loam at 19 % moisture</td><td>about 10 &ndash; 40</td>"
-       "<td>about 25 &ndash; 35</td><td class=\"l\">the documented range for such soils</td></tr>\n";
+       "<td>about 25 &ndash; 35</td><td>&ndash;</td><td>&ndash;</td><td class=\"l\">the documented range for such soils</td></tr>\n";
   s += "<tr class=\"lab-range\"><td class=\"l\">a measured clay at bulk density 1.55 g/cm<sup>3</sup></td><td>30</td><td>36</td>"
-       "<td class=\"l\">Horn &amp; Fleige 2003</td></tr>\n</table>\n";
+       "<td>&ndash;</td><td>&ndash;</td><td class=\"l\">Horn &amp; Fleige 2003</td></tr>\n</table>\n";
   s += "<p class=\"note lab-documented\">For comparison, the study's soil: a loam or clay loam at 19 % moisture: c about "
        "10-40 kPa, phi about 25-35 deg; a measured clay at bulk density 1.55 g/cm3: c = 30 kPa, phi = 36 deg (Horn &amp; "
        "Fleige 2003).</p>\n";

@@ -24,7 +24,12 @@ std::string tine_note(const std::optional<TineTheory>& t, const PageOptions& o, 
   const std::string lab = links ? "<a href=\"" + href("/report/soil", o) + "\">virtual triaxial test</a>" : "virtual triaxial test";
   return " Tine theory: Godwin &amp; Spoor's (1977) narrow-tine draft with the DEM soil's c and &phi;, from the newest " + lab +
          " of " + html_escape(t->soil) + " (record " + std::to_string(t->record_id) + "): c = " + fmt(t->cohesion_kpa, 1) +
-         " kPa, &phi; = " + fmt(t->friction_angle_deg, 1) + "&deg;, soil-tool friction &delta; = 2/3 &phi; = " +
+         " kPa, &phi; = " + fmt(t->friction_angle_deg, 1) + "&deg; (at the peaks" +
+         (t->residual_cohesion_kpa && t->residual_friction_angle_deg
+              ? "; once failed, from the residuals: <span class=\"tine-residual\">c = " + fmt(*t->residual_cohesion_kpa, 1) +
+                    " kPa, &phi; = " + fmt(*t->residual_friction_angle_deg, 1) + "&deg;</span>, not used by the theory"
+              : std::string()) +
+         "), soil-tool friction &delta; = 2/3 &phi; = " +
          fmt(t->soil_tool_friction_deg, 1) + "&deg;, unit weight &gamma; = " + fmt(t->unit_weight_n_per_m3 / 1000, 2) +
          " kN/m<sup>3</sup> (particle density " + fmt(t->particle_density_kg_per_m3, 0) + " kg/m<sup>3</sup> &times; (1 &minus; the specimen's porosity " +
          fmt(t->porosity, 3) + ") &times; g), a " + fmt(1000 * t->width_m, 0) + " mm point at " + fmt(t->rake_deg, 0) +
@@ -205,8 +210,8 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
 }
 
 std::string asabe_form(const analysis::AsabeD497& a, const PageOptions& o) {
-  std::string s = "<form class=\"asabe noprint\" method=\"get\" action=\"/report/summary\">ASABE D497 band: texture "
-                  "<select name=\"texture\">";
+  std::string s = "<form class=\"asabe noprint\" method=\"get\" action=\"" + href("/report/summary", o) +
+                  "\">ASABE D497 band: texture <select name=\"texture\">";
   for (const char* t : {"fine", "medium", "coarse"})
     s += std::string("<option") + (a.texture == t ? " selected" : "") + ">" + t + "</option>";
   s += "</select> A <input name=\"a\" size=\"5\" value=\"" + fmt(a.a, 3) + "\"> B <input name=\"b\" size=\"5\" value=\"" +

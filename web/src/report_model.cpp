@@ -76,6 +76,7 @@ const char* const kAverageColour = "#111111";
 const char* const kReplicaColour = "#e6a3a3";
 const char* const kSoilColour = "#7b3294";
 const char* const kTineColour = "#ff7f0e";
+const char* const kResidualColour = "#8c8c8c";
 
 
 std::string depth_label(double d) { return fmt(d, std::abs(d - std::round(d)) < 1e-9 ? 0 : 1); }

@@ -46,6 +46,7 @@ extern const char* const kAverageColour;
 extern const char* const kReplicaColour;  // a job's other replicas, pale beside its first
 extern const char* const kSoilColour;     // simulations with a calibrated soil, on the summary chart
 extern const char* const kTineColour;     // the tine theory's line, on the summary chart
+extern const char* const kResidualColour; // the residual Mohr-Coulomb envelope, beside the peaks' (kAverageColour)
 
 // A curve on the depth chart, in the chosen axis: x = (t - entry) * scale.
 struct Curve {

@@ -25,6 +25,8 @@ nlohmann::json tine_json(const TineTheory& t) {
           {"soil", t.soil},
           {"cohesion_kpa", t.cohesion_kpa},
           {"friction_angle_deg", t.friction_angle_deg},
+          {"residual_cohesion_kpa", opt_json(t.residual_cohesion_kpa)},
+          {"residual_friction_angle_deg", opt_json(t.residual_friction_angle_deg)},
           {"soil_tool_friction_deg", t.soil_tool_friction_deg},
           {"unit_weight_n_per_m3", t.unit_weight_n_per_m3},
           {"width_m", t.width_m},

@@ -496,6 +496,10 @@ void SvgChart::render_legend(std::string& o, const Frame& fr, const LegendLayout
 }
 
 double draw_mohr(SvgChart& chart, const std::vector<MohrCircle>& circles, const std::optional<MohrEnvelope>& envelope) {
+  return draw_mohr(chart, circles, envelope ? std::vector<MohrEnvelope>{*envelope} : std::vector<MohrEnvelope>{});
+}
+
+double draw_mohr(SvgChart& chart, const std::vector<MohrCircle>& circles, const std::vector<MohrEnvelope>& envelopes) {
   constexpr double pi = 3.14159265358979323846;
   double s1_max = 0;
   for (const auto& c : circles) {
@@ -510,10 +514,10 @@ double draw_mohr(SvgChart& chart, const std::vector<MohrCircle>& circles, const 
     s1_max = std::max(s1_max, c.confining_kpa + c.peak_deviator_kpa);
   }
   if (!(s1_max > 0)) s1_max = 100;
-  if (envelope) {
-    const double tn = std::tan(envelope->friction_angle_deg * pi / 180);
-    chart.line("envelope: c " + fmt(envelope->cohesion_kpa, 1) + " kPa, phi " + fmt(envelope->friction_angle_deg, 1) + " deg",
-               envelope->colour, {0, s1_max}, {envelope->cohesion_kpa, envelope->cohesion_kpa + tn * s1_max}, 1.6, true);
+  for (const auto& e : envelopes) {
+    const double tn = std::tan(e.friction_angle_deg * pi / 180);
+    chart.line(e.label + ": c " + fmt(e.cohesion_kpa, 1) + " kPa, phi " + fmt(e.friction_angle_deg, 1) + " deg", e.colour,
+               {0, s1_max}, {e.cohesion_kpa, e.cohesion_kpa + tn * s1_max}, 1.6, true);
   }
   chart.x_range(0, s1_max * 1.05);
   return s1_max;

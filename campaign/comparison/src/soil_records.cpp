@@ -20,6 +20,21 @@ std::vector<double> json_numbers(const nlohmann::json& j, const char* key) {
   }
   return out;
 }
+// A Mohr-Coulomb fit of the summary (`mohr_coulomb`, `mohr_coulomb_residual`), if it is there
+// with its c and phi.
+std::optional<TriaxialView::Fit> fit_at(const nlohmann::json& j, const char* key) {
+  if (!j.is_object() || !j.contains(key) || !j[key].is_object()) return std::nullopt;
+  const auto& f = j[key];
+  const auto c = json_number(f, "cohesion_kpa"), phi = json_number(f, "friction_angle_deg");
+  if (!c || !phi) return std::nullopt;
+  TriaxialView::Fit fit;
+  fit.cohesion_kpa = *c;
+  fit.friction_angle_deg = *phi;
+  fit.residual_kpa = json_number(f, "residual_kpa");
+  fit.cohesion_se_kpa = json_number(f, "cohesion_se_kpa");
+  fit.points = static_cast<int>(json_number(f, "points").value_or(0));
+  return fit;
+}
 }  // namespace
 
 std::optional<double> number_at(const nlohmann::json& j, std::initializer_list<const char*> path) {
@@ -70,19 +85,8 @@ TriaxialView triaxial_view(store::SoilTestRecord record) {
       k.servo_max_error = json_number(t, "servo_max_error");
       v.tests.push_back(k);
     }
-  if (j.is_object() && j.contains("mohr_coulomb") && j["mohr_coulomb"].is_object()) {
-    const auto& f = j["mohr_coulomb"];
-    const auto c = json_number(f, "cohesion_kpa"), phi = json_number(f, "friction_angle_deg");
-    if (c && phi) {
-      TriaxialView::Fit fit;
-      fit.cohesion_kpa = *c;
-      fit.friction_angle_deg = *phi;
-      fit.residual_kpa = json_number(f, "residual_kpa");
-      fit.cohesion_se_kpa = json_number(f, "cohesion_se_kpa");
-      fit.points = static_cast<int>(json_number(f, "points").value_or(0));
-      v.fit = fit;
-    }
-  }
+  v.fit = fit_at(j, "mohr_coulomb");
+  v.residual_fit = fit_at(j, "mohr_coulomb_residual");
   const auto& c = v.record.curves;
   if (c.is_object() && c.contains("tests") && c["tests"].is_array())
     for (const auto& t : c["tests"]) {

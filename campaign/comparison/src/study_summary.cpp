@@ -42,6 +42,10 @@ std::optional<TineTheory> tine_theory(store::RunStore& st, const StudySummary& s
   // A fitted intercept a little below zero (an unbonded soil's scatter) is no cohesion.
   t.cohesion_kpa = std::max(0.0, lab->fit->cohesion_kpa);
   t.friction_angle_deg = lab->fit->friction_angle_deg;
+  if (lab->residual_fit) {
+    t.residual_cohesion_kpa = lab->residual_fit->cohesion_kpa;
+    t.residual_friction_angle_deg = lab->residual_fit->friction_angle_deg;
+  }
   t.soil_tool_friction_deg = 2.0 / 3.0 * t.friction_angle_deg;
   t.particle_density_kg_per_m3 = number_at(preset, {"bed", "density_kg_per_m3"}).value_or(2760);
   t.porosity = *lab->porosity;

@@ -39,7 +39,9 @@ SoilLabOutcome run_soil_lab(const SoilLabRun& run);
 // The spec alone checked against the preset (what `--enqueue` does before queueing).
 void check_soil_lab(const SoilLabRun& run);
 
-// The summary as the terminal prints it.
+// The summary as the terminal prints it: the specimen, each test's peak and residual, and the
+// Mohr-Coulomb c and phi from the peaks beside those from the residuals.
+std::string soil_lab_text(const nlohmann::json& summary);
 void print_soil_lab(const nlohmann::json& summary);
 
 }  // namespace furrow::campaign

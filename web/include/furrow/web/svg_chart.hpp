@@ -127,7 +127,7 @@ class SvgChart {
 };
 
 // The Mohr circles at a triaxial test's peaks (centre sigma3 + q/2, radius q/2) and, when
-// fitted, the Mohr-Coulomb envelope tau = c + sigma tan(phi), on a chart whose x is the normal
+// fitted, the Mohr-Coulomb envelopes tau = c + sigma tan(phi), on a chart whose x is the normal
 // and y the shear stress in kPa; the x range is set to hold the largest circle. One drawing for
 // the soil page and the laboratory's SVG file. Returns the largest sigma1 (kPa).
 struct MohrCircle {
@@ -137,7 +137,10 @@ struct MohrCircle {
 struct MohrEnvelope {
   double cohesion_kpa = 0, friction_angle_deg = 0;
   std::string colour;
+  std::string label = "envelope";  // the legend's "envelope: c 24.6 kPa, phi 31.2 deg"
 };
 double draw_mohr(SvgChart& chart, const std::vector<MohrCircle>& circles, const std::optional<MohrEnvelope>& envelope);
+// With several envelopes (the peaks' and the residual one), each dashed, in its colour.
+double draw_mohr(SvgChart& chart, const std::vector<MohrCircle>& circles, const std::vector<MohrEnvelope>& envelopes);
 
 }  // namespace furrow::web

@@ -36,13 +36,16 @@ struct TriaxialView {
   };
   struct Fit {
     double cohesion_kpa = 0, friction_angle_deg = 0;
-    std::optional<double> residual_kpa, cohesion_se_kpa;
+    std::optional<double> residual_kpa, cohesion_se_kpa;  // residual_kpa: the fit's rms misfit
     int points = 0;
   };
   store::SoilTestRecord record;
   std::vector<Test> tests;          // in the record's order
   std::vector<StrainCurve> curves;  // deviator against axial strain, per confining pressure
-  std::optional<Fit> fit;           // null: one confining pressure (one circle cannot separate c from phi)
+  std::optional<Fit> fit;           // over the peaks; null: one confining pressure (one circle cannot separate c from phi)
+  // Over the residuals (each test's residual_deviator_kpa, the post-peak plateau): the soil's c
+  // and phi once it has failed. Null as `fit` is, and for a record older than the residual fit.
+  std::optional<Fit> residual_fit;
   std::optional<double> porosity, bulk_porosity, spheres, bonds;  // the specimen's
 };
 TriaxialView triaxial_view(store::SoilTestRecord record);

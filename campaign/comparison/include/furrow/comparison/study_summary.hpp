@@ -23,6 +23,9 @@ struct TineTheory {
   std::string soil;  // the record's soil: the study's soil model, or the preset as printed
   std::int64_t record_id = 0;
   double cohesion_kpa = 0, friction_angle_deg = 0;
+  // The record's residual envelope (the post-peak plateau), as fitted; shown beside c and phi,
+  // not used by the theory. Null for a record without one.
+  std::optional<double> residual_cohesion_kpa, residual_friction_angle_deg;
   double soil_tool_friction_deg = 0;  // delta = 2/3 phi
   double unit_weight_n_per_m3 = 0;    // particle density x (1 - the specimen's porosity) x g
   double particle_density_kg_per_m3 = 2760, porosity = 0;
