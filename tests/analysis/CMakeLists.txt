@@ -1,3 +1,3 @@
-add_executable(furrow_analysis_tests test_steady_state.cpp test_tine_theory.cpp)
+add_executable(furrow_analysis_tests test_steady_state.cpp test_tine_theory.cpp test_depth_trend.cpp)
 target_link_libraries(furrow_analysis_tests PRIVATE furrow_analysis GTest::gtest_main furrow_warnings)
 gtest_discover_tests(furrow_analysis_tests PROPERTIES LABELS unit)

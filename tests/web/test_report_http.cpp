@@ -13,6 +13,7 @@
 #include <boost/asio/write.hpp>
 #include <nlohmann/json.hpp>
 
+#include "furrow/analysis/depth_trend.hpp"
 #include "furrow/analysis/tine_theory.hpp"
 #include "furrow/jobs/sweep.hpp"
 #include "furrow/store/soil_tests.hpp"
@@ -465,7 +466,12 @@ TEST(ReportHttp, ASimulatedCurveThatDoesNotLevelOffIsMarked) {
 
 TEST(ReportHttp, EmptyStoreStillAnswers) {
   ReportServer s(false);
-  EXPECT_TRUE(s.api("/api/summary", 200)["depths"].empty());
+  const auto sum = s.api("/api/summary", 200);
+  EXPECT_TRUE(sum["depths"].empty());
+  EXPECT_TRUE(sum["depth_trend"]["field"]["exponent"].is_null());
+  EXPECT_EQ(sum["depth_trend"]["field"]["depths"], 0);
+  EXPECT_TRUE(sum["depth_trend"]["simulations"].empty());
+  EXPECT_EQ(s.get("/report/summary").body.find("class=\"trend\""), std::string::npos);
   EXPECT_EQ(s.get("/api/summary?format=csv").body.find('\n'), s.get("/api/summary?format=csv").body.size() - 1);
   EXPECT_EQ(s.get("/report/summary").status, 200);
   EXPECT_EQ(s.get("/report/runs").status, 200);
@@ -573,6 +579,118 @@ TEST(ReportHttp, SummaryGivesTheSoilModelsRolesAndTheReplicasMean) {
   EXPECT_EQ(prow["sim_replicas"], "1");
   EXPECT_EQ(prow["sim_spread_n"], "");
   EXPECT_EQ(prow["role"], "as printed");
+}
+
+namespace {
+// The depth trend as the summary fits it, from (depth_mm, draft_n) points of its JSON.
+analysis::PowerLawFit trend_of(const json& points) {
+  std::vector<double> d, f;
+  for (const auto& p : points) d.push_back(p["depth_mm"].get<double>() / 1000), f.push_back(p["draft_n"].get<double>());
+  const auto fit = analysis::fit_power_law(d, f);
+  if (!fit) throw std::runtime_error("no fit");
+  return *fit;
+}
+}  // namespace
+
+TEST(ReportHttp, SummaryGivesTheDepthTrendOfTheFieldAndEachSimulatedSoil) {
+  ReportServer s;  // Table 1 as printed (preset quick) at 180, 220, 260 mm
+  {
+    const auto sum = s.api("/api/summary", 200);
+    expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
+    const auto& field = sum["depth_trend"]["field"];
+    ASSERT_EQ(field["points"].size(), 3u);
+    std::vector<double> d, f, sim;
+    for (int k = 0; k < 3; ++k) {
+      const auto& e = sum["depths"][k];
+      EXPECT_EQ(field["points"][k]["depth_mm"], e["depth_setpoint_mm"]);
+      EXPECT_EQ(field["points"][k]["draft_n"], e["field"]["mean_draft_n"]);
+      d.push_back(e["depth_setpoint_mm"].get<double>() / 1000), f.push_back(e["field"]["mean_draft_n"]);
+      sim.push_back(e["simulation"]["mean_draft_n"]);
+    }
+    // n and a from the rows' field means, by the same least squares; the study's d^1.8 or so.
+    const auto want = *analysis::fit_power_law(d, f);
+    EXPECT_NEAR(field["exponent"].get<double>(), want.exponent, 1e-12);
+    EXPECT_NEAR(field["coefficient_n"].get<double>(), want.coefficient, 1e-9 * want.coefficient);
+    EXPECT_NEAR(field["exponent_se"].get<double>(), *want.exponent_se, 1e-12);
+    EXPECT_EQ(field["depths"], 3);
+    EXPECT_NEAR(want.exponent, 1.78, 0.05);
+    // One simulated soil: the preset as printed, over the rows' simulated means and jobs.
+    const auto& sims = sum["depth_trend"]["simulations"];
+    ASSERT_EQ(sims.size(), 1u);
+    EXPECT_EQ(sims[0]["soil"], "quick");
+    EXPECT_EQ(sims[0]["calibrated"], false);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(sims[0]["points"][k]["job_id"], s.study.jobs[k]);
+      EXPECT_EQ(sims[0]["points"][k]["draft_n"], sim[k]);
+    }
+    EXPECT_NEAR(sims[0]["exponent"].get<double>(), analysis::fit_power_law(d, sim)->exponent, 1e-12);
+    // The page's table prints both exponents.
+    const auto page = s.get("/report/summary").body;
+    EXPECT_EQ(count_of(page, "<table class=\"trend\">"), 1u);
+    EXPECT_NE(page.find("<tr class=\"trend-field\"><td class=\"l\">field (the means of its runs)</td><td class=\"trend-n\">" +
+                        web::fmt(want.exponent, 2) + "</td><td>" + web::fmt(*want.exponent_se, 2) + "</td><td>180, 220, 260</td>"),
+              std::string::npos)
+        << page.substr(page.find("<table class=\"trend\">"), 800);
+    EXPECT_NE(page.find("simulated, preset quick as printed</td><td class=\"trend-n\">" +
+                        web::fmt(sims[0]["exponent"].get<double>(), 2) + "</td>"),
+              std::string::npos);
+  }
+  // A calibrated soil run later at the three depths: the rows show it, and the printed preset's
+  // trend is still there, from its own (older) jobs, read from their files.
+  const double target = s.api("/api/summary", 200)["depths"][1]["field"]["mean_draft_n"];
+  auto model = make_soil_model(220, target, {s.study.runs[2], s.study.runs[3]});
+  store::SoilModels(s.setup->db()).add(model);
+  const double depth[] = {180, 220, 260};
+  const std::vector<std::vector<double>> reps = {{3600, 3740}, {4380, 4440}, {4800, 4890}};
+  std::vector<std::int64_t> model_jobs;
+  for (int k = 0; k < 3; ++k) {
+    SimCurveSpec sc;
+    sc.depth_mm = depth[k];
+    model_jobs.push_back(add_done_replica_job(*s.setup, sc, reps[k], s.dir.path().string(), model.name));
+  }
+  // A printed preset simulated at one depth only: a trend of one depth, no exponent.
+  SimCurveSpec one;
+  one.preset = "paper";
+  one.mean_n = 900;
+  add_done_job(*s.setup, one, s.dir.file("paper-220.h5"));
+  const auto sum = s.api("/api/summary", 200);
+  expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
+  const auto& sims = sum["depth_trend"]["simulations"];
+  ASSERT_EQ(sims.size(), 3u) << sims.dump(2);
+  EXPECT_EQ(sims[0]["soil"], "paper");  // newest first
+  EXPECT_TRUE(sims[0]["exponent"].is_null());
+  EXPECT_TRUE(sims[0]["exponent_se"].is_null());
+  EXPECT_EQ(sims[0]["depths"], 1);
+  EXPECT_EQ(sims[1]["soil"], model.name);
+  EXPECT_EQ(sims[1]["calibrated"], true);
+  EXPECT_EQ(sims[2]["soil"], "quick");
+  // The model's: the replicas' means, as the rows (its jobs are the rows' at 180 and 260 mm).
+  std::vector<double> d, m;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(sims[1]["points"][k]["job_id"], model_jobs[k]);
+    EXPECT_NEAR(sims[1]["points"][k]["draft_n"].get<double>(), mean_of(reps[k]), 1e-9);
+    EXPECT_EQ(sims[1]["points"][k]["levels_off"], true);
+    d.push_back(depth[k] / 1000), m.push_back(mean_of(reps[k]));
+  }
+  EXPECT_EQ(sum["depths"][0]["simulation"]["job_id"], model_jobs[0]);
+  EXPECT_NEAR(sims[1]["exponent"].get<double>(), analysis::fit_power_law(d, m)->exponent, 1e-12);
+  EXPECT_NEAR(sims[1]["exponent"].get<double>(), trend_of(sims[1]["points"]).exponent, 1e-12);
+  // The printed preset's: its older jobs, no longer any row's.
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(sims[2]["points"][k]["job_id"], s.study.jobs[k]);
+  EXPECT_NEAR(sims[2]["exponent"].get<double>(),
+              analysis::fit_power_law(d, std::vector<double>{2750, 3630, 5040})->exponent, 1e-12);
+  const auto page = s.get("/report/summary").body;
+  EXPECT_EQ(count_of(page, "<tr class=\"trend-sim\">"), 3u);
+  EXPECT_NE(page.find("simulated, soil model " + model.name + "</td><td class=\"trend-n\">" +
+                      web::fmt(sims[1]["exponent"].get<double>(), 2) + "</td>"),
+            std::string::npos);
+  EXPECT_NE(page.find("simulated, preset paper as printed</td><td class=\"trend-n\">&ndash;</td><td>&ndash;</td><td>220</td>"),
+            std::string::npos);
+  // The report document carries the same table.
+  const auto html = web::report_document(*s.setup, analysis::AsabeD497{}, web::XAxis::time);
+  EXPECT_NE(html.find("<td class=\"trend-n\">" + web::fmt(sum["depth_trend"]["field"]["exponent"].get<double>(), 2) + "</td>"),
+            std::string::npos);
+  EXPECT_EQ(count_of(html, "<tr class=\"trend-sim\">"), 3u);
 }
 
 TEST(ReportHttp, SummaryPageMarksTrainingAndHeldOutApart) {

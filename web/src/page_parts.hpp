@@ -29,7 +29,8 @@ std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis
 
 // ---- summary ----------------------------------------------------------------
 std::string tine_note(const std::optional<TineTheory>& t, const PageOptions& o, bool links);
-std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links);
+std::string trend_table(const StudySummary& sum);
+std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links);  // with the trend table
 std::string summary_chart(const StudySummary& sum, const std::string& id);
 std::string asabe_form(const analysis::AsabeD497& a, const PageOptions& o);
 

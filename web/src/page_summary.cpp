@@ -36,6 +36,41 @@ std::string tine_note(const std::optional<TineTheory>& t, const PageOptions& o, 
          "&deg; rake, at each depth's field speed (1 m/s without runs).";
 }
 
+// Under the summary table: how the draft grows with depth, draft ~ d^n, for the field and for
+// each simulated soil (StudySummary::field_trend, sim_trends). Nothing without a depth.
+std::string trend_table(const StudySummary& sum) {
+  if (sum.field_trend.points.empty() && sum.sim_trends.empty()) return "";
+  std::string s = "<table class=\"trend\"><tr><th class=\"l\">depth trend: draft ~ d<sup>n</sup></th><th>n</th>"
+                  "<th>standard error of n</th><th>depths / mm</th></tr>\n";
+  bool any_rising = false;
+  auto row = [&](const std::string& cls, const std::string& who, const DepthTrend& t) {
+    std::string depths;
+    bool rising = false;
+    for (const auto& p : t.points) {
+      depths += (depths.empty() ? "" : ", ") + depth_label(p.depth_mm);
+      rising = rising || (p.levels_off && !*p.levels_off);
+    }
+    any_rising = any_rising || rising;
+    const auto& f = t.fit;
+    s += "<tr class=\"" + cls + "\"><td class=\"l\">" + who + "</td><td class=\"trend-n\">" +
+         (f ? fmt(f->exponent, 2) : std::string("&ndash;")) + (rising ? " &dagger;" : "") + "</td><td>" +
+         (f && f->exponent_se ? fmt(*f->exponent_se, 2) : std::string("&ndash;")) + "</td><td>" +
+         (depths.empty() ? std::string("&ndash;") : depths) + "</td></tr>\n";
+  };
+  row("trend-field", "field (the means of its runs)", sum.field_trend);
+  for (const auto& t : sum.sim_trends)
+    row("trend-sim",
+        std::string("simulated, ") + (t.calibrated ? "soil model " : "preset ") + html_escape(t.soil) + (t.calibrated ? "" : " as printed"),
+        t);
+  s += "</table>\n<p class=\"note\">Depth trend: n of draft = a d<sup>n</sup>, the least-squares line of ln draft on ln "
+       "depth over the depths with a mean (two depths give the exact ratio, ln(D<sub>2</sub>/D<sub>1</sub>) / "
+       "ln(d<sub>2</sub>/d<sub>1</sub>); the standard error needs three). About 1: the draft grows as the depth, a tool pushing "
+       "soil aside; nearer 2: as a failure wedge whose size grows with the depth. Each simulated soil is its newest done "
+       "pass at each depth, also where the table shows a newer soil's." +
+       std::string(any_rising ? " &dagger; a depth whose simulated curve does not level off is in the fit." : "") + "</p>\n";
+  return s;
+}
+
 std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links) {
   const auto& ap = sum.asabe;
   const auto& tine = sum.tine;
@@ -116,6 +151,7 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
        fmt(ap.a, 3) + ", B = " + fmt(ap.b, 3) + ", C = " + fmt(ap.c, 3) + ", F<sub>i</sub> = " + fmt(ap.texture_factor(), 2) +
        ", W = " + std::to_string(ap.tools) + " tool(s), S in km/h, T in cm, range &plusmn;" + fmt(ap.range_pct, 0) +
        " %." + tine_note(tine, o, links) + "</p>\n";
+  s += trend_table(sum);
   return s;
 }
 

@@ -20,6 +20,7 @@
 
 namespace furrow::web {
 
+using comparison::DepthTrend;
 using comparison::FieldStats;
 using comparison::SimAtDepth;
 using comparison::SimRole;

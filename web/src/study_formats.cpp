@@ -34,6 +34,31 @@ nlohmann::json tine_json(const TineTheory& t) {
           {"depths", d}};
 }
 
+namespace {
+// A depth trend: n, a (N at d = 1 m), the depths fitted, n's standard error, and the points;
+// the fit's figures null with fewer than two depths. A simulated soil's names it and its jobs.
+nlohmann::json trend_json(const DepthTrend& t, bool simulated) {
+  const auto& f = t.fit;
+  nlohmann::json pts = nlohmann::json::array();
+  for (const auto& p : t.points) {
+    nlohmann::json j = {{"depth_mm", p.depth_mm}, {"draft_n", p.draft_n}};
+    if (simulated) {
+      j["job_id"] = p.job_id;
+      j["levels_off"] = p.levels_off ? nlohmann::json(*p.levels_off) : nlohmann::json(nullptr);
+    }
+    pts.push_back(j);
+  }
+  nlohmann::json j;
+  if (simulated) j = {{"soil", t.soil}, {"calibrated", t.calibrated}};
+  j["exponent"] = f ? nlohmann::json(f->exponent) : nlohmann::json(nullptr);
+  j["coefficient_n"] = f ? nlohmann::json(f->coefficient) : nlohmann::json(nullptr);
+  j["depths"] = f ? f->points : t.points.size();
+  j["exponent_se"] = f ? opt_json(f->exponent_se) : nlohmann::json(nullptr);
+  j["points"] = pts;
+  return j;
+}
+}  // namespace
+
 nlohmann::json summary_json(const StudySummary& sum) {
   const auto& depths = sum.depths;
   const auto& tine = sum.tine;
@@ -85,9 +110,12 @@ nlohmann::json summary_json(const StudySummary& sum) {
              {"stop_reason", json_string(m->calibration, "stop_reason")},
              {"trials", trials}};
   }
+  nlohmann::json sims = nlohmann::json::array();
+  for (const auto& t : sum.sim_trends) sims.push_back(trend_json(t, true));
   return {{"asabe_d497", sum.asabe.to_json()},
           {"soil_model", model},
           {"tine_theory", tine ? tine_json(*tine) : nlohmann::json(nullptr)},
+          {"depth_trend", {{"field", trend_json(sum.field_trend, false)}, {"simulations", sims}}},
           {"depths", rows}};
 }
 

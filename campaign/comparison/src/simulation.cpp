@@ -35,9 +35,14 @@ void take_replicas(SimAtDepth& s, const simlink::PassJobSummary& sum) {
 }  // namespace
 
 SimAtDepth sim_at(jobs::JobQueue& q, double depth_mm, bool curve) {
+  auto job = q.for_depth(depth_mm);
+  if (!job) return {};
+  return sim_of(std::move(*job), curve);
+}
+
+SimAtDepth sim_of(jobs::Job job, bool curve) {
   SimAtDepth s;
-  s.job = q.for_depth(depth_mm);
-  if (!s.job) return s;
+  s.job = std::move(job);
   s.soil_model = s.job->params.soil_model;
   if (s.job->state != jobs::JobState::done) return s;
   const auto summary = simlink::PassJobSummary::try_from_json(s.job->summary);

@@ -7,6 +7,8 @@
 #include "furrow/analysis/tine_theory.hpp"
 #include "furrow/comparison/soil_records.hpp"
 #include "furrow/jobs/job_queue.hpp"
+#include "furrow/sim_result/pass_summary.hpp"
+#include "furrow/store/depth_setpoint.hpp"
 #include "furrow/store/soil_tests.hpp"
 
 namespace furrow::comparison {
@@ -65,6 +67,70 @@ std::optional<TineTheory> tine_theory(store::RunStore& st, const StudySummary& s
   }
   return t;
 }
+void fit_trend(DepthTrend& t) {
+  std::vector<double> d, f;
+  for (const auto& p : t.points) d.push_back(p.depth_mm / 1000), f.push_back(p.draft_n);
+  t.fit = analysis::fit_power_law(d, f);
+}
+
+DepthTrend field_trend(const StudySummary& sum) {
+  DepthTrend t;
+  for (const auto& e : sum.depths)
+    if (e.field) t.points.push_back({e.depth_setpoint_mm, e.field->mean, 0, std::nullopt});
+  fit_trend(t);
+  return t;
+}
+
+// The soil a pass job ran: its calibrated soil model (the parameters', else its summary's), else
+// its printed preset.
+std::pair<std::string, bool> soil_of(const jobs::Job& j) {
+  if (!j.params.soil_model.empty()) return {j.params.soil_model, true};
+  if (const auto s = simlink::PassJobSummary::try_from_json(j.summary); s && !s->soil_model.empty()) return {s->soil_model, true};
+  return {j.params.preset, false};
+}
+
+// One trend per soil that has a done pass job at a row's depth: its newest there. A row's own
+// job keeps the figures the row read; another job is read as a row reads its job (sim_of).
+std::vector<DepthTrend> simulated_trends(const std::vector<jobs::Job>& all, const StudySummary& sum) {
+  struct Soil {
+    DepthTrend trend;
+    std::int64_t newest = 0;
+    std::vector<const jobs::Job*> at;  // per row
+  };
+  std::vector<Soil> soils;
+  for (const auto& j : all) {
+    if (j.params.kind != jobs::JobKind::pass || j.state != jobs::JobState::done) continue;
+    std::size_t row = 0;
+    while (row < sum.depths.size() && !store::same_depth(sum.depths[row].depth_setpoint_mm, j.params.depth_setpoint_mm)) ++row;
+    if (row == sum.depths.size()) continue;
+    const auto [name, calibrated] = soil_of(j);
+    auto it = std::find_if(soils.begin(), soils.end(), [&](const Soil& s) { return s.trend.soil == name; });
+    if (it == soils.end()) {
+      soils.push_back({});
+      it = soils.end() - 1;
+      it->trend.soil = name;
+      it->trend.calibrated = calibrated;
+      it->at.assign(sum.depths.size(), nullptr);
+    }
+    it->newest = std::max(it->newest, j.id);
+    if (!it->at[row] || it->at[row]->id < j.id) it->at[row] = &j;
+  }
+  std::sort(soils.begin(), soils.end(), [](const Soil& a, const Soil& b) { return a.newest > b.newest; });
+  std::vector<DepthTrend> out;
+  for (auto& s : soils) {
+    for (std::size_t row = 0; row < sum.depths.size(); ++row) {
+      const jobs::Job* j = s.at[row];
+      if (!j) continue;
+      const SimAtDepth* sim = &sum.depths[row].sim;
+      std::optional<SimAtDepth> read;
+      if (!sim->job || sim->job->id != j->id) sim = &read.emplace(sim_of(*j, false));
+      if (sim->mean) s.trend.points.push_back({sum.depths[row].depth_setpoint_mm, *sim->mean, j->id, sim->levels_off});
+    }
+    fit_trend(s.trend);
+    out.push_back(std::move(s.trend));
+  }
+  return out;
+}
 }  // namespace
 
 double TineTheory::draft_n(double depth_mm, double speed_mps) const {
@@ -84,10 +150,11 @@ double TineTheory::draft_n(double depth_mm, double speed_mps) const {
 StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe) {
   const auto runs = st.list_runs();
   jobs::JobQueue q(st.db());
+  const auto all_jobs = q.list();
   const auto models = store::SoilModels(st.db()).list();
   StudySummary sum;
   sum.asabe = asabe;
-  for (double d : study_depths(runs, q.list())) {
+  for (double d : study_depths(runs, all_jobs)) {
     StudySummary::Row e;
     e.depth_setpoint_mm = d;
     e.field = field_stats(runs, d);
@@ -107,6 +174,8 @@ StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe
   std::sort(sum.soil_models.begin(), sum.soil_models.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
   // Last: it takes the study's soil model (the newest) and one entry per row.
   sum.tine = tine_theory(st, sum);
+  sum.field_trend = field_trend(sum);
+  sum.sim_trends = simulated_trends(all_jobs, sum);
   return sum;
 }
 

@@ -41,6 +41,8 @@ struct SimAtDepth {
 };
 // With `curve`, the result's series are read too.
 SimAtDepth sim_at(jobs::JobQueue& q, double depth_mm, bool curve);
+// The same for a job already found (a pass job, of any state).
+SimAtDepth sim_of(jobs::Job job, bool curve);
 
 // What a depth's simulated value is to the calibrated soil: the depth its strength was fitted
 // at (agreement there is by construction), a depth it was not fitted to (a prediction), or no

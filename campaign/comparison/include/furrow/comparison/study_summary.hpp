@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "furrow/analysis/asabe.hpp"
+#include "furrow/analysis/depth_trend.hpp"
 #include "furrow/comparison/field_runs.hpp"
 #include "furrow/comparison/simulation.hpp"
 #include "furrow/store/run_store.hpp"
@@ -39,6 +40,23 @@ struct TineTheory {
   double draft_n(double depth_mm, double speed_mps) const;
 };
 
+// How the draft grows with depth on one side of the comparison: draft = a d^n, d in metres,
+// fitted over the summary's depths that have a mean (analysis::fit_power_law): the field's
+// means, or one simulated soil's.
+struct DepthTrend {
+  // The simulated soil: a calibrated soil model's name, or the printed preset a job ran; empty
+  // for the field.
+  std::string soil;
+  bool calibrated = false;  // soil is a calibrated soil model
+  struct Point {
+    double depth_mm = 0, draft_n = 0;
+    std::int64_t job_id = 0;         // the simulation's job; 0 for the field
+    std::optional<bool> levels_off;  // the simulation's; null for the field
+  };
+  std::vector<Point> points;  // ascending depth, one per depth with a mean
+  std::optional<analysis::PowerLawFit> fit;  // null with fewer than two depths
+};
+
 struct StudySummary {
   struct Row {
     double depth_setpoint_mm = 0, speed_mps = 0;
@@ -58,6 +76,12 @@ struct StudySummary {
   // From the newest triaxial record of the study's soil model, else of the preset as printed
   // (docs/api.md, `tine_theory`); null when the store has no usable record. `depths[k]` is row k's.
   std::optional<TineTheory> tine;
+  // The depth trends: the field's over its means, and one per simulated soil (every soil model
+  // or printed preset a done pass job ran, newest soil first) over that soil's newest done pass
+  // job at each of the rows' depths, chosen as a row chooses its simulation (any speed) among
+  // that soil's jobs alone. So a soil shows its trend even where a newer soil's job is the row's.
+  DepthTrend field_trend;
+  std::vector<DepthTrend> sim_trends;
 };
 // The rows, the soil models they ran and the tine theory, from the store.
 StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe);
