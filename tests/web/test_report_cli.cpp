@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "furrow/analysis/depth_trend.hpp"
 #include "furrow/store/soil_tests.hpp"
 #include "furrow/web/http_client.hpp"
 #include "furrow/web/report.hpp"
@@ -44,6 +45,25 @@ TEST(ReportCommand, WritesOneSelfContainedFileWithEveryDepth) {
   // Per depth: two runs, their average, the simulation; and the ASABE nominal line of the summary chart.
   EXPECT_EQ(count_of(html, "<path class=\"curve\""), 3u * 4 + 1);
   EXPECT_NE(html.find("<td>3630</td>"), std::string::npos);
+  // The depth trend under the summary: the field's n from the store's run means (the mean of
+  // each depth's two), and the simulation's from its three jobs (2750 / 3630 / 5040 N).
+  {
+    store::RunStore st(dir.file("s.db"));
+    std::vector<double> d, f;
+    const auto runs = st.list_runs();
+    for (std::size_t k = 0; k + 1 < runs.size(); k += 2) {
+      d.push_back(runs[k].info.depth_setpoint_mm / 1000);
+      f.push_back((*runs[k].summary.mean_draft_n + *runs[k + 1].summary.mean_draft_n) / 2);
+    }
+    ASSERT_EQ(d.size(), 3u);
+    const auto field = analysis::fit_power_law(d, f), sim = analysis::fit_power_law(d, std::vector<double>{2750, 3630, 5040});
+    ASSERT_TRUE(field && sim);
+    EXPECT_NE(html.find("<tr class=\"trend-field\"><td class=\"l\">field (the means of its runs)</td><td class=\"trend-n\">" +
+                        web::fmt(field->exponent, 2) + "</td>"),
+              std::string::npos);
+    EXPECT_NE(html.find("simulated, preset quick as printed</td><td class=\"trend-n\">" + web::fmt(sim->exponent, 2) + "</td>"),
+              std::string::npos);
+  }
   // Self-contained: no URL of any host, nothing loaded, no script, no handles to drag.
   EXPECT_EQ(html.find("http://"), std::string::npos);
   EXPECT_EQ(html.find("https://"), std::string::npos);
@@ -103,7 +123,7 @@ TEST(ReportCommand, CarriesTheSameTineTheoryAsTheApi) {
     add_study(st, dir.path().string());  // jobs on the quick preset as printed
     store::SoilTests lab(st.db());
     lab.add(make_triaxial_record("quick", 3.0, 28.0));  // older: not used
-    record = lab.add(make_triaxial_record("quick", 12.5, 30.5, {25, 50, 100}, 0.41));
+    record = lab.add(make_triaxial_record("quick", 12.5, 30.5, {25, 50, 100}, 0.41, 5000, 0.7));
   }
   const auto r = run_command(furrow_exe() + " report --db " + dir.file("s.db") + " --out " + dir.file("report.html"), dir);
   ASSERT_EQ(r.status, 0) << r.err;
@@ -126,6 +146,8 @@ TEST(ReportCommand, CarriesTheSameTineTheoryAsTheApi) {
   EXPECT_EQ(t["soil"], "quick");
   EXPECT_EQ(t["cohesion_kpa"], 12.5);
   EXPECT_EQ(t["friction_angle_deg"], 30.5);
+  EXPECT_EQ(t["residual_cohesion_kpa"], 0.7);
+  EXPECT_EQ(t["residual_friction_angle_deg"], 30.5);
   ASSERT_EQ(sum["depths"].size(), 3u);
   ASSERT_EQ(t["depths"].size(), 3u);
 
@@ -159,7 +181,14 @@ TEST(ReportCommand, CarriesTheSameTineTheoryAsTheApi) {
     EXPECT_NE(html.find("<td class=\"tine\">" + web::fmt(v, 0) + "</td>"), std::string::npos) << k << ": " << v;
   }
   // Its inputs, in the note and on the chart.
-  EXPECT_NE(html.find("of quick (record " + std::to_string(record) + "): c = 12.5 kPa, &phi; = 30.5&deg;"), std::string::npos);
+  EXPECT_NE(html.find("of quick (record " + std::to_string(record) + "): c = 12.5 kPa, &phi; = 30.5&deg; (at the peaks; once "
+                      "failed, from the residuals: <span class=\"tine-residual\">c = 0.7 kPa, &phi; = 30.5&deg;</span>"),
+            std::string::npos);
+  // The depth trend in the file is the API's.
+  EXPECT_NE(html.find("<td class=\"trend-n\">" + web::fmt(sum["depth_trend"]["field"]["exponent"].get<double>(), 2) + "</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<td class=\"trend-n\">" + web::fmt(sum["depth_trend"]["simulations"][0]["exponent"].get<double>(), 2) + "</td>"),
+            std::string::npos);
   EXPECT_NE(html.find("tine theory (Godwin &amp; Spoor) with the DEM soil&#39;s c and phi (c 12.5 kPa, phi 30.5 deg)"),
             std::string::npos);
 }

@@ -64,9 +64,9 @@ std::string trend_table(const StudySummary& sum) {
         t);
   s += "</table>\n<p class=\"note\">Depth trend: n of draft = a d<sup>n</sup>, the least-squares line of ln draft on ln "
        "depth over the depths with a mean (two depths give the exact ratio, ln(D<sub>2</sub>/D<sub>1</sub>) / "
-       "ln(d<sub>2</sub>/d<sub>1</sub>); the standard error needs three). About 1: the draft grows as the depth, a tool pushing "
-       "soil aside; nearer 2: as a failure wedge whose size grows with the depth. Each simulated soil is its newest done "
-       "pass at each depth, also where the table shows a newer soil's." +
+       "ln(d<sub>2</sub>/d<sub>1</sub>); the standard error needs three). n = 1: the draft grows in proportion to the depth; n = 2: "
+       "as its square. Each simulated soil is its newest done pass at each depth, also where the table above shows a newer "
+       "soil's." +
        std::string(any_rising ? " &dagger; a depth whose simulated curve does not level off is in the fit." : "") + "</p>\n";
   return s;
 }

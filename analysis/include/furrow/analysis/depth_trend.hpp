@@ -1,8 +1,8 @@
 #pragma once
 // The depth trend of the draft: draft = a d^n, fitted by least squares of ln draft on ln d over
 // the depths that have a value (the field's mean per depth, a simulated soil's mean per depth).
-// n says how fast the draft grows with depth: about 1 for a tool pushing soil sideways, nearer 2
-// for a soil failing in a wedge and crescents whose size grows with the depth.
+// n says how fast the draft grows with depth: 1 in proportion, 2 as its square (issue 38: the
+// demo's field about 1.8, the cemented DEM soil about 0.75).
 #include <cstddef>
 #include <optional>
 #include <span>
