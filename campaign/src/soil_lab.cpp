@@ -261,6 +261,11 @@ std::string soil_lab_text(const nlohmann::json& r) {
           f->at("residual_kpa").get<double>(), f->at("points").get<long long>());
     }
     put(o, "  (residual: each test's mean over the last tenth of the %s, the post-peak plateau)\n", tri ? "strain" : "displacement");
+    int late = 0;
+    for (const auto& c : r.at("tests")) late += c.contains("residual_after_peak") && c["residual_after_peak"] == false;
+    if (late)
+      put(o, "  %d of %zu tests peak in that last tenth: their residual is the end of a curve still rising, not a plateau\n", late,
+          r.at("tests").size());
   }
   put(o, "wall time %.0f s\n", r.at("wall_time_s").get<double>());
   return o;

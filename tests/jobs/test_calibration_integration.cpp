@@ -264,6 +264,8 @@ TEST(SoilTestJob, QueuedFromTheTerminalRunByAWorkerAndRecordedUnderItsSoil) {
     // The HDF5 layout docs/soil-tests.md gives: every listed dataset, one length per test.
     furrow::h5::File f(j.result_path, furrow::h5::File::Mode::read_only);
     EXPECT_EQ(f.root().attr_string("format"), "furrow-soiltest-1");
+    std::istringstream attrs(furrow::testing::doc_block("docs/soil-tests.md", "soiltest-h5-root-attributes"));
+    for (std::string a; std::getline(attrs, a);) EXPECT_TRUE(f.root().has_attr(a)) << a;
     std::istringstream names(furrow::testing::doc_block("docs/soil-tests.md", "soiltest-h5-triaxial"));
     std::string name;
     std::size_t length = 0;
@@ -284,6 +286,13 @@ TEST(SoilTestJob, QueuedFromTheTerminalRunByAWorkerAndRecordedUnderItsSoil) {
   EXPECT_EQ(rec->kind, "triaxial");
   EXPECT_EQ(rec->summary.at("tests").size(), 2u);
   EXPECT_TRUE(rec->summary.at("mohr_coulomb").at("cohesion_kpa").is_number());
+  // The record holds the residual envelope too (the post-peak plateau), finite.
+  const auto& residual = rec->summary.at("mohr_coulomb_residual");
+  ASSERT_TRUE(residual.is_object()) << rec->summary.dump(2);
+  EXPECT_TRUE(std::isfinite(residual.at("cohesion_kpa").get<double>()));
+  EXPECT_TRUE(std::isfinite(residual.at("friction_angle_deg").get<double>()));
+  for (const auto& t : rec->summary.at("tests"))
+    EXPECT_LE(t.at("residual_deviator_kpa").get<double>(), t.at("peak_deviator_kpa").get<double>());
   EXPECT_EQ(rec->curves.at("tests")[0].at("deviator_kpa").size(), rec->curves.at("tests")[0].at("axial_strain").size());
   EXPECT_EQ(jobs[0].summary.at("soil_test_id").get<std::int64_t>(), rec->id);
 }

@@ -32,6 +32,7 @@ TEST(SoilLabText, PrintsPeakAndResidualEnvelopesSideBySide) {
     k.confining_kpa = s3;
     k.peak_deviator_kpa = sigma1_failure(s3, 20, 35) - s3;
     k.residual_deviator_kpa = sigma1_failure(s3, 2, 31) - s3;
+    k.residual_after_peak = true;
     r.tests.push_back(k);
   }
   r.mohr_coulomb = simlink::peak_envelope(r.tests);
@@ -47,6 +48,13 @@ TEST(SoilLabText, PrintsPeakAndResidualEnvelopesSideBySide) {
   std::snprintf(want, sizeof want, "residual %7.1f kPa", r.tests[1].residual_deviator_kpa);
   EXPECT_NE(line_with(text, "   100.0 kPa: peak q").find(want), std::string::npos) << text;
 
+  EXPECT_EQ(text.find("peak in that last tenth"), std::string::npos);
+  // A test that peaks at the end of loading: its residual is not a plateau, and the text says so.
+  auto late = r;
+  late.tests[2].residual_after_peak = false;
+  EXPECT_NE(campaign::soil_lab_text(late.to_json()).find("1 of 3 tests peak in that last tenth: their residual is the end of a "
+                                                         "curve still rising"),
+            std::string::npos);
   // A summary written before the residual fit: the peaks alone, and it says so.
   auto older = r.to_json();
   older.erase("mohr_coulomb_residual");
@@ -67,6 +75,7 @@ TEST(SoilLabText, PrintsPeakAndResidualEnvelopesSideBySide) {
     k.normal_kpa = sn;
     k.peak_shear_kpa = 40 + sn * std::tan(36 * kDeg);
     k.residual_shear_kpa = 1.5 + sn * std::tan(28 * kDeg);
+    k.residual_after_peak = true;
     b.tests.push_back(k);
   }
   b.mohr_coulomb = simlink::peak_envelope(b.tests);

@@ -108,6 +108,7 @@ TriaxialCurve two_soil_curve(double s3, double c, double phi, double c_r, double
   for (std::size_t i = 0; i < k.axial_strain.size(); ++i)
     if (k.axial_strain[i] >= 0.9 * 0.15) sum += k.deviator_kpa[i], ++n;
   k.residual_deviator_kpa = sum / n;
+  k.residual_after_peak = true;
   return k;
 }
 }  // namespace
@@ -172,6 +173,7 @@ TEST(MohrCoulomb, ResidualEnvelopeIsInTheSummaryAndTheFile) {
   EXPECT_NEAR(j["mohr_coulomb_residual"]["cohesion_kpa"].get<double>(), 2, 1e-9);
   EXPECT_NEAR(j["mohr_coulomb_residual"]["friction_angle_deg"].get<double>(), 31, 1e-9);
   EXPECT_EQ(j["mohr_coulomb_residual"]["points"], 3);
+  EXPECT_EQ(j["tests"][0]["residual_after_peak"], true);
   for (const char* k : {"residual_kpa", "cohesion_se_kpa"}) EXPECT_TRUE(j["mohr_coulomb_residual"].contains(k)) << k;
 
   furrow::testing::TempDir dir;

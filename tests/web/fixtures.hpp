@@ -250,7 +250,7 @@ inline store::SoilTestRecord make_triaxial_record(const std::string& soil, doubl
       if (e.back() >= 0.135) tail += q.back(), ++tail_n;
     }
     tests.push_back({{"confining_kpa", s3}, {"peak_deviator_kpa", q_peak}, {"axial_strain_at_peak", 0.03},
-                     {"residual_deviator_kpa", tail / tail_n}, {"bonds_broken", 4000 + 100 * static_cast<int>(k)},
+                     {"residual_deviator_kpa", tail / tail_n}, {"residual_after_peak", true}, {"bonds_broken", 4000 + 100 * static_cast<int>(k)},
                      {"final_volumetric_strain", ev.back()}, {"servo_max_error", 0.027}, {"servo_mean_error", 0.0034},
                      {"strain_rate_per_s", 0.125}, {"inertial_number", 0.001}, {"steps", 89320}, {"wall_time_s", 104.0}});
     curves.push_back({{"confining_kpa", s3}, {"axial_strain", e}, {"volumetric_strain", ev}, {"deviator_kpa", q}});

@@ -884,6 +884,7 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   EXPECT_NE(b.find("residual c / peak c = <b class=\"lab-c-kept\">" + web::fmt(100 * 4.0 / 24.6, 0) + " %</b>"), std::string::npos);
   EXPECT_EQ(count_of(b, "class=\"lab-c-residual\""), 1u);
   EXPECT_EQ(count_of(b, "The record has no residual envelope"), 1u);  // the older record says so
+  EXPECT_EQ(b.find("lab-late"), std::string::npos);  // every test peaked before its last tenth
   EXPECT_NE(b.find("5000 spheres, 8639 bonds, porosity 0.405"), std::string::npos);
   EXPECT_NE(b.find("4000 spheres, 8639 bonds, porosity 0.398"), std::string::npos);
   // The comparison table, with the documented range beside the two.
@@ -1069,8 +1070,13 @@ TEST(ReportHttp, WithoutALaboratoryRecordTheCommandIsNamedAndTineTheoryIsNull) {
 TEST(ReportHttp, ATriaxialRecordOfOnePressureShowsItsPeaksButNoFit) {
   ReportServer s(false);
   const auto soil = add_soil_study(*s.setup, s.dir.path().string());
-  store::SoilTests(s.setup->db()).add(make_triaxial_record(soil.model.name, 24.6, 31.2, {50}));
+  // Its one test peaks at the end of loading: its residual is not a plateau, and the page says so.
+  auto rec = make_triaxial_record(soil.model.name, 24.6, 31.2, {50});
+  rec.summary["tests"][0]["residual_after_peak"] = false;
+  store::SoilTests(s.setup->db()).add(rec);
   const auto b = s.get("/report/soil").body;
+  EXPECT_EQ(count_of(b, "<p class=\"note lab-late\">"), 1u);
+  EXPECT_EQ(count_of(b, " &Dagger;</td>"), 1u);
   EXPECT_NE(b.find("One confining pressure: no Mohr-Coulomb fit"), std::string::npos);
   EXPECT_EQ(b.find("class=\"lab-c\""), std::string::npos);
   EXPECT_EQ(b.find("class=\"lab-phi\""), std::string::npos);

@@ -224,9 +224,13 @@ std::string lab_record(const TriaxialView* v, const std::string& title, const st
   for (const auto& t : v->tests)
     s += "<tr class=\"lab-peak\"><td>" + fmt(t.confining_kpa, 1) + "</td><td>" + fmt(t.peak_deviator_kpa, 1) + "</td><td>" +
          fmt(t.confining_kpa + t.peak_deviator_kpa, 1) + "</td><td>" + pct(t.axial_strain_at_peak, 1) + "</td><td>" +
-         num_or_dash(t.residual_deviator_kpa, 1) + "</td><td>" + pct(t.final_volumetric_strain, 2) + "</td><td>" +
+         num_or_dash(t.residual_deviator_kpa, 1) + (t.residual_after_peak == false ? " &Dagger;" : "") + "</td><td>" +
+         pct(t.final_volumetric_strain, 2) + "</td><td>" +
          num_or_dash(t.bonds_broken, 0) + "</td><td>" + pct(t.servo_max_error, 2) + "</td></tr>\n";
   s += "</table>\n";
+  if (std::any_of(v->tests.begin(), v->tests.end(), [](const TriaxialView::Test& t) { return t.residual_after_peak == false; }))
+    s += "<p class=\"note lab-late\">&Dagger; The peak is in the last tenth of the strain: the curve still rises at the end of "
+         "loading, so its residual is not a post-peak plateau, and the residual envelope does not describe the failed soil.</p>\n";
   s += "<div class=\"side\">";
   s += v->curves.empty() ? "<p class=\"note\">The record holds no curves.</p>" : lab_q_chart(*v, "lab-q-" + id);
   s += v->tests.empty() ? std::string() : lab_mohr_chart(*v, "lab-mohr-" + id);

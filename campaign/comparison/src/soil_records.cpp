@@ -80,6 +80,7 @@ TriaxialView triaxial_view(store::SoilTestRecord record) {
       k.peak_deviator_kpa = *q;
       k.axial_strain_at_peak = json_number(t, "axial_strain_at_peak");
       k.residual_deviator_kpa = json_number(t, "residual_deviator_kpa");
+      if (t.contains("residual_after_peak") && t["residual_after_peak"].is_boolean()) k.residual_after_peak = t["residual_after_peak"].get<bool>();
       k.final_volumetric_strain = json_number(t, "final_volumetric_strain");
       k.bonds_broken = json_number(t, "bonds_broken");
       k.servo_max_error = json_number(t, "servo_max_error");

@@ -200,6 +200,7 @@ ShearCurve shear(ShearBox b, const ShearBoxSpec& spec, double normal_kpa, double
   for (std::size_t i = 0; i < out.displacement_m.size(); ++i)
     if (out.displacement_m[i] >= 0.9 * travel) sum += out.shear_kpa[i], ++n;
   out.residual_shear_kpa = n ? sum / double(n) : out.shear_kpa.back();
+  out.residual_after_peak = out.displacement_at_peak_m < 0.9 * travel;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -221,6 +222,7 @@ nlohmann::json ShearCurve::to_json() const {
           {"peak_shear_kpa", peak_shear_kpa},
           {"displacement_at_peak_m", displacement_at_peak_m},
           {"residual_shear_kpa", residual_shear_kpa},
+          {"residual_after_peak", residual_after_peak},
           {"bonds_broken", bonds_broken.empty() ? 0 : bonds_broken.back()},
           {"final_dilation_m", dilation_m.empty() ? 0.0 : dilation_m.back()},
           {"spheres_outside", spheres_outside},

@@ -349,6 +349,7 @@ TriaxialCurve shear(Specimen sp, const TriaxialSpec& spec, double sigma3_kpa, do
   for (std::size_t i = 0; i < out.axial_strain.size(); ++i)
     if (out.axial_strain[i] >= 0.9 * spec.final_axial_strain) sum += out.deviator_kpa[i], ++n;
   out.residual_deviator_kpa = n ? sum / double(n) : out.deviator_kpa.back();
+  out.residual_after_peak = out.axial_strain_at_peak < 0.9 * spec.final_axial_strain;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -459,6 +460,7 @@ nlohmann::json TriaxialCurve::to_json() const {
           {"peak_deviator_kpa", peak_deviator_kpa},
           {"axial_strain_at_peak", axial_strain_at_peak},
           {"residual_deviator_kpa", residual_deviator_kpa},
+          {"residual_after_peak", residual_after_peak},
           {"bonds_broken", bonds_broken.empty() ? 0 : bonds_broken.back()},
           {"final_volumetric_strain", volumetric_strain.empty() ? 0.0 : volumetric_strain.back()},
           {"servo_max_error", servo_max_error},

@@ -29,6 +29,9 @@ struct TriaxialView {
     double confining_kpa = 0, peak_deviator_kpa = 0;
     std::optional<double> axial_strain_at_peak, residual_deviator_kpa, final_volumetric_strain, bonds_broken,
         servo_max_error;
+    // The peak came before the last tenth of the strain (the residual is post-peak); null for a
+    // record older than the key.
+    std::optional<bool> residual_after_peak;
   };
   struct StrainCurve {
     double confining_kpa = 0;

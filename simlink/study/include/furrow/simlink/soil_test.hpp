@@ -89,6 +89,9 @@ struct TriaxialCurve {
   std::vector<std::int64_t> bonds_broken;
   double peak_deviator_kpa = 0, axial_strain_at_peak = 0;
   double residual_deviator_kpa = 0;  // mean over the last tenth of the strain
+  // The peak came before that last tenth: the residual is a post-peak value. False for a curve
+  // that still rises (or peaks) at the end of loading, whose "residual" is its end.
+  bool residual_after_peak = false;
   // Largest |sigma_3 - target| / target over the loading, each lateral axis (x, y) on its own:
   // how well the servo held the confining pressure.
   double servo_max_error = 0, servo_mean_error = 0;
@@ -151,6 +154,7 @@ struct ShearCurve {
   std::vector<std::int64_t> bonds_broken;
   double peak_shear_kpa = 0, displacement_at_peak_m = 0;
   double residual_shear_kpa = 0;  // mean over the last tenth of the displacement
+  bool residual_after_peak = false;  // the peak came before that last tenth (as the triaxial's)
   double servo_max_error = 0, servo_mean_error = 0;  // of the normal stress, as the triaxial's
   std::size_t spheres_outside = 0;  // at the end, centres outside their half of the box (0 expected)
   double speed_mps = 0, inertial_number = 0;
