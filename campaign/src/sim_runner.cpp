@@ -235,7 +235,8 @@ jobs::RunnerResult run_soil_test_job(const jobs::Job& job, jobs::JobContext& ctx
   };
   const SoilLabOutcome out = run_soil_lab(r);
   nlohmann::json summary = {{"test", r.test}, {"soil", r.soil.empty() ? out.summary.value("preset", "") : r.soil},
-                            {"mohr_coulomb", out.summary.at("mohr_coulomb")}, {"sample", out.summary.at("sample")},
+                            {"mohr_coulomb", out.summary.at("mohr_coulomb")},
+                            {"mohr_coulomb_residual", out.summary.at("mohr_coulomb_residual")}, {"sample", out.summary.at("sample")},
                             {"soil_test_id", out.record_id}};
   return {r.out_h5.string(), summary};
 }

@@ -295,4 +295,5 @@ TEST(SoilTestJob, QueuedFromTheTerminalRunByAWorkerAndRecordedUnderItsSoil) {
     EXPECT_LE(t.at("residual_deviator_kpa").get<double>(), t.at("peak_deviator_kpa").get<double>());
   EXPECT_EQ(rec->curves.at("tests")[0].at("deviator_kpa").size(), rec->curves.at("tests")[0].at("axial_strain").size());
   EXPECT_EQ(jobs[0].summary.at("soil_test_id").get<std::int64_t>(), rec->id);
+  EXPECT_EQ(jobs[0].summary.at("mohr_coulomb_residual"), residual);  // the job's summary has both fits too
 }
