@@ -653,11 +653,39 @@ TEST(ReportHttp, SummaryGivesTheDepthTrendOfTheFieldAndEachSimulatedSoil) {
   one.preset = "paper";
   one.mean_n = 900;
   add_done_job(*s.setup, one, s.dir.file("paper-220.h5"));
-  const auto sum = s.api("/api/summary", 200);
-  expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
-  const auto& sims = sum["depth_trend"]["simulations"];
-  ASSERT_EQ(sims.size(), 3u) << sims.dump(2);
+  expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), s.api("/api/summary", 200), "summary");
+  // The printed quick preset with an override at 260 mm: another simulation of the soil, its
+  // own trend (of one depth), apart from the plain quick passes.
+  {
+    SimCurveSpec other;
+    other.depth_mm = 260;
+    other.mean_n = 1500;
+    write_sim_result(s.dir.file("quick-override-260.h5"), other);
+    jobs::JobQueue q(s.setup->db());
+    jobs::SimParams p;
+    p.depth_setpoint_mm = 260;
+    p.speed_setpoint_mps = 1.0;
+    p.preset = "quick";
+    p.overrides = {{"soil_law", "cohesive"}};
+    const auto id = q.enqueue(p).first;
+    ASSERT_TRUE(q.claim("test-worker"));
+    ASSERT_TRUE(q.complete(id, "test-worker", s.dir.file("quick-override-260.h5"), json{{"steady_mean_n", 1500.0}}));
+  }
+  const auto sum = s.api("/api/summary", 200);  // (its overrides are free keys: no shape to check)
+  auto all_sims = sum["depth_trend"]["simulations"];
+  ASSERT_EQ(all_sims.size(), 4u) << all_sims.dump(2);
+  EXPECT_EQ(all_sims[0]["soil"], "quick");
+  EXPECT_EQ(all_sims[0]["overrides"], json({{"soil_law", "cohesive"}}));
+  EXPECT_EQ(all_sims[0]["depths"], 1);
+  EXPECT_EQ(all_sims[0]["points"][0]["draft_n"], 1500.0);
+  EXPECT_NE(s.get("/report/summary").body.find("simulated, preset quick as printed, overrides <code>{&quot;soil_law&quot;:&quot;"
+                                               "cohesive&quot;}</code></td><td class=\"trend-n\">&ndash;</td>"),
+            std::string::npos);
+  all_sims.erase(0);
+  const auto& sims = all_sims;
   EXPECT_EQ(sims[0]["soil"], "paper");  // newest first
+  EXPECT_EQ(sims[0]["overrides"], json::object());
+  EXPECT_TRUE(sims[0]["tool"].is_null());
   EXPECT_TRUE(sims[0]["exponent"].is_null());
   EXPECT_TRUE(sims[0]["exponent_se"].is_null());
   EXPECT_EQ(sims[0]["depths"], 1);
@@ -680,7 +708,7 @@ TEST(ReportHttp, SummaryGivesTheDepthTrendOfTheFieldAndEachSimulatedSoil) {
   EXPECT_NEAR(sims[2]["exponent"].get<double>(),
               analysis::fit_power_law(d, std::vector<double>{2750, 3630, 5040})->exponent, 1e-12);
   const auto page = s.get("/report/summary").body;
-  EXPECT_EQ(count_of(page, "<tr class=\"trend-sim\">"), 3u);
+  EXPECT_EQ(count_of(page, "<tr class=\"trend-sim\">"), 4u);
   EXPECT_NE(page.find("simulated, soil model " + model.name + "</td><td class=\"trend-n\">" +
                       web::fmt(sims[1]["exponent"].get<double>(), 2) + "</td>"),
             std::string::npos);
@@ -690,7 +718,7 @@ TEST(ReportHttp, SummaryGivesTheDepthTrendOfTheFieldAndEachSimulatedSoil) {
   const auto html = web::report_document(*s.setup, analysis::AsabeD497{}, web::XAxis::time);
   EXPECT_NE(html.find("<td class=\"trend-n\">" + web::fmt(sum["depth_trend"]["field"]["exponent"].get<double>(), 2) + "</td>"),
             std::string::npos);
-  EXPECT_EQ(count_of(html, "<tr class=\"trend-sim\">"), 3u);
+  EXPECT_EQ(count_of(html, "<tr class=\"trend-sim\">"), 4u);
 }
 
 TEST(ReportHttp, SummaryPageMarksTrainingAndHeldOutApart) {

@@ -60,7 +60,9 @@ std::string trend_table(const StudySummary& sum) {
   row("trend-field", "field (the means of its runs)", sum.field_trend);
   for (const auto& t : sum.sim_trends)
     row("trend-sim",
-        std::string("simulated, ") + (t.calibrated ? "soil model " : "preset ") + html_escape(t.soil) + (t.calibrated ? "" : " as printed"),
+        std::string("simulated, ") + (t.calibrated ? "soil model " : "preset ") + html_escape(t.soil) + (t.calibrated ? "" : " as printed") +
+            (t.tool.empty() ? std::string() : ", tool " + html_escape(t.tool)) +
+            (t.overrides.empty() ? std::string() : ", overrides <code>" + html_escape(t.overrides.dump()) + "</code>"),
         t);
   s += "</table>\n<p class=\"note\">Depth trend: n of draft = a d<sup>n</sup>, the least-squares line of ln draft on ln "
        "depth over the depths with a mean (two depths give the exact ratio, ln(D<sub>2</sub>/D<sub>1</sub>) / "

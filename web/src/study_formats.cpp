@@ -49,7 +49,9 @@ nlohmann::json trend_json(const DepthTrend& t, bool simulated) {
     pts.push_back(j);
   }
   nlohmann::json j;
-  if (simulated) j = {{"soil", t.soil}, {"calibrated", t.calibrated}};
+  if (simulated)
+    j = {{"soil", t.soil}, {"calibrated", t.calibrated}, {"tool", t.tool.empty() ? nlohmann::json(nullptr) : nlohmann::json(t.tool)},
+         {"overrides", t.overrides}};
   j["exponent"] = f ? nlohmann::json(f->exponent) : nlohmann::json(nullptr);
   j["coefficient_n"] = f ? nlohmann::json(f->coefficient) : nlohmann::json(nullptr);
   j["depths"] = f ? f->points : t.points.size();

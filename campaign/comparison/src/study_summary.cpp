@@ -89,7 +89,8 @@ std::pair<std::string, bool> soil_of(const jobs::Job& j) {
   return {j.params.preset, false};
 }
 
-// One trend per soil that has a done pass job at a row's depth: its newest there. A row's own
+// One trend per soil (and tool and overrides) that has a done pass job at a row's depth: its
+// newest there. A row's own
 // job keeps the figures the row read; another job is read as a row reads its job (sim_of).
 std::vector<DepthTrend> simulated_trends(const std::vector<jobs::Job>& all, const StudySummary& sum) {
   struct Soil {
@@ -104,12 +105,17 @@ std::vector<DepthTrend> simulated_trends(const std::vector<jobs::Job>& all, cons
     while (row < sum.depths.size() && !store::same_depth(sum.depths[row].depth_setpoint_mm, j.params.depth_setpoint_mm)) ++row;
     if (row == sum.depths.size()) continue;
     const auto [name, calibrated] = soil_of(j);
-    auto it = std::find_if(soils.begin(), soils.end(), [&](const Soil& s) { return s.trend.soil == name; });
+    const nlohmann::json overrides = j.params.overrides.is_object() ? j.params.overrides : nlohmann::json::object();
+    auto it = std::find_if(soils.begin(), soils.end(), [&](const Soil& s) {
+      return s.trend.soil == name && s.trend.tool == j.params.tool && s.trend.overrides == overrides;
+    });
     if (it == soils.end()) {
       soils.push_back({});
       it = soils.end() - 1;
       it->trend.soil = name;
       it->trend.calibrated = calibrated;
+      it->trend.tool = j.params.tool;
+      it->trend.overrides = overrides;
       it->at.assign(sum.depths.size(), nullptr);
     }
     it->newest = std::max(it->newest, j.id);

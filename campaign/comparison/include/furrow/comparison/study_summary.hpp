@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "furrow/analysis/asabe.hpp"
 #include "furrow/analysis/depth_trend.hpp"
 #include "furrow/comparison/field_runs.hpp"
@@ -48,6 +50,10 @@ struct DepthTrend {
   // for the field.
   std::string soil;
   bool calibrated = false;  // soil is a calibrated soil model
+  // The jobs' tool and overrides (empty: the parametric subsoiler, none): jobs that differ in
+  // them are different simulations of the soil (another contact law, say), each its own trend.
+  std::string tool;
+  nlohmann::json overrides = nlohmann::json::object();
   struct Point {
     double depth_mm = 0, draft_n = 0;
     std::int64_t job_id = 0;         // the simulation's job; 0 for the field
