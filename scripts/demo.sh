@@ -94,10 +94,25 @@ for r in rows:
 PY
 python3 - "$URL/api/summary" <<'PY' || true
 import json, sys, urllib.request
-t = json.load(urllib.request.urlopen(sys.argv[1], timeout=10)).get("tine_theory")
+s = json.load(urllib.request.urlopen(sys.argv[1], timeout=10))
+t = s.get("tine_theory")
 if t:
     print("the DEM soil in the triaxial cell (%s): c = %.1f kPa, phi = %.1f deg; tine_draft_n: Godwin & Spoor with them"
           % (t["soil"], t["cohesion_kpa"], t["friction_angle_deg"]))
+    if t.get("residual_cohesion_kpa") is not None:
+        print("  once failed (the residual envelope): c = %.1f kPa, phi = %.1f deg"
+              % (t["residual_cohesion_kpa"], t["residual_friction_angle_deg"]))
+trend = s.get("depth_trend") or {}
+def n_of(e):
+    if e.get("exponent") is None:
+        return "no fit (%d depth)" % e.get("depths", 0)
+    se = e.get("exponent_se")
+    return "n = %.2f%s over %d depths" % (e["exponent"], "" if se is None else " +/- %.2f" % se, e["depths"])
+if trend.get("field"):
+    print("depth trend, draft ~ d^n: field " + n_of(trend["field"]))
+    for e in trend.get("simulations", []):
+        extra = (" tool " + e["tool"] if e.get("tool") else "") + (" " + json.dumps(e["overrides"]) if e.get("overrides") else "")
+        print("  simulated, %s %s%s: %s" % ("soil model" if e.get("calibrated") else "preset", e["soil"], extra, n_of(e)))
 PY
 "$F" report --db "$db" --out "$out/report.html" >/dev/null && echo "self-contained report: $out/report.html"
 echo
