@@ -13,6 +13,7 @@
 #include <boost/asio/write.hpp>
 #include <nlohmann/json.hpp>
 
+#include "furrow/analysis/depth_trend.hpp"
 #include "furrow/analysis/tine_theory.hpp"
 #include "furrow/jobs/sweep.hpp"
 #include "furrow/store/soil_tests.hpp"
@@ -465,7 +466,12 @@ TEST(ReportHttp, ASimulatedCurveThatDoesNotLevelOffIsMarked) {
 
 TEST(ReportHttp, EmptyStoreStillAnswers) {
   ReportServer s(false);
-  EXPECT_TRUE(s.api("/api/summary", 200)["depths"].empty());
+  const auto sum = s.api("/api/summary", 200);
+  EXPECT_TRUE(sum["depths"].empty());
+  EXPECT_TRUE(sum["depth_trend"]["field"]["exponent"].is_null());
+  EXPECT_EQ(sum["depth_trend"]["field"]["depths"], 0);
+  EXPECT_TRUE(sum["depth_trend"]["simulations"].empty());
+  EXPECT_EQ(s.get("/report/summary").body.find("class=\"trend\""), std::string::npos);
   EXPECT_EQ(s.get("/api/summary?format=csv").body.find('\n'), s.get("/api/summary?format=csv").body.size() - 1);
   EXPECT_EQ(s.get("/report/summary").status, 200);
   EXPECT_EQ(s.get("/report/runs").status, 200);
@@ -573,6 +579,146 @@ TEST(ReportHttp, SummaryGivesTheSoilModelsRolesAndTheReplicasMean) {
   EXPECT_EQ(prow["sim_replicas"], "1");
   EXPECT_EQ(prow["sim_spread_n"], "");
   EXPECT_EQ(prow["role"], "as printed");
+}
+
+namespace {
+// The depth trend as the summary fits it, from (depth_mm, draft_n) points of its JSON.
+analysis::PowerLawFit trend_of(const json& points) {
+  std::vector<double> d, f;
+  for (const auto& p : points) d.push_back(p["depth_mm"].get<double>() / 1000), f.push_back(p["draft_n"].get<double>());
+  const auto fit = analysis::fit_power_law(d, f);
+  if (!fit) throw std::runtime_error("no fit");
+  return *fit;
+}
+}  // namespace
+
+TEST(ReportHttp, SummaryGivesTheDepthTrendOfTheFieldAndEachSimulatedSoil) {
+  ReportServer s;  // Table 1 as printed (preset quick) at 180, 220, 260 mm
+  {
+    const auto sum = s.api("/api/summary", 200);
+    expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
+    const auto& field = sum["depth_trend"]["field"];
+    ASSERT_EQ(field["points"].size(), 3u);
+    std::vector<double> d, f, sim;
+    for (int k = 0; k < 3; ++k) {
+      const auto& e = sum["depths"][k];
+      EXPECT_EQ(field["points"][k]["depth_mm"], e["depth_setpoint_mm"]);
+      EXPECT_EQ(field["points"][k]["draft_n"], e["field"]["mean_draft_n"]);
+      d.push_back(e["depth_setpoint_mm"].get<double>() / 1000), f.push_back(e["field"]["mean_draft_n"]);
+      sim.push_back(e["simulation"]["mean_draft_n"]);
+    }
+    // n and a from the rows' field means, by the same least squares; the study's d^1.8 or so.
+    const auto want = *analysis::fit_power_law(d, f);
+    EXPECT_NEAR(field["exponent"].get<double>(), want.exponent, 1e-12);
+    EXPECT_NEAR(field["coefficient_n"].get<double>(), want.coefficient, 1e-9 * want.coefficient);
+    EXPECT_NEAR(field["exponent_se"].get<double>(), *want.exponent_se, 1e-12);
+    EXPECT_EQ(field["depths"], 3);
+    EXPECT_NEAR(want.exponent, 1.78, 0.05);
+    // One simulated soil: the preset as printed, over the rows' simulated means and jobs.
+    const auto& sims = sum["depth_trend"]["simulations"];
+    ASSERT_EQ(sims.size(), 1u);
+    EXPECT_EQ(sims[0]["soil"], "quick");
+    EXPECT_EQ(sims[0]["calibrated"], false);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(sims[0]["points"][k]["job_id"], s.study.jobs[k]);
+      EXPECT_EQ(sims[0]["points"][k]["draft_n"], sim[k]);
+    }
+    EXPECT_NEAR(sims[0]["exponent"].get<double>(), analysis::fit_power_law(d, sim)->exponent, 1e-12);
+    // The page's table prints both exponents.
+    const auto page = s.get("/report/summary").body;
+    EXPECT_EQ(count_of(page, "<table class=\"trend\">"), 1u);
+    EXPECT_NE(page.find("<tr class=\"trend-field\"><td class=\"l\">field (the means of its runs)</td><td class=\"trend-n\">" +
+                        web::fmt(want.exponent, 2) + "</td><td>" + web::fmt(*want.exponent_se, 2) + "</td><td>180, 220, 260</td>"),
+              std::string::npos)
+        << page.substr(page.find("<table class=\"trend\">"), 800);
+    EXPECT_NE(page.find("simulated, preset quick as printed</td><td class=\"trend-n\">" +
+                        web::fmt(sims[0]["exponent"].get<double>(), 2) + "</td>"),
+              std::string::npos);
+  }
+  // A calibrated soil run later at the three depths: the rows show it, and the printed preset's
+  // trend is still there, from its own (older) jobs, read from their files.
+  const double target = s.api("/api/summary", 200)["depths"][1]["field"]["mean_draft_n"];
+  auto model = make_soil_model(220, target, {s.study.runs[2], s.study.runs[3]});
+  store::SoilModels(s.setup->db()).add(model);
+  const double depth[] = {180, 220, 260};
+  const std::vector<std::vector<double>> reps = {{3600, 3740}, {4380, 4440}, {4800, 4890}};
+  std::vector<std::int64_t> model_jobs;
+  for (int k = 0; k < 3; ++k) {
+    SimCurveSpec sc;
+    sc.depth_mm = depth[k];
+    model_jobs.push_back(add_done_replica_job(*s.setup, sc, reps[k], s.dir.path().string(), model.name));
+  }
+  // A printed preset simulated at one depth only: a trend of one depth, no exponent.
+  SimCurveSpec one;
+  one.preset = "paper";
+  one.mean_n = 900;
+  add_done_job(*s.setup, one, s.dir.file("paper-220.h5"));
+  expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), s.api("/api/summary", 200), "summary");
+  // The printed quick preset with an override at 260 mm: another simulation of the soil, its
+  // own trend (of one depth), apart from the plain quick passes.
+  {
+    SimCurveSpec other;
+    other.depth_mm = 260;
+    other.mean_n = 1500;
+    write_sim_result(s.dir.file("quick-override-260.h5"), other);
+    jobs::JobQueue q(s.setup->db());
+    jobs::SimParams p;
+    p.depth_setpoint_mm = 260;
+    p.speed_setpoint_mps = 1.0;
+    p.preset = "quick";
+    p.overrides = {{"soil_law", "cohesive"}};
+    const auto id = q.enqueue(p).first;
+    ASSERT_TRUE(q.claim("test-worker"));
+    ASSERT_TRUE(q.complete(id, "test-worker", s.dir.file("quick-override-260.h5"), json{{"steady_mean_n", 1500.0}}));
+  }
+  const auto sum = s.api("/api/summary", 200);  // (its overrides are free keys: no shape to check)
+  auto all_sims = sum["depth_trend"]["simulations"];
+  ASSERT_EQ(all_sims.size(), 4u) << all_sims.dump(2);
+  EXPECT_EQ(all_sims[0]["soil"], "quick");
+  EXPECT_EQ(all_sims[0]["overrides"], json({{"soil_law", "cohesive"}}));
+  EXPECT_EQ(all_sims[0]["depths"], 1);
+  EXPECT_EQ(all_sims[0]["points"][0]["draft_n"], 1500.0);
+  EXPECT_NE(s.get("/report/summary").body.find("simulated, preset quick as printed, overrides <code>{&quot;soil_law&quot;:&quot;"
+                                               "cohesive&quot;}</code></td><td class=\"trend-n\">&ndash;</td>"),
+            std::string::npos);
+  all_sims.erase(0);
+  const auto& sims = all_sims;
+  EXPECT_EQ(sims[0]["soil"], "paper");  // newest first
+  EXPECT_EQ(sims[0]["overrides"], json::object());
+  EXPECT_TRUE(sims[0]["tool"].is_null());
+  EXPECT_TRUE(sims[0]["exponent"].is_null());
+  EXPECT_TRUE(sims[0]["exponent_se"].is_null());
+  EXPECT_EQ(sims[0]["depths"], 1);
+  EXPECT_EQ(sims[1]["soil"], model.name);
+  EXPECT_EQ(sims[1]["calibrated"], true);
+  EXPECT_EQ(sims[2]["soil"], "quick");
+  // The model's: the replicas' means, as the rows (its jobs are the rows' at 180 and 260 mm).
+  std::vector<double> d, m;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(sims[1]["points"][k]["job_id"], model_jobs[k]);
+    EXPECT_NEAR(sims[1]["points"][k]["draft_n"].get<double>(), mean_of(reps[k]), 1e-9);
+    EXPECT_EQ(sims[1]["points"][k]["levels_off"], true);
+    d.push_back(depth[k] / 1000), m.push_back(mean_of(reps[k]));
+  }
+  EXPECT_EQ(sum["depths"][0]["simulation"]["job_id"], model_jobs[0]);
+  EXPECT_NEAR(sims[1]["exponent"].get<double>(), analysis::fit_power_law(d, m)->exponent, 1e-12);
+  EXPECT_NEAR(sims[1]["exponent"].get<double>(), trend_of(sims[1]["points"]).exponent, 1e-12);
+  // The printed preset's: its older jobs, no longer any row's.
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(sims[2]["points"][k]["job_id"], s.study.jobs[k]);
+  EXPECT_NEAR(sims[2]["exponent"].get<double>(),
+              analysis::fit_power_law(d, std::vector<double>{2750, 3630, 5040})->exponent, 1e-12);
+  const auto page = s.get("/report/summary").body;
+  EXPECT_EQ(count_of(page, "<tr class=\"trend-sim\">"), 4u);
+  EXPECT_NE(page.find("simulated, soil model " + model.name + "</td><td class=\"trend-n\">" +
+                      web::fmt(sims[1]["exponent"].get<double>(), 2) + "</td>"),
+            std::string::npos);
+  EXPECT_NE(page.find("simulated, preset paper as printed</td><td class=\"trend-n\">&ndash;</td><td>&ndash;</td><td>220</td>"),
+            std::string::npos);
+  // The report document carries the same table.
+  const auto html = web::report_document(*s.setup, analysis::AsabeD497{}, web::XAxis::time);
+  EXPECT_NE(html.find("<td class=\"trend-n\">" + web::fmt(sum["depth_trend"]["field"]["exponent"].get<double>(), 2) + "</td>"),
+            std::string::npos);
+  EXPECT_EQ(count_of(html, "<tr class=\"trend-sim\">"), 4u);
 }
 
 TEST(ReportHttp, SummaryPageMarksTrainingAndHeldOutApart) {
@@ -741,8 +887,11 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   const auto soil = add_soil_study(*s.setup, s.dir.path().string());
   store::SoilTests lab(s.setup->db());
   lab.add(make_triaxial_record(soil.model.name, 12.0, 30.0));           // older: not shown
-  lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2));           // the model's newest
-  lab.add(make_triaxial_record("quick", 3.4, 27.5, {25, 50}, 0.398, 4000));  // the base preset as printed
+  lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2, {25, 50, 100}, 0.405, 5000, 4.0));  // the model's newest
+  // The base preset as printed, a record older than the residual fit (no mohr_coulomb_residual).
+  auto older = make_triaxial_record("quick", 3.4, 27.5, {25, 50}, 0.398, 4000);
+  older.summary.erase("mohr_coulomb_residual");
+  lab.add(older);
   lab.add(make_triaxial_record("paper", 99.0, 45.0));                   // another soil
   const auto r = s.get("/report/soil");
   ASSERT_EQ(r.status, 200) << r.body;
@@ -756,22 +905,34 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   EXPECT_EQ(b.find("12.0 kPa</b>"), std::string::npos);
   EXPECT_EQ(b.find("99.0 kPa"), std::string::npos);
   EXPECT_EQ(b.find("paper"), std::string::npos);
-  EXPECT_EQ(count_of(b, "fit residual 0.00 kPa"), 2u);
+  EXPECT_EQ(count_of(b, "fit residual 0.00 kPa"), 3u);  // the model's two envelopes, the preset's one
+  // Peak and residual side by side: the model's residual envelope, and what share of c it keeps.
+  EXPECT_NE(b.find("c = <b class=\"lab-c-residual\">4.0 kPa</b>"), std::string::npos);
+  EXPECT_NE(b.find("&phi; = <b class=\"lab-phi-residual\">31.2&deg;</b>"), std::string::npos);
+  EXPECT_NE(b.find("residual c / peak c = <b class=\"lab-c-kept\">" + web::fmt(100 * 4.0 / 24.6, 0) + " %</b>"), std::string::npos);
+  EXPECT_EQ(count_of(b, "class=\"lab-c-residual\""), 1u);
+  EXPECT_EQ(count_of(b, "The record has no residual envelope"), 1u);  // the older record says so
+  EXPECT_EQ(b.find("lab-late"), std::string::npos);  // every test peaked before its last tenth
   EXPECT_NE(b.find("5000 spheres, 8639 bonds, porosity 0.405"), std::string::npos);
   EXPECT_NE(b.find("4000 spheres, 8639 bonds, porosity 0.398"), std::string::npos);
   // The comparison table, with the documented range beside the two.
-  EXPECT_NE(b.find("<td>24.6 &plusmn; 0.0</td><td>31.2</td>"), std::string::npos);
-  EXPECT_NE(b.find("<td>3.4</td><td>27.5</td>"), std::string::npos);  // two pressures: no standard error
+  EXPECT_NE(b.find("<td>24.6 &plusmn; 0.0</td><td>31.2</td><td class=\"residual\">4.0 &plusmn; 0.0</td>"
+                   "<td class=\"residual\">31.2</td>"),
+            std::string::npos);
+  // Two pressures: no standard error; the older record: no residual columns.
+  EXPECT_NE(b.find("<td>3.4</td><td>27.5</td><td class=\"residual\">&ndash;</td><td class=\"residual\">&ndash;</td>"),
+            std::string::npos);
   EXPECT_NE(b.find("a loam or clay loam at 19 % moisture: c about 10-40 kPa, phi about 25-35 deg"), std::string::npos);
   EXPECT_NE(b.find("a measured clay at bulk density 1.55 g/cm3: c = 30 kPa, phi = 36 deg (Horn &amp; Fleige 2003)"),
             std::string::npos);
   // The peaks: three and two rows, sigma_1 = sigma_3 + q.
   EXPECT_EQ(count_of(b, "<tr class=\"lab-peak\">"), 5u);
   const double n_phi = std::pow(std::tan((45 + 31.2 / 2) * 3.14159265358979323846 / 180), 2);
-  const double q50 = 50 * n_phi + 2 * 24.6 * std::sqrt(n_phi) - 50;
-  EXPECT_NE(b.find("<td>50.0</td><td>" + web::fmt(q50, 1) + "</td><td>" + web::fmt(50 + q50, 1) + "</td><td>3.0</td>"),
+  const double q50 = 50 * n_phi + 2 * 24.6 * std::sqrt(n_phi) - 50, q50_res = 50 * n_phi + 2 * 4.0 * std::sqrt(n_phi) - 50;
+  EXPECT_NE(b.find("<td>50.0</td><td>" + web::fmt(q50, 1) + "</td><td>" + web::fmt(50 + q50, 1) + "</td><td>3.0</td><td>" +
+                   web::fmt(q50_res, 1) + "</td>"),
             std::string::npos)
-      << q50;
+      << q50 << " " << q50_res;
   // Both charts of each: deviator against strain (a line per pressure), Mohr circles with the
   // envelope dashed.
   const auto q_model = chart_of(b, "lab-q-model"), mohr_model = chart_of(b, "lab-mohr-model");
@@ -779,11 +940,13 @@ TEST(ReportHttp, SoilPageShowsTheLaboratoryRecordsBesideTheDocumentedRange) {
   EXPECT_EQ(count_of(q_model, "<path class=\"curve\""), 3u);
   EXPECT_NE(q_model.find("deviator stress q / kPa"), std::string::npos);
   EXPECT_NE(q_model.find("axial strain / %"), std::string::npos);
-  EXPECT_EQ(count_of(mohr_model, "<path class=\"curve\""), 4u);  // three circles and the envelope
-  EXPECT_EQ(count_of(mohr_model, "stroke-dasharray=\"6 4\" d="), 1u);
-  EXPECT_NE(mohr_model.find("envelope: c 24.6 kPa, phi 31.2 deg"), std::string::npos);
+  EXPECT_EQ(count_of(mohr_model, "<path class=\"curve\""), 5u);  // three circles and the two envelopes
+  EXPECT_EQ(count_of(mohr_model, "stroke-dasharray=\"6 4\" d="), 2u);
+  EXPECT_NE(mohr_model.find(">envelope: c 24.6 kPa, phi 31.2 deg"), std::string::npos);
+  EXPECT_NE(mohr_model.find(">residual envelope: c 4.0 kPa, phi 31.2 deg"), std::string::npos);
   EXPECT_EQ(count_of(q_base, "<path class=\"curve\""), 2u);
-  EXPECT_EQ(count_of(mohr_base, "<path class=\"curve\""), 3u);
+  EXPECT_EQ(count_of(mohr_base, "<path class=\"curve\""), 3u);  // the older record: the peaks' envelope alone
+  EXPECT_EQ(mohr_base.find("residual envelope"), std::string::npos);
   EXPECT_EQ(b.find("No triaxial test of this soil"), std::string::npos);
   EXPECT_EQ(b.find("http://"), std::string::npos);
   // The report document holds the same section, its charts named apart.
@@ -798,7 +961,7 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   const auto soil = add_soil_study(*s.setup, s.dir.path().string());
   store::SoilTests lab(s.setup->db());
   lab.add(make_triaxial_record("quick", 3.0, 28.0));  // the preset's: the model's own comes first
-  const auto id = lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2, {25, 50, 100}, 0.405));
+  const auto id = lab.add(make_triaxial_record(soil.model.name, 24.6, 31.2, {25, 50, 100}, 0.405, 5000, 1.5));
   const auto sum = s.api("/api/summary", 200);
   expect_same_shape(json::parse(doc_block("docs/api.md", "summary-example")), sum, "summary");
   const auto& t = sum["tine_theory"];
@@ -807,6 +970,9 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   EXPECT_EQ(t["soil"], soil.model.name);
   EXPECT_EQ(t["cohesion_kpa"], 24.6);
   EXPECT_EQ(t["friction_angle_deg"], 31.2);
+  // The record's residual envelope beside the peaks' (shown, not used by the theory).
+  EXPECT_EQ(t["residual_cohesion_kpa"], 1.5);
+  EXPECT_EQ(t["residual_friction_angle_deg"], 31.2);
   EXPECT_DOUBLE_EQ(t["soil_tool_friction_deg"].get<double>(), 2.0 / 3.0 * 31.2);
   // The fixture's model preset has no density and no tool: 2760 kg/m^3, a 60 mm point at 23 deg.
   EXPECT_DOUBLE_EQ(t["unit_weight_n_per_m3"].get<double>(), 2760 * (1 - 0.405) * 9.81);
@@ -844,6 +1010,8 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   EXPECT_NE(page.find("<td class=\"tine\">" + web::fmt(sum["depths"][1]["tine_draft_n"].get<double>(), 0) + "</td>"),
             std::string::npos);
   EXPECT_NE(page.find("of " + soil.model.name + " (record " + std::to_string(id) + "): c = 24.6 kPa"), std::string::npos);
+  EXPECT_NE(page.find("once failed, from the residuals: <span class=\"tine-residual\">c = 1.5 kPa, &phi; = 31.2&deg;</span>"),
+            std::string::npos);
 
   // The model's preset's point and density are used when it has them.
   auto other = soil.model;
@@ -880,10 +1048,15 @@ TEST(ReportHttp, TineTheoryFallsBackToThePresetAsPrinted) {
   {
     ReportServer s(false);
     add_soil_study(*s.setup, s.dir.path().string());
-    store::SoilTests(s.setup->db()).add(make_triaxial_record("quick", 3.0, 28.0, {25, 50, 100}, 0.40));
+    auto older = make_triaxial_record("quick", 3.0, 28.0, {25, 50, 100}, 0.40);
+    older.summary.erase("mohr_coulomb_residual");  // a record older than the residual fit
+    store::SoilTests(s.setup->db()).add(older);
     const auto t = s.api("/api/summary", 200)["tine_theory"];
     ASSERT_TRUE(t.is_object());
     EXPECT_EQ(t["soil"], "quick");
+    EXPECT_TRUE(t["residual_cohesion_kpa"].is_null());
+    EXPECT_TRUE(t["residual_friction_angle_deg"].is_null());
+    EXPECT_EQ(s.get("/report/summary").body.find("tine-residual"), std::string::npos);
     EXPECT_DOUBLE_EQ(t["depths"][2]["draft_n"].get<double>(), tine_draft(3, 28, 2760, 0.40, 0.06, 23, 260, 1.0));
   }
   // Table 1 as printed (the jobs ran `quick`): the preset's record.
@@ -925,8 +1098,13 @@ TEST(ReportHttp, WithoutALaboratoryRecordTheCommandIsNamedAndTineTheoryIsNull) {
 TEST(ReportHttp, ATriaxialRecordOfOnePressureShowsItsPeaksButNoFit) {
   ReportServer s(false);
   const auto soil = add_soil_study(*s.setup, s.dir.path().string());
-  store::SoilTests(s.setup->db()).add(make_triaxial_record(soil.model.name, 24.6, 31.2, {50}));
+  // Its one test peaks at the end of loading: its residual is not a plateau, and the page says so.
+  auto rec = make_triaxial_record(soil.model.name, 24.6, 31.2, {50});
+  rec.summary["tests"][0]["residual_after_peak"] = false;
+  store::SoilTests(s.setup->db()).add(rec);
   const auto b = s.get("/report/soil").body;
+  EXPECT_EQ(count_of(b, "<p class=\"note lab-late\">"), 1u);
+  EXPECT_EQ(count_of(b, " &Dagger;</td>"), 1u);
   EXPECT_NE(b.find("One confining pressure: no Mohr-Coulomb fit"), std::string::npos);
   EXPECT_EQ(b.find("class=\"lab-c\""), std::string::npos);
   EXPECT_EQ(b.find("class=\"lab-phi\""), std::string::npos);

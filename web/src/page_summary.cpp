@@ -24,11 +24,53 @@ std::string tine_note(const std::optional<TineTheory>& t, const PageOptions& o, 
   const std::string lab = links ? "<a href=\"" + href("/report/soil", o) + "\">virtual triaxial test</a>" : "virtual triaxial test";
   return " Tine theory: Godwin &amp; Spoor's (1977) narrow-tine draft with the DEM soil's c and &phi;, from the newest " + lab +
          " of " + html_escape(t->soil) + " (record " + std::to_string(t->record_id) + "): c = " + fmt(t->cohesion_kpa, 1) +
-         " kPa, &phi; = " + fmt(t->friction_angle_deg, 1) + "&deg;, soil-tool friction &delta; = 2/3 &phi; = " +
+         " kPa, &phi; = " + fmt(t->friction_angle_deg, 1) + "&deg; (at the peaks" +
+         (t->residual_cohesion_kpa && t->residual_friction_angle_deg
+              ? "; once failed, from the residuals: <span class=\"tine-residual\">c = " + fmt(*t->residual_cohesion_kpa, 1) +
+                    " kPa, &phi; = " + fmt(*t->residual_friction_angle_deg, 1) + "&deg;</span>, not used by the theory"
+              : std::string()) +
+         "), soil-tool friction &delta; = 2/3 &phi; = " +
          fmt(t->soil_tool_friction_deg, 1) + "&deg;, unit weight &gamma; = " + fmt(t->unit_weight_n_per_m3 / 1000, 2) +
          " kN/m<sup>3</sup> (particle density " + fmt(t->particle_density_kg_per_m3, 0) + " kg/m<sup>3</sup> &times; (1 &minus; the specimen's porosity " +
          fmt(t->porosity, 3) + ") &times; g), a " + fmt(1000 * t->width_m, 0) + " mm point at " + fmt(t->rake_deg, 0) +
          "&deg; rake, at each depth's field speed (1 m/s without runs).";
+}
+
+// Under the summary table: how the draft grows with depth, draft ~ d^n, for the field and for
+// each simulated soil (StudySummary::field_trend, sim_trends). Nothing without a depth.
+std::string trend_table(const StudySummary& sum) {
+  if (sum.field_trend.points.empty() && sum.sim_trends.empty()) return "";
+  std::string s = "<table class=\"trend\"><tr><th class=\"l\">depth trend: draft ~ d<sup>n</sup></th><th>n</th>"
+                  "<th>standard error of n</th><th>depths / mm</th></tr>\n";
+  bool any_rising = false;
+  auto row = [&](const std::string& cls, const std::string& who, const DepthTrend& t) {
+    std::string depths;
+    bool rising = false;
+    for (const auto& p : t.points) {
+      depths += (depths.empty() ? "" : ", ") + depth_label(p.depth_mm);
+      rising = rising || (p.levels_off && !*p.levels_off);
+    }
+    any_rising = any_rising || rising;
+    const auto& f = t.fit;
+    s += "<tr class=\"" + cls + "\"><td class=\"l\">" + who + "</td><td class=\"trend-n\">" +
+         (f ? fmt(f->exponent, 2) : std::string("&ndash;")) + (rising ? " &dagger;" : "") + "</td><td>" +
+         (f && f->exponent_se ? fmt(*f->exponent_se, 2) : std::string("&ndash;")) + "</td><td>" +
+         (depths.empty() ? std::string("&ndash;") : depths) + "</td></tr>\n";
+  };
+  row("trend-field", "field (the means of its runs)", sum.field_trend);
+  for (const auto& t : sum.sim_trends)
+    row("trend-sim",
+        std::string("simulated, ") + (t.calibrated ? "soil model " : "preset ") + html_escape(t.soil) + (t.calibrated ? "" : " as printed") +
+            (t.tool.empty() ? std::string() : ", tool " + html_escape(t.tool)) +
+            (t.overrides.empty() ? std::string() : ", overrides <code>" + html_escape(t.overrides.dump()) + "</code>"),
+        t);
+  s += "</table>\n<p class=\"note\">Depth trend: n of draft = a d<sup>n</sup>, the least-squares line of ln draft on ln "
+       "depth over the depths with a mean (two depths give the exact ratio, ln(D<sub>2</sub>/D<sub>1</sub>) / "
+       "ln(d<sub>2</sub>/d<sub>1</sub>); the standard error needs three). n = 1: the draft grows in proportion to the depth; n = 2: "
+       "as its square. Each simulated soil is its newest done pass at each depth, also where the table above shows a newer "
+       "soil's." +
+       std::string(any_rising ? " &dagger; a depth whose simulated curve does not level off is in the fit." : "") + "</p>\n";
+  return s;
 }
 
 std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links) {
@@ -111,6 +153,7 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
        fmt(ap.a, 3) + ", B = " + fmt(ap.b, 3) + ", C = " + fmt(ap.c, 3) + ", F<sub>i</sub> = " + fmt(ap.texture_factor(), 2) +
        ", W = " + std::to_string(ap.tools) + " tool(s), S in km/h, T in cm, range &plusmn;" + fmt(ap.range_pct, 0) +
        " %." + tine_note(tine, o, links) + "</p>\n";
+  s += trend_table(sum);
   return s;
 }
 
@@ -205,8 +248,8 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
 }
 
 std::string asabe_form(const analysis::AsabeD497& a, const PageOptions& o) {
-  std::string s = "<form class=\"asabe noprint\" method=\"get\" action=\"/report/summary\">ASABE D497 band: texture "
-                  "<select name=\"texture\">";
+  std::string s = "<form class=\"asabe noprint\" method=\"get\" action=\"" + href("/report/summary", o) +
+                  "\">ASABE D497 band: texture <select name=\"texture\">";
   for (const char* t : {"fine", "medium", "coarse"})
     s += std::string("<option") + (a.texture == t ? " selected" : "") + ">" + t + "</option>";
   s += "</select> A <input name=\"a\" size=\"5\" value=\"" + fmt(a.a, 3) + "\"> B <input name=\"b\" size=\"5\" value=\"" +

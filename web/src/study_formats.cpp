@@ -25,12 +25,41 @@ nlohmann::json tine_json(const TineTheory& t) {
           {"soil", t.soil},
           {"cohesion_kpa", t.cohesion_kpa},
           {"friction_angle_deg", t.friction_angle_deg},
+          {"residual_cohesion_kpa", opt_json(t.residual_cohesion_kpa)},
+          {"residual_friction_angle_deg", opt_json(t.residual_friction_angle_deg)},
           {"soil_tool_friction_deg", t.soil_tool_friction_deg},
           {"unit_weight_n_per_m3", t.unit_weight_n_per_m3},
           {"width_m", t.width_m},
           {"rake_deg", t.rake_deg},
           {"depths", d}};
 }
+
+namespace {
+// A depth trend: n, a (N at d = 1 m), the depths fitted, n's standard error, and the points;
+// the fit's figures null with fewer than two depths. A simulated soil's names it and its jobs.
+nlohmann::json trend_json(const DepthTrend& t, bool simulated) {
+  const auto& f = t.fit;
+  nlohmann::json pts = nlohmann::json::array();
+  for (const auto& p : t.points) {
+    nlohmann::json j = {{"depth_mm", p.depth_mm}, {"draft_n", p.draft_n}};
+    if (simulated) {
+      j["job_id"] = p.job_id;
+      j["levels_off"] = p.levels_off ? nlohmann::json(*p.levels_off) : nlohmann::json(nullptr);
+    }
+    pts.push_back(j);
+  }
+  nlohmann::json j;
+  if (simulated)
+    j = {{"soil", t.soil}, {"calibrated", t.calibrated}, {"tool", t.tool.empty() ? nlohmann::json(nullptr) : nlohmann::json(t.tool)},
+         {"overrides", t.overrides}};
+  j["exponent"] = f ? nlohmann::json(f->exponent) : nlohmann::json(nullptr);
+  j["coefficient_n"] = f ? nlohmann::json(f->coefficient) : nlohmann::json(nullptr);
+  j["depths"] = f ? f->points : t.points.size();
+  j["exponent_se"] = f ? opt_json(f->exponent_se) : nlohmann::json(nullptr);
+  j["points"] = pts;
+  return j;
+}
+}  // namespace
 
 nlohmann::json summary_json(const StudySummary& sum) {
   const auto& depths = sum.depths;
@@ -83,9 +112,12 @@ nlohmann::json summary_json(const StudySummary& sum) {
              {"stop_reason", json_string(m->calibration, "stop_reason")},
              {"trials", trials}};
   }
+  nlohmann::json sims = nlohmann::json::array();
+  for (const auto& t : sum.sim_trends) sims.push_back(trend_json(t, true));
   return {{"asabe_d497", sum.asabe.to_json()},
           {"soil_model", model},
           {"tine_theory", tine ? tine_json(*tine) : nlohmann::json(nullptr)},
+          {"depth_trend", {{"field", trend_json(sum.field_trend, false)}, {"simulations", sims}}},
           {"depths", rows}};
 }
 

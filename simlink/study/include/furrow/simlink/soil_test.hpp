@@ -5,7 +5,8 @@
 //
 //   TriaxialSpec t;  t.confining_kpa = {25, 50, 100};
 //   TriaxialResult r = run_triaxial(SimPreset::load("quick"), t);
-//   r.mohr_coulomb->cohesion_kpa ...
+//   r.mohr_coulomb->cohesion_kpa ...           (the envelope of the peaks)
+//   r.mohr_coulomb_residual->cohesion_kpa ...  (of the post-peak plateau: what is left once it failed)
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -88,6 +89,9 @@ struct TriaxialCurve {
   std::vector<std::int64_t> bonds_broken;
   double peak_deviator_kpa = 0, axial_strain_at_peak = 0;
   double residual_deviator_kpa = 0;  // mean over the last tenth of the strain
+  // The peak came before that last tenth: the residual is a post-peak value. False for a curve
+  // that still rises (or peaks) at the end of loading, whose "residual" is its end.
+  bool residual_after_peak = false;
   // Largest |sigma_3 - target| / target over the loading, each lateral axis (x, y) on its own:
   // how well the servo held the confining pressure.
   double servo_max_error = 0, servo_mean_error = 0;
@@ -102,11 +106,20 @@ struct TriaxialResult {
   TriaxialSpec spec;
   SampleInfo sample;
   std::vector<TriaxialCurve> tests;
-  std::optional<MohrCoulombFit> mohr_coulomb;  // with two or more confining pressures
+  std::optional<MohrCoulombFit> mohr_coulomb;  // over the peaks, with two or more confining pressures
+  // Over the residuals (residual_deviator_kpa, the post-peak plateau): the remoulded soil's c and phi.
+  std::optional<MohrCoulombFit> mohr_coulomb_residual;
   double wall_time_s = 0;
   nlohmann::json to_json() const;
   void write_h5(const std::filesystem::path& file) const;  // curves + summary (docs/soil-tests.md)
 };
+
+// A triaxial series' envelopes from its curves: over the peaks (sigma_1f = sigma_3 + the peak
+// deviator) and over the residuals (sigma_3 + residual_deviator_kpa, the mean over the last tenth
+// of the strain: the post-peak plateau of a soil that has failed, or the end of a curve that
+// still hardens). nullopt with fewer than two distinct confining pressures.
+std::optional<MohrCoulombFit> peak_envelope(const std::vector<TriaxialCurve>& tests);
+std::optional<MohrCoulombFit> residual_envelope(const std::vector<TriaxialCurve>& tests);
 
 // Progress over the whole series, from the stepping thread.
 // threads > 0 sets the OpenMP thread count.
@@ -141,6 +154,7 @@ struct ShearCurve {
   std::vector<std::int64_t> bonds_broken;
   double peak_shear_kpa = 0, displacement_at_peak_m = 0;
   double residual_shear_kpa = 0;  // mean over the last tenth of the displacement
+  bool residual_after_peak = false;  // the peak came before that last tenth (as the triaxial's)
   double servo_max_error = 0, servo_mean_error = 0;  // of the normal stress, as the triaxial's
   std::size_t spheres_outside = 0;  // at the end, centres outside their half of the box (0 expected)
   double speed_mps = 0, inertial_number = 0;
@@ -155,10 +169,16 @@ struct ShearResult {
   SampleInfo sample;
   std::vector<ShearCurve> tests;
   std::optional<MohrCoulombFit> mohr_coulomb;  // tau_f = c + sigma_n tan(phi) over the peaks
+  std::optional<MohrCoulombFit> mohr_coulomb_residual;  // the same over residual_shear_kpa
   double wall_time_s = 0;
   nlohmann::json to_json() const;
   void write_h5(const std::filesystem::path& file) const;
 };
+
+// A shear series' envelopes over its peaks and over its residuals (residual_shear_kpa, the mean
+// over the last tenth of the displacement); nullopt with fewer than two distinct normal stresses.
+std::optional<MohrCoulombFit> peak_envelope(const std::vector<ShearCurve>& tests);
+std::optional<MohrCoulombFit> residual_envelope(const std::vector<ShearCurve>& tests);
 
 void validate(const SimPreset& preset, const ShearBoxSpec& spec);
 ShearResult run_shear_box(const SimPreset& preset, const ShearBoxSpec& spec, const ProgressFn& progress = {}, int threads = 0);
