@@ -147,7 +147,7 @@ std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis
   if (v.soil_model) {
     const auto& m = *v.soil_model;
     s += "Soil: the calibrated model <a href=\"" + soil_href(m, o, in_document, false) + "\">" + html_escape(m.name) +
-         "</a> (bond strength " + sci_html(m.strength_pa) + " Pa, trained at " + depth_label(m.depth_setpoint_mm) + " mm): " +
+         "</a> (" + soil_unknown(m) + " " + sci_html(m.strength_pa) + " Pa, trained at " + depth_label(m.depth_setpoint_mm) + " mm): " +
          (v.role == SimRole::training ? "this is its training depth, where the strength was fitted to the field."
                                       : "a held-out prediction, at a depth the model was not fitted to.");
   } else if (!si.soil_model.empty()) {

@@ -35,6 +35,11 @@ std::string summary_chart(const StudySummary& sum, const std::string& id);
 std::string asabe_form(const analysis::AsabeD497& a, const PageOptions& o);
 
 // ---- soil -------------------------------------------------------------------
+// Whether a model's soil has its cohesion in the contacts (the cohesive law) rather than in
+// cemented bonds (models stored before the law was recorded are cemented).
+bool cohesive_model(const store::SoilModel& m);
+// Its one unknown, in words ("contact cohesion", "bond strength").
+std::string soil_unknown(const store::SoilModel& m);
 std::string sci_or_dash(const std::optional<double>& v);
 std::string soil_chart(const SoilView& v, const std::string& id);
 std::string soil_parameters(const store::SoilModel& m);

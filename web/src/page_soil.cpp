@@ -20,12 +20,18 @@ namespace furrow::web::pages {
 
 std::string sci_or_dash(const std::optional<double>& v) { return v ? sci_html(*v) : std::string("&ndash;"); }
 
+bool cohesive_model(const store::SoilModel& m) {
+  return m.calibration.is_object() && m.calibration.value("soil_law", "cemented") == "cohesive";
+}
+
+std::string soil_unknown(const store::SoilModel& m) { return cohesive_model(m) ? "contact cohesion" : "bond strength"; }
+
 std::string soil_chart(const SoilView& v, const std::string& id) {
   const auto& m = v.model;
   SvgChart ch(440, 400);
   ch.id(id);
-  ch.caption("Simulated steady draft at " + depth_label(m.depth_setpoint_mm) + " mm against the bond strength tried");
-  ch.x_label("bond strength, normal = shear / Pa (log scale)");
+  ch.caption("Simulated steady draft at " + depth_label(m.depth_setpoint_mm) + " mm against the " + soil_unknown(m) + " tried");
+  ch.x_label(cohesive_model(m) ? "contact cohesion k_coh / Pa (log scale)" : "bond strength, normal = shear / Pa (log scale)");
   ch.y_label("simulated draft / N");
   ch.x_log(true);  // the search steps on a log scale, and the draft is near a power law in it
   double smin = m.strength_pa, smax = m.strength_pa;
@@ -61,8 +67,32 @@ std::string soil_chart(const SoilView& v, const std::string& id) {
   return ch.render();
 }
 
+// The cohesive soil's contact: its cohesion (the unknown) and what was fixed.
+std::string cohesive_parameters(const store::SoilModel& m) {
+  const auto& bed = m.preset.is_object() && m.preset.contains("bed") ? m.preset["bed"] : nlohmann::json::object();
+  const auto contact = [&](const char* k) { return number_at(bed, {"soil_contact", k}); };
+  std::string s = "<table class=\"soil-params\"><tr><th class=\"l\">the soil's contact</th><th>this model</th>"
+                  "<th>preset " + html_escape(m.base_preset) + "</th></tr>\n";
+  s += "<tr><td class=\"l\">contact cohesion k<sub>coh</sub> / Pa</td><td><b>" + sci_or_dash(contact("cohesion_pa")) +
+       "</b></td><td>&ndash;</td></tr>\n";
+  s += "<tr><td class=\"l\">bridge foot &lambda; (of the smaller radius)</td><td>" +
+       num_or_dash(contact("cohesion_radius_multiplier"), 2) + "</td><td>&ndash;</td></tr>\n";
+  s += "<tr><td class=\"l\">rolling friction &mu;<sub>r</sub></td><td>" +
+       num_or_dash(contact("rolling_friction").value_or(0.0), 2) + "</td><td>0</td></tr>\n";
+  s += "<tr><td class=\"l\">bonds</td><td>none</td><td>Table 1's</td></tr>\n";
+  s += "<tr><td class=\"l\">normal / shear stiffness / (N/m)</td><td>" + sci_or_dash(contact("normal_stiffness_n_per_m")) +
+       " / " + sci_or_dash(contact("shear_stiffness_n_per_m")) + "</td><td>the same</td></tr>\n";
+  s += "<tr><td class=\"l\">friction</td><td>" + num_or_dash(contact("friction"), 2) + "</td><td>the same</td></tr>\n";
+  s += "<tr><td class=\"l\">rest before the tool / s</td><td>" +
+       num_or_dash(number_at(m.preset, {"rest_before_bonding_s"}), 3) + "</td><td>&ndash;</td></tr>\n</table>\n";
+  s += "<p class=\"note\">The calibration fits the contact cohesion only; every contact, a new one too, pulls with "
+       "k<sub>coh</sub> times its bridge's area (docs/dem-model.md). The rest is the base preset's.</p>\n";
+  return s;
+}
+
 // The bond this model has beside Table 1's, and the contact it keeps from its base preset.
 std::string soil_parameters(const store::SoilModel& m) {
+  if (cohesive_model(m)) return cohesive_parameters(m);
   const auto& bed = m.preset.is_object() && m.preset.contains("bed") ? m.preset["bed"] : nlohmann::json::object();
   const auto bond = [&](const char* k) { return number_at(bed, {"bond", k}); };
   const auto contact = [&](const char* k) { return number_at(bed, {"soil_contact", k}); };
@@ -289,8 +319,10 @@ std::string soil_body(const SoilView& v, const PageOptions& o, bool in_document)
   const std::string stop = m.calibration.is_object() ? m.calibration.value("stop_reason", "") : "";
   std::string s;
   if (!in_document) s += "<h1>Soil model " + html_escape(m.name) + "</h1>\n";
-  s += "<p>The cemented soil calibrated on preset <b>" + html_escape(m.base_preset) + "</b> against the field at " +
-       depth_link(m.depth_setpoint_mm) + ": bond strength (normal = shear) <b class=\"strength\">" + sci_html(m.strength_pa) +
+  s += "<p>The " + std::string(cohesive_model(m) ? "cohesive" : "cemented") + " soil calibrated on preset <b>" +
+       html_escape(m.base_preset) + "</b> against the field at " + depth_link(m.depth_setpoint_mm) + ": " +
+       (cohesive_model(m) ? "contact cohesion" : "bond strength (normal = shear)") + " <b class=\"strength\">" +
+       sci_html(m.strength_pa) +
        " Pa</b>, the one unknown; everything else is the preset's. " +
        (m.converged ? std::string("The search converged")
                     : std::string("<span class=\"err\">The search did not converge</span>: the model holds the closest trial")) +
@@ -327,7 +359,7 @@ std::string soil_body(const SoilView& v, const PageOptions& o, bool in_document)
   prow("preset file", html_escape(m.preset_path));
   s += "</table>\n";
 
-  s += "<" + h + ">Trials</" + h + ">\n<table class=\"trials\"><tr><th>trial</th><th>bond strength / Pa</th>"
+  s += "<" + h + ">Trials</" + h + ">\n<table class=\"trials\"><tr><th>trial</th><th>" + soil_unknown(m) + " / Pa</th>"
        "<th>simulated mean &plusmn; s.e.m. / N</th><th>std. dev. of the replicas / N (replicas)</th>"
        "<th>off the target / %</th><th>levels off?</th><th>wall time / s</th></tr>\n";
   for (std::size_t k = 0; k < v.trials.size(); ++k) {
@@ -393,7 +425,7 @@ std::string soil_line(store::RunStore& st, const StudySummary& sum, const PageOp
   }
   return std::string("<p class=\"soil\">") + (sum.soil_model() ? "Soil: the calibrated model " : "Calibrated, not yet simulated: ") +
          "<a href=\"" + (in_document ? std::string("#soil") : href("/report/soil", o)) + "\">" + html_escape(m->name) +
-         "</a>, bond strength " + sci_html(m->strength_pa) + " Pa, trained at " + depth_label(m->depth_setpoint_mm) +
+         "</a>, " + soil_unknown(*m) + " " + sci_html(m->strength_pa) + " Pa, trained at " + depth_label(m->depth_setpoint_mm) +
          " mm on " + fmt(m->target_n, 0) + " N" + (m->converged ? "" : " (the search did not converge)") + ".</p>\n";
 }
 

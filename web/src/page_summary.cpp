@@ -138,7 +138,7 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
                                   "(the fluctuation is the first replica's). "
                                 : "") +
        "Relative error = |field &minus; simulated| / field. " +
-       std::string(any_soil ? "Soil: at the <i>training</i> depth the calibrated bond strength was chosen so that the "
+       std::string(any_soil ? "Soil: at the <i>training</i> depth the calibrated soil's one unknown was chosen so that the "
                               "simulated draft meets the field mean there, so its agreement is by construction; a "
                               "<i>held-out prediction</i> is a depth the model was not fitted to, and tests it. "
                               "&ldquo;Table 1 as printed&rdquo;: a printed preset, no calibration. "
