@@ -26,7 +26,8 @@ rm -rf "$out" && mkdir -p "$out"
 db="$out/furrow.db"
 
 cat > "$out/serve.json" <<JSON
-{"soil_calibration": {"mode": "auto", "calibrate_at_depth_mm": 220, "replicas": 1, "sim_replicas": 2, "soil_test_spheres": 1000}}
+{"result_dir": "$out/results",
+ "soil_calibration": {"mode": "auto", "calibrate_at_depth_mm": 220, "replicas": 1, "sim_replicas": 2, "soil_test_spheres": 1000}}
 JSON
 "$F" serve --config "$out/serve.json" --db "$db" --journal-dir "$out/journal" --port "$PORT" \
   --source "tcp-listen://127.0.0.1:$SRC_PORT" > "$out/serve.log" 2>&1 &

@@ -118,11 +118,16 @@ simlink::PassSummary run_one_replica(const jobs::Job& job, jobs::JobContext& ctx
   return summary;
 }
 
-// A replica an earlier attempt finished, read back (nullopt: none, or not a valid result of this pass).
+// A replica an earlier attempt finished, read back (nullopt: none, or not a valid result of this
+// pass). Its preset must be this request's too: result files are named by job id, and a job of
+// another database (a demo run again on a fresh store over the same result directory) or of
+// another soil has the same name.
 std::optional<simlink::PassSummary> finished_replica(const simlink::SimRequest& rk) {
   if (!std::filesystem::is_regular_file(rk.out)) return std::nullopt;
   try {
-    return simlink::check_pass_result(rk.out, {rk.depth_mm, rk.speed_mps}).summary(rk.out.string());
+    const simlink::PassResult r = simlink::check_pass_result(rk.out, {rk.depth_mm, rk.speed_mps});
+    if (nlohmann::json::parse(r.preset_json) != rk.preset.to_json()) return std::nullopt;
+    return r.summary(rk.out.string());
   } catch (const std::exception&) {
     return std::nullopt;  // unreadable, or not a valid result of this pass: run it again
   }

@@ -73,6 +73,17 @@ TEST(ServeConfig, SoilCalibrationIsAutoByDefaultAndItsKeysAreChecked) {
   const auto off = ServeConfig::from_json(json::parse(R"({"soil_calibration": {"mode": "off"}})"), "s");
   EXPECT_FALSE(off.soil_calibration.automatic());
   EXPECT_EQ(off.to_json()["soil_calibration"]["mode"], "off");
+  // The soil law: cohesive by default, cemented by name, anything else an error naming the key.
+  EXPECT_EQ(ServeConfig{}.soil_calibration.soil_law, "cohesive");
+  const auto cem = ServeConfig::from_json(json::parse(R"({"soil_calibration": {"soil_law": "cemented"}})"), "s");
+  EXPECT_EQ(cem.soil_calibration.soil_law, "cemented");
+  EXPECT_EQ(cem.to_json()["soil_calibration"]["soil_law"], "cemented");
+  try {
+    ServeConfig::from_json(json::parse(R"({"soil_calibration": {"soil_law": "bonded"}})"), "serve.json");
+    ADD_FAILURE() << "accepted soil_law bonded";
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("soil_law"), std::string::npos) << e.what();
+  }
   for (const char* bad : {R"({"soil_calibration": {"mode": "manual"}})", R"({"soil_calibration": {"replicas": 0}})",
                           R"({"soil_calibration": {"calibrate_at_depth_mm": -1}})", R"({"soil_calibration": {"depth": 220}})",
                           R"({"soil_calibration": {"soil_test_spheres": 10}})"}) {

@@ -101,18 +101,19 @@ struct JobRun {
   nlohmann::json summary;
   std::string state;
 };
-JobRun run_pass_job(const furrow::testing::TempDir& dir, const std::string& name, int concurrent) {
+JobRun run_pass_job(const furrow::testing::TempDir& dir, const std::string& name, int concurrent, double travel_m = 0.15,
+                    const std::string& results = "") {
   const std::string db = dir.file(name + ".db");
   store::RunStore st(db);
   jobs::SimParams p;
   p.depth_setpoint_mm = 150;
   p.speed_setpoint_mps = 1.0;
   p.preset = "test";
-  p.overrides = {{"travel_m", 0.15}};
+  p.overrides = {{"travel_m", travel_m}};
   p.replicas = 2;
   const auto id = jobs::JobQueue(st.db()).enqueue(p).first;
   campaign::SimRunnerOptions o;
-  o.result_dir = dir.path() / name;
+  o.result_dir = dir.path() / (results.empty() ? name : results);
   o.bed_cache_dir = furrow::testing::bed_cache();
   o.threads = 2;
   o.concurrent_replicas = concurrent;
@@ -128,6 +129,20 @@ JobRun run_pass_job(const furrow::testing::TempDir& dir, const std::string& name
   return r;
 }
 }  // namespace
+
+TEST(Replicas, AResultLeftByAnotherStoresJobOfTheSameNumberIsNotTakenForThisOnes) {
+  // Two stores, one result directory (the demo run again on a fresh database): both first
+  // jobs are job 1, so their files have one name. The second job's pass (another travel) must
+  // run, not read back the first's result as a replica an earlier attempt finished.
+  furrow::testing::TempDir dir;
+  const JobRun a = run_pass_job(dir, "a", 1, 0.15, "shared"), b = run_pass_job(dir, "b", 1, 0.12, "shared");
+  ASSERT_EQ(a.state, "done");
+  ASSERT_EQ(b.state, "done") << b.summary.dump(1);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_NE(a.files[k].draft_n.size(), b.files[k].draft_n.size()) << "replica " << k << " was read back, not run";
+    EXPECT_NE(a.files[k].preset_json, b.files[k].preset_json);
+  }
+}
 
 TEST(Replicas, APassJobsReplicasSideBySideGiveWhatTheyGaveOneAfterAnother) {
   furrow::testing::TempDir dir;

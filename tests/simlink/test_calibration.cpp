@@ -190,6 +190,40 @@ TEST(Calibration, TheCementedPresetKeepsEverythingButTheBond) {
   EXPECT_EQ(p.bed.hash(), base.bed.hash());
 }
 
+TEST(Calibration, TheCohesivePresetHasItsCohesionInTheContactsAndNoBonds) {
+  SimPreset base;
+  base.name = "quick";
+  base.bed.soil.contact_normal_stiffness_n_per_m = 4e5;
+  base.bed.soil.friction = 0.93;
+  base.travel_m = 0.7;
+  const SimPreset p = cohesive_preset(base, 1.2e5);
+  EXPECT_FALSE(p.install_bonds);
+  EXPECT_EQ(p.bed.soil.cohesion_pa, 1.2e5);
+  EXPECT_EQ(p.bed.soil.rolling_friction, cohesive_soil_fixed().rolling_friction);
+  EXPECT_EQ(p.bed.soil.cohesion_radius_multiplier, cohesive_soil_fixed().cohesion_radius_multiplier);
+  EXPECT_EQ(p.bed.soil.friction, 0.93);  // not fitted: the base's
+  EXPECT_EQ(p.bed.wall.cohesion_pa, 0.0);  // the soil's own contacts only
+  EXPECT_GT(p.rest_before_bonding_s, 0.0);
+  EXPECT_TRUE(p.stop_rule.enabled);
+  EXPECT_EQ(p.name, "quick-cohesive-1.2e+05");
+  EXPECT_EQ(p.bed.hash(), base.bed.hash());  // the same bed: the cohesion is switched on after it settles
+  // Written and read back, it is the same soil and says which law it is.
+  const SimPreset back = SimPreset::from_json(p.to_json(), "round trip", {});
+  EXPECT_EQ(back.to_json().dump(), p.to_json().dump());
+  EXPECT_EQ(soil_law_of(back), SoilLaw::cohesive);
+  EXPECT_EQ(soil_law_of(cemented_preset(base, 2e5)), SoilLaw::cemented);
+  EXPECT_FALSE(soil_law_of(base).has_value());
+  EXPECT_EQ(soil_law_preset(SoilLaw::cohesive, base, 3e4).bed.soil.cohesion_pa, 3e4);
+  EXPECT_EQ(soil_law_preset(SoilLaw::cemented, base, 3e4).bed.bond.normal_strength_pa, 3e4);
+  EXPECT_EQ(kDefaultSoilLaw, SoilLaw::cohesive);
+  try {
+    parse_soil_law("bonded", "--soil-law");
+    FAIL() << "no error";
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--soil-law: unknown soil law 'bonded'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Calibration, TheDocumentedCementedBondReadsAsTheRule) {
   const auto j = nlohmann::json::parse(furrow::testing::doc_block("docs/calibration.md", "cemented-bond-example"));
   const auto b = ParallelBondModel::from_json(furrow::JsonObject(j, "docs/calibration.md"));

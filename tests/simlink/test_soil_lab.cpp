@@ -11,6 +11,7 @@
 
 #include "furrow/common/error.hpp"
 #include "furrow/h5/h5.hpp"
+#include "furrow/simlink/calibration.hpp"
 #include "furrow/simlink/soil_test.hpp"
 #include "../support/doc_blocks.hpp"
 #include "../support/temp_dir.hpp"
@@ -304,6 +305,22 @@ TEST(SoilTriaxial, CohesionGrowsWithBondStrengthOverADecade) {
     EXPECT_GT(r.mohr_coulomb->cohesion_kpa, last_c + 2.0);
     last_c = r.mohr_coulomb->cohesion_kpa;
   }
+}
+
+TEST(SoilTriaxial, TheCohesiveSoilHasNoBondsYetItsContactsGiveItCohesionThatSurvivesFailure) {
+  // The cohesive soil at the default's order of cohesion: no bond in the specimen, a peak c well
+  // above the unbonded soil's few kPa (the test above), and a residual c that is a sizeable share
+  // of it: the bridges re-form, so the failed soil keeps cohesion (the cemented soil keeps
+  // about 3 %, docs/calibration.md).
+  const auto r = run_triaxial(cohesive_preset(quick(), 1.2e5), small({25, 100}));
+  ASSERT_TRUE(r.mohr_coulomb);
+  ASSERT_TRUE(r.mohr_coulomb_residual);
+  std::printf("cohesive, 1.2e5 Pa: c = %.1f kPa, phi = %.1f deg; residual c = %.1f kPa, phi = %.1f deg\n",
+              r.mohr_coulomb->cohesion_kpa, r.mohr_coulomb->friction_angle_deg, r.mohr_coulomb_residual->cohesion_kpa,
+              r.mohr_coulomb_residual->friction_angle_deg);
+  EXPECT_EQ(r.sample.bonds, 0u);
+  EXPECT_GT(r.mohr_coulomb->cohesion_kpa, 10.0);
+  EXPECT_GT(r.mohr_coulomb_residual->cohesion_kpa, 0.2 * r.mohr_coulomb->cohesion_kpa);
 }
 
 TEST(SoilShear, BoxHoldsItsSpheresAndNormalStressAndBondsAddCohesion) {

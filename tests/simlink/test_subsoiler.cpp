@@ -17,6 +17,7 @@
 #include "furrow/common/error.hpp"
 #include "furrow/h5/h5.hpp"
 #include "furrow/dem/scene.hpp"
+#include "furrow/simlink/calibration.hpp"
 #include "furrow/simlink/subsoiler.hpp"
 #include "xdmf_check.hpp"
 #include "furrow/dem/world.hpp"
@@ -434,6 +435,33 @@ TEST(SubsoilerPass, DeeperIsMoreDraft) {
   EXPECT_LT(d220, d260);
 }
 
+TEST(SubsoilerPass, TheCohesiveSoilHasNoBondsAndItsContactsPullMore) {
+  // The cohesive soil (calibration.hpp cohesive_preset) on the test bed: no bond installed or
+  // broken, the same bed (the cohesion is not in its hash), and the contact cohesion adds
+  // draft over the cohesionless contact: the pass's mean at 1e5 Pa above the one at 1e3 Pa
+  // (where the bridges' pull, 0.02-0.2 N, is nothing beside the soil's weight). Each pass on its
+  // own would be noise at a few percent; the cohesion's effect is several times that.
+  auto mean_at = [](double cohesion_pa) {
+    SimRequest rq;
+    rq.depth_mm = 220;
+    rq.preset = cohesive_preset(SimPreset::load("test"), cohesion_pa);
+    rq.preset.stop_rule.enabled = false;
+    rq.bed_cache_dir = cache_dir();
+    rq.out = std::filesystem::temp_directory_path() /
+             ("furrow_subsoiler_cohesive_" + std::to_string(int(cohesion_pa)) + "_" + std::to_string(::getpid()) + ".h5");
+    const PassSummary s = run_subsoiler(rq);
+    const DraftCurve c = read_draft_curve(rq.out);
+    std::filesystem::remove(rq.out);
+    EXPECT_EQ(s.bonds_total, 0u);
+    EXPECT_EQ(s.bonds_broken, 0u);
+    EXPECT_EQ(rq.preset.bed.hash(), SimPreset::load("test").bed.hash());
+    return pass_mean(c);
+  };
+  const double weak = mean_at(1e3), strong = mean_at(1e5);
+  std::printf("test bed, 220 mm: pass mean %.0f N with a contact cohesion of 1e3 Pa, %.0f N with 1e5 Pa\n", weak, strong);
+  EXPECT_GT(strong, 1.3 * weak);
+}
+
 TEST(SubsoilerPass, ResumedFromACheckpointGivesTheSameCurve) {
   const Pass& straight = test_pass(180);
   const auto dir = std::filesystem::temp_directory_path() / ("furrow_resume_" + std::to_string(::getpid()));
@@ -630,6 +658,24 @@ TEST(SubsoilerPreset, BundledPresetsLoadAndUnknownKeysAreNamed) {
     EXPECT_NE(std::string(e.what()).find("my-preset.json"), std::string::npos) << e.what();
   }
   EXPECT_THROW(SimPreset::load("no-such-preset"), Error);
+}
+
+TEST(SubsoilerPreset, TheBondsKeyIsBedOrNoneAndIsWrittenOnlyWhenNone) {
+  const SimPreset base = SimPreset::load("test");
+  EXPECT_TRUE(base.install_bonds);
+  EXPECT_FALSE(base.to_json().contains("bonds"));  // the printed presets' JSON as it was
+  auto j = base.to_json();
+  j["bonds"] = "none";
+  const SimPreset none = SimPreset::from_json(j, "p.json", {});
+  EXPECT_FALSE(none.install_bonds);
+  EXPECT_EQ(none.to_json()["bonds"], "none");
+  j["bonds"] = "some";
+  try {
+    SimPreset::from_json(j, "p.json", {});
+    FAIL() << "no error";
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bonds"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SubsoilerPreset, DocumentedWindowAndStoppingRuleParse) {
