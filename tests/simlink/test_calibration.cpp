@@ -191,11 +191,9 @@ TEST(Calibration, TheCementedPresetKeepsEverythingButTheBond) {
 }
 
 TEST(Calibration, TheCohesivePresetHasItsCohesionInTheContactsAndNoBonds) {
-  SimPreset base;
+  SimPreset base = SimPreset::load("test");
   base.name = "quick";
-  base.bed.soil.contact_normal_stiffness_n_per_m = 4e5;
   base.bed.soil.friction = 0.93;
-  base.travel_m = 0.7;
   const SimPreset p = cohesive_preset(base, 1.2e5);
   EXPECT_FALSE(p.install_bonds);
   EXPECT_EQ(p.bed.soil.cohesion_pa, 1.2e5);
