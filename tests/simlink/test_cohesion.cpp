@@ -234,3 +234,15 @@ TEST(CohesiveContact, WithoutItsPartsItIsTheLinearLawToTheBit) {
   // And its JSON, so a bed's hash made from it, is the linear contact's.
   EXPECT_EQ(coh.to_json().dump(), lin.to_json().dump());
 }
+
+TEST(RollingResistance, TheStableStepCountsTheRollingSpringOnlyWhereItIsTheStiffer) {
+  // The rolling spring's k_r / I is at most 5.625 mu_r^2 kn / m: at mu_r = 1 the step shrinks by
+  // sqrt(5.625); at mu_r = 0.3 (0.51 kn) the normal spring still sets it.
+  auto step = [](double mu_r) {
+    World w = one_material_world(cohesive(4e5, 0, 1.0, mu_r));
+    w.add_sphere({{0, 0, 0}, {}, {}, 0.01, 0, false});
+    return w.stable_time_step();
+  };
+  EXPECT_NEAR(step(1.0) / step(0.0), 1 / std::sqrt(5.625), 1e-12);
+  EXPECT_EQ(step(0.3), step(0.0));
+}

@@ -154,7 +154,14 @@ struct CohesiveContactLaw {
   }
   static double normal_stiffness(const Params& c) { return c.contact_normal_stiffness_n_per_m; }
   static double shear_stiffness(const Params& c) { return c.contact_shear_stiffness_n_per_m; }
-  static double stiffness(const Params& c) { return LinearContactLaw::stiffness(c); }
+  // The rolling spring turns a sphere against its inertia 0.4 m r^2 with k_r <= 2.25 kn mu_r^2 r^2
+  // (R* <= r): as stiff, for the stable step, as a spring of 5.625 mu_r^2 kn on its mass (above
+  // kn once mu_r > 0.42). Without rolling resistance the linear law's.
+  static double stiffness(const Params& c) {
+    const double k = LinearContactLaw::stiffness(c);
+    return c.rolls_resisted() ? std::max(k, 5.625 * c.rolling_friction * c.rolling_friction * c.contact_normal_stiffness_n_per_m)
+                              : k;
+  }
   static double damping_ratio(const Params& c) { return LinearContactLaw::damping_ratio(c); }
   static double friction(const Params& c) { return c.friction; }
   static void set_friction(Params& c, double mu) { c.friction = mu; }
