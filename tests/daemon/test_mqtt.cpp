@@ -120,7 +120,9 @@ TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
     ASSERT_GT(stored, 100u);
     const auto deadline = std::chrono::steady_clock::now() + 10s;
     while (sub.samples() < stored && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(50ms);
-    const auto status = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"];
+    // The queue empties soon after the last sample: the run's events and the decode counters
+    // are published beside the samples, and one may still be in the queue at this instant.
+    const auto status = mqtt_status_when(d, [](const json& s) { return s["queued"] == 0; }, 5s);
     EXPECT_EQ(status["connected"], true) << status.dump();
     EXPECT_EQ(status["dropped"], 0) << status.dump();
     EXPECT_EQ(status["queued"], 0) << status.dump();
