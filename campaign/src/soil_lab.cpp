@@ -250,7 +250,7 @@ std::string soil_lab_text(const nlohmann::json& r) {
     // Peak and residual side by side: whether the soil keeps its cohesion once it has failed.
     const nlohmann::json none;
     const auto& res = r.contains("mohr_coulomb_residual") ? r["mohr_coulomb_residual"] : none;
-    put(o, "Mohr-Coulomb           c / kPa   phi / deg     rms misfit / kPa   points\n");
+    o += "Mohr-Coulomb           c / kPa   phi / deg     rms misfit / kPa   points\n";
     for (const auto* f : {&peak, &res}) {
       const char* what = f == &peak ? "from the peaks   " : "from the residual";
       if (f->is_null()) {

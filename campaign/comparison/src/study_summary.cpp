@@ -104,7 +104,10 @@ std::vector<DepthTrend> simulated_trends(const std::vector<jobs::Job>& all, cons
     std::size_t row = 0;
     while (row < sum.depths.size() && !store::same_depth(sum.depths[row].depth_setpoint_mm, j.params.depth_setpoint_mm)) ++row;
     if (row == sum.depths.size()) continue;
-    const auto [name, calibrated] = soil_of(j);
+    // Not a structured binding: the lambda below captures the name (clang refuses a binding there).
+    const std::pair<std::string, bool> soil = soil_of(j);
+    const std::string& name = soil.first;
+    const bool calibrated = soil.second;
     const nlohmann::json overrides = j.params.overrides.is_object() ? j.params.overrides : nlohmann::json::object();
     auto it = std::find_if(soils.begin(), soils.end(), [&](const Soil& s) {
       return s.trend.soil == name && s.trend.tool == j.params.tool && s.trend.overrides == overrides;
