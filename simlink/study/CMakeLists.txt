@@ -3,6 +3,7 @@
 # that the worker writes and the report reads.
 add_library(furrow_simlink STATIC
   src/soil_bed.cpp
+  src/soil_band.cpp
   src/subsoiler_tool.cpp
   src/subsoiler_sim.cpp
   src/calibration.cpp

@@ -2,6 +2,7 @@
 add_executable(furrow_simlink_tests
   test_contact.cpp
   test_cohesion.cpp
+  test_soil_band.cpp
   test_bond.cpp
   test_bond_lanes.cpp
   test_particle_order.cpp

@@ -270,6 +270,64 @@ TEST(SoilBed, SecondBuildIsACacheHitWithTheSameSpheres) {
   EXPECT_EQ(other.hash(), spec.hash());
 }
 
+TEST(SoilBed, ABandOfFinerSpheresAlongThePathIsBuiltCachedAndMadeOfItsLevels) {
+  // Today's beds keep their hash (and so their cached files): a spec without a band writes no
+  // "band" key. The quick bed's hash is the one its cache file has carried since format 4.
+  EXPECT_EQ(SimPreset::load("quick").bed.hash(), "346e627912ff99f1");
+  auto spec = SimPreset::load("test").bed;
+  EXPECT_FALSE(spec.to_json().contains("band"));
+  // A band x0.8, 100 mm wide, on the test bin (240 mm wide, spheres 16-48 mm across).
+  spec.band.radius_factor = 0.8;
+  spec.band.half_width_m = 0.05;
+  EXPECT_NE(spec.hash(), SimPreset::load("test").bed.hash());
+  const auto again_spec = BedSpec::from_json(spec.to_json(), "bed");
+  EXPECT_EQ(again_spec.hash(), spec.hash());
+  const Bed b = build_bed(spec, cache_dir());
+  EXPECT_NEAR(b.info.porosity, spec.porosity, 0.01);
+  EXPECT_LT(b.info.unbalanced_force_ratio, spec.settle_force_ratio);
+  ASSERT_EQ(b.level.size(), b.x.size());
+  // The band's spheres are the factor finer (radii uniform: the means' ratio within 3 %), and
+  // there are as many as the strips' shares / f^3 give: n1 / n0 = (0.10 / 0.512) / 0.14 = 1.40
+  // (the levelling takes off the top of every strip alike; within 10 %).
+  double r0 = 0, r1 = 0;
+  std::size_t n0 = 0, n1 = 0, in_band = 0;
+  const double c = 0.5 * spec.bin_size_m.y, d_max = 2 * b.info.radius_max_m;
+  for (std::size_t i = 0; i < b.x.size(); ++i) {
+    ASSERT_TRUE(b.level[i] == 0 || b.level[i] == 1) << i;
+    if (b.level[i] == 0) r0 += b.radius[i], ++n0;
+    if (b.level[i] == 1) {
+      r1 += b.radius[i], ++n1;
+      in_band += std::abs(b.y[i] - c) <= spec.band.half_width_m + d_max ? 1 : 0;
+    }
+  }
+  ASSERT_GT(n0, 100u);
+  ASSERT_GT(n1, 100u);
+  EXPECT_NEAR((r1 / double(n1)) / (r0 / double(n0)), 0.8, 0.03);
+  EXPECT_NEAR(double(n1) / double(n0), 1.40, 0.14);
+  // The pour moves spheres, but not far across: nearly all stay within one largest sphere of
+  // their strip.
+  EXPECT_GT(double(in_band) / double(n1), 0.95);
+  EXPECT_EQ(b.info.band_spheres, n1);
+  EXPECT_NEAR(b.info.band_mean_diameter_m, 2 * r1 / double(n1), 1e-12);
+  // Read back from the cache with its levels.
+  const Bed cached = build_bed(spec, cache_dir());
+  EXPECT_TRUE(cached.info.from_cache);
+  EXPECT_EQ(cached.level, b.level);
+  EXPECT_EQ(cached.info.band_spheres, n1);
+  // In the pass each sphere is its level's material, and the band's contact with the tool is
+  // the tool contact x 0.8.
+  auto preset = SimPreset::load("test");
+  preset.bed = spec;
+  World w;
+  const auto mat = add_pass_soil(w, preset, b);
+  ASSERT_EQ(mat.soil_levels.size(), 2u);
+  for (std::size_t i = 0; i < b.x.size(); i += 97)
+    ASSERT_EQ(w.particles().material[w.index_of(std::int64_t(i))], mat.soil_levels[std::size_t(b.level[i])]) << i;
+  const auto* tool = w.materials().contact(mat.soil_levels[1], mat.tool);
+  ASSERT_NE(tool, nullptr);
+  EXPECT_DOUBLE_EQ(tool->contact_normal_stiffness_n_per_m, 0.8 * preset.tool_contact.contact_normal_stiffness_n_per_m);
+}
+
 TEST(SoilBed, BadSpecNamesTheField) {
   auto j = SimPreset::load("test").bed.to_json();
   j["porosity"] = 0.9;

@@ -127,27 +127,45 @@ std::size_t World::bond_all_within(double gap_m) {
 }
 
 double World::stable_time_step(bool bonds_to_come) const {
-  double m_min = std::numeric_limits<double>::infinity(), r_max = 0;
+  // Per material pair: the lightest moving sphere of either material on the pair's stiffness
+  // (a band of fine, softer spheres beside coarse stiff ones is limited by its own pairs, not by
+  // the fine mass on the coarse stiffness). With one moving material this is the lightest
+  // sphere on the stiffest contact, as it always was. The damping ratio and the bond's bound
+  // stay the largest over all pairs (they differ little; one bound keeps it simple).
+  const int ts = materials_.size();
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> m_min(std::size_t(std::max(ts, 1)), inf);
+  double r_max = 0;
   for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (!p_.fixed[i]) m_min = std::min(m_min, p_.mass[i]);
+    if (!p_.fixed[i]) {
+      auto& m = m_min[std::size_t(p_.material[i])];
+      m = std::min(m, p_.mass[i]);
+    }
     r_max = std::max(r_max, p_.radius[i]);
   }
-  double k = 0, beta = 0, kb = 0;
-  const int ts = materials_.size();
+  double beta = 0, kb = 0;
   for (int a = 0; a < ts * ts; ++a) {
-    if (materials_.has_contact(a)) {
-      k = std::max(k, ContactLaw::stiffness(materials_.contact_at(a)));
-      beta = std::max(beta, ContactLaw::damping_ratio(materials_.contact_at(a)));
-    }
+    if (materials_.has_contact(a)) beta = std::max(beta, ContactLaw::damping_ratio(materials_.contact_at(a)));
     if (materials_.has_bond(a) && (bonds_to_come || bonds_.size() > 0)) {
       const ParallelBondModel& b = materials_.bond_at(a);
       kb = std::max(kb, b.stiffness_from_contact ? ContactLaw::stiffness(materials_.contact_at(a))
                                                  : parallel_bond_stiffness_bound(b, r_max));
     }
   }
-  k += kb;
-  if (!(k > 0) || !std::isfinite(m_min)) return std::numeric_limits<double>::infinity();
-  return std::sqrt(m_min / k) * (std::sqrt(1 + beta * beta) - beta);
+  // Among the pairs of one lightest mass, the stiffest decides; so the minimum over pairs of
+  // m / k, taken as (m, k) to keep the old expression's rounding where one material moves.
+  double best_m = inf, best_k = 0;
+  for (int a = 0; a < ts; ++a)
+    for (int b = 0; b < ts; ++b) {
+      if (!materials_.has_contact(a * ts + b)) continue;
+      const double m = std::min(m_min[std::size_t(a)], m_min[std::size_t(b)]);
+      const double k = ContactLaw::stiffness(materials_.contact_at(a * ts + b));
+      if (!std::isfinite(m) || !(k > 0)) continue;
+      if (best_k == 0 || m * best_k < best_m * k || (m == best_m && k > best_k)) best_m = m, best_k = k;
+    }
+  const double k = best_k + kb;
+  if (!(k > 0) || !std::isfinite(best_m)) return inf;
+  return std::sqrt(best_m / k) * (std::sqrt(1 + beta * beta) - beta);
 }
 
 // ---------------------------------------------------------------- state by id

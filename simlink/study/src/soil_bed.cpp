@@ -39,22 +39,32 @@ struct Stage {
   std::vector<int> walls;
 };
 
-// A world of the bed's spheres at rest in the bin (walls `wall_height` high).
-Stage make_world(const BedSpec& s, const Spheres& sp, double friction, double wall_height, double dt) {
+// A world of the bed's spheres at rest in the bin (walls `wall_height` high); `level` is each
+// sphere's band level (empty: all the spec's).
+Stage make_world(const BedSpec& s, const Spheres& sp, const std::vector<std::int32_t>& level, double friction,
+                 double wall_height, double dt) {
   Stage st;
   World& w = st.world;
-  const int soil = w.add_material({"soil", s.density_kg_per_m3});
-  const int wall = w.add_material({"wall", 7850});
   // Settled without the contact's cohesion and rolling resistance: a soil made cohesive before
   // it is packed stays loose; the pass switches them on (docs/subsoiler.md, "Soil beds").
   ContactLaw::Params soil_c = s.soil.without_parts(), wall_c = s.wall.without_parts();
   ContactLaw::set_friction(soil_c, friction);
   ContactLaw::set_friction(wall_c, std::min(ContactLaw::friction(wall_c), friction));
-  w.set_contact(soil, soil, soil_c);
-  w.set_contact(soil, wall, wall_c);
-  w.set_bond_model(soil, soil, s.bond);
+  const auto soil = add_soil_levels(w, s.band, s.density_kg_per_m3, soil_c, s.bond);
+  const int wall = w.add_material({"wall", 7850});
+  set_soil_levels_contact(w, s.band, soil, wall, wall_c);
   st.walls = add_soil_bin(w, "bin", {0, 0, 0}, {s.bin_size_m.x, s.bin_size_m.y, wall_height}, wall, true);
-  add_spheres(w, sp, soil);
+  if (level.empty()) {
+    add_spheres(w, sp, soil[0]);
+  } else {
+    for (std::size_t i = 0; i < sp.x.size(); ++i) {
+      SphereSpec q;
+      q.position = {sp.x[i], sp.y[i], sp.z[i]};
+      q.radius = sp.r[i];
+      q.material = soil[std::size_t(level[i])];
+      w.add_sphere(q);
+    }
+  }
   w.set_gravity({0, 0, -9.81});
   w.set_time_step(dt);
   return st;
@@ -219,6 +229,7 @@ void write_bed(const std::filesystem::path& file, const Bed& b, const BedSpec& s
     const auto bg = root.create_group("bonds");
     bg.write("i", b.bond_i);
     bg.write("j", b.bond_j);
+    if (!b.level.empty()) g.write("level", b.level);
   }
   std::filesystem::rename(tmp, file);
 }
@@ -243,6 +254,7 @@ nlohmann::json BedSpec::to_json() const {
   // The default is left out, so beds built before the key existed keep their hash.
   if (deposit != "lattice") j["deposit"] = deposit;
   if (porosity_tolerance != 0.003) j["porosity_tolerance"] = porosity_tolerance;
+  if (band.on()) j["band"] = band.to_json();
   return j;
 }
 
@@ -250,7 +262,7 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   const JsonObject o(j, where);
   o.only({"bin_size_m", "radius_min_m", "radius_ratio", "count", "porosity", "density_kg_per_m3", "soil_contact",
           "wall_contact", "bond", "level_height_m", "seed", "time_step_s", "settle_force_ratio", "settle_max_steps",
-          "deposit", "porosity_tolerance"});
+          "deposit", "porosity_tolerance", "band"});
   BedSpec s;
   const auto& b = o.get("bin_size_m");
   if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() || !b[2].is_number())
@@ -291,6 +303,10 @@ BedSpec BedSpec::from_json(const nlohmann::json& j, const std::string& where) {
   s.porosity_tolerance = o.number_or("porosity_tolerance", 0.003);
   if (!(s.porosity_tolerance > 0 && s.porosity_tolerance <= 0.01))
     o.fail("porosity_tolerance", "must be in (0, 0.01] (the bed's porosity is promised within 0.01 of the target)");
+  if (const auto band = o.optional_object("band")) {
+    s.band = BedBand::from_json(*band, s.bin_size_m.y, 2 * s.radius_min_m * s.radius_ratio);
+    if (s.band.on() && s.deposit != "lattice") o.fail("band", "needs the \"lattice\" deposit");
+  }
   return s;
 }
 
@@ -308,7 +324,7 @@ std::string BedSpec::hash() const {
 }
 
 nlohmann::json BedInfo::to_json() const {
-  return {{"file", file.string()},
+  nlohmann::json j = {{"file", file.string()},
           {"from_cache", from_cache},
           {"porosity", porosity},
           {"surface_height_m", surface_height_m},
@@ -320,6 +336,8 @@ nlohmann::json BedInfo::to_json() const {
           {"settle_steps", settle_steps},
           {"unbalanced_force_ratio", unbalanced_force_ratio},
           {"build_wall_time_s", build_wall_time_s}};
+  if (band_spheres > 0) j["band_spheres"] = band_spheres, j["band_mean_diameter_m"] = band_mean_diameter_m;
+  return j;
 }
 
 double porosity_in_box(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z,
@@ -357,7 +375,11 @@ Bed read_bed(const std::filesystem::path& file) {
   const auto bg = root.open_group("bonds");
   b.bond_i = bg.read_int32("i");
   b.bond_j = bg.read_int32("j");
-  if (b.x.size() != b.info.spheres || b.bond_i.size() != b.info.bonds || b.bond_j.size() != b.bond_i.size())
+  if (g.exists("level")) b.level = g.read_int32("level");
+  b.info.band_spheres = info.value("band_spheres", std::size_t(0));
+  b.info.band_mean_diameter_m = info.value("band_mean_diameter_m", 0.0);
+  if (b.x.size() != b.info.spheres || b.bond_i.size() != b.info.bonds || b.bond_j.size() != b.bond_i.size() ||
+      (!b.level.empty() && b.level.size() != b.x.size()))
     throw Error(file.string() + ": bed arrays do not match its info (damaged file?)");
   return b;
 }
@@ -377,6 +399,7 @@ namespace {
 // the last unbalanced force ratio and the steps taken so far; the level and porosity once known.
 struct BedInProgress {
   Spheres sp;
+  std::vector<std::int32_t> band_level;  // band level per sphere (empty without a band)
   double scale = 0, dt = 0, ratio = 1, level = 0, porosity = 0;
   std::int64_t steps = 0;
 };
@@ -391,7 +414,35 @@ struct BuildProgress {
 
 // Deposition: the spheres, radii drawn at `scale` times the spec's, on a loose lattice above
 // the bin or placed at random in a column of its footprint.
-Spheres deposit(const BedSpec& spec, double scale) {
+// With a band, each strip of the width has its own lattice, of pitch and radii x its factor and
+// count x its share of the width / factor^3, so every strip holds the same solid per area and
+// they pour to one height.
+Spheres deposit_band(const BedSpec& spec, double scale, std::vector<std::int32_t>& level) {
+  const double r_spec_min = spec.radius_min_m, r_spec_max = spec.radius_min_m * spec.radius_ratio;
+  const double lx = spec.bin_size_m.x, width = spec.bin_size_m.y;
+  std::mt19937_64 gen(spec.seed);
+  Spheres sp;
+  for (const auto& strip : spec.band.strips(width)) {
+    const double f = spec.band.factor(strip.level), w = strip.y1 - strip.y0;
+    const double pitch = 2.02 * r_spec_max * scale * f;
+    const int nx = std::max(1, int(lx / pitch)), ny = std::max(1, int(w / pitch));
+    const double px = lx / nx, py = w / ny;
+    const auto n = std::int64_t(std::llround(double(spec.count) * (w / width) / (f * f * f)));
+    for (std::int64_t k = 0; k < n; ++k) {
+      const std::int64_t layer = k / (nx * ny), in = k % (nx * ny);
+      const double r = scale * f * (r_spec_min + (r_spec_max - r_spec_min) * unit(gen));
+      sp.x.push_back((double(in % nx) + 0.5) * px + (2 * unit(gen) - 1) * 0.4 * (0.5 * px - r));
+      sp.y.push_back(strip.y0 + (double(in / nx) + 0.5) * py + (2 * unit(gen) - 1) * 0.4 * (0.5 * py - r));
+      sp.z.push_back((double(layer) + 0.5) * pitch);
+      sp.r.push_back(r);
+      level.push_back(strip.level);
+    }
+  }
+  return sp;
+}
+
+Spheres deposit(const BedSpec& spec, double scale, std::vector<std::int32_t>& level) {
+  if (spec.band.on()) return deposit_band(spec, scale, level);
   const double r_spec_min = spec.radius_min_m, r_spec_max = spec.radius_min_m * spec.radius_ratio;
   Spheres sp;
   if (spec.deposit == "lattice") {
@@ -433,7 +484,7 @@ Spheres deposit(const BedSpec& spec, double scale) {
 // leaves it to the stable one.
 void pour_without_friction(const BedSpec& spec, BedInProgress& b, double wall_h, double lattice_top,
                            const BuildProgress& report) {
-  Stage st = make_world(spec, b.sp, 0.0, wall_h, 1e-6);
+  Stage st = make_world(spec, b.sp, b.band_level, 0.0, wall_h, 1e-6);
   if (!(b.dt > 0)) b.dt = 0.35 * st.world.stable_time_step();
   st.world.set_time_step(b.dt);
   const double dt = b.dt;
@@ -503,7 +554,7 @@ void reach_porosity(const BedSpec& spec, BedInProgress& b, double wall_h, const 
     const double s = next / b.scale;
     b.scale = next;
     for (auto& r : b.sp.r) r *= s;
-    Stage st = make_world(spec, b.sp, ContactLaw::friction(spec.soil), wall_h, b.dt);
+    Stage st = make_world(spec, b.sp, b.band_level, ContactLaw::friction(spec.soil), wall_h, b.dt);
     st.world.set_local_damping(0.7);
     b.steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, b.ratio,
                       [&](double f) { report(0.4 + 0.1 * iter + 0.1 * f, "porosity"); });
@@ -518,12 +569,15 @@ void reach_porosity(const BedSpec& spec, BedInProgress& b, double wall_h, const 
 // (the layer below loses its overburden) to the criterion before bonding.
 void level_off(const BedSpec& spec, BedInProgress& b, double wall_h, const BuildProgress& report) {
   Spheres kept;
+  std::vector<std::int32_t> kept_level;
   for (std::size_t i = 0; i < b.sp.x.size(); ++i)
     if (b.sp.z[i] <= b.level) {
       kept.x.push_back(b.sp.x[i]), kept.y.push_back(b.sp.y[i]), kept.z.push_back(b.sp.z[i]), kept.r.push_back(b.sp.r[i]);
+      if (!b.band_level.empty()) kept_level.push_back(b.band_level[i]);
     }
   b.sp = std::move(kept);
-  Stage st = make_world(spec, b.sp, ContactLaw::friction(spec.soil), wall_h, b.dt);
+  b.band_level = std::move(kept_level);
+  Stage st = make_world(spec, b.sp, b.band_level, ContactLaw::friction(spec.soil), wall_h, b.dt);
   st.world.set_local_damping(0.7);
   b.steps += settle(st.world, spec, spec.settle_force_ratio, spec.settle_max_steps, b.ratio,
                     [&](double f) { report(0.95 + 0.04 * f, "level"); });
@@ -546,6 +600,11 @@ Bed bond_touching_pairs(const BedSpec& spec, const BedInProgress& b) {
   const auto pairs = touching_pairs(sp);
   Bed bed;
   bed.x = sp.x, bed.y = sp.y, bed.z = sp.z, bed.radius = sp.r;
+  bed.level = b.band_level;
+  double band_d = 0;
+  for (std::size_t i = 0; i < b.band_level.size(); ++i)
+    if (b.band_level[i] == 1) ++info.band_spheres, band_d += 2 * sp.r[i];
+  if (info.band_spheres > 0) info.band_mean_diameter_m = band_d / double(info.band_spheres);
   for (const auto& [i, j] : pairs) {
     bed.bond_i.push_back(i);
     bed.bond_j.push_back(j);
@@ -578,7 +637,7 @@ Bed build_bed(const BedSpec& spec, const std::filesystem::path& cache_dir, int t
   BedInProgress b;
   b.scale = std::cbrt((1 - 0.36) / (1 - spec.porosity));  // a frictionless pour is about 0.36
   b.dt = spec.time_step_s;
-  b.sp = deposit(spec, b.scale);
+  b.sp = deposit(spec, b.scale, b.band_level);
   const double r_spec_max = spec.radius_min_m * spec.radius_ratio;
   const double lattice_top = *std::max_element(b.sp.z.begin(), b.sp.z.end()) + 2 * r_spec_max * b.scale;
   const double wall_h = std::max(spec.bin_size_m.z, lattice_top);

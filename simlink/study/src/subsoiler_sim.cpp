@@ -464,19 +464,20 @@ void write_result(const PassWorld& pw, const SimRequest& rq, const SimSummary& o
 
 PassMaterials add_pass_soil(World& w, const SimPreset& p, const Bed& bed) {
   PassMaterials mat;
-  mat.soil = w.add_material({"soil", p.bed.density_kg_per_m3});
+  // One soil material per band level (one without a band), each level's contacts by the band's
+  // stiffness rule (soil_band.hpp).
+  mat.soil_levels = add_soil_levels(w, p.bed.band, p.bed.density_kg_per_m3, p.bed.soil, p.bed.bond);
+  mat.soil = mat.soil_levels[0];
   mat.wall = w.add_material({"wall", 7850});
   mat.tool = w.add_material({"tool", 7850});
-  w.set_contact(mat.soil, mat.soil, p.bed.soil);
-  w.set_contact(mat.soil, mat.wall, p.bed.wall);
-  w.set_contact(mat.soil, mat.tool, p.tool_contact);
-  w.set_bond_model(mat.soil, mat.soil, p.bed.bond);
+  set_soil_levels_contact(w, p.bed.band, mat.soil_levels, mat.wall, p.bed.wall);
+  set_soil_levels_contact(w, p.bed.band, mat.soil_levels, mat.tool, p.tool_contact);
   const double length = p.bed.bin_size_m.x;
   for (std::size_t i = 0; i < bed.x.size(); ++i) {
     SphereSpec s;
     s.position = {p.mirror_bed_along_travel ? length - bed.x[i] : bed.x[i], bed.y[i], bed.z[i]};
     s.radius = bed.radius[i];
-    s.material = mat.soil;
+    s.material = mat.soil_levels[std::size_t(bed.level_of(i))];
     w.add_sphere(s);
   }
   return mat;

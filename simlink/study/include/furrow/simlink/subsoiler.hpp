@@ -20,6 +20,7 @@
 #include "furrow/sim_result/pass_summary.hpp"
 #include "furrow/dem/vec3.hpp"
 #include "furrow/dem/world.hpp"
+#include "furrow/simlink/soil_band.hpp"
 
 namespace furrow {
 class JsonObject;  // furrow/common/json_file.hpp
@@ -53,6 +54,9 @@ struct BedSpec {
   // The radii are re-scaled until the interior porosity is this close to the target (each try
   // is a settle with friction: on the paper bed about a quarter of an hour).
   double porosity_tolerance = 0.003;
+  // Finer spheres along the tool's path (soil_band.hpp); `count` is then the count of the bed
+  // without the band, and each strip holds count x its share of the width / factor^3.
+  BedBand band;
 
   nlohmann::json to_json() const;
   static BedSpec from_json(const nlohmann::json& j, const std::string& where);
@@ -69,6 +73,9 @@ struct BedInfo {
   std::int64_t settle_steps = 0;
   double unbalanced_force_ratio = 0;  // at the end of settling, before bonding
   double build_wall_time_s = 0;
+  // With a band: its spheres and their mean diameter (what resolves the tool's point).
+  std::size_t band_spheres = 0;
+  double band_mean_diameter_m = 0;
   nlohmann::json to_json() const;
 };
 
@@ -77,6 +84,8 @@ struct Bed {
   BedInfo info;
   std::vector<double> x, y, z, radius;
   std::vector<std::int32_t> bond_i, bond_j;  // indices into the sphere arrays
+  std::vector<std::int32_t> level;  // each sphere's band level (BedBand); empty: all level 0
+  int level_of(std::size_t i) const { return level.empty() ? 0 : level[i]; }
 };
 
 using ProgressFn = std::function<void(double fraction, const std::string& stage)>;
@@ -228,7 +237,8 @@ SimSummary run_subsoiler(const SimRequest& request);
 // start_clearance_m behind the entry wall; the time step (the preset's, the bed's, or
 // time_step_safety x the world's stable limit with the bed's bonds to come).
 struct PassMaterials {
-  int soil = -1, wall = -1, tool = -1;
+  int soil = -1, wall = -1, tool = -1;  // soil: the spec's spheres (level 0)
+  std::vector<int> soil_levels;         // every soil material, by band level
 };
 PassMaterials add_pass_soil(World& w, const SimPreset& p, const Bed& bed);
 struct PlacedTool {
