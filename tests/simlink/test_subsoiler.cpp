@@ -276,7 +276,10 @@ TEST(SoilBed, ABandOfFinerSpheresAlongThePathIsBuiltCachedAndMadeOfItsLevels) {
   EXPECT_EQ(SimPreset::load("quick").bed.hash(), "346e627912ff99f1");
   auto spec = SimPreset::load("test").bed;
   EXPECT_FALSE(spec.to_json().contains("band"));
-  // A band x0.8, 100 mm wide, on the test bin (240 mm wide, spheres 16-48 mm across).
+  // A band x0.8, 100 mm wide, on half the test bin (350 x 240 mm, spheres 16-48 mm across: a
+  // short bin, so the bed settles in seconds).
+  spec.bin_size_m.x = 0.35;
+  spec.count /= 2;
   spec.band.radius_factor = 0.8;
   spec.band.half_width_m = 0.05;
   EXPECT_NE(spec.hash(), SimPreset::load("test").bed.hash());
