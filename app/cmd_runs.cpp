@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/store/export.hpp"
 
 namespace furrow::app {
@@ -23,13 +24,15 @@ void register_runs(CLI::App& app) {
       std::printf("%s\n", arr.dump(2).c_str());
       return;
     }
-    std::printf("%4s  %-16s %-9s %8s %6s %3s %8s %8s %6s %6s %6s %11s %9s\n", "id", "name", "state",
+    // The start in the local time zone (TZ); --json has it in UTC, `started_at`.
+    std::printf("%4s  %-16s %-19s %-9s %8s %6s %3s %8s %8s %6s %6s %6s %11s %9s\n", "id", "name", "started_local", "state",
                 "depth_mm", "speed", "rep", "samples", "dur_s", "lost", "crc", "dup", "mean_draft_N",
                 "steady_s");
     for (const auto& r : runs) {
       const auto& c = r.summary.counters;
-      std::printf("%4lld  %-16.16s %-9s %8.0f %6.2f %3d %8lld %8.2f %6llu %6llu %6llu %11.1f %9.2f\n",
-                  static_cast<long long>(r.id), r.info.name.c_str(), store::run_state_name(r.state),
+      std::printf("%4lld  %-16.16s %-19s %-9s %8.0f %6.2f %3d %8lld %8.2f %6llu %6llu %6llu %11.1f %9.2f\n",
+                  static_cast<long long>(r.id), r.info.name.c_str(), local_time_text(r.started_at, false).c_str(),
+                  store::run_state_name(r.state),
                   r.info.depth_setpoint_mm, r.info.speed_setpoint_mps, r.info.repeat,
                   static_cast<long long>(r.summary.sample_count), r.summary.duration_s,
                   static_cast<unsigned long long>(c.frames_lost),

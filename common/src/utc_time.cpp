@@ -60,3 +60,33 @@ std::int64_t utc_iso8601_to_unix_us(const std::string& text) {
 }
 
 }  // namespace furrow
+
+namespace furrow {
+namespace {
+
+// `f` is "%Y-%m-%d %H:%M:%S" with or without a zone; `local` through localtime_r, else gmtime_r.
+std::string readable(const std::string& iso_utc, bool local, const char* f) {
+  const std::int64_t us = utc_iso8601_to_unix_us(iso_utc);
+  if (us < 0) return iso_utc;
+  const std::time_t t = static_cast<std::time_t>(us / 1000000);
+  std::tm tm{};
+  if (local) {
+    tzset();  // localtime_r need not read TZ again by itself
+    localtime_r(&t, &tm);
+  } else {
+    gmtime_r(&t, &tm);
+  }
+  char buf[96];
+  const std::size_t n = std::strftime(buf, sizeof buf, f, &tm);
+  return n == 0 ? iso_utc : std::string(buf, n);
+}
+
+}  // namespace
+
+std::string local_time_text(const std::string& iso_utc, bool zone) {
+  return readable(iso_utc, true, zone ? "%Y-%m-%d %H:%M:%S %Z" : "%Y-%m-%d %H:%M:%S");
+}
+
+std::string utc_time_text(const std::string& iso_utc) { return readable(iso_utc, false, "%Y-%m-%d %H:%M:%S UTC"); }
+
+}  // namespace furrow

@@ -1,6 +1,8 @@
 // The furrow binary end to end: collector-sim -> decode / replay -> runs / export.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <ctime>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -297,4 +299,30 @@ TEST(Cli, SweepQueuesTheGridOnceAndNamesABadOption) {
   r = run_command(F + " sweep --db " + db + " --depths 220 --soil clay-2026", dir);
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.err.find("--soil: no soil model named 'clay-2026'"), std::string::npos) << r.err;
+}
+
+// `furrow runs` has each run's start in the local time zone (TZ): here a zone 3 h east of UTC,
+// so the column is the JSON's UTC `started_at` plus three hours, to the second.
+TEST(Cli, RunsShowEachRunsStartInLocalTime) {
+  TempDir dir;
+  const std::string db = dir.file("f.db");
+  auto r = run_command(F + " collector-sim --duration-s 2 | " + F + " replay - --db " + db + " --depth-mm 220 --speed-mps 1 --no-queue", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = run_command(F + " runs --db " + db + " --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string utc = json::parse(r.out)[0]["started_at"];
+  std::tm tm{};
+  ASSERT_EQ(std::sscanf(utc.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour, &tm.tm_min,
+                        &tm.tm_sec), 6) << utc;
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  const std::time_t east = timegm(&tm) + 3 * 3600;
+  std::tm local{};
+  gmtime_r(&east, &local);
+  char want[32];
+  std::strftime(want, sizeof want, "%Y-%m-%d %H:%M:%S", &local);
+  r = run_command("TZ=XYZ-3 " + F + " runs --db " + db, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("started_local"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::string(" ") + want + " "), std::string::npos) << want << " in\n" << r.out;
 }

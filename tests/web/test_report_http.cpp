@@ -3,6 +3,9 @@
 // triaxial records and the tine theory they give.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -16,6 +19,7 @@
 #include "furrow/analysis/depth_trend.hpp"
 #include "furrow/analysis/tine_theory.hpp"
 #include "furrow/jobs/sweep.hpp"
+#include "furrow/store/export.hpp"
 #include "furrow/store/soil_tests.hpp"
 #include "furrow/web/http_client.hpp"
 #include "furrow/web/jobs_api.hpp"
@@ -236,6 +240,88 @@ TEST(ReportHttp, RunsPageListsEveryRunAndFiltersByDepth) {
   EXPECT_EQ(bad.content_type, "text/html; charset=utf-8");
   EXPECT_NE(bad.body.find("depth_mm"), std::string::npos);
   EXPECT_EQ(s.get("/report/runs?depth=220").status, 400);
+}
+
+// `TZ` for one test: the zone 3 h east of UTC (no tzdata needed), restored after.
+struct ZoneThreeHoursEast {
+  std::optional<std::string> old;
+  ZoneThreeHoursEast() {
+    if (const char* tz = std::getenv("TZ")) old = tz;
+    setenv("TZ", "XYZ-3", 1);
+    tzset();
+  }
+  ~ZoneThreeHoursEast() {
+    if (old) setenv("TZ", old->c_str(), 1);
+    else unsetenv("TZ");
+    tzset();
+  }
+};
+
+// A stored UTC time ("2026-12-14T00:31:07.498Z") moved by `offset_s`, as "%Y-%m-%d %H:%M:%S".
+std::string shifted(const std::string& iso, long offset_s) {
+  std::tm tm{};
+  EXPECT_EQ(std::sscanf(iso.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour, &tm.tm_min,
+                        &tm.tm_sec), 6) << iso;
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  const std::time_t t = timegm(&tm) + offset_s;
+  std::tm out{};
+  gmtime_r(&t, &out);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", &out);
+  return buf;
+}
+
+TEST(ReportHttp, RunsPageShowsEachStartAndOffersItsSamplesAsCsvAndHdf5) {
+  ZoneThreeHoursEast zone;
+  ReportServer s;
+  const auto page = s.get("/report/runs");
+  ASSERT_EQ(page.status, 200);
+  EXPECT_NE(page.body.find("<th class=\"l\">started</th>"), std::string::npos);
+  for (auto id : s.study.runs) {
+    const auto r = s.setup->get_run(id);
+    // Local time shown, UTC on hover, the stored UTC time for a script.
+    const std::string cell = "<time datetime=\"" + r->started_at + "\" title=\"" + shifted(r->started_at, 0) + " UTC\">" +
+                             shifted(r->started_at, 3 * 3600) + " XYZ</time>";
+    EXPECT_NE(page.body.find(cell), std::string::npos) << cell;
+    const std::string base = "/api/runs/" + std::to_string(id) + "/export.";
+    EXPECT_NE(page.body.find("<a class=\"export\" href=\"" + base + "csv\" download>CSV</a>"), std::string::npos) << id;
+    EXPECT_NE(page.body.find("<a class=\"export\" href=\"" + base + "h5\" download>HDF5</a>"), std::string::npos) << id;
+  }
+
+  // The CSV download is `furrow export --format csv`, byte for byte, as an attachment.
+  const auto id = s.study.runs[2];
+  const auto csv = s.get("/api/runs/" + std::to_string(id) + "/export.csv");
+  ASSERT_EQ(csv.status, 200) << csv.body;
+  EXPECT_EQ(csv.content_type, "text/csv; charset=utf-8");
+  EXPECT_EQ(csv.headers.at("content-disposition"), "attachment; filename=\"furrow-run-" + std::to_string(id) + ".csv\"");
+  std::ostringstream want;
+  store::export_csv(*s.setup, id, want);
+  EXPECT_EQ(csv.body, want.str());
+  EXPECT_EQ(count_of(csv.body, "\n"), std::size_t(s.setup->get_run(id)->summary.sample_count) + 1);
+
+  // The HDF5 download is the export's layout (docs/export-format.md), readable as it comes.
+  const auto h5 = s.get("/api/runs/" + std::to_string(id) + "/export.h5");
+  ASSERT_EQ(h5.status, 200) << h5.body;
+  EXPECT_EQ(h5.content_type, "application/x-hdf5");
+  EXPECT_EQ(h5.headers.at("content-disposition"), "attachment; filename=\"furrow-run-" + std::to_string(id) + ".h5\"");
+  ASSERT_EQ(h5.body.substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8));
+  std::ofstream(s.dir.file("got.h5"), std::ios::binary) << h5.body;
+  {
+    h5::File f(s.dir.file("got.h5"), h5::File::Mode::read_only);
+    const auto run = f.root().open_group("run");
+    EXPECT_EQ(run.attr_int("id"), id);
+    EXPECT_EQ(run.attr_string("started_at"), s.setup->get_run(id)->started_at);
+    EXPECT_EQ(run.open_group("samples").read_doubles("draft_n").size(), std::size_t(s.setup->get_run(id)->summary.sample_count));
+  }
+
+  for (const char* ext : {"csv", "h5"}) {
+    EXPECT_EQ(s.api(std::string("/api/runs/999/export.") + ext, 404)["error"], "no run with id 999");
+    s.api(std::string("/api/runs/abc/export.") + ext, 400);
+    s.api("/api/runs/" + std::to_string(id) + "/export." + ext + "?format=xml", 400);
+    s.api("/api/runs/" + std::to_string(id) + "/export." + ext, 405, "POST");
+  }
+  s.api("/api/runs/" + std::to_string(id) + "/export.json", 404);
 }
 
 TEST(ReportHttp, DepthReportDrawsRunsAverageAndSimulation) {

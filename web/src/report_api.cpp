@@ -1,12 +1,22 @@
 // The report's routes: HTML pages under /report (and / for the summary; the soil model at
 // /report/soil), /api/summary as JSON or CSV (with the tine theory from the soil laboratory's
-// records), and the steady windows set by hand (docs/api.md).
-#include <set>
+// records), the steady windows set by hand, and each run's export as CSV or HDF5 (docs/api.md).
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "furrow/common/error.hpp"
 #include "furrow/comparison/errors.hpp"
 #include "report_model.hpp"
 
 #include "furrow/jobs/sweep.hpp"
+#include "furrow/store/export.hpp"
 #include "furrow/web/logger_api.hpp"
 #include "furrow/web/report.hpp"
 #include "furrow/web/svg_chart.hpp"
@@ -82,9 +92,62 @@ std::optional<store::RunRow> finished_run(store::RunStore& st, const Request& re
   return r;
 }
 
+// A run's samples as a file to save, named by the run's id.
+Response download(std::string bytes, const std::string& content_type, std::int64_t id, const std::string& ext) {
+  auto r = Response::text(std::move(bytes), content_type);
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"furrow-run-" + std::to_string(id) + "." + ext + "\"");
+  r.headers.emplace_back("Cache-Control", "no-store");
+  r.headers.emplace_back("X-Content-Type-Options", "nosniff");
+  return r;
+}
+
+store::RunRow known_run(store::RunStore& st, const Request& req) {
+  const auto id = parse_id(req, "id");
+  auto r = st.get_run(id);
+  if (!r) throw HttpError(404, "no run with id " + std::to_string(id));
+  return *r;
+}
+
+// The HDF5 export is written by HDF5 to a file: a private temporary one, read back and removed.
+std::string h5_export_bytes(store::RunStore& st, std::int64_t id) {
+  std::string path = (std::filesystem::temp_directory_path() / "furrow-export-XXXXXX.h5").string();
+  const int fd = mkstemps(path.data(), 3);
+  if (fd < 0) throw Error(path + ": cannot create a temporary file: " + std::strerror(errno));
+  ::close(fd);
+  struct Remove {
+    std::string p;
+    ~Remove() {
+      std::error_code ec;
+      std::filesystem::remove(p, ec);
+    }
+  } remove{path};
+  store::export_h5(st, id, path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read the export back");
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// The downloads of the runs page: what `furrow export` writes (docs/export-format.md). An open
+// run gives the samples committed so far.
+void add_export_routes(Router& router, store::RunStore& st) {
+  router.add(http::verb::get, "/api/runs/{id}/export.csv", [&st](const Request& req) {
+    only_params(req, {});
+    const auto run = known_run(st, req);
+    std::ostringstream out;
+    store::export_csv(st, run.id, out);
+    return download(out.str(), "text/csv; charset=utf-8", run.id, "csv");
+  });
+  router.add(http::verb::get, "/api/runs/{id}/export.h5", [&st](const Request& req) {
+    only_params(req, {});
+    const auto run = known_run(st, req);
+    return download(h5_export_bytes(st, run.id), "application/x-hdf5", run.id, "h5");
+  });
+}
+
 }  // namespace
 
 void add_report_routes(Router& router, store::RunStore& st) {
+  add_export_routes(router, st);
   auto summary = page_handler([&st](const Request& req) {
     only_params(req, kAsabeParams);
     return summary_page(st, asabe_from_query(req.query), options_for(req));

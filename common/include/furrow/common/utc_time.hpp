@@ -21,4 +21,10 @@ inline std::string utc_now_iso8601(TimeFormat f = TimeFormat::seconds) {
 // "...:07.498Z"); -1 if the text is not one.
 std::int64_t utc_iso8601_to_unix_us(const std::string& text);
 
+// Such a time for a reader, to the second: in the local time zone (TZ, as localtime_r has it)
+// "2026-12-14 01:31:07", with `zone` its abbreviation after (" CET"); in UTC
+// "2026-12-14 00:31:07 UTC". The text unchanged if it is not a time this file writes.
+std::string local_time_text(const std::string& iso_utc, bool zone = true);
+std::string utc_time_text(const std::string& iso_utc);
+
 }  // namespace furrow
