@@ -18,6 +18,9 @@ void register_jobs(CLI::App& app) {
   cancel->add_option("JOB", *id, "Job id")->required();
   auto* retry = cmd->add_subcommand("retry", "Queue a failed or cancelled job again");
   retry->add_option("JOB", *id, "Job id")->required();
+  // --db and --json before the action or after it (`jobs cancel --db DB N`): passed on to `jobs`.
+  cancel->fallthrough();
+  retry->fallthrough();
   cmd->callback([=] {
     store::RunStore st(*db);
     jobs::JobQueue q(st.db());

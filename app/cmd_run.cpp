@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "run_text.hpp"
 #include "furrow/common/error.hpp"
 #include "furrow/common/secret.hpp"
 #include "furrow/web/http_client.hpp"
@@ -40,9 +41,13 @@ void register_run(CLI::App& app) {
   run->require_subcommand(1);
   auto url = std::make_shared<std::string>("http://127.0.0.1:8080");
   auto token = std::make_shared<std::string>(), token_file = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  // Before the action or after it: `run --url U start ...` and `run start --url U ...` (the
+  // actions pass the options they do not know to `run`: fallthrough).
   run->add_option("--url", *url, "The daemon")->capture_default_str();
   run->add_option("--token", *token, "Refused: use --token-file or $FURROW_TOKEN");
   run->add_option("--token-file", *token_file, "File whose first line is the daemon's API token (else $FURROW_TOKEN)");
+  run->add_flag("--json", *json, "Print the daemon's JSON answer (for scripts) instead of text");
 
   auto* start = run->add_subcommand("start", "Start a run; prints its id");
   struct StartArgs {
@@ -69,7 +74,8 @@ void register_run(CLI::App& app) {
     if (s->porosity >= 0) body["porosity"] = s->porosity;
     if (!s->texture.empty()) body["texture"] = s->texture;
     const auto r = call(endpoint(*url, *token, *token_file), "POST", "/api/runs", body.dump());
-    std::printf("%lld\n", r["id"].get<long long>());
+    if (*json) std::printf("%s\n", r.dump(2).c_str());
+    else std::printf("%lld\n", r["id"].get<long long>());
   });
 
   auto* stop = run->add_subcommand("stop", "Stop the open run (or RUN); prints its summary");
@@ -84,11 +90,15 @@ void register_run(CLI::App& app) {
       run_id = st["open_run"]["id"].get<long long>();
     }
     const auto r = call(ep, "POST", "/api/runs/" + std::to_string(run_id) + "/stop");
-    std::printf("%s\n", r.dump(2).c_str());
+    std::printf("%s", *json ? (r.dump(2) + "\n").c_str() : run_text(r).c_str());
   });
 
   auto* status = run->add_subcommand("status", "The daemon's status: link, rates, counters, open run");
-  status->callback([=] { std::printf("%s\n", call(endpoint(*url, *token, *token_file), "GET", "/api/status").dump(2).c_str()); });
+  status->callback([=] {
+    const auto r = call(endpoint(*url, *token, *token_file), "GET", "/api/status");
+    std::printf("%s", *json ? (r.dump(2) + "\n").c_str() : status_text(r).c_str());
+  });
+  for (auto* action : {start, stop, status}) action->fallthrough();
 }
 
 void register_tail(CLI::App& app) {

@@ -51,7 +51,7 @@ for depth in 220 180 260; do
     "$F" collector-sim --depth-mm "$depth" --duration-s "$RUN_S" --seed "$seed" --realtime \
       --noise-bursts 10 --crc-errors 4 --drop 3 --duplicate 2 | socat -u - "TCP:127.0.0.1:$SRC_PORT"
     sleep 0.7  # the last samples reach the store (commit interval 500 ms)
-    "$F" run --url "$URL" stop > "$out/run-$id.json"
+    "$F" run --url "$URL" stop --json > "$out/run-$id.json"
     seed=$((seed + 1))
   done
 done

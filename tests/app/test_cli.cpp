@@ -326,3 +326,28 @@ TEST(Cli, RunsShowEachRunsStartInLocalTime) {
   EXPECT_NE(r.out.find("started_local"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find(std::string(" ") + want + " "), std::string::npos) << want << " in\n" << r.out;
 }
+
+// `jobs`' options before the action or after it, `--json` included.
+TEST(Cli, JobsTakeTheirOptionsBeforeOrAfterTheAction) {
+  TempDir dir;
+  const std::string db = dir.file("j.db");
+  for (const char* depth : {"180", "220"}) {
+    auto r = run_command(F + " sim --depth-mm " + depth + " --preset test --enqueue --db " + db, dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  auto r = run_command(F + " jobs cancel --db " + db + " 1", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("job 1: cancelled"), std::string::npos) << r.out;
+  r = run_command(F + " jobs --db " + db + " cancel 2", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("job 2: cancelled"), std::string::npos) << r.out;
+  r = run_command(F + " jobs retry 1 --db " + db + " --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["state"], "queued") << r.out;
+  r = run_command(F + " jobs --json --db " + db + " retry 2", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["state"], "queued") << r.out;
+  r = run_command(F + " jobs cancel --db " + db, dir);  // the job is still required
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("JOB"), std::string::npos) << r.err;
+}

@@ -337,10 +337,11 @@ TEST(Daemon, OperatorCommandsRunStartStopStatusAndTail) {
   expect_same_shape(json::parse(doc_live.substr(doc_live.find("data: ") + 6)), json::parse(tail_json), "live");
   EXPECT_EQ(trc, 0) << tail;
   EXPECT_GE(std::count(tail.begin(), tail.end(), '\n'), 21) << tail;  // header + 20 samples
-  auto [src, status] = sh(F + " run" + url + " status");
+  // --json: the daemon's answers as they are (plain text is tests/daemon/test_run_cli.cpp's).
+  auto [src, status] = sh(F + " run" + url + " status --json");
   EXPECT_EQ(src, 0);
   EXPECT_EQ(json::parse(status)["open_run"]["id"].get<int>(), std::stoi(id));
-  auto [prc, stopped] = sh(F + " run" + url + " stop");
+  auto [prc, stopped] = sh(F + " run" + url + " --json stop");
   ASSERT_EQ(prc, 0) << stopped;
   const auto r = json::parse(stopped);
   EXPECT_EQ(r["repeat"], 2);
