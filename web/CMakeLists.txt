@@ -14,7 +14,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
 add_library(furrow_web STATIC src/http_server.cpp src/http_config.cpp src/logger_api.cpp src/jobs_api.cpp src/worker_api.cpp src/job_client.cpp src/http_client.cpp
   src/svg_chart.cpp src/report_model.cpp src/study_formats.cpp src/report_api.cpp
   src/page_parts.cpp src/page_runs.cpp src/page_depth.cpp src/page_summary.cpp src/page_soil.cpp src/page_live.cpp src/page_sweep.cpp
-  src/page_document.cpp ${FURROW_ASSETS_CPP})
+  src/page_document.cpp src/report_text.cpp ${FURROW_ASSETS_CPP})
 add_library(furrow::web ALIAS furrow_web)
 target_include_directories(furrow_web PUBLIC include PRIVATE src)
 target_link_libraries(furrow_web PUBLIC furrow_comparison furrow_fieldlog furrow_jobs furrow_store furrow_h5 furrow_analysis furrow_sim_result Boost::headers Threads::Threads

@@ -96,8 +96,8 @@ TEST(Browser, DepthReportAndLivePageInHeadlessChromium) {
   const std::string log = (artifacts() / "chromium.log").string();
   Chromium b(exe, dir.file("profile"), log);
 
-  // ---- the depth report
-  b.navigate(d.url() + "/report/depth/220");
+  // ---- the depth report, over the full runs (the windows' handles are there)
+  b.navigate(d.url() + "/report/depth/220?range=full");
   EXPECT_EQ(b.eval("document.title"), "Depth 220 mm - furrow");
   EXPECT_EQ(b.eval("document.querySelectorAll('#depth-chart path.curve').length"), 4);  // two runs, average, simulation
   const auto lengths = b.eval("Array.from(document.querySelectorAll('#depth-chart path.curve')).map(p => p.getAttribute('d').length)");

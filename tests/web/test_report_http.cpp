@@ -24,6 +24,7 @@
 #include "furrow/web/http_client.hpp"
 #include "furrow/web/jobs_api.hpp"
 #include "furrow/web/report.hpp"
+#include "furrow/web/report_text.hpp"
 #include "furrow/web/svg_chart.hpp"
 #include "support/doc_blocks.hpp"
 #include "support/temp_dir.hpp"
@@ -108,13 +109,15 @@ std::map<std::string, std::string> csv_row(const std::string& csv, std::size_t r
   while (at < csv.size()) {
     const auto nl = csv.find('\n', at);
     const std::string line = csv.substr(at, nl - at);
-    std::vector<std::string> cells;
-    std::size_t c = 0;
-    for (;;) {
-      const auto comma = line.find(',', c);
-      cells.push_back(line.substr(c, comma - c));
-      if (comma == std::string::npos) break;
-      c = comma + 1;
+    // RFC 4180: a quoted cell may hold commas, its quotes doubled.
+    std::vector<std::string> cells(1);
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+      const char ch = line[i];
+      if (quoted && ch == '"' && i + 1 < line.size() && line[i + 1] == '"') cells.back() += '"', ++i;
+      else if (ch == '"') quoted = !quoted;
+      else if (ch == ',' && !quoted) cells.emplace_back();
+      else cells.back() += ch;
     }
     lines.push_back(cells);
     at = nl == std::string::npos ? csv.size() : nl + 1;
@@ -151,6 +154,10 @@ TEST(ReportHttp, SummaryJsonIsTheStudyTable) {
     EXPECT_TRUE(e["simulation"]["error"].is_null());
     const double f = (a + b) / 2;
     EXPECT_NEAR(e["relative_error_pct"].get<double>(), 100 * std::abs(f - sim[k]) / f, 1e-9);
+    // Signed: (simulated - field) / field; every simulated value of this study is below the field.
+    EXPECT_NEAR(e["signed_error_pct"].get<double>(), 100 * (sim[k] - f) / f, 1e-9);
+    EXPECT_LT(e["signed_error_pct"].get<double>(), 0);
+    EXPECT_TRUE(e["simulation"]["soil_model_label"].is_null());  // a printed preset
   }
   // The study's own figures come out: field means within 1 % of Table 2, so the errors near
   // 2.96, 14.95 and 7.15 %.
@@ -326,7 +333,7 @@ TEST(ReportHttp, RunsPageShowsEachStartAndOffersItsSamplesAsCsvAndHdf5) {
 
 TEST(ReportHttp, DepthReportDrawsRunsAverageAndSimulation) {
   ReportServer s;
-  const auto r = s.get("/report/depth/220");
+  const auto r = s.get("/report/depth/220?range=full");
   ASSERT_EQ(r.status, 200) << r.body;
   const auto& b = r.body;
   EXPECT_NE(b.find("<svg class=\"chart\" id=\"depth-chart\""), std::string::npos);
@@ -358,8 +365,72 @@ TEST(ReportHttp, DepthReportDrawsRunsAverageAndSimulation) {
   EXPECT_EQ(s.get("/report/depth/-5").status, 400);
   EXPECT_EQ(s.get("/report/depth/220?axis=depth").status, 400);
   EXPECT_EQ(s.get("/report/depth/220?zoom=2").status, 400);
+  EXPECT_EQ(s.get("/report/depth/220?range=all").status, 400);
   EXPECT_EQ(s.get("/report/depth").status, 404);
   EXPECT_EQ(s.get("/report/depth/220/extra").status, 404);
+}
+
+TEST(ReportHttp, DepthReportByDefaultSpansTheSimulatedPass) {
+  ReportServer s;
+  const auto r = s.get("/report/depth/220");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const auto chart = r.body.substr(r.body.find("<svg class=\"chart\" id=\"depth-chart\""));
+  double lo = 0, hi = 0;
+  ASSERT_EQ(std::sscanf(chart.c_str() + chart.find("data-x-lo="), "data-x-lo=\"%lf\" data-x-hi=\"%lf\"", &lo, &hi), 2);
+  // The fixture's pass: 0.8 s, its entry (10 % of the mean on a 0.64 s rise) at 0.064 s, so
+  // -0.064 to 0.736 s since entry, with 4 % of that either side.
+  EXPECT_NEAR(lo, -0.064 - 0.032, 1e-3);
+  EXPECT_NEAR(hi, 0.736 + 0.032, 1e-3);
+  EXPECT_EQ(count_of(chart, "<path class=\"curve\""), 4u);  // the field runs are there, cut to the range
+  EXPECT_NE(chart.find("data-series=\"simulation\""), std::string::npos);
+  EXPECT_NE(chart.find("field mean of the runs&#39; steady windows"), std::string::npos);
+  // A handle only where its window's edge is in the range (most are further on), inside the plot.
+  EXPECT_LT(count_of(chart, "<g class=\"handle\""), 4u);
+  for (auto at = chart.find("<g class=\"handle\""); at != std::string::npos; at = chart.find("<g class=\"handle\"", at + 1)) {
+    double x = 0;
+    ASSERT_EQ(std::sscanf(chart.c_str() + chart.find("translate(", at), "translate(%lf", &x), 1);
+    EXPECT_GE(x, 74.0);
+    EXPECT_LE(x, 960.0 - 16.0);
+  }
+  EXPECT_NE(r.body.find("<a class=\"range\" href=\"/report/depth/220?range=full\">"), std::string::npos);
+  EXPECT_NE(r.body.find("<a class=\"axis\" href=\"/report/depth/220?axis=distance\">"), std::string::npos);
+  EXPECT_NE(r.body.find("steady window, time since entry / s"), std::string::npos);
+  const auto dist = s.get("/report/depth/220?axis=distance&range=full").body;
+  EXPECT_NE(dist.find("<a class=\"range\" href=\"/report/depth/220?axis=distance\">"), std::string::npos);
+  EXPECT_NE(dist.find("steady window, distance since entry / m"), std::string::npos);
+  // The report file: the compared range, and the full runs folded under it.
+  const auto html = web::report_document(*s.setup, analysis::AsabeD497{}, web::XAxis::time);
+  EXPECT_NE(html.find("id=\"depth-chart-220\""), std::string::npos);
+  EXPECT_NE(html.find("<details class=\"full-runs\"><summary>The full field runs</summary>\n<svg class=\"chart\" id=\"depth-chart-220-full\""),
+            std::string::npos);
+}
+
+TEST(ReportHttp, SummarySignsTheErrorAndHasNoSpreadOfOneRun) {
+  ReportServer s;
+  FieldCurveSpec one;
+  one.depth_mm = 300;
+  add_field_run(*s.setup, one);
+  const auto sum = s.api("/api/summary", 200);
+  const auto b = s.get("/").body;
+  for (int k = 0; k < 3; ++k) {
+    const double e = sum["depths"][k]["signed_error_pct"];
+    EXPECT_NE(b.find("<td class=\"error\">" + web::signed_pct(e) + "</td>"), std::string::npos) << e;
+    EXPECT_EQ(web::signed_pct(e).rfind("\u2212", 0), 0u);  // below the field: a minus sign
+    // The chart's label beside the simulated point.
+    const std::string label = web::signed_pct(e) + "</text>";
+    EXPECT_NE(b.find(label), std::string::npos);
+  }
+  EXPECT_NE(b.find("Relative error, signed = (simulated &minus; field) / field"), std::string::npos);
+  // One run at 300 mm: its spread and range are n/a, not "± 0"; one replica each: n/a too.
+  const auto row = b.substr(b.find("<a href=\"/report/depth/300\">300</a>"));
+  EXPECT_EQ(row.find("&plusmn; 0<"), std::string::npos);
+  const std::string na = "<span class=\"na\" title=\"a spread needs two runs\">n/a</span>";
+  EXPECT_NE(row.find("<td>" + web::fmt(sum["depths"][3]["field"]["mean_draft_n"].get<double>(), 0) + " &plusmn; " + na +
+                     "</td><td>" + na + "</td>"),
+            std::string::npos)
+      << row.substr(0, 400);
+  EXPECT_EQ(count_of(b, "title=\"a spread needs two replicas\">n/a</span>"), 3u);
+  EXPECT_EQ(b.find("&plusmn; 0<"), std::string::npos);
 }
 
 TEST(ReportHttp, SummaryLiveAndIndexPages) {
@@ -424,7 +495,22 @@ TEST(ReportHttp, SteadyWindowSetByHandAndTheTableFollows) {
   EXPECT_NEAR(s.api("/api/depths/220", 200)["field"]["mean_draft_n"].get<double>(), (sum / n + other) / 2, 1e-6);
   const auto page = s.get("/report/depth/220");
   EXPECT_NE(page.body.find("set by hand"), std::string::npos);
-  EXPECT_NE(page.body.find("<td>5.00 &ndash; 9.00</td><td>401</td>"), std::string::npos);
+  // The table gives the window on the chart's axis (since the run's entry) and the entry in the
+  // run's own time beside it: together the 5 to 9 s set.
+  {
+    const auto& b = page.body;
+    const auto at = b.find("<td class=\"window\">", b.rfind("<tr>", b.find("window set by hand", b.find("<table class=\"windows\""))));
+    ASSERT_NE(at, std::string::npos);
+    double w0 = 0, w1 = 0, entry = 0;
+    int samples = 0;
+    ASSERT_EQ(std::sscanf(b.c_str() + at, "<td class=\"window\">%lf &ndash; %lf</td><td>%lf</td><td>%d</td>", &w0, &w1, &entry,
+                          &samples),
+              4)
+        << b.substr(at, 120);
+    EXPECT_NEAR(w0 + entry, 5.0, 0.011);
+    EXPECT_NEAR(w1 + entry, 9.0, 0.011);
+    EXPECT_EQ(samples, 401);
+  }
   EXPECT_NE(s.get("/report/runs").body.find("(window by hand)"), std::string::npos);
 
   // Reset: DELETE, or both null.
@@ -642,8 +728,8 @@ TEST(ReportHttp, SummaryGivesTheSoilModelsRolesAndTheReplicasMean) {
   const auto csv = s.get("/api/summary?format=csv").body;
   const std::string header = csv.substr(0, csv.find('\n'));
   EXPECT_EQ(header + "\n", doc_block("docs/api.md", "summary-csv-example").substr(0, header.size() + 1));
-  EXPECT_EQ(header.rfind(",sim_levels_off,sim_replicas,sim_spread_n,soil_model,role,tine_draft_n"),
-            header.size() - std::string(",sim_levels_off,sim_replicas,sim_spread_n,soil_model,role,tine_draft_n").size());
+  const std::string tail = ",sim_levels_off,sim_replicas,sim_spread_n,soil_model,role,tine_draft_n,signed_error_pct,soil_model_label";
+  EXPECT_EQ(header.rfind(tail), header.size() - tail.size());
   for (int k = 0; k < 3; ++k) {
     auto row = csv_row(csv, k);
     EXPECT_EQ(row["sim_replicas"], "2");
@@ -795,7 +881,8 @@ TEST(ReportHttp, SummaryGivesTheDepthTrendOfTheFieldAndEachSimulatedSoil) {
               analysis::fit_power_law(d, std::vector<double>{2750, 3630, 5040})->exponent, 1e-12);
   const auto page = s.get("/report/summary").body;
   EXPECT_EQ(count_of(page, "<tr class=\"trend-sim\">"), 4u);
-  EXPECT_NE(page.find("simulated, soil model " + model.name + "</td><td class=\"trend-n\">" +
+  EXPECT_NE(page.find("simulated, soil model <span class=\"soil-label\" title=\"soil model " + web::html_escape(model.name) + "\">" +
+                      web::soil_model_label(model) + "</span></td><td class=\"trend-n\">" +
                       web::fmt(sims[1]["exponent"].get<double>(), 2) + "</td>"),
             std::string::npos);
   EXPECT_NE(page.find("simulated, preset paper as printed</td><td class=\"trend-n\">&ndash;</td><td>&ndash;</td><td>220</td>"),
@@ -1081,7 +1168,8 @@ TEST(ReportHttp, SummaryCarriesTheTineTheoryWithTheDemSoilsCAndPhi) {
   const auto csv = s.get("/api/summary?format=csv").body;
   const std::string header = csv.substr(0, csv.find('\n'));
   EXPECT_EQ(header + "\n", doc_block("docs/api.md", "summary-csv-example").substr(0, header.size() + 1));
-  EXPECT_EQ(header.substr(header.size() - std::string(",role,tine_draft_n").size()), ",role,tine_draft_n");
+  const std::string tail = ",role,tine_draft_n,signed_error_pct,soil_model_label";
+  EXPECT_EQ(header.substr(header.size() - tail.size()), tail);
   for (int k = 0; k < 3; ++k)
     EXPECT_EQ(csv_row(csv, k)["tine_draft_n"], web::fmt(sum["depths"][k]["tine_draft_n"].get<double>(), 1));
   // The summary page: a third line on the chart, a column in the table, a note with the inputs.

@@ -13,9 +13,11 @@
     }).catch(function (e) { status.textContent = 'run ' + run + ': ' + e.message; });
   }
   function formOf(run) { return document.querySelector('form.window[data-run="' + run + '"]'); }
+  // The form is on the chart's axis (since the run's entry); the API takes the run's own time.
   function post(run) {
     var f = formOf(run);
-    return send(run, 'POST', {start_s: parseFloat(f.elements.start_s.value), end_s: parseFloat(f.elements.end_s.value)});
+    function runTime(name) { return parseFloat(f.elements[name].value) / (+f.dataset.scale) + (+f.dataset.offset); }
+    return send(run, 'POST', {start_s: runTime('start_s'), end_s: runTime('end_s')});
   }
   Array.prototype.forEach.call(document.querySelectorAll('form.window'), function (f) {
     f.addEventListener('submit', function (ev) { ev.preventDefault(); post(f.dataset.run); });
@@ -42,9 +44,8 @@
       dragging = false;
       if (px === null) return;
       var x = xlo + (px - left) / pw * (xhi - xlo);
-      var t = x / (+h.dataset.scale) + (+h.dataset.offset);
       var f = formOf(h.dataset.run);
-      f.elements[h.dataset.edge === 'start' ? 'start_s' : 'end_s'].value = t.toFixed(3);
+      f.elements[h.dataset.edge === 'start' ? 'start_s' : 'end_s'].value = x.toFixed(3);
       post(h.dataset.run);
     });
   });

@@ -11,6 +11,7 @@
 #include "furrow/common/utc_time.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/jobs/sweep.hpp"
+#include "furrow/web/report_text.hpp"
 #include "furrow/web/svg_chart.hpp"
 #include "page_parts.hpp"
 #include "web_assets.hpp"
@@ -92,6 +93,11 @@ std::string role_html(SimRole role, const std::string& model_name) {
       break;
   }
   return model_name.empty() ? "&ndash;" : "soil model " + html_escape(model_name) + " (not in the store)";
+}
+
+std::string soil_label_html(const store::SoilModel& m) {
+  return "<span class=\"soil-label\" title=\"soil model " + html_escape(m.name) + "\">" + html_escape(soil_model_label(m)) +
+         "</span>";
 }
 
 }  // namespace furrow::web::pages

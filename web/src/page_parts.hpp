@@ -20,12 +20,17 @@ std::string sci_html(double v, int decimals = 2);
 std::string mean_pm(double mean, const std::optional<double>& pm, int dec = 0);
 std::string soil_href(const store::SoilModel& m, const PageOptions& o, bool in_document, bool only_model);
 std::string role_html(SimRole role, const std::string& model_name);
+// A calibrated soil model's readable label (web::soil_model_label), its full name on hover.
+std::string soil_label_html(const store::SoilModel& m);
 
 // ---- depth ------------------------------------------------------------------
-std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool interactive, const std::string& id);
-std::string depth_tables(const DepthView& v, bool interactive);
+// `range`: the x range drawn (compare_range), else the whole of every curve.
+std::string depth_chart_svg(const DepthView& v, double depth, XAxis axis, bool interactive, const std::string& id,
+                            const std::optional<std::pair<double, double>>& range);
+std::string depth_tables(const DepthView& v, XAxis axis, bool interactive);
+// In the report document (`in_document`) the compared range is drawn, and the full runs folded under it.
 std::string depth_body(store::RunStore&, const DepthView& v, double depth, XAxis axis, const PageOptions& o,
-                       bool in_document);
+                       bool in_document, XRange range = XRange::compare);
 
 // ---- summary ----------------------------------------------------------------
 std::string tine_note(const std::optional<TineTheory>& t, const PageOptions& o, bool links);

@@ -11,6 +11,7 @@
 #include "furrow/common/utc_time.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/jobs/sweep.hpp"
+#include "furrow/web/report_text.hpp"
 #include "furrow/web/svg_chart.hpp"
 #include "page_parts.hpp"
 #include "web_assets.hpp"
@@ -388,14 +389,14 @@ std::string soil_body(const SoilView& v, const PageOptions& o, bool in_document)
             (f ? mean_pm(f->mean, f->sd) : std::string("&ndash;")) + "</td><td>" +
             (e.sim.mean ? mean_pm(*e.sim.mean, e.sim.spread_n) + " (" + std::to_string(e.sim.replica_count()) + ")"
                         : html_escape(sim_state_text(e.sim.job))) +
-            "</td><td>" + num_or_dash(e.relative_error_pct, 2) + "</td></tr>\n";
+            "</td><td>" + (e.signed_error_pct ? signed_pct(*e.signed_error_pct) : std::string("&ndash;")) + "</td></tr>\n";
   }
   s += "<" + h + ">Simulated with it</" + h + ">\n";
   if (used.empty()) {
     s += "<p>No depth shown in the study summary has been simulated with this model yet.</p>\n";
   } else {
     s += "<table class=\"used\"><tr><th>depth</th><th class=\"l\">role</th><th>field mean &plusmn; std. dev. / N</th>"
-         "<th>simulated mean &plusmn; spread / N (replicas)</th><th>relative error / %</th></tr>\n" +
+         "<th>simulated mean &plusmn; spread / N (replicas)</th><th>relative error, (simulated &minus; field) / field</th></tr>\n" +
          used + "</table>\n<p class=\"note\">At the training depth the agreement is by construction; the held-out depths "
                 "test the model.</p>\n";
   }
@@ -424,9 +425,10 @@ std::string soil_line(store::RunStore& st, const StudySummary& sum, const PageOp
     m = &*newest;
   }
   return std::string("<p class=\"soil\">") + (sum.soil_model() ? "Soil: the calibrated model " : "Calibrated, not yet simulated: ") +
-         "<a href=\"" + (in_document ? std::string("#soil") : href("/report/soil", o)) + "\">" + html_escape(m->name) +
-         "</a>, " + soil_unknown(*m) + " " + sci_html(m->strength_pa) + " Pa, trained at " + depth_label(m->depth_setpoint_mm) +
-         " mm on " + fmt(m->target_n, 0) + " N" + (m->converged ? "" : " (the search did not converge)") + ".</p>\n";
+         "<a href=\"" + (in_document ? std::string("#soil") : href("/report/soil", o)) + "\">" + soil_label_html(*m) +
+         "</a> (its " + soil_unknown(*m) + " fitted to the field mean at " + depth_label(m->depth_setpoint_mm) + " mm, " +
+         fmt(m->target_n, 0) + " N" + (m->converged ? "" : "; the search did not converge") +
+         ").<br><span class=\"note detail\">model " + html_escape(m->name) + "</span></p>\n";
 }
 
 }  // namespace furrow::web::pages

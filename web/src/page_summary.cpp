@@ -11,6 +11,7 @@
 #include "furrow/common/utc_time.hpp"
 #include "furrow/jobs/job_queue.hpp"
 #include "furrow/jobs/sweep.hpp"
+#include "furrow/web/report_text.hpp"
 #include "furrow/web/svg_chart.hpp"
 #include "page_parts.hpp"
 #include "web_assets.hpp"
@@ -60,7 +61,10 @@ std::string trend_table(const StudySummary& sum) {
   row("trend-field", "field (the means of its runs)", sum.field_trend);
   for (const auto& t : sum.sim_trends)
     row("trend-sim",
-        std::string("simulated, ") + (t.calibrated ? "soil model " : "preset ") + html_escape(t.soil) + (t.calibrated ? "" : " as printed") +
+        std::string("simulated, ") +
+            (t.calibrated && sum.model_named(t.soil) ? "soil model " + soil_label_html(*sum.model_named(t.soil))
+                                                     : (t.calibrated ? "soil model " : "preset ") + html_escape(t.soil)) +
+            (t.calibrated ? "" : " as printed") +
             (t.tool.empty() ? std::string() : ", tool " + html_escape(t.tool)) +
             (t.overrides.empty() ? std::string() : ", overrides <code>" + html_escape(t.overrides.dump()) + "</code>"),
         t);
@@ -74,11 +78,12 @@ std::string trend_table(const StudySummary& sum) {
 }
 
 std::string summary_table(const StudySummary& sum, const PageOptions& o, bool links) {
+  auto no_spread = [](const std::string& of) { return "<span class=\"na\" title=\"a spread needs two " + of + "\">n/a</span>"; };
   const auto& ap = sum.asabe;
   const auto& tine = sum.tine;
   std::string s = "<table class=\"summary\"><tr><th>depth / mm</th><th>field runs</th><th>field mean &plusmn; std. dev. / N</th>"
                   "<th>field range of run means / N</th><th>simulated mean &plusmn; spread / N (replicas)</th>"
-                  "<th>relative error / %</th><th class=\"l\">simulation's soil</th><th>field fluctuation, peak-to-peak / N</th>"
+                  "<th title=\"(simulated &minus; field) / field\">relative error, signed</th><th class=\"l\">simulation's soil</th><th>field fluctuation, peak-to-peak / N</th>"
                   "<th>simulated fluctuation, peak-to-peak / N</th><th>ASABE D497 (" +
                   html_escape(ap.texture) + ") / N</th>" +
                   (tine ? "<th class=\"tine\">tine theory (Godwin &amp; Spoor) / N</th>" : "") + "</tr>\n";
@@ -93,8 +98,9 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
                              : "<a href=\"#depth-" + depth_label(d) + "\">" + depth_label(d) + "</a>") +
          "</td>";
     s += "<td>" + (f ? std::to_string(f->runs) : std::string("0")) + "</td>";
-    s += "<td>" + (f ? mean_pm(f->mean, f->sd) : std::string("&ndash;")) + "</td>";
-    s += "<td>" + (f ? fmt(f->min, 0) + " &ndash; " + fmt(f->max, 0) : std::string("&ndash;")) + "</td>";
+    // A spread needs two runs: one run's has none ("n/a", not "± 0").
+    s += "<td>" + (!f ? std::string("&ndash;") : f->runs > 1 ? mean_pm(f->mean, f->sd) : fmt(f->mean, 0) + " &plusmn; " + no_spread("runs")) + "</td>";
+    s += "<td>" + (!f ? std::string("&ndash;") : f->runs > 1 ? fmt(f->min, 0) + " &ndash; " + fmt(f->max, 0) : no_spread("runs")) + "</td>";
     // levels_off is null until the job is done, so only a done curve that rises is marked.
     const bool rising = sim.job && sim.rising();
     any_rising = any_rising || rising;
@@ -103,7 +109,7 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
     std::string simtxt;
     if (!sim.job) simtxt = "no job";
     else if (sim.mean) {
-      simtxt = mean_pm(*sim.mean, sim.spread_n);
+      simtxt = sim.spread_n ? mean_pm(*sim.mean, sim.spread_n) : fmt(*sim.mean, 0) + " &plusmn; " + no_spread("replicas");
       if (reps > 1) simtxt += " (" + std::to_string(reps) + " replicas)";
       if (rising) {
         // With replicas the trend is the first bed's; the mark is that some bed still rises.
@@ -116,13 +122,15 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
                   (sim.job->state == jobs::JobState::running ? " (" + fmt(100.0 * sim.job->progress, 0) + " %)" : std::string()) +
                   (reps > 1 ? ", " + std::to_string(reps) + " replicas" : std::string());
     s += "<td>" + simtxt + "</td>";
-    s += "<td>" + n(e.relative_error_pct, 2) + (rising ? " &dagger;" : "") + "</td>";
+    s += "<td class=\"error\">" + (e.signed_error_pct ? signed_pct(*e.signed_error_pct) : std::string("&ndash;")) +
+         (rising ? " &dagger;" : "") + "</td>";
     const store::SoilModel* m = sum.model_named(sim.soil_model);
     any_soil = any_soil || !sim.soil_model.empty();
     std::string role = role_html(e.role, sim.soil_model);
     // The report document holds the study's model only.
     if (m && (links || m == sum.soil_model()))
       role = "<a href=\"" + soil_href(*m, o, !links, m == sum.soil_model()) + "\">" + role + "</a>";
+    if (m) role += "<br>" + soil_label_html(*m);
     s += "<td class=\"l\">" + role + "</td>";
     s += "<td>" + n(f ? std::optional(f->p2p) : std::nullopt, 0) + "</td>";
     s += "<td>" + n(sim.job ? sim.p2p : std::nullopt, 0) + "</td>";
@@ -137,7 +145,8 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
                                   "means &plusmn; their sample standard deviation, and the relative error is of that mean "
                                   "(the fluctuation is the first replica's). "
                                 : "") +
-       "Relative error = |field &minus; simulated| / field. " +
+       "Relative error, signed = (simulated &minus; field) / field: positive where the simulation is above the field, "
+       "negative where it is below. n/a: a spread needs two runs (or two replicas). " +
        std::string(any_soil ? "Soil: at the <i>training</i> depth the calibrated soil's one unknown was chosen so that the "
                               "simulated draft meets the field mean there, so its agreement is by construction; a "
                               "<i>held-out prediction</i> is a depth the model was not fitted to, and tests it. "
@@ -157,38 +166,87 @@ std::string summary_table(const StudySummary& sum, const PageOptions& o, bool li
   return s;
 }
 
+namespace {
+// The summary chart's y scale: from zero to the field's and the simulation's values (with their
+// bars) and ASABE D497's nominal line at the rows' depths, so that the comparison fills the plot;
+// the ASABE band and the tine theory above it are clipped at the top and stated in text.
+double comparison_top(const StudySummary& sum) {
+  double top = 0;
+  for (const auto& e : sum.depths) {
+    if (e.field) top = std::max(top, e.field->max);
+    if (e.sim.job && e.sim.mean) top = std::max(top, *e.sim.mean + e.sim.spread_n.value_or(0));
+    top = std::max(top, e.asabe_n);
+  }
+  if (!(top > 0)) return 1000;
+  const auto ticks = nice_ticks(0, 1.12 * top, 6);
+  const double step = ticks.size() >= 2 ? ticks[1] - ticks[0] : top;
+  return std::ceil(1.12 * top / step - 1e-9) * step;
+}
+
+// The tine theory's line over the chart's depths `ax`, clipped at `top`; where it is off the
+// scale, its value at each row's depth is written under the top edge ("↑ 14.9 kN").
+void draw_tine(SvgChart& ch, const TineTheory& tine, const std::vector<double>& ax, double top) {
+  double v = 0;  // over the chart's depths at the rows' mean speed; the table gives each row's own
+  for (const auto& d : tine.depths) v += d.speed_mps;
+  v /= double(tine.depths.size());
+  std::vector<double> tx, ty;
+  try {
+    for (const double d : ax) ty.push_back(tine.draft_n(d, v)), tx.push_back(d);
+  } catch (const std::invalid_argument&) {
+    tx.clear(), ty.clear();
+  }
+  std::string above;
+  for (const auto& d : tine.depths)
+    if (d.draft_n > top) above += (above.empty() ? "" : ", ") + fmt(d.draft_n / 1000, 1) + " kN at " + depth_label(d.depth_mm) + " mm";
+  ch.line("tine theory (Godwin & Spoor) with the DEM soil's c and phi (c " + fmt(tine.cohesion_kpa, 1) + " kPa, phi " +
+              fmt(tine.friction_angle_deg, 1) + " deg)" + (above.empty() ? "" : ", above the scale: " + above),
+          kTineColour, tx, ty, 1.8);
+  ch.line_attrs("data-series=\"tine\"");
+  for (const auto& d : tine.depths)
+    if (d.draft_n > top)
+      ch.text(d.depth_mm, top, "\u2191 " + fmt(d.draft_n / 1000, 1) + " kN", kTineColour,
+              "class=\"tine-off-scale\" data-depth=\"" + depth_label(d.depth_mm) + "\"", 0, 14, "middle");
+}
+}  // namespace
+
 std::string summary_chart(const StudySummary& sum, const std::string& id) {
   const analysis::AsabeD497& asabe = sum.asabe;
-  const auto& tine = sum.tine;
   SvgChart ch(960, 440);
   ch.id(id);
-  ch.caption(tine ? "Draft against depth: field, simulation, ASABE D497 and tine theory"
-                  : "Draft against depth: field, simulation and ASABE D497");
-  ch.x_label("depth set-point / mm");
+  ch.caption(sum.tine ? "Draft against depth: field, simulation, ASABE D497 and tine theory"
+                      : "Draft against depth: field, simulation and ASABE D497");
+  ch.x_label("depth set-point / mm (field and simulation drawn side by side about each depth)");
   ch.y_label("draft / N");
-  ch.y_from_zero(true);
+  const double top = comparison_top(sum);
+  ch.y_range(0, top);
+  std::vector<double> depths;
+  double speed_sum = 0;
+  for (const auto& e : sum.depths) depths.push_back(e.depth_setpoint_mm), speed_sum += e.speed_mps;
+  const double lo = depths.empty() ? 150 : std::max(1.0, depths.front() - 30);
+  const double hi = depths.empty() ? 300 : depths.back() + 30;
+  const double speed = depths.empty() ? 1.0 : speed_sum / double(depths.size());
+  // The field left of its depth and the simulation right of it, 2.5 % of the axis apart each
+  // way, so that a simulation on the field's value does not hide it.
+  const double dodge = 0.025 * (hi - lo);
+  ch.x_range(lo, hi);
   // One series per kind of simulated value: Table 1 as printed, the calibrated soil at its
   // training depth and at held-out depths (filled and hollow), and curves that do not level off.
   struct Series {
     std::vector<double> x, y, lo, hi;
+    std::vector<std::string> attrs;
     bool bars = false;  // some point has a replicas' spread
-    void add(double d, double m, const std::optional<double>& sd) {
-      x.push_back(d), y.push_back(m);
+    void add(double d, double m, const std::optional<double>& sd, std::string a) {
+      x.push_back(d), y.push_back(m), attrs.push_back(std::move(a));
       lo.push_back(sd ? m - *sd : m), hi.push_back(sd ? m + *sd : m);
       bars = bars || sd.has_value();
     }
-  } printed, training, held_out, rising;
-  std::vector<double> fx, fy, flo, fhi, depths;
-  double speed_sum = 0;
+  } printed, training, held_out, rising, field;
   for (const auto& e : sum.depths) {
     const double d = e.depth_setpoint_mm;
-    depths.push_back(d);
-    speed_sum += e.speed_mps;
+    const std::string at = "data-depth=\"" + depth_label(d) + "\"";
     if (e.field) {
-      fx.push_back(d);
-      fy.push_back(e.field->mean);
-      flo.push_back(e.field->min);
-      fhi.push_back(e.field->max);
+      field.add(d - dodge, e.field->mean, std::nullopt, "data-series=\"field\" " + at);
+      field.lo.back() = e.field->min, field.hi.back() = e.field->max;
     }
     if (e.sim.job && e.sim.mean) {
       // A curve that does not level off has no steady value: its window mean is drawn apart.
@@ -196,13 +254,12 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
                    : e.role == SimRole::training ? training
                    : e.role == SimRole::held_out ? held_out
                                                  : printed;
-      to.add(d, *e.sim.mean, e.sim.spread_n);
+      to.add(d + dodge, *e.sim.mean, e.sim.spread_n, "data-series=\"simulation\" " + at);
+      if (e.signed_error_pct)
+        ch.text(d + dodge, *e.sim.mean, signed_pct(*e.signed_error_pct), "#222",
+                "class=\"error-label\" " + at + " data-error-pct=\"" + fmt(*e.signed_error_pct, 3) + "\"", 9, 4);
     }
   }
-  const double lo = depths.empty() ? 150 : std::max(1.0, depths.front() - 30);
-  const double hi = depths.empty() ? 300 : depths.back() + 30;
-  const double speed = depths.empty() ? 1.0 : speed_sum / double(depths.size());
-  ch.x_range(lo, hi);
   std::vector<double> ax, alo, ahi, anom;
   for (int i = 0; i <= 40; ++i) {
     const double d = lo + (hi - lo) * i / 40.0;
@@ -215,26 +272,12 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
               " % at " + fmt(speed, 2) + " m/s",
           "#2ca02c", ax, alo, ahi, 0.16);
   ch.line("ASABE D497 nominal", "#2ca02c", ax, anom, 1.5, true);
-  if (tine && !tine->depths.empty()) {
-    // Over the chart's depths at the rows' mean speed; the table and the API give each depth's
-    // value at its own speed.
-    double v = 0;
-    for (const auto& d : tine->depths) v += d.speed_mps;
-    v /= double(tine->depths.size());
-    std::vector<double> tx, ty;
-    try {
-      for (const double d : ax) ty.push_back(tine->draft_n(d, v)), tx.push_back(d);
-    } catch (const std::invalid_argument&) {
-      tx.clear(), ty.clear();
-    }
-    ch.line("tine theory (Godwin & Spoor) with the DEM soil's c and phi (c " + fmt(tine->cohesion_kpa, 1) + " kPa, phi " +
-                fmt(tine->friction_angle_deg, 1) + " deg)",
-            kTineColour, tx, ty, 1.8);
-  }
+  if (sum.tine && !sum.tine->depths.empty()) draw_tine(ch, *sum.tine, ax, top);
   auto draw = [&](const Series& se, const std::string& legend, const char* colour, bool hollow) {
     const std::string bars = se.bars ? ", bars: sd of the replicas" : "";
     ch.points(legend + bars, colour, se.x, se.y, se.bars ? se.lo : std::vector<double>{},
               se.bars ? se.hi : std::vector<double>{}, true, hollow);
+    ch.point_attrs(se.attrs);
   };
   const bool soil = !training.x.empty() || !held_out.x.empty();
   if (!printed.x.empty() || (rising.x.empty() && !soil))
@@ -243,7 +286,8 @@ std::string summary_chart(const StudySummary& sum, const std::string& id) {
   if (!held_out.x.empty()) draw(held_out, "simulated, calibrated soil: held-out prediction", kSoilColour, true);
   if (!rising.x.empty()) draw(rising, "simulated, does not level off: the mean of its MSER-5 window", kRisingSimColour, false);
   // The field last, on top: a simulated square close to it must not hide it.
-  ch.points("field mean, bars: range of the run means", "#1f77b4", fx, fy, flo, fhi, false);
+  ch.points("field mean, bars: range of the run means", "#1f77b4", field.x, field.y, field.lo, field.hi, false);
+  ch.point_attrs(field.attrs);
   return ch.render();
 }
 

@@ -165,10 +165,12 @@ void add_report_routes(Router& router, store::RunStore& st) {
              }));
 
   router.add(http::verb::get, "/report/depth/{mm}", page_handler([&st](const Request& req) {
-               only_params(req, {"axis"});
+               only_params(req, {"axis", "range"});
                const double d = parse_depth_mm(req.params.at("mm"), "path parameter 'mm'");
                const auto it = req.query.find("axis");
-               return depth_page(st, d, it == req.query.end() ? XAxis::time : parse_axis(it->second), options_for(req));
+               const auto r = req.query.find("range");
+               return depth_page(st, d, it == req.query.end() ? XAxis::time : parse_axis(it->second), options_for(req),
+                                 r == req.query.end() ? XRange::compare : parse_range(r->second));
              }));
 
   router.add(http::verb::get, "/report/soil", page_handler([&st](const Request& req) {

@@ -58,6 +58,12 @@ XAxis parse_axis(const std::string& s) {
   throw HttpError(400, "query parameter 'axis': '" + s + "' is not time or distance");
 }
 
+XRange parse_range(const std::string& s) {
+  if (s == "compare") return XRange::compare;
+  if (s == "full") return XRange::full;
+  throw HttpError(400, "query parameter 'range': '" + s + "' is not compare or full");
+}
+
 double parse_depth_mm(const std::string& s, const std::string& what) {
   char* end = nullptr;
   const double d = std::strtod(s.c_str(), &end);
@@ -219,6 +225,21 @@ DepthView load_depth(store::RunStore& st, double depth, XAxis axis) {
     }
   }
   return v;
+}
+
+std::optional<std::pair<double, double>> compare_range(const DepthView& v) {
+  if (!v.sim || v.sim->t.empty()) return std::nullopt;
+  double lo = 0, hi = -INFINITY;
+  auto cover = [&](const Curve& c) {
+    if (c.t.empty()) return;
+    lo = std::min(lo, c.ax(c.t.front()));
+    hi = std::max(hi, c.ax(c.t.back()));
+  };
+  cover(*v.sim);
+  for (const auto& c : v.sim_replicas) cover(c);
+  if (!(hi > lo)) return std::nullopt;
+  const double margin = 0.04 * (hi - lo);
+  return std::pair{lo - margin, hi + margin};
 }
 
 // ---- the soil model --------------------------------------------------------------------------

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "furrow/jobs/job_queue.hpp"
@@ -89,6 +90,11 @@ struct DepthView {
   std::vector<store::RunRow> runs;  // every run at the depth
   std::optional<FieldStats> stats;
 };
+// The x range (in the view's axis) where field and simulation can be compared: from the
+// earlier of the tool's entry and the simulated curves' first sample to their last, with 4 %
+// of that on either side, so the simulated pass (each replica) is drawn in full. Null without a
+// simulated curve.
+std::optional<std::pair<double, double>> compare_range(const DepthView& v);
 // Throws HttpError(404) when there are neither runs nor a simulation at that depth.
 DepthView load_depth(store::RunStore& st, double depth, XAxis axis);
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "furrow/analysis/tine_theory.hpp"
+#include "furrow/web/report_text.hpp"
 #include "report_model.hpp"
 
 namespace furrow::web {
@@ -89,11 +90,14 @@ nlohmann::json summary_json(const StudySummary& sum) {
       j["simulation"]["replica_means_n"] = means;
       j["simulation"]["spread_n"] = opt_json(s.spread_n);
       j["simulation"]["soil_model"] = s.soil_model.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.soil_model);
+      const store::SoilModel* used = sum.model_named(s.soil_model);
+      j["simulation"]["soil_model_label"] = used ? nlohmann::json(soil_model_label(*used)) : nlohmann::json(nullptr);
     } else {
       j["simulation"] = nullptr;
     }
     j["role"] = e.role == SimRole::none ? nlohmann::json(nullptr) : nlohmann::json(sim_role_name(e.role));
     j["relative_error_pct"] = opt_json(e.relative_error_pct);
+    j["signed_error_pct"] = opt_json(e.signed_error_pct);
     j["asabe_d497"] = {{"draft_n", e.asabe_n}, {"low_n", e.asabe_low_n}, {"high_n", e.asabe_high_n}};
     j["tine_draft_n"] = tine && i < tine->depths.size() ? nlohmann::json(tine->depths[i].draft_n) : nlohmann::json(nullptr);
     rows.push_back(j);
@@ -104,6 +108,7 @@ nlohmann::json summary_json(const StudySummary& sum) {
     for (const auto& t : soil_trials(*m))
       trials.push_back({{"strength_pa", t.strength_pa}, {"mean_n", t.mean_n}, {"sem_n", t.sem_n}, {"levels_off", t.levels_off()}});
     model = {{"name", m->name},
+             {"label", soil_model_label(*m)},
              {"base_preset", m->base_preset},
              {"strength_pa", m->strength_pa},
              {"training_depth_mm", m->depth_setpoint_mm},
@@ -140,7 +145,7 @@ std::string summary_csv(const StudySummary& sum) {
       "depth_mm,speed_mps,field_runs,field_mean_n,field_stddev_n,field_min_n,field_max_n,field_peak_to_peak_n,"
       "sim_job,sim_state,sim_preset,sim_mean_n,sim_peak_to_peak_n,relative_error_pct,asabe_n,asabe_low_n,asabe_high_n,sim_levels_off,"
       // Columns added later go at the end, so a reader of the older columns keeps its places.
-      "sim_replicas,sim_spread_n,soil_model,role,tine_draft_n\n";
+      "sim_replicas,sim_spread_n,soil_model,role,tine_draft_n,signed_error_pct,soil_model_label\n";
   for (std::size_t i = 0; i < depths.size(); ++i) {
     const auto& e = depths[i];
     const auto& f = e.field;
@@ -159,7 +164,9 @@ std::string summary_csv(const StudySummary& sum) {
     o += std::string(!s.job || !s.levels_off ? "" : *s.levels_off ? "1" : "0") + ",";
     o += (s.job ? std::to_string(s.replica_count()) : "") + "," + cell(s.spread_n, 1) + ",";
     o += csv_field(s.soil_model) + "," + csv_field(sim_role_name(e.role)) + ",";
-    o += (tine && i < tine->depths.size() ? fmt(tine->depths[i].draft_n, 1) : std::string()) + "\n";
+    o += (tine && i < tine->depths.size() ? fmt(tine->depths[i].draft_n, 1) : std::string()) + ",";
+    const store::SoilModel* used = sum.model_named(s.soil_model);
+    o += cell(e.signed_error_pct, 2) + "," + (used ? csv_field(soil_model_label(*used)) : std::string()) + "\n";
   }
   return o;
 }

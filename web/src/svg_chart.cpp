@@ -165,6 +165,16 @@ void SvgChart::area(std::string legend, std::string colour, std::vector<double> 
 void SvgChart::legend_note(std::string legend, std::string colour, bool swatch) {
   notes_.push_back({std::move(legend), std::move(colour), swatch});
 }
+void SvgChart::line_attrs(std::string attrs) {
+  if (!lines_.empty()) lines_.back().attrs = std::move(attrs);
+}
+void SvgChart::point_attrs(std::vector<std::string> attrs) {
+  if (!points_.empty()) points_.back().attrs = std::move(attrs);
+}
+void SvgChart::text(double x, double y, std::string s, std::string colour, std::string attrs, double dx_px, double dy_px,
+                    std::string anchor) {
+  texts_.push_back({x, y, std::move(s), std::move(colour), std::move(attrs), dx_px, dy_px, std::move(anchor)});
+}
 void SvgChart::handle(double x, std::string colour, std::string attrs) {
   handles_.push_back({x, std::move(colour), std::move(attrs)});
 }
@@ -395,6 +405,7 @@ void SvgChart::render_clipped(std::string& o, const Frame& fr) const {
     o += "<path class=\"curve\" fill=\"none\" stroke=\"" + html_escape(l.colour) + "\" stroke-width=\"" +
          fmt(l.width, 1) + "\" stroke-linejoin=\"round\"";
     if (l.dashed) o += " stroke-dasharray=\"6 4\"";
+    if (!l.attrs.empty()) o += " " + l.attrs;
     o += " d=\"";
     bool firstpt = true;
     for (std::size_t i : keep) {
@@ -432,17 +443,19 @@ void SvgChart::render_markers(std::string& o, const Frame& fr) const {
              fmt(y1, 1) + "\"/>";
       }
       // A hollow marker: its outline only, so what lies under it still shows.
-      const std::string cls = p.hollow ? "point hollow" : "point";
+      const std::string cls = std::string(p.hollow ? "point hollow" : "point") + "\"" +
+                              (i < p.attrs.size() && !p.attrs[i].empty() ? " " + p.attrs[i] : std::string());
       const std::string paint = p.hollow ? " fill=\"none\" stroke=\"" + html_escape(p.colour) + "\" stroke-width=\"2\""
                                          : " fill=\"" + html_escape(p.colour) + "\"";
       if (p.square)
-        o += "<rect class=\"" + cls + "\" x=\"" + fmt(x - 5, 1) + "\" y=\"" + fmt(y - 5, 1) + "\" width=\"10\" height=\"10\"" +
+        o += "<rect class=\"" + cls + " x=\"" + fmt(x - 5, 1) + "\" y=\"" + fmt(y - 5, 1) + "\" width=\"10\" height=\"10\"" +
              paint + "/>\n";
       else
-        o += "<circle class=\"" + cls + "\" cx=\"" + fmt(x, 1) + "\" cy=\"" + fmt(y, 1) + "\" r=\"5\"" + paint + "/>\n";
+        o += "<circle class=\"" + cls + " cx=\"" + fmt(x, 1) + "\" cy=\"" + fmt(y, 1) + "\" r=\"5\"" + paint + "/>\n";
     }
   }
   for (const auto& h : handles_) {
+    if (h.x < fr.xlo || h.x > fr.xhi) continue;  // a window's edge off the x range shown has no handle
     const double x = px(h.x);
     o += "<g class=\"handle\" " + h.attrs + " transform=\"translate(" + fmt(x, 1) + " 0)\" style=\"cursor:ew-resize\">";
     o += "<line x1=\"0\" y1=\"" + fmt(top, 1) + "\" x2=\"0\" y2=\"" + fmt(bottom, 1) + "\" stroke=\"" +
@@ -452,7 +465,12 @@ void SvgChart::render_markers(std::string& o, const Frame& fr) const {
     o += "<rect x=\"-8\" y=\"" + fmt(top, 1) + "\" width=\"16\" height=\"" + fmt(ph, 1) + "\" fill=\"transparent\"/>";
     o += "</g>\n";
   }
-
+  for (const auto& t : texts_) {
+    const double y = std::clamp(py(t.y), top, bottom);
+    o += "<text x=\"" + fmt(px(t.x) + t.dx, 1) + "\" y=\"" + fmt(y + t.dy, 1) + "\" font-size=\"12\" fill=\"" +
+         html_escape(t.colour) + "\" text-anchor=\"" + html_escape(t.anchor) + "\"" + (t.attrs.empty() ? "" : " " + t.attrs) + ">" +
+         html_escape(t.text) + "</text>\n";
+  }
 }
 
 void SvgChart::render_legend(std::string& o, const Frame& fr, const LegendLayout& legend) const {

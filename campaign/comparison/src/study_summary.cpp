@@ -156,6 +156,11 @@ double TineTheory::draft_n(double depth_mm, double speed_mps) const {
   return analysis::godwin_spoor_draft(s, t).draft_n;
 }
 
+std::optional<double> signed_error_pct(double field_mean, double simulated_mean) {
+  if (field_mean == 0 || !std::isfinite(field_mean) || !std::isfinite(simulated_mean)) return std::nullopt;
+  return 100.0 * (simulated_mean - field_mean) / field_mean;
+}
+
 StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe) {
   const auto runs = st.list_runs();
   jobs::JobQueue q(st.db());
@@ -169,8 +174,10 @@ StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe
     e.field = field_stats(runs, d);
     e.sim = sim_at(q, d, false);
     e.speed_mps = e.field ? e.field->speed : e.sim.job ? e.sim.job->params.speed_setpoint_mps : 1.0;
-    if (e.field && e.sim.mean && e.field->mean != 0)
-      e.relative_error_pct = 100.0 * std::abs(e.field->mean - *e.sim.mean) / e.field->mean;
+    if (e.field && e.sim.mean) {
+      e.signed_error_pct = signed_error_pct(e.field->mean, *e.sim.mean);
+      if (e.signed_error_pct) e.relative_error_pct = std::abs(*e.signed_error_pct);
+    }
     e.asabe_n = asabe.draft_n(d, e.speed_mps);
     e.asabe_low_n = asabe.low_n(d, e.speed_mps);
     e.asabe_high_n = asabe.high_n(d, e.speed_mps);

@@ -30,6 +30,12 @@ enum class XAxis { time, distance };
 // "time" or "distance"; throws HttpError(400).
 XAxis parse_axis(const std::string& s);
 
+// The depth chart's x range: the span where the simulation and the field can be compared (the
+// simulated pass in full, the field runs cut to it; the default), or the full field runs.
+enum class XRange { compare, full };
+// "compare" or "full"; throws HttpError(400).
+XRange parse_range(const std::string& s);
+
 struct PageOptions {
   bool interactive = true;  // steady-window handles and forms, live script (served pages)
 };
@@ -53,7 +59,8 @@ std::string sweep_csv(const comparison::SweepGrid& g);
 
 std::string runs_page(store::RunStore& st, std::optional<double> depth_mm, const PageOptions& o);
 // Throws HttpError(404) when there are neither runs nor a simulation at that depth.
-std::string depth_page(store::RunStore& st, double depth_mm, XAxis axis, const PageOptions& o);
+std::string depth_page(store::RunStore& st, double depth_mm, XAxis axis, const PageOptions& o,
+                       XRange range = XRange::compare);
 std::string summary_page(store::RunStore& st, const analysis::AsabeD497& asabe, const PageOptions& o);
 // The calibrated soil model `name`, or without one the study's (the newest model its jobs ran,
 // else the newest in the store): its parameters beside Table 1's bond, where it came from, its

@@ -55,13 +55,21 @@ class SvgChart {
   // Points with optional error bars [lo, hi]; a hollow marker is drawn as its outline.
   void points(std::string legend, std::string colour, std::vector<double> x, std::vector<double> y,
               std::vector<double> lo = {}, std::vector<double> hi = {}, bool square = false, bool hollow = false);
+  // Extra attributes (already escaped, e.g. data-series="field") on the last line's path, or on
+  // each marker of the last points (one string per point, e.g. its data-depth="220").
+  void line_attrs(std::string attrs);
+  void point_attrs(std::vector<std::string> attrs);
+  // A text at (x, y) in data units, moved by (dx, dy) pixels, drawn over the plot and not
+  // clipped (y is held inside the plot); `anchor` start, middle or end; `attrs` already escaped.
+  void text(double x, double y, std::string s, std::string colour, std::string attrs = "", double dx_px = 0,
+            double dy_px = 0, std::string anchor = "start");
   // A filled band between lo(x) and hi(x), drawn under everything else.
   void area(std::string legend, std::string colour, std::vector<double> x, std::vector<double> lo,
             std::vector<double> hi, double opacity = 0.18);
   // A legend entry that draws nothing (e.g. to explain shading).
   void legend_note(std::string legend, std::string colour, bool swatch);
   // A draggable vertical handle at x (class "handle"); `attrs` are extra attributes, already
-  // escaped, e.g. data-run="3" data-edge="start".
+  // escaped, e.g. data-run="3" data-edge="start". Not drawn when x is off the x range.
   void handle(double x, std::string colour, std::string attrs);
 
   std::string render() const;
@@ -72,6 +80,7 @@ class SvgChart {
     std::vector<double> x, y;
     double width;
     bool dashed;
+    std::string attrs;
   };
   struct Band {
     double x0, x1;
@@ -88,6 +97,13 @@ class SvgChart {
     std::string legend, colour;
     std::vector<double> x, y, lo, hi;
     bool square, hollow;
+    std::vector<std::string> attrs;  // per point
+  };
+  struct Text {
+    double x, y;
+    std::string text, colour, attrs;
+    double dx, dy;
+    std::string anchor;
   };
   struct Area {
     std::string legend, colour;
@@ -124,6 +140,7 @@ class SvgChart {
   std::vector<Area> areas_;
   std::vector<Note> notes_;
   std::vector<Handle> handles_;
+  std::vector<Text> texts_;
 };
 
 // The Mohr circles at a triaxial test's peaks (centre sigma3 + q/2, radius q/2) and, when

@@ -68,7 +68,9 @@ struct StudySummary {
     double depth_setpoint_mm = 0, speed_mps = 0;
     std::optional<FieldStats> field;
     SimAtDepth sim;
-    std::optional<double> relative_error_pct;  // |field - simulated| / field, when both exist
+    // (simulated - field) / field x 100, when both exist: positive where the simulation is above
+    // the field. relative_error_pct is its magnitude (the API's older field).
+    std::optional<double> signed_error_pct, relative_error_pct;
     double asabe_n = 0, asabe_low_n = 0, asabe_high_n = 0;
     SimRole role = SimRole::none;
   };
@@ -89,6 +91,9 @@ struct StudySummary {
   DepthTrend field_trend;
   std::vector<DepthTrend> sim_trends;
 };
+// (simulated - field) / field x 100; null for a field mean of 0.
+std::optional<double> signed_error_pct(double field_mean, double simulated_mean);
+
 // The rows, the soil models they ran and the tine theory, from the store.
 StudySummary study_summary(store::RunStore& st, const analysis::AsabeD497& asabe);
 
