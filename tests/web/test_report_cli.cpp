@@ -1,6 +1,8 @@
 // `furrow report` writes one self-contained HTML file; `furrow serve` serves the report pages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <fstream>
 
 #include <filesystem>
@@ -42,8 +44,10 @@ TEST(ReportCommand, WritesOneSelfContainedFileWithEveryDepth) {
     EXPECT_NE(html.find("id=\"depth-chart-" + std::string(d) + "\""), std::string::npos) << d;
     EXPECT_NE(html.find("<a href=\"#depth-" + std::string(d) + "\">"), std::string::npos) << d;
   }
-  // Per depth: two runs, their average, the simulation; and the ASABE nominal line of the summary chart.
-  EXPECT_EQ(count_of(html, "<path class=\"curve\""), 3u * 4 + 1);
+  // Per depth: two runs, their average, the simulation, over the simulated pass and again in the
+  // full runs folded under it; and the ASABE nominal line of the summary chart.
+  EXPECT_EQ(count_of(html, "<details class=\"full-runs\">"), 3u);
+  EXPECT_EQ(count_of(html, "<path class=\"curve\""), 3u * 2 * 4 + 1);
   EXPECT_NE(html.find("<td>3630</td>"), std::string::npos);
   // The depth trend under the summary: the field's n from the store's run means (the mean of
   // each depth's two), and the simulation's from its three jobs (2750 / 3630 / 5040 N).
@@ -169,7 +173,17 @@ TEST(ReportCommand, CarriesTheSameTineTheoryAsTheApi) {
     at = nl == std::string::npos ? csv.size() : nl + 1;
   }
   ASSERT_EQ(lines.size(), 4u) << csv;
-  EXPECT_EQ(lines[0].substr(lines[0].rfind(',') + 1), "tine_draft_n");
+  // The tine column by its name (columns added later follow it); no cell here is quoted.
+  auto cells = [](const std::string& line) {
+    std::vector<std::string> out(1);
+    for (char c : line)
+      if (c == ',') out.emplace_back();
+      else out.back().push_back(c);
+    return out;
+  };
+  const auto head = cells(lines[0]);
+  const auto tine_col = static_cast<std::size_t>(std::find(head.begin(), head.end(), "tine_draft_n") - head.begin());
+  ASSERT_LT(tine_col, head.size()) << lines[0];
   EXPECT_EQ(count_of(html, "<th class=\"tine\">tine theory (Godwin &amp; Spoor) / N</th>"), 1u);
   EXPECT_EQ(count_of(html, "<td class=\"tine\">"), 3u);
   for (std::size_t k = 0; k < 3; ++k) {
@@ -177,7 +191,7 @@ TEST(ReportCommand, CarriesTheSameTineTheoryAsTheApi) {
     ASSERT_TRUE(row["tine_draft_n"].is_number()) << k;
     const double v = row["tine_draft_n"].get<double>();
     EXPECT_EQ(v, t["depths"][k]["draft_n"].get<double>()) << k;
-    EXPECT_EQ(lines[k + 1].substr(lines[k + 1].rfind(',') + 1), web::fmt(v, 1)) << lines[k + 1];
+    EXPECT_EQ(cells(lines[k + 1]).at(tine_col), web::fmt(v, 1)) << lines[k + 1];
     EXPECT_NE(html.find("<td class=\"tine\">" + web::fmt(v, 0) + "</td>"), std::string::npos) << k << ": " << v;
   }
   // Its inputs, in the note and on the chart.
