@@ -76,28 +76,36 @@ for row in rows:
 PY
 }
 
-rows=()
-for f in $factors; do
-  names=()
+# Seeds outer, factors inner: a study cut short still has one replica of every level. Passes
+# already made (their JSON present) are not run again; TABLE_ONLY=1 prints the table of what is there.
+if [ -z "${TABLE_ONLY:-}" ]; then
   for s in $seeds; do
-    n="res-f$f-s$s"
-    preset "$n" "$f" "$s" 1
-    run "$n" "$depth"
-    names+=("$n")
+    for f in $factors; do
+      n="res-f$f-s$s"
+      [ -s "$out/$n-$depth.json" ] || { preset "$n" "$f" "$s" 1 && run "$n" "$depth"; }
+    done
+    if [ -n "$wide" ]; then
+      [ -s "$out/res-narrow-s$s-$wide.json" ] || { preset "res-narrow-s$s" 1 "$s" 1 && run "res-narrow-s$s" "$wide"; }
+      [ -s "$out/res-wide-s$s-$wide.json" ] || { preset "res-wide-s$s" 1 "$s" 2 && run "res-wide-s$s" "$wide"; }
+    fi
   done
-  rows+=("$f=$(IFS=,; echo "${names[*]}")")
-done
+fi
+
+# NAME-PREFIX: "label=name,name" for the replicas whose result is there.
+present() {
+  local label=$1 prefix=$2 d=$3 names=()
+  for s in $seeds; do [ -s "$out/$prefix-s$s-$d.json" ] && names+=("$prefix-s$s"); done
+  [ ${#names[@]} -gt 0 ] && echo "$label=$(IFS=,; echo "${names[*]}")"
+}
+rows=()
+for f in $factors; do r=$(present "$f" "res-f$f" "$depth") && rows+=("$r"); done
 echo
 echo "depth $depth mm, contact cohesion $cohesion Pa, band half width $half m, transition $transition m"
 table "${rows[@]}"
-
 if [ -n "$wide" ]; then
   echo
-  echo "depth $wide mm: the bin as it is and twice as wide (factor 1, seeds $seeds)"
-  for s in $seeds; do
-    preset "res-narrow-s$s" 1 "$s" 1 && run "res-narrow-s$s" "$wide"
-    preset "res-wide-s$s" 1 "$s" 2 && run "res-wide-s$s" "$wide"
-  done
-  depth=$wide table "narrow=$(for s in $seeds; do printf 'res-narrow-s%s,' "$s"; done | sed 's/,$//')" \
-    "wide=$(for s in $seeds; do printf 'res-wide-s%s,' "$s"; done | sed 's/,$//')"
+  echo "depth $wide mm: the bin as it is (0.3 m) and twice as wide (0.6 m), no band"
+  rows=()
+  for w in narrow wide; do r=$(present "$w" "res-$w" "$wide") && rows+=("$r"); done
+  depth=$wide table "${rows[@]}"
 fi
