@@ -75,7 +75,10 @@ void Link::set_state(LinkState s, std::string error) {
     status_.state = s;
     status_.state_since = Clock::now();
   }
-  if (!error.empty()) status_.last_error = std::move(error);
+  if (!error.empty()) {
+    status_.last_error = std::move(error);
+    status_.last_error_at = Clock::now();
+  }
   notify();
 }
 

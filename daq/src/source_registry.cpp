@@ -64,6 +64,8 @@ nlohmann::json SourceStatus::to_json() const {
   return {{"uri", uri},
           {"state", link_state_name(state)},
           {"last_error", last_error},
+          {"last_error_at", last_error.empty() ? nlohmann::json(nullptr)
+                                               : nlohmann::json(utc_iso8601(last_error_at, TimeFormat::millis))},
           {"bytes", bytes},
           {"chunks", chunks},
           {"reconnects", reconnects},

@@ -180,6 +180,13 @@ store::RunRow FieldLogger::stop_run(std::int64_t id) {
   return row;
 }
 
+std::vector<decoder::Sample> FieldLogger::run_samples(std::int64_t run_id) {
+  auto out = store_.samples(run_id);
+  const auto pending = recorder_.pending(run_id);
+  out.insert(out.end(), pending.begin(), pending.end());
+  return out;
+}
+
 nlohmann::json FieldLogger::status() const {
   // The source's own status carries live byte counts; the copy kept here only tracks changes.
   nlohmann::json link = source_ ? source_->status().to_json() : nlohmann::json{{"uri", nullptr}, {"state", "none"}};

@@ -31,7 +31,9 @@ inline const std::string F = FURROW_EXE;
 inline json api(const Daemon& d, const std::string& method, const std::string& target, const json& body = nullptr,
          int want_status = 0) {
   const auto r = web::http_request(d.endpoint(), method, target, body.is_null() ? "" : body.dump());
-  if (want_status) EXPECT_EQ(r.status, want_status) << method << " " << target << ": " << r.body;
+  if (want_status) {
+    EXPECT_EQ(r.status, want_status) << method << " " << target << ": " << r.body;
+  }
   return json::parse(r.body);
 }
 
@@ -116,7 +118,9 @@ inline void expect_same_shape(const json& doc, const json& real, const std::stri
     if (real.contains(k)) expect_same_shape(v, real[k], where + "." + k, free_keys);
   }
   for (const auto& [k, v] : real.items())
-    if (!free_keys.count(k)) EXPECT_TRUE(doc.contains(k)) << where << "." << k << " returned but not documented";
+    if (!free_keys.count(k)) {
+      EXPECT_TRUE(doc.contains(k)) << where << "." << k << " returned but not documented";
+    }
 }
 
 // The collector side of a tcp-listen source; the daemon may still be binding its listener.

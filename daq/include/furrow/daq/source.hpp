@@ -25,6 +25,7 @@ struct SourceStatus {
   std::string uri;
   LinkState state = LinkState::connecting;
   std::string last_error;        // names the device or address, e.g. "/dev/ttyUSB0: No such file or directory"
+  Clock::time_point last_error_at{};  // when last_error happened (epoch while there is none); it stays after the link is up again
   std::uint64_t bytes = 0;
   std::uint64_t chunks = 0;
   std::uint64_t reconnects = 0;  // successful connections after the first

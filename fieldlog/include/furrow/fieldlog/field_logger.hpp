@@ -43,6 +43,9 @@ class FieldLogger {
   store::RunRow stop_run(std::int64_t run_id);
   std::optional<std::int64_t> open_run() const { return recorder_.open_id(); }
   nlohmann::json status() const;
+  // A run's samples so far: the committed ones from the store, and for the open run those still
+  // pending after them (so nothing the live stream has sent is missing).
+  std::vector<decoder::Sample> run_samples(std::int64_t run_id);
   store::RunStore& store() { return store_; }
   const LoggerConfig& config() const { return cfg_; }
 

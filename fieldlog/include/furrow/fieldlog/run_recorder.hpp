@@ -75,6 +75,13 @@ class RunRecorder {
   // complete), the outputs told. Returns the run's row.
   store::RunRow finish(const daq::JournalWriter* journal);
 
+  // The open run's samples decoded but not yet committed (empty for any other run): what the
+  // store does not have yet, in order after what it has.
+  std::span<const decoder::Sample> pending(std::int64_t run_id) const {
+    if (!run_ || run_->id != run_id) return {};
+    return run_->samples.pending();
+  }
+
   const std::string& store_error() const { return store_error_; }
   // /api/status "open_run": null, or id, samples, committed, tare_done, counters.
   nlohmann::json status() const;
