@@ -163,7 +163,7 @@ TEST(Browser, DepthReportAndLivePageInHeadlessChromium) {
     last_events = e;
   }
   EXPECT_GE(values.size(), 4u) << "the live value does not move";
-  EXPECT_GT(b.eval("document.getElementById('live-path').getAttribute('d').length").get<int>(), 200);
+  EXPECT_GT(b.eval("document.getElementById('trace-draft').getAttribute('d').length").get<int>(), 200);
   EXPECT_GT(b.eval("document.getElementById('live-xticks').childNodes.length").get<int>(), 2);
   EXPECT_EQ(wait_for(b, "document.getElementById('link').textContent", [](const json& v) { return v == "up"; }, 5s), "up");
   EXPECT_EQ(b.eval("document.getElementById('frames-lost').textContent"), "0");

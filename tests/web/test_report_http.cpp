@@ -450,7 +450,8 @@ TEST(ReportHttp, SummaryLiveAndIndexPages) {
   const auto live = s.get("/report/live");
   ASSERT_EQ(live.status, 200);
   EXPECT_NE(live.body.find("new EventSource(api('/api/live'))"), std::string::npos);
-  EXPECT_NE(live.body.find("id=\"live-path\""), std::string::npos);
+  for (const char* c : {"top", "left", "right", "draft", "vertical"})
+    EXPECT_NE(live.body.find(std::string("<path id=\"trace-") + c + "\" class=\"trace\""), std::string::npos) << c;
   EXPECT_NE(live.body.find("id=\"frames-lost\""), std::string::npos);
   EXPECT_EQ(live.body.find("http://"), std::string::npos);
   EXPECT_EQ(s.get("/report/nothing").status, 404);
