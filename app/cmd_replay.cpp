@@ -1,16 +1,20 @@
 // furrow replay / import-csv: a recording (or another logger's CSV) becomes a stored run.
 #include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <system_error>
 
 #include "commands.hpp"
 #include "config_files.hpp"
 #include "furrow/campaign/follow_ups.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/fieldlog/replay.hpp"
 
 namespace furrow::app {
 namespace {
 
 struct RunArgs {
-  std::string input, db = "furrow.db", layout, calibration, geometry, name, texture, notes, mapping;
+  std::string input, db = "furrow.db", layout, calibration, geometry, name, texture, notes, mapping, started_at;
   double depth = -1, speed = -1, moisture = -1, porosity = -1;
   int repeat = 1;
   bool json = false;
@@ -32,14 +36,39 @@ void add_run_options(CLI::App* cmd, RunArgs& a, bool with_layout) {
   cmd->add_option("--porosity", a.porosity, "Soil porosity");
   cmd->add_option("--texture", a.texture, "Soil texture (fine, medium, coarse, or words)");
   cmd->add_option("--notes", a.notes, "Free notes");
+  cmd->add_option("--started-at", a.started_at,
+                  "When the run started: ISO 8601 with a zone, 2026-04-14T08:31:02Z or 2026-04-14T10:31:02.5+02:00 "
+                  "(default: as the file states it, else the time of the import)");
   cmd->add_flag("--json", a.json, "Print the stored run as JSON instead of its id");
   cmd->add_option("--sim-preset", a.preset, "Preset of the simulation queued for this depth")->capture_default_str();
   cmd->add_flag("--no-queue", a.no_queue, "Do not queue a simulation for this depth");
 }
 
-// A stored run queues the simulation at its depth and speed, as a run the daemon logged does.
-void queue_simulation(store::RunStore& st, const fieldlog::ReplayResult& r, const RunArgs& a) {
-  if (!a.no_queue) campaign::queue_simulation_for(st, *st.get_run(r.run_id), a.preset);
+// A stored run queues the simulation at its depth and speed, as a run the daemon logged does,
+// and says so. Returns the job's id (0: none) and whether it is new.
+std::pair<std::int64_t, bool> queue_simulation(store::RunStore& st, const fieldlog::ReplayResult& r, const RunArgs& a) {
+  if (a.no_queue) {
+    std::fprintf(stderr, "furrow: no simulation queued (--no-queue)\n");
+    return {0, false};
+  }
+  bool fresh = false;
+  const auto id = campaign::queue_simulation_for(st, *st.get_run(r.run_id), a.preset, &fresh);
+  if (id == 0) std::fprintf(stderr, "furrow: no simulation queued (the run has no samples)\n");
+  else if (fresh) std::fprintf(stderr, "furrow: queued simulation job %lld (%g mm, %g m/s, preset %s)\n",
+                               static_cast<long long>(id), a.depth, a.speed, a.preset.c_str());
+  else std::fprintf(stderr, "furrow: no simulation queued: job %lld for %g mm at %g m/s (preset %s) is queued or done already\n",
+                    static_cast<long long>(id), a.depth, a.speed, a.preset.c_str());
+  return {id, fresh};
+}
+
+// --started-at as the store writes times; a time without a zone is refused (whose clock?).
+std::string started_at_option(const std::string& text) {
+  if (text.empty()) return "";
+  const auto us = parse_date_time_us(text, false);
+  if (!us)
+    throw Error("--started-at: '" + text + "' is not an ISO 8601 time with a zone (2026-04-14T08:31:02Z, "
+                "2026-04-14T10:31:02+02:00)");
+  return utc_iso8601_us(*us, *us % 1000 == 0 ? TimeFormat::millis : TimeFormat::micros);
 }
 
 fieldlog::ReplayOptions to_options(const RunArgs& a, bool with_layout) {
@@ -57,13 +86,46 @@ fieldlog::ReplayOptions to_options(const RunArgs& a, bool with_layout) {
   if (a.porosity >= 0) o.info.soil.porosity = a.porosity;
   if (!a.texture.empty()) o.info.soil.texture = a.texture;
   if (!a.notes.empty()) o.info.soil.notes = a.notes;
+  o.info.started_at = started_at_option(a.started_at);
   return o;
 }
 
-void print_result(store::RunStore& st, const fieldlog::ReplayResult& r, bool json) {
+// The run's id on stdout (or the run as JSON, with "started_from" and "simulation_job"), and on
+// stderr where its start came from and what was queued.
+void queue_and_print(store::RunStore& st, const fieldlog::ReplayResult& r, const RunArgs& a) {
   if (!r.warning.empty()) std::fprintf(stderr, "furrow: warning: %s\n", r.warning.c_str());
-  if (json) std::printf("%s\n", st.get_run(r.run_id)->to_json().dump(2).c_str());
-  else std::printf("%lld\n", static_cast<long long>(r.run_id));
+  std::fprintf(stderr, "furrow: run %lld started at %s, from %s\n", static_cast<long long>(r.run_id), r.started_at.c_str(),
+               r.started_from.c_str());
+  const auto [job, fresh] = queue_simulation(st, r, a);
+  if (!a.json) {
+    std::printf("%lld\n", static_cast<long long>(r.run_id));
+    return;
+  }
+  auto j = st.get_run(r.run_id)->to_json();
+  j["started_from"] = r.started_from;
+  j["simulation_job"] = nlohmann::json{{"id", job ? nlohmann::json(job) : nlohmann::json(nullptr)}, {"queued", fresh}};
+  std::printf("%s\n", j.dump(2).c_str());
+}
+
+// Runs `import` on the database at `db`, then queues and prints. A database the import made and
+// could not fill is removed again (with SQLite's side files): a failed import leaves no empty
+// file behind. An existing one keeps what it had: the import is one transaction.
+template <class Import>
+void into_database(const std::string& db, const RunArgs& a, Import import) {
+  std::error_code ec;
+  const bool existed = std::filesystem::exists(db, ec) || ec;
+  std::optional<store::RunStore> st;
+  fieldlog::ReplayResult r;
+  try {
+    st.emplace(db);
+    r = import(*st);
+  } catch (...) {
+    st.reset();  // closed before its file goes
+    if (!existed)
+      for (const char* side : {"", "-journal", "-wal", "-shm"}) std::filesystem::remove(db + side, ec);
+    throw;
+  }
+  queue_and_print(*st, r, a);
 }
 
 }  // namespace
@@ -74,10 +136,7 @@ void register_replay(CLI::App& app) {
   add_run_options(cmd, *a, true);
   cmd->callback([a] {
     auto opts = to_options(*a, true);  // configuration errors before the database is touched
-    store::RunStore st(a->db);
-    const auto r = fieldlog::replay_recording(st, a->input, std::move(opts));
-    queue_simulation(st, r, *a);
-    print_result(st, r, a->json);
+    into_database(a->db, *a, [&](store::RunStore& st) { return fieldlog::replay_recording(st, a->input, std::move(opts)); });
   });
 }
 
@@ -92,10 +151,7 @@ void register_import_csv(CLI::App& app) {
   cmd->callback([a] {
     auto opts = to_options(*a, false);
     const auto mapping = a->mapping.empty() ? fieldlog::CsvMapping{} : fieldlog::CsvMapping::load(a->mapping);
-    store::RunStore st(a->db);
-    const auto r = fieldlog::import_csv(st, a->input, std::move(opts), mapping);
-    queue_simulation(st, r, *a);
-    print_result(st, r, a->json);
+    into_database(a->db, *a, [&](store::RunStore& st) { return fieldlog::import_csv(st, a->input, std::move(opts), mapping); });
   });
 }
 

@@ -6,14 +6,17 @@
 
 namespace furrow::campaign {
 
-std::int64_t queue_simulation_for(store::RunStore& st, const store::RunRow& run, const std::string& preset) {
+std::int64_t queue_simulation_for(store::RunStore& st, const store::RunRow& run, const std::string& preset, bool* is_new) {
+  if (is_new) *is_new = false;
   if (run.summary.sample_count == 0) return 0;
   jobs::JobQueue q(st.db());
   jobs::SimParams p;
   p.depth_setpoint_mm = run.info.depth_setpoint_mm;
   p.speed_setpoint_mps = run.info.speed_setpoint_mps;
   p.preset = preset;
-  return q.enqueue(p).first;
+  const auto [id, fresh] = q.enqueue(p);
+  if (is_new) *is_new = fresh;
+  return id;
 }
 
 std::int64_t queue_calibrated_work_for(store::RunStore& st, const store::RunRow& run, const std::string& preset,

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <optional>
 #include <utility>
 
 #include "furrow/common/text.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/daq/recording.hpp"
 #include "furrow/decoder/pipeline.hpp"
 
@@ -68,6 +71,8 @@ ReplayResult replay_recording(store::RunStore& store, const std::string& input, 
   r.summary = out.summary(pipeline.counters(), pipeline.zero_counts());
   store.finish_run(r.run_id, r.summary, store::RunState::complete);
   tx.commit();
+  r.started_at = store.get_run(r.run_id)->started_at;
+  r.started_from = opts.info.started_at.empty() ? "the time of the replay" : opts.started_from;
   return r;
 }
 
@@ -93,13 +98,52 @@ std::string quoted_names(const CsvColumns& columns, const std::array<bool, 4>& w
   return s;
 }
 
+// A start time the file states, before the data: catman's "Recorded" line.
+struct RecordedLine {
+  std::size_t line = 0;  // 0: none
+  std::string label, text;
+};
+
 // Where the four columns are, and the units the file states for them.
 struct CsvHeader {
   std::array<std::size_t, 4> col{};
   std::array<std::string, 4> file_unit;  // as the header or the units row states it
   std::array<std::size_t, 4> unit_line{};
   char delimiter = 0;
+  std::size_t cells = 0;                    // the header line's
+  std::size_t abs_col = SIZE_MAX;           // an absolute-time column, if there is one
+  std::string abs_name;
+  RecordedLine recorded;
 };
+
+std::string lower_ascii(std::string_view s) {
+  std::string out(s);
+  for (char& c : out)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return out;
+}
+
+// "Recorded";"2026-04-14 10:31:02", or "Start time: 14.04.2026 10:31:02" in one cell.
+std::optional<RecordedLine> recorded_line(const std::vector<std::string>& cells, std::size_t line_no) {
+  if (cells.empty()) return std::nullopt;
+  std::string label = cells[0], text = cells.size() > 1 ? cells[1] : std::string();
+  if (const auto colon = label.find(':'); colon != std::string::npos) {
+    if (text.empty()) text = trim_blanks(std::string_view(label).substr(colon + 1));
+    label = trim_blanks(std::string_view(label).substr(0, colon));
+  }
+  const std::string l = lower_ascii(label);
+  if ((l != "recorded" && l != "recorded at" && l != "start time") || text.empty()) return std::nullopt;
+  return RecordedLine{line_no, label, text};
+}
+
+// A header cell naming an absolute time: furrow's own export's t_utc, Dewesoft's "Abs. time"...
+bool is_absolute_time_name(std::string_view cell) {
+  std::string l = lower_ascii(cell);
+  if (const auto b = l.find_first_of("[("); b != std::string::npos) l = trim_blanks(std::string_view(l).substr(0, b));
+  for (const char* n : {"t_utc", "abs. time", "abs time", "absolute time", "date/time", "datetime", "timestamp"})
+    if (l == n) return true;
+  return false;
+}
 
 // The first line naming all four columns, so that the columns may come in any order and the
 // lines catman writes about the export before it are passed over.
@@ -108,14 +152,19 @@ CsvHeader read_header(TextLines& lines, const std::string& where, const CsvMappi
   bool any_line = false;
   std::size_t closest_line = 0, closest_found = 0;
   std::array<bool, 4> closest_has{};
+  RecordedLine recorded;
   while (lines.next(line)) {
     if (is_comment(line)) continue;
     any_line = true;
     const char d = mapping.delimiter ? mapping.delimiter : detect_delimiter(line);
     const auto cells = split_cells(line, d);
+    if (recorded.line == 0)
+      if (auto rec = recorded_line(cells, lines.line_no())) recorded = *rec;
     CsvHeader h;
     h.col.fill(cells.size());
     h.delimiter = d;
+    h.cells = cells.size();
+    h.recorded = recorded;
     const auto taken = [&](std::size_t i) { return std::find(h.col.begin(), h.col.end(), i) != h.col.end(); };
     std::size_t found = 0;
     for (std::size_t k = 0; k < 4; ++k)
@@ -135,6 +184,8 @@ CsvHeader read_header(TextLines& lines, const std::string& where, const CsvMappi
                         "' twice, in columns " + std::to_string(h.col[k] + 1) + " ('" + printable_text(cells[h.col[k]].substr(0, 60)) +
                         "') and " + std::to_string(i + 1) + " ('" + printable_text(cells[i].substr(0, 60)) + "')");
       h.unit_line.fill(lines.line_no());
+      for (std::size_t i = 0; i < cells.size() && h.abs_col == SIZE_MAX; ++i)
+        if (!taken(i) && is_absolute_time_name(cells[i])) h.abs_col = i, h.abs_name = cells[i];
       return h;
     }
     if (found > closest_found) {
@@ -210,6 +261,56 @@ std::array<double, 4> unit_factors(const std::string& where, const CsvHeader& h,
   return factor;
 }
 
+std::string time_text(std::int64_t us) { return utc_iso8601_us(us, us % 1000 == 0 ? TimeFormat::millis : TimeFormat::micros); }
+
+std::string zone_words(bool had_zone) {
+  if (had_zone) return "";
+  const char* tz = std::getenv("TZ");
+  return std::string(", which names no zone: read as local time (TZ ") + (tz && *tz ? tz : "unset, the system's") + ")";
+}
+
+// The run's start as the file states it, for an import given no --started-at: the absolute-time
+// column's first row, else the "Recorded" line. Sets r.started_at and r.started_from, or warns
+// of a time it cannot read (the run then starts at the import's time).
+void start_from_file(const std::string& where, const CsvHeader& h, const std::vector<std::string>& row, std::size_t line_no,
+                     ReplayResult& r) {
+  bool zoned = false;
+  if (h.abs_col < row.size() && !row[h.abs_col].empty()) {
+    if (const auto us = parse_date_time_us(row[h.abs_col], true, &zoned)) {
+      r.started_at = time_text(*us);
+      r.started_from = "column " + std::to_string(h.abs_col + 1) + " ('" + printable_text(h.abs_name.substr(0, 40)) +
+                       "') of line " + std::to_string(line_no) + zone_words(zoned);
+      return;
+    }
+    r.warning = where + ":" + std::to_string(line_no) + ": column " + std::to_string(h.abs_col + 1) + " ('" +
+                printable_text(h.abs_name.substr(0, 40)) + "'): '" + printable_text(row[h.abs_col].substr(0, 40)) +
+                "' is not a date and time furrow reads; ";
+  }
+  if (h.recorded.line != 0) {
+    if (const auto us = parse_date_time_us(h.recorded.text, true, &zoned)) {
+      r.started_at = time_text(*us);
+      r.started_from = "line " + std::to_string(h.recorded.line) + " ('" + printable_text(h.recorded.label.substr(0, 40)) +
+                       "')" + zone_words(zoned);
+      if (!r.warning.empty()) r.warning += "the start is the '" + printable_text(h.recorded.label) + "' line's";
+      return;
+    }
+    r.warning += where + ":" + std::to_string(h.recorded.line) + ": '" + printable_text(h.recorded.label.substr(0, 40)) +
+                 "' says '" + printable_text(h.recorded.text.substr(0, 40)) + "', not a date and time furrow reads; ";
+  }
+  if (!r.warning.empty()) r.warning += "the run starts at the time of the import (give --started-at)";
+}
+
+// A decimal comma with a ',' delimiter splits every number in two: the clash is named before a
+// half number is read as a time or a force.
+void check_cell_count(const CsvHeader& h, const std::vector<std::string>& cells, const std::string& at) {
+  if (h.delimiter != ',' || cells.size() <= h.cells) return;
+  for (std::size_t i = h.cells; i < cells.size(); ++i)
+    if (!cells[i].empty())
+      throw Error(at + ": rows have more cells than the header (" + std::to_string(cells.size()) + ", the header " +
+                  std::to_string(h.cells) + "): a decimal comma with ',' as delimiter? Export with ';' between cells, "
+                  "or with a decimal point");
+}
+
 }  // namespace
 
 ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::string& where, ReplayOptions opts,
@@ -241,6 +342,8 @@ ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::str
     bool any = false;
     for (std::size_t k = 0; k < 4; ++k) any = any || (col[k] < cells.size() && !cells[col[k]].empty());
     if (!any) continue;
+    check_cell_count(h, cells, where + ":" + std::to_string(lines.line_no()));
+    if (out.count() == 0 && opts.info.started_at.empty()) start_from_file(where, h, cells, lines.line_no(), r);
     std::array<double, 4> v{};
     for (std::size_t k = 0; k < 4; ++k) {
       if (col[k] >= cells.size()) throw Error(at(k) + " missing");
@@ -281,8 +384,12 @@ ReplayResult import_csv(store::RunStore& store, std::istream& in, const std::str
   counters.samples = static_cast<std::uint64_t>(out.count());
   r.summary = out.summary(counters, {0, 0, 0});
   require_finite_summary(r.summary, where);
+  if (!r.started_at.empty()) store.set_started_at(r.run_id, r.started_at);
   store.finish_run(r.run_id, r.summary, store::RunState::complete);
   tx.commit();
+  if (!opts.info.started_at.empty()) r.started_from = opts.started_from;
+  else if (r.started_at.empty()) r.started_from = "the time of the import (no --started-at, and the file states no start)";
+  r.started_at = store.get_run(r.run_id)->started_at;
   return r;
 }
 

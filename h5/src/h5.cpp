@@ -71,7 +71,8 @@ std::string foreign_storage(hid_t dataset) {
 }
 
 // Elements x element size of a dataset's or attribute's declared extent; variable-length
-// types are refused (furrow writes none, and their real size is not declared anywhere).
+// types are refused (their real size is not declared anywhere; furrow writes them only in run
+// exports, for h5py, and reads none back).
 double declared_bytes(hid_t space, hid_t type, const std::string& where) {
   const hssize_t n = H5Sget_simple_extent_npoints(space);
   if (n < 0) fail(where, "cannot read its extent");
@@ -312,6 +313,22 @@ void write_string_attr(hid_t obj, const std::string& where, const std::string& n
   if (!a || H5Awrite(a.get(), type.get(), padded.data()) < 0) fail(where + "@" + name, "cannot write attribute");
 }
 
+Handle variable_utf8() {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  return type;
+}
+
+void write_text_attr(hid_t obj, const std::string& where, const std::string& name, const std::string& v) {
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  const Handle type = variable_utf8();
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate2(obj, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  const char* text = v.c_str();
+  if (!a || H5Awrite(a.get(), type.get(), &text) < 0) fail(where + "@" + name, "cannot write attribute");
+}
+
 std::string read_string_attr(hid_t obj, const std::string& where, const std::string& name) {
   Handle a(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!a) fail(where + "@" + name, "no such attribute");
@@ -336,6 +353,27 @@ void Group::set_units(const std::string& dataset, const std::string& units) cons
   Handle ds(H5Dopen2(h_.get(), dataset.c_str(), H5P_DEFAULT), H5Dclose);
   if (!ds) fail(where_ + dataset, "no such dataset");
   write_string_attr(ds.get(), where_ + dataset, "units", units);
+}
+
+void Group::set_text(const std::string& name, const std::string& v) const { write_text_attr(h_.get(), where_, name, v); }
+
+void Group::set_text_units(const std::string& dataset, const std::string& units) const {
+  Handle ds(H5Dopen2(h_.get(), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!ds) fail(where_ + dataset, "no such dataset");
+  write_text_attr(ds.get(), where_ + dataset, "units", units);
+}
+
+void Group::write_texts(const std::string& name, const std::vector<std::string>& rows) const {
+  const Handle type = variable_utf8();
+  const hsize_t n = rows.size();
+  Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+  Handle ds(H5Dcreate2(h_.get(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!ds) fail(where_ + name, "cannot create dataset");
+  std::vector<const char*> ptrs;
+  ptrs.reserve(rows.size());
+  for (const auto& r : rows) ptrs.push_back(r.c_str());
+  if (n > 0 && H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
+    fail(where_ + name, "cannot write dataset");
 }
 
 std::string Group::units(const std::string& dataset) const {

@@ -35,14 +35,16 @@ void number(std::string& out, double v) {
 
 }  // namespace
 
-std::string MqttSink::payload(std::int64_t run_id, const std::vector<decoder::Sample>& samples) {
+std::string MqttSink::payload(const RunContext& run, const std::vector<decoder::Sample>& samples) {
   // Written by hand: this runs for every committed sample, nlohmann's tree would triple the cost.
-  std::string out = "{\"run_id\":" + std::to_string(run_id) + ",\"samples\":[";
+  std::string out = "{\"run_id\":" + std::to_string(run.id) + ",\"samples\":[";
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const auto& s = samples[k];
     if (k) out += ',';
     out += "{\"seq\":" + std::to_string(s.seq) + ",\"t_s\":";
     number(out, s.t_s);
+    // Absolute time as the HDF5 export's t_utc_us and InfluxDB's timestamp: the run's start plus t_s.
+    out += ",\"unix_us\":" + std::to_string(run.started_unix_us + static_cast<std::int64_t>(std::llround(s.t_s * 1e6)));
     out += ",\"draft_n\":";
     number(out, s.draft_n);
     out += ",\"vertical_n\":";
@@ -144,7 +146,7 @@ void MqttSink::on_disconnect(mosquitto*, void* self, int rc) {
 
 void MqttSink::samples(const RunContext& run, const std::vector<decoder::Sample>& samples) {
   if (samples.empty()) return;
-  queue_.push({cfg_.topic + "/runs/" + std::to_string(run.id) + "/samples", payload(run.id, samples)});
+  queue_.push({cfg_.topic + "/runs/" + std::to_string(run.id) + "/samples", payload(run, samples)});
 }
 
 void MqttSink::event(const RunEvent& e) {

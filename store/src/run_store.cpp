@@ -226,7 +226,8 @@ std::int64_t RunStore::create_run(const RunInfo& info, RunState state) {
       "repeat_no, soil_moisture_pct, soil_porosity, soil_texture, notes, layout_json, "
       "calibration_json, geometry_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
   st.bind(1, std::string_view(info.name)).bind(2, std::string_view(run_state_name(state)))
-      .bind(3, std::string_view(utc_now_iso8601(TimeFormat::millis))).bind(4, std::string_view(info.source))
+      .bind(3, std::string_view(info.started_at.empty() ? utc_now_iso8601(TimeFormat::millis) : info.started_at))
+      .bind(4, std::string_view(info.source))
       .bind(5, info.depth_setpoint_mm).bind(6, info.speed_setpoint_mps).bind(7, info.repeat)
       .bind(8, info.soil.moisture_pct).bind(9, info.soil.porosity).bind(10, info.soil.texture)
       .bind(11, info.soil.notes).bind(12, std::string_view(info.layout.dump()))
@@ -343,6 +344,11 @@ void RunStore::set_journal(std::int64_t run_id, const JournalSpan& j) {
 void RunStore::set_tare_window(std::int64_t run_id, double w) {
   auto st = db_.prepare("UPDATE runs SET tare_window_s = ?2 WHERE id = ?1");
   st.bind(1, run_id).bind(2, w).run();
+}
+
+void RunStore::set_started_at(std::int64_t run_id, const std::string& started_at) {
+  auto st = db_.prepare("UPDATE runs SET started_at = ?2 WHERE id = ?1");
+  st.bind(1, run_id).bind(2, std::string_view(started_at)).run();
 }
 
 void RunStore::set_config_json(std::int64_t run_id, const nlohmann::json& layout, const nlohmann::json& cal,

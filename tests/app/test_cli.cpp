@@ -282,6 +282,58 @@ TEST(Cli, ImportCsvReadsACatmanExportThroughAMappingAndABadMappingStoresNothing)
   EXPECT_NEAR(run["mean_draft_n"].get<double>(), 4294.32, 0.01);  // docs/hitch.md's worked example
 }
 
+// Issue 40: --started-at sets an import's start (the export's t_utc follows it), the import says
+// where its start came from and whether it queued a simulation, and a failed import into a new
+// database leaves no file behind, into an existing one nothing.
+TEST(Cli, ImportCsvStartedAtSaysWhatItQueuedAndAFailureLeavesNoDatabase) {
+  TempDir dir;
+  const std::string db = dir.file("f.db");
+  {
+    std::ofstream f(dir.file("drive.csv"));
+    f << "t_s,top_link_n,left_pin_n,right_pin_n\n0,-1500,3100,2900\n0.25,-1510,3120,2890\n";
+    std::ofstream(dir.file("comma.csv")) << "t_s,top_link_n,left_pin_n,right_pin_n\n0,0,-1500,3100,2900\n";
+  }
+  const std::string args = " --depth-mm 220 --speed-mps 1 --sim-preset test --db " + db;
+  auto r = run_command(F + " import-csv " + dir.file("comma.csv") + args, dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("a decimal comma with ',' as delimiter?"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(db)) << "a failed import into a new database leaves none behind";
+  r = run_command(F + " import-csv " + dir.file("drive.csv") + args + " --started-at 2026-04-14T10:31:02.5+02:00 --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto run = json::parse(r.out);
+  EXPECT_EQ(run["started_at"], "2026-04-14T08:31:02.500Z");
+  EXPECT_EQ(run["started_from"], "--started-at");
+  EXPECT_EQ(run["simulation_job"]["queued"], true);
+  EXPECT_NE(r.err.find("started at 2026-04-14T08:31:02.500Z, from --started-at"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("furrow: queued simulation job 1 (220 mm, 1 m/s, preset test)"), std::string::npos) << r.err;
+  r = run_command(F + " import-csv " + dir.file("drive.csv") + args, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("no simulation queued: job 1 for 220 mm at 1 m/s (preset test) is queued or done already"),
+            std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("from the time of the import"), std::string::npos) << r.err;
+  r = run_command(F + " import-csv " + dir.file("drive.csv") + args + " --no-queue --started-at 2026-04-14T10:31:02", dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("--started-at: '2026-04-14T10:31:02' is not an ISO 8601 time with a zone"), std::string::npos) << r.err;
+  r = run_command(F + " import-csv " + dir.file("comma.csv") + args, dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_TRUE(std::filesystem::exists(db)) << "an existing database stays";
+  r = run_command(F + " runs --db " + db + " --json", dir);
+  EXPECT_EQ(json::parse(r.out).size(), 2u) << "nothing of the failed import is stored";
+  // The export's absolute time: the start given plus t_s.
+  r = run_command(F + " export " + std::to_string(run["id"].get<int>()) + " --db " + db + " --format csv", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("\n1,0.250000,2026-04-14T08:31:02.750000Z,"), std::string::npos) << r.out;
+  // furrow's own export imported again keeps its start: its t_utc column says it.
+  std::ofstream(dir.file("export.csv")) << r.out;
+  r = run_command(F + " import-csv " + dir.file("export.csv") + args + " --no-queue --json", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  run = json::parse(r.out);
+  EXPECT_EQ(run["started_at"], "2026-04-14T08:31:02.500Z");
+  EXPECT_EQ(run["started_from"], "column 3 ('t_utc') of line 2");
+  EXPECT_EQ(run["simulation_job"]["id"], nullptr);
+  EXPECT_NE(r.err.find("furrow: no simulation queued (--no-queue)"), std::string::npos) << r.err;
+}
+
 TEST(Cli, SweepQueuesTheGridOnceAndNamesABadOption) {
   TempDir dir;
   const std::string db = dir.file("s.db");

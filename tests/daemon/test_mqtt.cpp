@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "daemon_helpers.hpp"
+#include "furrow/common/utc_time.hpp"
 
 namespace furrow::testing {
 namespace {
@@ -131,6 +132,7 @@ TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
   // In order, each seq once, and the draft as stored.
   store::RunStore st(dir.file("f.db"));
   const auto samples = st.samples(id);
+  const std::int64_t started_us = utc_iso8601_to_unix_us(st.get_run(id)->started_at);
   std::lock_guard<std::mutex> lock(sub.mutex);
   std::size_t k = 0;
   std::vector<json> events, ticks;
@@ -144,6 +146,8 @@ TEST(MqttOutput, EveryCommittedSampleReachesASubscriberInOrder) {
       ASSERT_LT(k, samples.size());
       EXPECT_EQ(s["seq"].get<std::uint64_t>(), samples[k].seq);
       EXPECT_NEAR(s["draft_n"].get<double>(), samples[k].draft_n, 1e-5 * std::abs(samples[k].draft_n) + 1e-3);
+      // Issue 40: absolute time on every sample, the run's start plus t_s, as the HDF5 export's t_utc_us.
+      EXPECT_EQ(s["unix_us"].get<std::int64_t>(), started_us + std::llround(samples[k].t_s * 1e6)) << s.dump();
       ++k;
     }
   }

@@ -6,10 +6,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 
 #include "furrow/common/json_file.hpp"
+#include "furrow/common/utc_time.hpp"
 #include "furrow/fieldlog/csv_mapping.hpp"
 #include "furrow/fieldlog/csv_text.hpp"
 #include "furrow/fieldlog/replay.hpp"
@@ -416,4 +419,87 @@ TEST(ImportCsv, AHeaderNamingAMappedColumnTwiceIsAnErrorNamingBothColumns) {
   store::RunStore st(dir.file("ok.db"));
   write_bytes(dir.file("ok.csv"), "t,Force (top),Force,R\n0,1,2,3\n0.01,1,2,3\n");
   EXPECT_EQ(import_csv(st, dir.file("ok.csv"), defaults(), m).summary.sample_count, 2);
+}
+
+// Issue 40: the commonest mistake, a decimal comma with ',' between cells, is named as such
+// (it was "time does not increase", or worse, numbers cut in two read without a word).
+TEST(ImportCsv, ADecimalCommaWithACommaDelimiterIsNamed) {
+  TempDir dir;
+  auto e = import_error(dir, "comma.csv", "t_s,top_link_n,left_pin_n,right_pin_n\n0,00,-1500,5,3100,0,2900,0\n0,01,-1510,5,3120,0,2890,0\n",
+                        CsvMapping{});
+  EXPECT_NE(e.find("comma.csv:2: rows have more cells than the header (8, the header 4): a decimal comma with ',' as "
+                   "delimiter?"),
+            std::string::npos)
+      << e;
+  // Empty cells after the last column (a trailing delimiter) are no such clash.
+  store::RunStore st(dir.file("ok.db"));
+  write_bytes(dir.file("trailing.csv"), "t_s,top_link_n,left_pin_n,right_pin_n\n0,1,2,3,\n0.01,1,2,3,,\n");
+  EXPECT_EQ(import_csv(st, dir.file("trailing.csv"), defaults()).summary.sample_count, 2);
+}
+
+namespace {
+
+// A catman-like export: an optional "Recorded" line, an optional absolute-time column.
+std::string timed_csv(const std::string& recorded, const std::string& abs_first) {
+  std::string s = "\"catman Export\"\n";
+  if (!recorded.empty()) s += "\"Recorded\";\"" + recorded + "\"\n";
+  s += std::string("t_s;top_link_n;left_pin_n;right_pin_n") + (abs_first.empty() ? "" : ";Abs. time") + "\n";
+  for (int i = 0; i < 5; ++i)
+    s += "0," + std::to_string(i) + ";-1500;3100;2900" + (abs_first.empty() ? "" : ";" + (i == 0 ? abs_first : "x")) + "\n";
+  return s;
+}
+
+ReplayResult import_text(store::RunStore& st, const TempDir& dir, const std::string& name, const std::string& text,
+                         const std::string& given = "") {
+  write_bytes(dir.file(name), text);
+  auto o = defaults();
+  o.info.started_at = given;
+  return import_csv(st, dir.file(name), std::move(o));
+}
+
+}  // namespace
+
+// Issue 40: an import's started_at is the file's (its absolute-time column's first row, else
+// the "Recorded" line), an explicit one wins, and the result says where it came from.
+TEST(ImportCsv, StartTimeFromTheAbsoluteTimeColumnElseTheRecordedLineAndAGivenOneWins) {
+  TempDir dir;
+  store::RunStore st(dir.file("t.db"));
+  auto r = import_text(st, dir, "rec.csv", timed_csv("2026-04-14T10:31:02+02:00", ""));
+  EXPECT_EQ(st.get_run(r.run_id)->started_at, "2026-04-14T08:31:02.000Z");
+  EXPECT_EQ(r.started_at, "2026-04-14T08:31:02.000Z");
+  EXPECT_EQ(r.started_from, "line 2 ('Recorded')");
+  r = import_text(st, dir, "abs.csv", timed_csv("2026-04-14T10:31:02+02:00", "2026-04-14 08:31:05.250125Z"));
+  EXPECT_EQ(st.get_run(r.run_id)->started_at, "2026-04-14T08:31:05.250125Z");
+  EXPECT_EQ(r.started_from, "column 5 ('Abs. time') of line 4");
+  r = import_text(st, dir, "given.csv", timed_csv("2026-04-14T10:31:02+02:00", "2026-04-14 08:31:05Z"), "2026-05-01T00:00:00.000Z");
+  EXPECT_EQ(st.get_run(r.run_id)->started_at, "2026-05-01T00:00:00.000Z");
+  EXPECT_EQ(r.started_from, "--started-at");
+  // A time with no zone is the local time of the importing computer, and the result says so.
+  const char* tz = std::getenv("TZ");
+  const std::string old_tz = tz ? tz : "";
+  setenv("TZ", "CET-1CEST,M3.5.0,M10.5.0/3", 1);
+  r = import_text(st, dir, "local.csv", timed_csv("14.04.2026 10:31:02", ""));
+  if (tz) setenv("TZ", old_tz.c_str(), 1);
+  else unsetenv("TZ");
+  tzset();
+  EXPECT_EQ(r.started_at, "2026-04-14T08:31:02.000Z");  // CEST, two hours ahead
+  EXPECT_NE(r.started_from.find("names no zone: read as local time (TZ CET-1CEST"), std::string::npos) << r.started_from;
+  // A "Recorded" line that holds no time: the import's time, and a warning.
+  r = import_text(st, dir, "bad.csv", timed_csv("yesterday", ""));
+  EXPECT_NE(r.warning.find("bad.csv:2: 'Recorded' says 'yesterday', not a date and time furrow reads"), std::string::npos)
+      << r.warning;
+  EXPECT_EQ(r.started_from, "the time of the import (no --started-at, and the file states no start)");
+}
+
+TEST(UtcTime, DateTimesWithOffsetsAndWithoutAreRead) {
+  EXPECT_EQ(parse_date_time_us("2026-12-21T15:20:07Z", false), 1'797'866'407'000'000);
+  EXPECT_EQ(parse_date_time_us("2026-12-21T16:20:07.123456+01:00", false), 1'797'866'407'123'456);
+  EXPECT_EQ(parse_date_time_us("2026-12-21 14:50:07,5-0030", false), 1'797'866'407'500'000);
+  EXPECT_EQ(parse_date_time_us("21.12.2026 15:20:07+00", false), 1'797'866'407'000'000);
+  bool zoned = true;
+  EXPECT_FALSE(parse_date_time_us("2026-12-21T15:20:07", false, &zoned)) << "no zone and none allowed";
+  for (const char* bad : {"", "2026-12-21", "2026-13-01T00:00:00Z", "2026-12-21T15:20:07Q", "2026-12-21T15:20Z",
+                          "2026-12-21T15:20:07+2"})
+    EXPECT_FALSE(parse_date_time_us(bad, true)) << bad;
+  EXPECT_EQ(utc_iso8601_us(1'797'866'407'000'042), "2026-12-21T15:20:07.000042Z");
 }

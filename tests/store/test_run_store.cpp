@@ -10,6 +10,7 @@
 #include "furrow/h5/h5.hpp"
 #include "furrow/fieldlog/replay.hpp"
 #include "support/doc_blocks.hpp"
+#include "support/h5_text.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace furrow;
@@ -137,22 +138,40 @@ TEST(RunStore, ExportCsvAndH5RoundTrip) {
   so.duration_s = 5;
   const auto rec = write_recording(dir, so, nullptr);
   RunStore st(dir.file("r.db"));
-  const auto id = replay_recording(st, rec, defaults(180, 2)).run_id;
+  auto opts = defaults(180, 2);
+  opts.info.soil.moisture_pct = 19;
+  opts.info.soil.texture = "silty clay loam";
+  opts.info.soil.notes = "Stoppelfeld, nass: µ-Test";  // not ASCII: UTF-8 in, str out
+  const auto id = replay_recording(st, rec, opts).run_id;
+  st.add_gap(id, {.id = 0, .started_at = "", .ended_at = "", .duration_s = 1.25, .frames_lost = 125, .reason = "silence"});
   const auto samples = st.samples(id);
+  const std::int64_t start_us = furrow::utc_iso8601_to_unix_us(st.get_run(id)->started_at);
 
   std::ostringstream csv;
   export_csv(st, id, csv);
   std::istringstream in(csv.str());
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line.rfind("seq,t_s,", 0), 0u);
+  EXPECT_EQ(line.rfind("seq,t_s,t_utc,segment,", 0), 0u);
   std::size_t rows = 0;
-  while (std::getline(in, line)) ++rows;
+  while (std::getline(in, line)) {
+    // t_utc: the run's start plus t_s, ISO 8601 to the microsecond.
+    if (rows == 123) {
+      std::vector<std::string> cells;
+      std::istringstream cs(line);
+      for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+      ASSERT_GE(cells.size(), 3u);
+      EXPECT_EQ(cells[2].size(), std::string("2026-12-21T15:20:07.123456Z").size()) << cells[2];
+      EXPECT_EQ(furrow::utc_iso8601_to_unix_us(cells[2]), start_us + std::llround(samples[123].t_s * 1e6)) << cells[2];
+    }
+    ++rows;
+  }
   EXPECT_EQ(rows, samples.size());
 
   export_h5(st, id, dir.file("run.h5"));
-  h5::File f(dir.file("run.h5"), h5::File::Mode::read_only);
-  const auto run = f.root().open_group("run");
+  // Opened as h5py would, through the C library (support/h5_text.hpp): the text is variable-length.
+  const h5::Group root = furrow::testing::open_export(dir.file("run.h5"));
+  const auto run = root.open_group("run");
   EXPECT_EQ(run.attr_double("depth_setpoint_mm"), 180);
   EXPECT_EQ(run.attr_int("repeat"), 2);
   const auto sg = run.open_group("samples");
@@ -160,7 +179,23 @@ TEST(RunStore, ExportCsvAndH5RoundTrip) {
   ASSERT_EQ(draft.size(), samples.size());
   EXPECT_EQ(draft[123], samples[123].draft_n);
   EXPECT_EQ(sg.dims("force_n"), (std::vector<hsize_t>{samples.size(), 3}));
-  EXPECT_EQ(nlohmann::json::parse(run.attr_string("calibration_json"))["name"], "hitch-sensors-default");
+  EXPECT_EQ(nlohmann::json::parse(furrow::testing::text_attr(run.id(), "calibration_json"))["name"], "hitch-sensors-default");
+  // Issue 40: the soil notes, the tare zeros, the steady window's both ends, the gaps; text as str.
+  EXPECT_EQ(furrow::testing::text_attr(root.id(), "format"), "furrow-run-export");
+  EXPECT_EQ(furrow::testing::text_attr(run.id(), "notes"), "Stoppelfeld, nass: µ-Test");
+  EXPECT_EQ(furrow::testing::text_attr(run.id(), "soil_texture"), "silty clay loam");
+  EXPECT_EQ(run.attr_double("soil_moisture_pct"), 19);
+  const auto summary = st.get_run(id)->summary;
+  ASSERT_TRUE(summary.steady_end_s);
+  EXPECT_EQ(run.attr_double("steady_start_s"), *summary.steady_start_s);
+  EXPECT_EQ(run.attr_double("steady_end_s"), *summary.steady_end_s);
+  EXPECT_EQ(run.read_doubles("tare_zero_counts"),
+            std::vector<double>(summary.tare_zero_counts.begin(), summary.tare_zero_counts.end()));
+  EXPECT_NE(summary.tare_zero_counts[0], 0) << "a replayed run has a tare";
+  const auto gaps = run.open_group("gaps");
+  EXPECT_EQ(furrow::testing::texts(gaps, "reason"), std::vector<std::string>{"silence"});
+  EXPECT_EQ(gaps.read_doubles("duration_s"), std::vector<double>{1.25});
+  EXPECT_EQ(gaps.read_int64("frames_lost"), std::vector<std::int64_t>{125});
 
   // Every dataset and attribute that docs/export-format.md lists is in the file.
   std::istringstream doc(furrow::testing::doc_block("docs/export-format.md", "h5-layout"));
@@ -170,38 +205,44 @@ TEST(RunStore, ExportCsvAndH5RoundTrip) {
     std::istringstream words(line);
     std::string w;
     words >> w;
-    if (w.rfind("/run/samples/", 0) == 0) {
-      EXPECT_TRUE(sg.exists(w.substr(13))) << w;
-      // units "X": the dataset's units attribute says X.
+    for (const auto& [prefix, group_of] : {std::pair<std::string, const h5::Group*>{"/run/samples/", &sg},
+                                           {"/run/gaps/", &gaps}, {"/run/", &run}}) {
+      if (w.rfind(prefix, 0) != 0 || w.find('/', prefix.size()) != std::string::npos) continue;
+      const std::string name = w.substr(prefix.size());
+      EXPECT_TRUE(group_of->exists(name)) << w;
+      // units "X": the dataset's units attribute says X; text datasets have none.
       const auto at = line.find("units \"");
-      EXPECT_NE(at, std::string::npos) << w << ": the doc gives no units";
+      EXPECT_TRUE(at != std::string::npos || line.find(" text ") != std::string::npos) << w << ": the doc gives no units";
       if (at != std::string::npos) {
         const auto open = at + 7, close = line.find('"', open);
-        EXPECT_EQ(sg.units(w.substr(13)), line.substr(open, close - open)) << w;
+        EXPECT_EQ(furrow::testing::units_of(*group_of, name), line.substr(open, close - open)) << w;
       }
       ++datasets;
-      continue;
+      w.clear();
+      break;
     }
+    if (w.empty()) continue;
     if (w == "/" || w == "/run") group = w;  // lines that start with @ continue the group
     const std::string& rest = line;
     for (std::size_t at = rest.find('@'); at != std::string::npos; at = rest.find('@', at + 1)) {
       std::size_t end = at + 1;
       while (end < rest.size() && (std::isalnum(static_cast<unsigned char>(rest[end])) || rest[end] == '_')) ++end;
       const std::string name = rest.substr(at + 1, end - at - 1);
-      EXPECT_TRUE(group == "/" ? f.root().has_attr(name) : run.has_attr(name)) << group << " @" << name;
+      EXPECT_TRUE(group == "/" ? root.has_attr(name) : run.has_attr(name)) << group << " @" << name;
       ++attrs;
     }
   }
-  EXPECT_EQ(datasets, 7);
+  EXPECT_EQ(datasets, 14);
   // Absolute time: the start to the millisecond, plus each sample's t_s.
-  const std::string started = run.attr_string("started_at");
+  const std::string started = furrow::testing::text_attr(run.id(), "started_at");
   EXPECT_EQ(started.size(), std::string("2026-12-21T15:20:07.123Z").size()) << started;
-  const std::int64_t start_us = furrow::utc_iso8601_to_unix_us(started);
-  EXPECT_GT(start_us, 1'700'000'000'000'000);
+  const std::int64_t h5_start_us = furrow::utc_iso8601_to_unix_us(started);
+  EXPECT_EQ(h5_start_us, start_us);
+  EXPECT_GT(h5_start_us, 1'700'000'000'000'000);
   const auto t_utc = sg.read_int64("t_utc_us");
   ASSERT_EQ(t_utc.size(), samples.size());
-  EXPECT_EQ(t_utc[123], start_us + std::llround(samples[123].t_s * 1e6));
-  EXPECT_GE(attrs, 16);
+  EXPECT_EQ(t_utc[123], h5_start_us + std::llround(samples[123].t_s * 1e6));
+  EXPECT_GE(attrs, 21);
 }
 
 TEST(RunStore, ReopenKeepsRuns) {

@@ -27,6 +27,7 @@
 #include "furrow/web/report_text.hpp"
 #include "furrow/web/svg_chart.hpp"
 #include "support/doc_blocks.hpp"
+#include "support/h5_text.hpp"
 #include "support/temp_dir.hpp"
 #include "web/fixtures.hpp"
 
@@ -315,10 +316,9 @@ TEST(ReportHttp, RunsPageShowsEachStartAndOffersItsSamplesAsCsvAndHdf5) {
   ASSERT_EQ(h5.body.substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8));
   std::ofstream(s.dir.file("got.h5"), std::ios::binary) << h5.body;
   {
-    h5::File f(s.dir.file("got.h5"), h5::File::Mode::read_only);
-    const auto run = f.root().open_group("run");
+    const auto run = furrow::testing::open_export(s.dir.file("got.h5")).open_group("run");
     EXPECT_EQ(run.attr_int("id"), id);
-    EXPECT_EQ(run.attr_string("started_at"), s.setup->get_run(id)->started_at);
+    EXPECT_EQ(furrow::testing::text_attr(run.id(), "started_at"), s.setup->get_run(id)->started_at);
     EXPECT_EQ(run.open_group("samples").read_doubles("draft_n").size(), std::size_t(s.setup->get_run(id)->summary.sample_count));
   }
 

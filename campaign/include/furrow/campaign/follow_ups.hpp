@@ -15,7 +15,9 @@ namespace furrow::campaign {
 // Queues the simulation for `run` with `preset` (the queue keeps one live job per parameter
 // set, so six runs at three depths give three jobs). A run with no samples queues nothing.
 // Returns the job's id, or 0 when nothing was queued.
-std::int64_t queue_simulation_for(store::RunStore& st, const store::RunRow& run, const std::string& preset);
+// `is_new` (if given) says whether the job is new or was in the queue already.
+std::int64_t queue_simulation_for(store::RunStore& st, const store::RunRow& run, const std::string& preset,
+                                  bool* is_new = nullptr);
 
 // With the soil calibration on "auto" (docs/calibration.md): a finished run queues the
 // simulation at its depth with the newest soil model calibrated on `preset`; without one, the

@@ -21,12 +21,16 @@ struct ReplayOptions {
   decoder::Calibration calibration;
   decoder::HitchGeometry geometry;
   std::size_t chunk_bytes = 64 * 1024;  // plain recordings are read this much at a time
+  // Where info.started_at came from when it is set ("--started-at"); an empty started_at is
+  // read from a CSV (its absolute-time column, else a "Recorded" line), else the import's time.
+  std::string started_from = "--started-at";
 };
 
 struct ReplayResult {
   std::int64_t run_id = 0;
   store::RunSummary summary;
   std::string warning;  // e.g. a journal that ended in a damaged record; empty if none
+  std::string started_at, started_from;  // the run's start, and where it came from (for the output)
 };
 
 // INPUT is a path (a plain recording or a journal, told by its magic), or "-" for standard

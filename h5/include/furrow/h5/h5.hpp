@@ -82,6 +82,16 @@ class Group {
     for (const auto& [d, u] : dataset_units) set_units(d, u);
   }
 
+  // Text for readers elsewhere (h5py reads it as str, not bytes): variable-length UTF-8. Only
+  // written: furrow's own readers take fixed-length text, whose size is known before a read.
+  void set_text(const std::string& name, const std::string& v) const;
+  void set_text_units(const std::string& dataset, const std::string& units) const;
+  void set_text_units(std::initializer_list<std::pair<const char*, const char*>> dataset_units) const {
+    for (const auto& [d, u] : dataset_units) set_text_units(d, u);
+  }
+  // A one-dimensional dataset of such text (no rows: an empty dataset).
+  void write_texts(const std::string& name, const std::vector<std::string>& rows) const;
+
  private:
   Handle h_;
   std::string where_;

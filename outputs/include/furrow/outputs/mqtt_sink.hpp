@@ -2,8 +2,8 @@
 // The logger's output to an MQTT broker (libmosquitto), QoS 1, JSON payloads (docs/config.md,
 // "mqtt"):
 //   <topic>/runs/<run id>/samples  one message per commit batch:
-//     {"run_id": 3, "samples": [{"seq": 17, "t_s": 0.034, "draft_n": 4211.5, "vertical_n": -812.0,
-//                                "force_n": [1020.1, 2110.7, 2102.2]}, ...]}
+//     {"run_id": 3, "samples": [{"seq": 17, "t_s": 0.034, "unix_us": 1797866407157000, "draft_n": 4211.5,
+//                                "vertical_n": -812.0, "force_n": [1020.1, 2110.7, 2102.2]}, ...]}
 //   <topic>/runs/<run id>/events   run_started, run_stopped, gap: {"kind": ..., "run_id": ..., "unix_us": ..., ...}
 //   <topic>/events                 link changes (no run)
 //   <topic>/status/decode          once a second, retained: the decode counters and rates
@@ -52,7 +52,7 @@ class MqttSink final : public Output {
   nlohmann::json status() const override;
 
   // The payloads (also what a test compares against).
-  static std::string payload(std::int64_t run_id, const std::vector<decoder::Sample>& samples);
+  static std::string payload(const RunContext& run, const std::vector<decoder::Sample>& samples);
   static std::string payload(const RunEvent& e);
   static std::string payload(const DecodeTick& t);
 

@@ -42,6 +42,9 @@ struct RunInfo {
   int repeat = 1;
   SoilNotes soil;
   nlohmann::json layout, calibration, geometry;
+  // When the run started, as utc_iso8601 writes it; empty: now (a run logged live). An import
+  // sets it from --started-at or the file.
+  std::string started_at;
 };
 
 // What is known when it ends.
@@ -125,6 +128,8 @@ class RunStore {
   void update_progress(std::int64_t run_id, const decoder::DecodeCounters& counters, std::int64_t sample_count);
   void set_journal(std::int64_t run_id, const JournalSpan& span);
   void set_tare_window(std::int64_t run_id, double window_s);
+  // An import's start, read from the file after the run was made (utc_iso8601's text).
+  void set_started_at(std::int64_t run_id, const std::string& started_at);
   // After a redecode with other files: what the samples were decoded with now.
   void set_config_json(std::int64_t run_id, const nlohmann::json& layout, const nlohmann::json& calibration,
                        const nlohmann::json& geometry);
