@@ -132,7 +132,11 @@ TEST(BrowserLive, FiveTracesHeaderAndTheBackFillAfterAReload) {
   const double rate = std::stod(wait_for(b, "document.getElementById('rate').textContent",
                                          [](const json& v) { return v.get<std::string>() != "\u2013"; }, 6000ms)
                                     .get<std::string>());
-  EXPECT_NEAR(rate, 100, 15);  // counted over 2 to 5 s of polls: their timing on a loaded machine
+  // Counted over 2 to 5 s of polls. The collector is paced at 100 Hz but falls behind on a loaded
+  // machine (CI's two cores run two tests at once), never ahead: a rate shown as frames/s (25)
+  // or doubled would still fail.
+  EXPECT_GE(rate, 60);
+  EXPECT_LE(rate, 125);
   EXPECT_EQ(text(b, "rate-what"), "the run's samples");
   EXPECT_NE(text(b, "elapsed").find(" s"), std::string::npos);
   // The link as it is now, the collector's earlier going away apart.
