@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run): installs what is missing, builds the release preset and
 # runs every test, rebuilds with ASan+UBSan and runs the unit tests again, then runs each
-# libFuzzer target for FUZZ_SECONDS (default 20), two at a time.
+# libFuzzer target for FUZZ_SECONDS (default 12: CI is kept well under 30 minutes), two at a time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-FUZZ_SECONDS="${FUZZ_SECONDS:-20}"
+FUZZ_SECONDS="${FUZZ_SECONDS:-12}"
 JOBS="${JOBS:-$(nproc)}"
 
 step() { printf '\n==== %s\n' "$*"; }

@@ -70,9 +70,9 @@ for row in rows:
     b = s[0]["bed"]
     d = b.get("band_mean_diameter_m") or (b["radius_min_m"] + b["radius_max_m"])
     wall = [x["wall_time_s"] - (0 if x["bed"]["from_cache"] else x["bed"]["build_wall_time_s"]) for x in s]
-    print("| %s | %d | %.1f | %.2f | %d | %.0f | %.0f | %d of %d | %.0f |" % (
-        f, b["spheres"], 1e3 * d, 0.06 / d, len(m), mean, se, sum(1 for x in s if x["levels_off"]), len(m),
-        sum(wall) / len(wall)))
+    print("| %s | %d | %.1f | %.2f | %d | %.0f | %s | %d of %d | %.0f |" % (
+        f, b["spheres"], 1e3 * d, 0.06 / d, len(m), mean, "n/a" if math.isnan(se) else "%.0f" % se,
+        sum(1 for x in s if x["levels_off"]), len(m), sum(wall) / len(wall)))
 PY
 }
 
