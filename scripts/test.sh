@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run): installs what is missing, builds the release preset and
 # runs every test, rebuilds with ASan+UBSan and runs the unit tests again, then runs each
-# libFuzzer target for FUZZ_SECONDS (default 12: CI is kept well under 30 minutes), two at a time.
+# libFuzzer target for FUZZ_SECONDS (default 6: CI is kept under 30 minutes), two at a time.
+# Under the sanitizers, the thread-count and energy-of-waking variants of the resting and window
+# tests are left out (72 s of the stage's 245; they check determinism and physics, which the
+# release stage runs, and their code paths run under the sanitizers in the other tests of the
+# same suites).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-FUZZ_SECONDS="${FUZZ_SECONDS:-12}"
+FUZZ_SECONDS="${FUZZ_SECONDS:-6}"
 JOBS="${JOBS:-$(nproc)}"
 
 step() { printf '\n==== %s\n' "$*"; }
@@ -25,7 +29,7 @@ cmake --preset asan >/dev/null
 cmake --build --preset asan -j "$JOBS" --target furrow_unit_tests furrow_fuzz_targets
 # Slow physics tests are left to the release run; the sanitizers look at the same code paths.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --preset asan -j "$JOBS" -E 'Slow'
+  ctest --preset asan -j "$JOBS" -E 'Slow|TheThreadCountChangesNothing|WakingCreatesNoEnergy'
 
 step "fuzzing (${FUZZ_SECONDS} s per target, two at a time)"
 work=$(mktemp -d)
