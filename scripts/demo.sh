@@ -86,7 +86,7 @@ import csv, io, sys, urllib.request
 rows = list(csv.reader(io.StringIO(urllib.request.urlopen(sys.argv[1], timeout=10).read().decode())))
 # The columns a reader of the study wants first (the CSV has more: the ASABE band, ranges, ...).
 keep = ["depth_mm", "field_runs", "field_mean_n", "field_stddev_n", "sim_mean_n", "sim_spread_n", "sim_replicas",
-        "relative_error_pct", "role", "sim_levels_off", "tine_draft_n"]
+        "signed_error_pct", "role", "sim_levels_off", "tine_draft_n"]
 idx = [rows[0].index(k) for k in keep if k in rows[0]]
 rows = [[r[i] for i in idx] for r in rows]
 w = [max(len(r[i]) for r in rows if i < len(r)) for i in range(len(rows[0]))]
