@@ -43,6 +43,20 @@ std::string utc_iso8601_us(std::int64_t unix_us, TimeFormat f) {
 
 namespace furrow {
 
+namespace {
+// A calendar date and time of day as the std::tm that timegm and mktime read.
+std::tm civil_tm(int y, int mo, int d, int h, int mi, int s) {
+  std::tm tm{};
+  tm.tm_year = y - 1900;
+  tm.tm_mon = mo - 1;
+  tm.tm_mday = d;
+  tm.tm_hour = h;
+  tm.tm_min = mi;
+  tm.tm_sec = s;
+  return tm;
+}
+}  // namespace
+
 std::int64_t utc_iso8601_to_unix_us(const std::string& text) {
   int y = 0, mo = 0, d = 0, h = 0, mi = 0, s = 0, n = 0;
   if (std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d%n", &y, &mo, &d, &h, &mi, &s, &n) != 6) return -1;
@@ -56,13 +70,7 @@ std::int64_t utc_iso8601_to_unix_us(const std::string& text) {
     }
   }
   if (at + 1 != text.size() || text[at] != 'Z') return -1;
-  std::tm tm{};
-  tm.tm_year = y - 1900;
-  tm.tm_mon = mo - 1;
-  tm.tm_mday = d;
-  tm.tm_hour = h;
-  tm.tm_min = mi;
-  tm.tm_sec = s;
+  std::tm tm = civil_tm(y, mo, d, h, mi, s);
   const std::time_t t = timegm(&tm);
   return std::int64_t(t) * 1000000 + us;
 }
@@ -146,13 +154,7 @@ std::optional<std::int64_t> parse_date_time_us(std::string_view t, bool local_if
     if (n == 0) return std::nullopt;
   }
   if (mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 || mi > 59 || s > 60) return std::nullopt;
-  std::tm tm{};
-  tm.tm_year = y - 1900;
-  tm.tm_mon = mo - 1;
-  tm.tm_mday = d;
-  tm.tm_hour = h;
-  tm.tm_min = mi;
-  tm.tm_sec = s;
+  std::tm tm = civil_tm(y, mo, d, h, mi, s);
   std::int64_t offset_s = 0;
   bool zoned = true;
   if (at < t.size() && t[at] == 'Z') {
