@@ -1,5 +1,16 @@
 # Tests: one executable per area, discovered by gtest_discover_tests and labelled
 # `unit` (fast, in-process) or `integration` (runs the furrow binary, sockets, ptys).
+
+# The tests' own code is built with little optimisation: what they exercise (the engine, the
+# decoder, the store, the servers) is in the libraries, built at the preset's level; the test
+# files are gtest macros and fixtures, whose -O3 cost a quarter of each file's compile time and
+# whose -O1 (with the sanitizers, -O0) half, for no test that runs measurably slower (issue 40's
+# CI budget; bench/ times the libraries, never a test).
+if(FURROW_SANITIZE)
+  add_compile_options(-O0)
+else()
+  add_compile_options($<$<CONFIG:Release>:-O1>)
+endif()
 foreach(sub common analysis decoder store daq fieldlog jobs app daemon simlink web install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})

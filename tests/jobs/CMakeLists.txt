@@ -48,8 +48,13 @@ gtest_discover_tests(furrow_worker_integration_tests PROPERTIES LABELS integrati
   RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
 
 # The queue's integration tests that drive the real binary and DEM on the same short test
-# preset and bed cache (RESOURCE_LOCK dem, as above).
+# preset and bed cache (RESOURCE_LOCK dem, as above; `ONE_THREAD` for those whose passes are all
+# below the engine's team threshold of 2048 spheres: they run beside the others instead).
 function(furrow_dem_integration_test name source)
+  set(lock RESOURCE_LOCK dem)
+  if(ARGV2 STREQUAL "ONE_THREAD")
+    set(lock "")
+  endif()
   add_executable(${name} ${source})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
   target_compile_definitions(${name} PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -57,10 +62,10 @@ function(furrow_dem_integration_test name source)
   target_link_libraries(${name} PRIVATE furrow_web furrow_jobs furrow_store furrow_h5 furrow_sim_result furrow_analysis GTest::gtest_main)
   add_dependencies(${name} furrow)
   gtest_discover_tests(${name} PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED test_bed
-    RESOURCE_LOCK dem ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
+    ${lock} ENVIRONMENT "FURROW_PRESET_DIR=${CMAKE_BINARY_DIR}/test-presets")
 endfunction()
-# The soil calibration.
-furrow_dem_integration_test(furrow_calibration_integration_tests test_calibration_integration.cpp)
+# The soil calibration: one pass at a time on the test bed (1 900 spheres), so one thread.
+furrow_dem_integration_test(furrow_calibration_integration_tests test_calibration_integration.cpp ONE_THREAD)
 # Workers over HTTP: the daemon's worker API (fencing, bad uploads, cancel) and real
 # `furrow worker --url` processes.
 furrow_dem_integration_test(furrow_http_worker_tests test_http_worker.cpp)

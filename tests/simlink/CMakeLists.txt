@@ -30,14 +30,17 @@ target_compile_definitions(furrow_subsoiler_tests PRIVATE FURROW_SOURCE_DIR="${P
 set(FURROW_TEST_BED_CACHE "${CMAKE_BINARY_DIR}/test-bed-cache")
 add_test(NAME SoilBed.BuildTheTestPresetBed
   COMMAND furrow_subsoiler_tests --gtest_filter=SoilBed.SecondBuildIsACacheHitWithTheSameSpheres)
-# RESOURCE_LOCK dem: DEM runs go one at a time (two OpenMP teams on two cores slow each other
-# down far more than queueing them does); light tests still run beside them.
+# One thread each (OMP_NUM_THREADS set to 1), no `dem` lock: every bed and pass here is below the
+# engine's team threshold of 2048 spheres, so two of these on two cores are two single-threaded
+# processes, not two OpenMP teams waiting on each other (what the lock of the tests that run
+# teams or several processes, tests/jobs, is for).
 set_tests_properties(SoilBed.BuildTheTestPresetBed PROPERTIES LABELS integration FIXTURES_SETUP test_bed
-  ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900 RESOURCE_LOCK dem)
+  ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" ENVIRONMENT_MODIFICATION "OMP_NUM_THREADS=set:1" TIMEOUT 900)
 # (DISCOVERY_TIMEOUT is gtest_discover_tests' own keyword: it goes before PROPERTIES, or it
 # ends the property list and drops what follows.)
 gtest_discover_tests(furrow_subsoiler_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
-  FIXTURES_REQUIRED test_bed ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}" TIMEOUT 900 RESOURCE_LOCK dem)
+  FIXTURES_REQUIRED test_bed ENVIRONMENT "FURROW_BED_CACHE=${FURROW_TEST_BED_CACHE}"
+  ENVIRONMENT_MODIFICATION "OMP_NUM_THREADS=set:1" TIMEOUT 900)
 
 # The issue's depth check on the `quick` preset: minutes, not seconds, so it is labelled `study`
 # and left out of the release test preset (and so of CI); `ctest --preset study` runs it.
@@ -60,4 +63,7 @@ endif()
 add_executable(furrow_soil_lab_tests test_soil_lab.cpp)
 target_link_libraries(furrow_soil_lab_tests PRIVATE furrow_simlink GTest::gtest_main furrow_warnings)
 target_compile_definitions(furrow_soil_lab_tests PRIVATE FURROW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(furrow_soil_lab_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 900 RESOURCE_LOCK dem)
+# Its specimens (700-1000 spheres) are below the engine's threshold for an OpenMP team (2048),
+# so each test is one thread: no `dem` lock, it runs beside the DEM tests that hold it.
+gtest_discover_tests(furrow_soil_lab_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 900
+  ENVIRONMENT_MODIFICATION "OMP_NUM_THREADS=set:1")
