@@ -16,6 +16,7 @@
 #include "furrow/common/secret.hpp"
 #include "furrow/common/text.hpp"
 #include "furrow/fieldlog/field_logger.hpp"
+#include "furrow/store/sqlite.hpp"
 #include "furrow/outputs/registry.hpp"
 #include "furrow/web/http_server.hpp"
 #include "furrow/web/jobs_api.hpp"
@@ -24,6 +25,8 @@
 
 namespace furrow::app {
 namespace {
+constexpr const char* api_token_credential = "furrow-api-token";
+
 // The soft file limit up to the hard one (systemd gives services 1024 soft): connections are
 // capped below whatever it ends as (http.max_connections), so it bounds, never breaks, them.
 void raise_file_limit() {
@@ -34,7 +37,8 @@ void raise_file_limit() {
   }
 }
 
-// The command line's flags over the config file's settings.
+// The command line's flags over the config file's settings; a flag given twice counts once,
+// the last one (the unit's ExecStart passes --config, and $FURROW_SERVE_ARGS may repeat it).
 struct ServeArgs {
   std::string config, source, db, journal_dir, address, token, token_file, layout, calibration, geometry, soil_calibration;
   int port = -1;
@@ -42,7 +46,7 @@ struct ServeArgs {
 };
 
 ServeConfig serve_config_of(const ServeArgs& a) {
-  ServeConfig cfg = a.config.empty() ? ServeConfig{} : ServeConfig::load(a.config);
+  ServeConfig cfg = a.config.empty() ? ServeConfig{} : ServeConfig::read(read_json_file(a.config), a.config);
   if (!a.source.empty()) cfg.source = a.source;
   if (!a.db.empty()) cfg.database = a.db;
   if (!a.journal_dir.empty()) cfg.journal_dir = a.journal_dir;
@@ -52,6 +56,8 @@ ServeConfig serve_config_of(const ServeArgs& a) {
     throw Error("--token: a token on the command line shows in ps to every user of the machine; put it in a file "
                 "(--token-file FILE, or http.token_file in the config) or in the environment ($FURROW_TOKEN)");
   if (!a.token_file.empty()) cfg.http.token = read_secret(a.token_file, nullptr, "the API token (--token-file)");
+  // Under systemd, LoadCredential=furrow-api-token (packaging/furrow.service) passes the file.
+  if (!cfg.http.token) cfg.http.token = read_credential(api_token_credential, "the API token (credential furrow-api-token)");
   if (!cfg.http.token) cfg.http.token = read_secret("", "FURROW_TOKEN", "the API token");
   if (!a.layout.empty()) cfg.layout = a.layout;
   if (!a.calibration.empty()) cfg.calibration = a.calibration;
@@ -83,6 +89,8 @@ void run_until_stopped(boost::asio::io_context& io) {
 }
 
 void serve(const ServeConfig& cfg) {
+  // The database's group may read it when the daemon is stopped too (sql::Database).
+  sql::Database::keep_wal_files_on_close();
   boost::asio::io_context io;
   // Outputs: each queues what was committed and sends it on its own thread. Made before the
   // logger, so that they outlive every commit the logger makes (down to its destructor).
@@ -146,7 +154,7 @@ void serve(const ServeConfig& cfg) {
 void register_serve(CLI::App& app) {
   auto* cmd = app.add_subcommand("serve", "Run the field-logging daemon with its HTTP API");
   auto a = std::make_shared<ServeArgs>();
-  cmd->add_option("--config", a->config, "JSON config file (docs/config.md); flags override it");
+  cmd->add_option("--config", a->config, "JSON config file (docs/config.md); flags override it, and a flag given twice counts as its last");
   cmd->add_option("--source", a->source, "serial:///dev/ttyUSB0?baud=115200, tcp://h:p, tcp-listen://127.0.0.1:p, udp://127.0.0.1:p, file://PATH?rate=realtime|max");
   cmd->add_option("--db", a->db, "SQLite database");
   cmd->add_option("--journal-dir", a->journal_dir, "Where raw journals go");
@@ -163,6 +171,8 @@ void register_serve(CLI::App& app) {
   cmd->add_flag("--no-worker", a->no_worker, "Do not run queued simulations here (run `furrow worker` instead)");
   cmd->add_flag("--integrity-check", a->integrity_check,
                 "Check the database with PRAGMA integrity_check at start (slower) instead of quick_check");
+  for (CLI::Option* o : cmd->get_options())
+    if (o->get_name() != "--help") o->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   cmd->callback([a] { serve(serve_config_of(*a)); });
 }
 

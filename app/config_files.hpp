@@ -40,7 +40,10 @@ struct ServeConfig : fieldlog::LoggerConfig, campaign::StudyConfig {
   // The configured outputs' sections by name: checked as the file is read, made at start.
   std::map<std::string, nlohmann::json> outputs;
 
+  // Reads and validates; read() alone leaves the check to the caller, who may add settings
+  // first (`furrow serve`: the flags, then a token from a credential or the environment).
   static ServeConfig from_json(const nlohmann::json& j, const std::string& where);
+  static ServeConfig read(const nlohmann::json& j, const std::string& where);
   static ServeConfig load(const std::filesystem::path& path) { return from_json(read_json_file(path), path.string()); }
   // Throws unless the settings are consistent (token for a non-loopback address, ranges).
   void validate(const std::string& where) const;
@@ -68,6 +71,12 @@ inline std::vector<std::string_view> keys() {
 }  // namespace serve_config
 
 inline ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::string& where) {
+  ServeConfig c = read(j, where);
+  c.validate(where);
+  return c;
+}
+
+inline ServeConfig ServeConfig::read(const nlohmann::json& j, const std::string& where) {
   const JsonObject o(j, where);
   o.only(serve_config::keys());
   ServeConfig c;
@@ -80,7 +89,6 @@ inline ServeConfig ServeConfig::from_json(const nlohmann::json& j, const std::st
     outputs::check_output(key, o.get(name), where);
     c.outputs[key] = o.get(name);
   }
-  c.validate(where);
   return c;
 }
 

@@ -41,18 +41,4 @@ void ServiceNotifier::stopping() {
   if (enabled_) sd_notify(0, "STOPPING=1");
 }
 
-const char* journal_prefix(int level) {
-  static const bool journal = [] {
-    const char* j = std::getenv("JOURNAL_STREAM");
-    return j && *j;
-  }();
-  if (!journal) return "";
-  switch (level) {
-    case 3: return "<3>";
-    case 4: return "<4>";
-    case 5: return "<5>";
-    default: return "<6>";
-  }
-}
-
 }  // namespace furrow::app

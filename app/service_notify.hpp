@@ -9,6 +9,8 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
 
+#include "furrow/common/journal_level.hpp"
+
 namespace furrow::app {
 
 class ServiceNotifier {
@@ -29,8 +31,7 @@ class ServiceNotifier {
   bool enabled_ = false, stopped_ = false;
 };
 
-// "<N>" (syslog level N: 3 error, 4 warning, 5 notice, 6 info) when stderr goes to the journal
-// (systemd sets JOURNAL_STREAM), else "" (a terminal does not want them).
-const char* journal_prefix(int level);
+// "<N>" when stderr goes to the journal, else "" (furrow/common/journal_level.hpp).
+using furrow::journal_prefix;
 
 }  // namespace furrow::app

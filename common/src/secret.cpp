@@ -1,6 +1,7 @@
 #include "furrow/common/secret.hpp"
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 #include "furrow/common/error.hpp"
@@ -20,6 +21,15 @@ std::optional<std::string> read_secret(const std::string& file, const char* env,
   if (env)
     if (const char* v = std::getenv(env); v && *v) return std::string(v);
   return std::nullopt;
+}
+
+std::optional<std::string> read_credential(const std::string& name, const std::string& what) {
+  const char* dir = std::getenv("CREDENTIALS_DIRECTORY");
+  if (!dir || !*dir) return std::nullopt;
+  const std::filesystem::path file = std::filesystem::path(dir) / name;
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) return std::nullopt;
+  return read_secret(file.string(), nullptr, what);
 }
 
 bool equal_in_constant_time(std::string_view a, std::string_view b) {

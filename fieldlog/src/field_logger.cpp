@@ -9,6 +9,7 @@
 namespace furrow::fieldlog {
 
 using detail::note_error;
+using detail::note_info;
 using detail::unix_us;
 
 namespace {
@@ -66,7 +67,7 @@ void FieldLogger::recover_interrupted_runs() {
       store_.set_state(id, store::RunState::interrupted);
       recovered_.push_back("run " + std::to_string(id) + ": interrupted, not rebuilt: " + e.what());
     }
-    std::fprintf(stderr, "furrow serve: %s\n", recovered_.back().c_str());
+    std::fprintf(stderr, "%sfurrow serve: %s\n", journal_prefix(4), recovered_.back().c_str());
   }
 }
 
@@ -106,10 +107,23 @@ void FieldLogger::on_status(const daq::SourceStatus& s) {
                     {{"state", daq::link_state_name(s.state)},
                      {"uri", s.uri},
                      {"error", s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error)}}});
-  if (s.state != daq::LinkState::up && was_up) {
-    note_error(s.uri, std::string("link ") + daq::link_state_name(s.state) + (s.last_error.empty() ? "" : ": " + s.last_error));
-    recorder_.link_dropped();
+  if (s.state != daq::LinkState::up && was_up) recorder_.link_dropped();
+  log_link_change(s, was_up);
+}
+
+// A link that fails (a serial device missing, a refused connection) or comes back, on stderr
+// for the journal: once per new error text, not once per retry.
+void FieldLogger::log_link_change(const daq::SourceStatus& s, bool was_up) {
+  if (s.state == daq::LinkState::up) {
+    if (!was_up && !logged_link_problem_.empty()) note_info(s.uri, "link up again");
+    logged_link_problem_.clear();
+    return;
   }
+  if (s.state == daq::LinkState::finished || s.state == daq::LinkState::connecting) return;
+  const std::string problem = std::string("link ") + daq::link_state_name(s.state) + (s.last_error.empty() ? "" : ": " + s.last_error);
+  if (problem == logged_link_problem_) return;
+  note_error(s.uri, problem + (was_up ? "" : " (retrying)"));
+  logged_link_problem_ = problem;
 }
 
 void FieldLogger::on_chunk(std::span<const std::uint8_t> bytes, daq::Clock::time_point arrival) {

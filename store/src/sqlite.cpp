@@ -1,6 +1,14 @@
 #include "furrow/store/sqlite.hpp"
 
+#include <atomic>
+
 namespace furrow::sql {
+
+namespace {
+std::atomic<bool> persist_wal{false};
+}
+
+void Database::keep_wal_files_on_close() { persist_wal = true; }
 
 Database::Database(const std::filesystem::path& path, int busy_timeout_ms) : path_(path.string()) {
   const int rc = sqlite3_open_v2(path_.c_str(), &db_,
@@ -14,6 +22,10 @@ Database::Database(const std::filesystem::path& path, int busy_timeout_ms) : pat
   }
   sqlite3_busy_timeout(db_, busy_timeout_ms);
   sqlite3_extended_result_codes(db_, 1);
+  if (persist_wal) {
+    int on = 1;
+    sqlite3_file_control(db_, "main", SQLITE_FCNTL_PERSIST_WAL, &on);
+  }
   exec("PRAGMA foreign_keys = ON");
   exec("PRAGMA journal_mode = WAL");
   // WAL with synchronous=NORMAL is durable across application crashes; a power cut can lose

@@ -14,6 +14,11 @@ namespace furrow {
 // its first line is empty.
 std::optional<std::string> read_secret(const std::string& file, const char* env, const std::string& what);
 
+// A credential systemd passed to the service (LoadCredential=ID): the first line of
+// $CREDENTIALS_DIRECTORY/`name` when the variable is set and that file exists, else nothing.
+// Throws like read_secret when the file is there but unreadable or its first line empty.
+std::optional<std::string> read_credential(const std::string& name, const std::string& what);
+
 // Compares all of both strings whatever they hold (the length is not secret).
 bool equal_in_constant_time(std::string_view a, std::string_view b);
 

@@ -67,6 +67,7 @@ class FieldLogger {
 
  private:
   void on_status(const daq::SourceStatus& s);
+  void log_link_change(const daq::SourceStatus& s, bool was_up);
   void schedule_commit();
   void schedule_flush();
   void schedule_rates();
@@ -82,6 +83,8 @@ class FieldLogger {
   JournalGuard journal_;
   std::unique_ptr<daq::Source> source_;
   daq::SourceStatus source_status_;
+  // The link problem last written to stderr: each is logged once, not at every retry.
+  std::string logged_link_problem_;
 
   decoder::Pipeline stream_;                 // every byte: the link counters, and the live view between runs (no tare)
   std::vector<decoder::Sample> samples_;     // scratch for the stream's samples

@@ -60,6 +60,11 @@ class Database {
  public:
   // Opens (creating if needed) with WAL, foreign keys, a busy timeout, and the migrations.
   explicit Database(const std::filesystem::path& path, int busy_timeout_ms = 5000);
+  // From now on, every connection this process opens keeps the -wal and -shm files when it
+  // closes (SQLITE_FCNTL_PERSIST_WAL). `furrow serve` asks for it: a reader in the database's
+  // group, who may not create files in its folder, can then open the WAL database while the
+  // daemon is stopped too (SQLite gives -wal and -shm the database file's mode).
+  static void keep_wal_files_on_close();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
   ~Database();
