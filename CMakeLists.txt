@@ -74,17 +74,18 @@ install(DIRECTORY simlink/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/furrow/sc
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs PATTERN "furrow.1" EXCLUDE)
 install(FILES README.md ARCHITECTURE.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES bench/dem/RESULTS.md DESTINATION ${CMAKE_INSTALL_DOCDIR}/bench/dem)
-# The man page and the Debian changelog, compressed as Debian wants them (gzip -n: no name or
-# time in the header, so the same input gives the same file).
+# The man page and the changelog, compressed as Debian wants them (gzip -n: no name or time in
+# the header, so the same input gives the same file). A native package's changelog is
+# changelog.gz (lintian: wrong-name-for-changelog-of-native-package), not changelog.Debian.gz.
 set(FURROW_GZ_DIR ${CMAKE_BINARY_DIR}/packaging)
-add_custom_command(OUTPUT ${FURROW_GZ_DIR}/furrow.1.gz ${FURROW_GZ_DIR}/changelog.Debian.gz
+add_custom_command(OUTPUT ${FURROW_GZ_DIR}/furrow.1.gz ${FURROW_GZ_DIR}/changelog.gz
   COMMAND ${CMAKE_COMMAND} -E make_directory ${FURROW_GZ_DIR}
   COMMAND sh -c "gzip -9n < '${PROJECT_SOURCE_DIR}/docs/furrow.1' > '${FURROW_GZ_DIR}/furrow.1.gz'"
-  COMMAND sh -c "gzip -9n < '${PROJECT_SOURCE_DIR}/packaging/debian/changelog' > '${FURROW_GZ_DIR}/changelog.Debian.gz'"
+  COMMAND sh -c "gzip -9n < '${PROJECT_SOURCE_DIR}/packaging/debian/changelog' > '${FURROW_GZ_DIR}/changelog.gz'"
   DEPENDS docs/furrow.1 packaging/debian/changelog VERBATIM)
-add_custom_target(furrow_compressed_docs ALL DEPENDS ${FURROW_GZ_DIR}/furrow.1.gz ${FURROW_GZ_DIR}/changelog.Debian.gz)
+add_custom_target(furrow_compressed_docs ALL DEPENDS ${FURROW_GZ_DIR}/furrow.1.gz ${FURROW_GZ_DIR}/changelog.gz)
 install(FILES ${FURROW_GZ_DIR}/furrow.1.gz DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
-install(FILES ${FURROW_GZ_DIR}/changelog.Debian.gz packaging/debian/copyright DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${FURROW_GZ_DIR}/changelog.gz packaging/debian/copyright DESTINATION ${CMAKE_INSTALL_DOCDIR})
 # The service: the unit (lib/systemd/system, where Debian's packages put theirs), its system
 # user (sysusers.d), and its two conffiles in /etc (absolute: /etc whatever the prefix).
 install(FILES packaging/furrow.service DESTINATION lib/systemd/system)
@@ -97,19 +98,19 @@ set(CPACK_PACKAGE_NAME furrow)
 set(CPACK_PACKAGE_VENDOR "furrow")
 # A real list address (lintian refuses localhost); the changelog's entries carry the same.
 set(CPACK_PACKAGE_CONTACT "furrow developers <furrow-dev@lists.example.org>")
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "field draft of tillage tools, logged from the hitch and checked against DEM simulation")
-# The extended description: each line after the first is indented by a space in the control
-# file (CPack does that); a line of " ." would be a paragraph break.
-set(CPACK_DEBIAN_PACKAGE_DESCRIPTION "field draft of tillage tools, logged from the hitch and checked against DEM simulation
-furrow logs the draft force of a tillage tool from the load pins of a tractor's
-three-point hitch, over a serial, TCP or UDP link, into an SQLite database with a
-raw journal beside it. Each run is compared with a discrete-element (DEM)
-simulation of the same tool at the same depth, and a report shows both.
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "tillage draft logged from the tractor hitch, checked against DEM")
+# The extended description (the summary above is the synopsis line): CPack indents each line
+# by a space in the control file, and a line of "." is a paragraph break. Lines up to 80.
+set(CPACK_DEBIAN_PACKAGE_DESCRIPTION "furrow logs the draft force of a tillage tool from the load pins of a
+tractor's three-point hitch, over a serial, TCP or UDP link, into an SQLite
+database with a raw journal beside it. Each run is compared with a
+discrete-element (DEM) simulation of the same tool at the same depth, and
+a report shows both.
 .
 The package holds the furrow command, a systemd service (furrow.service,
-running as the furrow system user, its data in /var/lib/furrow), its
-configuration in /etc/default/furrow and /etc/furrow/serve.json, the
-simulation presets and the documentation.")
+run as the furrow system user, its data in /var/lib/furrow), its settings
+in /etc/default/furrow and /etc/furrow/serve.json, the simulation presets
+and the documentation.")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)

@@ -9,6 +9,7 @@ packages=(
   libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev libomp-dev  # libFuzzer targets (OpenMP for clang: the engine)
   socat procps                    # serial (pty) and process tests
+  lintian                         # the .deb checked as Debian checks packages (Install.DebPassesLintian...)
   dpkg-dev file                   # the .deb (cpack: dpkg-shlibdeps finds its Depends)
   libsystemd-dev python3          # sd_notify for the service; python3 for the scripts and demo
   libmosquitto-dev mosquitto      # the MQTT output and the broker its test runs

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# install_and_run.sh BUILD_DIR VERSION: installs the build into a DESTDIR and packages it as a
-# .deb, then runs each copy from an empty folder without FURROW_PRESET_DIR: `--version`, the
+# install_and_run.sh BUILD_DIR VERSION DEB_DIR: installs the build into a DESTDIR and takes the
+# .deb that Install.BuildDeb made in DEB_DIR, then runs each copy from an empty folder without
+# FURROW_PRESET_DIR: `--version`, the
 # bundled presets found beside the binary, and one `sim --preset test` pass (the bed from
 # $FURROW_BED_CACHE, which the test fixture filled). Fails on the first thing that is not so.
 set -euo pipefail
 BUILD=$1
 VERSION=$2
+DEB_DIR=$3
 WORK=$(mktemp -d /tmp/furrow-install.XXXXXX)
 trap 'rm -rf "$WORK"' EXIT
 unset FURROW_PRESET_DIR
@@ -15,8 +17,8 @@ check_copy() {  # check_copy ROOT: the tree holding usr/bin/furrow
   local root=$1 exe=$1/usr/bin/furrow run
   [ -x "$exe" ] || fail "$exe missing"
   for f in usr/share/furrow/presets/test.json usr/share/furrow/presets/quick.json usr/share/furrow/presets/paper.json \
-           usr/share/furrow/scenes/two_spheres_impact.json usr/share/man/man1/furrow.1 usr/share/doc/furrow/README.md \
-           usr/share/doc/furrow/wire-format.md usr/lib/systemd/system/furrow.service; do
+           usr/share/furrow/scenes/two_spheres_impact.json usr/share/man/man1/furrow.1.gz usr/share/doc/furrow/README.md \
+           usr/share/doc/furrow/docs/wire-format.md usr/lib/systemd/system/furrow.service; do
     [ -f "$root/$f" ] || fail "$root/$f missing"
   done
   run=$(mktemp -d "$WORK/run.XXXXXX")
@@ -42,9 +44,8 @@ echo "== cmake --install into a DESTDIR"
 DESTDIR="$WORK/destdir" cmake --install "$BUILD" --prefix /usr > "$WORK/install.log"
 check_copy "$WORK/destdir"
 
-echo "== cpack -G DEB"
-(cd "$BUILD" && cpack -G DEB -B "$WORK/pkg" > "$WORK/cpack.log") || { cat "$WORK/cpack.log"; fail "cpack"; }
-DEB=$(ls "$WORK"/pkg/furrow_*.deb)
+echo "== the .deb (cpack -G DEB, Install.BuildDeb)"
+DEB=$(ls "$DEB_DIR"/furrow_"$VERSION"_*.deb)
 dpkg-deb -I "$DEB" | tee "$WORK/deb-info.txt" | sed -n '/Package:/,$p'
 grep -q "Version: $VERSION" "$WORK/deb-info.txt" || fail "deb version"
 # dpkg-shlibdeps put the libraries it links into Depends (a clean machine gets them with apt).
