@@ -135,6 +135,8 @@ if [ "$(id -u)" = 0 ] && command -v setpriv > /dev/null; then
   AS_READER=(setpriv --reuid=64001 --regid=64001 --groups=64000)
   AS_STRANGER=(setpriv --reuid=64002 --regid=64002 --clear-groups)
 fi
+: > "$WORK/serve.out"
+: > "$WORK/serve.err"
 # shellcheck disable=SC2086  # word splitting, as systemd splits $FURROW_SERVE_ARGS
 (cd "$STATE" && umask "$(unit_value UMask)" && exec env FURROW_BED_CACHE="$BED_CACHE" ${AS_DAEMON[@]+"${AS_DAEMON[@]}"} \
    $CMDLINE --port 0 > "$WORK/serve.out" 2> "$WORK/serve.err") &
