@@ -162,7 +162,7 @@ void register_serve(CLI::App& app) {
   cmd->add_option("--port", a->port, "HTTP port (default 8080; 0 picks a free one)");
   cmd->add_option("--token", a->token, "Refused: a token on the command line shows in ps (use --token-file or $FURROW_TOKEN)");
   cmd->add_option("--token-file", a->token_file,
-                  "File whose first line is the API's bearer token, required when not on loopback (else http.token_file, $FURROW_TOKEN)");
+                  "File whose first line is the API's bearer token, required when not on loopback (else http.token_file, the credential furrow-api-token, $FURROW_TOKEN)");
   cmd->add_option("--layout", a->layout, "Frame layout JSON");
   cmd->add_option("--calibration", a->calibration, "Calibration JSON");
   cmd->add_option("--geometry", a->geometry, "Hitch geometry JSON");

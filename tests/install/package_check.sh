@@ -166,20 +166,23 @@ DB=$STATE/field.db
 
 step "the database's group reads it"
 read_runs() { "$@" "$ROOT/usr/bin/furrow" runs --db "$DB" --json > "$WORK/runs.json" 2> "$WORK/runs.err"; }
+stop_daemon() {
+  kill -TERM "$DAEMON"
+  wait "$DAEMON" || true
+  DAEMON=
+  # SQLite gives -wal and -shm the database's mode; a reader who may not create them in the
+  # folder needs them kept.
+  [ -e "$DB-wal" ] && [ -e "$DB-shm" ] || fail "the stopped daemon removed -wal/-shm: readers in the group could not open it"
+}
 if [ ${#AS_READER[@]} -gt 0 ]; then
   read_runs "${AS_READER[@]}" || { cat "$WORK/runs.err"; fail "a member of the group cannot read the running service's database"; }
   if read_runs "${AS_STRANGER[@]}"; then fail "a user outside the group read the database"; fi
-  kill -TERM "$DAEMON"
-  wait "$DAEMON" || true
-  DAEMON=
-  [ -e "$DB-wal" ] && [ -e "$DB-shm" ] || fail "the stopped daemon removed -wal/-shm: readers in the group could not open it"
+  stop_daemon
   read_runs "${AS_READER[@]}" || { cat "$WORK/runs.err"; fail "a member of the group cannot read the stopped service's database"; }
   echo "read by uid 64001 in group 64000, while the daemon (uid 64000) ran and after it stopped"
 else
-  echo "SKIP: switching uids needs root (setpriv); the group read is not checked here"
-  kill -TERM "$DAEMON"
-  wait "$DAEMON" || true
-  DAEMON=
+  stop_daemon
+  echo "SKIP: switching uids needs root (setpriv): the modes and the kept -wal/-shm are checked, not a second uid's read"
 fi
 
 step "README's Installing section"
