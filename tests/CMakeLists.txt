@@ -3,9 +3,10 @@
 
 # The tests' own code is built with little optimisation: what they exercise (the engine, the
 # decoder, the store, the servers) is in the libraries, built at the preset's level; the test
-# files are gtest macros and fixtures, whose -O3 cost a quarter of each file's compile time and
-# whose -O1 (with the sanitizers, -O0) half, for no test that runs measurably slower (issue 40's
-# CI budget; bench/ times the libraries, never a test).
+# files are gtest macros and fixtures. Measured on five test files: -O1 takes 24 % less compile
+# CPU than -O3 (g++ 12), and under ASan -O0 52 % less than -O1 (clang 14), while the tests run
+# as fast (RestingRegions.ASettledBed... under ASan: 31 s with its file at -O0 or -O1). CI's
+# budget is the reason; bench/ times the libraries, never a test.
 if(FURROW_SANITIZE)
   add_compile_options(-O0)
 else()
