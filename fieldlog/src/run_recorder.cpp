@@ -100,7 +100,7 @@ store::RunRow RunRecorder::start(const StartRunRequest& req, const daq::JournalW
   }
   auto row = *store_.get_run(id);
   const outputs::RunContext context{id, utc_iso8601_to_unix_us(row.started_at), req.depth_setpoint_mm,
-                                    req.speed_setpoint_mps, req.repeat};
+                                    req.speed_setpoint_mps, req.repeat, row.info.name};
   run_.emplace(store_, id, context, decoder::Pipeline(files_.layout, cal, files_.geometry.links_at(req.depth_setpoint_mm)));
   emit(outputs_, {"run_started", id, context.started_unix_us,
                   {{"name", row.info.name},

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <set>
@@ -153,21 +154,38 @@ inline std::vector<std::string> args_with_config(const TempDir& dir, unsigned sh
   return args;
 }
 
-// Sends a 3 s run from the collector simulator over UDP; returns the run id and its stored
-// sample count once stopped.
-inline std::pair<std::int64_t, std::size_t> log_a_run(const Daemon& d, unsigned short udp, const TempDir& dir) {
-  const std::int64_t id = api(d, "POST", "/api/runs", {{"depth_setpoint_mm", 220}, {"speed_setpoint_mps", 1.0}}, 201)["id"];
-  Collector c(220, 3.0, 5);
+// Sends a run of `seconds` (3 s) from the collector simulator over UDP, started with `fields`
+// besides its depth and speed (a name, a repeat); returns the run id and its stored sample
+// count once stopped, and the count of samples the collector delivered in `delivered`.
+inline std::pair<std::int64_t, std::size_t> log_a_run(const Daemon& d, unsigned short udp, const TempDir& dir,
+                                                      double seconds = 3.0, const json& fields = json::object(),
+                                                      std::size_t* delivered = nullptr) {
+  json start = fields;
+  start["depth_setpoint_mm"] = 220;
+  start["speed_setpoint_mps"] = 1.0;
+  const std::int64_t id = api(d, "POST", "/api/runs", start, 201)["id"];
+  Collector c(220, seconds, 5);
   boost::asio::io_context io;
   boost::asio::ip::udp::socket sock(io, boost::asio::ip::udp::v4());
   const boost::asio::ip::udp::endpoint to(boost::asio::ip::make_address("127.0.0.1"), udp);
   std::this_thread::sleep_for(300ms);
   c.send(c.frames(), [&](const std::vector<std::uint8_t>& b) { sock.send_to(boost::asio::buffer(b), to); },
          [](std::size_t) { return false; });
-  wait_committed(d, c.sim->truth()["samples_delivered"].get<std::int64_t>());
+  const auto want = c.sim->truth()["samples_delivered"].get<std::int64_t>();
+  wait_committed(d, want);
   api(d, "POST", "/api/runs/" + std::to_string(id) + "/stop", nullptr, 200);
+  if (delivered) *delivered = static_cast<std::size_t>(want);
   store::RunStore st(dir.file("f.db"));
   return {id, st.samples(id).size()};
 }
+
+// Sets NAME=VALUE for the daemons started in its scope (they inherit the environment).
+struct ScopedEnv {
+  std::string name;
+  ScopedEnv(std::string n, const std::string& value) : name(std::move(n)) { setenv(name.c_str(), value.c_str(), 1); }
+  ~ScopedEnv() { unsetenv(name.c_str()); }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+};
 
 }  // namespace furrow::testing::daemon_helpers

@@ -2,7 +2,9 @@
 // v1 write API only, so the v1 path runs end to end into it (started here on free loopback
 // ports, queried back). The v2 API (/api/v2/write, org, bucket, token) has no packaged server:
 // it is checked by a recording HTTP server on loopback that refuses the first posts (503), so
-// the retry is seen to lose and repeat nothing.
+// the retry is seen to lose and repeat nothing. Issue 40: a 1.6 with auth on, a user made by
+// the test, the right password writes (with the static tags, the run's repeat and name, the
+// link state as a field) and a wrong one is named as refused credentials.
 #include <signal.h>
 #include <sys/wait.h>
 
@@ -17,6 +19,7 @@
 
 #include "daemon_helpers.hpp"
 #include "furrow/common/text.hpp"
+#include "support/run_command.hpp"
 #include "furrow/common/utc_time.hpp"
 #include "furrow/outputs/influx_sink.hpp"
 
@@ -26,18 +29,22 @@ namespace {
 using namespace daemon_helpers;
 namespace http = boost::beast::http;
 
-// influxd -config CONF with its HTTP API on 127.0.0.1:PORT and its data in the test's folder.
+// influxd -config CONF with its HTTP API on 127.0.0.1:PORT and its data in the test's folder;
+// with `auth`, [http] auth-enabled and an admin made by the first query (1.x takes one
+// CREATE USER ... WITH ALL PRIVILEGES while no user exists), whom query() then signs in as.
 struct InfluxServer {
   unsigned short port = free_tcp_port(), rpc_port = free_tcp_port();
   pid_t pid = -1;
   web::Endpoint ep;
-  explicit InfluxServer(const TempDir& dir) {
+  std::string sign_in;  // "&u=admin&p=..." once there is an admin
+  explicit InfluxServer(const TempDir& dir, bool auth = false) {
     const std::string conf = dir.file("influxdb.conf");
     std::ofstream(conf) << "reporting-disabled = true\nbind-address = \"127.0.0.1:" << rpc_port << "\"\n"
                         << "[meta]\n  dir = \"" << dir.file("influx/meta") << "\"\n"
                         << "[data]\n  dir = \"" << dir.file("influx/data") << "\"\n  wal-dir = \"" << dir.file("influx/wal")
                         << "\"\n  query-log-enabled = false\n"
                         << "[http]\n  bind-address = \"127.0.0.1:" << port << "\"\n  log-enabled = false\n"
+                        << "  auth-enabled = " << (auth ? "true" : "false") << "\n"
                         << "[monitor]\n  store-enabled = false\n[continuous_queries]\n  enabled = false\n";
     pid = fork();
     if (pid == 0) {
@@ -51,7 +58,13 @@ struct InfluxServer {
     ep.port = port;
     for (int i = 0; i < 200; ++i) {  // up to 10 s for it to answer /ping
       try {
-        if (web::http_request(ep, "GET", "/ping").status == 204) return;
+        if (web::http_request(ep, "GET", "/ping").status == 204) {
+          if (auth) {
+            query("CREATE USER admin WITH PASSWORD 'admin pass' WITH ALL PRIVILEGES", "POST");
+            sign_in = "&u=admin&p=" + percent_encoded("admin pass");
+          }
+          return;
+        }
       } catch (const Error&) {
       }
       std::this_thread::sleep_for(50ms);
@@ -64,7 +77,7 @@ struct InfluxServer {
   }
   // InfluxQL; the series' values, times in microseconds.
   json query(const std::string& q, const std::string& method = "GET") const {
-    const auto r = web::http_request(ep, method, "/query?db=furrow&epoch=u&q=" + percent_encoded(q));
+    const auto r = web::http_request(ep, method, "/query?db=furrow&epoch=u&q=" + percent_encoded(q) + sign_in);
     EXPECT_EQ(r.status, 200) << q << ": " << r.body;
     return json::parse(r.body)["results"][0];
   }
@@ -144,6 +157,79 @@ TEST(InfluxOutput, EverySampleAndTheRunEventsReachARealInfluxDb) {
   EXPECT_GE(good_frames, stored);
 }
 
+// InfluxDB 1.6 with auth on and a user with WRITE on the database, two daemons at once: the
+// right one (password_file) writes every sample with the static tags and the run's repeat and
+// name as tags, the events with the static tags, the decode counters with the link state as a
+// field; the wrong one (its password from $CREDENTIALS_DIRECTORY/influx-password) is refused,
+// says so in /api/status and on stderr, and its database has every sample.
+TEST(InfluxOutput, WithAuthOnTheRightPasswordWritesTaggedLinesAndAWrongOneIsNamed) {
+  TempDir dir, wrong_dir;
+  InfluxServer influx(dir, true);
+  influx.query("CREATE DATABASE furrow", "POST");
+  influx.query("CREATE USER logger WITH PASSWORD 'furrow, pass'", "POST");
+  influx.query("GRANT WRITE ON furrow TO logger", "POST");
+  std::ofstream(dir.file("influx.password")) << "furrow, pass\n";
+  std::filesystem::create_directories(wrong_dir.file("credentials"));
+  std::ofstream(wrong_dir.file("credentials/influx-password")) << "furrow pass\n";
+  const json tags = {{"site", "north field"}, {"tractor", "JD6155"}};
+  json section = {{"url", "http://127.0.0.1:" + std::to_string(influx.port)}, {"api", "v1"}, {"db", "furrow"},
+                  {"username", "logger"}, {"tags", tags}};
+  const auto udp = free_udp_port(), wrong_udp = free_udp_port();
+  std::unique_ptr<Daemon> wrong;
+  {
+    const ScopedEnv creds("CREDENTIALS_DIRECTORY", wrong_dir.file("credentials"));
+    wrong = std::make_unique<Daemon>(F, args_with_config(wrong_dir, wrong_udp, {{"influxdb", section}}), wrong_dir.file("serve.log"));
+  }
+  section["password_file"] = dir.file("influx.password");
+  Daemon d(F, args_with_config(dir, udp, {{"influxdb", section}}), dir.file("serve.log"));
+  std::pair<std::int64_t, std::size_t> wrong_run;
+  std::size_t wrong_delivered = 0, delivered = 0;
+  // 1.5 s runs, at once, with a tare window of 0.5 s (the built-in 2 s would hold every sample back to the stop).
+  std::thread other([&] { wrong_run = log_a_run(*wrong, wrong_udp, wrong_dir, 1.5, {{"tare_window_s", 0.5}}, &wrong_delivered); });
+  const auto [id, stored] = log_a_run(d, udp, dir, 1.5, {{"name", "deep, wet=1"}, {"repeat", 2}, {"tare_window_s", 0.5}}, &delivered);
+  other.join();
+  EXPECT_EQ(stored, delivered);
+
+  const auto st = wait_written(d, stored + 2);
+  EXPECT_EQ(st["auth"], "basic") << st.dump();
+  EXPECT_EQ(st["last_error"], nullptr) << st.dump();
+  EXPECT_EQ(st.dump().find("pass"), std::string::npos) << "the password shows in /api/status";
+  // Every sample found by its run, repeat, name and static tags.
+  const auto counted = rows(influx.query("SELECT count(draft_n) FROM furrow_sample WHERE run = '" + std::to_string(id) +
+                                         "' AND \"repeat\" = '2' AND \"name\" = 'deep, wet=1' AND site = 'north field' AND "
+                                         "tractor = 'JD6155'"));
+  ASSERT_EQ(counted.size(), 1u);
+  EXPECT_EQ(counted[0].at("count").get<std::size_t>(), stored);
+  const auto events = rows(influx.query("SELECT * FROM furrow_event WHERE run = '" + std::to_string(id) + "'"));
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].at("site"), "north field");
+  EXPECT_EQ(events[1].at("tractor"), "JD6155");
+  // furrow_decode: one series (the static tags its only tags), the link state a string field.
+  const auto tag_keys = rows(influx.query("SHOW TAG KEYS FROM furrow_decode"));
+  ASSERT_EQ(tag_keys.size(), 2u);
+  EXPECT_EQ(tag_keys[0].at("tagKey"), "site");
+  EXPECT_EQ(tag_keys[1].at("tagKey"), "tractor");
+  const auto link = rows(influx.query("SELECT last(link_state) FROM furrow_decode WHERE site = 'north field'"));
+  ASSERT_EQ(link.size(), 1u);
+  EXPECT_TRUE(link[0].at("last").is_string() && !link[0].at("last").get<std::string>().empty()) << link[0].at("last");
+
+  // The wrong password: refused, named, retried (at the longest backoff), nothing lost from the database.
+  json ws;
+  for (const auto deadline = std::chrono::steady_clock::now() + 5s; std::chrono::steady_clock::now() < deadline;
+       std::this_thread::sleep_for(50ms)) {
+    ws = api(*wrong, "GET", "/api/status", nullptr, 200)["outputs"]["influxdb"];
+    if (ws["last_error"].is_string()) break;
+  }
+  EXPECT_NE(ws["last_error"].dump().find("InfluxDB refused the credentials (401"), std::string::npos) << ws.dump();
+  EXPECT_NE(ws["last_error"].dump().find("check username 'logger'"), std::string::npos) << ws.dump();
+  EXPECT_EQ(ws["written"], 0) << ws.dump();
+  EXPECT_EQ(ws.dump().find("furrow pass"), std::string::npos) << "the password shows in /api/status";
+  const std::string log = slurp(wrong_dir.file("serve.log"));
+  EXPECT_NE(log.find("furrow serve: influxdb: InfluxDB refused the credentials (401"), std::string::npos) << log;
+  EXPECT_GT(wrong_run.second, 50u);
+  EXPECT_EQ(wrong_run.second, wrong_delivered) << "the database lost samples while InfluxDB refused";
+}
+
 // A loopback HTTP server that records every request and answers the first `refuse` of them 503.
 struct RecordingServer {
   struct Request {
@@ -220,7 +306,7 @@ TEST(InfluxOutput, V2WritesCarryOrgBucketAndTokenAndARetryLosesAndRepeatsNothing
     if (r.answered != 204) continue;
     std::istringstream lines(r.body);
     for (std::string line; std::getline(lines, line);) {
-      const std::string prefix = "furrow_sample,run=" + std::to_string(id) + ",depth_mm=220 seq=";
+      const std::string prefix = "furrow_sample,run=" + std::to_string(id) + ",depth_mm=220,repeat=1,name=220\\ mm\\ #1 seq=";
       if (line.rfind(prefix, 0) != 0) continue;
       ++seen[std::stoull(line.substr(prefix.size()))];
     }
@@ -268,10 +354,25 @@ TEST(InfluxOutput, LineProtocolEscapesWhatWouldBreakALine) {
   s.t_s = 0.25;
   s.draft_n = 4211.5;
   s.force_n = {1, NAN, 2};  // an unknown channel is left out, not written as NaN
-  const outputs::RunContext run{5, 1766336400000000, 220, 1, 1};
+  const outputs::RunContext run{5, 1766336400000000, 220, 1, 1, ""};
   EXPECT_EQ(outputs::InfluxSink::sample_line(run, s),
-            "furrow_sample,run=5,depth_mm=220 seq=3i,t_s=0.25,draft_n=4211.5,vertical_n=0,lateral_n=0,top_link_n=1,"
+            "furrow_sample,run=5,depth_mm=220,repeat=1 seq=3i,t_s=0.25,draft_n=4211.5,vertical_n=0,lateral_n=0,top_link_n=1,"
             "right_pin_n=2 1766336400250000");
+  // Issue 40: the run's repeat and name as tags (escaped; a backslash made a slash), the static
+  // tags on every line, and the link state a field of furrow_decode, not a tag.
+  const outputs::RunContext named{5, 1766336400000000, 220, 1, 3, "wet, 2=\\b c"};
+  const auto tags = outputs::InfluxSink::line_protocol_tags({{"site", "north field"}, {"tractor", "JD,6155"}});
+  EXPECT_EQ(tags, ",site=north\\ field,tractor=JD\\,6155");
+  const auto head = [](const std::string& line, const std::string& want) { return line.substr(0, want.size()) == want ? want : line; };
+  std::string want = "furrow_sample,run=5,depth_mm=220,repeat=3,name=wet\\,\\ 2\\=/b\\ c,site=north\\ field,tractor=JD\\,6155 seq=3i";
+  EXPECT_EQ(head(outputs::InfluxSink::sample_line(named, s, tags), want), want);
+  want = "furrow_event,kind=gap,run=7,site=north\\ field,tractor=JD\\,6155 duration_s=1.5,";
+  EXPECT_EQ(head(outputs::InfluxSink::event_line(e, tags), want), want);
+  outputs::DecodeTick t;
+  t.unix_us = 1766336401000000;
+  t.link_state = "up";
+  want = "furrow_decode,site=north\\ field,tractor=JD\\,6155 link_state=\"up\",bytes_in=0i,";
+  EXPECT_EQ(head(outputs::InfluxSink::decode_line(t, tags), want), want);
 }
 
 }  // namespace

@@ -2,30 +2,37 @@
 // port): every committed sample of a run reaches a subscriber, batch by batch, in order; with
 // no broker the daemon logs on, commits every sample, and /api/status shows the queue and the
 // drops; a broker that comes up after the daemon, or is killed -9 and started again, is
-// connected and sent the later samples, with last_error null again.
+// connected and sent the later samples, with last_error null again. Issue 40: a broker with a
+// password file (the right password delivers, a wrong one is named) and a TLS listener with
+// certificates made here by openssl (the right CA delivers, another is named).
 #include <mosquitto.h>
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <mutex>
 
 #include "daemon_helpers.hpp"
 #include "furrow/common/utc_time.hpp"
+#include "support/run_command.hpp"
 
 namespace furrow::testing {
 namespace {
 
 using namespace daemon_helpers;
 
-// mosquitto -c CONF on 127.0.0.1:PORT, anonymous, no persistence; killed at the end.
+// mosquitto -c CONF on 127.0.0.1:PORT, no persistence, anonymous unless `rest` (the config's
+// lines after the first listener's) says otherwise; killed at the end.
 struct Broker {
   unsigned short port;
   pid_t pid = -1;
   // `at`: a port of the test's choosing (0: a free one).
-  explicit Broker(const TempDir& dir, unsigned short at = 0) : port(at ? at : free_tcp_port()) {
+  explicit Broker(const TempDir& dir, unsigned short at = 0, const std::string& rest = "allow_anonymous true\n")
+      : port(at ? at : free_tcp_port()) {
     const std::string conf = dir.file("mosquitto.conf");
-    std::ofstream(conf) << "listener " << port << " 127.0.0.1\nallow_anonymous true\npersistence false\n";
+    std::ofstream(conf) << "persistence false\nlistener " << port << " 127.0.0.1\n" << rest;
     pid = fork();
     if (pid == 0) {
       const int null = open("/dev/null", O_WRONLY);
@@ -62,9 +69,11 @@ struct Subscriber {
   mosquitto* m = nullptr;
   std::mutex mutex;
   std::vector<std::string> payloads, topics;
-  Subscriber(unsigned short port, const std::string& topic) {
+  // `setup`: what the client needs before it connects (a username and password).
+  Subscriber(unsigned short port, const std::string& topic, const std::function<void(mosquitto*)>& setup = {}) {
     mosquitto_lib_init();
     m = mosquitto_new("furrow-test-subscriber", true, this);
+    if (setup) setup(m);
     mosquitto_message_callback_set(m, [](mosquitto*, void* self, const mosquitto_message* msg) {
       auto* s = static_cast<Subscriber*>(self);
       std::lock_guard<std::mutex> lock(s->mutex);
@@ -88,6 +97,14 @@ struct Subscriber {
       if (only_topic.empty() ? topics[k].ends_with("/samples") : topics[k] == only_topic)
         n += json::parse(payloads[k])["samples"].size();
     return n;
+  }
+  // The payloads of the topics ending in `suffix`, parsed.
+  std::vector<json> parsed(const std::string& suffix) {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::vector<json> out;
+    for (std::size_t k = 0; k < payloads.size(); ++k)
+      if (topics[k].ends_with(suffix)) out.push_back(json::parse(payloads[k]));
+    return out;
   }
 };
 
@@ -226,6 +243,148 @@ TEST(MqttOutput, ABrokerThatComesUpLateIsConnectedAndOneKilledNineIsReconnected)
   const auto deadline = std::chrono::steady_clock::now() + 10s;
   while (sub.samples(topic) < stored && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(50ms);
   EXPECT_EQ(sub.samples(topic), stored);
+}
+
+// Issue 40's tests run two daemons at once, one set up right and one wrong, each logging a
+// short run: the right one's samples reach the broker; the wrong one says why not, on stderr
+// and in /api/status, and its database has every sample. A daemon and its folder.
+struct Side {
+  TempDir dir;
+  unsigned short udp = free_udp_port();
+  std::unique_ptr<Daemon> daemon;
+  std::pair<std::int64_t, std::size_t> run;  // id, stored
+  std::size_t delivered = 0;
+  void start(const json& mqtt) { daemon = std::make_unique<Daemon>(F, args_with_config(dir, udp, {{"mqtt", mqtt}}), dir.file("serve.log")); }
+  json status() const { return api(*daemon, "GET", "/api/status", nullptr, 200)["outputs"]["mqtt"]; }
+  std::string log() const { return slurp(dir.file("serve.log")); }
+};
+
+// Logs a 1.5 s run on both at once (`fields`: the right one's name, repeat), with a tare
+// window of 0.5 s (the built-in calibration's 2 s would hold every sample back to the stop).
+void log_both(Side& right, Side& wrong, json fields) {
+  fields["tare_window_s"] = 0.5;
+  std::thread other([&] { wrong.run = log_a_run(*wrong.daemon, wrong.udp, wrong.dir, 1.5, {{"tare_window_s", 0.5}}, &wrong.delivered); });
+  right.run = log_a_run(*right.daemon, right.udp, right.dir, 1.5, fields, &right.delivered);
+  other.join();
+}
+
+// The wrong side's state, once it names its failure: not connected, nothing published, the
+// reason (`want`) in last_error and on stderr, and every sample in its database.
+void expect_named_failure(const Side& wrong, const std::string& want) {
+  const auto st = mqtt_status_when(*wrong.daemon, [&](const json& s) { return s["last_error"].dump().find(want) != std::string::npos; }, 5s);
+  EXPECT_EQ(st["connected"], false) << st.dump();
+  EXPECT_EQ(st["published"], 0) << st.dump();
+  EXPECT_NE(st["last_error"].dump().find(want), std::string::npos) << st.dump();
+  EXPECT_NE(wrong.log().find("furrow serve: mqtt: "), std::string::npos) << wrong.log();
+  EXPECT_NE(wrong.log().find(want), std::string::npos) << wrong.log();
+  EXPECT_GT(wrong.run.second, 50u);
+  EXPECT_EQ(wrong.run.second, wrong.delivered) << "the database lost samples while the broker refused";
+}
+
+// Waits until the subscriber has `stored` samples on TOPIC/runs/ID/samples.
+void wait_samples(Subscriber& sub, const std::string& topic, std::size_t stored) {
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (sub.samples(topic) < stored && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(sub.samples(topic), stored);
+}
+
+// A broker with a password file and no anonymous client. The right daemon's password is in
+// its password_file; the wrong one has none there, so it takes $CREDENTIALS_DIRECTORY's
+// mqtt-password (wrong) before $FURROW_MQTT_PASSWORD (right): the order documented.
+TEST(MqttOutput, APasswordFileBrokerTakesTheRightPasswordAndNamesAWrongOne) {
+  Side right, wrong;
+  const std::string passwd = right.dir.file("mosquitto.passwd");
+  ASSERT_EQ(run_command("mosquitto_passwd -b -c " + passwd + " furrow 'tilled 4 times'", right.dir).status, 0);
+  Broker broker(right.dir, 0, "allow_anonymous false\npassword_file " + passwd + "\n");
+  Subscriber sub(broker.port, "furrow-test", [](mosquitto* m) { mosquitto_username_pw_set(m, "furrow", "tilled 4 times"); });
+  std::ofstream(right.dir.file("mqtt.password")) << "tilled 4 times\n";
+  std::filesystem::create_directories(wrong.dir.file("credentials"));
+  std::ofstream(wrong.dir.file("credentials/mqtt-password")) << "tilled 3 times\n";
+  const json tags = {{"site", "north field"}, {"tractor", "JD6155"}};
+  json mqtt = {{"host", "127.0.0.1"}, {"port", broker.port}, {"topic", "furrow-test"}, {"username", "furrow"}, {"tags", tags}};
+  {
+    const ScopedEnv creds("CREDENTIALS_DIRECTORY", wrong.dir.file("credentials"));
+    const ScopedEnv env("FURROW_MQTT_PASSWORD", "tilled 4 times");
+    json r = mqtt;
+    r["password_file"] = right.dir.file("mqtt.password");
+    right.start(r);
+    mqtt["client_id"] = "furrow-wrong";
+    wrong.start(mqtt);
+  }
+  log_both(right, wrong, {{"name", "north \"strip\" 2"}, {"repeat", 2}});
+  wait_samples(sub, "furrow-test/runs/" + std::to_string(right.run.first) + "/samples", right.run.second);
+  EXPECT_EQ(right.run.second, right.delivered);
+  const auto st = right.status();
+  EXPECT_EQ(st["connected"], true) << st.dump();
+  EXPECT_EQ(st["username"], "furrow") << st.dump();
+  EXPECT_EQ(st["last_error"], nullptr) << st.dump();
+  EXPECT_EQ(st.dump().find("tilled"), std::string::npos) << "the password shows in /api/status";
+  // The run's name, repeat and the static tags in every batch; the tags in its events too.
+  for (const auto& batch : sub.parsed("/samples")) {
+    EXPECT_EQ(batch["name"], "north \"strip\" 2") << batch.dump();
+    EXPECT_EQ(batch["repeat"], 2) << batch.dump();
+    EXPECT_EQ(batch["depth_mm"], 220) << batch.dump();
+    EXPECT_EQ(batch["tags"], tags) << batch.dump();
+  }
+  const auto events = sub.parsed("/events");
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front()["tags"], tags) << events.front().dump();
+  expect_named_failure(wrong, "refused the connection: not authorised");
+  EXPECT_NE(wrong.status()["last_error"].dump().find("check the username 'furrow'"), std::string::npos) << wrong.status().dump();
+}
+
+// openssl, quietly, in `dir`; fails the test if it fails.
+void openssl(const TempDir& dir, const std::string& args) {
+  const auto r = run_command("cd " + dir.file("") + " && openssl " + args, dir);
+  ASSERT_EQ(r.status, 0) << "openssl " << args << ": " << r.err;
+}
+
+// A CA (NAME.pem, NAME.key) and, signed by it, a certificate for 127.0.0.1 (LEAF.pem,
+// LEAF.key): EC P-256, made in milliseconds.
+void make_ca(const TempDir& dir, const std::string& name) {
+  openssl(dir, "req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 2 -subj /CN=" + name + " -keyout " +
+                   name + ".key -out " + name + ".pem");
+}
+void make_leaf(const TempDir& dir, const std::string& ca, const std::string& leaf) {
+  std::ofstream(dir.file(leaf + ".ext")) << "subjectAltName=IP:127.0.0.1\n";
+  openssl(dir, "req -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -subj /CN=127.0.0.1 -keyout " + leaf + ".key -out " +
+                   leaf + ".csr");
+  openssl(dir, "x509 -req -in " + leaf + ".csr -CA " + ca + ".pem -CAkey " + ca + ".key -CAcreateserial -days 2 -extfile " + leaf +
+                   ".ext -out " + leaf + ".pem");
+  // mosquitto started as root reads its files as the user mosquitto: a test key, readable by all.
+  std::filesystem::permissions(dir.file(leaf + ".key"), std::filesystem::perms::others_read, std::filesystem::perm_options::add);
+}
+
+// A TLS listener that wants a client certificate, beside a plain one for the test's subscriber.
+// The right daemon trusts the CA that signed the broker's certificate and shows its own; the
+// wrong one trusts another CA, and its state says the certificate failed verification.
+TEST(MqttOutput, ATlsListenerTakesTheRightCaAndAClientCertificateAndNamesAWrongCa) {
+  Side right, wrong;
+  const TempDir& d = right.dir;
+  make_ca(d, "lab-ca");
+  make_ca(d, "other-ca");
+  make_leaf(d, "lab-ca", "broker");
+  make_leaf(d, "lab-ca", "client");
+  const unsigned short tls_port = free_tcp_port();
+  Broker broker(d, 0,
+                "allow_anonymous true\nlistener " + std::to_string(tls_port) + " 127.0.0.1\ncafile " + d.file("lab-ca.pem") +
+                    "\ncertfile " + d.file("broker.pem") + "\nkeyfile " + d.file("broker.key") + "\nrequire_certificate true\n");
+  Subscriber sub(broker.port, "furrow-test");
+  const json mqtt = {{"host", "127.0.0.1"}, {"port", tls_port}, {"topic", "furrow-test"}};
+  json r = mqtt, w = mqtt;
+  r["tls"] = {{"ca_file", d.file("lab-ca.pem")}, {"cert_file", d.file("client.pem")}, {"key_file", d.file("client.key")}};
+  w["tls"] = {{"ca_file", d.file("other-ca.pem")}};
+  w["client_id"] = "furrow-wrong";
+  right.start(r);
+  wrong.start(w);
+  log_both(right, wrong, json::object());
+  wait_samples(sub, "furrow-test/runs/" + std::to_string(right.run.first) + "/samples", right.run.second);
+  const auto st = right.status();
+  EXPECT_EQ(st["connected"], true) << st.dump();
+  EXPECT_EQ(st["tls"], true) << st.dump();
+  EXPECT_EQ(st["last_error"], nullptr) << st.dump();
+  expect_named_failure(wrong, "certificate verify failed");
+  EXPECT_NE(wrong.status()["last_error"].dump().find("TLS with 127.0.0.1:"), std::string::npos) << wrong.status().dump();
 }
 
 }  // namespace

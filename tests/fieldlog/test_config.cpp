@@ -6,6 +6,10 @@
 #include "furrow/outputs/mqtt_sink.hpp"
 #include "furrow/outputs/registry.hpp"
 #include "support/doc_blocks.hpp"
+#include "support/temp_dir.hpp"
+
+#include <cstdlib>
+#include <fstream>
 
 using furrow::app::ServeConfig;
 using furrow::web::is_loopback_address;
@@ -32,7 +36,7 @@ TEST(ServeConfig, DocumentedExampleLoads) {
   EXPECT_EQ(c.soil_calibration.sim_replicas, 2);
   EXPECT_EQ(c.soil_calibration.soil_test_spheres, 3000);
   EXPECT_TRUE(c.outputs.count("mqtt"));
-  EXPECT_EQ(mqtt_of(c).port, 1883);
+  EXPECT_EQ(mqtt_of(c).port, 8883);
   EXPECT_EQ(mqtt_of(c).queue_limit, 1000u);
   EXPECT_FALSE(ServeConfig{}.outputs.count("mqtt"));
   EXPECT_TRUE(c.outputs.count("influxdb"));
@@ -66,6 +70,105 @@ TEST(ServeConfig, DocumentedExampleLoads) {
       EXPECT_NE(std::string(e.what()).find("c.json"), std::string::npos) << e.what();
     }
   }
+}
+
+// Issue 40: the outputs' credentials, TLS and static tags as documented, and every mistake an
+// error that names the section and the field.
+TEST(ServeConfig, OutputCredentialsTlsAndTagsAreReadAndTheirErrorsNameTheField) {
+  const auto c = ServeConfig::from_json(json::parse(furrow::testing::doc_block("docs/config.md", "config-example")), "doc");
+  const auto m = mqtt_of(c);
+  EXPECT_EQ(m.username, "furrow");
+  EXPECT_EQ(m.password_file, "/etc/furrow/mqtt.password");
+  ASSERT_TRUE(m.tls.has_value());
+  EXPECT_EQ(m.tls->ca_file, "/etc/furrow/lab-ca.pem");
+  const furrow::outputs::StaticTags tags = {{"site", "north-field"}, {"tractor", "JD6155"}};
+  EXPECT_EQ(m.tags, tags);
+  EXPECT_EQ(influxdb_of(c).tags, tags);
+  const auto v1 = ServeConfig::from_json(json::parse(furrow::testing::doc_block("docs/config.md", "outputs-v1-example")), "doc");
+  const auto i = influxdb_of(v1);
+  EXPECT_EQ(i.api, "v1");
+  EXPECT_EQ(i.username, "furrow");
+  EXPECT_EQ(i.password_file, "/etc/furrow/influxdb.password");
+  EXPECT_EQ(i.tags, tags);
+  EXPECT_EQ(mqtt_of(v1).port, 1883);
+  EXPECT_FALSE(mqtt_of(v1).tls.has_value());
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({"mqtt": {"host": "h", "password": "x"}})", "c.json.mqtt: field 'password': is not read from the config file"},
+      {R"({"mqtt": {"host": "h", "password_file": "/p"}})", "c.json.mqtt: field 'password_file': needs a username"},
+      {R"({"mqtt": {"host": "h", "username": ""}})", "c.json.mqtt: field 'username': must not be empty"},
+      {R"({"mqtt": {"host": "h", "tls": {}}})", "c.json.mqtt.tls: field 'ca_file': is needed"},
+      {R"({"mqtt": {"host": "h", "tls": {"ca_file": "/ca", "cert_file": "/c"}}})", "c.json.mqtt.tls: field 'key_file': a client"},
+      {R"({"mqtt": {"host": "h", "tls": {"ca_file": "/ca", "verify": false}}})", "c.json.mqtt.tls: unknown key 'verify'"},
+      {R"({"mqtt": {"host": "h", "tls": "/ca"}})", "c.json.mqtt.tls: expected a JSON object"},
+      {R"({"mqtt": {"host": "h", "tags": {"": "x"}}})", "c.json.mqtt.tags: field '': the key is empty"},
+      {R"({"mqtt": {"host": "h", "tags": {"site": ""}}})", "c.json.mqtt.tags: field 'site': the value is empty"},
+      {R"({"mqtt": {"host": "h", "tags": {"site": 3}}})", "c.json.mqtt.tags: field 'site': expected a string"},
+      {R"({"mqtt": {"host": "h", "tags": ["site"]}})", "c.json.mqtt.tags: expected a JSON object"},
+      {R"({"influxdb": {"url": "http://h:1", "org": "o", "bucket": "b", "tags": {"run": "x"}}})",
+       "c.json.influxdb.tags: field 'run': is a tag furrow writes itself"},
+      {R"({"influxdb": {"url": "http://h:1", "org": "o", "bucket": "b", "tags": {"_field": "x"}}})",
+       "c.json.influxdb.tags: field '_field': keys starting with '_'"},
+      {R"({"influxdb": {"url": "http://h:1", "org": "o", "bucket": "b", "tags": {"a": "b\\c"}}})",
+       "c.json.influxdb.tags: field 'a': the value holds a backslash"},
+      {R"({"influxdb": {"url": "http://h:1", "org": "o", "bucket": "b", "tags": {"a\nb": "c"}}})", "the key holds a control character"},
+      {R"({"influxdb": {"url": "http://h:1", "org": "o", "bucket": "b", "username": "u"}})",
+       "c.json.influxdb: field 'username': is for the v1 API"},
+      {R"({"influxdb": {"url": "http://h:1", "api": "v1", "db": "d", "password_file": "/p"}})",
+       "c.json.influxdb: field 'password_file': needs a username"},
+      {R"({"influxdb": {"url": "http://h:1", "api": "v1", "db": "d", "username": "u", "token_file": "/t"}})",
+       "c.json.influxdb: field 'token_file': cannot go with username"},
+      {R"({"influxdb": {"url": "http://h:1", "api": "v1", "db": "d", "username": "u", "password": "p"}})",
+       "c.json.influxdb: field 'password': is not read from the config file"},
+  };
+  for (const auto& [text, want] : bad) {
+    try {
+      ServeConfig::from_json(json::parse(text), "c.json");
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const furrow::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+    }
+  }
+  // The files are read when the daemon starts: a missing CA is named by its field.
+  try {
+    (void)furrow::outputs::make_output("mqtt", json::parse(R"({"host": "h", "tls": {"ca_file": "/nonexistent/ca.pem"}})"));
+    ADD_FAILURE() << "no CA file, and no error";
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("config.mqtt.tls: field 'ca_file': /nonexistent/ca.pem: cannot be read"), std::string::npos)
+        << e.what();
+  }
+}
+
+// Where an output's password comes from, in order: its *_file, systemd's credential, the
+// environment; sent as HTTP Basic auth.
+TEST(ServeConfig, InfluxPasswordPrecedenceAndBasicAuth) {
+  furrow::testing::TempDir dir;
+  std::ofstream(dir.file("pw")) << "from file  \n";
+  std::ofstream(dir.file("influx-password")) << "from credential\n";
+  unsetenv("CREDENTIALS_DIRECTORY");
+  unsetenv("FURROW_INFLUX_PASSWORD");
+  furrow::outputs::InfluxSinkConfig q;
+  q.api = "v1";
+  q.db = "d";
+  q.username = "logger";
+  EXPECT_THROW(q.read_secrets(), furrow::Error);  // a username and no password anywhere
+  setenv("FURROW_INFLUX_PASSWORD", "furrow, pass", 1);
+  q.read_secrets();
+  EXPECT_EQ(q.password, "furrow, pass");
+  EXPECT_EQ(q.authorization(), "Basic bG9nZ2VyOmZ1cnJvdywgcGFzcw==");
+  setenv("CREDENTIALS_DIRECTORY", dir.file("").c_str(), 1);
+  q.read_secrets();
+  EXPECT_EQ(q.password, "from credential");
+  q.password_file = dir.file("pw");
+  q.read_secrets();
+  EXPECT_EQ(q.password, "from file");
+  unsetenv("CREDENTIALS_DIRECTORY");
+  unsetenv("FURROW_INFLUX_PASSWORD");
+  q.username = "a";
+  q.password = "b";
+  EXPECT_EQ(q.authorization(), "Basic YTpi");
+  q.username.clear();
+  q.token = "t0k";
+  EXPECT_EQ(q.authorization(), "Token t0k");
 }
 
 TEST(ServeConfig, SoilCalibrationIsAutoByDefaultAndItsKeysAreChecked) {

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -28,7 +29,13 @@ struct RunContext {
   double depth_setpoint_mm = 0;
   double speed_setpoint_mps = 0;
   int repeat = 1;
+  std::string name;  // the run's name as stored ("220 mm #1" when none was given)
 };
+
+// An output's static tags, from its section's "tags" object (docs/config.md, "Static tags"):
+// key and value, in key order, checked as the config is read (non-empty, no control
+// characters or backslashes, no key that furrow writes itself).
+using StaticTags = std::vector<std::pair<std::string, std::string>>;
 
 // Something that happened to a run or the link: kind "run_started", "run_stopped", "gap"
 // (a link outage inside a run) or "link" (the source's state changed). Fields by kind in
