@@ -318,6 +318,7 @@ InfluxSinkConfig InfluxSinkConfig::from_json(const JsonObject& x) {
   q.password_file = x.string_or("password_file", "");
   for (const char* key : {"token_file", "username", "password_file"})
     if (x.has(key) && x.string(key).empty()) x.fail(key, "must not be empty (leave it out for none)");
+  if (q.username.find(':') != std::string::npos) x.fail("username", "cannot hold a ':' (HTTP Basic auth ends the name there)");
   if (!q.username.empty() && q.api != "v1") x.fail("username", "is for the v1 API (InfluxDB 1.x); v2 takes a token (token_file)");
   if (!q.username.empty() && !q.token_file.empty()) x.fail("token_file", "cannot go with username: sign in with one or the other");
   if (!q.password_file.empty() && q.username.empty()) x.fail("password_file", "needs a username");

@@ -216,8 +216,13 @@ void MqttSink::on_disconnect(mosquitto*, void* self, int rc) {
   auto* s = static_cast<MqttSink*>(self);
   std::lock_guard<std::mutex> lock(s->mutex_);
   s->connected_ = false;
-  // A refusal's reason stays: its disconnect follows at once and would hide it.
-  if (rc == 0 || s->refused_) return;
+  // A refusal's reason stays: its disconnect follows at once and would hide it (a later
+  // disconnect, as the broker going away, says its own).
+  if (s->refused_) {
+    s->refused_ = false;
+    return;
+  }
+  if (rc == 0) return;
   if (s->cfg_.tls && !s->tls_error_.empty()) return s->set_error(s->tls_failure());
   s->set_error("disconnected from " + s->broker() + ": " + std::string(mosquitto_strerror(rc)));
 }

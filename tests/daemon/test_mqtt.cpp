@@ -326,9 +326,11 @@ TEST(MqttOutput, APasswordFileBrokerTakesTheRightPasswordAndNamesAWrongOne) {
     EXPECT_EQ(batch["depth_mm"], 220) << batch.dump();
     EXPECT_EQ(batch["tags"], tags) << batch.dump();
   }
-  const auto events = sub.parsed("/events");
+  const auto events = sub.parsed("/events"), ticks = sub.parsed("/status/decode");
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.front()["tags"], tags) << events.front().dump();
+  ASSERT_FALSE(ticks.empty());
+  EXPECT_EQ(ticks.back()["tags"], tags) << ticks.back().dump();
   expect_named_failure(wrong, "refused the connection: not authorised");
   EXPECT_NE(wrong.status()["last_error"].dump().find("check the username 'furrow'"), std::string::npos) << wrong.status().dump();
 }

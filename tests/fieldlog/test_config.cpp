@@ -113,6 +113,8 @@ TEST(ServeConfig, OutputCredentialsTlsAndTagsAreReadAndTheirErrorsNameTheField) 
       {R"({"influxdb": {"url": "http://h:1", "org": "o", "bucket": "b", "tags": {"a\nb": "c"}}})", "the key holds a control character"},
       {R"({"influxdb": {"url": "http://h:1", "org": "o", "bucket": "b", "username": "u"}})",
        "c.json.influxdb: field 'username': is for the v1 API"},
+      {R"({"influxdb": {"url": "http://h:1", "api": "v1", "db": "d", "username": "a:b"}})",
+       "c.json.influxdb: field 'username': cannot hold a ':'"},
       {R"({"influxdb": {"url": "http://h:1", "api": "v1", "db": "d", "password_file": "/p"}})",
        "c.json.influxdb: field 'password_file': needs a username"},
       {R"({"influxdb": {"url": "http://h:1", "api": "v1", "db": "d", "username": "u", "token_file": "/t"}})",
