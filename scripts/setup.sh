@@ -11,7 +11,7 @@ packages=(
   socat procps                    # serial (pty) and process tests
   dpkg-dev file                   # the .deb (cpack: dpkg-shlibdeps finds its Depends)
   libsystemd-dev python3          # sd_notify for the service; python3 for the scripts and demo
-  libmosquitto-dev mosquitto      # the MQTT output and the broker its test runs
+  libmosquitto-dev mosquitto openssl  # the MQTT output, the broker its tests run (mosquitto_passwd) and the TLS test's certificates
   influxdb                        # InfluxDB 1.6, the real server the influxdb output is tested against
   slurmctld slurmd slurm-client munge  # the Slurm executor's test starts a one-node cluster of its own
 )
