@@ -157,17 +157,31 @@ TEST(InfluxOutput, EverySampleAndTheRunEventsReachARealInfluxDb) {
   EXPECT_GE(good_frames, stored);
 }
 
+// The sink's status once last_error says something (or after 5 s).
+json status_once_failed(const Daemon& d) {
+  json st;
+  for (const auto deadline = std::chrono::steady_clock::now() + 5s; std::chrono::steady_clock::now() < deadline;
+       std::this_thread::sleep_for(50ms)) {
+    st = api(d, "GET", "/api/status", nullptr, 200)["outputs"]["influxdb"];
+    if (st["last_error"].is_string()) break;
+  }
+  return st;
+}
+
 // InfluxDB 1.6 with auth on and a user with WRITE on the database, two daemons at once: the
 // right one (password_file) writes every sample with the static tags and the run's repeat and
 // name as tags, the events with the static tags, the decode counters with the link state as a
 // field; the wrong one (its password from $CREDENTIALS_DIRECTORY/influx-password) is refused,
-// says so in /api/status and on stderr, and its database has every sample.
+// says so in /api/status and on stderr, and its database has every sample; a third, whose
+// user may only read, is refused with 403.
 TEST(InfluxOutput, WithAuthOnTheRightPasswordWritesTaggedLinesAndAWrongOneIsNamed) {
   TempDir dir, wrong_dir;
   InfluxServer influx(dir, true);
   influx.query("CREATE DATABASE furrow", "POST");
   influx.query("CREATE USER logger WITH PASSWORD 'furrow, pass'", "POST");
   influx.query("GRANT WRITE ON furrow TO logger", "POST");
+  influx.query("CREATE USER viewer WITH PASSWORD 'viewer pass'", "POST");
+  influx.query("GRANT READ ON furrow TO viewer", "POST");
   std::ofstream(dir.file("influx.password")) << "furrow, pass\n";
   std::filesystem::create_directories(wrong_dir.file("credentials"));
   std::ofstream(wrong_dir.file("credentials/influx-password")) << "furrow pass\n";
@@ -182,6 +196,13 @@ TEST(InfluxOutput, WithAuthOnTheRightPasswordWritesTaggedLinesAndAWrongOneIsName
   }
   section["password_file"] = dir.file("influx.password");
   Daemon d(F, args_with_config(dir, udp, {{"influxdb", section}}), dir.file("serve.log"));
+  // A user who may read but not write: 403, named too (its decode counters are posted without a run).
+  TempDir viewer_dir;
+  std::ofstream(viewer_dir.file("influx.password")) << "viewer pass\n";
+  json viewer_section = section;
+  viewer_section["username"] = "viewer";
+  viewer_section["password_file"] = viewer_dir.file("influx.password");
+  Daemon viewer(F, args_with_config(viewer_dir, free_udp_port(), {{"influxdb", viewer_section}}), viewer_dir.file("serve.log"));
   std::pair<std::int64_t, std::size_t> wrong_run;
   std::size_t wrong_delivered = 0, delivered = 0;
   // 1.5 s runs, at once, with a tare window of 0.5 s (the built-in 2 s would hold every sample back to the stop).
@@ -214,16 +235,14 @@ TEST(InfluxOutput, WithAuthOnTheRightPasswordWritesTaggedLinesAndAWrongOneIsName
   EXPECT_TRUE(link[0].at("last").is_string() && !link[0].at("last").get<std::string>().empty()) << link[0].at("last");
 
   // The wrong password: refused, named, retried (at the longest backoff), nothing lost from the database.
-  json ws;
-  for (const auto deadline = std::chrono::steady_clock::now() + 5s; std::chrono::steady_clock::now() < deadline;
-       std::this_thread::sleep_for(50ms)) {
-    ws = api(*wrong, "GET", "/api/status", nullptr, 200)["outputs"]["influxdb"];
-    if (ws["last_error"].is_string()) break;
-  }
+  const json ws = status_once_failed(*wrong);
   EXPECT_NE(ws["last_error"].dump().find("InfluxDB refused the credentials (401"), std::string::npos) << ws.dump();
   EXPECT_NE(ws["last_error"].dump().find("check username 'logger'"), std::string::npos) << ws.dump();
   EXPECT_EQ(ws["written"], 0) << ws.dump();
   EXPECT_EQ(ws.dump().find("furrow pass"), std::string::npos) << "the password shows in /api/status";
+  const json vs = status_once_failed(viewer);
+  EXPECT_NE(vs["last_error"].dump().find("InfluxDB refused the credentials (403"), std::string::npos) << vs.dump();
+  EXPECT_EQ(vs["written"], 0) << vs.dump();
   const std::string log = slurp(wrong_dir.file("serve.log"));
   EXPECT_NE(log.find("furrow serve: influxdb: InfluxDB refused the credentials (401"), std::string::npos) << log;
   EXPECT_GT(wrong_run.second, 50u);
