@@ -108,7 +108,10 @@ unit_value() { sed -n "s/^$1=//p" "$UNIT" | tail -1; }
 [ "$(unit_value User)" = furrow ] && [ "$(unit_value Group)" = furrow ] || fail "unit: not User=furrow Group=furrow"
 [ -z "$(unit_value DynamicUser)" ] || fail "unit: DynamicUser"
 [ "$(unit_value StateDirectory)" = furrow ] && [ "$(unit_value StateDirectoryMode)" = 0750 ] || fail "unit: state directory"
-[ "$(unit_value LoadCredential)" = furrow-api-token ] || fail "unit: no LoadCredential=furrow-api-token"
+# The API token's credential and the outputs' (the names the daemon and outputs/ read).
+for cred in furrow-api-token mqtt-password influx-password influx-token; do
+  grep -qx "LoadCredential=$cred" "$UNIT" || fail "unit: no LoadCredential=$cred"
+done
 grep -q 'furrow-api-token' "$ROOT/usr/share/man/man1/furrow.1.gz" 2> /dev/null || zcat "$ROOT/usr/share/man/man1/furrow.1.gz" | grep -q 'furrow\\-api\\-token' ||
   fail "the man page does not name the credential"
 
