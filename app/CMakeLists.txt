@@ -1,5 +1,9 @@
 file(GLOB FURROW_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(furrow ${FURROW_APP_SOURCES})
+# One translation unit per few commands: each command file pulls in CLI11 and nlohmann-json,
+# whose inline code costs most of its compile time, so compiling them together saves the
+# repeats (CI's budget).
+set_target_properties(furrow PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
 # systemd's notify protocol for `furrow serve` as a service (service_notify.cpp).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)

@@ -16,6 +16,15 @@ add_library(furrow_web STATIC src/http_server.cpp src/http_config.cpp src/logger
   src/page_parts.cpp src/page_runs.cpp src/page_depth.cpp src/page_summary.cpp src/page_soil.cpp src/page_live.cpp src/page_sweep.cpp
   src/page_document.cpp src/report_text.cpp ${FURROW_ASSETS_CPP})
 add_library(furrow::web ALIAS furrow_web)
+# A few sources per translation unit: most include Beast and nlohmann-json, whose templates each
+# file would otherwise instantiate and optimise again (CI's budget).
+set_target_properties(furrow_web PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+set_source_files_properties(${FURROW_ASSETS_CPP} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# g++ takes a source included into the unity file for a header, and so warns of a class whose
+# member's type is in that source's anonymous namespace: true only of real headers.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(furrow_web PRIVATE -Wno-subobject-linkage)
+endif()
 target_include_directories(furrow_web PUBLIC include PRIVATE src)
 target_link_libraries(furrow_web PUBLIC furrow_comparison furrow_fieldlog furrow_jobs furrow_store furrow_h5 furrow_analysis furrow_sim_result Boost::headers Threads::Threads
   nlohmann_json::nlohmann_json PRIVATE furrow_warnings)
