@@ -1,11 +1,10 @@
 #include "output_support.hpp"
 
 #include <cstdio>
-#include <cstdlib>
-#include <filesystem>
 #include <string_view>
 
 #include "furrow/common/error.hpp"
+#include "furrow/common/journal_level.hpp"
 #include "furrow/common/json_file.hpp"
 #include "furrow/common/secret.hpp"
 
@@ -14,11 +13,7 @@ namespace furrow::outputs::detail {
 std::optional<std::string> read_output_secret(const std::string& file, const std::string& credential, const char* env,
                                               const std::string& what) {
   if (!file.empty()) return read_secret(file, nullptr, what);
-  if (const char* dir = std::getenv("CREDENTIALS_DIRECTORY"); dir && *dir) {
-    const auto path = std::filesystem::path(dir) / credential;
-    std::error_code ec;
-    if (std::filesystem::exists(path, ec)) return read_secret(path.string(), nullptr, what);
-  }
+  if (auto c = read_credential(credential, what)) return c;
   return read_secret("", env, what);
 }
 
@@ -61,23 +56,12 @@ void refuse_inline_secret(const JsonObject& section, const char* key, const std:
   if (section.has(key)) section.fail(key, "is not read from the config file (it is often world-readable); " + instead);
 }
 
-namespace {
-// As the daemon's own lines: a journald priority prefix when stderr is the journal.
-const char* journal_warning_prefix() {
-  static const bool journal = [] {
-    const char* j = std::getenv("JOURNAL_STREAM");
-    return j && *j;
-  }();
-  return journal ? "<4>" : "";
-}
-}  // namespace
-
 void log_change(const char* output, std::string& logged, const std::string& now, const std::string& recovered) {
   if (now == logged) return;
   if (now.empty()) {
     if (!recovered.empty()) std::fprintf(stderr, "furrow serve: %s: %s\n", output, recovered.c_str());
   } else {
-    std::fprintf(stderr, "%sfurrow serve: %s: %s\n", journal_warning_prefix(), output, now.c_str());
+    std::fprintf(stderr, "%sfurrow serve: %s: %s\n", journal_prefix(4), output, now.c_str());
   }
   logged = now;
 }
