@@ -7,9 +7,12 @@
 # resolution.
 #
 #   bench/sim/resolution.sh BUILD_DIR [OUT_DIR]
-#   FACTORS="1 0.7 0.5" SEEDS="1 2" DEPTH=220 COHESION=125500 WIDE=260 bench/sim/resolution.sh build/release
+#   FACTORS="1 0.7 0.5" SEEDS="1 2" MIRRORS="0 1" DEPTH=220 COHESION=125500 WIDE=260 bench/sim/resolution.sh build/release
 #
-# FACTORS: the band's radius factors (1: no band, today's bed); SEEDS: one replica each; DEPTH in
+# FACTORS: the band's radius factors (1: no band, today's bed); SEEDS: one bed each; MIRRORS: 0
+# for the bed as it settled, 1 for the same bed mirrored along travel (the tool meets the soil in
+# the other order: a second replica that costs a pass and no bed, as `furrow calibrate`'s odd
+# replicas do); "0 1" gives two replicas a seed. DEPTH in
 # mm; COHESION: the contact cohesion in Pa (default: the demo's calibrated soil); BAND_HALF,
 # TRANSITION: the band's half width and transition in m; WIDE: a depth to run also in the bin
 # twice as wide (none if empty). Beds are cached ($FURROW_BED_CACHE): a second run costs the
@@ -20,14 +23,16 @@ furrow="$build/app/furrow"
 here=$(cd "$(dirname "$0")/../.." && pwd)
 factors=${FACTORS:-"1 0.7 0.5"}; seeds=${SEEDS:-"1 2"}; depth=${DEPTH:-220}
 cohesion=${COHESION:-125500}; half=${BAND_HALF:-0.06}; transition=${TRANSITION:-0.05}; wide=${WIDE:-}
+mirrors=${MIRRORS:-0}
 mkdir -p "$out"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
 
-# preset NAME FACTOR SEED WIDTH_SCALE: the quick preset's cohesive soil with the band and seed.
+# preset NAME FACTOR SEED WIDTH_SCALE MIRROR: the quick preset's cohesive soil with the band,
+# seed and mirror.
 preset() {
-  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" <<'PY'
+  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" "${5:-0}" <<'PY'
 import json, sys
-src, dst, f, seed, widen, coh, half, trans = sys.argv[1:9]
+src, dst, f, seed, widen, coh, half, trans, mirror = sys.argv[1:10]
 p = json.load(open(src))
 b = p["bed"]
 p["name"] = dst.rsplit("/", 1)[-1][:-5]
@@ -38,6 +43,9 @@ p["stop_rule"] = {"relative_sem": 0.02, "min_travel_m": 0.3}
 b["soil_contact"]["cohesion_pa"] = float(coh)
 b["soil_contact"]["cohesion_radius_multiplier"] = 1.0
 b["seed"] = int(seed)
+if mirror == "1":
+    p["mirror_bed_along_travel"] = True
+    p["description"] += ", mirrored along travel"
 if float(widen) != 1:
     b["bin_size_m"][1] *= float(widen)
     b["count"] = int(round(b["count"] * float(widen)))
@@ -61,6 +69,7 @@ out, depth, rows = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
 print("| band factor | spheres | band mean diameter / mm | point / mean diameter | replicas | steady draft / N | "
       "standard error / N | levels off | pass wall time / s |")
 print("|---|---|---|---|---|---|---|---|---|")
+last = []
 for row in rows:
     f, names = row.split("=")
     s = [json.load(open("%s/%s-%d.json" % (out, n, depth))) for n in names.split(",")]
@@ -73,28 +82,50 @@ for row in rows:
     print("| %s | %d | %.1f | %.2f | %d | %.0f | %s | %d of %d | %.0f |" % (
         f, b["spheres"], 1e3 * d, 0.06 / d, len(m), mean, "n/a" if math.isnan(se) else "%.0f" % se,
         sum(1 for x in s if x["levels_off"]), len(m), sum(wall) / len(wall)))
+    last.append((f, mean, se))
+# The issue's test of convergence: the two finest levels differ by less than their replicas'
+# combined standard error, sqrt(se_a^2 + se_b^2).
+if len(last) >= 2:
+    (fa, ma, sa), (fb, mb, sb) = last[-2], last[-1]
+    if math.isnan(sa) or math.isnan(sb):
+        print("\nfactors %s and %s differ by %.0f N; no standard error without two replicas each" % (fa, fb, mb - ma))
+    else:
+        comb = math.hypot(sa, sb)
+        print("\nfactors %s and %s differ by %.0f N (%.1f %%), combined standard error %.0f N: %s" % (
+            fa, fb, mb - ma, 100 * (mb - ma) / ma, comb, "converged" if abs(mb - ma) < comb else "not converged"))
 PY
 }
 
-# Seeds outer, factors inner: a study cut short still has one replica of every level. Passes
+mtag() { [ "$1" = 1 ] && echo "-m" || true; }
+
+# Seeds outer, then mirrors, factors inner: a study cut short still has one replica of every level. Passes
 # already made (their JSON present) are not run again; TABLE_ONLY=1 prints the table of what is there.
 if [ -z "${TABLE_ONLY:-}" ]; then
   for s in $seeds; do
-    for f in $factors; do
-      n="res-f$f-s$s"
-      [ -s "$out/$n-$depth.json" ] || { preset "$n" "$f" "$s" 1 && run "$n" "$depth"; }
+    for m in $mirrors; do
+      for f in $factors; do
+        n="res-f$f-s$s$(mtag "$m")"
+        [ -s "$out/$n-$depth.json" ] || { preset "$n" "$f" "$s" 1 "$m" && run "$n" "$depth"; }
+      done
+      if [ -n "$wide" ]; then
+        for w in narrow wide; do
+          n="res-$w-s$s$(mtag "$m")"
+          [ -s "$out/$n-$wide.json" ] || { preset "$n" 1 "$s" "$([ $w = wide ] && echo 2 || echo 1)" "$m" && run "$n" "$wide"; }
+        done
+      fi
     done
-    if [ -n "$wide" ]; then
-      [ -s "$out/res-narrow-s$s-$wide.json" ] || { preset "res-narrow-s$s" 1 "$s" 1 && run "res-narrow-s$s" "$wide"; }
-      [ -s "$out/res-wide-s$s-$wide.json" ] || { preset "res-wide-s$s" 1 "$s" 2 && run "res-wide-s$s" "$wide"; }
-    fi
   done
 fi
 
 # NAME-PREFIX: "label=name,name" for the replicas whose result is there.
 present() {
   local label=$1 prefix=$2 d=$3 names=()
-  for s in $seeds; do [ -s "$out/$prefix-s$s-$d.json" ] && names+=("$prefix-s$s"); done
+  for s in $seeds; do
+    for m in $mirrors; do
+      local n="$prefix-s$s$(mtag "$m")"
+      [ -s "$out/$n-$d.json" ] && names+=("$n")
+    done
+  done
   [ ${#names[@]} -gt 0 ] && echo "$label=$(IFS=,; echo "${names[*]}")"
 }
 rows=()
