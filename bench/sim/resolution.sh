@@ -9,7 +9,7 @@
 #   bench/sim/resolution.sh BUILD_DIR [OUT_DIR]
 #   FACTORS="1 0.7 0.5" SEEDS="1 2" MIRRORS="0 1" DEPTH=220 COHESION=125500 WIDE=260 bench/sim/resolution.sh build/release
 #
-# FACTORS: the band's radius factors (1: no band, today's bed); SEEDS: one bed each; MIRRORS: 0
+# FACTORS: the band's radius factors (1: no band, today's bed; empty: none, for WIDE alone); SEEDS: one bed each; MIRRORS: 0
 # for the bed as it settled, 1 for the same bed mirrored along travel (the tool meets the soil in
 # the other order: a second replica that costs a pass and no bed, as `furrow calibrate`'s odd
 # replicas do); "0 1" gives two replicas a seed. DEPTH in
@@ -21,7 +21,7 @@ set -euo pipefail
 build=${1:?build dir}; out=${2:-/tmp/furrow-resolution}
 furrow="$build/app/furrow"
 here=$(cd "$(dirname "$0")/../.." && pwd)
-factors=${FACTORS:-"1 0.7 0.5"}; seeds=${SEEDS:-"1 2"}; depth=${DEPTH:-220}
+factors=${FACTORS-"1 0.7 0.5"}; seeds=${SEEDS:-"1 2"}; depth=${DEPTH:-220}
 cohesion=${COHESION:-125500}; half=${BAND_HALF:-0.06}; transition=${TRANSITION:-0.05}; wide=${WIDE:-}
 mirrors=${MIRRORS:-0}
 mkdir -p "$out"
