@@ -65,8 +65,8 @@ run() {
 table() {
   python3 - "$out" "$depth" "$@" <<'PY'
 import json, math, sys
-out, depth, rows = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
-print("| band factor | spheres | band mean diameter / mm | point / mean diameter | replicas | steady draft / N | "
+out, depth, label, rows = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4:]
+print("| " + label + " | spheres | band mean diameter / mm | point / mean diameter | replicas | steady draft / N | "
       "standard error / N | levels off | pass wall time / s |")
 print("|---|---|---|---|---|---|---|---|---|")
 last = []
@@ -88,10 +88,10 @@ for row in rows:
 if len(last) >= 2:
     (fa, ma, sa), (fb, mb, sb) = last[-2], last[-1]
     if math.isnan(sa) or math.isnan(sb):
-        print("\nfactors %s and %s differ by %.0f N; no standard error without two replicas each" % (fa, fb, mb - ma))
+        print("\n%s and %s differ by %.0f N (%.1f %%); no standard error without two replicas each" % (fa, fb, mb - ma, 100 * (mb - ma) / ma))
     else:
         comb = math.hypot(sa, sb)
-        print("\nfactors %s and %s differ by %.0f N (%.1f %%), combined standard error %.0f N: %s" % (
+        print("\n%s and %s differ by %.0f N (%.1f %%), combined standard error %.0f N: %s" % (
             fa, fb, mb - ma, 100 * (mb - ma) / ma, comb, "converged" if abs(mb - ma) < comb else "not converged"))
 PY
 }
@@ -130,13 +130,15 @@ present() {
 }
 rows=()
 for f in $factors; do r=$(present "$f" "res-f$f" "$depth") && rows+=("$r"); done
-echo
-echo "depth $depth mm, contact cohesion $cohesion Pa, band half width $half m, transition $transition m"
-table "${rows[@]}"
+if [ ${#rows[@]} -gt 0 ]; then
+  echo
+  echo "depth $depth mm, contact cohesion $cohesion Pa, band half width $half m, transition $transition m"
+  table "band factor" "${rows[@]}"
+fi
 if [ -n "$wide" ]; then
   echo
   echo "depth $wide mm: the bin as it is (0.3 m) and twice as wide (0.6 m), no band"
   rows=()
   for w in narrow wide; do r=$(present "$w" "res-$w" "$wide") && rows+=("$r"); done
-  depth=$wide table "${rows[@]}"
+  depth=$wide table "bin" "${rows[@]}"
 fi
