@@ -1,38 +1,45 @@
 #!/usr/bin/env bash
 # The resolution study (docs/subsoiler.md, "Resolution study"): the draft of one cohesive soil at
 # one depth on beds whose band along the tool's path is finer by each factor, replicas on
-# independent beds (seeds), and the steady means with their standard errors; then, optionally,
-# the deep pass in a bin twice as wide. A soil whose strength is a stress (the contact
-# cohesion) keeps its parameters at every level, so what changes from row to row is only the
-# resolution.
+# independent beds (seeds) and their mirrors, the steady means and the mean over one stretch of
+# the bin, with their standard errors; then, optionally, one depth in bins twice as wide and
+# twice as long. A soil whose strength is a stress (the contact cohesion) keeps its parameters
+# at every level, so what changes from row to row is only the resolution (or the bin).
 #
 #   bench/sim/resolution.sh BUILD_DIR [OUT_DIR]
-#   FACTORS="1 0.7 0.5" SEEDS="1 2" MIRRORS="0 1" DEPTH=220 COHESION=125500 WIDE=260 bench/sim/resolution.sh build/release
+#   FACTORS="1 0.7 0.5" SEEDS="1 2" MIRRORS="0 1" DEPTH=220 WIDE=260 BINS="narrow wide long" \
+#     bench/sim/resolution.sh build/release
 #
-# FACTORS: the band's radius factors (1: no band, today's bed; empty: none, for WIDE alone); SEEDS: one bed each; MIRRORS: 0
-# for the bed as it settled, 1 for the same bed mirrored along travel (the tool meets the soil in
-# the other order: a second replica that costs a pass and no bed, as `furrow calibrate`'s odd
-# replicas do); "0 1" gives two replicas a seed. DEPTH in
-# mm; COHESION: the contact cohesion in Pa (default: the demo's calibrated soil); BAND_HALF,
-# TRANSITION: the band's half width and transition in m; WIDE: a depth to run also in the bin
-# twice as wide (none if empty). Beds are cached ($FURROW_BED_CACHE): a second run costs the
-# passes only.
+# FACTORS   the band's radius factors (1: no band, today's bed; empty: no band rows)
+# SEEDS     one bed each
+# MIRRORS   0: the bed as it settled; 1: the same bed mirrored along travel (the tool meets the
+#           soil in the other order: a replica that costs a pass and no bed, as `furrow
+#           calibrate`'s odd replicas); "0 1": two replicas a seed
+# DEPTH     mm (220)
+# COHESION  the contact cohesion, Pa (the demo's calibrated soil, 125500)
+# BAND_HALF, TRANSITION   the band's half width and transition, m (0.06, 0.05)
+# WINDOW    the stretch of the bin whose mean draft every pass is compared on: the point's x from
+#           and to, m ("0.1 0.3"; every pass reaches it, stopped early or not)
+# WIDE      a depth to run in other bins, no band (none if empty); BINS which ("narrow wide"):
+#           narrow is quick's 0.9 x 0.3 m, wide twice as wide, long twice as long
+# Beds are cached ($FURROW_BED_CACHE): a second run costs the passes only; passes already made
+# (their JSON present) are not run again; TABLE_ONLY=1 prints the tables of what is there.
 set -euo pipefail
 build=${1:?build dir}; out=${2:-/tmp/furrow-resolution}
 furrow="$build/app/furrow"
 here=$(cd "$(dirname "$0")/../.." && pwd)
 factors=${FACTORS-"1 0.7 0.5"}; seeds=${SEEDS:-"1 2"}; depth=${DEPTH:-220}
 cohesion=${COHESION:-125500}; half=${BAND_HALF:-0.06}; transition=${TRANSITION:-0.05}; wide=${WIDE:-}
-mirrors=${MIRRORS:-0}
+mirrors=${MIRRORS:-0}; window=${WINDOW:-"0.1 0.3"}; bins=${BINS:-"narrow wide"}
 mkdir -p "$out"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
 
-# preset NAME FACTOR SEED WIDTH_SCALE MIRROR: the quick preset's cohesive soil with the band,
-# seed and mirror.
+# preset NAME FACTOR SEED WIDTH_SCALE MIRROR LENGTH_SCALE: the quick preset's cohesive soil with
+# the band, seed, mirror and bin.
 preset() {
-  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" "${5:-0}" <<'PY'
+  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" "${5:-0}" "${6:-1}" <<'PY'
 import json, sys
-src, dst, f, seed, widen, coh, half, trans, mirror = sys.argv[1:10]
+src, dst, f, seed, widen, coh, half, trans, mirror, lengthen = sys.argv[1:11]
 p = json.load(open(src))
 b = p["bed"]
 p["name"] = dst.rsplit("/", 1)[-1][:-5]
@@ -49,6 +56,9 @@ if mirror == "1":
 if float(widen) != 1:
     b["bin_size_m"][1] *= float(widen)
     b["count"] = int(round(b["count"] * float(widen)))
+if float(lengthen) != 1:  # the travel stays: the far wall is farther ahead
+    b["bin_size_m"][0] *= float(lengthen)
+    b["count"] = int(round(b["count"] * float(lengthen)))
 if float(f) < 1:
     b["band"] = {"radius_factor": float(f), "half_width_m": float(half), "transition_m": float(trans),
                  "transition_levels": 1}
@@ -63,43 +73,67 @@ run() {
 }
 
 table() {
-  python3 - "$out" "$depth" "$@" <<'PY'
-import json, math, sys
-out, depth, label, rows = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4:]
+  python3 - "$out" "$depth" "$window" "$@" <<'PY'
+import json, math, re, subprocess, sys, tempfile
+out, depth, window, label, rows = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5:]
+w0, w1 = (float(v) for v in window.split())
+
+def series(h5, name):
+    # h5dump writes the values alone to -o's file, so the script needs no Python packages
+    # beyond the standard library.
+    with tempfile.NamedTemporaryFile("r") as t:
+        subprocess.run(["h5dump", "-d", "/draft/" + name, "-y", "-w", "0", "-o", t.name, h5],
+                       stdout=subprocess.DEVNULL, check=True)
+        return [float(v) for v in re.split(r"[,\s]+", t.read()) if v]
+
+def window_mean(h5):
+    x, f = series(h5, "tool_x_m"), series(h5, "draft_n")
+    got = [v for xi, v in zip(x, f) if w0 <= xi < w1]
+    return sum(got) / len(got) if got else float("nan"), (x[-1] - x[0] if x else 0.0)
+
+def mean_se(v):
+    m = sum(v) / len(v)
+    return m, (math.sqrt(sum((a - m) ** 2 for a in v) / (len(v) - 1) / len(v)) if len(v) > 1 else float("nan"))
+
+def show(m, se):
+    return "%.0f" % m + ("" if math.isnan(se) else " +/- %.0f" % se)
+
 print("| " + label + " | spheres | band mean diameter / mm | point / mean diameter | replicas | steady draft / N | "
-      "standard error / N | levels off | pass wall time / s |")
-print("|---|---|---|---|---|---|---|---|---|")
+      "levels off | travel / m | draft with the point at x = %.2f-%.2f m / N | pass wall time / s |" % (w0, w1))
+print("|---|---|---|---|---|---|---|---|---|---|")
 last = []
 for row in rows:
     f, names = row.split("=")
     s = [json.load(open("%s/%s-%d.json" % (out, n, depth))) for n in names.split(",")]
-    m = [x["steady_mean_n"] for x in s]
-    mean = sum(m) / len(m)
-    se = (math.sqrt(sum((v - mean) ** 2 for v in m) / (len(m) - 1)) / math.sqrt(len(m))) if len(m) > 1 else float("nan")
+    win = [window_mean("%s/%s-%d.h5" % (out, n, depth)) for n in names.split(",")]
+    m, se = mean_se([x["steady_mean_n"] for x in s])
+    wm, wse = mean_se([w[0] for w in win])
     b = s[0]["bed"]
     d = b.get("band_mean_diameter_m") or (b["radius_min_m"] + b["radius_max_m"])
     wall = [x["wall_time_s"] - (0 if x["bed"]["from_cache"] else x["bed"]["build_wall_time_s"]) for x in s]
-    print("| %s | %d | %.1f | %.2f | %d | %.0f | %s | %d of %d | %.0f |" % (
-        f, b["spheres"], 1e3 * d, 0.06 / d, len(m), mean, "n/a" if math.isnan(se) else "%.0f" % se,
-        sum(1 for x in s if x["levels_off"]), len(m), sum(wall) / len(wall)))
-    last.append((f, mean, se))
+    print("| %s | %d | %.1f | %.2f | %d | %s | %d of %d | %s | %s | %.0f |" % (
+        f, b["spheres"], 1e3 * d, 0.06 / d, len(s), show(m, se), sum(1 for x in s if x["levels_off"]), len(s),
+        ", ".join("%.2f" % w[1] for w in win), show(wm, wse), sum(wall) / len(wall)))
+    last.append((f, (m, se), (wm, wse)))
 # The issue's test of convergence: the two finest levels differ by less than their replicas'
-# combined standard error, sqrt(se_a^2 + se_b^2).
+# combined standard error, sqrt(se_a^2 + se_b^2). Shown for the steady means (each pass ends
+# where its stopping rule does, and a draft that still rises makes its mean depend on where) and
+# for the same stretch of the bin in every pass (WINDOW, the point's x in m; the bin starts at 0).
 if len(last) >= 2:
-    (fa, ma, sa), (fb, mb, sb) = last[-2], last[-1]
-    if math.isnan(sa) or math.isnan(sb):
-        print("\n%s and %s differ by %.0f N (%.1f %%); no standard error without two replicas each" % (fa, fb, mb - ma, 100 * (mb - ma) / ma))
-    else:
-        comb = math.hypot(sa, sb)
-        print("\n%s and %s differ by %.0f N (%.1f %%), combined standard error %.0f N: %s" % (
-            fa, fb, mb - ma, 100 * (mb - ma) / ma, comb, "converged" if abs(mb - ma) < comb else "not converged"))
+    (fa, sa, wa), (fb, sb, wb) = last[-2], last[-1]
+    for what, (ma, ea), (mb, eb) in (("steady draft", sa, sb), ("draft with the point at x = %.2f-%.2f m" % (w0, w1), wa, wb)):
+        line = "%s: %s and %s differ by %.0f N (%.1f %%)" % (what, fa, fb, mb - ma, 100 * (mb - ma) / ma)
+        if math.isnan(ea) or math.isnan(eb):
+            print(line + "; no standard error without two replicas each")
+        else:
+            comb = math.hypot(ea, eb)
+            print(line + ", combined standard error %.0f N: %s" % (comb, "converged" if abs(mb - ma) < comb else "not converged"))
 PY
 }
 
 mtag() { [ "$1" = 1 ] && echo "-m" || true; }
 
-# Seeds outer, then mirrors, factors inner: a study cut short still has one replica of every level. Passes
-# already made (their JSON present) are not run again; TABLE_ONLY=1 prints the table of what is there.
+# Seeds outer, then mirrors, factors inner: a study cut short still has one replica of every level.
 if [ -z "${TABLE_ONLY:-}" ]; then
   for s in $seeds; do
     for m in $mirrors; do
@@ -108,9 +142,10 @@ if [ -z "${TABLE_ONLY:-}" ]; then
         [ -s "$out/$n-$depth.json" ] || { preset "$n" "$f" "$s" 1 "$m" && run "$n" "$depth"; }
       done
       if [ -n "$wide" ]; then
-        for w in narrow wide; do
+        for w in $bins; do
           n="res-$w-s$s$(mtag "$m")"
-          [ -s "$out/$n-$wide.json" ] || { preset "$n" 1 "$s" "$([ $w = wide ] && echo 2 || echo 1)" "$m" && run "$n" "$wide"; }
+          case $w in narrow) ws=1 ls=1 ;; wide) ws=2 ls=1 ;; long) ws=1 ls=2 ;; *) echo "BINS: unknown bin $w" >&2; exit 2 ;; esac
+          [ -s "$out/$n-$wide.json" ] || { preset "$n" 1 "$s" "$ws" "$m" "$ls" && run "$n" "$wide"; }
         done
       fi
     done
@@ -137,8 +172,8 @@ if [ ${#rows[@]} -gt 0 ]; then
 fi
 if [ -n "$wide" ]; then
   echo
-  echo "depth $wide mm: the bin as it is (0.3 m) and twice as wide (0.6 m), no band"
+  echo "depth $wide mm, no band: quick's bin (narrow, 0.9 x 0.3 m), twice as wide (0.9 x 0.6 m), twice as long (1.8 x 0.3 m)"
   rows=()
-  for w in narrow wide; do r=$(present "$w" "res-$w" "$wide") && rows+=("$r"); done
+  for w in $bins; do r=$(present "$w" "res-$w" "$wide") && rows+=("$r"); done
   depth=$wide table "bin" "${rows[@]}"
 fi
