@@ -116,18 +116,21 @@ for row in rows:
         ", ".join("%.2f" % w[1] for w in win), show(wm, wse), sum(wall) / len(wall)))
     last.append((f, (m, se), (wm, wse)))
 # The issue's test of convergence: the two finest levels differ by less than their replicas'
-# combined standard error, sqrt(se_a^2 + se_b^2). Shown for the steady means (each pass ends
-# where its stopping rule does, and a draft that still rises makes its mean depend on where) and
-# for the same stretch of the bin in every pass (WINDOW, the point's x in m; the bin starts at 0).
-if len(last) >= 2:
-    (fa, sa, wa), (fb, sb, wb) = last[-2], last[-1]
+# combined standard error, sqrt(se_a^2 + se_b^2); a bin is compared with quick's (the first row)
+# the same way. Shown for the steady means (each pass ends where its stopping rule does, and a
+# draft that still rises makes its mean depend on where) and for the same stretch of the bin in
+# every pass (WINDOW, the point's x in m; the bin starts at 0).
+pairs = [(last[0], r) for r in last[1:]] if label == "bin" else ([(last[-2], last[-1])] if len(last) >= 2 else [])
+for (fa, sa, wa), (fb, sb, wb) in pairs:
     for what, (ma, ea), (mb, eb) in (("steady draft", sa, sb), ("draft with the point at x = %.2f-%.2f m" % (w0, w1), wa, wb)):
         line = "%s: %s and %s differ by %.0f N (%.1f %%)" % (what, fa, fb, mb - ma, 100 * (mb - ma) / ma)
         if math.isnan(ea) or math.isnan(eb):
             print(line + "; no standard error without two replicas each")
         else:
             comb = math.hypot(ea, eb)
-            print(line + ", combined standard error %.0f N: %s" % (comb, "converged" if abs(mb - ma) < comb else "not converged"))
+            verdict = ("the same" if label == "bin" else "converged") if abs(mb - ma) < comb else \
+                      ("different" if label == "bin" else "not converged")
+            print(line + ", combined standard error %.0f N: %s" % (comb, verdict))
 PY
 }
 
