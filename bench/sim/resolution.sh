@@ -18,8 +18,8 @@
 # DEPTH     mm (220)
 # COHESION  the contact cohesion, Pa (the demo's calibrated soil, 125500)
 # BAND_HALF, TRANSITION   the band's half width and transition, m (0.06, 0.05)
-# WINDOW    the stretch of the bin whose mean draft every pass is compared on: the point's x from
-#           and to, m ("0.1 0.3"; every pass reaches it, stopped early or not)
+# WINDOW    the stretch of travel whose mean draft every pass is compared on, from and to, m
+#           ("0.1 0.3": every pass travels it, since the stopping rule's least travel is 0.3 m)
 # WIDE      a depth to run in other bins, no band (none if empty); BINS which ("narrow wide"):
 #           narrow is quick's 0.9 x 0.3 m, wide twice as wide, long twice as long
 # Beds are cached ($FURROW_BED_CACHE): a second run costs the passes only; passes already made
@@ -88,7 +88,7 @@ def series(h5, name):
 
 def window_mean(h5):
     x, f = series(h5, "tool_x_m"), series(h5, "draft_n")
-    got = [v for xi, v in zip(x, f) if w0 <= xi < w1]
+    got = [v for xi, v in zip(x, f) if w0 <= xi - x[0] < w1]
     return sum(got) / len(got) if got else float("nan"), (x[-1] - x[0] if x else 0.0)
 
 def mean_se(v):
@@ -99,7 +99,7 @@ def show(m, se):
     return "%.0f" % m + ("" if math.isnan(se) else " +/- %.0f" % se)
 
 print("| " + label + " | spheres | band mean diameter / mm | point / mean diameter | replicas | steady draft / N | "
-      "levels off | travel / m | draft with the point at x = %.2f-%.2f m / N | pass wall time / s |" % (w0, w1))
+      "levels off | travel / m | draft over travel %.2f-%.2f m / N | pass wall time / s |" % (w0, w1))
 print("|---|---|---|---|---|---|---|---|---|---|")
 last = []
 for row in rows:
@@ -119,10 +119,10 @@ for row in rows:
 # combined standard error, sqrt(se_a^2 + se_b^2); a bin is compared with quick's (the first row)
 # the same way. Shown for the steady means (each pass ends where its stopping rule does, and a
 # draft that still rises makes its mean depend on where) and for the same stretch of the bin in
-# every pass (WINDOW, the point's x in m; the bin starts at 0).
+# every pass (WINDOW, in m of travel).
 pairs = [(last[0], r) for r in last[1:]] if label == "bin" else ([(last[-2], last[-1])] if len(last) >= 2 else [])
 for (fa, sa, wa), (fb, sb, wb) in pairs:
-    for what, (ma, ea), (mb, eb) in (("steady draft", sa, sb), ("draft with the point at x = %.2f-%.2f m" % (w0, w1), wa, wb)):
+    for what, (ma, ea), (mb, eb) in (("steady draft", sa, sb), ("draft over travel %.2f-%.2f m" % (w0, w1), wa, wb)):
         line = "%s: %s and %s differ by %.0f N (%.1f %%)" % (what, fa, fb, mb - ma, 100 * (mb - ma) / ma)
         if math.isnan(ea) or math.isnan(eb):
             print(line + "; no standard error without two replicas each")
