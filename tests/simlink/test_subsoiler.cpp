@@ -617,38 +617,86 @@ TEST(SubsoilerPass, TheWindowOffIsThePlainPassAndOnResumesExactly) {
 }
 
 // The stopping rule (docs/subsoiler.md, "Stopping when the mean is known"): with a target the
-// pass can reach it ends early, says so, and its own curve shows the target met; with one it
-// cannot reach it runs the whole travel and says that.
+// pass can reach it ends early, after the whole tool is in the soil, says so, and its own curve
+// shows the target met; with one it cannot reach it runs the whole travel and says that. On the
+// test bed without its bonds, whose draft levels off within a few centimetres (Table 1's net
+// rises for as long as the pass lasts, so no target is met there).
 TEST(SubsoilerPass, StopsWhenItsMeanIsKnownAndSaysWhy) {
   const auto dir = std::filesystem::temp_directory_path() / ("furrow_stop_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   SimRequest rq;
   rq.depth_mm = 220;
   rq.preset = SimPreset::load("test");
+  rq.preset.install_bonds = false;
   rq.preset.stop_rule.enabled = true;
-  rq.preset.stop_rule.relative_sem = 0.15;  // loose: the test pass's scatter reaches it early
+  rq.preset.stop_rule.relative_sem = 0.15;  // loose: the unbonded pass's scatter reaches it early
   rq.preset.stop_rule.min_travel_m = 0.15;
   rq.bed_cache_dir = cache_dir();
   rq.out = dir / "stop.h5";
   const auto s = run_subsoiler(rq);
   EXPECT_EQ(s.ended_by, "target");
-  EXPECT_GE(s.travel_done_m, 0.15 - 1e-9);
-  EXPECT_LT(s.travel_done_m, rq.preset.travel_m - 0.05);
+  EXPECT_GE(s.travel_done_m, std::max(0.15, s.engaged_travel_m) - 0.002);
+  EXPECT_LT(s.travel_done_m, rq.preset.travel_m - 0.01);
   const auto c = read_draft_curve(rq.out);
   const auto st = analysis::mser5(c.draft_n);
   EXPECT_TRUE(st.levels_off());
   EXPECT_GE(st.count, rq.preset.stop_rule.min_steady_samples);
   EXPECT_LE(analysis::batch_means_sem(c.draft_n, st.start_index), 0.15 * std::abs(st.mean));
-  // The curve is the plain pass's, cut short: the rule only ends the pass.
-  const Pass& plain = test_pass(220);
-  for (std::size_t i = 0; i < c.draft_n.size(); ++i) ASSERT_EQ(c.draft_n[i], plain.curve.draft_n[i]) << "sample " << i;
 
   rq.preset.stop_rule.relative_sem = 1e-6;  // never met
   rq.out = dir / "travel.h5";
   const auto t = run_subsoiler(rq);
   EXPECT_EQ(t.ended_by, "travel");
   EXPECT_NEAR(t.travel_done_m, rq.preset.travel_m, 0.002);
-  EXPECT_EQ(t.steady_mean_n, test_pass(220).summary.steady_mean_n);
+  // The stopped curve is the whole pass's, cut short: the rule only ends the pass.
+  const auto whole = read_draft_curve(rq.out);
+  ASSERT_LT(c.draft_n.size(), whole.draft_n.size());
+  for (std::size_t i = 0; i < c.draft_n.size(); ++i) ASSERT_EQ(c.draft_n[i], whole.draft_n[i]) << "sample " << i;
+  std::filesystem::remove_all(dir);
+}
+
+// The rule waits for the whole tool (docs/subsoiler.md, "Stopping when the mean is known"): the
+// default subsoiler's shank leans back from its point, so the tool is wholly in the soil only
+// once its rear at the surface has passed the bin's entry face. That travel is worked out from
+// the arc here: the point rises L sin(rake) over L cos(rake); the leading edge then turns from
+// the rake to vertical on radius R, so at height h above the tip (h on the arc) it is
+// L cos(rake) + R (sin(theta) - sin(rake)) behind the tip, with cos(theta) = cos(rake) - (h -
+// L sin(rake)) / R. The trailing edge is behind that, so this is a lower bound; the mesh is
+// polygonal (24 segments), hence 1 cm of tolerance below it.
+TEST(SubsoilerPass, TheStoppingRuleWaitsUntilTheWholeToolIsInTheSoil) {
+  const SimPreset p = SimPreset::load("test");
+  const Bed& bed = test_bed();
+  const double L = 0.18, rake = 23 * kPi / 180, R = 0.4, clearance = p.start_clearance_m;
+  double last = 0;
+  for (const double depth_mm : {180.0, 220.0, 260.0}) {
+    const PlacedTool t = place_tool(p, bed, depth_mm);
+    const double h = depth_mm / 1000;
+    const double theta = std::acos(std::cos(rake) - (h - L * std::sin(rake)) / R);
+    const double leading = L * std::cos(rake) + R * (std::sin(theta) - std::sin(rake));
+    EXPECT_GE(t.engaged_travel_m, clearance + leading - 0.01) << depth_mm << " mm";
+    double lo = 1e300, hi = -1e300;
+    for (const auto& tri : t.triangles) lo = std::min({lo, tri.a.x, tri.b.x, tri.c.x}), hi = std::max({hi, tri.a.x, tri.b.x, tri.c.x});
+    EXPECT_LE(t.engaged_travel_m, clearance + (hi - lo)) << depth_mm << " mm";
+    EXPECT_GT(t.engaged_travel_m, last) << "deeper, the surface meets the leaning shank farther back";
+    last = t.engaged_travel_m;
+  }
+  // A target met at once (any levelled curve's error is within half its mean) and a least
+  // travel of 5 cm: without the wait the pass would end in the first tenth of its travel.
+  const auto dir = std::filesystem::temp_directory_path() / ("furrow_engaged_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  SimRequest rq;
+  rq.depth_mm = 220;
+  rq.preset = p;
+  rq.preset.stop_rule.enabled = true;
+  rq.preset.stop_rule.relative_sem = 0.5;
+  rq.preset.stop_rule.min_travel_m = 0.05;
+  rq.preset.stop_rule.min_steady_samples = 10;
+  rq.bed_cache_dir = cache_dir();
+  rq.out = dir / "engaged.h5";
+  const auto s = run_subsoiler(rq);
+  EXPECT_NEAR(s.engaged_travel_m, place_tool(p, bed, 220).engaged_travel_m, 1e-12);
+  EXPECT_GE(s.travel_done_m, s.engaged_travel_m - 0.002);  // 2 mm: one record's travel, and the first record
+  EXPECT_EQ(nlohmann::json::parse(s.to_json().dump()).at("engaged_travel_m").get<double>(), s.engaged_travel_m);
   std::filesystem::remove_all(dir);
 }
 

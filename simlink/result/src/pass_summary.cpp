@@ -33,6 +33,7 @@ void each_field(Summary& s, Visit&& visit) {
   visit("window_holds", s.window_holds);
   visit("ended_by", s.ended_by);
   visit("travel_done_m", s.travel_done_m);
+  visit("engaged_travel_m", s.engaged_travel_m);
   visit("bed", s.bed);
   visit("wall_time_s", s.wall_time_s);
   visit("neighbour_rebuilds", s.neighbour_rebuilds);

@@ -45,6 +45,7 @@ struct PassWorld {
   double resting_sum = 0;  // share of the spheres at rest (or held by the window), summed over the records
   std::int64_t resting_records = 0;
   std::string ended_by = "travel";
+  double engaged_travel_m = 0;  // PlacedTool::engaged_travel_m
   std::int64_t last_step() const { return first_step + steps; }
 };
 
@@ -90,6 +91,7 @@ void build_pass(PassWorld& pw, const SimRequest& rq, const Bed& bed) {
   m.name = "tool";
   m.triangles = std::move(placed.triangles);
   pw.tool_start = placed.start;
+  pw.engaged_travel_m = placed.engaged_travel_m;
   m.reference_point = pw.tool_start;
   // Held still until rest_then_bond gives it its speed (after the rest, if any).
   m.velocity = {};
@@ -353,7 +355,9 @@ struct StopCheck {
     if (!rule.enabled) return;
     const double record_m = rq.speed_mps * pw.dt * double(pw.record_every);
     every = std::max<std::size_t>(1, std::size_t(std::llround(rule.check_every_m / record_m)));
-    first = std::size_t(std::ceil(rule.min_travel_m / record_m));
+    // Never before the whole tool is in the soil: a curve still rising as the shank enters
+    // can pass MSER's test and a loose target, and its mean is not the tool's draft.
+    first = std::size_t(std::ceil(std::max(rule.min_travel_m, pw.engaged_travel_m) / record_m));
   }
   bool mean_known(const DraftSeries& s) const {
     const std::size_t k = s.draft_n.size() - 1;  // records after the first (t = 0)
@@ -442,6 +446,7 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   out.window_holds = win.holds();
   out.ended_by = pw.ended_by;
   out.travel_done_m = s.tool_x_m.empty() ? 0 : s.tool_x_m.back() - s.tool_x_m.front();
+  out.engaged_travel_m = pw.engaged_travel_m;
   return out;
 }
 
@@ -493,11 +498,15 @@ PlacedTool place_tool(const SimPreset& p, const Bed& bed, double depth_mm) {
     throw Error("sim: depth " + std::to_string(depth_mm) + " mm does not fit the bed (surface at " +
                 std::to_string(bed.info.surface_height_m * 1000) + " mm above the floor)");
   out.start = {-p.start_clearance_m - front, 0.5 * p.bed.bin_size_m.y, bed.info.surface_height_m - depth_m};
+  double rear = 0;  // the rearmost x of the tool below the surface, placed
   for (auto& t : out.triangles) {
     t.a += out.start;
     t.b += out.start;
     t.c += out.start;
+    for (const Vec3& v : {t.a, t.b, t.c})
+      if (v.z < bed.info.surface_height_m) rear = std::min(rear, v.x);
   }
+  out.engaged_travel_m = -rear;
   return out;
 }
 

@@ -74,6 +74,9 @@ struct PassSummary : SteadyFigures {
   // the tool went.
   std::string ended_by = "travel";
   double travel_done_m = 0;
+  // The travel from which the whole tool is in the soil (simlink::PlacedTool): the stopping
+  // rule does not end a pass before it.
+  double engaged_travel_m = 0;
   bool resumed = false;
   std::string file;  // its result file, when a job of several replicas records it; else empty
 

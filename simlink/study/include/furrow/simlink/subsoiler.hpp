@@ -244,6 +244,11 @@ PassMaterials add_pass_soil(World& w, const SimPreset& p, const Bed& bed);
 struct PlacedTool {
   std::vector<Triangle> triangles;
   Vec3 start;  // the working point at t = 0
+  // The travel after which every part of the tool below the bed's surface is past the bin's
+  // entry face (x = 0): the tool is wholly in the soil from there on. For the default
+  // subsoiler the shank meets the surface 0.3-0.4 m behind the point's tip, so this is most of
+  // a short bin's travel; a draft before it is the tool still entering.
+  double engaged_travel_m = 0;
 };
 PlacedTool place_tool(const SimPreset& p, const Bed& bed, double depth_mm);
 double pass_time_step(const SimPreset& p, const World& w_with_soil, const Bed& bed);
