@@ -22,6 +22,9 @@
 #           ("0.1 0.3": every pass travels it, since the stopping rule's least travel is 0.3 m)
 # WIDE      a depth to run in other bins, no band (none if empty); BINS which ("narrow wide"):
 #           narrow is quick's 0.9 x 0.3 m, wide twice as wide, long twice as long
+# TRAVEL    the tool's travel, m (the preset's, 0.7: quick's 0.9 m bin); STOP "off" runs every
+#           pass its whole travel (the stopping rule on by default). Give another OUT_DIR when
+#           changing either: a pass whose JSON is there is not run again.
 # Beds are cached ($FURROW_BED_CACHE): a second run costs the passes only; passes already made
 # (their JSON present) are not run again; TABLE_ONLY=1 prints the tables of what is there.
 set -euo pipefail
@@ -31,22 +34,26 @@ here=$(cd "$(dirname "$0")/../.." && pwd)
 factors=${FACTORS-"1 0.7 0.5"}; seeds=${SEEDS:-"1 2"}; depth=${DEPTH:-220}
 cohesion=${COHESION:-125500}; half=${BAND_HALF:-0.06}; transition=${TRANSITION:-0.05}; wide=${WIDE:-}
 mirrors=${MIRRORS:-0}; window=${WINDOW:-"0.1 0.3"}; bins=${BINS:-"narrow wide"}
+travel=${TRAVEL:-}; stop=${STOP:-on}
+case $stop in on|off) ;; *) echo "STOP: on or off, not '$stop'" >&2; exit 2 ;; esac
 mkdir -p "$out"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
 
 # preset NAME FACTOR SEED WIDTH_SCALE MIRROR LENGTH_SCALE: the quick preset's cohesive soil with
 # the band, seed, mirror and bin.
 preset() {
-  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" "${5:-0}" "${6:-1}" <<'PY'
+  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" "${5:-0}" "${6:-1}" "$travel" "$stop" <<'PY'
 import json, sys
-src, dst, f, seed, widen, coh, half, trans, mirror, lengthen = sys.argv[1:11]
+src, dst, f, seed, widen, coh, half, trans, mirror, lengthen, travel, stop = sys.argv[1:13]
 p = json.load(open(src))
 b = p["bed"]
 p["name"] = dst.rsplit("/", 1)[-1][:-5]
 p["description"] = "resolution study: quick's bin, contact cohesion %s Pa, band x%s, seed %s" % (coh, f, seed)
 p["bonds"] = "none"
 p["rest_before_bonding_s"] = 0.03
-p["stop_rule"] = {"relative_sem": 0.02, "min_travel_m": 0.3}
+p["stop_rule"] = {"relative_sem": 0.02, "min_travel_m": 0.3} if stop == "on" else {"enabled": False}
+if travel:
+    p["travel_m"] = float(travel)
 b["soil_contact"]["cohesion_pa"] = float(coh)
 b["soil_contact"]["cohesion_radius_multiplier"] = 1.0
 b["seed"] = int(seed)
