@@ -25,6 +25,8 @@
 # TRAVEL    the tool's travel, m (the preset's, 0.7: quick's 0.9 m bin); STOP "off" runs every
 #           pass its whole travel (the stopping rule on by default). Give another OUT_DIR when
 #           changing either: a pass whose JSON is there is not run again.
+# SNAPSHOT_S  a snapshot of the spheres every so many seconds (none by default), for
+#           bench/sim/soil_motion.py
 # Beds are cached ($FURROW_BED_CACHE): a second run costs the passes only; passes already made
 # (their JSON present) are not run again; TABLE_ONLY=1 prints the tables of what is there.
 set -euo pipefail
@@ -34,7 +36,7 @@ here=$(cd "$(dirname "$0")/../.." && pwd)
 factors=${FACTORS-"1 0.7 0.5"}; seeds=${SEEDS:-"1 2"}; depth=${DEPTH:-220}
 cohesion=${COHESION:-125500}; half=${BAND_HALF:-0.06}; transition=${TRANSITION:-0.05}; wide=${WIDE:-}
 mirrors=${MIRRORS:-0}; window=${WINDOW:-"0.1 0.3"}; bins=${BINS:-"narrow wide"}
-travel=${TRAVEL:-}; stop=${STOP:-on}
+travel=${TRAVEL:-}; stop=${STOP:-on}; snapshot_s=${SNAPSHOT_S:-}
 case $stop in on|off) ;; *) echo "STOP: on or off, not '$stop'" >&2; exit 2 ;; esac
 mkdir -p "$out"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), load $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -42,9 +44,9 @@ echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -
 # preset NAME FACTOR SEED WIDTH_SCALE MIRROR LENGTH_SCALE: the quick preset's cohesive soil with
 # the band, seed, mirror and bin.
 preset() {
-  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" "${5:-0}" "${6:-1}" "$travel" "$stop" <<'PY'
+  python3 - "$here/simlink/presets/quick.json" "$out/$1.json" "$2" "$3" "$4" "$cohesion" "$half" "$transition" "${5:-0}" "${6:-1}" "$travel" "$stop" "$snapshot_s" <<'PY'
 import json, sys
-src, dst, f, seed, widen, coh, half, trans, mirror, lengthen, travel, stop = sys.argv[1:13]
+src, dst, f, seed, widen, coh, half, trans, mirror, lengthen, travel, stop, snap = sys.argv[1:14]
 p = json.load(open(src))
 b = p["bed"]
 p["name"] = dst.rsplit("/", 1)[-1][:-5]
@@ -54,6 +56,8 @@ p["rest_before_bonding_s"] = 0.03
 p["stop_rule"] = {"relative_sem": 0.02, "min_travel_m": 0.3} if stop == "on" else {"enabled": False}
 if travel:
     p["travel_m"] = float(travel)
+if snap:
+    p["snapshot_interval_s"] = float(snap)
 b["soil_contact"]["cohesion_pa"] = float(coh)
 b["soil_contact"]["cohesion_radius_multiplier"] = 1.0
 b["seed"] = int(seed)
