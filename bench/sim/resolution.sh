@@ -84,22 +84,19 @@ run() {
 }
 
 table() {
-  python3 - "$out" "$depth" "$window" "$@" <<'PY'
-import json, math, re, subprocess, sys, tempfile
-out, depth, window, label, rows = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5:]
+  python3 - "$furrow" "$out" "$depth" "$window" "$@" <<'PY'
+import csv, json, math, subprocess, sys, tempfile
+furrow, out, depth, window, label, rows = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6:]
 w0, w1 = (float(v) for v in window.split())
 
-def series(h5, name):
-    # h5dump writes the values alone to -o's file, so the script needs no Python packages
-    # beyond the standard library.
-    with tempfile.NamedTemporaryFile("r") as t:
-        subprocess.run(["h5dump", "-d", "/draft/" + name, "-y", "-w", "0", "-o", t.name, h5],
-                       stdout=subprocess.DEVNULL, check=True)
-        return [float(v) for v in re.split(r"[,\s]+", t.read()) if v]
-
 def window_mean(h5):
-    x, f = series(h5, "tool_x_m"), series(h5, "draft_n")
-    got = [v for xi, v in zip(x, f) if w0 <= xi - x[0] < w1]
+    # The curve as furrow's own reader gives it (`furrow sim-plot --csv`).
+    with tempfile.TemporaryDirectory() as t:
+        subprocess.run([furrow, "sim-plot", h5, "--out", t + "/c.svg", "--csv", t + "/c.csv"],
+                       stdout=subprocess.DEVNULL, check=True)
+        rows = list(csv.DictReader(open(t + "/c.csv")))
+    x = [float(r["tool_x_m"]) for r in rows]
+    got = [float(r["draft_n"]) for r, xi in zip(rows, x) if w0 <= xi - x[0] < w1]
     return sum(got) / len(got) if got else float("nan"), (x[-1] - x[0] if x else 0.0)
 
 def mean_se(v):
