@@ -192,6 +192,17 @@ void register_sim(CLI::App& app) {
                     "%.3f s, %.0f %% of the window's variance); mean of that window %.0f N; %zu samples -> %s\n",
                     s.depth_mm, s.speed_mps, s.preset.c_str(), s.steady_trend_n, s.steady_start_s, 100 * s.steady_trend_share,
                     s.steady_mean_n, s.samples, rq.out.c_str());
+      // The mean is the tool's own draft only where the whole tool is in the soil
+      // (docs/subsoiler.md, "Stopping when the mean is known"); say so when it is not.
+      const double window_from_m = s.steady_start_s * s.speed_mps;
+      if (s.travel_done_m < s.engaged_travel_m)
+        std::printf("  the pass ended at %.2f m of travel, before the whole tool was in the soil (from %.2f m): "
+                    "its draft is of a tool still entering; give a longer travel_m\n",
+                    s.travel_done_m, s.engaged_travel_m);
+      else if (window_from_m < s.engaged_travel_m)
+        std::printf("  the window starts at %.2f m of travel, before the whole tool is in the soil (from %.2f m): "
+                    "its mean includes the tool's entry\n",
+                    window_from_m, s.engaged_travel_m);
     }
   });
 }

@@ -99,6 +99,24 @@ std::string calibrate_cmd(const std::string& db, double depth, const std::string
 
 }  // namespace
 
+// `furrow sim` says when its mean includes the tool's entry (docs/subsoiler.md, "Stopping when
+// the mean is known"): the line is there exactly when the summary's steady window starts
+// before engaged_travel_m, the same pass run for its JSON deciding which.
+TEST(CalibrationIntegration, SimSaysWhenItsMeanIncludesTheToolsEntry) {
+  furrow::testing::TempDir dir;
+  const std::string cmd = F + " sim --depth-mm 220 --preset test --bed-cache " + bed_cache() + " --threads 1 --no-progress --out ";
+  const auto text = run_command(cmd + dir.file("a.h5"), dir);
+  ASSERT_EQ(text.status, 0) << text.err;
+  const auto js = run_command(cmd + dir.file("b.h5") + " --json", dir);
+  ASSERT_EQ(js.status, 0) << js.err;
+  const json s = json::parse(js.out);
+  const double engaged = s.at("engaged_travel_m").get<double>();
+  EXPECT_GT(engaged, 0.3);  // the default subsoiler's shank meets the surface 0.3-0.4 m behind its tip
+  const bool before = s.at("steady_start_s").get<double>() * s.at("speed_mps").get<double>() < engaged;
+  const bool said = text.out.find("before the whole tool") != std::string::npos;
+  EXPECT_EQ(said, before) << text.out;
+}
+
 TEST(CalibrationIntegration, RecoversAKnownStrengthFromATargetMadeByAPassWithIt) {
   furrow::testing::TempDir dir;
   const double s_true = 4e5, depth = 150;
