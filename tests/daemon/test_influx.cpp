@@ -33,16 +33,28 @@ namespace http = boost::beast::http;
 // with `auth`, [http] auth-enabled and an admin made by the first query (1.x takes one
 // CREATE USER ... WITH ALL PRIVILEGES while no user exists), whom query() then signs in as.
 struct InfluxServer {
-  unsigned short port = free_tcp_port(), rpc_port = free_tcp_port();
+  unsigned short port = 0, rpc_port = 0;
   pid_t pid = -1;
   web::Endpoint ep;
   std::string sign_in;  // "&u=admin&p=..." once there is an admin
   explicit InfluxServer(const TempDir& dir, bool auth = false) {
-    const std::string conf = dir.file("influxdb.conf");
+    // A free port is found by binding port 0 and closing it, so a test running beside this one
+    // can take it before influxd binds it: then influxd exits, or another server answers. Either
+    // way the start is tried again on new ports (three times), never reported as a failure of
+    // the output under test.
+    for (int attempt = 0; attempt < 3; ++attempt)
+      if (start(dir, auth, attempt)) return;
+    throw std::runtime_error("influxd did not start on three pairs of free ports (is the influxdb package installed?)");
+  }
+  bool start(const TempDir& dir, bool auth, int attempt) {
+    port = free_tcp_port();
+    rpc_port = free_tcp_port();
+    const std::string conf = dir.file("influxdb-" + std::to_string(attempt) + ".conf");
+    const std::string data = dir.file("influx-" + std::to_string(attempt));
     std::ofstream(conf) << "reporting-disabled = true\nbind-address = \"127.0.0.1:" << rpc_port << "\"\n"
-                        << "[meta]\n  dir = \"" << dir.file("influx/meta") << "\"\n"
-                        << "[data]\n  dir = \"" << dir.file("influx/data") << "\"\n  wal-dir = \"" << dir.file("influx/wal")
-                        << "\"\n  query-log-enabled = false\n"
+                        << "[meta]\n  dir = \"" << data << "/meta\"\n"
+                        << "[data]\n  dir = \"" << data << "/data\"\n  wal-dir = \"" << data
+                        << "/wal\"\n  query-log-enabled = false\n"
                         << "[http]\n  bind-address = \"127.0.0.1:" << port << "\"\n  log-enabled = false\n"
                         << "  auth-enabled = " << (auth ? "true" : "false") << "\n"
                         << "[monitor]\n  store-enabled = false\n[continuous_queries]\n  enabled = false\n";
@@ -57,24 +69,36 @@ struct InfluxServer {
     ep.host = "127.0.0.1";
     ep.port = port;
     for (int i = 0; i < 200; ++i) {  // up to 10 s for it to answer /ping
+      int status = 0;
+      if (waitpid(pid, &status, WNOHANG) == pid) {
+        pid = -1;
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 127) throw std::runtime_error("influxd is not installed");
+        return false;  // it could not bind (a port taken meanwhile): try new ports
+      }
       try {
-        if (web::http_request(ep, "GET", "/ping").status == 204) {
+        const auto r = web::http_request(ep, "GET", "/ping");
+        // influxd's own answer, not another test's server that took the port.
+        if (r.status == 204 && r.headers.count("x-influxdb-version")) {
           if (auth) {
             query("CREATE USER admin WITH PASSWORD 'admin pass' WITH ALL PRIVILEGES", "POST");
             sign_in = "&u=admin&p=" + percent_encoded("admin pass");
           }
-          return;
+          return true;
         }
       } catch (const Error&) {
       }
       std::this_thread::sleep_for(50ms);
     }
-    throw std::runtime_error("influxd did not start (is the influxdb package installed?)");
+    stop();
+    return false;
   }
-  ~InfluxServer() {
+  void stop() {
+    if (pid <= 0) return;
     kill(pid, SIGTERM);
     waitpid(pid, nullptr, 0);
+    pid = -1;
   }
+  ~InfluxServer() { stop(); }
   // InfluxQL; the series' values, times in microseconds.
   json query(const std::string& q, const std::string& method = "GET") const {
     const auto r = web::http_request(ep, method, "/query?db=furrow&epoch=u&q=" + percent_encoded(q) + sign_in);
