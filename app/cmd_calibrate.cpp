@@ -1,4 +1,4 @@
-// `furrow calibrate --db FILE --depth-mm 220 [--preset quick] [--soil-law cohesive|cemented]
+// `furrow calibrate --db FILE --depth-mm 220 [--preset quick-long] [--soil-law cohesive|cemented]
 // [--replicas N]`: finds the soil's one unknown (the contact cohesion, or the cemented bond's
 // strength) whose simulated steady draft equals the field's mean at that depth
 // (docs/calibration.md) and stores the soil model. `furrow soils [--json]` lists the models.
@@ -17,7 +17,7 @@ void register_calibrate(CLI::App& app) {
                                  "Calibrate the soil's one unknown (contact cohesion, or the cemented bond's strength) "
                                  "against the field runs at one depth");
   struct Args {
-    std::string db = "furrow.db", preset = "quick", bed_cache, out_dir, law = simlink::soil_law_name(simlink::kDefaultSoilLaw);
+    std::string db = "furrow.db", preset, bed_cache, out_dir, law = simlink::soil_law_name(simlink::kDefaultSoilLaw);
     double depth_mm = 0, speed_mps = 0, tolerance = 0.03, first = 0;
     int replicas = 1, max_trials = 8, threads = 0;
     bool json = false, no_progress = false;
@@ -26,7 +26,9 @@ void register_calibrate(CLI::App& app) {
   cmd->add_option("--db", a->db, "SQLite run store with the field runs")->capture_default_str();
   cmd->add_option("--depth-mm", a->depth_mm, "the training depth set-point, mm")->required();
   cmd->add_option("--speed-mps", a->speed_mps, "only runs at this speed (default: all at the depth)");
-  cmd->add_option("--preset", a->preset, "the base preset (quick, paper, test, or a JSON file)")->capture_default_str();
+  cmd->add_option("--preset", a->preset,
+                  "the base preset (quick-long, quick, paper, test, or a JSON file; default: the soil law's, quick-long for "
+                  "cohesive, quick for cemented)");
   cmd->add_option("--soil-law", a->law,
                   "the soil fitted: cohesive (contact cohesion that re-forms; its one unknown the cohesion) or cemented "
                   "(the cemented bond; its one unknown the bond strength)")
@@ -53,8 +55,8 @@ void register_calibrate(CLI::App& app) {
     c.db = a->db;
     c.depth_mm = a->depth_mm;
     if (a->speed_mps > 0) c.speed_mps = a->speed_mps;
-    c.base_preset = a->preset;
     c.law = simlink::parse_soil_law(a->law, "--soil-law");
+    c.base_preset = a->preset.empty() ? simlink::default_base_preset(c.law) : a->preset;
     c.replicas = a->replicas;
     c.settings.max_trials = a->max_trials;
     c.settings.relative_tolerance = a->tolerance;

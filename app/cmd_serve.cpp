@@ -103,9 +103,9 @@ void serve(const ServeConfig& cfg) {
   if (cfg.queue_simulations)
     logger.on_run_finished([&logger, &cfg](const store::RunRow& run) {
       if (cfg.soil_calibration.automatic())
-        campaign::queue_calibrated_work_for(logger.store(), run, cfg.sim_preset, cfg.soil_calibration);
+        campaign::queue_calibrated_work_for(logger.store(), run, cfg.preset(), cfg.soil_calibration);
       else
-        campaign::queue_simulation_for(logger.store(), run, cfg.sim_preset);
+        campaign::queue_simulation_for(logger.store(), run, cfg.preset());
     });
   for (const auto& [name, out] : outs) logger.add_output(name, *out);
   logger.start();

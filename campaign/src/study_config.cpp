@@ -1,6 +1,7 @@
 #include "furrow/campaign/study_config.hpp"
 
 #include "furrow/common/error.hpp"
+#include "furrow/simlink/calibration.hpp"
 
 namespace furrow::campaign {
 
@@ -34,6 +35,12 @@ void StudyConfig::read(const JsonObject& o) {
   if (auto x = o.optional_object("executor")) c.executor = ExecutorConfig::from_json(*x);
 }
 
+std::string StudyConfig::preset() const {
+  if (!sim_preset.empty()) return sim_preset;
+  if (!soil_calibration.automatic()) return "quick";
+  return simlink::default_base_preset(simlink::parse_soil_law(soil_calibration.soil_law, "soil_calibration.soil_law"));
+}
+
 void StudyConfig::validate(const std::string& where) const {
   const auto& c = *this;
   auto bad = [&](const char* key, const std::string& what) { throw Error(where + ": field '" + key + "': " + what); };
@@ -46,7 +53,7 @@ void StudyConfig::validate(const std::string& where) const {
 void StudyConfig::to_json(nlohmann::json& out) const {
   const auto& c = *this;
   out["queue_simulations"] = c.queue_simulations;
-  out["sim_preset"] = c.sim_preset;
+  out["sim_preset"] = c.preset();
   out["run_worker"] = c.run_worker;
   out["result_dir"] = c.result_dir;
   out["bed_cache_dir"] = c.bed_cache_dir;

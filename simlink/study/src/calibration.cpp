@@ -77,6 +77,8 @@ SoilLaw parse_soil_law(const std::string& name, const std::string& where) {
   throw Error(where + ": unknown soil law '" + name + "' (cohesive: contact cohesion, the default; cemented: the cemented bond)");
 }
 
+const char* default_base_preset(SoilLaw law) { return law == SoilLaw::cohesive ? "quick-long" : "quick"; }
+
 SimPreset soil_law_preset(SoilLaw law, const SimPreset& base, double strength_pa, const std::string& name) {
   return law == SoilLaw::cohesive ? cohesive_preset(base, strength_pa, name) : cemented_preset(base, strength_pa, name);
 }

@@ -55,7 +55,7 @@ struct SoilCalibration {
   std::filesystem::path db;
   double depth_mm = 220;
   std::optional<double> speed_mps;
-  std::string base_preset = "quick";  // a name or a preset JSON file
+  std::string base_preset = simlink::default_base_preset(simlink::kDefaultSoilLaw);  // a name or a preset JSON file
   // Which soil is fitted: its one unknown is the contact cohesion (cohesive, the default) or the
   // bond strength (cemented); docs/calibration.md, "Soil laws".
   simlink::SoilLaw law = simlink::kDefaultSoilLaw;

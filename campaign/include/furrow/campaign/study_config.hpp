@@ -13,7 +13,11 @@ namespace furrow::campaign {
 
 struct StudyConfig {
   bool queue_simulations = true;       // a finished run queues the simulation at its depth
-  std::string sim_preset = "quick";
+  // The preset the daemon simulates on; empty: the soil law's calibration preset
+  // (simlink::default_base_preset: quick-long for the cohesive soil) when calibrating, `quick`
+  // (as printed) when not. preset() says which.
+  std::string sim_preset;
+  std::string preset() const;
   // The simulation worker inside the daemon (the same loop as `furrow worker`).
   bool run_worker = true;
   std::string result_dir = "results";  // <result_dir>/job-<id>.h5

@@ -48,6 +48,11 @@ constexpr SoilLaw kDefaultSoilLaw = SoilLaw::cohesive;
 const char* soil_law_name(SoilLaw law);
 // "cohesive" or "cemented"; anything else an Error naming `where` and the choices.
 SoilLaw parse_soil_law(const std::string& name, const std::string& where);
+// The preset a law is calibrated on unless told otherwise: the cohesive soil on `quick-long`,
+// whose 1.3 m of travel lets its heave build and its draft level off (quick's 0.7 m does not:
+// docs/subsoiler.md, "A bin long enough to level off"); the cemented soil on `quick`, where its
+// documented figures were made.
+const char* default_base_preset(SoilLaw law);
 // The preset of a law at one value of its unknown.
 SimPreset soil_law_preset(SoilLaw law, const SimPreset& base, double strength_pa, const std::string& name = "");
 // Which law a calibrated preset is (its bonds and contacts); empty if neither.
