@@ -2,7 +2,7 @@
 # The main job (README): installs what is missing, builds, starts the furrow daemon on a fresh
 # database, logs the study's six field runs through it (220, 180 and 260 mm, two repeats each,
 # streamed by the collector simulator over TCP with radio faults). Once two depths have runs the
-# daemon calibrates the cohesive soil on the `quick` preset at 220 mm (one fitted number, the
+# daemon calibrates the cohesive soil on the `quick-long` preset at 220 mm (one fitted number, the
 # contact cohesion: docs/calibration.md), then simulates every depth with it (two replicas each);
 # the script shows the jobs' progress and ends with the summary table (training and held-out
 # errors) and the report's address. The daemon keeps serving; the script says how to stop it.

@@ -114,4 +114,11 @@ SteadyState mser5(std::span<const double> v) {
   return window_stats(v, mser5_start(means), v.size());
 }
 
+SteadyState mser5_from(std::span<const double> v, std::size_t first) {
+  if (first == 0 || first > v.size() || v.size() - first < kMinTail) return mser5(v);
+  SteadyState st = mser5(v.subspan(first));
+  st.start_index += first;
+  return st;
+}
+
 }  // namespace furrow::analysis

@@ -23,6 +23,30 @@ TEST(SteadyState, Mser5FindsTheEndOfARamp) {
   EXPECT_NEAR(s.stddev, 50, 5);
 }
 
+// A series that dips and climbs back before its level: over the whole series MSER-5 keeps the
+// dip's tail (its truncation is searched in the first half only, and noise hides the climb's
+// last part); from a known floor it cannot start earlier, and a floor too near the end leaves
+// the whole series' answer.
+TEST(SteadyState, Mser5FromAFloorNeverStartsBeforeIt) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0, 300);
+  std::vector<double> v;
+  for (int i = 0; i < 400; ++i) v.push_back(600 + 2.0 * i + noise(rng));  // the tool entering
+  for (int i = 0; i < 900; ++i) v.push_back(1400 + noise(rng));
+  const auto whole = mser5(v), floored = mser5_from(v, 400);
+  EXPECT_GE(floored.start_index, 400u);
+  EXPECT_EQ(floored.count, v.size() - floored.start_index);
+  EXPECT_NEAR(floored.mean, 1400, 60);  // 300 / sqrt(900) = 10 per sample; 60 allows correlation-free 6 SE
+  // Its figures are the window's own: the same as window_stats over [start, end).
+  const auto again = window_stats(v, floored.start_index, v.size());
+  EXPECT_DOUBLE_EQ(floored.mean, again.mean);
+  EXPECT_DOUBLE_EQ(floored.trend_share, again.trend_share);
+  // No floor, or too little left after it: the whole series' window.
+  EXPECT_EQ(mser5_from(v, 0).start_index, whole.start_index);
+  EXPECT_EQ(mser5_from(v, v.size() - kMinTail + 1).start_index, whole.start_index);
+  EXPECT_EQ(mser5_from(v, v.size() + 5).start_index, whole.start_index);
+}
+
 TEST(SteadyState, StationarySeriesKeepsEverything) {
   std::vector<double> v(1000);
   for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::sin(0.3 * double(i));

@@ -173,6 +173,21 @@ TEST(ServeConfig, InfluxPasswordPrecedenceAndBasicAuth) {
   EXPECT_EQ(q.authorization(), "Token t0k");
 }
 
+// The preset the daemon simulates on: the soil law's calibration preset when it calibrates
+// (quick-long for the cohesive soil, quick for the cemented one), quick as printed when it does
+// not, and sim_preset when it is given; its JSON form says which.
+TEST(ServeConfig, TheSimulationPresetFollowsTheSoilLawUnlessGiven) {
+  EXPECT_EQ(ServeConfig{}.preset(), "quick-long");
+  EXPECT_EQ(ServeConfig{}.to_json()["sim_preset"], "quick-long");
+  const auto cem = ServeConfig::from_json(json::parse(R"({"soil_calibration": {"soil_law": "cemented"}})"), "s");
+  EXPECT_EQ(cem.preset(), "quick");
+  const auto off = ServeConfig::from_json(json::parse(R"({"soil_calibration": {"mode": "off"}})"), "s");
+  EXPECT_EQ(off.preset(), "quick");
+  const auto given = ServeConfig::from_json(json::parse(R"({"sim_preset": "test"})"), "s");
+  EXPECT_EQ(given.preset(), "test");
+  EXPECT_EQ(given.to_json()["sim_preset"], "test");
+}
+
 TEST(ServeConfig, SoilCalibrationIsAutoByDefaultAndItsKeysAreChecked) {
   EXPECT_TRUE(ServeConfig{}.soil_calibration.automatic());
   const auto off = ServeConfig::from_json(json::parse(R"({"soil_calibration": {"mode": "off"}})"), "s");

@@ -16,7 +16,8 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 check_copy() {  # check_copy ROOT: the tree holding usr/bin/furrow
   local root=$1 exe=$1/usr/bin/furrow run
   [ -x "$exe" ] || fail "$exe missing"
-  for f in usr/share/furrow/presets/test.json usr/share/furrow/presets/quick.json usr/share/furrow/presets/paper.json \
+  for f in usr/share/furrow/presets/test.json usr/share/furrow/presets/quick.json usr/share/furrow/presets/quick-long.json \
+           usr/share/furrow/presets/paper.json \
            usr/share/furrow/scenes/two_spheres_impact.json usr/share/man/man1/furrow.1.gz usr/share/doc/furrow/README.md \
            usr/share/doc/furrow/docs/wire-format.md usr/lib/systemd/system/furrow.service; do
     [ -f "$root/$f" ] || fail "$root/$f missing"

@@ -190,6 +190,47 @@ TEST(Calibration, TheCementedPresetKeepsEverythingButTheBond) {
   EXPECT_EQ(p.bed.hash(), base.bed.hash());
 }
 
+// The cohesive soil is calibrated on quick-long by default: quick's soil, contacts, spheres and
+// tool on a bin twice as long, where its draft levels off (docs/subsoiler.md, "A bin long enough
+// to level off"), with the active window and the stopping rule that the measured table used;
+// the cemented soil stays on quick, where its figures were made.
+TEST(Calibration, TheCohesiveSoilIsCalibratedOnQuicksSoilInALongerBinWithTheWindowOn) {
+  EXPECT_STREQ(default_base_preset(SoilLaw::cohesive), "quick-long");
+  EXPECT_STREQ(default_base_preset(SoilLaw::cemented), "quick");
+  EXPECT_EQ(default_base_preset(kDefaultSoilLaw), std::string("quick-long"));
+  const SimPreset quick = SimPreset::load("quick"), longer = SimPreset::load("quick-long");
+  EXPECT_EQ(longer.name, "quick-long");
+  // The same soil: everything but the bin's length and the spheres poured into it.
+  EXPECT_DOUBLE_EQ(longer.bed.bin_size_m.x, 2 * quick.bed.bin_size_m.x);
+  EXPECT_EQ(longer.bed.count, 2 * quick.bed.count);
+  auto same_soil = [](SimPreset p) {
+    p.bed.bin_size_m.x = 1;
+    p.bed.count = 1;
+    return p.bed.to_json().dump();
+  };
+  EXPECT_EQ(same_soil(longer), same_soil(quick));
+  EXPECT_EQ(longer.tool.to_json().dump(), quick.tool.to_json().dump());
+  EXPECT_EQ(longer.tool_contact.to_json().dump(), quick.tool_contact.to_json().dump());
+  // What makes the pass: 1.3 m of travel, the window of the measured table, the rule from 0.9 m.
+  EXPECT_DOUBLE_EQ(longer.travel_m, 1.3);
+  EXPECT_TRUE(longer.active_window.enabled);
+  EXPECT_DOUBLE_EQ(longer.active_window.reach_m, 0.15);
+  EXPECT_DOUBLE_EQ(longer.active_window.ahead_m, 0.3);
+  EXPECT_TRUE(longer.stop_rule.enabled);
+  EXPECT_DOUBLE_EQ(longer.stop_rule.min_travel_m, 0.9);
+  EXPECT_TRUE(longer.steady_from_engagement);
+  EXPECT_FALSE(quick.steady_from_engagement);
+  // The window's reach ahead of the point stays inside the bin at the end of the travel.
+  EXPECT_LE(longer.start_clearance_m + longer.travel_m + longer.active_window.ahead_m, longer.bed.bin_size_m.x);
+  // The calibrated soil keeps them (the calibration adds a stopping rule only where none is).
+  const SimPreset soil = cohesive_preset(longer, 1.2e5);
+  EXPECT_TRUE(soil.active_window.enabled);
+  EXPECT_DOUBLE_EQ(soil.stop_rule.min_travel_m, 0.9);
+  EXPECT_TRUE(soil.steady_from_engagement);
+  EXPECT_EQ(soil.name, "quick-long-cohesive-1.2e+05");
+  EXPECT_FALSE(quick.active_window.enabled);  // quick is as it was
+}
+
 TEST(Calibration, TheCohesivePresetHasItsCohesionInTheContactsAndNoBonds) {
   SimPreset base = SimPreset::load("test");
   base.name = "quick";

@@ -19,6 +19,8 @@
 #include "furrow/dem/scene.hpp"
 #include "furrow/simlink/calibration.hpp"
 #include "furrow/simlink/subsoiler.hpp"
+#include "furrow/sim_result/pass_result.hpp"
+#include "furrow/sim_result/result_check.hpp"
 #include "xdmf_check.hpp"
 #include "furrow/dem/world.hpp"
 
@@ -697,6 +699,53 @@ TEST(SubsoilerPass, TheStoppingRuleWaitsUntilTheWholeToolIsInTheSoil) {
   EXPECT_NEAR(s.engaged_travel_m, place_tool(p, bed, 220).engaged_travel_m, 1e-12);
   EXPECT_GE(s.travel_done_m, s.engaged_travel_m - 0.002);  // 2 mm: one record's travel, and the first record
   EXPECT_EQ(nlohmann::json::parse(s.to_json().dump()).at("engaged_travel_m").get<double>(), s.engaged_travel_m);
+  std::filesystem::remove_all(dir);
+}
+
+// "steady_from": "engagement" counts the steady draft only once the whole tool is in the soil.
+// The test preset at 220 mm is the case: over the whole curve its window starts at 0.23 m of
+// travel, while the tool is in only from 0.43 m. The key changes the analysis, not the pass: the
+// curve is the same record for record, the window starts at or after the engagement, its figures
+// are the window's own, and the result file passes its own check (which recomputes them).
+TEST(SubsoilerPass, CountingTheSteadyDraftFromTheEngagementChangesTheWindowNotThePass) {
+  const auto dir = std::filesystem::temp_directory_path() / ("furrow_steady_from_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  SimRequest rq;
+  rq.depth_mm = 220;
+  rq.preset = SimPreset::load("test");
+  rq.bed_cache_dir = cache_dir();
+  rq.out = dir / "start.h5";
+  const auto whole = run_subsoiler(rq);
+  rq.preset.steady_from_engagement = true;
+  rq.out = dir / "engaged.h5";
+  const auto from = run_subsoiler(rq);
+  const auto a = PassResult::read(dir / "start.h5"), b = PassResult::read(dir / "engaged.h5");
+  ASSERT_EQ(a.draft_n, b.draft_n);
+  ASSERT_EQ(a.tool_x_m, b.tool_x_m);
+  ASSERT_LT(whole.steady_start_s * rq.speed_mps, whole.engaged_travel_m) << "the case this test is about";
+  const std::size_t first = SteadyFigures::engagement_record(b.tool_x_m, from.engaged_travel_m);
+  ASSERT_GT(first, 0u);
+  ASSERT_LT(first, b.tool_x_m.size());
+  EXPECT_GE(b.tool_x_m[first] - b.tool_x_m.front(), from.engaged_travel_m);
+  EXPECT_LT(b.tool_x_m[first - 1] - b.tool_x_m.front(), from.engaged_travel_m);
+  EXPECT_GE(from.steady_start_s, b.time_s[first]);
+  const auto window = furrow::analysis::window_stats(b.draft_n, std::size_t(std::find(b.time_s.begin(), b.time_s.end(), from.steady_start_s) - b.time_s.begin()), b.draft_n.size());
+  EXPECT_DOUBLE_EQ(from.steady_mean_n, window.mean);
+  EXPECT_NE(from.steady_mean_n, whole.steady_mean_n);
+  EXPECT_NO_THROW(check_pass_result(dir / "engaged.h5"));
+  EXPECT_NO_THROW(check_pass_result(dir / "start.h5"));
+  // The key round-trips, and only when set does it appear (the printed presets' files unchanged).
+  EXPECT_EQ(rq.preset.to_json().at("steady_from"), "engagement");
+  EXPECT_FALSE(SimPreset::load("test").to_json().contains("steady_from"));
+  EXPECT_TRUE(SimPreset::from_json(rq.preset.to_json(), "round trip", {}).steady_from_engagement);
+  auto bad = rq.preset.to_json();
+  bad["steady_from"] = "tip";
+  try {
+    SimPreset::from_json(bad, "p.json", {});
+    ADD_FAILURE() << "accepted steady_from tip";
+  } catch (const furrow::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("steady_from"), std::string::npos) << e.what();
+  }
   std::filesystem::remove_all(dir);
 }
 

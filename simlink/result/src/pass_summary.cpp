@@ -95,6 +95,13 @@ SteadyFigures SteadyFigures::of(const analysis::SteadyState& st, const std::vect
   return f;
 }
 
+std::size_t SteadyFigures::engagement_record(const std::vector<double>& tool_x_m, double engaged_travel_m) {
+  if (!(engaged_travel_m > 0) || tool_x_m.empty()) return 0;
+  for (std::size_t k = 0; k < tool_x_m.size(); ++k)
+    if (tool_x_m[k] - tool_x_m.front() >= engaged_travel_m) return k;
+  return tool_x_m.size();
+}
+
 nlohmann::json PassSummary::to_json() const {
   nlohmann::json j = nlohmann::json::object();
   each_field(*this, [&](const char* key, const auto& v) {

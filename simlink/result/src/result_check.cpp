@@ -103,8 +103,19 @@ void check_curve(const PassResult& r, const std::filesystem::path& file) {
   for (std::size_t i = 1; i < t.size(); ++i)
     if (!(t[i] > t[i - 1])) invalid(file, "series 'draft/time_s' does not rise at record " + std::to_string(i));
   if (t.size() < 10) invalid(file, "the curve has " + std::to_string(t.size()) + " records; a pass has at least 10");
-  // The steady figures again, from the curve, by the pass's own rule (summarise in the study).
-  SteadyFigures again = SteadyFigures::of(analysis::mser5(r.draft_n), t);
+  // The steady figures again, from the curve, by the pass's own rule (summarise in the study):
+  // MSER-5 over the whole curve, or from the tool's engagement when its preset says so.
+  std::size_t first = 0;
+  {
+    const auto preset = nlohmann::json::parse(r.preset_json, nullptr, false);
+    if (preset.is_object() && preset.value("steady_from", std::string("start")) == "engagement") {
+      const auto summary = nlohmann::json::parse(r.summary_json, nullptr, false);
+      if (!summary.is_object() || !summary.contains("engaged_travel_m") || !summary["engaged_travel_m"].is_number())
+        invalid(file, "its preset counts the steady draft from the engagement, but its summary has no engaged_travel_m");
+      first = SteadyFigures::engagement_record(r.tool_x_m, summary["engaged_travel_m"].get<double>());
+    }
+  }
+  SteadyFigures again = SteadyFigures::of(analysis::mser5_from(r.draft_n, first), t);
   std::vector<std::pair<const char*, double>> recomputed;
   SteadyFigures::each(again, [&](const char* key, const auto& v) { recomputed.emplace_back(key, double(v)); });
   std::size_t k = 0;

@@ -197,6 +197,7 @@ nlohmann::json SimPreset::to_json() const {
                           {"ahead_m", active_window.ahead_m},
                           {"update_m", active_window.update_m},
                           {"settle_speed_mps", active_window.settle_speed_mps}};
+  if (steady_from_engagement) j["steady_from"] = "engagement";
   if (stop_rule.enabled)
     j["stop_rule"] = {{"relative_sem", stop_rule.relative_sem},
                       {"min_travel_m", stop_rule.min_travel_m},
@@ -209,7 +210,7 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   const JsonObject o(j, where);
   o.only({"name", "description", "bed", "tool", "tool_contact", "time_step_s", "time_step_safety", "record_interval_s",
           "start_clearance_m", "travel_m", "snapshot_interval_s", "skin_m", "boundary_skin_m", "rest_before_bonding_s",
-          "mirror_bed_along_travel", "bonds", "resting", "active_window", "stop_rule"});
+          "mirror_bed_along_travel", "bonds", "resting", "active_window", "stop_rule", "steady_from"});
   SimPreset p;
   p.name = o.string("name");
   p.description = o.string_or("description", "");
@@ -236,6 +237,12 @@ SimPreset SimPreset::from_json(const nlohmann::json& j, const std::string& where
   p.boundary_skin_m = o.number_or("boundary_skin_m", 0);
   if (p.boundary_skin_m < 0) o.fail("boundary_skin_m", "must be >= 0 (0 = skin_m)");
   p.mirror_bed_along_travel = o.boolean_or("mirror_bed_along_travel", false);
+  {
+    const std::string from = o.string_or("steady_from", "start");
+    if (from != "start" && from != "engagement")
+      o.fail("steady_from", "must be \"start\" (the window anywhere on the curve) or \"engagement\" (once the whole tool is in)");
+    p.steady_from_engagement = from == "engagement";
+  }
   {
     const std::string bonds = o.string_or("bonds", "bed");
     if (bonds != "bed" && bonds != "none") o.fail("bonds", "must be \"bed\" (the bed's bonds installed) or \"none\"");
@@ -346,12 +353,21 @@ struct Snapshots {
   }
 };
 
+// The steady window of the curve so far, by the preset's rule: MSER-5 over the whole curve, or
+// from the record at which the whole tool is in the soil.
+analysis::SteadyState steady_window(const SimPreset& p, const PassWorld& pw, const DraftSeries& s) {
+  if (!p.steady_from_engagement) return analysis::mser5(s.draft_n);
+  return analysis::mser5_from(s.draft_n, SteadyFigures::engagement_record(s.tool_x_m, pw.engaged_travel_m));
+}
+
 // The stopping rule (StopRule): checked on fixed records (every check_every_m of travel), so
 // that a resumed pass checks where the whole one did.
 struct StopCheck {
   const StopRule& rule;
+  const SimPreset& preset;
+  const PassWorld& pw;
   std::size_t every = 1, first = 0;
-  StopCheck(const SimRequest& rq, const PassWorld& pw) : rule(rq.preset.stop_rule) {
+  StopCheck(const SimRequest& rq, const PassWorld& pw) : rule(rq.preset.stop_rule), preset(rq.preset), pw(pw) {
     if (!rule.enabled) return;
     const double record_m = rq.speed_mps * pw.dt * double(pw.record_every);
     every = std::max<std::size_t>(1, std::size_t(std::llround(rule.check_every_m / record_m)));
@@ -362,7 +378,7 @@ struct StopCheck {
   bool mean_known(const DraftSeries& s) const {
     const std::size_t k = s.draft_n.size() - 1;  // records after the first (t = 0)
     if (!rule.enabled || k < first || k % every != 0) return false;
-    const auto st = analysis::mser5(s.draft_n);
+    const auto st = steady_window(preset, pw, s);
     if (!st.levels_off() || st.count < rule.min_steady_samples) return false;
     return analysis::batch_means_sem(s.draft_n, st.start_index) <= rule.relative_sem * std::abs(st.mean);
   }
@@ -413,8 +429,9 @@ SimSummary summarise(const PassWorld& pw, const SimRequest& rq, const DraftSerie
   out.preset = rq.preset.name;
   out.duration_s = pw.world.time() - pw.start_time_s;
   out.samples = s.time_s.size();
-  // Steady state: MSER-5 over the whole curve (the rise is the warm-up it truncates).
-  const auto st = analysis::mser5(s.draft_n);
+  // Steady state: MSER-5 over the whole curve (the rise is the warm-up it truncates), or from
+  // the tool's engagement if the preset says so.
+  const auto st = steady_window(rq.preset, pw, s);
   static_cast<SteadyFigures&>(out) = SteadyFigures::of(st, s.time_s);
   out.steady_sem_n = analysis::batch_means_sem(s.draft_n, st.start_index);
   double sv = 0, sl = 0;

@@ -27,6 +27,11 @@ struct SteadyState {
 };
 
 SteadyState mser5(std::span<const double> values);
+// MSER-5 over values[first, end) only, for a series whose first values are known not to be
+// steady (a tool still entering the soil); start_index counts from the series' start. With
+// fewer than kMinTail values from `first` on, the whole series (mser5).
+SteadyState mser5_from(std::span<const double> values, std::size_t first);
+inline constexpr std::size_t kMinTail = 20;
 // Standard error of the mean of values[first, end) for a correlated series, by batch means:
 // the window in `batches` equal batches, sd of their means / sqrt(batches). 0 with fewer than
 // two samples per batch.

@@ -29,6 +29,10 @@ struct SteadyFigures {
   // The figures of a window found on a curve of these times (the pass's rule: MSER-5 over the
   // whole curve, analysis::mser5).
   static SteadyFigures of(const analysis::SteadyState& window, const std::vector<double>& time_s);
+  // The first record at which the tool has travelled `engaged_travel_m` (tool_x_m from its first
+  // record): where the window may start when the preset counts the steady draft from the
+  // engagement ("steady_from": "engagement"); 0 for an engagement of 0.
+  static std::size_t engagement_record(const std::vector<double>& tool_x_m, double engaged_travel_m);
   // Visits (name, member) in a fixed order: the result file's attributes and the summary's keys.
   template <class Figures, class Visit>
   static void each(Figures& f, Visit&& visit) {

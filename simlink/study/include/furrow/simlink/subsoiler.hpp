@@ -200,6 +200,11 @@ struct SimPreset {
   // "enabled": false: off. Its mesh is the tool's.
   ActiveWindowRule active_window;
   StopRule stop_rule;  // JSON "stop_rule": {...}; absent or "enabled": false: the whole travel
+  // Where the steady window (MSER-5) may start: anywhere on the curve ("steady_from": "start",
+  // the default, as the printed presets were measured), or only once the whole tool is in the
+  // soil ("engagement": from engaged_travel_m on; a curve still rising as the shank enters can
+  // pass MSER's test, and its mean is not the tool's draft). docs/subsoiler.md, "Presets".
+  bool steady_from_engagement = false;
 
   nlohmann::json to_json() const;
   static SimPreset from_json(const nlohmann::json& j, const std::string& where, const std::filesystem::path& base);
