@@ -74,6 +74,9 @@ struct SimCurveSpec {
   double mean_n = 3630, peak_to_peak_n = 800, steady_start_s = 0.64, duration_s = 0.8, dt_s = 1e-3;
   double rise_n = 0;  // a straight rise added across the window: a curve that does not level off
   std::string preset = "quick";
+  // The pass's preset and summary as the study writes them (attributes preset_json and
+  // summary_json); empty: not written, as in files of before.
+  std::string preset_json, summary_json;
 };
 
 // The result file's layout (simlink/include/furrow/simlink/subsoiler.hpp, docs/subsoiler.md).
@@ -102,6 +105,8 @@ inline void write_sim_result(const std::string& path, const SimCurveSpec& s) {
   root.set_attr("steady_mean_n", s.mean_n);
   root.set_attr("steady_std_n", s.peak_to_peak_n / (2 * std::sqrt(2.0)));
   root.set_attr("peak_to_peak_n", s.peak_to_peak_n);
+  if (!s.preset_json.empty()) root.set_attr("preset_json", s.preset_json);
+  if (!s.summary_json.empty()) root.set_attr("summary_json", s.summary_json);
   const auto g = root.create_group("draft");
   g.write("time_s", t);
   g.write("tool_x_m", x);

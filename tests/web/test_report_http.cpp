@@ -331,6 +331,24 @@ TEST(ReportHttp, RunsPageShowsEachStartAndOffersItsSamplesAsCsvAndHdf5) {
   s.api("/api/runs/" + std::to_string(id) + "/export.json", 404);
 }
 
+// A pass whose preset counts the steady draft from the tool's engagement ("steady_from":
+// "engagement", as quick-long) says so in the depth page's window table, with the travel from
+// which its window could start (the summary's engaged_travel_m).
+TEST(ReportHttp, ASimulatedWindowCountedFromTheEngagementSaysSo) {
+  ReportServer s;
+  SimCurveSpec sc;
+  sc.mean_n = 3630;
+  sc.preset_json = R"({"name": "quick-long", "steady_from": "engagement"})";
+  sc.summary_json = R"({"engaged_travel_m": 0.433})";
+  write_sim_result(s.dir.path().string() + "/sim-220.h5", sc);
+  const auto r = s.get("/report/depth/220?range=full");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_NE(r.body.find("simulation (MSER-5 once the whole tool is in, from 0.43 m of travel)"), std::string::npos);
+  EXPECT_EQ(r.body.find("MSER-5 from its start"), std::string::npos);
+  // The other depths' passes were written without it.
+  EXPECT_NE(s.get("/report/depth/180?range=full").body.find("simulation (MSER-5 from its start)"), std::string::npos);
+}
+
 TEST(ReportHttp, DepthReportDrawsRunsAverageAndSimulation) {
   ReportServer s;
   const auto r = s.get("/report/depth/220?range=full");
@@ -346,6 +364,8 @@ TEST(ReportHttp, DepthReportDrawsRunsAverageAndSimulation) {
   EXPECT_NE(b.find("draft / N"), std::string::npos);
   EXPECT_NE(b.find("simulation (job " + std::to_string(s.study.jobs[1]) + ", quick preset)"), std::string::npos);
   EXPECT_NE(b.find("average of the 2 field runs"), std::string::npos);
+  EXPECT_NE(b.find("simulation (MSER-5 from its start)"), std::string::npos);  // its preset has no steady_from
+  EXPECT_EQ(b.find("once the whole tool is in"), std::string::npos);
   EXPECT_EQ(b.find("http://"), std::string::npos);
   EXPECT_EQ(b.find("https://"), std::string::npos);
   // Numbers from the full data: the table holds each run's mean over its window.

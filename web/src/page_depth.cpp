@@ -127,8 +127,8 @@ std::string depth_tables(const DepthView& v, XAxis axis, bool interactive) {
                              "<button class=\"reset\" type=\"button\">automatic</button></form>";
     row(c, c.run->summary.steady_manual ? "set by hand" : "MSER-5", form);
   }
-  if (v.sim) row(*v.sim, "simulation (MSER-5 from its start)", "");
-  for (const auto& c : v.sim_replicas) row(c, "another bed (MSER-5 from its start)", "");
+  if (v.sim) row(*v.sim, "simulation (" + v.sim->rule + ")", "");
+  for (const auto& c : v.sim_replicas) row(c, "another bed (" + c.rule + ")", "");
   s += "</table>\n";
   if (interactive)
     s += "<p class=\"note noprint\">Drag a run's dashed handles on the chart, or type the window on the chart's axis, "

@@ -164,6 +164,17 @@ Curve sim_curve(const simlink::PassResult& res, std::string label, std::string c
   c.sd = res.steady_std_n;
   c.p2p = res.peak_to_peak_n;
   c.trend_share = res.steady_trend_share;
+  // The pass's rule: MSER-5 over the whole curve, or once the whole tool was in the soil (the
+  // preset's "steady_from": "engagement"; docs/subsoiler.md, "Presets").
+  c.rule = "MSER-5 from its start";
+  const auto preset = nlohmann::json::parse(res.preset_json, nullptr, false);
+  if (preset.is_object() && preset.value("steady_from", std::string("start")) == "engagement") {
+    const auto summary = nlohmann::json::parse(res.summary_json, nullptr, false);
+    const double engaged = summary.is_object() ? summary.value("engaged_travel_m", 0.0) : 0.0;
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "MSER-5 once the whole tool is in, from %.2f m of travel", engaged);
+    c.rule = buf;
+  }
   return c;
 }
 }  // namespace

@@ -59,6 +59,7 @@ struct Curve {
   std::size_t win_samples = 0;
   std::optional<double> sd, p2p;
   std::optional<double> trend_share;  // of the window: does it level off (analysis::SteadyState)?
+  std::string rule;                   // how a simulated curve's window was found, for the table
   const store::RunRow* run = nullptr;
   std::vector<double> x() const {
     std::vector<double> v(t.size());
