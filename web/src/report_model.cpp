@@ -167,13 +167,14 @@ Curve sim_curve(const simlink::PassResult& res, std::string label, std::string c
   // The pass's rule: MSER-5 over the whole curve, or once the whole tool was in the soil (the
   // preset's "steady_from": "engagement"; docs/subsoiler.md, "Presets").
   c.rule = "MSER-5 from its start";
-  const auto preset = nlohmann::json::parse(res.preset_json, nullptr, false);
-  if (preset.is_object() && preset.value("steady_from", std::string("start")) == "engagement") {
-    const auto summary = nlohmann::json::parse(res.summary_json, nullptr, false);
-    const double engaged = summary.is_object() ? summary.value("engaged_travel_m", 0.0) : 0.0;
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "MSER-5 once the whole tool is in, from %.2f m of travel", engaged);
-    c.rule = buf;
+  try {
+    if (const double engaged = res.steady_from_travel_m(c.label); engaged > 0) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "MSER-5 once the whole tool is in, from %.2f m of travel", engaged);
+      c.rule = buf;
+    }
+  } catch (const Error&) {  // the preset asks, the summary does not say from where: the page still draws
+    c.rule = "MSER-5 once the whole tool is in";
   }
   return c;
 }

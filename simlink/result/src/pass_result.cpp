@@ -52,6 +52,15 @@ PassSummary PassResult::summary(const std::string& where) const {
   return PassSummary::from_json(j, where + ": summary_json");
 }
 
+double PassResult::steady_from_travel_m(const std::string& where) const {
+  const auto p = nlohmann::json::parse(preset_json, nullptr, false);
+  if (!p.is_object() || p.value("steady_from", std::string("start")) != "engagement") return 0;
+  const auto s = nlohmann::json::parse(summary_json, nullptr, false);
+  if (!s.is_object() || !s.contains("engaged_travel_m") || !s["engaged_travel_m"].is_number())
+    throw Error(where + ": its preset counts the steady draft from the engagement, but its summary has no engaged_travel_m");
+  return s["engaged_travel_m"].get<double>();
+}
+
 void PassResult::write(const std::filesystem::path& file) const {
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
   const auto tmp = file.string() + ".tmp." + std::to_string(::getpid());

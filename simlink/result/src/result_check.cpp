@@ -106,14 +106,10 @@ void check_curve(const PassResult& r, const std::filesystem::path& file) {
   // The steady figures again, from the curve, by the pass's own rule (summarise in the study):
   // MSER-5 over the whole curve, or from the tool's engagement when its preset says so.
   std::size_t first = 0;
-  {
-    const auto preset = nlohmann::json::parse(r.preset_json, nullptr, false);
-    if (preset.is_object() && preset.value("steady_from", std::string("start")) == "engagement") {
-      const auto summary = nlohmann::json::parse(r.summary_json, nullptr, false);
-      if (!summary.is_object() || !summary.contains("engaged_travel_m") || !summary["engaged_travel_m"].is_number())
-        invalid(file, "its preset counts the steady draft from the engagement, but its summary has no engaged_travel_m");
-      first = SteadyFigures::engagement_record(r.tool_x_m, summary["engaged_travel_m"].get<double>());
-    }
+  try {
+    first = SteadyFigures::engagement_record(r.tool_x_m, r.steady_from_travel_m("its preset_json"));
+  } catch (const Error& e) {
+    invalid(file, e.what());
   }
   SteadyFigures again = SteadyFigures::of(analysis::mser5_from(r.draft_n, first), t);
   std::vector<std::pair<const char*, double>> recomputed;

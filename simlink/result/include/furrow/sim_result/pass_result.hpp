@@ -43,6 +43,11 @@ struct PassResult : DraftSeries, SteadyFigures {
 
   // summary_json read (PassSummary::from_json); throws furrow::Error naming `where`.
   PassSummary summary(const std::string& where) const;
+  // The travel from which its steady window could start: the summary's engaged_travel_m when its
+  // preset counts the steady draft from the tool's engagement ("steady_from": "engagement"),
+  // else 0 (the whole curve). Throws furrow::Error naming `where` when the preset asks and the
+  // summary has no engaged_travel_m.
+  double steady_from_travel_m(const std::string& where) const;
   // Writes the whole file under a temporary name, then renames it into place.
   void write(const std::filesystem::path& file) const;
   // With `curve` false the series are left empty (the summary's figures only; read anyway when
