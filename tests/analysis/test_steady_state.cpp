@@ -23,10 +23,9 @@ TEST(SteadyState, Mser5FindsTheEndOfARamp) {
   EXPECT_NEAR(s.stddev, 50, 5);
 }
 
-// A series that dips and climbs back before its level: over the whole series MSER-5 keeps the
-// dip's tail (its truncation is searched in the first half only, and noise hides the climb's
-// last part); from a known floor it cannot start earlier, and a floor too near the end leaves
-// the whole series' answer.
+// A noisy rise (a tool entering the soil) then a level: from a known floor the window cannot
+// start before it, its figures are the window's own, and no floor or one too near the end
+// gives the whole series' answer.
 TEST(SteadyState, Mser5FromAFloorNeverStartsBeforeIt) {
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0, 300);
